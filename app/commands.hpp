@@ -13,6 +13,7 @@ void addRenderCommand(CLI::App& app, int* exit_code);
 void addRunCommand(CLI::App& app, int* exit_code);
 void addReplayCommand(CLI::App& app, int* exit_code);
 void addCalibrateCommand(CLI::App& app, int* exit_code);
+void addRenderBoardCommand(CLI::App& app, int* exit_code);
 
 /// The data/ folder shipped with nbv (scenes, default rig): $NBV_DATA, else the source tree's.
 std::string dataDir();

@@ -1,5 +1,7 @@
 #include "io/rig_file.hpp"
 
+#include <cmath>
+#include <filesystem>
 #include <fstream>
 
 namespace nbv {
@@ -11,17 +13,105 @@ bool readMat(const cv::FileNode& node, cv::Mat* out) {
   return !out->empty();
 }
 
+// The partner of an OpenCV stereo_calib file: "intrinsics" <-> "extrinsics" in the file name.
+std::string partnerFile(const std::string& path, const char* from, const char* to) {
+  namespace fs = std::filesystem;
+  const fs::path p(path);
+  std::string name = p.filename().string();
+  const size_t at = name.rfind(from);
+  if (at == std::string::npos) return (p.parent_path() / (std::string(to) + ".yml")).string();
+  name.replace(at, std::string(from).size(), to);
+  return (p.parent_path() / name).string();
+}
+
 }  // namespace
+
+std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
+                                            const std::string& extrinsics_path, std::string* why) {
+  auto fail = [&](const std::string& file, const std::string& what) -> std::optional<RigFile> {
+    if (why) *why = file + ": " + what;
+    return std::nullopt;
+  };
+  try {
+    cv::FileStorage fi, fe;
+    if (!std::ifstream(intrinsics_path).good() || !fi.open(intrinsics_path, cv::FileStorage::READ))
+      return fail(intrinsics_path, "cannot open stereo_calib intrinsics file");
+    if (!std::ifstream(extrinsics_path).good() || !fe.open(extrinsics_path, cv::FileStorage::READ))
+      return fail(extrinsics_path, "cannot open stereo_calib extrinsics file");
+    StereoModel m;
+    const std::pair<const char*, cv::Mat*> in[] = {
+        {"M1", &m.K1}, {"D1", &m.D1}, {"M2", &m.K2}, {"D2", &m.D2}};
+    for (const auto& [key, mat] : in)
+      if (!readMat(fi[key], mat))
+        return fail(intrinsics_path, std::string("missing matrix '") + key + "'");
+    const std::pair<const char*, cv::Mat*> ex[] = {{"R", &m.R},   {"T", &m.T},   {"R1", &m.R1},
+                                                   {"R2", &m.R2}, {"P1", &m.P1}, {"P2", &m.P2},
+                                                   {"Q", &m.Q}};
+    for (const auto& [key, mat] : ex)
+      if (!readMat(fe[key], mat))
+        return fail(extrinsics_path, std::string("missing matrix '") + key + "'");
+    if (m.P1.rows != 3 || m.P1.cols != 4 || m.P2.rows != 3 || m.P2.cols != 4)
+      return fail(extrinsics_path, "P1 and P2 must be 3x4");
+    if (m.K1.rows != 3 || m.K1.cols != 3) return fail(intrinsics_path, "M1 must be 3x3");
+    cv::Mat P1, P2, K1;
+    m.P1.convertTo(P1, CV_64F);
+    m.P2.convertTo(P2, CV_64F);
+    m.K1.convertTo(K1, CV_64F);
+    RigFile out;
+    StereoRig& rig = out.rig;
+    rig.focal_px = P1.at<double>(0, 0);
+    rig.cx = P1.at<double>(0, 2) + 0.5;
+    rig.cy = P1.at<double>(1, 2) + 0.5;
+    if (!(rig.focal_px > 0.0)) return fail(extrinsics_path, "P1(0,0) (focal length) must be > 0");
+    rig.baseline_m = std::abs(P2.at<double>(0, 3) / P2.at<double>(0, 0));
+    if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3)))
+      return fail(extrinsics_path,
+                  "vertical stereo (P2(1,3) dominates); nbv needs a horizontal rig");
+    const cv::FileNode w = !fi["image_width"].empty() ? fi["image_width"] : fe["image_width"];
+    const cv::FileNode h = !fi["image_height"].empty() ? fi["image_height"] : fe["image_height"];
+    if (!w.empty() && !h.empty()) {
+      rig.image_width = static_cast<int>(w);
+      rig.image_height = static_cast<int>(h);
+    } else {
+      rig.image_width = static_cast<int>(std::lround(2.0 * (K1.at<double>(0, 2) + 0.5)));
+      rig.image_height = static_cast<int>(std::lround(2.0 * (K1.at<double>(1, 2) + 0.5)));
+    }
+    m.image_size = cv::Size(rig.image_width, rig.image_height);
+    std::string bad;
+    if (!rig.isValid(&bad)) return fail(extrinsics_path, bad);
+    out.model = m;
+    return out;
+  } catch (const cv::Exception& e) {
+    return fail(intrinsics_path + " / " + extrinsics_path,
+                std::string("corrupt YAML: ") + e.what());
+  }
+}
 
 std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
   auto fail = [&](const std::string& what) -> std::optional<RigFile> {
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
+  {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) {
+      const auto dir = std::filesystem::path(path);
+      const std::string in = (dir / "intrinsics.yml").string(),
+                        ex = (dir / "extrinsics.yml").string();
+      if (!std::ifstream(in).good() || !std::ifstream(ex).good())
+        return fail("folder without OpenCV stereo_calib's intrinsics.yml and extrinsics.yml");
+      return loadStereoCalibFiles(in, ex, why);
+    }
+  }
   if (!std::ifstream(path).good()) return fail("cannot open rig file");
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return fail("not a readable OpenCV YAML file");
+    // OpenCV stereo_calib output (no focal_px): read it together with its partner file.
+    if (fs["focal_px"].empty() && !fs["M1"].empty() && !fs["D1"].empty())
+      return loadStereoCalibFiles(path, partnerFile(path, "intrinsics", "extrinsics"), why);
+    if (fs["focal_px"].empty() && !fs["P1"].empty() && !fs["P2"].empty())
+      return loadStereoCalibFiles(partnerFile(path, "extrinsics", "intrinsics"), path, why);
     RigFile out;
     StereoRig& rig = out.rig;
     const char* keys[] = {"image_width", "image_height", "focal_px", "cx", "cy", "baseline_m"};

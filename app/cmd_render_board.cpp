@@ -1,0 +1,145 @@
+// nbv render-board: synthetic stereo pairs of a calibration board seen by a known rig, to check
+// `nbv calibrate` against the truth.
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "calib/board_render.hpp"
+#include "commands.hpp"
+#include "io/rig_file.hpp"
+
+namespace nbv::app {
+namespace {
+
+struct RenderBoardArgs {
+  std::string rig = "defaults";
+  std::string board = "chessboard";
+  int cols = 9, rows = 6;
+  double square = 0.025, tag_size = 0.04, tag_spacing = 0.012;
+  int first_id = 0;
+  int views = 15;
+  unsigned seed = 1;
+  std::string out;
+  calib::RenderOptions render;
+  double max_tilt = 40.0;
+  double min_visible = -1.0;  // < 0: whole board for a chessboard, 0.5 for an AprilTag grid
+};
+
+int runRenderBoard(const RenderBoardArgs& a) {
+  std::string why;
+  StereoRig rig;
+  if (a.rig != "defaults") {
+    auto rf = loadRigFile(a.rig, &why);
+    if (!rf) {
+      std::cerr << "nbv render-board: error: " << why << "\n";
+      return 1;
+    }
+    rig = rf->rig;
+  }
+  auto type = calib::parseBoardType(a.board);
+  if (!type) {
+    std::cerr << "nbv render-board: error: unknown board '" << a.board
+              << "' (expected chessboard or apriltag)\n";
+    return 2;
+  }
+  calib::BoardSpec board;
+  board.type = *type;
+  board.cols = a.cols;
+  board.rows = a.rows;
+  board.square_m = a.square;
+  board.tag_size_m = a.tag_size;
+  board.spacing_m = a.tag_spacing;
+  board.first_id = a.first_id;
+  if (!board.isValid(&why) || !a.render.isValid(&why)) {
+    std::cerr << "nbv render-board: error: " << why << "\n";
+    return 2;
+  }
+  if (a.views < 1 || a.views > 1000) {
+    std::cerr << "nbv render-board: error: --views must be in 1..1000 (got " << a.views << ")\n";
+    return 2;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) {
+    std::cerr << "nbv render-board: error: " << a.out << ": cannot create folder (" << ec.message()
+              << ")\n";
+    return 1;
+  }
+  calib::PoseSamplerOptions sampler;
+  sampler.max_tilt_deg = a.max_tilt;
+  sampler.min_visible = a.min_visible >= 0.0
+                            ? a.min_visible
+                            : (board.type == calib::BoardType::Chessboard ? 1.0 : 0.5);
+  const auto poses = calib::sampleBoardPoses(rig, board, a.views, a.seed, sampler);
+  for (size_t i = 0; i < poses.size(); ++i) {
+    for (int eye : {-1, 1}) {
+      calib::RenderOptions ro = a.render;
+      ro.noise_seed = a.seed * 1000u + static_cast<unsigned>(i);
+      const cv::Mat img = calib::renderBoardEye(rig, board, poses[i], eye, ro);
+      std::ostringstream name;
+      name << (eye < 0 ? "left_" : "right_") << std::setw(2) << std::setfill('0') << i << ".png";
+      const std::string path = (std::filesystem::path(a.out) / name.str()).string();
+      if (!cv::imwrite(path, img)) {
+        std::cerr << "nbv render-board: error: " << path << ": cannot write image\n";
+        return 1;
+      }
+    }
+  }
+  // The truth, for comparison with what `nbv calibrate` recovers.
+  RigFile truth;
+  truth.rig = rig;
+  const std::string truth_path = (std::filesystem::path(a.out) / "truth_rig.yaml").string();
+  if (!saveRigFile(truth_path, truth, &why)) {
+    std::cerr << "nbv render-board: error: " << why << "\n";
+    return 1;
+  }
+  std::cerr << "wrote " << poses.size() << " stereo pairs of a " << board.describe() << " to "
+            << a.out << " (truth: f = " << rig.focal_px << " px, b = " << rig.baseline_m << " m in "
+            << truth_path << ")\n";
+  return 0;
+}
+
+}  // namespace
+
+void addRenderBoardCommand(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<RenderBoardArgs>();
+  auto* sub = app.add_subcommand("render-board",
+                                 "Render stereo pairs of a calibration board seen by a known rig");
+  sub->add_option("--rig", args->rig, "rig file, or 'defaults' for the paper's rig")
+      ->capture_default_str();
+  sub->add_option("--board", args->board, "board type: chessboard or apriltag")
+      ->capture_default_str();
+  sub->add_option("--cols", args->cols, "inner corners (chessboard) or tags per row")
+      ->capture_default_str();
+  sub->add_option("--rows", args->rows, "inner corners (chessboard) or tags per column")
+      ->capture_default_str();
+  sub->add_option("--square", args->square, "chessboard square size, metres")
+      ->capture_default_str();
+  sub->add_option("--tag-size", args->tag_size, "AprilTag black-square edge, metres")
+      ->capture_default_str();
+  sub->add_option("--tag-spacing", args->tag_spacing, "gap between neighbouring tags, metres")
+      ->capture_default_str();
+  sub->add_option("--first-id", args->first_id, "id of the grid's top-left tag")
+      ->capture_default_str();
+  sub->add_option("--views", args->views, "number of stereo pairs")->capture_default_str();
+  sub->add_option("--seed", args->seed, "seed of the board poses")->capture_default_str();
+  sub->add_option("--out", args->out, "output folder (left_00.png, right_00.png, ...)")->required();
+  sub->add_option("--supersample", args->render.supersample, "anti-aliasing factor")
+      ->capture_default_str();
+  sub->add_option("--k1", args->render.k1, "radial lens distortion k1 of both eyes")
+      ->capture_default_str();
+  sub->add_option("--k2", args->render.k2, "radial lens distortion k2 of both eyes")
+      ->capture_default_str();
+  sub->add_option("--noise", args->render.noise_sigma, "Gaussian image noise, gray levels")
+      ->capture_default_str();
+  sub->add_option("--max-tilt", args->max_tilt, "largest board tilt, degrees")
+      ->capture_default_str();
+  sub->add_option("--min-visible", args->min_visible,
+                  "fraction of board points inside both images (default: 1 chessboard, 0.5 "
+                  "AprilTag grid)");
+  sub->callback([args, exit_code] { *exit_code = runRenderBoard(*args); });
+}
+
+}  // namespace nbv::app
