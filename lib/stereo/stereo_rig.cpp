@@ -26,9 +26,10 @@ StereoColumns project(const StereoRig& rig, const Vec2& p) {
           rig.focal_px * (p.x() - half_b) / p.y() + rig.cx};
 }
 
-bool inCommonView(const StereoRig& rig, const Vec2& p) {
+bool inCommonView(const StereoRig& rig, const Vec2& p, double margin_px) {
   const double c = rig.fovApexDepth();
-  return p.y() > c && std::abs(p.x()) < rig.alpha() * (p.y() - c);
+  return p.y() > c &&
+         std::abs(p.x()) < rig.alpha() * (p.y() - c) - margin_px * p.y() / rig.focal_px;
 }
 
 std::optional<Vec2> triangulate(const StereoRig& rig, double x_left, double x_right, Mat2* J_p_x,

@@ -49,8 +49,9 @@ struct StereoColumns {
 StereoColumns project(const StereoRig& rig, const Vec2& p_cam);
 
 /// True when p lies in the common field of view of both cameras and in front of them:
-/// z > c and |x| < alpha (z - c), i.e. g(p) > 0 of eq. (12) on the forward branch.
-bool inCommonView(const StereoRig& rig, const Vec2& p_cam);
+/// z > c and |x| < alpha (z - c), i.e. g(p) > 0 of eq. (12) on the forward branch. With a margin,
+/// both columns must also stay margin_px inside the image: |x| < alpha (z - c) - margin_px z / f.
+bool inCommonView(const StereoRig& rig, const Vec2& p_cam, double margin_px = 0.0);
 
 /// Eq. (1): p(x_L, x_R) = [ b (x_L + x_R) / (2 d),  b f / d ],  d = x_L - x_R,
 /// with x_* = column - cx. Valid only for d > 0; otherwise std::nullopt and *why says so.

@@ -1,0 +1,74 @@
+// The paper's Monte-Carlo study (Sec. V): random target clusters, each localized by every method
+// from the same start, the per-target error recorded against the distance traveled.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "planning/planner.hpp"
+#include "sim/point_world.hpp"
+
+namespace nbv {
+
+struct StudyOptions {
+  int trials = 100;        ///< trials in this run
+  int first_trial = 0;     ///< index of the first (slices of a study share per-trial seeds)
+  int iterations = 10000;  ///< iterations of Algorithm 1 per trial (observations after the first)
+  int targets = 4;
+  std::uint64_t seed = 1;
+  std::vector<Method> methods{Method::Supremum, Method::Centroid, Method::Circle, Method::Straight};
+  PlannerOptions planner;         ///< rig, pixel noise, step (0.1 mm), rho, oracle search
+  double start_distance_m = 1.5;  ///< the camera starts this far west of the cluster centre
+  double cluster_radius_m = 1.0;  ///< targets uniform in this disc
+  int threads = 0;                ///< 0: all cores
+  double grid_m = 1e-3;           ///< error_vs_distance grid (1 mm)
+  int snapshot_every = 750;       ///< estimates kept for Fig. 5 every this many observations
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// One method in one trial.
+struct MethodTrial {
+  Method method = Method::Supremum;
+  std::vector<double> error_on_grid;  ///< [j]: mean target error once j * grid_m was traveled
+  double distance_m = 0;              ///< total camera travel
+  double final_error_m = 0;
+  long out_of_view = 0;   ///< (observation, target) pairs that could not be measured
+  double min_g = 0;       ///< min over observations and true targets of g_i (eq. 12)
+  double max_step_m = 0;  ///< largest travel between two observations
+  double seconds = 0;     ///< wall time of this method in this trial
+  // Recorded for the trials asked for in detail (the first of a study):
+  std::vector<Pose2> trajectory;  ///< pose at every observation
+  std::vector<std::pair<int, std::vector<TargetEstimate>>> snapshots;  ///< (k, estimates)
+};
+
+struct TrialResult {
+  int trial = 0;
+  std::vector<Vec2> targets;         ///< ground truth
+  std::vector<MethodTrial> methods;  ///< in StudyOptions::methods order
+};
+
+/// Runs one trial. The baselines travel, per observation, the farther gradient method's total
+/// distance divided by the iterations (Sec. V); without a gradient method, the step.
+TrialResult runTrial(const StudyOptions& options, int trial, bool details);
+
+/// Runs trials first_trial .. first_trial + trials - 1 on `threads` threads; results sorted by
+/// trial, identical whatever the thread count. progress(done, total) is called from workers,
+/// serialized.
+std::vector<TrialResult> runStudy(const StudyOptions& options,
+                                  const std::function<void(int, int)>& progress = {});
+
+/// Per-method averages over trials, in trial order (so slices merged give the same numbers).
+struct MethodCurve {
+  Method method = Method::Supremum;
+  std::vector<double> mean_error;  ///< on the grid, over the trials that traveled that far
+  std::vector<int> trials;         ///< how many trials reached each grid distance
+  double mean_distance_m = 0, mean_final_error_m = 0, min_g = 0, max_step_m = 0, seconds = 0;
+  long out_of_view = 0;
+  /// Mean error at a distance (the grid point at or below it); NaN where no trial got there.
+  double errorAt(double distance_m, double grid_m) const;
+};
+std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
+                                   const std::vector<Method>& methods);
+
+}  // namespace nbv
