@@ -1,0 +1,56 @@
+// Line plots (the paper's Fig. 4: mean localization error against distance travelled, one curve
+// per motion plan): axes with 1-2-5 ticks and labels, axis labels, title and a legend box, drawn
+// with OpenCV into a CV_8UC3 image on a white background.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace nbv::viz {
+
+/// One curve. x and y are paired by index (the shorter length wins). A non-finite y (or x)
+/// breaks the line: the points on either side are not joined. Isolated points are drawn as dots.
+struct Series {
+  std::string name;  ///< legend text; series with an empty name are left out of the legend
+  std::vector<double> x, y;
+  cv::Scalar color{0, 0, 0};  ///< BGR
+  int thickness = 2;          ///< pixels
+  bool dashed = false;
+};
+
+struct PlotOptions {
+  std::string title, x_label, y_label;
+  int width = 900, height = 600;  ///< output image size, pixels
+  /// Axis limits in displayed units (after x_scale / y_scale). Missing limits come from the data,
+  /// rounded outwards to a tick.
+  std::optional<double> x_min, x_max, y_min, y_max;
+  bool legend = true;
+  /// Displayed value = data value * scale, e.g. y_scale = 100 shows metres as centimetres.
+  double x_scale = 1, y_scale = 1;
+};
+
+/// Where the data land in the plot image. Pixel coordinates follow OpenCV drawing: integer
+/// (u, v) is the centre of pixel column u, row v.
+struct PlotTransform {
+  cv::Rect area;                      ///< the plot area (inside the axes box), image pixels
+  double x_min = 0, x_max = 1;        ///< displayed axis range
+  double y_min = 0, y_max = 1;        ///< displayed axis range
+  double x_scale = 1, y_scale = 1;    ///< data -> displayed units
+  double x_step = 0.2, y_step = 0.2;  ///< tick spacing, displayed units
+
+  /// Image position of a data point (unscaled units, as stored in a Series).
+  cv::Point2d toPixel(double x, double y) const;
+};
+
+/// The axis ranges, ticks and plot area linePlot uses for these series and options.
+PlotTransform plotTransform(const std::vector<Series>& series, const PlotOptions& options);
+
+/// Draws the plot. Never fails: empty series, a single point or all-NaN data give an empty set
+/// of axes ([0, 1] by default). Sizes below 64 px are raised to 64 px. If transform is non-null it
+/// receives the data-to-pixel mapping used.
+cv::Mat linePlot(const std::vector<Series>& series, const PlotOptions& options,
+                 PlotTransform* transform = nullptr);
+
+}  // namespace nbv::viz
