@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 set(NBV_TEST_LIBS_core nbv_core)
-set(NBV_TEST_LIBS_io nbv_io nbv_viz)
+set(NBV_TEST_LIBS_io nbv_io)
 set(NBV_TEST_LIBS_viz nbv_viz)
 set(NBV_TEST_LIBS_render nbv_render nbv_detect PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_detect nbv_detect nbv_render PkgConfig::APRILTAG)

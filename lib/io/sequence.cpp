@@ -1,0 +1,553 @@
+#include "io/sequence.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <opencv2/imgcodecs.hpp>
+#include <system_error>
+
+#include "io/csv.hpp"
+
+namespace nbv {
+namespace fs = std::filesystem;
+namespace {
+
+std::string join(const std::string& dir, const std::string& rel) {
+  return (fs::path(dir) / rel).string();
+}
+
+std::string sizeText(const cv::Mat& m) {
+  return std::to_string(m.cols) + "x" + std::to_string(m.rows);
+}
+
+bool allDigits(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) { return c >= '0' && c <= '9'; });
+}
+
+// Lists the frames of one camera folder of the DESIGN layout: *.png files whose stem is a frame
+// number. Other files (e.g. a writer's *.part temporaries) are ignored.
+bool listDesignFolder(const std::string& dir, const std::string& sub,
+                      std::map<int, std::string>* frames, std::string* why) {
+  const fs::path folder = fs::path(dir) / sub;
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    if (why) *why = folder.string() + ": missing folder (the DESIGN layout needs left/ and right/)";
+    return false;
+  }
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    if (!it->is_regular_file(ec) || it->path().extension() != ".png") continue;
+    const std::string stem = it->path().stem().string();
+    const std::string rel = sub + "/" + it->path().filename().string();
+    if (!allDigits(stem) || stem.size() > 9) {
+      if (why)
+        *why = join(dir, rel) + ": file name is not a frame number (expected e.g. 000042.png)";
+      return false;
+    }
+    const int index = std::stoi(stem);
+    const auto [pos, inserted] = frames->emplace(index, rel);
+    if (!inserted) {
+      if (why)
+        *why = join(dir, rel) + ": frame " + std::to_string(index) + " also stored as " +
+               join(dir, pos->second);
+      return false;
+    }
+  }
+  if (ec) {
+    if (why) *why = folder.string() + ": cannot list: " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+// data.csv of one ASL camera: "#timestamp [ns],filename" rows; '#' lines are comments.
+bool readAslDataCsv(const std::string& dir, const std::string& cam,
+                    std::map<std::int64_t, std::string>* frames, std::string* why) {
+  const std::string path = join(dir, "mav0/" + cam + "/data.csv");
+  auto reader = csv::Reader::open(path, why);
+  if (!reader) return false;
+  csv::Row row;
+  std::map<std::int64_t, int> line_of;
+  while (reader->next(&row)) {
+    if (!row.fields.empty() && !row.fields[0].empty() && row.fields[0][0] == '#') continue;
+    if (row.fields.size() != 2) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) +
+               ": expected 2 fields (timestamp [ns],filename), got " +
+               std::to_string(row.fields.size());
+      return false;
+    }
+    std::int64_t t = 0;
+    if (!csv::parseInt64(row.fields[0], reader->at(row, 0), &t, why)) return false;
+    if (t < 0) {
+      if (why) *why = reader->at(row, 0).str() + ": negative timestamp " + row.fields[0];
+      return false;
+    }
+    const std::string& name = row.fields[1];
+    if (name.empty() || name.find('/') != std::string::npos ||
+        name.find('\\') != std::string::npos) {
+      if (why) *why = reader->at(row, 1).str() + ": '" + name + "' is not a file name";
+      return false;
+    }
+    if (line_of.count(t)) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": timestamp " + row.fields[0] +
+               " appears twice (first on line " + std::to_string(line_of[t]) + ")";
+      return false;
+    }
+    line_of[t] = row.line;
+    (*frames)[t] = "mav0/" + cam + "/data/" + name;
+  }
+  return true;
+}
+
+// Header handling shared by poses.csv and targets.csv: a first row whose first field is not an
+// integer must be exactly the expected header.
+bool checkHeader(const csv::Reader& reader, const csv::Row& row,
+                 const std::vector<std::string>& header, bool* is_header, std::string* why) {
+  std::int64_t dummy = 0;
+  *is_header = !csv::parseInt64(row.fields[0], reader.at(row, 0), &dummy, nullptr);
+  if (*is_header && row.fields != header) {
+    std::string expected;
+    for (const auto& h : header) expected += (expected.empty() ? "" : ",") + h;
+    if (why)
+      *why = reader.path() + ":" + std::to_string(row.line) + ": expected the header '" + expected +
+             "' or a data row";
+    return false;
+  }
+  return true;
+}
+
+bool copyFile(const std::string& from, const std::string& to, std::string* why) {
+  std::error_code ec;
+  fs::copy_file(from, to, fs::copy_options::overwrite_existing, ec);
+  if (ec) {
+    if (why) *why = "cannot copy " + from + " to " + to + ": " + ec.message();
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Small files
+
+std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int flags) {
+  auto fail = [&](const std::string& what) -> std::optional<cv::Mat> {
+    if (why) *why = path + ": " + what;
+    return std::nullopt;
+  };
+  std::ifstream in(path, std::ios::binary);
+  if (!in.good()) return fail("cannot open image");
+  std::vector<unsigned char> buf((std::istreambuf_iterator<char>(in)),
+                                 std::istreambuf_iterator<char>());
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (buf.size() < 8 || !std::equal(kSignature, kSignature + 8, buf.begin()))
+    return fail(buf.empty() ? "empty file, not a PNG image" : "not a PNG image (bad signature)");
+  // A complete PNG ends with the IEND chunk: 00 00 00 00 'I' 'E' 'N' 'D' + CRC (12 bytes).
+  static const unsigned char kIend[8] = {0, 0, 0, 0, 'I', 'E', 'N', 'D'};
+  const std::size_t tail = std::min<std::size_t>(buf.size(), 1024);
+  const auto tail_begin = buf.end() - static_cast<std::ptrdiff_t>(tail);
+  const auto iend = std::search(tail_begin, buf.end(), kIend, kIend + 8);
+  if (iend == buf.end() || buf.end() - iend < 12)
+    return fail("truncated PNG image (no IEND chunk at the end of its " +
+                std::to_string(buf.size()) + " bytes)");
+  cv::Mat img;
+  try {
+    img = cv::imdecode(buf, flags);
+  } catch (const cv::Exception& e) {
+    return fail(std::string("corrupt PNG image: ") + e.what());
+  }
+  if (img.empty()) return fail("corrupt PNG image (cannot decode)");
+  return img;
+}
+
+std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
+                                                               std::string* why) {
+  auto reader = csv::Reader::open(path, why);
+  if (!reader) return std::nullopt;
+  const std::vector<std::string> header{"frame", "x", "y", "theta"};
+  std::vector<std::pair<int, Pose2>> poses;
+  std::map<int, int> line_of;
+  csv::Row row;
+  bool first = true;
+  while (reader->next(&row)) {
+    if (first) {
+      first = false;
+      bool is_header = false;
+      if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
+      if (is_header) continue;
+    }
+    if (row.fields.size() != 4) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) +
+               ": expected 4 fields (frame,x,y,theta), got " + std::to_string(row.fields.size());
+      return std::nullopt;
+    }
+    int frame = 0;
+    Pose2 pose;
+    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &frame, why) ||
+        !csv::parseDouble(row.fields[1], reader->at(row, 1, &header), &pose.r.x(), why) ||
+        !csv::parseDouble(row.fields[2], reader->at(row, 2, &header), &pose.r.y(), why) ||
+        !csv::parseDouble(row.fields[3], reader->at(row, 3, &header), &pose.theta, why))
+      return std::nullopt;
+    if (frame < 0) {
+      if (why) *why = reader->at(row, 0, &header).str() + ": negative frame " + row.fields[0];
+      return std::nullopt;
+    }
+    if (line_of.count(frame)) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": frame " + std::to_string(frame) +
+               " appears twice (first on line " + std::to_string(line_of[frame]) + ")";
+      return std::nullopt;
+    }
+    line_of[frame] = row.line;
+    poses.emplace_back(frame, pose);
+  }
+  std::sort(poses.begin(), poses.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  return poses;
+}
+
+std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
+                                                                std::string* why) {
+  auto reader = csv::Reader::open(path, why);
+  if (!reader) return std::nullopt;
+  const std::vector<std::string> header{"id", "x", "y"};
+  std::vector<std::pair<int, Vec2>> targets;
+  std::map<int, int> line_of;
+  csv::Row row;
+  bool first = true;
+  while (reader->next(&row)) {
+    if (first) {
+      first = false;
+      bool is_header = false;
+      if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
+      if (is_header) continue;
+    }
+    if (row.fields.size() != 3) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": expected 3 fields (id,x,y), got " +
+               std::to_string(row.fields.size());
+      return std::nullopt;
+    }
+    int id = 0;
+    Vec2 p;
+    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &id, why) ||
+        !csv::parseDouble(row.fields[1], reader->at(row, 1, &header), &p.x(), why) ||
+        !csv::parseDouble(row.fields[2], reader->at(row, 2, &header), &p.y(), why))
+      return std::nullopt;
+    if (line_of.count(id)) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": target id " + std::to_string(id) +
+               " appears twice (first on line " + std::to_string(line_of[id]) + ")";
+      return std::nullopt;
+    }
+    line_of[id] = row.line;
+    targets.emplace_back(id, p);
+  }
+  return targets;
+}
+
+bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
+                     std::string* why) {
+  auto w = csv::Writer::create(path, false, why);
+  if (!w) return false;
+  w->row({"id", "x", "y"});
+  for (const auto& [id, p] : targets) w->field(id).field(p.x()).field(p.y()).endRow();
+  return w->flush(why);
+}
+
+std::string frameFileName(int frame) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%06d.png", frame);
+  return buf;
+}
+
+// ---------------------------------------------------------------------------------------------
+// SequenceReader
+
+SequenceReader::~SequenceReader() = default;
+
+std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
+                                                     const std::string& rig_path,
+                                                     std::string* why) {
+  auto fail = [&](const std::string& what) -> std::unique_ptr<SequenceReader> {
+    if (why) *why = what;
+    return nullptr;
+  };
+  std::error_code ec;
+  if (!fs::exists(dir, ec)) return fail(dir + ": no such sequence folder");
+  if (!fs::is_directory(dir, ec)) return fail(dir + ": not a folder");
+  std::unique_ptr<SequenceReader> seq(new SequenceReader());
+  seq->dir_ = dir;
+
+  const std::string rig_file = rig_path.empty() ? join(dir, "rig.yaml") : rig_path;
+  auto rig = loadRigFile(rig_file, why);
+  if (!rig) return nullptr;
+  seq->rig_ = *rig;
+
+  const bool design =
+      fs::exists(fs::path(dir) / "left", ec) || fs::exists(fs::path(dir) / "right", ec);
+  const bool asl = fs::is_directory(fs::path(dir) / "mav0", ec);
+  if (design) {
+    seq->layout_ = SequenceLayout::Design;
+    std::map<int, std::string> left, right;
+    if (!listDesignFolder(dir, "left", &left, why) || !listDesignFolder(dir, "right", &right, why))
+      return nullptr;
+    std::map<int, Entry> entries;
+    for (const auto& [i, rel] : left) entries[i].left = rel;
+    for (const auto& [i, rel] : right) entries[i].right = rel;
+    for (auto& [i, e] : entries) {
+      e.index = i;
+      e.timestamp_s = i;
+      seq->entries_.push_back(e);
+    }
+    if (seq->entries_.empty())
+      return fail(dir + ": empty sequence (left/ and right/ hold no NNNNNN.png frames)");
+  } else if (asl) {
+    seq->layout_ = SequenceLayout::Asl;
+    std::map<std::int64_t, std::string> left, right;
+    if (!readAslDataCsv(dir, "cam0", &left, why) || !readAslDataCsv(dir, "cam1", &right, why))
+      return nullptr;
+    std::map<std::int64_t, Entry> entries;
+    for (const auto& [t, rel] : left) entries[t].left = rel;
+    for (const auto& [t, rel] : right) entries[t].right = rel;
+    int k = 0;
+    for (auto& [t, e] : entries) {
+      e.index = k++;
+      e.timestamp_s = static_cast<double>(t) * 1e-9;
+      seq->entries_.push_back(e);
+    }
+    if (seq->entries_.empty())
+      return fail(dir +
+                  ": empty sequence (mav0/cam0/data.csv and mav0/cam1/data.csv list no "
+                  "images)");
+  } else {
+    return fail(dir +
+                ": empty or unknown sequence folder (neither left/ and right/ nor "
+                "mav0/cam0 and mav0/cam1)");
+  }
+
+  const std::string poses_path = join(dir, "poses.csv");
+  if (fs::exists(poses_path, ec)) {
+    auto poses = readPosesCsv(poses_path, why);
+    if (!poses) return nullptr;
+    seq->poses_ = std::move(*poses);
+    seq->has_poses_ = true;
+  }
+  const std::string targets_path = join(dir, "targets.csv");
+  if (fs::exists(targets_path, ec)) {
+    auto targets = readTargetsCsv(targets_path, why);
+    if (!targets) return nullptr;
+    seq->targets_ = std::move(*targets);
+  }
+  return seq;
+}
+
+std::optional<Pose2> SequenceReader::poseOf(int index) const {
+  const auto it = std::lower_bound(poses_.begin(), poses_.end(), index,
+                                   [](const auto& p, int i) { return p.first < i; });
+  if (it == poses_.end() || it->first != index) return std::nullopt;
+  return it->second;
+}
+
+ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
+  if (next_ >= entries_.size()) return ReadStatus::End;
+  const Entry& e = entries_[next_++];
+  out->index = e.index;
+  out->name = e.left.empty() ? e.right : e.left;
+  out->timestamp_s = e.timestamp_s;
+  out->left.release();
+  out->right.release();
+  out->pose.reset();
+  auto skip = [&](const std::string& what) {
+    if (why) *why = what;
+    return ReadStatus::Skipped;
+  };
+  if (e.left.empty() || e.right.empty()) {
+    const bool has_left = !e.left.empty();
+    const std::string present = join(dir_, has_left ? e.left : e.right);
+    if (layout_ == SequenceLayout::Design)
+      return skip(present + ": " + (has_left ? "left" : "right") + " frame without its " +
+                  (has_left ? "right" : "left") + " frame " +
+                  join(dir_, (has_left ? "right/" : "left/") + frameFileName(e.index)));
+    return skip(present + ": " + (has_left ? "left" : "right") + " frame without a " +
+                (has_left ? "right" : "left") + " frame of the same timestamp in " +
+                join(dir_, has_left ? "mav0/cam1/data.csv" : "mav0/cam0/data.csv"));
+  }
+  const std::string lpath = join(dir_, e.left), rpath = join(dir_, e.right);
+  auto left = readPng(lpath, why);
+  if (!left) return ReadStatus::Skipped;
+  auto right = readPng(rpath, why);
+  if (!right) return ReadStatus::Skipped;
+  if (left->size() != right->size())
+    return skip(lpath + " is " + sizeText(*left) + " but " + rpath + " is " + sizeText(*right));
+  if (left->cols != rig_.rig.image_width || left->rows != rig_.rig.image_height)
+    return skip(lpath + " is " + sizeText(*left) + " but the rig says " +
+                std::to_string(rig_.rig.image_width) + "x" + std::to_string(rig_.rig.image_height));
+  if (left->type() != right->type())
+    return skip(lpath + " and " + rpath + " have different pixel types (channels or depth)");
+  if (has_poses_) {
+    out->pose = poseOf(e.index);
+    if (!out->pose)
+      return skip(join(dir_, "poses.csv") + ": no row for frame " + std::to_string(e.index) + " (" +
+                  lpath + ")");
+  } else {
+    out->pose = Pose2{};
+  }
+  out->left = std::move(*left);
+  out->right = std::move(*right);
+  return ReadStatus::Ok;
+}
+
+// ---------------------------------------------------------------------------------------------
+// SequenceWriter
+
+struct SequenceWriter::Impl {
+  std::unique_ptr<csv::Writer> poses;
+};
+
+SequenceWriter::~SequenceWriter() = default;
+
+std::unique_ptr<SequenceWriter> SequenceWriter::create(
+    const std::string& dir, const RigFile& rig, const std::vector<std::pair<int, Vec2>>* targets,
+    std::string* why) {
+  std::error_code ec;
+  for (const char* sub : {"left", "right"}) {
+    const fs::path folder = fs::path(dir) / sub;
+    fs::create_directories(folder, ec);
+    if (ec) {
+      if (why) *why = folder.string() + ": cannot create folder: " + ec.message();
+      return nullptr;
+    }
+    for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec))
+      if (it->path().extension() == ".png") {
+        if (why) *why = folder.string() + ": already holds frames; refusing to mix two sequences";
+        return nullptr;
+      }
+  }
+  std::string bad;
+  if (!rig.rig.isValid(&bad)) {
+    if (why) *why = join(dir, "rig.yaml") + ": invalid rig: " + bad;
+    return nullptr;
+  }
+  if (!saveRigFile(join(dir, "rig.yaml"), rig, why)) return nullptr;
+  if (targets && !writeTargetsCsv(join(dir, "targets.csv"), *targets, why)) return nullptr;
+  std::unique_ptr<SequenceWriter> w(new SequenceWriter());
+  w->dir_ = dir;
+  w->rig_ = rig.rig;
+  w->impl_ = std::make_unique<Impl>();
+  w->impl_->poses = csv::Writer::create(join(dir, "poses.csv"), false, why);
+  if (!w->impl_->poses) return nullptr;
+  w->impl_->poses->row({"frame", "x", "y", "theta"});
+  if (!w->impl_->poses->flush(why)) return nullptr;
+  return w;
+}
+
+bool SequenceWriter::write(int frame, const cv::Mat& left, const cv::Mat& right, const Pose2& pose,
+                           std::string* why) {
+  auto fail = [&](const std::string& what) {
+    if (why) *why = dir_ + ": frame " + std::to_string(frame) + ": " + what;
+    return false;
+  };
+  if (frame < 0 || frame > 999999) return fail("frame number outside 0..999999");
+  if (frame <= last_frame_)
+    return fail("frames must be strictly increasing (last was " + std::to_string(last_frame_) +
+                ")");
+  if (left.empty() || right.empty()) return fail("empty image");
+  if (left.size() != right.size() || left.cols != rig_.image_width ||
+      left.rows != rig_.image_height)
+    return fail("images are " + sizeText(left) + " and " + sizeText(right) + ", the rig is " +
+                std::to_string(rig_.image_width) + "x" + std::to_string(rig_.image_height));
+  if (!std::isfinite(pose.r.x()) || !std::isfinite(pose.r.y()) || !std::isfinite(pose.theta))
+    return fail("pose is not finite");
+  for (const auto& [sub, img] : {std::pair<const char*, const cv::Mat*>{"left", &left},
+                                 std::pair<const char*, const cv::Mat*>{"right", &right}}) {
+    std::vector<unsigned char> buf;
+    try {
+      if (!cv::imencode(".png", *img, buf)) return fail(std::string(sub) + ": cannot encode PNG");
+    } catch (const cv::Exception& e) {
+      return fail(std::string(sub) + ": cannot encode PNG: " + e.what());
+    }
+    const std::string path = join(dir_, std::string(sub) + "/" + frameFileName(frame));
+    const std::string part = path + ".part";
+    {
+      std::ofstream out(part, std::ios::binary | std::ios::trunc);
+      out.write(reinterpret_cast<const char*>(buf.data()),
+                static_cast<std::streamsize>(buf.size()));
+      out.flush();
+      if (!out.good()) return fail(part + ": write failed");
+    }
+    std::error_code ec;
+    fs::rename(part, path, ec);
+    if (ec) return fail("cannot rename " + part + " to " + path + ": " + ec.message());
+  }
+  impl_->poses->field(frame).field(pose.r.x()).field(pose.r.y()).field(pose.theta).endRow();
+  if (!impl_->poses->flush(why)) return false;
+  last_frame_ = frame;
+  ++written_;
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// ASL copy
+
+bool writeAslCopy(const std::string& seq_dir, const std::string& asl_dir, std::string* why,
+                  const AslCopyOptions& options) {
+  auto seq = SequenceReader::open(seq_dir, "", why);
+  if (!seq) return false;
+  if (seq->layout() != SequenceLayout::Design) {
+    if (why) *why = seq_dir + ": not a DESIGN-layout sequence (left/ right/)";
+    return false;
+  }
+  std::error_code ec;
+  for (const char* cam : {"cam0", "cam1"}) {
+    fs::create_directories(fs::path(asl_dir) / "mav0" / cam / "data", ec);
+    if (ec) {
+      if (why) *why = asl_dir + ": cannot create mav0/" + cam + "/data: " + ec.message();
+      return false;
+    }
+  }
+  auto cam0 = csv::Writer::create(join(asl_dir, "mav0/cam0/data.csv"), false, why);
+  if (!cam0) return false;
+  auto cam1 = csv::Writer::create(join(asl_dir, "mav0/cam1/data.csv"), false, why);
+  if (!cam1) return false;
+  std::unique_ptr<csv::Writer> poses;
+  if (seq->hasPoses()) {
+    poses = csv::Writer::create(join(asl_dir, "poses.csv"), false, why);
+    if (!poses) return false;
+    poses->row({"frame", "x", "y", "theta"});
+  }
+  cam0->row({"#timestamp [ns]", "filename"});
+  cam1->row({"#timestamp [ns]", "filename"});
+  std::int64_t k = 0;
+  for (const auto& e : seq->entries()) {
+    const std::int64_t t = options.start_ns + k * options.period_ns;
+    const std::string name = std::to_string(t) + ".png";
+    if (!e.left.empty()) {
+      if (!copyFile(join(seq_dir, e.left), join(asl_dir, "mav0/cam0/data/" + name), why))
+        return false;
+      cam0->field(t).field(name).endRow();
+    }
+    if (!e.right.empty()) {
+      if (!copyFile(join(seq_dir, e.right), join(asl_dir, "mav0/cam1/data/" + name), why))
+        return false;
+      cam1->field(t).field(name).endRow();
+    }
+    if (poses) {
+      if (const auto pose = seq->poseOf(e.index))
+        poses->field(k).field(pose->r.x()).field(pose->r.y()).field(pose->theta).endRow();
+    }
+    ++k;
+  }
+  if (!cam0->flush(why) || !cam1->flush(why) || (poses && !poses->flush(why))) return false;
+  if (!copyFile(join(seq_dir, "rig.yaml"), join(asl_dir, "rig.yaml"), why)) return false;
+  if (seq->targets() && !copyFile(join(seq_dir, "targets.csv"), join(asl_dir, "targets.csv"), why))
+    return false;
+  return true;
+}
+
+}  // namespace nbv

@@ -1,0 +1,171 @@
+// Recorded stereo sequences: streaming reader of the DESIGN.md folder layout and of the EuRoC/ASL
+// layout, a writer of the DESIGN.md layout, and a converter between the two (for tests).
+//
+// DESIGN.md layout (contract):
+//   SEQ/rig.yaml, SEQ/left/NNNNNN.png, SEQ/right/NNNNNN.png (same numbers),
+//   SEQ/poses.csv (optional, frame,x,y,theta), SEQ/targets.csv (optional ground truth, id,x,y).
+// EuRoC/ASL layout:
+//   SEQ/mav0/cam0/data/<t>.png with SEQ/mav0/cam0/data.csv ("#timestamp [ns],filename" rows),
+//   SEQ/mav0/cam1/... the same for the right camera; left and right paired by equal timestamp.
+//   The rig comes from the rig path given to open() (default SEQ/rig.yaml); SEQ/poses.csv and
+//   SEQ/targets.csv as above, poses keyed by frame index (see SequenceFrame::index).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "geometry/pose2.hpp"
+#include "io/rig_file.hpp"
+
+namespace nbv {
+
+/// One stereo pair of a sequence.
+struct SequenceFrame {
+  /// Frame number. DESIGN layout: the number of the file name (000042.png -> 42). ASL layout: the
+  /// position of the timestamp in the sorted union of both cameras' timestamps (0, 1, 2, ...).
+  int index = 0;
+  /// Where the frame came from, for messages: "left/000042.png" or "mav0/cam0/data/<t>.png".
+  std::string name;
+  /// ASL layout: the timestamp in seconds. DESIGN layout (which has no clock): the frame number.
+  double timestamp_s = 0.0;
+  cv::Mat left, right;  ///< as stored (cv::IMREAD_UNCHANGED: 8-bit gray stays gray)
+  /// Camera pose of this frame: from poses.csv, or the origin (0, 0, 0) when the sequence has no
+  /// poses.csv. Always set for a frame returned with ReadStatus::Ok.
+  std::optional<Pose2> pose;
+};
+
+/// Sequence layouts SequenceReader understands.
+enum class SequenceLayout { Design, Asl };
+
+/// Result of SequenceReader::next().
+enum class ReadStatus {
+  Ok,       ///< *out holds the next pair
+  Skipped,  ///< this frame is unusable (*why names the file); out->index and name are set
+  End,      ///< no frames left
+};
+
+/// Streams a recorded sequence one pair at a time: memory does not grow with its length (only the
+/// list of file names and the poses are held).
+class SequenceReader {
+ public:
+  /// Opens the sequence folder `dir`; `rig_path` "" means dir/rig.yaml. Fails (nullptr, *why
+  /// naming the file and, for CSV files, the line) when the whole sequence is unusable: no such
+  /// folder, a missing or bad rig file, neither layout present, no frames at all, a data.csv,
+  /// poses.csv or targets.csv that cannot be parsed (malformed row, NaN, duplicate key).
+  static std::unique_ptr<SequenceReader> open(const std::string& dir, const std::string& rig_path,
+                                              std::string* why);
+  ~SequenceReader();
+  SequenceReader(const SequenceReader&) = delete;
+  SequenceReader& operator=(const SequenceReader&) = delete;
+
+  const RigFile& rig() const { return rig_; }
+  const std::string& dir() const { return dir_; }
+  SequenceLayout layout() const { return layout_; }
+  /// Ground truth from targets.csv (id,x,y), if the sequence has one.
+  const std::optional<std::vector<std::pair<int, Vec2>>>& targets() const { return targets_; }
+  /// True when the sequence has a poses.csv (otherwise every pose is the origin).
+  bool hasPoses() const { return has_poses_; }
+  /// Number of frames, counting those that will be skipped (e.g. a left without its right).
+  std::size_t size() const { return entries_.size(); }
+  /// Frames returned so far (Ok or Skipped).
+  std::size_t position() const { return next_; }
+
+  /// Loads the next pair. A frame whose pair is incomplete (left without right or the reverse),
+  /// whose PNG is unreadable or truncated, whose left and right sizes differ or differ from the
+  /// rig, or which has no row in an existing poses.csv is Skipped with *why naming the file.
+  ReadStatus next(SequenceFrame* out, std::string* why);
+
+  /// One frame of the listing (filled by open(); no image is read before next()).
+  struct Entry {
+    int index = 0;
+    double timestamp_s = 0.0;
+    std::string left, right;  ///< paths relative to dir(); "" when that side is missing
+  };
+  /// The listing, sorted by index.
+  const std::vector<Entry>& entries() const { return entries_; }
+  /// The poses.csv row of a frame; std::nullopt when there is none (or no poses.csv).
+  std::optional<Pose2> poseOf(int index) const;
+
+ private:
+  SequenceReader() = default;
+  std::string dir_;
+  RigFile rig_;
+  SequenceLayout layout_ = SequenceLayout::Design;
+  std::optional<std::vector<std::pair<int, Vec2>>> targets_;
+  bool has_poses_ = false;
+  std::vector<Entry> entries_;
+  std::vector<std::pair<int, Pose2>> poses_;  // sorted by frame
+  std::size_t next_ = 0;
+};
+
+/// Reads a PNG strictly: the file must exist, start with the PNG signature and end with an IEND
+/// chunk (so a file cut short by a killed writer is reported as truncated, not half-decoded).
+/// std::nullopt with *why = "<path>: <problem>" otherwise. Flags as for cv::imdecode.
+std::optional<cv::Mat> readPng(const std::string& path, std::string* why,
+                               int flags = -1 /* cv::IMREAD_UNCHANGED */);
+
+/// poses.csv (frame,x,y,theta; header optional) and targets.csv (id,x,y; header optional).
+/// Strict: every value finite, no duplicate frame / id; errors name file:line and column.
+std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
+                                                               std::string* why);
+std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
+                                                                std::string* why);
+bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
+                     std::string* why);
+
+/// Writes a sequence in the DESIGN.md layout, frame by frame.
+class SequenceWriter {
+ public:
+  /// Creates `dir` (and left/, right/) if needed, writes rig.yaml, targets.csv (when `targets`
+  /// is not null) and the header of poses.csv. nullptr with *why on failure.
+  static std::unique_ptr<SequenceWriter> create(const std::string& dir, const RigFile& rig,
+                                                const std::vector<std::pair<int, Vec2>>* targets,
+                                                std::string* why);
+  ~SequenceWriter();
+  SequenceWriter(const SequenceWriter&) = delete;
+  SequenceWriter& operator=(const SequenceWriter&) = delete;
+
+  /// Writes left/NNNNNN.png, right/NNNNNN.png (lossless PNG; each written to a temporary name and
+  /// renamed, so a killed run never leaves a half-written image under a frame's name) and appends
+  /// the pose to poses.csv, flushed. Frames must be >= 0, strictly increasing, at most 999999,
+  /// and both images must have the rig's size. False with *why otherwise.
+  bool write(int frame, const cv::Mat& left, const cv::Mat& right, const Pose2& pose,
+             std::string* why);
+
+  const std::string& dir() const { return dir_; }
+  int framesWritten() const { return written_; }
+
+ private:
+  SequenceWriter() = default;
+  std::string dir_;
+  StereoRig rig_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int last_frame_ = -1;
+  int written_ = 0;
+};
+
+/// Six-digit frame file name of the DESIGN layout: 42 -> "000042.png".
+std::string frameFileName(int frame);
+
+/// Options of writeAslCopy.
+struct AslCopyOptions {
+  std::int64_t start_ns = 1403636579763555584;  ///< first timestamp (a EuRoC-like clock)
+  std::int64_t period_ns = 50000000;            ///< 20 Hz
+};
+
+/// Converts a DESIGN-layout sequence into the ASL layout under `asl_dir`: the images are copied
+/// byte for byte to mav0/cam{0,1}/data/<t>.png with data.csv files, where frame k of the sorted
+/// union of left and right frame numbers gets t = start_ns + k * period_ns (so a left without its
+/// right stays unmatched). rig.yaml and targets.csv are copied; poses.csv is rewritten keyed by
+/// the ASL frame index k. Reading the copy therefore yields the same frames, poses and rig; for a
+/// sequence numbered 0, 1, 2, ... also the same indices.
+bool writeAslCopy(const std::string& seq_dir, const std::string& asl_dir, std::string* why,
+                  const AslCopyOptions& options = {});
+
+}  // namespace nbv

@@ -1,0 +1,213 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "filter/target_estimate.hpp"
+#include "io/observation_log.hpp"
+#include "io_test_util.hpp"
+
+using namespace nbv;
+using nbv::test::readText;
+using nbv::test::ScratchDir;
+using nbv::test::writeText;
+
+namespace {
+
+bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
+
+// A short simulated run: the camera circles a cluster of targets; each frame every target in view
+// is measured (projected, quantized, triangulated: eq. 1, 2, 7) and fused (eq. 3-6).
+struct SimulatedRun {
+  StereoRig rig;
+  PixelNoise noise;
+  std::vector<std::pair<int, Vec2>> targets{
+      {3, Vec2(0.2, 0.1)}, {5, Vec2(-0.3, 0.4)}, {9, Vec2(0.05, -0.35)}};
+  std::vector<ObservationRow> rows;
+
+  explicit SimulatedRun(int frames) {
+    TargetMap map;
+    std::mt19937_64 gen(11);
+    std::normal_distribution<double> pixel(0.0, 0.25);
+    for (int k = 0; k < frames; ++k) {
+      Pose2 cam;
+      const double a = kPi + 0.02 * k;
+      cam.r = Vec2(1.5 * std::cos(a), 1.5 * std::sin(a));
+      cam.theta = wrapAngle(a + kPi);  // facing the cluster centre
+      for (const auto& [id, x] : targets) {
+        const Vec2 p = cam.toCamera(x);
+        if (!inCommonView(rig, p)) continue;
+        const StereoColumns c = project(rig, p);
+        const auto m =
+            measureColumns(rig, noise, cam, c.u_left + pixel(gen), c.u_right + pixel(gen));
+        if (!m) continue;
+        const TargetEstimate& e = map.update(id, m->x_G, m->U_G);
+        rows.push_back(makeObservationRow(k, cam, id, *m, e, x));
+      }
+    }
+  }
+};
+
+}  // namespace
+
+TEST(ObservationLog, HeaderIsTheDesignContract) {
+  ScratchDir dir;
+  std::string why;
+  auto w = ObservationLogWriter::create(dir / "observations.csv", &why);
+  ASSERT_TRUE(w) << why;
+  ASSERT_TRUE(w->endFrame(&why)) << why;
+  EXPECT_EQ(readText(dir / "observations.csv"),
+            "frame,cam_x,cam_y,cam_theta,tag_id,u_left,u_right,x_left,x_right,est_x,est_y,cov_xx,"
+            "cov_xy,cov_yy,true_x,true_y\n");
+  const auto rows = readObservationLog(dir / "observations.csv", &why);
+  ASSERT_TRUE(rows) << why;
+  EXPECT_TRUE(rows->empty());
+}
+
+TEST(ObservationLog, RowsRoundTripBitForBit) {
+  ScratchDir dir;
+  const SimulatedRun run(40);
+  ASSERT_GT(run.rows.size(), 60u);
+  std::vector<ObservationRow> rows = run.rows;
+  rows[1].truth.reset();  // unknown ground truth is written as empty fields
+  std::string why;
+  {
+    auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
+    ASSERT_TRUE(w) << why;
+    for (const auto& r : rows) ASSERT_TRUE(w->append(r, &why)) << why;
+    ASSERT_TRUE(w->endFrame(&why)) << why;
+    EXPECT_EQ(w->rowsWritten(), rows.size());
+  }
+  const auto back = readObservationLog(dir / "obs.csv", &why);
+  ASSERT_TRUE(back) << why;
+  ASSERT_EQ(back->size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const ObservationRow &a = rows[i], &b = (*back)[i];
+    EXPECT_EQ(b.line, static_cast<int>(i) + 2);
+    EXPECT_EQ(a.frame, b.frame);
+    EXPECT_EQ(a.tag_id, b.tag_id);
+    EXPECT_EQ(a.camera.r, b.camera.r);
+    EXPECT_EQ(a.camera.theta, b.camera.theta);
+    EXPECT_EQ(a.u_left, b.u_left);
+    EXPECT_EQ(a.u_right, b.u_right);
+    EXPECT_EQ(a.x_left, b.x_left);
+    EXPECT_EQ(a.x_right, b.x_right);
+    EXPECT_EQ(a.estimate, b.estimate);
+    EXPECT_EQ(a.covariance(0, 0), b.covariance(0, 0));
+    EXPECT_EQ(a.covariance(0, 1), b.covariance(0, 1));
+    EXPECT_EQ(a.covariance(1, 1), b.covariance(1, 1));
+    EXPECT_EQ(b.covariance(1, 0), b.covariance(0, 1));
+    ASSERT_EQ(a.truth.has_value(), b.truth.has_value());
+    if (a.truth) {
+      EXPECT_EQ(*a.truth, *b.truth);
+    }
+  }
+  EXPECT_TRUE(contains(readText(dir / "obs.csv"), "\n0,")) << "frame column first";
+}
+
+TEST(ObservationLog, RefusingTheLoggedPixelsReproducesTheEstimates) {
+  // Only x_left, x_right and the camera pose are needed to redo eq. (1), (2), (7) and (3)-(6):
+  // the fused estimates in the file must follow.
+  ScratchDir dir;
+  const SimulatedRun run(60);
+  std::string why;
+  {
+    auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
+    ASSERT_TRUE(w) << why;
+    ASSERT_TRUE(w->writeFrame(run.rows, &why)) << why;
+  }
+  const auto rows = readObservationLog(dir / "obs.csv", &why);
+  ASSERT_TRUE(rows) << why;
+  TargetMap map;
+  for (const auto& r : *rows) {
+    Mat2 J;
+    const auto p = triangulate(run.rig, r.x_left, r.x_right, &J, &why);
+    ASSERT_TRUE(p) << why;
+    const Mat2 R = r.camera.R_CtoG();
+    const TargetEstimate& e = map.update(r.tag_id, R * *p + r.camera.r,
+                                         R * cameraCovariance(J, run.noise) * R.transpose());
+    EXPECT_NEAR((e.mean - r.estimate).norm(), 0.0, 1e-12) << "line " << r.line;
+    EXPECT_NEAR((e.cov - r.covariance).norm(), 0.0, 1e-12 * r.covariance.norm())
+        << "line " << r.line;
+    // x_* are the quantized u_* of eq. (1).
+    EXPECT_EQ(r.x_left, quantize(r.u_left) - run.rig.cx);
+    EXPECT_EQ(r.x_right, quantize(r.u_right) - run.rig.cx);
+  }
+  EXPECT_EQ(map.size(), run.targets.size());
+}
+
+TEST(ObservationLog, EachFrameIsOnDiskWhenEndFrameReturns) {
+  ScratchDir dir;
+  const SimulatedRun run(3);
+  std::string why;
+  auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
+  ASSERT_TRUE(w) << why;
+  std::vector<ObservationRow> frame0;
+  for (const auto& r : run.rows)
+    if (r.frame == 0) frame0.push_back(r);
+  ASSERT_FALSE(frame0.empty());
+  ASSERT_TRUE(w->writeFrame(frame0, &why)) << why;
+  const auto rows = readObservationLog(dir / "obs.csv", &why);  // writer still open
+  ASSERT_TRUE(rows) << why;
+  EXPECT_EQ(rows->size(), frame0.size());
+}
+
+TEST(ObservationLog, WriterRefusesNonFiniteValues) {
+  ScratchDir dir;
+  std::string why;
+  auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
+  ASSERT_TRUE(w) << why;
+  ObservationRow r;
+  r.frame = 4;
+  r.tag_id = 2;
+  r.estimate.x() = std::nan("");
+  EXPECT_FALSE(w->append(r, &why));
+  EXPECT_EQ(why, dir / "obs.csv" + ": frame 4, tag 2: refusing to log a non-finite value");
+  EXPECT_EQ(w->rowsWritten(), 0u);
+}
+
+TEST(ObservationLogBadInput, WrongHeader) {
+  ScratchDir dir;
+  writeText(dir / "obs.csv", "frame,cam_x\n1,2\n");
+  std::string why;
+  EXPECT_FALSE(readObservationLog(dir / "obs.csv", &why));
+  EXPECT_EQ(why, dir / "obs.csv" + ":1: expected the header " + kObservationLogHeader);
+  writeText(dir / "empty.csv", "");
+  EXPECT_FALSE(readObservationLog(dir / "empty.csv", &why));
+  EXPECT_TRUE(contains(why, dir / "empty.csv" + ": empty file")) << why;
+  EXPECT_FALSE(readObservationLog(dir / "missing.csv", &why));
+  EXPECT_EQ(why, dir / "missing.csv" + ": cannot open");
+}
+
+TEST(ObservationLogBadInput, RowsWithWrongFieldsNameLineAndColumn) {
+  ScratchDir dir;
+  const std::string header = std::string(kObservationLogHeader) + "\n";
+  const std::string good = "0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,1e-6,0,2e-6,,\n";
+  std::string why;
+
+  writeText(dir / "a.csv", header + good + "0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,1e-6,0\n");
+  EXPECT_FALSE(readObservationLog(dir / "a.csv", &why));
+  EXPECT_EQ(why, dir / "a.csv" + ":3: expected 16 fields, got 13");
+
+  writeText(dir / "b.csv",
+            header + good + "0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,NaN,0.2,1e-6,0,2e-6,,\n");
+  EXPECT_FALSE(readObservationLog(dir / "b.csv", &why));
+  EXPECT_EQ(why, dir / "b.csv" + ":3: column 10 ('est_x'): 'NaN' is not a finite number");
+
+  writeText(dir / "c.csv",
+            header + "0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,1e-6,0,2e-6,1.0,\n");
+  EXPECT_FALSE(readObservationLog(dir / "c.csv", &why));
+  EXPECT_EQ(why, dir / "c.csv" + ":2: true_x and true_y must both be empty or both be numbers");
+
+  writeText(dir / "d.csv", header + "x,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,1e-6,0,2e-6,,\n");
+  EXPECT_FALSE(readObservationLog(dir / "d.csv", &why));
+  EXPECT_EQ(why, dir / "d.csv" + ":2: column 1 ('frame'): 'x' is not an integer");
+
+  writeText(dir / "e.csv", header + good);
+  const auto ok = readObservationLog(dir / "e.csv", &why);
+  ASSERT_TRUE(ok) << why;
+  ASSERT_EQ(ok->size(), 1u);
+  EXPECT_FALSE((*ok)[0].truth);
+  EXPECT_EQ((*ok)[0].u_right, 480.7);
+}
