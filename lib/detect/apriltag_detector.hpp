@@ -1,0 +1,68 @@
+// The AprilTag 3 C library wrapped once: RAII over apriltag_detector_t and its tag family.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <mutex>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+namespace nbv {
+
+/// Detector parameters (defaults chosen for accuracy on full-resolution rectified images).
+struct DetectorOptions {
+  std::string family = "tag36h11";  ///< tag36h11, tag36h10, tag25h9 or tag16h5
+  double decimate = 1.0;            ///< quad_decimate: >= 1; 1 keeps full resolution (accuracy)
+  int threads = 1;                  ///< nthreads of the library's worker pool, >= 1
+  bool refine_edges = true;         ///< snap quad edges to strong gradients
+  double sharpening = 0.25;         ///< decode_sharpening, >= 0 (the library's default)
+  /// quad_sigma: Gaussian blur before segmentation, >= 0. 0.8 (not the library default 0) was
+  /// measured on the default scene: mean centre error 0.10 px instead of 0.15 px.
+  double blur_sigma = 0.8;
+  int max_hamming = 1;  ///< bits corrected when decoding, 0..2 (fewer false positives)
+  /// Detections below this decision margin are rejected by associate() (reason low_margin).
+  /// Clean rendered tags score well above 100; 30 still accepts real, slightly blurred tags.
+  double min_decision_margin = 30.0;
+
+  /// True when every value is in range; otherwise *why names the offending option.
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// One detected tag in the contract's pixel convention: column u right, row v down, pixel i
+/// covers [i, i+1) (its centre is i + 0.5).
+struct TagDetection {
+  int id = -1;
+  cv::Point2d centre;                  ///< image of the tag centre (the homography of (0, 0))
+  std::array<cv::Point2d, 4> corners;  ///< the black square's corners, in the library's order
+  double decision_margin = 0.0;
+  int hamming = 0;
+};
+
+/// RAII wrapper. Ownership as apriltag.h states: the detector does not own the family, so this
+/// object owns both, and destroys the detector before the family. Detections returned by the
+/// library are copied and destroyed inside detect().
+class AprilTagDetector {
+ public:
+  /// nullptr + *why for invalid options or an unknown family.
+  static std::unique_ptr<AprilTagDetector> create(const DetectorOptions& options, std::string* why);
+  ~AprilTagDetector();
+  AprilTagDetector(const AprilTagDetector&) = delete;
+  AprilTagDetector& operator=(const AprilTagDetector&) = delete;
+
+  /// Detects tags in an 8-bit image (CV_8UC1; 3- or 4-channel images are converted to gray).
+  /// The library's image view is built from cv::Mat::step, so ROIs work without a copy.
+  /// Calls on one detector are serialized (the C detector keeps per-frame state).
+  std::vector<TagDetection> detect(const cv::Mat& gray) const;
+
+  const DetectorOptions& options() const { return options_; }
+
+ private:
+  struct Impl;
+  AprilTagDetector(std::unique_ptr<Impl> impl, const DetectorOptions& options);
+  std::unique_ptr<Impl> impl_;
+  DetectorOptions options_;
+  mutable std::mutex mutex_;
+};
+
+}  // namespace nbv
