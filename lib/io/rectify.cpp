@@ -9,9 +9,10 @@ namespace nbv {
 namespace {
 
 // Iterations of the distortion inversion in undistortPoints: OpenCV's default (5) leaves errors
-// of a tenth of a pixel at the corners of strongly distorted images; these converge to 1e-6 px.
-const cv::TermCriteria kUndistortCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50,
-                                          1e-10);
+// of a tenth of a pixel at the corners of strongly distorted images. These stop once the point
+// reprojects within 1e-7 px of the input (or after 100 iterations).
+const cv::TermCriteria kUndistortCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100,
+                                          1e-7);
 
 bool toDouble(const cv::Mat& in, int rows, int cols, const char* name, cv::Mat* out,
               std::string* why) {

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -15,7 +17,9 @@ class ScratchDir {
  public:
   ScratchDir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string("nbv_io_") + info->test_suite_name() + "_" + info->name();
+    // The pid keeps concurrent runs (e.g. a Release and a sanitizer build) apart.
+    std::string name = std::string("nbv_io_") + std::to_string(::getpid()) + "_" +
+                       info->test_suite_name() + "_" + info->name();
     for (char& c : name)
       if (c == '/') c = '_';
     path_ = std::filesystem::temp_directory_path() / name;
