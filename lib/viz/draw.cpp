@@ -209,7 +209,7 @@ std::string formatLength(double metres) {
     std::snprintf(buf, sizeof(buf), "%.3g m", metres);
   else if (a >= 0.01)
     std::snprintf(buf, sizeof(buf), "%.3g cm", metres * 100.0);
-  else if (a >= 1e-3)
+  else if (a >= 1e-4)
     std::snprintf(buf, sizeof(buf), "%.3g mm", metres * 1e3);
   else
     std::snprintf(buf, sizeof(buf), "%.3g um", metres * 1e6);

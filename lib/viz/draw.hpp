@@ -65,7 +65,7 @@ std::vector<double> ticksIn(double lo, double hi, double step);
 std::string formatTick(double value, double step);
 
 /// Formats a length in metres with a unit that keeps the number readable: "2 m", "50 cm",
-/// "5 mm", "20 um".
+/// "5 mm", "0.5 mm", "20 um" (m from 1 m, cm from 1 cm, mm from 0.1 mm).
 std::string formatLength(double metres);
 
 }  // namespace nbv::viz

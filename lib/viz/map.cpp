@@ -162,7 +162,8 @@ void TopDownMap::drawGrid() {
   }
   for (double y : ticksIn(bounds_.y_min, bounds_.y_max, step)) {
     const int v = static_cast<int>(std::lround(toPixel({0, y}).y));
-    if (v - 3 - th < 2 || v > image_.rows - 3 * th) continue;
+    // Not under the title, nor in the bottom-left corner kept for the scale bar.
+    if (v - 3 - th < 2 + top_reserved_ || v > image_.rows - 5 * th - 30) continue;
     drawText(image_, formatTick(y, step), {3, v - 3}, fs, label_color);
   }
 }
@@ -280,6 +281,7 @@ void TopDownMap::drawTitle(const std::string& title) {
   const cv::Size s = textSize(title, fs, 2, &base);
   drawText(image_, title, {(image_.cols - s.width) / 2, s.height + 8}, fs, colors::kBlack, 2,
            &colors::kWhite);
+  top_reserved_ = std::max(top_reserved_, s.height + base + 12);
 }
 
 void TopDownMap::drawLegend(const std::vector<LegendEntry>& entries, Corner corner) {
@@ -298,9 +300,9 @@ void TopDownMap::drawLegend(const std::vector<LegendEntry>& entries, Corner corn
   const int m = 10;
   const bool right = corner == Corner::TopRight || corner == Corner::BottomRight;
   const bool bottom = corner == Corner::BottomLeft || corner == Corner::BottomRight;
-  // Leave the bottom rows free for the grid labels and the scale bar.
+  // Top legends go below the title; bottom ones leave the lowest rows to the grid labels.
   const cv::Rect box(right ? image_.cols - bw - m : m,
-                     bottom ? image_.rows - bh - m - 4 * line_h / 2 : m + (right ? 0 : 0), bw, bh);
+                     bottom ? image_.rows - bh - m - 2 * line_h : m + top_reserved_, bw, bh);
   cv::rectangle(image_, box, colors::kWhite, cv::FILLED);
   cv::rectangle(image_, box, colors::kGray, 1);
   for (std::size_t i = 0; i < entries.size(); ++i) {
@@ -340,7 +342,7 @@ void TopDownMap::drawScaleBar() {
 void TopDownMap::drawNorthArrow() {
   const double fs = fontScale();
   const double len = 30.0 * std::max(1.0, fs / 0.5);
-  const cv::Point2d tip(image_.cols - 24.0, 34.0 + 10.0 * fs);
+  const cv::Point2d tip(image_.cols - 24.0, image_.rows - 40.0 - 20.0 * fs / 0.5 - len);
   const cv::Point2d tail = tip + cv::Point2d(0, len);
   drawSegment(image_, tail, tip, colors::kBlack, 2);
   drawSegment(image_, tip, tip + cv::Point2d(-6, 10), colors::kBlack, 2);

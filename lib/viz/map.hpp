@@ -100,15 +100,16 @@ class TopDownMap {
   /// The outline of a rectangle of the global frame (e.g. the zoomed area of Fig. 5 on Fig. 3).
   void drawBounds(const Bounds& b, const cv::Scalar& color, bool dashed = true, int thickness = 1);
   /// Text at a global position (baseline-left corner), offset by (dx, dy) pixels.
-  void drawLabel(const Vec2& p_G, const std::string& text, const cv::Scalar& color, int dx = 6,
-                 int dy = -6);
-  /// A title centred at the top.
+  void drawLabel(const Vec2& p_G, const std::string& text, const cv::Scalar& color, int dx = 10,
+                 int dy = -10);
+  /// A title centred at the top on a white box (covering what is under it). Call it before
+  /// drawLegend: legends in the top corners then go below it.
   void drawTitle(const std::string& title);
   /// A boxed legend in a corner.
   void drawLegend(const std::vector<LegendEntry>& entries, Corner corner = Corner::TopRight);
   /// A scale bar of a 1-2-5 length near a fifth of the width, bottom left, labelled in m/cm/mm/um.
   void drawScaleBar();
-  /// A north arrow, top left.
+  /// A north arrow near the bottom-right corner (above the grid labels).
   void drawNorthArrow();
 
  private:
@@ -116,6 +117,7 @@ class TopDownMap {
 
   Bounds bounds_;
   double ppm_ = 1.0;
+  int top_reserved_ = 0;  ///< rows taken by the title
   cv::Mat image_;
 };
 

@@ -21,7 +21,8 @@ struct Style {
 
 Style styleFor(int width, int height) {
   const double k = std::clamp(std::min(width / 900.0, height / 600.0), 0.45, 2.5);
-  return {0.55 * k, 0.65 * k, 0.8 * k, std::max(4, static_cast<int>(std::lround(8 * k))),
+  const double kf = std::max(k, 0.75);  // text stays legible on small plots
+  return {0.55 * kf, 0.65 * kf, 0.8 * kf, std::max(4, static_cast<int>(std::lround(8 * k))),
           std::max(3, static_cast<int>(std::lround(6 * k)))};
 }
 

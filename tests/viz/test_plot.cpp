@@ -201,6 +201,7 @@ TEST(Ticks, TicksAreMultiplesInsideTheRangeAndFormatCleanly) {
   EXPECT_EQ(formatLength(0.5), "50 cm");
   EXPECT_EQ(formatLength(2.0), "2 m");
   EXPECT_EQ(formatLength(0.002), "2 mm");
+  EXPECT_EQ(formatLength(5e-4), "0.5 mm");
   EXPECT_EQ(formatLength(5e-5), "50 um");
 }
 
