@@ -38,6 +38,7 @@ struct AprilTagDetector::Impl {
   apriltag_family_t* family = nullptr;
   void (*destroy_family)(apriltag_family_t*) = nullptr;
   apriltag_detector_t* td = nullptr;
+  cv::Mat scratch;  // reused copy of the input when the library would write to it
   ~Impl() {
     if (td) apriltag_detector_destroy(td);  // does not free the family
     if (family) destroy_family(family);
@@ -95,10 +96,18 @@ std::vector<TagDetection> AprilTagDetector::detect(const cv::Mat& image) const {
     cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
   else if (image.channels() != 1)
     return out;
-  // A view on the caller's pixels (the library only reads them): stride from cv::Mat::step.
-  image_u8_t view{gray.cols, gray.rows, static_cast<int32_t>(gray.step[0]),
-                  const_cast<uint8_t*>(gray.ptr<uint8_t>(0))};
   std::lock_guard<std::mutex> lock(mutex_);
+  // apriltag_detector_detect() blurs its input IN PLACE when quad_sigma != 0 and quad_decimate
+  // <= 1 (quad_im is then im_orig), so detecting twice on one image would not give the same
+  // tags. In that case the library gets a reused private copy; otherwise a view on the caller's
+  // pixels, which it only reads. Either way the view's stride comes from cv::Mat::step.
+  const cv::Mat* src = &gray;
+  if (options_.blur_sigma != 0.0 && options_.decimate <= 1.0) {
+    gray.copyTo(impl_->scratch);
+    src = &impl_->scratch;
+  }
+  image_u8_t view{src->cols, src->rows, static_cast<int32_t>(src->step[0]),
+                  const_cast<uint8_t*>(src->ptr<uint8_t>(0))};
   zarray_t* dets = apriltag_detector_detect(impl_->td, &view);
   out.reserve(static_cast<std::size_t>(zarray_size(dets)));
   for (int i = 0; i < zarray_size(dets); ++i) {

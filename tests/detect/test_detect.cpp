@@ -1,0 +1,241 @@
+// The AprilTag wrapper (pixel convention, image views) and stereo association with rejections.
+#include <gtest/gtest.h>
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag36h11.h>
+
+#include <cstdlib>
+#include <opencv2/imgproc.hpp>
+
+#include "detect/apriltag_detector.hpp"
+#include "detect/stereo_association.hpp"
+
+using namespace nbv;
+
+namespace {
+
+/// A tag36h11 bitmap scaled by an integer factor `k` (nearest neighbour) and pasted with its
+/// top-left corner at pixel (x0, y0) of a gray image. In the contract's convention (pixel i
+/// covers [i, i+1)) the tag's centre is exactly (x0 + 5k, y0 + 5k).
+cv::Mat syntheticTag(int id, int k, int x0, int y0, cv::Size size) {
+  apriltag_family_t* fam = tag36h11_create();
+  image_u8_t* im = apriltag_to_image(fam, id);
+  const cv::Mat view(im->height, im->width, CV_8UC1, im->buf, static_cast<size_t>(im->stride));
+  cv::Mat big;
+  cv::resize(view, big, cv::Size(), k, k, cv::INTER_NEAREST);
+  std::free(im->buf);  // image_u8_destroy's body (it lives in libapriltag-utils)
+  std::free(im);
+  tag36h11_destroy(fam);
+  cv::Mat img(size, CV_8UC1, cv::Scalar(140));
+  big.copyTo(img(cv::Rect(x0, y0, big.cols, big.rows)));
+  return img;
+}
+
+std::unique_ptr<AprilTagDetector> makeDetector(DetectorOptions o = {}) {
+  std::string why;
+  auto d = AprilTagDetector::create(o, &why);
+  EXPECT_TRUE(d) << why;
+  return d;
+}
+
+TagDetection det(int id, double u, double margin = 100.0) {
+  TagDetection d;
+  d.id = id;
+  d.centre = cv::Point2d(u, 384.0);
+  d.decision_margin = margin;
+  return d;
+}
+
+const Rejection* findRejection(const StereoFrameResult& r, int id) {
+  for (const auto& x : r.rejections)
+    if (x.id == id) return &x;
+  return nullptr;
+}
+
+}  // namespace
+
+TEST(DetectorOptions, DefaultsAreValidAndBadValuesNamed) {
+  std::string why;
+  EXPECT_TRUE(DetectorOptions{}.isValid(&why)) << why;
+  EXPECT_EQ(DetectorOptions{}.family, "tag36h11");
+  EXPECT_DOUBLE_EQ(DetectorOptions{}.decimate, 1.0);
+  EXPECT_EQ(DetectorOptions{}.threads, 1);
+  EXPECT_TRUE(DetectorOptions{}.refine_edges);
+  EXPECT_DOUBLE_EQ(DetectorOptions{}.sharpening, 0.25);
+  struct Case {
+    DetectorOptions o;
+    const char* name;
+  };
+  std::vector<Case> cases(7);
+  cases[0].o.family = "tag99h1", cases[0].name = "family";
+  cases[1].o.decimate = 0.5, cases[1].name = "decimate";
+  cases[2].o.threads = 0, cases[2].name = "threads";
+  cases[3].o.sharpening = -1, cases[3].name = "sharpening";
+  cases[4].o.blur_sigma = -0.1, cases[4].name = "blur_sigma";
+  cases[5].o.max_hamming = 3, cases[5].name = "max_hamming";
+  cases[6].o.min_decision_margin = -5, cases[6].name = "min_decision_margin";
+  for (const Case& c : cases) {
+    why.clear();
+    EXPECT_FALSE(c.o.isValid(&why)) << c.name;
+    EXPECT_NE(why.find(c.name), std::string::npos) << why;
+    EXPECT_FALSE(AprilTagDetector::create(c.o, &why)) << c.name;
+  }
+}
+
+TEST(Detector, CentreUsesThePixelCentreConvention) {
+  // Axis-aligned tags whose exact centre is known: the library's coordinates must already be
+  // the contract's (pixel i covers [i, i+1)); an integer-centred convention would be 0.5 off.
+  // Pure step edges leave the sub-pixel fit a bias of up to ~0.2 px, hence the 0.25 px bound.
+  auto d = makeDetector();
+  for (int k : {6, 9, 15}) {
+    for (int x0 : {100, 137}) {
+      const int y0 = 71;
+      const cv::Mat img = syntheticTag(7, k, x0, y0, cv::Size(400, 300));
+      const auto dets = d->detect(img);
+      ASSERT_EQ(dets.size(), 1u) << "k " << k;
+      EXPECT_EQ(dets[0].id, 7);
+      EXPECT_EQ(dets[0].hamming, 0);
+      EXPECT_NEAR(dets[0].centre.x, x0 + 5.0 * k, 0.25) << "k " << k;
+      EXPECT_NEAR(dets[0].centre.y, y0 + 5.0 * k, 0.25) << "k " << k;
+      // Corners of the black square: 1 bit inside the white border.
+      for (const auto& c : dets[0].corners) {
+        EXPECT_NEAR(std::abs(c.x - (x0 + 5.0 * k)), 4.0 * k, 0.3);
+        EXPECT_NEAR(std::abs(c.y - (y0 + 5.0 * k)), 4.0 * k, 0.3);
+      }
+      EXPECT_GT(dets[0].decision_margin, 100.0);
+    }
+  }
+}
+
+TEST(Detector, ImageViewFollowsStepForRoisAndColour) {
+  auto d = makeDetector();
+  const cv::Mat img = syntheticTag(3, 10, 150, 90, cv::Size(480, 320));
+  const auto full = d->detect(img);
+  ASSERT_EQ(full.size(), 1u);
+  // A ROI shares the pixels with a row step larger than its width.
+  const cv::Rect roi(41, 23, 350, 260);
+  const cv::Mat sub = img(roi);
+  ASSERT_FALSE(sub.isContinuous());
+  const auto part = d->detect(sub);
+  ASSERT_EQ(part.size(), 1u);
+  // The same pixels seen through the view: the same tag, shifted by the ROI origin (the
+  // library's 4x4 threshold tiles start at the new origin, so the fit may move by hundredths).
+  EXPECT_NEAR(part[0].centre.x + roi.x, full[0].centre.x, 0.05);
+  EXPECT_NEAR(part[0].centre.y + roi.y, full[0].centre.y, 0.05);
+  cv::Mat bgr;
+  cv::cvtColor(img, bgr, cv::COLOR_GRAY2BGR);
+  const auto colour = d->detect(bgr);
+  ASSERT_EQ(colour.size(), 1u);
+  EXPECT_NEAR(colour[0].centre.x, full[0].centre.x, 1e-9);
+  EXPECT_TRUE(d->detect(cv::Mat()).empty());
+  EXPECT_TRUE(d->detect(cv::Mat(100, 100, CV_8UC1, cv::Scalar(128))).empty());
+}
+
+TEST(Detector, RepeatedDetectionIsIdenticalAndLeavesTheImageUntouched) {
+  // The C library blurs its input in place when quad_sigma != 0 at decimate 1; the wrapper
+  // must shield the caller's image from that.
+  DetectorOptions o;
+  ASSERT_GT(o.blur_sigma, 0.0);
+  auto d = makeDetector(o);
+  const cv::Mat img = syntheticTag(21, 10, 120, 60, cv::Size(400, 300));
+  const cv::Mat before = img.clone();
+  const auto first = d->detect(img);
+  ASSERT_EQ(first.size(), 1u);
+  for (int k = 0; k < 20; ++k) {
+    const auto again = d->detect(img);
+    ASSERT_EQ(again.size(), 1u);
+    EXPECT_EQ(again[0].centre, first[0].centre);
+  }
+  EXPECT_EQ(cv::norm(img, before, cv::NORM_INF), 0.0);
+}
+
+TEST(Association, GoodPairUsesMeasureColumns) {
+  const StereoRig rig;
+  const PixelNoise noise;
+  Pose2 pose;
+  pose.r = Vec2(0.3, -0.2);
+  pose.theta = 0.4;
+  const auto res = associate({det(4, 530.3)}, {det(4, 505.8)}, rig, noise, pose, nullptr, 30.0);
+  ASSERT_EQ(res.measurements.size(), 1u);
+  EXPECT_TRUE(res.rejections.empty());
+  const auto direct = measureColumns(rig, noise, pose, 530.3, 505.8);
+  ASSERT_TRUE(direct);
+  EXPECT_EQ(res.measurements[0].id, 4);
+  EXPECT_EQ(res.measurements[0].m.x_G, direct->x_G);
+  EXPECT_EQ(res.measurements[0].m.U_G, direct->U_G);
+  EXPECT_DOUBLE_EQ(res.measurements[0].m.x_left, quantize(530.3) - rig.cx);
+}
+
+TEST(Association, EveryRejectionHasItsReason) {
+  const StereoRig rig;
+  const PixelNoise noise;
+  const Pose2 pose;
+  const std::vector<int> known = {1, 2, 3, 4, 5, 6};
+  const std::vector<TagDetection> left = {
+      det(1, 600.0),        // only left
+      det(2, 500.2),        // disparity <= 0 after quantization (same pixel as right)
+      det(3, 510.0),        // twice in the left image
+      det(3, 700.0),        //
+      det(9, 520.0),        // not in the scene
+      det(5, 530.0, 12.0),  // low margin
+      det(6, 540.0),        // good
+  };
+  const std::vector<TagDetection> right = {
+      det(2, 500.9), det(3, 490.0), det(9, 500.0), det(5, 510.0), det(6, 520.0), det(4, 300.0),
+  };
+  const auto res = associate(left, right, rig, noise, pose, &known, 30.0);
+  ASSERT_EQ(res.measurements.size(), 1u);
+  EXPECT_EQ(res.measurements[0].id, 6);
+  ASSERT_EQ(res.rejections.size(), 6u);
+  struct Expect {
+    int id;
+    RejectReason reason;
+    const char* name;
+    const char* detail;
+  };
+  const Expect expected[] = {
+      {1, RejectReason::OneImageOnly, "one_image_only", "left image only"},
+      {2, RejectReason::NonPositiveDisparity, "non_positive_disparity", "disparity"},
+      {3, RejectReason::DuplicateId, "duplicate_id", "2 times in the left"},
+      {4, RejectReason::OneImageOnly, "one_image_only", "right image only"},
+      {5, RejectReason::LowMargin, "low_margin", "12"},
+      {9, RejectReason::UnknownId, "unknown_id", "not in the scene"},
+  };
+  for (const Expect& e : expected) {
+    const Rejection* r = findRejection(res, e.id);
+    ASSERT_NE(r, nullptr) << "id " << e.id;
+    EXPECT_EQ(r->reason, e.reason) << "id " << e.id << ": " << r->detail;
+    EXPECT_STREQ(toString(r->reason), e.name);
+    EXPECT_NE(r->detail.find(e.detail), std::string::npos) << r->detail;
+  }
+  // Without a scene any id is accepted.
+  const auto any = associate({det(9, 520.0)}, {det(9, 500.0)}, rig, noise, pose, nullptr, 30.0);
+  EXPECT_EQ(any.measurements.size(), 1u);
+  // A negative disparity is rejected, never triangulated.
+  const auto neg = associate({det(8, 400.0)}, {det(8, 420.0)}, rig, noise, pose, nullptr, 30.0);
+  ASSERT_EQ(neg.rejections.size(), 1u);
+  EXPECT_EQ(neg.rejections[0].reason, RejectReason::NonPositiveDisparity);
+  EXPECT_TRUE(neg.measurements.empty());
+}
+
+TEST(Association, DetectedPairEndsInTheSameMeasurement) {
+  // Two synthetic images with the same tag shifted by 12 px: detect + associate gives the
+  // measurement of measureColumns on the detected centres.
+  auto d = makeDetector();
+  const cv::Mat left = syntheticTag(11, 8, 212, 120, cv::Size(512, 384));
+  const cv::Mat right = syntheticTag(11, 8, 200, 120, cv::Size(512, 384));
+  StereoRig rig;
+  rig.image_width = 512;
+  rig.image_height = 384;
+  rig.cx = 256;
+  rig.cy = 192;
+  const Pose2 pose;
+  const auto res = measureStereoPair(*d, left, right, rig, PixelNoise{}, pose, nullptr);
+  ASSERT_EQ(res.measurements.size(), 1u);
+  const auto& m = res.measurements[0];
+  EXPECT_NEAR(m.left.centre.x - m.right.centre.x, 12.0, 0.05);
+  const auto direct = measureColumns(rig, PixelNoise{}, pose, m.left.centre.x, m.right.centre.x);
+  ASSERT_TRUE(direct);
+  EXPECT_EQ(m.m.p_cam, direct->p_cam);
+  EXPECT_NEAR(m.m.p_cam.y(), rig.baseline_m * rig.focal_px / 12.0, 1e-9);
+}
