@@ -194,6 +194,14 @@ void TopDownMap::drawEstimate(const Vec2& mean, const Mat2& cov, double n_sigma,
   if (marker_px > 0) drawMarker(image_, toPixel(mean), marker, color, marker_px, thickness);
 }
 
+void TopDownMap::drawEstimates(const std::map<int, TargetEstimate>& estimates, double n_sigma,
+                               const cv::Scalar& color, bool label_ids) {
+  for (const auto& [id, e] : estimates) {
+    drawEstimate(e.mean, e.cov, n_sigma, color);
+    if (label_ids) drawLabel(e.mean, std::to_string(id), color);
+  }
+}
+
 void TopDownMap::drawCamera(const Pose2& pose, const StereoRig& rig, double fov_length_m,
                             const cv::Scalar& color) {
   const double c = rig.fovApexDepth(), alpha = rig.alpha(), L = std::max(0.0, fov_length_m);

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "filter/target_estimate.hpp"
 #include "geometry/pose2.hpp"
 #include "stereo/stereo_rig.hpp"
 #include "viz/draw.hpp"
@@ -84,6 +85,9 @@ class TopDownMap {
   /// Marker size 0 draws no marker.
   void drawEstimate(const Vec2& mean, const Mat2& cov, double n_sigma, const cv::Scalar& color,
                     Marker marker = Marker::Plus, int marker_px = 8, int thickness = 2);
+  /// Every estimate of a target map (drawEstimate each), labelled with its id when label_ids.
+  void drawEstimates(const std::map<int, TargetEstimate>& estimates, double n_sigma,
+                     const cv::Scalar& color, bool label_ids = true);
   /// The camera at `pose` and the common field of view of the rig: the two edges of
   /// |x| < alpha (z - c) (eq. 12) from the apex (0, c) of the camera frame, c = rig.fovApexDepth(),
   /// half-angle atan(rig.alpha()), drawn to depth c + fov_length_m along the optical axis (the

@@ -134,6 +134,19 @@ TEST(Map, ZoomedMapShowsTheSubMillimetreEllipseOfOneTarget) {
   map.drawScaleBar();  // labels a sub-millimetre length without failing
 }
 
+TEST(Map, TargetMapEstimatesAreAllDrawn) {
+  TopDownMap map(Bounds{-1, 1, -1, 1}, 400, 400);
+  TargetMap targets;
+  const Mat2 U = Mat2::Identity() * 0.01;  // 0.1 m standard deviation
+  targets.update(1, {-0.5, 0.3}, U);
+  targets.update(4, {0.4, -0.2}, U);
+  map.drawEstimates(targets.estimates(), 3.0, kInk, true);
+  for (const auto& [id, e] : targets.estimates()) {
+    EXPECT_TRUE(inkNear(map.image(), map.toPixel(e.mean + Vec2(0.3, 0.0)))) << id;
+    EXPECT_TRUE(inkNear(map.image(), map.toPixel(e.mean + Vec2(0.0, -0.3)))) << id;
+  }
+}
+
 TEST(Map, CameraWedgeFollowsTheCommonFieldOfView) {
   TopDownMap map(Bounds{-0.5, 2.5, -1.5, 1.5}, 600, 600);
   StereoRig rig;
