@@ -1,11 +1,99 @@
+// nbv render: render the rectified stereo pair of a scene from a camera pose.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
 #include "commands.hpp"
+#include "io/scene.hpp"
+#include "render/camera_renderer.hpp"
 
 namespace nbv::app {
+namespace {
 
-// Placeholder until the command is implemented.
+struct RenderArgs {
+  std::string scene;
+  std::string pose;  // "x,y,theta"; empty = the scene's start pose
+  std::string out;
+};
+
+bool parsePose(const std::string& text, Pose2* pose, std::string* why) {
+  std::stringstream ss(text);
+  double v[3];
+  char comma = 0;
+  if (!(ss >> v[0] >> comma) || comma != ',' || !(ss >> v[1] >> comma) || comma != ',' ||
+      !(ss >> v[2]) || !(ss >> std::ws).eof()) {
+    *why = "--pose must be x,y,theta (metres, metres, radians), got '" + text + "'";
+    return false;
+  }
+  for (double x : v)
+    if (!std::isfinite(x)) {
+      *why = "--pose values must be finite, got '" + text + "'";
+      return false;
+    }
+  pose->r = Vec2(v[0], v[1]);
+  pose->theta = wrapAngle(v[2]);
+  return true;
+}
+
+int runRender(const RenderArgs& a) {
+  std::string why;
+  auto scene = loadScene(a.scene, &why);
+  if (!scene) {
+    std::cerr << "nbv render: " << why << "\n";
+    return 1;
+  }
+  Pose2 pose = scene->start;
+  if (!a.pose.empty() && !parsePose(a.pose, &pose, &why)) {
+    std::cerr << "nbv render: " << why << "\n";
+    return 2;
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(a.out, ec);
+  if (ec) {
+    std::cerr << "nbv render: cannot create output folder " << a.out << ": " << ec.message()
+              << "\n";
+    return 1;
+  }
+  auto renderer = StereoRenderer::create(*scene, defaultParallelEyes(), &why);
+  if (!renderer) {
+    std::cerr << "nbv render: " << a.scene << ": " << why << "\n";
+    return 1;
+  }
+  cv::Mat left, right;
+  if (!renderer->render(pose, &left, &right, &why)) {
+    std::cerr << "nbv render: " << why << "\n";
+    return 1;
+  }
+  const std::string lp = (std::filesystem::path(a.out) / "left.png").string();
+  const std::string rp = (std::filesystem::path(a.out) / "right.png").string();
+  bool ok = false;
+  try {
+    ok = cv::imwrite(lp, left) && cv::imwrite(rp, right);
+  } catch (const cv::Exception& e) {
+    why = e.what();
+  }
+  if (!ok) {
+    std::cerr << "nbv render: cannot write " << lp << " / " << rp << " " << why << "\n";
+    return 1;
+  }
+  std::cout << "wrote " << lp << " and " << rp << " (" << left.cols << "x" << left.rows
+            << ") from pose " << pose.r.x() << "," << pose.r.y() << "," << pose.theta << "\n";
+  return 0;
+}
+
+}  // namespace
+
 void addRenderCommand(CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("render", "(not implemented yet)");
-  sub->callback([exit_code] { *exit_code = 2; });
+  auto args = std::make_shared<RenderArgs>();
+  auto* sub = app.add_subcommand("render", "Render a scene's rectified stereo pair (OSMesa)");
+  sub->add_option("--scene", args->scene, "Scene file (YAML)")->required();
+  sub->add_option("--pose", args->pose,
+                  "Rig pose x,y,theta (m, m, rad; heading CCW from east); default: the scene's "
+                  "start pose");
+  sub->add_option("--out", args->out, "Output folder for left.png and right.png")->required();
+  sub->callback([args, exit_code] { *exit_code = runRender(*args); });
 }
 
 }  // namespace nbv::app
