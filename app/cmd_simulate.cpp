@@ -1,11 +1,115 @@
+// nbv simulate: the paper's Monte-Carlo study (Sec. V) on point targets.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+
 #include "commands.hpp"
+#include "pipeline/study_report.hpp"
 
 namespace nbv::app {
+namespace {
 
-// Placeholder until the command is implemented.
+struct SimulateArgs {
+  StudyOptions study;
+  std::string methods = "supremum,centroid,circle,straight";
+  double step_mm = 0.1;
+  double sigma_px = 0.25;
+  RigArgs rig;
+  std::string out;
+  std::vector<std::string> merge;
+  std::string oracle_objective = "supremum";
+};
+
+int runSimulate(SimulateArgs a) {
+  std::string why;
+  const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
+  if (!a.merge.empty()) {
+    if (!mergeStudies(a.merge, out, &why)) return fail("simulate", why);
+    std::cerr << "nbv simulate: merged " << a.merge.size() << " slices into " << out << "\n";
+    std::cout << out << "\n";
+    return 0;
+  }
+  const auto methods = parseMethods(a.methods, &why);
+  if (!methods) return fail("simulate", "--methods: " + why, 2);
+  a.study.methods = *methods;
+  const auto rig = a.rig.resolve(&why);
+  if (!rig) return fail("simulate", why, 2);
+  a.study.planner.rig = *rig;
+  a.study.planner.step_m = a.step_mm * 1e-3;
+  a.study.planner.noise = PixelNoise{a.sigma_px, a.sigma_px};
+  if (a.oracle_objective != "supremum" && a.oracle_objective != "centroid")
+    return fail("simulate",
+                "--oracle-objective must be supremum or centroid, got '" + a.oracle_objective + "'",
+                2);
+  a.study.planner.oracle_objective =
+      a.oracle_objective == "centroid" ? Objective::Centroid : Objective::Supremum;
+  if (!a.study.isValid(&why)) return fail("simulate", why, 2);
+  if (!ensureWritableDir(out, &why)) return fail("simulate", why);
+
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  double last_print = -1.0;
+  const auto results = runStudy(a.study, [&](int done, int total) {
+    const double s = elapsed();
+    if (done != total && s - last_print < 0.5) return;  // a progress line twice a second
+    last_print = s;
+    std::fprintf(stderr, "\rnbv simulate: %d/%d trials, %.1f s elapsed, %.1f s left   ", done,
+                 total, s, s / done * (total - done));
+    if (done == total) std::fprintf(stderr, "\n");
+  });
+  const double wall = elapsed();
+  if (!writeStudy(out, a.study, results, wall, &why)) return fail("simulate", why);
+  const auto curves = aggregate(results, a.study.methods);
+  std::fprintf(stderr, "%-9s %10s %10s %10s %10s %10s\n", "method", "@2.5cm[mm]", "@5cm[mm]",
+               "@15cm[mm]", "final[mm]", "dist[m]");
+  for (const MethodCurve& c : curves)
+    std::fprintf(stderr, "%-9s %10.3f %10.3f %10.3f %10.3f %10.3f\n", toString(c.method),
+                 1e3 * c.errorAt(0.025, a.study.grid_m), 1e3 * c.errorAt(0.05, a.study.grid_m),
+                 1e3 * c.errorAt(0.15, a.study.grid_m), 1e3 * c.mean_final_error_m,
+                 c.mean_distance_m);
+  std::fprintf(stderr, "nbv simulate: %d trials in %.2f s, results in %s\n", a.study.trials, wall,
+               out.c_str());
+  std::cout << out << "\n";
+  return 0;
+}
+
+}  // namespace
+
 void addSimulateCommand(CLI::App& app, int* exit_code) {
-  auto* sub = app.add_subcommand("simulate", "(not implemented yet)");
-  sub->callback([exit_code] { *exit_code = 2; });
+  auto args = std::make_shared<SimulateArgs>();
+  auto* sub = app.add_subcommand("simulate",
+                                 "The paper's Monte-Carlo study (Sec. V): point targets, "
+                                 "supremum and centroid objectives against the baselines");
+  StudyOptions& s = args->study;
+  sub->add_option("--trials", s.trials, "Trials (random target clusters)")->capture_default_str();
+  sub->add_option("--first-trial", s.first_trial,
+                  "Index of the first trial: run a slice of a larger study")
+      ->capture_default_str();
+  sub->add_option("--iterations", s.iterations, "Observations per trial after the first")
+      ->capture_default_str();
+  sub->add_option("--seed", s.seed, "Seed of the target layouts")->capture_default_str();
+  sub->add_option("--methods", args->methods,
+                  "Comma-separated: supremum, centroid, circle, straight, oracle")
+      ->capture_default_str();
+  sub->add_option("--targets", s.targets, "Targets per trial")->capture_default_str();
+  sub->add_option("--step-mm", args->step_mm, "Most travel between observations [mm]")
+      ->capture_default_str();
+  sub->add_option("--sigma-px", args->sigma_px, "Pixel noise sigma of Q [px]")
+      ->capture_default_str();
+  sub->add_option("--rho", s.planner.flow.rho, "Field-of-view barrier weight (eq. 13)")
+      ->capture_default_str();
+  sub->add_option("--oracle-objective", args->oracle_objective,
+                  "Objective the oracle minimizes: supremum or centroid")
+      ->capture_default_str();
+  sub->add_option("--threads", s.threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub->add_option("--out", args->out, "Output folder (default: a new folder under out/)");
+  sub->add_option("--merge", args->merge,
+                  "Merge the outputs of slices (folders written by --out) instead of running")
+      ->expected(1, -1);
+  args->rig.add(sub);
+  sub->callback([args, exit_code] { *exit_code = runSimulate(*args); });
 }
 
 }  // namespace nbv::app

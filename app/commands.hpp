@@ -3,7 +3,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
+
+#include "stereo/stereo_rig.hpp"
 
 namespace nbv::app {
 
@@ -14,6 +17,23 @@ void addRunCommand(CLI::App& app, int* exit_code);
 void addReplayCommand(CLI::App& app, int* exit_code);
 void addCalibrateCommand(CLI::App& app, int* exit_code);
 void addRenderBoardCommand(CLI::App& app, int* exit_code);
+
+/// Prints "nbv <command>: error: <message>" to stderr and returns code.
+int fail(const std::string& command, const std::string& message, int code = 1);
+/// A new folder name under out/ (out/<prefix>-YYYYmmdd-HHMMSS), not yet existing.
+std::string newOutputDir(const std::string& prefix);
+/// Creates dir if needed and checks it can be written; false with *why naming it otherwise.
+bool ensureWritableDir(const std::string& dir, std::string* why);
+
+/// The rig of a command: a rig file, or the paper's defaults adjusted by options.
+struct RigArgs {
+  std::string file;
+  int width = 1024, height = 768;
+  double fov_deg = 70.0;
+  double baseline_m = 0.05;
+  void add(CLI::App* sub);
+  std::optional<StereoRig> resolve(std::string* why) const;
+};
 
 /// The data/ folder shipped with nbv (scenes, default rig): $NBV_DATA, else the source tree's.
 std::string dataDir();

@@ -1,0 +1,77 @@
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "io/rig_file.hpp"
+
+namespace nbv::app {
+namespace fs = std::filesystem;
+
+int fail(const std::string& command, const std::string& message, int code) {
+  std::cerr << "nbv " << command << ": error: " << message << "\n";
+  return code;
+}
+
+std::string newOutputDir(const std::string& prefix) {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  std::ostringstream base;
+  base << "out/" << prefix << "-" << std::put_time(&tm, "%Y%m%d-%H%M%S");
+  std::string dir = base.str();
+  for (int i = 2; fs::exists(dir); ++i) dir = base.str() + "-" + std::to_string(i);
+  return dir;
+}
+
+bool ensureWritableDir(const std::string& dir, std::string* why) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    *why = dir + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : "");
+    return false;
+  }
+  const fs::path probe = fs::path(dir) / ".nbv-write-test";
+  { std::ofstream f(probe); }
+  if (!fs::exists(probe)) {
+    *why = dir + ": the output folder is not writable";
+    return false;
+  }
+  fs::remove(probe, ec);
+  return true;
+}
+
+void RigArgs::add(CLI::App* sub) {
+  sub->add_option("--rig", file, "Rig calibration file (YAML, DESIGN.md format)");
+  sub->add_option("--width", width, "Image width [px]")->capture_default_str();
+  sub->add_option("--height", height, "Image height [px]")->capture_default_str();
+  sub->add_option("--fov-deg", fov_deg, "Horizontal field of view [deg]")->capture_default_str();
+  sub->add_option("--baseline-m", baseline_m, "Stereo baseline b [m]")->capture_default_str();
+}
+
+std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
+  StereoRig rig;
+  if (!file.empty()) {
+    const auto rf = loadRigFile(file, why);
+    if (!rf) return std::nullopt;
+    return rf->rig;
+  }
+  if (!(fov_deg > 0.0 && fov_deg < 179.0)) {
+    *why = "--fov-deg must be in (0, 179), got " + std::to_string(fov_deg);
+    return std::nullopt;
+  }
+  rig.image_width = width;
+  rig.image_height = height;
+  rig.focal_px = 0.5 * width / std::tan(0.5 * fov_deg * kPi / 180.0);
+  rig.cx = 0.5 * width;
+  rig.cy = 0.5 * height;
+  rig.baseline_m = baseline_m;
+  if (!rig.isValid(why)) return std::nullopt;
+  return rig;
+}
+
+}  // namespace nbv::app

@@ -1,0 +1,503 @@
+#include "pipeline/study_report.hpp"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "io/csv.hpp"
+#include "viz/map.hpp"
+#include "viz/plot.hpp"
+#include "viz/png.hpp"
+
+namespace nbv {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const double kReportDistances[] = {0.025, 0.05, 0.10, 0.15};
+
+cv::Scalar methodColor(Method m) {
+  switch (m) {
+    case Method::Supremum:
+      return viz::colors::kBlue;
+    case Method::Centroid:
+      return viz::colors::kGreen;
+    case Method::Circle:
+      return viz::colors::kOrange;
+    case Method::Straight:
+      return viz::colors::kRed;
+    case Method::Oracle:
+      return viz::colors::kPurple;
+  }
+  return viz::colors::kBlack;
+}
+
+json parametersJson(const StudyOptions& o) {
+  json methods = json::array();
+  for (Method m : o.methods) methods.push_back(toString(m));
+  const StereoRig& rig = o.planner.rig;
+  return {{"trials", o.trials},
+          {"first_trial", o.first_trial},
+          {"iterations", o.iterations},
+          {"targets", o.targets},
+          {"seed", o.seed},
+          {"methods", methods},
+          {"step_m", o.planner.step_m},
+          {"sigma_left_px", o.planner.noise.sigma_left},
+          {"sigma_right_px", o.planner.noise.sigma_right},
+          {"rho", o.planner.flow.rho},
+          {"image_width", rig.image_width},
+          {"image_height", rig.image_height},
+          {"focal_px", rig.focal_px},
+          {"cx", rig.cx},
+          {"cy", rig.cy},
+          {"baseline_m", rig.baseline_m},
+          {"start_distance_m", o.start_distance_m},
+          {"cluster_radius_m", o.cluster_radius_m},
+          {"grid_m", o.grid_m},
+          {"snapshot_every", o.snapshot_every},
+          {"oracle_objective", toString(o.planner.oracle_objective)}};
+}
+
+bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
+  try {
+    o->trials = p.at("trials");
+    o->first_trial = p.at("first_trial");
+    o->iterations = p.at("iterations");
+    o->targets = p.at("targets");
+    o->seed = p.at("seed");
+    o->methods.clear();
+    for (const auto& m : p.at("methods")) o->methods.push_back(parseMethod(m).value());
+    o->planner.step_m = p.at("step_m");
+    o->planner.noise.sigma_left = p.at("sigma_left_px");
+    o->planner.noise.sigma_right = p.at("sigma_right_px");
+    o->planner.flow.rho = p.at("rho");
+    o->planner.rig.image_width = p.at("image_width");
+    o->planner.rig.image_height = p.at("image_height");
+    o->planner.rig.focal_px = p.at("focal_px");
+    o->planner.rig.cx = p.at("cx");
+    o->planner.rig.cy = p.at("cy");
+    o->planner.rig.baseline_m = p.at("baseline_m");
+    o->start_distance_m = p.at("start_distance_m");
+    o->cluster_radius_m = p.at("cluster_radius_m");
+    o->grid_m = p.at("grid_m");
+    o->snapshot_every = p.at("snapshot_every");
+    o->planner.oracle_objective =
+        p.at("oracle_objective") == "centroid" ? Objective::Centroid : Objective::Supremum;
+    return true;
+  } catch (const std::exception& e) {
+    if (why) *why = std::string("bad study parameters: ") + e.what();
+    return false;
+  }
+}
+
+struct Files {
+  std::string dir;
+  std::string* why;
+  std::unique_ptr<csv::Writer> open(const std::string& name,
+                                    const std::vector<std::string>& header) {
+    auto w = csv::Writer::create((fs::path(dir) / name).string(), false, why);
+    if (w) w->row(header);
+    return w;
+  }
+};
+
+bool writeFigures(const std::string& dir, const StudyOptions& o,
+                  const std::vector<TrialResult>& results, const std::vector<MethodCurve>& curves,
+                  std::string* why) {
+  // Fig. 4: mean error against distance over the first 15 cm.
+  std::vector<viz::Series> series;
+  for (const MethodCurve& c : curves) {
+    viz::Series s{toString(c.method), {}, {}, methodColor(c.method)};
+    for (std::size_t j = 0;
+         j < c.mean_error.size() && static_cast<double>(j) * o.grid_m <= 0.15 + 1e-12; ++j) {
+      s.x.push_back(static_cast<double>(j) * o.grid_m);
+      s.y.push_back(c.mean_error[j]);
+    }
+    series.push_back(std::move(s));
+  }
+  viz::PlotOptions po;
+  po.title =
+      "Mean target error vs distance traveled (" + std::to_string(results.size()) + " trials)";
+  po.x_label = "distance traveled [cm]";
+  po.y_label = "mean error per target [mm]";
+  po.x_scale = 100.0;
+  po.y_scale = 1000.0;
+  po.x_min = 0.0;
+  po.x_max = 15.0;
+  po.y_min = 0.0;
+  if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(),
+                     viz::linePlot(series, po), why))
+    return false;
+
+  const auto first = std::find_if(results.begin(), results.end(),
+                                  [](const TrialResult& t) { return t.trial == 0; });
+  if (first == results.end() || first->methods.empty() || first->methods[0].trajectory.empty())
+    return true;
+  const TrialResult& t0 = *first;
+  // Fig. 3: the camera trajectories of the first trial and the true targets.
+  std::vector<Vec2> pts(t0.targets);
+  for (const MethodTrial& m : t0.methods)
+    for (const Pose2& p : m.trajectory) pts.push_back(p.r);
+  viz::TopDownMap map(viz::boundsOf(pts, 0.25), 900, 700);
+  map.drawGrid();
+  std::vector<viz::LegendEntry> legend;
+  for (const MethodTrial& m : t0.methods) {
+    map.drawPath(m.trajectory, methodColor(m.method));
+    legend.push_back({toString(m.method), methodColor(m.method)});
+  }
+  for (const Vec2& x : t0.targets) map.drawTrueTarget(x, viz::colors::kBlack);
+  map.drawCamera(t0.methods[0].trajectory.front(), o.planner.rig, 0.3, viz::colors::kGray);
+  legend.push_back({"true target", viz::colors::kBlack, false, false, viz::Marker::Cross});
+  map.drawLegend(legend);
+  map.drawScaleBar();
+  map.drawTitle("Camera trajectories, trial 0");
+  if (!viz::writePng((fs::path(dir) / "fig3_trajectories.png").string(), map.image(), why))
+    return false;
+
+  // Fig. 5: 3-sigma ellipses of one target every snapshot_every observations (first method,
+  // the target worst localized at the start), the final one in red.
+  const MethodTrial& m0 = t0.methods[0];
+  if (m0.snapshots.size() < 2) return true;
+  const auto& initial = m0.snapshots.front().second;
+  std::size_t target = 0;
+  for (std::size_t i = 1; i < initial.size(); ++i)
+    if (initial[i].cov.trace() > initial[target].cov.trace()) target = i;
+  viz::Bounds zoom = viz::ellipseBounds(t0.targets[target], Mat2::Zero(), 0.0);
+  for (std::size_t s = 1; s < m0.snapshots.size(); ++s) {
+    const TargetEstimate& e = m0.snapshots[s].second[target];
+    const viz::Bounds b = viz::ellipseBounds(e.mean, e.cov, 3.0);
+    zoom.include(Vec2(b.x_min, b.y_min));
+    zoom.include(Vec2(b.x_max, b.y_max));
+  }
+  viz::TopDownMap z(zoom.padded(0.1), 800, 800);
+  z.drawGrid();
+  for (std::size_t s = 1; s < m0.snapshots.size(); ++s) {
+    const bool last = s + 1 == m0.snapshots.size();
+    const TargetEstimate& e = m0.snapshots[s].second[target];
+    z.drawEstimate(e.mean, e.cov, 3.0, last ? viz::colors::kRed : viz::colors::kBlack,
+                   last ? viz::Marker::FilledTriangle : viz::Marker::Plus, 10, last ? 2 : 1);
+  }
+  z.drawTrueTarget(t0.targets[target], viz::colors::kBlue, 18);
+  z.drawLegend(
+      {{"3-sigma every " + std::to_string(o.snapshot_every) + " obs.", viz::colors::kBlack},
+       {"final estimate", viz::colors::kRed},
+       {"ground truth", viz::colors::kBlue, false, false, viz::Marker::Cross}});
+  z.drawScaleBar();
+  z.drawTitle(std::string(toString(m0.method)) + ": target " + std::to_string(target) +
+              " of trial 0");
+  return viz::writePng((fs::path(dir) / "fig5_ellipses.png").string(), z.image(), why);
+}
+
+/// Everything but the raw files: curves, summary and figures from sorted results.
+bool writeReports(const std::string& dir, const StudyOptions& o,
+                  const std::vector<TrialResult>& results, double wall_seconds, std::string* why) {
+  const std::vector<MethodCurve> curves = aggregate(results, o.methods);
+  Files files{dir, why};
+  {
+    auto w =
+        files.open("error_vs_distance.csv", {"method", "distance_m", "mean_error_m", "trials"});
+    if (!w) return false;
+    for (const MethodCurve& c : curves)
+      for (std::size_t j = 0; j < c.mean_error.size(); ++j)
+        w->field(toString(c.method))
+            .field(static_cast<double>(j) * o.grid_m)
+            .field(c.mean_error[j])
+            .field(c.trials[j])
+            .endRow();
+    if (!w->flush(why)) return false;
+  }
+  json summary;
+  summary["parameters"] = parametersJson(o);
+  summary["trials_run"] = results.size();
+  summary["wall_seconds"] = wall_seconds;
+  json methods = json::object();
+  for (const MethodCurve& c : curves) {
+    json m;
+    json at = json::object();
+    for (double d : kReportDistances) {
+      const double e = c.errorAt(d, o.grid_m);
+      at[csv::formatDouble(d * 100) + "cm"] = std::isfinite(e) ? json(e) : json(nullptr);
+    }
+    m["mean_error_m_at"] = at;
+    m["final_error_m"] = c.mean_final_error_m;
+    m["distance_m"] = c.mean_distance_m;
+    m["out_of_view_observations"] = c.out_of_view;
+    m["min_fov_constraint"] = c.min_g;
+    m["max_step_m"] = c.max_step_m;
+    m["seconds"] = c.seconds;
+    m["seconds_per_iteration"] =
+        c.seconds / (static_cast<double>(o.iterations) *
+                     static_cast<double>(std::max<std::size_t>(results.size(), 1)));
+    methods[toString(c.method)] = m;
+  }
+  summary["methods"] = methods;
+  std::ofstream js(fs::path(dir) / "summary.json");
+  js << summary.dump(2) << "\n";
+  if (!js) {
+    if (why) *why = (fs::path(dir) / "summary.json").string() + ": write failed";
+    return false;
+  }
+  return writeFigures(dir, o, results, curves, why);
+}
+
+}  // namespace
+
+bool writeStudy(const std::string& dir, const StudyOptions& o,
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why) {
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "trials", ec);
+  if (ec) {
+    if (why) *why = dir + ": cannot create the output folder (" + ec.message() + ")";
+    return false;
+  }
+  Files files{dir, why};
+  auto tm = files.open("trials/methods.csv", {"trial", "method", "distance_m", "final_error_m",
+                                              "out_of_view", "min_g", "max_step_m", "seconds"});
+  auto te = files.open("trials/errors.csv", {"trial", "method", "grid_index", "error_m"});
+  auto tt = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
+  auto tr = files.open("trajectories.csv", {"trial", "method", "k", "x", "y", "theta"});
+  auto ts = files.open("snapshots.csv", {"trial", "method", "k", "target", "est_x", "est_y",
+                                         "cov_xx", "cov_xy", "cov_yy"});
+  if (!tm || !te || !tt || !tr || !ts) return false;
+  for (const TrialResult& t : results) {
+    for (std::size_t i = 0; i < t.targets.size(); ++i)
+      tt->field(t.trial)
+          .field(static_cast<int>(i))
+          .field(t.targets[i].x())
+          .field(t.targets[i].y())
+          .endRow();
+    for (const MethodTrial& m : t.methods) {
+      const char* name = toString(m.method);
+      tm->field(t.trial)
+          .field(name)
+          .field(m.distance_m)
+          .field(m.final_error_m)
+          .field(static_cast<std::int64_t>(m.out_of_view))
+          .field(m.min_g)
+          .field(m.max_step_m)
+          .field(m.seconds)
+          .endRow();
+      for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
+        te->field(t.trial)
+            .field(name)
+            .field(static_cast<int>(j))
+            .field(m.error_on_grid[j])
+            .endRow();
+      for (std::size_t k = 0; k < m.trajectory.size(); ++k)
+        tr->field(t.trial)
+            .field(name)
+            .field(static_cast<int>(k))
+            .field(m.trajectory[k].r.x())
+            .field(m.trajectory[k].r.y())
+            .field(m.trajectory[k].theta)
+            .endRow();
+      for (const auto& [k, est] : m.snapshots)
+        for (std::size_t i = 0; i < est.size(); ++i)
+          ts->field(t.trial)
+              .field(name)
+              .field(k)
+              .field(static_cast<int>(i))
+              .field(est[i].mean.x())
+              .field(est[i].mean.y())
+              .field(est[i].cov(0, 0))
+              .field(est[i].cov(0, 1))
+              .field(est[i].cov(1, 1))
+              .endRow();
+    }
+  }
+  for (auto* w : {tm.get(), te.get(), tt.get(), tr.get(), ts.get()})
+    if (!w->flush(why)) return false;
+  {
+    json params = parametersJson(o);
+    params["wall_seconds"] = wall_seconds;
+    std::ofstream js(fs::path(dir) / "trials" / "study.json");
+    js << params.dump(2) << "\n";
+    if (!js) {
+      if (why) *why = (fs::path(dir) / "trials/study.json").string() + ": write failed";
+      return false;
+    }
+  }
+  return writeReports(dir, o, results, wall_seconds, why);
+}
+
+namespace {
+
+/// Reads one CSV of a slice, calling row(fields, reader, csvrow) for each data row.
+template <typename F>
+bool readRows(const std::string& path, std::size_t columns, std::string* why, F&& on_row) {
+  auto r = csv::Reader::open(path, why);
+  if (!r) return false;
+  csv::Row row;
+  if (!r->next(&row)) return true;  // header only or empty
+  while (r->next(&row)) {
+    if (row.fields.size() != columns) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": expected " + std::to_string(columns) +
+               " fields, got " + std::to_string(row.fields.size());
+      return false;
+    }
+    if (!on_row(*r, row)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
+                  std::string* why) {
+  if (dirs.empty()) {
+    if (why) *why = "--merge needs at least one study folder";
+    return false;
+  }
+  StudyOptions merged;
+  json reference;
+  double wall = 0.0;
+  std::map<int, TrialResult> trials;
+  for (const std::string& dir : dirs) {
+    const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
+    std::ifstream in(meta);
+    if (!in) {
+      if (why) *why = meta + ": cannot open (is " + dir + " the --out of nbv simulate?)";
+      return false;
+    }
+    json p;
+    try {
+      in >> p;
+    } catch (const std::exception& e) {
+      if (why) *why = meta + ": corrupt JSON: " + e.what();
+      return false;
+    }
+    wall += p.value("wall_seconds", 0.0);
+    json key = p;
+    for (const char* k : {"trials", "first_trial", "wall_seconds"}) key.erase(k);
+    if (reference.is_null()) {
+      reference = key;
+      if (!optionsFromJson(p, &merged, why)) {
+        if (why) *why = meta + ": " + *why;
+        return false;
+      }
+    } else if (key != reference) {
+      if (why) *why = meta + ": parameters differ from those of " + dirs.front();
+      return false;
+    }
+    std::map<int, TrialResult> local;
+    const std::vector<Method>& methods = merged.methods;
+    auto methodIndex = [&](const std::string& name, const std::string& where) -> int {
+      for (std::size_t i = 0; i < methods.size(); ++i)
+        if (name == toString(methods[i])) return static_cast<int>(i);
+      if (why) *why = where + ": unknown method '" + name + "'";
+      return -1;
+    };
+    auto trialOf = [&](int t) -> TrialResult& {
+      TrialResult& r = local[t];
+      r.trial = t;
+      r.methods.resize(methods.size());
+      for (std::size_t i = 0; i < methods.size(); ++i) r.methods[i].method = methods[i];
+      return r;
+    };
+    auto num = [&](const csv::Reader& r, const csv::Row& row, std::size_t c, double* v) {
+      return csv::parseDouble(row.fields[c], r.at(row, c), v, why);
+    };
+    auto integer = [&](const csv::Reader& r, const csv::Row& row, std::size_t c, int* v) {
+      return csv::parseInt(row.fields[c], r.at(row, c), v, why);
+    };
+    const fs::path tdir = fs::path(dir) / "trials";
+    bool ok =
+        readRows((tdir / "targets.csv").string(), 4, why,
+                 [&](const csv::Reader& r, const csv::Row& row) {
+                   int t, i;
+                   double x, y;
+                   if (!integer(r, row, 0, &t) || !integer(r, row, 1, &i) || !num(r, row, 2, &x) ||
+                       !num(r, row, 3, &y))
+                     return false;
+                   auto& tg = trialOf(t).targets;
+                   if (static_cast<int>(tg.size()) <= i) tg.resize(i + 1);
+                   tg[i] = Vec2(x, y);
+                   return true;
+                 }) &&
+        readRows((tdir / "methods.csv").string(), 8, why,
+                 [&](const csv::Reader& r, const csv::Row& row) {
+                   int t;
+                   std::int64_t oov;
+                   if (!integer(r, row, 0, &t)) return false;
+                   const int m = methodIndex(row.fields[1], r.at(row, 1).str());
+                   if (m < 0) return false;
+                   MethodTrial& mt = trialOf(t).methods[m];
+                   return num(r, row, 2, &mt.distance_m) && num(r, row, 3, &mt.final_error_m) &&
+                          csv::parseInt64(row.fields[4], r.at(row, 4), &oov, why) &&
+                          (mt.out_of_view = static_cast<long>(oov), true) &&
+                          num(r, row, 5, &mt.min_g) && num(r, row, 6, &mt.max_step_m) &&
+                          num(r, row, 7, &mt.seconds);
+                 }) &&
+        readRows((tdir / "errors.csv").string(), 4, why,
+                 [&](const csv::Reader& r, const csv::Row& row) {
+                   int t, j;
+                   double e;
+                   if (!integer(r, row, 0, &t) || !integer(r, row, 2, &j) || !num(r, row, 3, &e))
+                     return false;
+                   const int m = methodIndex(row.fields[1], r.at(row, 1).str());
+                   if (m < 0) return false;
+                   auto& g = trialOf(t).methods[m].error_on_grid;
+                   if (static_cast<int>(g.size()) != j) {
+                     if (why) *why = r.at(row, 2).str() + ": grid index out of order";
+                     return false;
+                   }
+                   g.push_back(e);
+                   return true;
+                 }) &&
+        readRows((fs::path(dir) / "trajectories.csv").string(), 6, why,
+                 [&](const csv::Reader& r, const csv::Row& row) {
+                   int t, k;
+                   Pose2 pose;
+                   if (!integer(r, row, 0, &t) || !integer(r, row, 2, &k) ||
+                       !num(r, row, 3, &pose.r.x()) || !num(r, row, 4, &pose.r.y()) ||
+                       !num(r, row, 5, &pose.theta))
+                     return false;
+                   const int m = methodIndex(row.fields[1], r.at(row, 1).str());
+                   if (m < 0) return false;
+                   trialOf(t).methods[m].trajectory.push_back(pose);
+                   return true;
+                 }) &&
+        readRows((fs::path(dir) / "snapshots.csv").string(), 9, why,
+                 [&](const csv::Reader& r, const csv::Row& row) {
+                   int t, k, i;
+                   TargetEstimate e;
+                   double xy;
+                   if (!integer(r, row, 0, &t) || !integer(r, row, 2, &k) ||
+                       !integer(r, row, 3, &i) || !num(r, row, 4, &e.mean.x()) ||
+                       !num(r, row, 5, &e.mean.y()) || !num(r, row, 6, &e.cov(0, 0)) ||
+                       !num(r, row, 7, &xy) || !num(r, row, 8, &e.cov(1, 1)))
+                     return false;
+                   e.cov(0, 1) = e.cov(1, 0) = xy;
+                   const int m = methodIndex(row.fields[1], r.at(row, 1).str());
+                   if (m < 0) return false;
+                   auto& snaps = trialOf(t).methods[m].snapshots;
+                   if (snaps.empty() || snaps.back().first != k)
+                     snaps.emplace_back(k, std::vector<TargetEstimate>{});
+                   auto& est = snaps.back().second;
+                   if (static_cast<int>(est.size()) <= i) est.resize(i + 1);
+                   est[i] = e;
+                   return true;
+                 });
+    if (!ok) return false;
+    for (auto& [t, r] : local) {
+      if (trials.count(t)) {
+        if (why) *why = dir + ": trial " + std::to_string(t) + " is also in another folder";
+        return false;
+      }
+      trials.emplace(t, std::move(r));
+    }
+  }
+  std::vector<TrialResult> sorted;
+  for (auto& [t, r] : trials) sorted.push_back(std::move(r));
+  merged.trials = static_cast<int>(sorted.size());
+  merged.first_trial = sorted.empty() ? 0 : sorted.front().trial;
+  return writeStudy(out_dir, merged, sorted, wall, why);
+}
+
+}  // namespace nbv
