@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -63,7 +64,10 @@ class AprilTagDetector {
     for (int y = 0; y < im->height; ++y)
       for (int x = 0; x < im->width; ++x)
         bits[static_cast<size_t>(y * im->width + x)] = im->buf[y * im->stride + x];
-    image_u8_destroy(im);
+    // image_u8_destroy lives in libapriltag-utils, which the pkg-config target does not link;
+    // it is exactly free(buf) + free(im) of the calloc'ed image.
+    std::free(im->buf);
+    std::free(im);
     return bits;
   }
   void setQuadDecimate(float d) { detector_->quad_decimate = d; }

@@ -65,7 +65,8 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
   const bool distorted = options.k1 != 0.0 || options.k2 != 0.0;
   // Ideal image at S x resolution on a canvas with a margin (barrel distortion shows more than
   // the pinhole image). Low-resolution OpenCV coordinate u maps to S (u + 0.5) - 0.5 + margin.
-  const int margin = distorted ? S * std::max(size.width, size.height) / 4 : 0;
+  const int margin =
+      options.k1 < 0.0 || options.k2 < 0.0 ? S * std::max(size.width, size.height) / 4 : 2 * S;
   cv::Mat hi(size.height * S + 2 * margin, size.width * S + 2 * margin, CV_8UC1,
              cv::Scalar(options.background));
   auto toHi = [&](double u) { return S * (u + 0.5) - 0.5 + margin; };
@@ -82,29 +83,54 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
     // Each output pixel averages S x S samples; a sample at distorted normalized coordinate
     // (xd, yd) shows the ideal point (x, y) with (xd, yd) = (x, y) (1 + k1 r^2 + k2 r^4),
     // r^2 = x^2 + y^2, inverted by fixed-point iteration (converges for mild distortion).
+    // The inverse is computed at pixel centres; a sample at offset o from its centre uses the
+    // first-order expansion ideal(u + o) = ideal(u) + J o (J by central differences), whose
+    // error is far below 1e-3 px for mild distortion.
     const cv::Matx33d K = cameraMatrixCv(rig);
     const double f = K(0, 0), cx = K(0, 2), cy = K(1, 2);
+    cv::Mat ix(size, CV_64FC1), iy(size, CV_64FC1);  // ideal low-res OpenCV coordinates
+    for (int v = 0; v < size.height; ++v)
+      for (int u = 0; u < size.width; ++u) {
+        const double xd = (u - cx) / f, yd = (v - cy) / f;
+        double x = xd, y = yd;
+        for (int it = 0; it < 20; ++it) {
+          const double r2 = x * x + y * y;
+          const double g = 1.0 + options.k1 * r2 + options.k2 * r2 * r2;
+          x = xd / g;
+          y = yd / g;
+        }
+        ix.at<double>(v, u) = f * x + cx;
+        iy.at<double>(v, u) = f * y + cy;
+      }
+    auto diff = [&](const cv::Mat& m, int v, int u, bool along_u) {
+      const int n = along_u ? size.width : size.height, i = along_u ? u : v;
+      const int a = std::max(0, i - 1), b = std::min(n - 1, i + 1);
+      const double ma = along_u ? m.at<double>(v, a) : m.at<double>(a, u);
+      const double mb = along_u ? m.at<double>(v, b) : m.at<double>(b, u);
+      return b > a ? (mb - ma) / (b - a) : 1.0;
+    };
+    cv::Mat jxu(size, CV_64FC1), jxv(size, CV_64FC1), jyu(size, CV_64FC1), jyv(size, CV_64FC1);
+    for (int v = 0; v < size.height; ++v)
+      for (int u = 0; u < size.width; ++u) {
+        jxu.at<double>(v, u) = diff(ix, v, u, true);
+        jxv.at<double>(v, u) = diff(ix, v, u, false);
+        jyu.at<double>(v, u) = diff(iy, v, u, true);
+        jyv.at<double>(v, u) = diff(iy, v, u, false);
+      }
     cv::Mat acc(size, CV_32FC1, cv::Scalar(0));
     cv::Mat mapx(size, CV_32FC1), mapy(size, CV_32FC1), sample;
     for (int sy = 0; sy < S; ++sy)
       for (int sx = 0; sx < S; ++sx) {
         const double ox = (sx + 0.5) / S - 0.5, oy = (sy + 0.5) / S - 0.5;
-        for (int v = 0; v < size.height; ++v) {
-          float* mx = mapx.ptr<float>(v);
-          float* my = mapy.ptr<float>(v);
+        for (int v = 0; v < size.height; ++v)
           for (int u = 0; u < size.width; ++u) {
-            const double xd = (u + ox - cx) / f, yd = (v + oy - cy) / f;
-            double x = xd, y = yd;
-            for (int it = 0; it < 20; ++it) {
-              const double r2 = x * x + y * y;
-              const double g = 1.0 + options.k1 * r2 + options.k2 * r2 * r2;
-              x = xd / g;
-              y = yd / g;
-            }
-            mx[u] = static_cast<float>(toHi(f * x + cx));
-            my[u] = static_cast<float>(toHi(f * y + cy));
+            const double x =
+                ix.at<double>(v, u) + jxu.at<double>(v, u) * ox + jxv.at<double>(v, u) * oy;
+            const double y =
+                iy.at<double>(v, u) + jyu.at<double>(v, u) * ox + jyv.at<double>(v, u) * oy;
+            mapx.at<float>(v, u) = static_cast<float>(toHi(x));
+            mapy.at<float>(v, u) = static_cast<float>(toHi(y));
           }
-        }
         cv::remap(hi, sample, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                   cv::Scalar(options.background));
         cv::accumulate(sample, acc);

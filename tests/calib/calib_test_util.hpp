@@ -1,0 +1,59 @@
+// Shared helpers of the calib tests: rendered board sets of a known rig, temporary folders.
+#pragma once
+
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "calib/board_render.hpp"
+#include "calib/stereo_calibration.hpp"
+
+namespace nbv::calib::test {
+
+/// A fresh, empty temporary folder (removed by the caller's TempDir destructor).
+struct TempDir {
+  std::filesystem::path path;
+  explicit TempDir(const std::string& tag) {
+    std::random_device rd;
+    path = std::filesystem::temp_directory_path() /
+           ("nbv_calib_" + tag + "_" + std::to_string(rd()) + std::to_string(rd()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+inline BoardSpec aprilGrid() {
+  BoardSpec b;
+  b.type = BoardType::AprilGrid;
+  b.cols = 6;
+  b.rows = 4;
+  b.tag_size_m = 0.04;
+  b.spacing_m = 0.012;
+  return b;
+}
+
+/// `count` rendered stereo pairs of `board` seen by `rig` (deterministic for `seed`).
+inline std::vector<StereoImages> renderSet(const StereoRig& rig, const BoardSpec& board, int count,
+                                           unsigned seed, const RenderOptions& render = {},
+                                           double min_visible = 1.0) {
+  PoseSamplerOptions sampler;
+  sampler.min_visible = min_visible;
+  const auto poses = sampleBoardPoses(rig, board, count, seed, sampler);
+  std::vector<StereoImages> views;
+  for (size_t i = 0; i < poses.size(); ++i) {
+    StereoImages v;
+    v.left_name = "left_" + std::to_string(i);
+    v.right_name = "right_" + std::to_string(i);
+    v.left = renderBoardEye(rig, board, poses[i], -1, render);
+    v.right = renderBoardEye(rig, board, poses[i], 1, render);
+    views.push_back(std::move(v));
+  }
+  return views;
+}
+
+}  // namespace nbv::calib::test

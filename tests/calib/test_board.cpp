@@ -1,0 +1,169 @@
+// Board geometry, rendering and detection against the rendered truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "calib_test_util.hpp"
+
+namespace nbv::calib {
+namespace {
+
+using test::aprilGrid;
+
+TEST(BoardSpec, ChessboardPointsLieOnTheSquareGrid) {
+  BoardSpec b;  // 9 x 6, 25 mm
+  ASSERT_TRUE(b.isValid());
+  ASSERT_EQ(b.pointCount(), 54);
+  for (int i = 0; i < b.pointCount(); ++i) {
+    const cv::Point3f p = b.point(i);
+    EXPECT_FLOAT_EQ(p.x, static_cast<float>((i % 9) * 0.025));
+    EXPECT_FLOAT_EQ(p.y, static_cast<float>((i / 9) * 0.025));
+    EXPECT_FLOAT_EQ(p.z, 0.0f);
+  }
+}
+
+TEST(BoardSpec, AprilGridCornersAreTheBlackSquaresCorners) {
+  const BoardSpec b = aprilGrid();
+  ASSERT_TRUE(b.isValid());
+  ASSERT_EQ(b.pointCount(), 4 * 24);
+  const double pitch = b.tag_size_m + b.spacing_m;
+  for (int tag = 0; tag < 24; ++tag) {
+    const double x0 = (tag % b.cols) * pitch, y0 = (tag / b.cols) * pitch;
+    double sx = 0.0, sy = 0.0;
+    for (int k = 0; k < 4; ++k) {
+      const cv::Point3f p = b.point(4 * tag + k);
+      EXPECT_TRUE(std::abs(p.x - x0) < 1e-6 || std::abs(p.x - x0 - b.tag_size_m) < 1e-6);
+      EXPECT_TRUE(std::abs(p.y - y0) < 1e-6 || std::abs(p.y - y0 - b.tag_size_m) < 1e-6);
+      sx += p.x;
+      sy += p.y;
+    }
+    EXPECT_NEAR(sx / 4, x0 + 0.5 * b.tag_size_m, 1e-6);
+    EXPECT_NEAR(sy / 4, y0 + 0.5 * b.tag_size_m, 1e-6);
+  }
+}
+
+TEST(BoardSpec, InvalidSpecsNameTheValue) {
+  std::string why;
+  BoardSpec b;
+  b.cols = 1;
+  EXPECT_FALSE(b.isValid(&why));
+  EXPECT_NE(why.find("cols 1"), std::string::npos) << why;
+  b = BoardSpec{};
+  b.square_m = -1.0;
+  EXPECT_FALSE(b.isValid(&why));
+  EXPECT_NE(why.find("square"), std::string::npos) << why;
+  b = aprilGrid();
+  b.spacing_m = 0.001;
+  EXPECT_FALSE(b.isValid(&why));
+  EXPECT_NE(why.find("spacing"), std::string::npos) << why;
+  b = aprilGrid();
+  b.first_id = 580;
+  EXPECT_FALSE(b.isValid(&why));
+  EXPECT_NE(why.find("tag36h11"), std::string::npos) << why;
+  EXPECT_FALSE(parseBoardType("checkerboard").has_value());
+  EXPECT_EQ(parseBoardType("apriltag"), BoardType::AprilGrid);
+}
+
+TEST(BoardFace, PrintedChessboardHasBlackTopLeftSquareAndWhiteMargin) {
+  const BoardSpec b;
+  const double ppm = 2000.0;  // 50 px per square
+  const cv::Mat face = renderBoardFace(b, ppm);
+  const cv::Rect2d a = b.printedArea();
+  ASSERT_EQ(face.cols, static_cast<int>(std::ceil(a.width * ppm)));
+  auto at = [&](double X, double Y) {
+    return face.at<uint8_t>(static_cast<int>((Y - a.y) * ppm), static_cast<int>((X - a.x) * ppm));
+  };
+  EXPECT_EQ(at(-0.5 * b.square_m, -0.5 * b.square_m), 0);   // square (-1, -1): black
+  EXPECT_EQ(at(0.5 * b.square_m, -0.5 * b.square_m), 255);  // its right neighbour: white
+  EXPECT_EQ(at(0.5 * b.square_m, 0.5 * b.square_m), 0);
+  EXPECT_EQ(at(-1.5 * b.square_m, 0.0), 255);  // margin
+}
+
+// Detected corners against the exact projection of the board points used to draw the image.
+void expectDetectionMatchesTruth(const BoardSpec& board, double max_rms_px, double max_bias_px) {
+  const StereoRig rig;
+  const auto poses = sampleBoardPoses(rig, board, 4, 11);
+  for (size_t i = 0; i < poses.size(); ++i)
+    for (int eye : {-1, 1}) {
+      const cv::Mat img = renderBoardEye(rig, board, poses[i], eye);
+      std::string why;
+      auto det = detectBoard(img, board, {}, &why);
+      ASSERT_TRUE(det) << "view " << i << ": " << why;
+      ASSERT_EQ(det->ids.size(), static_cast<size_t>(board.pointCount()));
+      double sum2 = 0.0;
+      cv::Point2d bias(0, 0);
+      for (size_t k = 0; k < det->ids.size(); ++k) {
+        cv::Point2d truth;
+        ASSERT_TRUE(projectBoardPoint(rig, poses[i], eye, board.point(det->ids[k]), &truth));
+        const cv::Point2d e = cv::Point2d(det->image_points[k]) - truth;
+        sum2 += e.dot(e);
+        bias += e;
+      }
+      const double n = static_cast<double>(det->ids.size());
+      EXPECT_LT(std::sqrt(sum2 / n), max_rms_px) << "view " << i << " eye " << eye;
+      EXPECT_LT(std::abs(bias.x / n), max_bias_px) << "view " << i << " eye " << eye;
+      EXPECT_LT(std::abs(bias.y / n), max_bias_px) << "view " << i << " eye " << eye;
+    }
+}
+
+TEST(BoardDetection, ChessboardCornersMatchTheRenderedTruth) {
+  expectDetectionMatchesTruth(BoardSpec{}, 0.15, 0.05);
+}
+
+TEST(BoardDetection, AprilGridCornersMatchTheRenderedTruthInTheirOrder) {
+  // Wrong corner order or a missing half-pixel shift would show as errors of pixels.
+  expectDetectionMatchesTruth(aprilGrid(), 0.4, 0.1);
+}
+
+TEST(BoardDetection, AprilGridPartialViewStillCounts) {
+  const StereoRig rig;
+  const BoardSpec board = aprilGrid();
+  BoardPose pose;
+  // Board centre near the right image edge: only part of the grid is inside the image.
+  const cv::Rect2d a = board.printedArea();
+  pose.p_BinRig = cv::Vec3d(0.23 - (a.x + 0.5 * a.width), -(a.y + 0.5 * a.height), 0.5);
+  const cv::Mat img = renderBoardEye(rig, board, pose, -1);
+  std::string why;
+  auto det = detectBoard(img, board, {}, &why);
+  ASSERT_TRUE(det) << why;
+  EXPECT_GT(det->tags, 0);
+  EXPECT_LT(det->tags, board.cols * board.rows);
+  EXPECT_EQ(det->ids.size(), static_cast<size_t>(4 * det->tags));
+}
+
+TEST(BoardDetection, BlankImageIsNotABoard) {
+  const cv::Mat blank(480, 640, CV_8UC1, cv::Scalar(128));
+  std::string why;
+  EXPECT_FALSE(detectBoard(blank, BoardSpec{}, {}, &why));
+  EXPECT_NE(why.find("chessboard"), std::string::npos) << why;
+  EXPECT_FALSE(detectBoard(blank, aprilGrid(), {}, &why));
+  EXPECT_NE(why.find("tag"), std::string::npos) << why;
+}
+
+TEST(BoardRender, DistortionMovesPointsRadiallyAsModelled) {
+  // With k1 > 0 an off-centre corner is imaged farther from the principal point by 1 + k1 r^2.
+  const StereoRig rig;
+  const BoardSpec board;
+  const auto pose = sampleBoardPoses(rig, board, 1, 5).front();
+  RenderOptions ro;
+  ro.k1 = 0.05;
+  const cv::Mat img = renderBoardEye(rig, board, pose, -1, ro);
+  auto det = detectBoard(img, board);
+  ASSERT_TRUE(det);
+  const cv::Matx33d K = cameraMatrixCv(rig);
+  double sum2 = 0.0;
+  for (size_t k = 0; k < det->ids.size(); ++k) {
+    cv::Point2d ideal;
+    ASSERT_TRUE(projectBoardPoint(rig, pose, -1, board.point(det->ids[k]), &ideal));
+    const double x = (ideal.x - K(0, 2)) / K(0, 0), y = (ideal.y - K(1, 2)) / K(1, 1);
+    const double g = 1.0 + ro.k1 * (x * x + y * y);
+    const cv::Point2d expected(K(0, 0) * x * g + K(0, 2), K(1, 1) * y * g + K(1, 2));
+    const cv::Point2d e = cv::Point2d(det->image_points[k]) - expected;
+    sum2 += e.dot(e);
+  }
+  EXPECT_LT(std::sqrt(sum2 / static_cast<double>(det->ids.size())), 0.2);
+}
+
+}  // namespace
+}  // namespace nbv::calib
