@@ -1,0 +1,288 @@
+#include "pipeline/session.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "io/csv.hpp"
+#include "io/observation_log.hpp"
+#include "viz/frame.hpp"
+#include "viz/map.hpp"
+#include "viz/png.hpp"
+
+namespace nbv {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
+struct Session::Files {
+  std::unique_ptr<ObservationLogWriter> observations;
+  std::unique_ptr<csv::Writer> trajectory;
+  std::optional<viz::Bounds> map_bounds;
+};
+
+bool SessionOptions::isValid(std::string* why) const {
+  if (!rig.isValid(why) || !detector.isValid(why)) return false;
+  if (dump_every < 0) {
+    *why = "--dump-frames must be >= 0, got " + std::to_string(dump_every);
+    return false;
+  }
+  PlannerOptions p = planner;
+  p.rig = rig;
+  p.noise = noise;
+  return p.isValid(why);
+}
+
+Session::~Session() = default;
+
+std::unique_ptr<Session> Session::create(const SessionOptions& options, std::string* why) {
+  if (!options.isValid(why)) return nullptr;
+  std::unique_ptr<Session> s(new Session);
+  s->opt_ = options;
+  s->opt_.planner.rig = options.rig;
+  s->opt_.planner.noise = options.noise;
+  s->det_left_ = AprilTagDetector::create(options.detector, why);
+  s->det_right_ = AprilTagDetector::create(options.detector, why);
+  if (!s->det_left_ || !s->det_right_) return nullptr;
+  s->planner_ = makePlanner(options.method, s->opt_.planner);
+  std::error_code ec;
+  fs::create_directories(options.out_dir, ec);
+  if (ec) {
+    *why = options.out_dir + ": cannot create the output folder (" + ec.message() + ")";
+    return nullptr;
+  }
+  if (options.dump_every > 0) fs::create_directories(fs::path(options.out_dir) / "frames", ec);
+  s->files_ = std::make_unique<Files>();
+  s->files_->observations =
+      ObservationLogWriter::create((fs::path(options.out_dir) / "observations.csv").string(), why);
+  s->files_->trajectory =
+      csv::Writer::create((fs::path(options.out_dir) / "trajectory.csv").string(), false, why);
+  if (!s->files_->observations || !s->files_->trajectory) return nullptr;
+  std::vector<std::string> header{"frame", "x", "y", "theta", "p_x", "p_z", "objective"};
+  if (options.recommend_columns)
+    for (const char* c : {"nbv_x", "nbv_y", "nbv_theta"}) header.push_back(c);
+  s->files_->trajectory->row(header);
+  return s;
+}
+
+void Session::detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
+                         std::vector<TagDetection>* dr) {
+  const auto t0 = Clock::now();
+  std::thread worker([&] { *dr = det_right_->detect(right); });
+  *dl = det_left_->detect(left);
+  worker.join();
+  times_.detect += since(t0);
+}
+
+std::vector<TargetEstimate> Session::estimateList() const {
+  std::vector<TargetEstimate> out;
+  out.reserve(map_.size());
+  for (const auto& [id, e] : map_.estimates()) out.push_back(e);
+  return out;
+}
+
+double Session::meanError() const {
+  double sum = 0;
+  int n = 0;
+  for (const auto& [id, e] : map_.estimates()) {
+    const auto t = opt_.truth.find(id);
+    if (t == opt_.truth.end()) continue;
+    sum += (e.mean - t->second).norm();
+    ++n;
+  }
+  return n ? sum / n : std::nan("");
+}
+
+double Session::worstTrace() const {
+  double w = std::nan("");
+  for (const auto& [id, e] : map_.estimates())
+    w = std::isnan(w) ? e.cov.trace() : std::max(w, e.cov.trace());
+  return w;
+}
+
+double Session::meanTrace() const {
+  double sum = 0;
+  for (const auto& [id, e] : map_.estimates()) sum += e.cov.trace();
+  return map_.empty() ? std::nan("") : sum / static_cast<double>(map_.size());
+}
+
+bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                           const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                           FrameReport* report, std::string* why) {
+  auto t0 = Clock::now();
+  FrameReport rep;
+  const std::vector<int>* known = opt_.known_ids ? &*opt_.known_ids : nullptr;
+  rep.result =
+      associate(dl, dr, opt_.rig, opt_.noise, pose, known, opt_.detector.min_decision_margin);
+  for (const Rejection& r : rep.result.rejections) ++rejected_[toString(r.reason)];
+  if (rep.result.measurements.empty()) ++frames_without_detections_;
+  if (last_pose_) distance_ += (pose.r - last_pose_->r).norm();
+  last_pose_ = pose;
+  path_.push_back(pose);
+  ++frames_;
+  for (const TagMeasurement& m : rep.result.measurements) {
+    const TargetEstimate& e = map_.update(m.id, m.m.x_G, m.m.U_G);
+    const auto t = opt_.truth.find(m.id);
+    const std::optional<Vec2> truth =
+        t == opt_.truth.end() ? std::nullopt : std::optional<Vec2>(t->second);
+    if (!files_->observations->append(makeObservationRow(frame, pose, m.id, m.m, e, truth), why))
+      return false;
+  }
+  if (!files_->observations->endFrame(why)) return false;
+  // The barrier's quantity over the true targets (or the estimates without truth).
+  {
+    const Mat2 R = pose.R_CtoG();
+    auto consider = [&](const Vec2& x) {
+      const double g = fovConstraint(opt_.rig, pose.r, R, x);
+      min_g_ = std::min(min_g_, inCommonView(opt_.rig, pose.toCamera(x)) ? g : -std::abs(g));
+    };
+    if (!opt_.truth.empty())
+      for (const auto& [id, x] : opt_.truth) consider(x);
+    else
+      for (const auto& [id, e] : map_.estimates()) consider(e.mean);
+  }
+  times_.estimate += since(t0);
+
+  t0 = Clock::now();
+  if (!map_.empty()) {
+    rep.plan = planner_->plan(pose, estimateList());
+    rep.planned = true;
+  } else {
+    rep.plan.pose = pose;
+  }
+  times_.plan += since(t0);
+
+  t0 = Clock::now();
+  csv::Writer& tr = *files_->trajectory;
+  tr.field(frame).field(pose.r.x()).field(pose.r.y()).field(pose.theta);
+  if (rep.planned)
+    tr.field(rep.plan.p_nbv.x()).field(rep.plan.p_nbv.y()).field(rep.plan.predicted_trace);
+  else
+    tr.empty().empty().empty();
+  if (opt_.recommend_columns) {
+    if (rep.planned)
+      tr.field(rep.plan.pose.r.x()).field(rep.plan.pose.r.y()).field(rep.plan.pose.theta);
+    else
+      tr.empty().empty().empty();
+  }
+  tr.endRow();
+  if (!tr.flush(why)) return false;
+
+  if (opt_.dump_every > 0 && frame % opt_.dump_every == 0) {
+    auto annotations = [&](const std::vector<TagDetection>& dets, bool is_left) {
+      std::vector<viz::TagAnnotation> out;
+      for (const TagDetection& d : dets) {
+        viz::TagAnnotation a;
+        a.id = d.id;
+        a.corners = d.corners;
+        a.centre = d.centre;
+        a.x_quantized = quantize(d.centre.x) - opt_.rig.cx;
+        a.accepted = false;
+        for (const TagMeasurement& m : rep.result.measurements)
+          if (m.id == d.id) a.accepted = true;
+        for (const Rejection& r : rep.result.rejections)
+          if (r.id == d.id) a.note = toString(r.reason);
+        (void)is_left;
+        out.push_back(a);
+      }
+      return out;
+    };
+    if (!files_->map_bounds) {
+      std::vector<Vec2> pts{pose.r};
+      for (const auto& [id, x] : opt_.truth) pts.push_back(x);
+      for (const auto& [id, e] : map_.estimates()) pts.push_back(e.mean);
+      files_->map_bounds = viz::boundsOf(pts, 0.4);
+    }
+    viz::TopDownMap map(*files_->map_bounds, 700, 700);
+    map.drawGrid();
+    map.drawPath(path_, viz::colors::kBlue);
+    map.drawCamera(pose, opt_.rig, 0.4, viz::colors::kGray);
+    for (const auto& [id, x] : opt_.truth) map.drawTrueTarget(x, viz::colors::kBlack);
+    map.drawEstimates(map_.estimates(), 3.0, viz::colors::kRed, true);
+    if (rep.planned)
+      map.drawPoint(pose.toGlobal(rep.plan.p_nbv), viz::colors::kGreen, viz::Marker::Diamond, 10);
+    map.drawTitle("frame " + std::to_string(frame));
+    map.drawLegend({{"trajectory", viz::colors::kBlue},
+                    {"true target", viz::colors::kBlack, false, false, viz::Marker::Cross},
+                    {"estimate, 3 sigma", viz::colors::kRed, false, false, viz::Marker::Plus},
+                    {"next best view", viz::colors::kGreen, false, false, viz::Marker::Diamond}});
+    map.drawScaleBar();
+    char caption[256];
+    std::snprintf(caption, sizeof caption,
+                  "frame %d  pose (%.4f, %.4f, %.4f)  tags %zu  rejected %zu  distance %.4f m",
+                  frame, pose.r.x(), pose.r.y(), pose.theta, rep.result.measurements.size(),
+                  rep.result.rejections.size(), distance_);
+    const cv::Mat img = viz::composeFrame(viz::annotateImage(left, annotations(dl, true)),
+                                          viz::annotateImage(right, annotations(dr, false)),
+                                          map.image(), caption, 2400);
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d.png", frame);
+    if (!viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why)) return false;
+  }
+  times_.frame_io += since(t0);
+  if (report) *report = std::move(rep);
+  return true;
+}
+
+void Session::skipFrame(int frame, const std::string& why) {
+  skipped_.emplace_back(frame, why);
+}
+
+bool Session::finish(const std::string& extra_json, std::string* why) {
+  using nlohmann::json;
+  json s;
+  s["frames"] = frames_;
+  s["method"] = toString(opt_.method);
+  s["distance_m"] = distance_;
+  const double err = meanError();
+  s["mean_error_m"] = std::isnan(err) ? json(nullptr) : json(err);
+  s["min_fov_constraint"] = frames_ ? json(min_g_) : json(nullptr);
+  json targets = json::object();
+  for (const auto& [id, e] : map_.estimates()) {
+    json t{{"estimate", {e.mean.x(), e.mean.y()}},
+           {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
+           {"trace", e.cov.trace()},
+           {"updates", e.updates}};
+    const auto tr = opt_.truth.find(id);
+    if (tr != opt_.truth.end()) {
+      t["truth"] = {tr->second.x(), tr->second.y()};
+      t["error_m"] = (e.mean - tr->second).norm();
+    }
+    targets[std::to_string(id)] = t;
+  }
+  s["targets"] = targets;
+  json rej = json::object();
+  for (const auto& [reason, n] : rejected_) rej[reason] = n;
+  s["rejected_detections"] = rej;
+  s["frames_without_detections"] = frames_without_detections_;
+  json skipped = json::array();
+  for (const auto& [f, w] : skipped_) skipped.push_back({{"frame", f}, {"reason", w}});
+  s["skipped_frames"] = skipped;
+  const double total =
+      times_.render + times_.detect + times_.estimate + times_.plan + times_.frame_io;
+  s["seconds"] = {{"render", times_.render},
+                  {"detect", times_.detect},
+                  {"estimate", times_.estimate},
+                  {"plan", times_.plan},
+                  {"output", times_.frame_io}};
+  if (!extra_json.empty()) s.update(json::parse(extra_json));
+  if (!s.contains("frames_per_second")) s["frames_per_second"] = total > 0 ? frames_ / total : 0.0;
+  const fs::path path = fs::path(opt_.out_dir) / "summary.json";
+  std::ofstream out(path);
+  out << s.dump(2) << "\n";
+  if (!out) {
+    *why = path.string() + ": write failed";
+    return false;
+  }
+  return true;
+}
+
+}  // namespace nbv

@@ -1,0 +1,99 @@
+// One localization session over stereo frames, shared by `nbv run` (rendered, closed loop) and
+// `nbv replay` (recorded): AprilTag detections -> stereo association -> triangulation and
+// covariance (eq. 1, 7) -> per-target Kalman fusion (eq. 3-6) -> next best view (Algorithm 1),
+// with every output file written as frames come (a stopped run keeps what it computed).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "detect/apriltag_detector.hpp"
+#include "detect/stereo_association.hpp"
+#include "filter/target_estimate.hpp"
+#include "planning/planner.hpp"
+
+namespace nbv {
+
+struct SessionOptions {
+  StereoRig rig;
+  PixelNoise noise;
+  DetectorOptions detector;
+  Method method = Method::Supremum;
+  PlannerOptions planner;                     ///< rig and noise are overwritten with the above
+  std::optional<std::vector<int>> known_ids;  ///< tag ids of the scene, when known
+  std::map<int, Vec2> truth;                  ///< ground truth per tag id (may be empty)
+  std::string out_dir;
+  int dump_every = 0;              ///< annotated frames every N frames (0: none)
+  bool recommend_columns = false;  ///< trajectory.csv gets nbv_x,nbv_y,nbv_theta (replay)
+  bool isValid(std::string* why) const;
+};
+
+/// Wall time spent per stage, seconds (render is filled in by the closed loop).
+struct StageTimes {
+  double render = 0, detect = 0, estimate = 0, plan = 0, frame_io = 0;
+};
+
+struct FrameReport {
+  StereoFrameResult result;  ///< measurements and rejections of this frame
+  bool planned = false;      ///< false while no target has been seen
+  PlanResult plan;           ///< the controller's decision after this frame
+};
+
+class Session {
+ public:
+  /// Creates out_dir, observations.csv and trajectory.csv. nullptr with *why on failure.
+  static std::unique_ptr<Session> create(const SessionOptions& options, std::string* why);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  /// Detects tags in both images, the right on a second thread.
+  void detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
+                  std::vector<TagDetection>* dr);
+  /// Associates, fuses, logs and plans one frame observed from `pose`. False with *why only when
+  /// an output file cannot be written; a frame without detections is logged, not an error.
+  bool processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                    const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                    FrameReport* report, std::string* why);
+  /// Counts a frame that could not be used at all (replay: unreadable image, ...).
+  void skipFrame(int frame, const std::string& why);
+  /// Writes summary.json (with `extra` members merged in at the top level, as JSON text).
+  bool finish(const std::string& extra_json, std::string* why);
+
+  const TargetMap& estimates() const { return map_; }
+  std::vector<TargetEstimate> estimateList() const;
+  StageTimes& times() { return times_; }
+  int frames() const { return frames_; }
+  double distance() const { return distance_; }
+  /// Mean over estimated targets with known truth of |x_hat - x| (NaN when none).
+  double meanError() const;
+  /// Largest trace among the estimates (NaN when none).
+  double worstTrace() const;
+  double meanTrace() const;
+  /// min_i g_i (eq. 12) of the true targets (or the estimates, without truth) at every frame so
+  /// far.
+  double minFovConstraint() const { return min_g_; }
+  const AprilTagDetector& detector(int eye) const { return eye == 0 ? *det_left_ : *det_right_; }
+
+ private:
+  Session() = default;
+  struct Files;
+  SessionOptions opt_;
+  std::unique_ptr<AprilTagDetector> det_left_, det_right_;
+  std::unique_ptr<Planner> planner_;
+  std::unique_ptr<Files> files_;
+  TargetMap map_;
+  StageTimes times_;
+  int frames_ = 0, frames_without_detections_ = 0;
+  std::vector<std::pair<int, std::string>> skipped_;
+  std::map<std::string, int> rejected_;
+  double distance_ = 0;
+  std::optional<Pose2> last_pose_;
+  std::vector<Pose2> path_;
+  double min_g_ = 1e300;
+};
+
+}  // namespace nbv
