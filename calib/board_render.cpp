@@ -65,8 +65,10 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
   const bool distorted = options.k1 != 0.0 || options.k2 != 0.0;
   // Ideal image at S x resolution on a canvas with a margin (barrel distortion shows more than
   // the pinhole image). Low-resolution OpenCV coordinate u maps to S (u + 0.5) - 0.5 + margin.
-  const int margin =
-      options.k1 < 0.0 || options.k2 < 0.0 ? S * std::max(size.width, size.height) / 4 : 2 * S;
+  const int margin = !distorted ? 0
+                     : options.k1 < 0.0 || options.k2 < 0.0
+                         ? S * std::max(size.width, size.height) / 4
+                         : 2 * S;
   cv::Mat hi(size.height * S + 2 * margin, size.width * S + 2 * margin, CV_8UC1,
              cv::Scalar(options.background));
   auto toHi = [&](double u) { return S * (u + 0.5) - 0.5 + margin; };

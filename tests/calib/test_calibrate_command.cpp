@@ -1,0 +1,96 @@
+// End to end: nbv render-board -> nbv calibrate -> the rig file, and the command's errors.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "calib_test_util.hpp"
+#include "io/rig_file.hpp"
+
+namespace nbv::calib {
+namespace {
+
+using test::TempDir;
+
+struct CmdResult {
+  int code = -1;
+  std::string output;
+};
+// Runs the nbv binary with `args` (a shell fragment), capturing stdout and stderr.
+CmdResult nbv(const std::string& args, const TempDir& dir) {
+  const std::string log = dir.file("log.txt");
+  const std::string cmd = std::string("\"") + NBV_BINARY + "\" " + args + " > \"" + log + "\" 2>&1";
+  CmdResult r;
+  const int status = std::system(cmd.c_str());
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(log);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.output = ss.str();
+  return r;
+}
+
+void roundTrip(const std::string& board_args) {
+  TempDir dir("cmd");
+  const std::string set = dir.file("set"), rig = dir.file("rig.yaml");
+  CmdResult r = nbv(
+      "render-board --rig defaults " + board_args + " --views 10 --seed 4 --out \"" + set + "\"",
+      dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = nbv("calibrate --left '" + set + "/left_*.png' --right '" + set + "/right_*.png' " +
+              board_args + " --out \"" + rig + "\"",
+          dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("10 view(s) used"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("RMS reprojection error"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("epipolar"), std::string::npos) << r.output;
+  std::string why;
+  auto truth = loadRigFile(set + "/truth_rig.yaml", &why);
+  ASSERT_TRUE(truth) << why;
+  auto got = loadRigFile(rig, &why);
+  ASSERT_TRUE(got) << why;
+  EXPECT_NEAR(got->rig.focal_px / truth->rig.focal_px, 1.0, 0.005);
+  EXPECT_NEAR(got->rig.baseline_m / truth->rig.baseline_m, 1.0, 0.005);
+  ASSERT_TRUE(got->rms_px);
+  EXPECT_LT(*got->rms_px, 0.5);
+  // The report prints the f written to the file.
+  char f_text[64];
+  std::snprintf(f_text, sizeof f_text, "f = %.3f px", got->rig.focal_px);
+  EXPECT_NE(r.output.find(f_text), std::string::npos) << f_text << "\n" << r.output;
+}
+
+TEST(CalibrateCommand, RenderedChessboardsRoundTrip) {
+  roundTrip("--board chessboard --cols 9 --rows 6 --square 0.025");
+}
+
+TEST(CalibrateCommand, RenderedAprilGridsRoundTrip) {
+  roundTrip("--board apriltag --cols 6 --rows 4 --tag-size 0.04 --tag-spacing 0.012");
+}
+
+TEST(CalibrateCommand, BadInputGivesAClearErrorAndNonZeroExit) {
+  TempDir dir("cmd_bad");
+  CmdResult r = nbv("calibrate --left '" + dir.file("nope*.png") + "' --right x.png", dir);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("no file matches"), std::string::npos) << r.output;
+  r = nbv("calibrate --left a.png b.png --right c.png", dir);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("unmatched left and right lists"), std::string::npos) << r.output;
+  r = nbv("calibrate --left a.png --right c.png", dir);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("a.png: cannot read image"), std::string::npos) << r.output;
+  r = nbv("calibrate --left a.png --right c.png --board circles", dir);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("unknown board 'circles'"), std::string::npos) << r.output;
+  r = nbv("render-board --views 2 --out '" + dir.file("two") + "'", dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = nbv("calibrate --left '" + dir.file("two/left_*.png") + "' --right '" +
+              dir.file("two/right_*.png") + "' --out '" + dir.file("rig.yaml") + "'",
+          dir);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("need at least 3"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::ifstream(dir.file("rig.yaml")).good());
+}
+
+}  // namespace
+}  // namespace nbv::calib
