@@ -2,8 +2,10 @@
 
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "io/rectify.hpp"
 #include "io/sequence.hpp"
 #include "io_test_util.hpp"
 
@@ -503,4 +505,58 @@ TEST(SequencePng, ReadPngChecksItsInput) {
   const auto back = readPng(dir / "a.png", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_TRUE(sameImage(*back, img));
+}
+
+TEST(Sequence, UnrectifiedRecordingIsRectifiedWithTheRigFilesModel) {
+  // A recording of distorted cameras: rig.yaml carries the full model, the images are the warped
+  // views of a rectified scene (bright squares). Reading and rectifying returns the squares to
+  // their rectified positions.
+  ScratchDir dir;
+  RigFile rf;
+  rf.rig.image_width = 320;
+  rf.rig.image_height = 240;
+  rf.rig.focal_px = 160.0 / std::tan(35.0 * kPi / 180.0);
+  rf.rig.cx = 160.0;
+  rf.rig.cy = 120.0;
+  rf.model = syntheticStereoModel(rf.rig);
+  std::string why;
+  const auto rect = Rectifier::create(*rf.model, cv::Size(320, 240), &why);
+  ASSERT_TRUE(rect) << why;
+  rf.rig = rect->rectifiedRig();
+  cv::Mat ideal(240, 320, CV_8UC1, cv::Scalar(20));
+  const std::vector<cv::Point2d> centres{{60.5, 50.5}, {160.5, 120.5}, {250.5, 190.5}};
+  for (const auto& c : centres)
+    cv::rectangle(ideal, cv::Rect(int(c.x) - 5, int(c.y) - 5, 11, 11), cv::Scalar(230), cv::FILLED);
+  cv::Mat raw_l, raw_r;
+  rect->unrectify(ideal, ideal, &raw_l, &raw_r);
+  {
+    auto w = SequenceWriter::create(dir.str(), rf, nullptr, &why);
+    ASSERT_TRUE(w) << why;
+    ASSERT_TRUE(w->write(0, raw_l, raw_r, Pose2{}, &why)) << why;
+  }
+  auto seq = SequenceReader::open(dir.str(), "", &why);
+  ASSERT_TRUE(seq) << why;
+  ASSERT_TRUE(seq->rig().model);
+  const auto rect2 = Rectifier::create(*seq->rig().model, cv::Size(320, 240), &why);
+  ASSERT_TRUE(rect2) << why;
+  EXPECT_DOUBLE_EQ(rect2->rectifiedRig().focal_px, rf.rig.focal_px);
+  EXPECT_DOUBLE_EQ(rect2->rectifiedRig().baseline_m, rf.rig.baseline_m);
+  SequenceFrame f;
+  ASSERT_EQ(seq->next(&f, &why), ReadStatus::Ok) << why;
+  cv::Mat l, r;
+  rect2->rectify(f.left, f.right, &l, &r);
+  for (const cv::Mat* img : {&l, &r})
+    for (const auto& c : centres) {
+      // Centroid of the bright square above the background, in DESIGN pixel coordinates.
+      double sw = 0, su = 0, sv = 0;
+      for (int v = int(c.y) - 9; v <= int(c.y) + 9; ++v)
+        for (int u = int(c.x) - 9; u <= int(c.x) + 9; ++u) {
+          const double wgt = std::max(0.0, double(img->at<std::uint8_t>(v, u)) - 20.0);
+          sw += wgt;
+          su += wgt * (u + 0.5);
+          sv += wgt * (v + 0.5);
+        }
+      EXPECT_NEAR(su / sw, c.x, 0.1);
+      EXPECT_NEAR(sv / sw, c.y, 0.1);
+    }
 }
