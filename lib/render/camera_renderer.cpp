@@ -56,7 +56,10 @@ std::vector<cv::Mat> mipChain(const cv::Mat& base) {
   return levels;
 }
 
-GLuint uploadTexture(const cv::Mat& base, bool repeat) {
+/// min_filter: GL_LINEAR_MIPMAP_LINEAR (trilinear) for the tags, whose edges the detector fits;
+/// GL_LINEAR_MIPMAP_NEAREST for the ground, measured ~1 ms per 1024x768 image cheaper on
+/// llvmpipe and still free of minification aliasing (a mip level per pixel quad).
+GLuint uploadTexture(const cv::Mat& base, bool repeat, GLint min_filter) {
   GLuint tex = 0;
   glGenTextures(1, &tex);
   glBindTexture(GL_TEXTURE_2D, tex);
@@ -68,7 +71,7 @@ GLuint uploadTexture(const cv::Mat& base, bool repeat) {
                  GL_LUMINANCE, GL_UNSIGNED_BYTE, lvl.data);
   }
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, static_cast<GLint>(levels.size() - 1));
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, min_filter);
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
   const GLint wrap = repeat ? GL_REPEAT : GL_CLAMP_TO_EDGE;
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
@@ -192,8 +195,10 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
                 std::to_string(impl->height));
   OSMesaPixelStore(OSMESA_Y_UP, 0);  // row 0 of the buffer is the top of the image
 
-  impl->ground_tex = uploadTexture(groundTexture(scene.ground_seed), true);
-  for (const cv::Mat& b : bitmaps) impl->tag_tex.push_back(uploadTexture(b, false));
+  impl->ground_tex =
+      uploadTexture(groundTexture(scene.ground_seed), true, GL_LINEAR_MIPMAP_NEAREST);
+  for (const cv::Mat& b : bitmaps)
+    impl->tag_tex.push_back(uploadTexture(b, false, GL_LINEAR_MIPMAP_LINEAR));
   if (glGetError() != GL_NO_ERROR) return fail("OpenGL error while uploading textures");
   return std::unique_ptr<CameraRenderer>(new CameraRenderer(std::move(impl), scene));
 }
