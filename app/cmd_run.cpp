@@ -1,6 +1,5 @@
 // nbv run: the closed loop on a rendered scene, the product's main job.
 #include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -12,11 +11,6 @@
 
 namespace nbv::app {
 namespace {
-
-std::atomic<bool> g_stop{false};
-extern "C" void onInterrupt(int) {
-  g_stop.store(true);
-}
 
 struct RunArgs {
   std::string scene;
@@ -71,7 +65,7 @@ int runRun(const RunArgs& a) {
   if (!ensureWritableDir(s.out_dir, &why)) return fail("run", why);
   std::cerr << "nbv run: " << scene_path << ", " << a.objective << ", " << a.steps << " frames -> "
             << s.out_dir << "\n";
-  std::signal(SIGINT, onInterrupt);
+  InterruptGuard interrupt;
   RunStats stats;
   const bool ok = runClosedLoop(
       opt,
@@ -82,8 +76,7 @@ int runRun(const RunArgs& a) {
                      p.frame + 1, p.frames, p.distance_m, p.mean_trace, 1e3 * p.mean_error_m,
                      p.fps);
       },
-      &g_stop, &stats, &why);
-  std::signal(SIGINT, SIG_DFL);
+      &interrupt.flag(), &stats, &why);
   std::fprintf(stderr, "\n");
   if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <atomic>
 #include <optional>
 #include <string>
 
@@ -33,6 +34,15 @@ struct RigArgs {
   double baseline_m = 0.05;
   void add(CLI::App* sub);
   std::optional<StereoRig> resolve(std::string* why) const;
+};
+
+/// While alive, Ctrl-C (SIGINT) sets flag() instead of killing the process, so a long command can
+/// stop cleanly with its outputs written.
+class InterruptGuard {
+ public:
+  InterruptGuard();
+  ~InterruptGuard();
+  const std::atomic<bool>& flag() const;
 };
 
 /// The data/ folder shipped with nbv (scenes, default rig): $NBV_DATA, else the source tree's.

@@ -1,4 +1,5 @@
 #include <chrono>
+#include <csignal>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +12,24 @@
 
 namespace nbv::app {
 namespace fs = std::filesystem;
+
+namespace {
+std::atomic<bool> g_interrupted{false};
+extern "C" void nbvOnInterrupt(int) {
+  g_interrupted.store(true);
+}
+}  // namespace
+
+InterruptGuard::InterruptGuard() {
+  g_interrupted.store(false);
+  std::signal(SIGINT, nbvOnInterrupt);
+}
+InterruptGuard::~InterruptGuard() {
+  std::signal(SIGINT, SIG_DFL);
+}
+const std::atomic<bool>& InterruptGuard::flag() const {
+  return g_interrupted;
+}
 
 int fail(const std::string& command, const std::string& message, int code) {
   std::cerr << "nbv " << command << ": error: " << message << "\n";
