@@ -1,0 +1,106 @@
+// End-to-end tests of `nbv simulate`.
+#include <nlohmann/json.hpp>
+
+#include "app/cli_fixture.hpp"
+
+using nbv::testing::runNbv;
+using nbv::testing::slurp;
+using nbv::testing::TempDir;
+
+namespace {
+nlohmann::json readJson(const std::string& path) {
+  return nlohmann::json::parse(slurp(path));
+}
+bool isPng(const std::string& path) {
+  return slurp(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0;
+}
+}  // namespace
+
+TEST(Simulate, WritesEveryOutput) {
+  TempDir tmp;
+  const auto r = runNbv("simulate --trials 2 --iterations 800 --seed 3 --out " + tmp / "s", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string curve = slurp(tmp / "s/error_vs_distance.csv");
+  EXPECT_EQ(curve.rfind("method,distance_m,mean_error_m,trials\n", 0), 0u);
+  for (const char* m : {"supremum,", "centroid,", "circle,", "straight,"})
+    EXPECT_NE(curve.find(std::string("\n") + m), std::string::npos) << m;
+  EXPECT_EQ(slurp(tmp / "s/trajectories.csv").rfind("trial,method,k,x,y,theta\n", 0), 0u);
+  for (const char* f : {"fig3_trajectories.png", "fig4_error_vs_distance.png", "fig5_ellipses.png"})
+    EXPECT_TRUE(isPng(tmp / (std::string("s/") + f))) << f;
+  const auto j = readJson(tmp / "s/summary.json");
+  EXPECT_EQ(j["parameters"]["seed"], 3);
+  EXPECT_EQ(j["parameters"]["iterations"], 800);
+  for (const char* m : {"supremum", "centroid", "circle", "straight"}) {
+    ASSERT_TRUE(j["methods"].contains(m)) << m;
+    for (const char* k : {"2.5cm", "5cm", "10cm", "15cm"})
+      EXPECT_TRUE(j["methods"][m]["mean_error_m_at"].contains(k));
+    EXPECT_GT(j["methods"][m]["distance_m"].get<double>(), 0.0);
+    EXPECT_LE(j["methods"][m]["max_step_m"].get<double>(), 1e-4 * (1 + 1e-9));
+  }
+  EXPECT_NE(r.err.find("trials"), std::string::npos) << "a progress line on stderr";
+}
+
+TEST(Simulate, SlicesMergedEqualTheSingleRun) {
+  TempDir tmp;
+  const std::string common = "simulate --iterations 400 --seed 7 ";
+  ASSERT_EQ(runNbv(common + "--trials 4 --threads 2 --out " + tmp / "whole", tmp).exit_code, 0);
+  ASSERT_EQ(runNbv(common + "--trials 3 --out " + tmp / "a", tmp).exit_code, 0);
+  ASSERT_EQ(
+      runNbv(common + "--first-trial 3 --trials 1 --threads 1 --out " + tmp / "b", tmp).exit_code,
+      0);
+  const auto m =
+      runNbv("simulate --merge " + tmp / "b" + " " + tmp / "a" + " --out " + tmp / "merged", tmp);
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  for (const char* f : {"error_vs_distance.csv", "trajectories.csv", "snapshots.csv",
+                        "trials/errors.csv", "trials/targets.csv"})
+    EXPECT_EQ(slurp(tmp / (std::string("whole/") + f)), slurp(tmp / (std::string("merged/") + f)))
+        << f;
+  const auto a = readJson(tmp / "whole/summary.json"), b = readJson(tmp / "merged/summary.json");
+  for (const auto& [method, v] : a["methods"].items()) {
+    EXPECT_EQ(v["mean_error_m_at"], b["methods"][method]["mean_error_m_at"]) << method;
+    EXPECT_EQ(v["final_error_m"], b["methods"][method]["final_error_m"]) << method;
+    EXPECT_EQ(v["distance_m"], b["methods"][method]["distance_m"]) << method;
+  }
+  EXPECT_EQ(b["trials_run"], 4);
+}
+
+TEST(Simulate, MergeRejectsOverlappingOrForeignSlices) {
+  TempDir tmp;
+  ASSERT_EQ(runNbv("simulate --trials 1 --iterations 50 --out " + tmp / "a", tmp).exit_code, 0);
+  ASSERT_EQ(
+      runNbv("simulate --trials 1 --iterations 50 --seed 9 --out " + tmp / "b", tmp).exit_code, 0);
+  auto r = runNbv("simulate --merge " + tmp / "a" + " " + tmp / "a" + " --out " + tmp / "m", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("trial 0"), std::string::npos) << r.err;
+  r = runNbv("simulate --merge " + tmp / "a" + " " + tmp / "b" + " --out " + tmp / "m", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("parameters differ"), std::string::npos) << r.err;
+  r = runNbv("simulate --merge " + tmp / "nothing-here" + " --out " + tmp / "m", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("nothing-here"), std::string::npos) << r.err;
+}
+
+TEST(Simulate, BadOptionsExitNonZeroWithAClearMessage) {
+  TempDir tmp;
+  struct Case {
+    std::string args, expect;
+  } cases[] = {
+      {"--trials -1", "--trials"},
+      {"--iterations 0", "--iterations"},
+      {"--methods supremum,bogus", "bogus"},
+      {"--step-mm -0.1", "step"},
+      {"--sigma-px 0", "sigma"},
+      {"--no-such-option", "no-such-option"},
+      {"--trials abc", "abc"},
+  };
+  for (const Case& c : cases) {
+    const auto r = runNbv("simulate " + c.args + " --out " + tmp / "x", tmp);
+    EXPECT_NE(r.exit_code, 0) << c.args;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
+  }
+  // An output folder that cannot be created: under a regular file.
+  std::ofstream(tmp / "file") << "x";
+  const auto r = runNbv("simulate --trials 1 --iterations 10 --out " + tmp / "file/sub", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("file/sub"), std::string::npos) << r.err;
+}
