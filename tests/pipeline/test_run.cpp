@@ -1,0 +1,163 @@
+// End-to-end tests of `nbv run`, the closed loop on the default rendered scene.
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "app/cli_fixture.hpp"
+#include "detect/apriltag_detector.hpp"
+#include "filter/target_estimate.hpp"
+#include "io/csv.hpp"
+#include "io/observation_log.hpp"
+#include "io/scene.hpp"
+#include "io/sequence.hpp"
+
+using namespace nbv;
+using nbv::testing::runNbv;
+using nbv::testing::slurp;
+using nbv::testing::TempDir;
+
+namespace {
+
+std::string defaultScene() {
+  return std::string(NBV_DATA_DIR) + "/scenes/default.yaml";
+}
+
+std::vector<ObservationRow> readLog(const std::string& path) {
+  std::string why;
+  auto rows = readObservationLog(path, &why);
+  EXPECT_TRUE(rows.has_value()) << why;
+  return rows ? *rows : std::vector<ObservationRow>{};
+}
+
+/// Per frame: mean error of the estimates over the tags updated in it, and the worst trace.
+struct FrameStats {
+  double mean_error = 0, worst_trace = 0;
+  int tags = 0;
+};
+std::map<int, FrameStats> perFrame(const std::vector<ObservationRow>& rows) {
+  std::map<int, FrameStats> out;
+  for (const ObservationRow& r : rows) {
+    FrameStats& s = out[r.frame];
+    s.mean_error += (r.estimate - *r.truth).norm();
+    s.worst_trace = std::max(s.worst_trace, r.covariance.trace());
+    ++s.tags;
+  }
+  for (auto& [f, s] : out) s.mean_error /= s.tags;
+  return out;
+}
+
+}  // namespace
+
+// A 300-frame run of the default scene: the error and the worst trace fall, the barrier keeps
+// every target in view, the outputs parse, and re-fusing the logged pixel columns through the
+// one measurement path reproduces the logged estimates.
+TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
+  TempDir tmp;
+  const auto r = runNbv("run --steps 300 --out " + tmp / "run", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("fps"), std::string::npos) << "a progress line on stderr";
+
+  std::string why;
+  const auto scene = loadScene(defaultScene(), &why);
+  ASSERT_TRUE(scene) << why;
+  const auto rows = readLog(tmp / "run/observations.csv");
+  const auto frames = perFrame(rows);
+  ASSERT_EQ(frames.size(), 300u) << "every frame has detections";
+  for (const auto& [f, s] : frames) EXPECT_EQ(s.tags, 4) << "frame " << f;
+  EXPECT_LT(frames.at(299).mean_error, 0.5 * frames.at(0).mean_error);
+  EXPECT_LT(frames.at(299).worst_trace, 0.05 * frames.at(0).worst_trace);
+
+  const auto summary = nlohmann::json::parse(slurp(tmp / "run/summary.json"));
+  EXPECT_EQ(summary["frames"], 300);
+  EXPECT_GT(summary["min_fov_constraint"].get<double>(), 0.0);
+  EXPECT_EQ(summary["targets"].size(), 4u);
+  for (const char* stage : {"render", "detect", "estimate", "plan"})
+    EXPECT_GT(summary["seconds"][stage].get<double>(), 0.0) << stage;
+  EXPECT_GT(summary["frames_per_second"].get<double>(), 0.0);
+  EXPECT_NEAR(summary["mean_error_m"].get<double>(), frames.at(299).mean_error, 1e-12);
+
+  const std::string traj = slurp(tmp / "run/trajectory.csv");
+  EXPECT_EQ(traj.rfind("frame,x,y,theta,p_x,p_z,objective\n", 0), 0u);
+  EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), 301);
+
+  // Re-fuse: x = quantize(u) - cx, triangulate, rotate, fuse, in log order.
+  TargetMap map;
+  const PixelNoise noise;
+  for (const ObservationRow& o : rows) {
+    const auto m = measureColumns(scene->rig, noise, o.camera, o.u_left, o.u_right, &why);
+    ASSERT_TRUE(m) << why;
+    EXPECT_EQ(m->x_left, o.x_left);
+    EXPECT_EQ(m->x_right, o.x_right);
+    const TargetEstimate& e = map.update(o.tag_id, m->x_G, m->U_G);
+    EXPECT_LT((e.mean - o.estimate).norm(), 1e-9) << "frame " << o.frame;
+    EXPECT_LT((e.cov - o.covariance).norm(), 1e-9 * o.covariance.norm()) << "frame " << o.frame;
+    ASSERT_TRUE(o.truth.has_value());
+    EXPECT_EQ(*o.truth, scene->findTag(o.tag_id)->position);
+  }
+}
+
+// --record writes the sequence format, and its images are the frames the loop saw: detecting the
+// tags in the recorded pair gives exactly the logged columns.
+TEST(Run, RecordWritesTheFramesTheLoopSaw) {
+  TempDir tmp;
+  const auto r = runNbv(
+      "run --steps 12 --dump-frames 5 --out " + tmp / "run" + " --record " + tmp / "seq", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  namespace fs = std::filesystem;
+  for (const char* f : {"rig.yaml", "poses.csv", "targets.csv"})
+    EXPECT_TRUE(fs::exists(tmp / (std::string("seq/") + f))) << f;
+  for (int k : {0, 5, 10}) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%06d.png", k);
+    EXPECT_TRUE(fs::exists(tmp / (std::string("run/frames/") + name))) << name;
+  }
+  std::string why;
+  auto reader = SequenceReader::open(tmp / "seq", "", &why);
+  ASSERT_TRUE(reader) << why;
+  ASSERT_EQ(reader->size(), 12u);
+  const auto rows = readLog(tmp / "run/observations.csv");
+  auto detector = AprilTagDetector::create(DetectorOptions{}, &why);
+  ASSERT_TRUE(detector) << why;
+  SequenceFrame frame;
+  int checked = 0;
+  while (reader->next(&frame, &why) == ReadStatus::Ok) {
+    const auto dl = detector->detect(frame.left), dr = detector->detect(frame.right);
+    for (const ObservationRow& o : rows) {
+      if (o.frame != frame.index) continue;
+      EXPECT_EQ(o.camera.r, frame.pose->r);
+      EXPECT_EQ(o.camera.theta, frame.pose->theta);
+      bool found = false;
+      for (const auto& d : dl)
+        for (const auto& e : dr)
+          if (d.id == o.tag_id && e.id == o.tag_id) {
+            EXPECT_EQ(d.centre.x, o.u_left);
+            EXPECT_EQ(e.centre.x, o.u_right);
+            found = true;
+          }
+      EXPECT_TRUE(found) << "tag " << o.tag_id << " of frame " << o.frame;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 12 * 4);
+}
+
+TEST(Run, BadInputIsAClearError) {
+  TempDir tmp;
+  struct Case {
+    std::string args, expect;
+  } cases[] = {
+      {"--scene " + tmp / "missing.yaml", "missing.yaml"},
+      {"--objective bogus", "bogus"},
+      {"--steps 0", "--steps"},
+      {"--rig " + tmp / "norig.yaml", "norig.yaml"},
+      {"--step-mm -1", "step"},
+  };
+  for (const Case& c : cases) {
+    const auto r = runNbv("run " + c.args + " --out " + tmp / "o", tmp);
+    EXPECT_NE(r.exit_code, 0) << c.args;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.args << ": " << r.err;
+  }
+  std::ofstream(tmp / "corrupt.yaml") << "tags: [ {id: 0, x: \n";
+  const auto r = runNbv("run --scene " + tmp / "corrupt.yaml" + " --out " + tmp / "o", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("corrupt.yaml"), std::string::npos) << r.err;
+}
