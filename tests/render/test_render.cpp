@@ -477,3 +477,49 @@ TEST(GroundTruth, RenderedAndSimulatedPathsAgree) {
     EXPECT_EQ(m.m.U_G, direct->U_G);
   }
 }
+
+TEST(GroundTruth, RandomLayoutsAndStudyDistancesDetectAccurately) {
+  // The study's range: random layouts put tags 0.5-2.5 m from the camera; two extra scenes put
+  // one tag at each end of that range. Every tag must be found at its projected centre.
+  std::vector<Scene> scenes;
+  for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+    RandomSceneOptions o;
+    o.seed = seed;
+    std::string why;
+    auto s = randomScene(o, paperBaseScene(), &why);
+    ASSERT_TRUE(s) << why;
+    scenes.push_back(*s);
+  }
+  for (double dist : {0.5, 2.5}) {
+    Scene s = paperBaseScene();
+    SceneTag t;
+    t.id = 17;
+    t.position = s.start.r + Vec2(dist, 0.05);
+    t.yaw = kPi;
+    s.tags = {t};
+    scenes.push_back(s);
+  }
+  double sum = 0.0;
+  int n = 0;
+  for (const Scene& s : scenes) {
+    std::string why;
+    auto r = CameraRenderer::create(s, &why);
+    ASSERT_TRUE(r) << why;
+    for (Eye eye : {Eye::Left, Eye::Right}) {
+      cv::Mat img;
+      ASSERT_TRUE(r->render(s.start, eye, &img, &why)) << why;
+      const auto dets = detector().detect(img);
+      EXPECT_EQ(dets.size(), s.tags.size()) << s.name;
+      for (const SceneTag& t : s.tags) {
+        const TagDetection* d = findDetection(dets, t.id);
+        ASSERT_NE(d, nullptr) << s.name << " tag " << t.id;
+        const double err = cv::norm(d->centre - *projectTagCentre(s.rig, s.start, t.position, eye));
+        EXPECT_LT(err, 0.35) << s.name << " tag " << t.id << " at "
+                             << (t.position - s.start.r).norm() << " m";
+        sum += err;
+        ++n;
+      }
+    }
+  }
+  EXPECT_LT(sum / n, 0.15);
+}
