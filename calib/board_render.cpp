@@ -91,7 +91,9 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
     const cv::Matx33d K = cameraMatrixCv(rig);
     const double f = K(0, 0), cx = K(0, 2), cy = K(1, 2);
     cv::Mat ix(size, CV_64FC1), iy(size, CV_64FC1);  // ideal low-res OpenCV coordinates
-    for (int v = 0; v < size.height; ++v)
+    for (int v = 0; v < size.height; ++v) {
+      double* px = ix.ptr<double>(v);
+      double* py = iy.ptr<double>(v);
       for (int u = 0; u < size.width; ++u) {
         const double xd = (u - cx) / f, yd = (v - cy) / f;
         double x = xd, y = yd;
@@ -101,38 +103,25 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
           x = xd / g;
           y = yd / g;
         }
-        ix.at<double>(v, u) = f * x + cx;
-        iy.at<double>(v, u) = f * y + cy;
+        px[u] = f * x + cx;
+        py[u] = f * y + cy;
       }
-    auto diff = [&](const cv::Mat& m, int v, int u, bool along_u) {
-      const int n = along_u ? size.width : size.height, i = along_u ? u : v;
-      const int a = std::max(0, i - 1), b = std::min(n - 1, i + 1);
-      const double ma = along_u ? m.at<double>(v, a) : m.at<double>(a, u);
-      const double mb = along_u ? m.at<double>(v, b) : m.at<double>(b, u);
-      return b > a ? (mb - ma) / (b - a) : 1.0;
-    };
-    cv::Mat jxu(size, CV_64FC1), jxv(size, CV_64FC1), jyu(size, CV_64FC1), jyv(size, CV_64FC1);
-    for (int v = 0; v < size.height; ++v)
-      for (int u = 0; u < size.width; ++u) {
-        jxu.at<double>(v, u) = diff(ix, v, u, true);
-        jxv.at<double>(v, u) = diff(ix, v, u, false);
-        jyu.at<double>(v, u) = diff(iy, v, u, true);
-        jyv.at<double>(v, u) = diff(iy, v, u, false);
-      }
+    }
+    // Jacobian of the ideal position by central (one-sided at the border) differences.
+    cv::Mat jxu, jxv, jyu, jyv;
+    cv::Sobel(ix, jxu, CV_64F, 1, 0, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
+    cv::Sobel(ix, jxv, CV_64F, 0, 1, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
+    cv::Sobel(iy, jyu, CV_64F, 1, 0, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
+    cv::Sobel(iy, jyv, CV_64F, 0, 1, 1, 0.5, 0.0, cv::BORDER_REPLICATE);
     cv::Mat acc(size, CV_32FC1, cv::Scalar(0));
-    cv::Mat mapx(size, CV_32FC1), mapy(size, CV_32FC1), sample;
+    cv::Mat mapx, mapy, sample;
     for (int sy = 0; sy < S; ++sy)
       for (int sx = 0; sx < S; ++sx) {
         const double ox = (sx + 0.5) / S - 0.5, oy = (sy + 0.5) / S - 0.5;
-        for (int v = 0; v < size.height; ++v)
-          for (int u = 0; u < size.width; ++u) {
-            const double x =
-                ix.at<double>(v, u) + jxu.at<double>(v, u) * ox + jxv.at<double>(v, u) * oy;
-            const double y =
-                iy.at<double>(v, u) + jyu.at<double>(v, u) * ox + jyv.at<double>(v, u) * oy;
-            mapx.at<float>(v, u) = static_cast<float>(toHi(x));
-            mapy.at<float>(v, u) = static_cast<float>(toHi(y));
-          }
+        // hi-res coordinate S (u + 0.5) - 0.5 + margin of the ideal point, as in toHi()
+        cv::Mat x = ix + jxu * ox + jxv * oy, y = iy + jyu * ox + jyv * oy;
+        x.convertTo(mapx, CV_32FC1, S, 0.5 * S - 0.5 + margin);
+        y.convertTo(mapy, CV_32FC1, S, 0.5 * S - 0.5 + margin);
         cv::remap(hi, sample, mapx, mapy, cv::INTER_LINEAR, cv::BORDER_CONSTANT,
                   cv::Scalar(options.background));
         cv::accumulate(sample, acc);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
 #include "calib_test_util.hpp"
 #include "io/rig_file.hpp"
 
@@ -66,6 +67,40 @@ TEST(CalibrateCommand, RenderedChessboardsRoundTrip) {
 
 TEST(CalibrateCommand, RenderedAprilGridsRoundTrip) {
   roundTrip("--board apriltag --cols 6 --rows 4 --tag-size 0.04 --tag-spacing 0.012");
+}
+
+TEST(CalibrateCommand, RunAndReplayReadTheWrittenRigWithTheSameFocalAndBaseline) {
+  TempDir dir("cmd_run");
+  const std::string set = dir.file("set"), rig = dir.file("rig.yaml"), seq = dir.file("seq");
+  CmdResult r = nbv("render-board --views 8 --seed 6 --out '" + set + "'", dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = nbv("calibrate --left '" + set + "/left_*.png' --right '" + set + "/right_*.png' --out '" +
+              rig + "'",
+          dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::string why;
+  auto calibrated = loadRigFile(rig, &why);
+  ASSERT_TRUE(calibrated) << why;
+  // run renders with the calibrated rig and records it as SEQ/rig.yaml.
+  r = nbv(
+      "run --rig '" + rig + "' --steps 2 --record '" + seq + "' --out '" + dir.file("run") + "'",
+      dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  auto recorded = loadRigFile(seq + "/rig.yaml", &why);
+  ASSERT_TRUE(recorded) << why;
+  EXPECT_DOUBLE_EQ(recorded->rig.focal_px, calibrated->rig.focal_px);
+  EXPECT_DOUBLE_EQ(recorded->rig.baseline_m, calibrated->rig.baseline_m);
+  // replay reads the calibrated file and reports the rig it used.
+  r = nbv("replay '" + seq + "' --rig '" + rig + "' --out '" + dir.file("replay") + "'", dir);
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::ifstream in(dir.file("replay") + "/summary.json");
+  ASSERT_TRUE(in.good()) << "replay wrote no summary.json\n" << r.output;
+  const auto summary = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_FALSE(summary.is_discarded());
+  const auto* rig_json = summary.contains("rig") ? &summary["rig"] : nullptr;
+  ASSERT_TRUE(rig_json) << summary.dump();
+  EXPECT_NEAR(rig_json->at("focal_px").get<double>(), calibrated->rig.focal_px, 1e-9);
+  EXPECT_NEAR(rig_json->at("baseline_m").get<double>(), calibrated->rig.baseline_m, 1e-12);
 }
 
 TEST(CalibrateCommand, BadInputGivesAClearErrorAndNonZeroExit) {

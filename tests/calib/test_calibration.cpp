@@ -48,7 +48,7 @@ TEST(StereoCalibration, RecoversFocalAndBaselineFromRenderedAprilGrids) {
 TEST(StereoCalibration, RecoversTheRigThroughKnownLensDistortion) {
   RenderOptions render;
   render.k1 = 0.04;
-  render.supersample = 3;  // keeps the distorted renders quick
+  render.supersample = 2;  // keeps the distorted renders quick
   expectTruthRecovered(BoardSpec{}, render, 1.0);
 }
 
@@ -81,7 +81,7 @@ TEST(StereoCalibrationErrors, NoBoardInAnyPair) {
   for (size_t i = 0; i < views.size(); ++i) {
     views[i].left_name = "blank_l" + std::to_string(i);
     views[i].right_name = "blank_r" + std::to_string(i);
-    views[i].left = cv::Mat(480, 640, CV_8UC1, cv::Scalar(200));
+    views[i].left = cv::Mat(240, 320, CV_8UC1, cv::Scalar(200));
     views[i].right = views[i].left.clone();
   }
   std::string why;
