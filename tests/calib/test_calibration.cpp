@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib_test_util.hpp"
+#include "io/rig_file.hpp"
 
 namespace nbv::calib {
 namespace {
@@ -168,8 +169,10 @@ struct SampleResult {
   double rms = 0.0, baseline = 0.0;
   int pairs = 0;
 };
+// Also writes the sample's intrinsics.yml and extrinsics.yml into `out_dir`.
 SampleResult runStereoCalibSample(const std::vector<std::string>& left,
-                                  const std::vector<std::string>& right) {
+                                  const std::vector<std::string>& right,
+                                  const std::string& out_dir) {
   const cv::Size board(9, 6);
   std::vector<std::vector<cv::Point2f>> pts[2];
   cv::Size size;
@@ -218,6 +221,12 @@ SampleResult runStereoCalibSample(const std::vector<std::string>& left,
   cv::stereoRectify(K[0], D[0], K[1], D[1], size, R, T, R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY,
                     1, size);
   r.baseline = std::abs(P2.at<double>(0, 3) / P2.at<double>(0, 0));
+  cv::FileStorage fi(out_dir + "/intrinsics.yml", cv::FileStorage::WRITE);
+  fi << "M1" << K[0] << "D1" << D[0] << "M2" << K[1] << "D2" << D[1];
+  fi.release();
+  cv::FileStorage fe(out_dir + "/extrinsics.yml", cv::FileStorage::WRITE);
+  fe << "R" << R << "T" << T << "R1" << R1 << "R2" << R2 << "P1" << P1 << "P2" << P2 << "Q" << Q;
+  fe.release();
   return r;
 }
 
@@ -233,7 +242,8 @@ TEST(StereoCalibrationOpenCvDoc, ConsistentWithOpenCvsStereoCalibSample) {
   board.square_m = 1.0;  // square units, as the sample
   auto result = calibrateStereo(*views, board, CalibrationOptions{}, &why);
   ASSERT_TRUE(result) << why;
-  const SampleResult sample = runStereoCalibSample(left, right);
+  TempDir dir("stereo_calib_sample");
+  const SampleResult sample = runStereoCalibSample(left, right, dir.path.string());
   ASSERT_GE(sample.pairs, 10);
   EXPECT_LT(result->rms_px, 1.0);
   EXPECT_LT(sample.rms, 1.0);
@@ -241,6 +251,17 @@ TEST(StereoCalibrationOpenCvDoc, ConsistentWithOpenCvsStereoCalibSample) {
       << "ours " << result->rig.rig.baseline_m << ", sample " << sample.baseline;
   EXPECT_EQ(result->image_size, cv::Size(640, 480));
   EXPECT_GE(result->views_used, 10) << formatReport(*result);
+  // The sample's own output files are accepted wherever a rig file is read.
+  auto sample_rig = loadRigFile(dir.file("extrinsics.yml"), &why);
+  ASSERT_TRUE(sample_rig) << why;
+  EXPECT_NEAR(sample_rig->rig.baseline_m, sample.baseline, 1e-9);
+  EXPECT_NEAR(sample_rig->rig.baseline_m / result->rig.rig.baseline_m, 1.0, 0.01);
+  ASSERT_TRUE(sample_rig->model);
+  // No size in the sample's files: derived from M1's principal point (documented approximation).
+  const cv::Mat& M1 = sample_rig->model->K1;
+  EXPECT_EQ(sample_rig->rig.image_width, std::lround(2.0 * (M1.at<double>(0, 2) + 0.5)));
+  EXPECT_EQ(sample_rig->rig.image_height, std::lround(2.0 * (M1.at<double>(1, 2) + 0.5)));
+  EXPECT_GE(sample_rig->model->D1.total(), 8u);  // the rational model's coefficients
 }
 
 }  // namespace
