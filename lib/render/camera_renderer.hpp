@@ -61,12 +61,22 @@ class CameraRenderer {
   Scene scene_;
 };
 
+/// The default for StereoRenderer::create: false. Measured with bench_render_detect on the
+/// 2-core machine (llvmpipe already runs 2 rasterizer threads per context by default), rendering
+/// the eyes on two threads gave no reliable gain (13.2 vs 13.1 ms per pair, and slower with
+/// LP_NUM_THREADS=1), so the eyes are rendered one after the other.
+bool defaultParallelEyes();
+
 /// Both eyes: two CameraRenderer objects (one context each).
 class StereoRenderer {
  public:
   /// parallel: render the right eye on a second thread while the calling thread renders the left.
   static std::unique_ptr<StereoRenderer> create(const Scene& scene, bool parallel,
                                                 std::string* why);
+  /// As above with parallel = defaultParallelEyes().
+  static std::unique_ptr<StereoRenderer> create(const Scene& scene, std::string* why) {
+    return create(scene, defaultParallelEyes(), why);
+  }
   bool render(const Pose2& rig_pose, cv::Mat* left, cv::Mat* right, std::string* why);
   bool parallel() const { return parallel_; }
   const Scene& scene() const { return left_->scene(); }
@@ -76,9 +86,5 @@ class StereoRenderer {
   std::unique_ptr<CameraRenderer> left_, right_;
   bool parallel_ = false;
 };
-
-/// The default for StereoRenderer::create: whether parallel eye rendering was measured faster on
-/// this machine (see tests/bench/bench_render_detect.cpp).
-bool defaultParallelEyes();
 
 }  // namespace nbv
