@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <iostream>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -245,6 +246,10 @@ TEST(StereoCalibrationOpenCvDoc, ConsistentWithOpenCvsStereoCalibSample) {
   TempDir dir("stereo_calib_sample");
   const SampleResult sample = runStereoCalibSample(left, right, dir.path.string());
   ASSERT_GE(sample.pairs, 10);
+  std::cerr << "opencv-doc: ours RMS " << result->rms_px << " px, b " << result->rig.rig.baseline_m
+            << " squares (" << result->views_used << " views); stereo_calib sample RMS "
+            << sample.rms << " px, b " << sample.baseline << " squares (" << sample.pairs
+            << " pairs)\n";
   EXPECT_LT(result->rms_px, 1.0);
   EXPECT_LT(sample.rms, 1.0);
   EXPECT_NEAR(result->rig.rig.baseline_m / sample.baseline, 1.0, 0.01)
