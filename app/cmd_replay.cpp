@@ -17,6 +17,7 @@ struct ReplayArgs {
   int dump_every = 0;
   int threads = 1;
   double decimate = 1.0;
+  bool full_frame = false;
   double sigma_px = 0.25;
   double step_mm = 0.1;
 };
@@ -39,6 +40,7 @@ int runReplay(const ReplayArgs& a) {
   s.planner.baseline_step_m = s.planner.step_m;
   s.detector.threads = a.threads;
   s.detector.decimate = a.decimate;
+  s.tracker.enabled = !a.full_frame;
   s.dump_every = a.dump_every;
   s.out_dir = a.out.empty() ? newOutputDir("replay") : a.out;
   if (!ensureWritableDir(s.out_dir, &why)) return fail("replay", why);
@@ -84,6 +86,9 @@ void addReplayCommand(CLI::App& app, int* exit_code) {
       ->default_str("1");
   sub->add_option("--threads", a->threads, "AprilTag worker threads per eye")
       ->capture_default_str();
+  sub->add_flag("--full-frame", a->full_frame,
+                "Detect on the whole image every frame (default: around the previous frame's tags, "
+                "with a whole-image detection every 30 frames)");
   sub->add_option("--decimate", a->decimate, "AprilTag quad decimation")->capture_default_str();
   sub->add_option("--sigma-px", a->sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
   sub->add_option("--step-mm", a->step_mm, "Step of the recommendation [mm]")

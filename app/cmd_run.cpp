@@ -24,6 +24,7 @@ struct RunArgs {
   std::string record;
   int threads = 1;
   double decimate = 1.0;
+  bool full_frame = false;
   double rho = 1e-5;
 };
 
@@ -57,6 +58,7 @@ int runRun(const RunArgs& a) {
   s.planner.flow.rho = a.rho;
   s.detector.threads = a.threads;
   s.detector.decimate = a.decimate;
+  s.tracker.enabled = !a.full_frame;
   s.dump_every = a.dump_every;
   s.out_dir = a.out.empty() ? newOutputDir("run") : a.out;
   if (a.steps < 1) return fail("run", "--steps must be >= 1, got " + std::to_string(a.steps), 2);
@@ -109,6 +111,9 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder");
   sub->add_option("--threads", a->threads, "AprilTag worker threads per eye")
       ->capture_default_str();
+  sub->add_flag("--full-frame", a->full_frame,
+                "Detect on the whole image every frame (default: around the previous frame's tags, "
+                "with a whole-image detection every 30 frames)");
   sub->add_option("--decimate", a->decimate, "AprilTag quad decimation (1: full resolution)")
       ->capture_default_str();
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });

@@ -23,14 +23,14 @@ struct EyeResult {
   std::string why;
 };
 
-void senseEye(CameraRenderer& renderer, const AprilTagDetector& detector, const Pose2& pose,
-              Eye eye, EyeResult* out) {
+void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye eye,
+              EyeResult* out) {
   auto t0 = Clock::now();
   out->ok = renderer.render(pose, eye, &out->image, &out->why);
   out->render_s = since(t0);
   if (!out->ok) return;
   t0 = Clock::now();
-  out->detections = detector.detect(out->image);
+  out->detections = session.detectEye(eye == Eye::Left ? 0 : 1, out->image);
   out->detect_s = since(t0);
 }
 }  // namespace
@@ -77,9 +77,8 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
     }
     const auto t_sense = Clock::now();
     EyeResult left, right;
-    std::thread worker(
-        [&] { senseEye(*right_renderer, session->detector(1), pose, Eye::Right, &right); });
-    senseEye(*left_renderer, session->detector(0), pose, Eye::Left, &left);
+    std::thread worker([&] { senseEye(*right_renderer, *session, pose, Eye::Right, &right); });
+    senseEye(*left_renderer, *session, pose, Eye::Left, &left);
     worker.join();
     st.sense_wall_s += since(t_sense);
     st.render_cpu_s += left.render_s + right.render_s;

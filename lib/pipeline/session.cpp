@@ -52,6 +52,8 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
   s->det_left_ = AprilTagDetector::create(options.detector, why);
   s->det_right_ = AprilTagDetector::create(options.detector, why);
   if (!s->det_left_ || !s->det_right_) return nullptr;
+  s->track_left_ = std::make_unique<TagTracker>(*s->det_left_, options.tracker);
+  s->track_right_ = std::make_unique<TagTracker>(*s->det_right_, options.tracker);
   s->planner_ = makePlanner(options.method, s->opt_.planner);
   std::error_code ec;
   fs::create_directories(options.out_dir, ec);
@@ -76,10 +78,14 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
 void Session::detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
                          std::vector<TagDetection>* dr) {
   const auto t0 = Clock::now();
-  std::thread worker([&] { *dr = det_right_->detect(right); });
-  *dl = det_left_->detect(left);
+  std::thread worker([&] { *dr = detectEye(1, right); });
+  *dl = detectEye(0, left);
   worker.join();
   times_.detect += since(t0);
+}
+
+std::vector<TagDetection> Session::detectEye(int eye, const cv::Mat& image) {
+  return (eye == 0 ? track_left_ : track_right_)->detect(image);
 }
 
 std::vector<TargetEstimate> Session::estimateList() const {
@@ -268,6 +274,7 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
   s["skipped_frames"] = skipped;
   const double total =
       times_.render + times_.detect + times_.estimate + times_.plan + times_.frame_io;
+  s["detections"] = {{"full_image", fullDetections()}, {"windows", windowDetections()}};
   s["seconds"] = {{"render", times_.render},
                   {"detect", times_.detect},
                   {"estimate", times_.estimate},

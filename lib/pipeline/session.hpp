@@ -13,6 +13,7 @@
 #include "detect/apriltag_detector.hpp"
 #include "detect/stereo_association.hpp"
 #include "filter/target_estimate.hpp"
+#include "pipeline/tag_tracker.hpp"
 #include "planning/planner.hpp"
 
 namespace nbv {
@@ -28,6 +29,7 @@ struct SessionOptions {
   std::string out_dir;
   int dump_every = 0;              ///< annotated frames every N frames (0: none)
   bool recommend_columns = false;  ///< trajectory.csv gets nbv_x,nbv_y,nbv_theta (replay)
+  TrackerOptions tracker;          ///< detection around the previous frame's tags
   bool isValid(std::string* why) const;
 };
 
@@ -50,6 +52,9 @@ class Session {
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
+  /// Detects the tags of one eye (0 left, 1 right) with that eye's tracker. The two eyes may be
+  /// detected concurrently from two threads.
+  std::vector<TagDetection> detectEye(int eye, const cv::Mat& image);
   /// Detects tags in both images, the right on a second thread.
   void detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
                   std::vector<TagDetection>* dr);
@@ -77,12 +82,20 @@ class Session {
   /// far.
   double minFovConstraint() const { return min_g_; }
   const AprilTagDetector& detector(int eye) const { return eye == 0 ? *det_left_ : *det_right_; }
+  /// Full-image and window detections so far, both eyes.
+  int fullDetections() const {
+    return track_left_->fullDetections() + track_right_->fullDetections();
+  }
+  int windowDetections() const {
+    return track_left_->windowDetections() + track_right_->windowDetections();
+  }
 
  private:
   Session() = default;
   struct Files;
   SessionOptions opt_;
   std::unique_ptr<AprilTagDetector> det_left_, det_right_;
+  std::unique_ptr<TagTracker> track_left_, track_right_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<Files> files_;
   TargetMap map_;

@@ -9,6 +9,7 @@
 #include "io/observation_log.hpp"
 #include "io/scene.hpp"
 #include "io/sequence.hpp"
+#include "pipeline/tag_tracker.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;
@@ -96,7 +97,8 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
 }
 
 // --record writes the sequence format, and its images are the frames the loop saw: detecting the
-// tags in the recorded pair gives exactly the logged columns.
+// tags in the recorded pairs, in order, the way the loop does (tracking windows) gives exactly the
+// logged columns.
 TEST(Run, RecordWritesTheFramesTheLoopSaw) {
   TempDir tmp;
   const auto r = runNbv(
@@ -117,10 +119,13 @@ TEST(Run, RecordWritesTheFramesTheLoopSaw) {
   const auto rows = readLog(tmp / "run/observations.csv");
   auto detector = AprilTagDetector::create(DetectorOptions{}, &why);
   ASSERT_TRUE(detector) << why;
+  auto detector_right = AprilTagDetector::create(DetectorOptions{}, &why);
+  TagTracker track_left(*detector, TrackerOptions{}),
+      track_right(*detector_right, TrackerOptions{});
   SequenceFrame frame;
   int checked = 0;
   while (reader->next(&frame, &why) == ReadStatus::Ok) {
-    const auto dl = detector->detect(frame.left), dr = detector->detect(frame.right);
+    const auto dl = track_left.detect(frame.left), dr = track_right.detect(frame.right);
     for (const ObservationRow& o : rows) {
       if (o.frame != frame.index) continue;
       EXPECT_EQ(o.camera.r, frame.pose->r);
