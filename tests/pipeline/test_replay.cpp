@@ -172,17 +172,33 @@ TEST_F(Replay, RecommendationIsThePoseTheLiveRunMovedTo) {
   ASSERT_EQ(rep.rows.size(), live.rows.size());
   for (const char* c2 : {"nbv_x", "nbv_y", "nbv_theta"})
     EXPECT_NE(std::find(rep.header.begin(), rep.header.end(), c2), rep.header.end()) << c2;
+  int planned = 0;
   for (std::size_t k = 0; k < rep.rows.size(); ++k) {
-    for (const char* c2 : {"frame", "x", "y", "theta", "p_x", "p_z", "objective"})
+    for (const char* c2 : {"frame", "x", "y", "theta"})
       EXPECT_TRUE(near9(live.num(k, c2), rep.num(k, c2))) << c2 << " frame " << k;
+    if (live.text(k, "objective").empty()) {
+      // Nothing seen yet (no estimate): no plan, no recommendation, and the live run stayed.
+      for (const char* c2 : {"p_x", "p_z", "objective", "nbv_x", "nbv_y", "nbv_theta"})
+        EXPECT_TRUE(rep.text(k, c2).empty()) << c2 << " frame " << k;
+      if (k + 1 < rep.rows.size()) {
+        for (const char* c2 : {"x", "y", "theta"})
+          EXPECT_EQ(live.num(k + 1, c2), live.num(k, c2)) << c2 << " frame " << k;
+      }
+      continue;
+    }
+    ++planned;
+    for (const char* c2 : {"p_x", "p_z", "objective"})
+      EXPECT_TRUE(near9(live.num(k, c2), rep.num(k, c2))) << c2 << " frame " << k;
+    // The predicted trace at the recommended view is a positive number.
+    EXPECT_GT(rep.num(k, "objective"), 0.0) << "frame " << k;
     if (k + 1 < rep.rows.size()) {
       EXPECT_TRUE(near9(rep.num(k, "nbv_x"), live.num(k + 1, "x"))) << "frame " << k;
       EXPECT_TRUE(near9(rep.num(k, "nbv_y"), live.num(k + 1, "y"))) << "frame " << k;
       EXPECT_TRUE(near9(rep.num(k, "nbv_theta"), live.num(k + 1, "theta"))) << "frame " << k;
     }
-    // The predicted trace is a positive number at every frame (the tags are seen from frame 0).
-    EXPECT_GT(rep.num(k, "objective"), 0.0) << "frame " << k;
   }
+  // The recording moved: most frames were planned from.
+  EXPECT_GE(planned, kLongFrames - 2);
 }
 
 TEST_F(Replay, WithTargetsTheErrorsAgainstTheTruthAreReported) {
@@ -238,26 +254,29 @@ TEST_F(Replay, WithoutPosesTheRigIsFixedAtTheOrigin) {
   ASSERT_EQ(tr.rows.size(), static_cast<std::size_t>(kShortFrames));
   for (std::size_t k = 0; k < tr.rows.size(); ++k)
     for (const char* col : {"x", "y", "theta"}) EXPECT_EQ(tr.num(k, col), 0.0) << col << " " << k;
-  // Frame 0's estimates are the live run's first measurements seen from the origin instead of
-  // the live pose: x_origin = R(0) R(theta_0)^T (x_live - r_0).
+  // Each tag's first estimate is its first measurement; seen from the origin instead of the
+  // live pose p_f of that frame it is x_origin = R(0) R(theta_f)^T (x_live - r_f).
   const Table live = readTable(r.live.string() + "/observations.csv");
   const Table rep = readTable(out("out/observations.csv"));
+  ASSERT_EQ(rep.rows.size(), live.rows.size());
   const Pose2 origin{};
+  std::set<std::string> seen;
   int compared = 0;
   for (std::size_t i = 0; i < live.rows.size(); ++i) {
-    if (live.text(i, "frame") != "0") continue;
-    const Pose2 p0{Vec2(live.num(i, "cam_x"), live.num(i, "cam_y")), live.num(i, "cam_theta")};
-    const Vec2 expected =
-        origin.toGlobal(p0.toCamera(Vec2(live.num(i, "est_x"), live.num(i, "est_y"))));
-    ASSERT_LT(i, rep.rows.size());
     ASSERT_EQ(rep.text(i, "tag_id"), live.text(i, "tag_id"));
+    ASSERT_EQ(rep.text(i, "frame"), live.text(i, "frame"));
     EXPECT_EQ(rep.num(i, "cam_x"), 0.0);
+    EXPECT_EQ(rep.num(i, "cam_y"), 0.0);
     EXPECT_EQ(rep.num(i, "cam_theta"), 0.0);
+    if (!seen.insert(live.text(i, "tag_id")).second) continue;
+    const Pose2 pf{Vec2(live.num(i, "cam_x"), live.num(i, "cam_y")), live.num(i, "cam_theta")};
+    const Vec2 expected =
+        origin.toGlobal(pf.toCamera(Vec2(live.num(i, "est_x"), live.num(i, "est_y"))));
     EXPECT_NEAR(rep.num(i, "est_x"), expected.x(), 1e-9) << "tag " << rep.text(i, "tag_id");
     EXPECT_NEAR(rep.num(i, "est_y"), expected.y(), 1e-9) << "tag " << rep.text(i, "tag_id");
     ++compared;
   }
-  EXPECT_EQ(compared, 4);  // the default scene's four tags, all seen from the start pose
+  EXPECT_EQ(compared, 4);  // the default scene's four tags
 }
 
 TEST_F(Replay, DumpFramesWritesAnnotatedFramesWithTheMap) {
@@ -420,6 +439,7 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
   for (const auto& [id, x] : *truth) {
     const auto& t = s["targets"][std::to_string(id)];
     ASSERT_TRUE(t.contains("estimate")) << "target " << id << " not localized";
+    RecordProperty("mahalanobis_tag" + std::to_string(id), std::to_string(mahalanobis(t, x)));
     EXPECT_LT(mahalanobis(t, x), 3.0)
         << "target " << id << ": estimate " << t["estimate"] << " truth " << x.transpose()
         << " covariance " << t["covariance"];
@@ -437,6 +457,7 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
     const std::string key = std::to_string(id);
     if (s2["targets"].contains(key)) worst = std::max(worst, mahalanobis(s2["targets"][key], x));
   }
+  RecordProperty("mahalanobis_worst_without_rectification", std::to_string(worst));
   EXPECT_GT(worst, 3.0);
 }
 
@@ -549,8 +570,11 @@ class ReplayBadFrame : public ReplayBadInput {
     for (int k = 0; k < kShortFrames; ++k)
       if (k != bad) expected.push_back(k);
     EXPECT_EQ(trajectoryFrames(out()), expected);
-    const std::set<int> observed = observedFrames(out());
-    EXPECT_EQ(observed, std::set<int>(expected.begin(), expected.end()));
+    // The other frames' observations are all there: those of the live run but the bad frame.
+    std::set<int> live_observed = observedFrames(shortRecording().live.string());
+    live_observed.erase(bad);
+    EXPECT_EQ(observedFrames(out()), live_observed);
+    EXPECT_GE(live_observed.size(), static_cast<std::size_t>(kShortFrames - 2));
     // The estimates are those of the remaining frames: the last one still updates every tag.
     EXPECT_EQ(s["targets"].size(), 4u);
   }
@@ -642,6 +666,8 @@ TEST_F(Replay, MemoryStaysFlatInTheSequenceLength) {
   };
   const long short_kb = peak(short_seq, "short_out");
   const long long_kb = peak(long_seq, "long_out");
+  RecordProperty("peak_rss_kb_5_frames", std::to_string(short_kb));
+  RecordProperty("peak_rss_kb_45_frames", std::to_string(long_kb));
   EXPECT_EQ(readJson(out("long_out/summary.json"))["frames"], 45);
   ASSERT_GT(short_kb, 0);
   EXPECT_LT(long_kb - short_kb, 16 * 1024)
@@ -712,7 +738,14 @@ TEST(ReplayLibrary, StopFlagEndsTheReplayWithTheOutputsWritten) {
   EXPECT_EQ(s["stopped_early"], true);
   EXPECT_EQ(s["frames"], 1);
   EXPECT_EQ(trajectoryFrames(scratch / "out"), (std::vector<int>{0}));
-  EXPECT_EQ(s["targets"].size(), 4u);
+  // What frame 0 computed is kept: an estimate of every tag the live run saw in frame 0.
+  const Table live = readTable(shortRecording().live.string() + "/observations.csv");
+  std::set<std::string> frame0_tags;
+  for (std::size_t i = 0; i < live.rows.size(); ++i)
+    if (live.text(i, "frame") == "0") frame0_tags.insert(live.text(i, "tag_id"));
+  EXPECT_EQ(s["targets"].size(), frame0_tags.size());
+  const Table obs = readTable(scratch / "out/observations.csv");
+  EXPECT_EQ(obs.rows.size(), frame0_tags.size());
 }
 
 TEST(ReplayLibrary, OpeningFailureNamesTheFile) {
