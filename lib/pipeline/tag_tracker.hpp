@@ -16,8 +16,8 @@ namespace nbv {
 struct TrackerOptions {
   bool enabled = true;  ///< false: always detect on the whole image
   int full_every = 30;  ///< a full-image detection at least every this many frames
-  double grow = 0.5;    ///< a window is the tag's bounding box grown by this fraction per side
-  int margin_px = 16;   ///< ... plus this many pixels
+  double grow = 0.25;   ///< a window is the tag's bounding box grown by this fraction per side
+  int margin_px = 12;   ///< ... plus this many pixels
 };
 
 class TagTracker {
