@@ -166,3 +166,22 @@ TEST(Run, BadInputIsAClearError) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("corrupt.yaml"), std::string::npos) << r.err;
 }
+
+// Ctrl-C stops the loop cleanly: everything so far is written and summary.json says so.
+TEST(Run, InterruptStopsCleanlyWithOutputsWritten) {
+  TempDir tmp;
+  const std::string out = tmp / "run";
+  const std::string cmd = std::string("'") + NBV_BINARY + "' run --steps 100000 --out '" + out +
+                          "' >/dev/null 2>'" + (tmp / "err.txt") + "' & pid=$!; " +
+                          "for i in $(seq 1 600); do [ -s '" + out +
+                          "/trajectory.csv' ] && [ $(wc -l < '" + out +
+                          "/trajectory.csv') -gt 5 ] && break; sleep 0.1; done; " +
+                          "kill -INT $pid; wait $pid; echo $? > '" + (tmp / "rc.txt") + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  EXPECT_EQ(slurp(tmp / "rc.txt"), "130\n") << slurp(tmp / "err.txt");
+  const auto summary = nlohmann::json::parse(slurp(out + "/summary.json"));
+  EXPECT_TRUE(summary["stopped_early"].get<bool>());
+  EXPECT_GT(summary["frames"].get<int>(), 5);
+  const std::string traj = slurp(out + "/trajectory.csv");
+  EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), summary["frames"].get<int>() + 1);
+}
