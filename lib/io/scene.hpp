@@ -25,11 +25,11 @@ struct Scene {
   std::string name = "scene";
   std::string family = "tag36h11";  ///< AprilTag family of every tag
   std::vector<SceneTag> tags;
-  Pose2 start;                      ///< camera start pose
-  StereoRig rig;                    ///< inline in the file, or read from a rig file it names
-  double camera_height_m = 0.5;     ///< height of the optical centres (and tag centres) above ground
-  int ground_seed = 1;              ///< seed of the ground texture
-  double background_gray = 0.55;    ///< background (sky) intensity in [0, 1]
+  Pose2 start;                    ///< camera start pose
+  StereoRig rig;                  ///< inline in the file, or read from a rig file it names
+  double camera_height_m = 0.5;   ///< height of the optical centres (and tag centres) above ground
+  int ground_seed = 1;            ///< seed of the ground texture
+  double background_gray = 0.55;  ///< background (sky) intensity in [0, 1]
 
   const SceneTag* findTag(int id) const {
     for (const auto& t : tags)
