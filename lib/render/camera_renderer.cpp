@@ -126,6 +126,10 @@ struct CameraRenderer::Impl {
   bool makeCurrent() {
     return OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, width, height) == GL_TRUE;
   }
+  /// Unbinds the context from the calling thread. A context must never be current on two threads
+  /// at once: without this, the thread that created a renderer kept it current while another
+  /// thread rendered with it (seen as a blank first frame of the right eye in `nbv run`).
+  static void release() { OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0); }
 };
 
 CameraRenderer::CameraRenderer(std::unique_ptr<Impl> impl, const Scene& scene)
@@ -199,7 +203,9 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
       uploadTexture(groundTexture(scene.ground_seed), true, GL_LINEAR_MIPMAP_NEAREST);
   for (const cv::Mat& b : bitmaps)
     impl->tag_tex.push_back(uploadTexture(b, false, GL_LINEAR_MIPMAP_LINEAR));
-  if (glGetError() != GL_NO_ERROR) return fail("OpenGL error while uploading textures");
+  const bool uploaded = glGetError() == GL_NO_ERROR;
+  Impl::release();
+  if (!uploaded) return fail("OpenGL error while uploading textures");
   return std::unique_ptr<CameraRenderer>(new CameraRenderer(std::move(impl), scene));
 }
 
@@ -311,7 +317,9 @@ bool CameraRenderer::render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::
     glColor3d(1, 1, 1);
   }
   glFinish();
-  if (glGetError() != GL_NO_ERROR) {
+  const bool rendered = glGetError() == GL_NO_ERROR;
+  Impl::release();
+  if (!rendered) {
     if (why) *why = "renderer: OpenGL error while rendering";
     return false;
   }
