@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "pipeline/session.hpp"
 #include "stereo/stereo_rig.hpp"
 
 namespace nbv::app {
@@ -34,6 +35,19 @@ struct RigArgs {
   double baseline_m = 0.05;
   void add(CLI::App* sub);
   std::optional<StereoRig> resolve(std::string* why) const;
+};
+
+/// Options shared by run and replay: the objective, estimator and detector settings, the outputs.
+struct SessionArgs {
+  std::string objective = "supremum";
+  double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
+  int threads = 1, dump_every = 0;
+  bool full_frame = false;
+  std::string out;
+  void add(CLI::App* sub);
+  /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
+  /// the option at fault.
+  bool apply(const std::string& command, SessionOptions* s, std::string* why) const;
 };
 
 /// While alive, Ctrl-C (SIGINT) sets flag() instead of killing the process, so a long command can

@@ -64,6 +64,46 @@ bool ensureWritableDir(const std::string& dir, std::string* why) {
   return true;
 }
 
+void SessionArgs::add(CLI::App* sub) {
+  sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
+      ->capture_default_str();
+  sub->add_option("--step-mm", step_mm, "Most travel between observations [mm]")
+      ->capture_default_str();
+  sub->add_option("--sigma-px", sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
+  sub->add_option("--rho", rho, "Field-of-view barrier weight (eq. 13)")->capture_default_str();
+  sub->add_option("--out", out, "Output folder (default: a new folder under out/)");
+  sub->add_option("--dump-frames", dump_every,
+                  "Write annotated frames every N frames (N = 1 when given without a value)")
+      ->expected(0, 1)
+      ->default_str("1");
+  sub->add_option("--threads", threads, "AprilTag worker threads per eye")->capture_default_str();
+  sub->add_flag("--full-frame", full_frame,
+                "Detect on the whole image every frame (default: around the previous frame's tags, "
+                "with a whole-image detection every 30 frames)");
+  sub->add_option("--decimate", decimate, "AprilTag quad decimation (1: full resolution)")
+      ->capture_default_str();
+}
+
+bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::string* why) const {
+  const auto method = parseMethod(objective);
+  if (!method) {
+    *why = "--objective: unknown '" + objective +
+           "' (known: supremum, centroid, circle, straight, oracle)";
+    return false;
+  }
+  s->method = *method;
+  s->noise = PixelNoise{sigma_px, sigma_px};
+  s->planner.step_m = step_mm * 1e-3;
+  s->planner.baseline_step_m = s->planner.step_m;
+  s->planner.flow.rho = rho;
+  s->detector.threads = threads;
+  s->detector.decimate = decimate;
+  s->tracker.enabled = !full_frame;
+  s->dump_every = dump_every;
+  s->out_dir = out.empty() ? newOutputDir(command) : out;
+  return true;
+}
+
 void RigArgs::add(CLI::App* sub) {
   sub->add_option("--rig", file, "Rig calibration file (YAML, DESIGN.md format)");
   sub->add_option("--width", width, "Image width [px]")->capture_default_str();
