@@ -1,6 +1,7 @@
 // nbv calibrate: stereo calibration from board pairs -> rig file (DESIGN.md format).
 #include <iostream>
 
+#include "board_args.hpp"
 #include "calib/stereo_calibration.hpp"
 #include "commands.hpp"
 #include "io/rig_file.hpp"
@@ -10,35 +11,17 @@ namespace {
 
 struct CalibrateArgs {
   std::vector<std::string> left, right;
-  std::string board = "chessboard";
-  int cols = 9, rows = 6;
-  double square = 0.025, tag_size = 0.04, tag_spacing = 0.012;
-  int first_id = 0;
+  BoardArgs board;
   std::string out = "rig.yaml";
   calib::CalibrationOptions options;
   bool quiet = false;
 };
 
 int runCalibrate(const CalibrateArgs& a) {
-  auto type = calib::parseBoardType(a.board);
-  if (!type) {
-    std::cerr << "nbv calibrate: error: unknown board '" << a.board
-              << "' (expected chessboard or apriltag)\n";
-    return 2;
-  }
-  calib::BoardSpec board;
-  board.type = *type;
-  board.cols = a.cols;
-  board.rows = a.rows;
-  board.square_m = a.square;
-  board.tag_size_m = a.tag_size;
-  board.spacing_m = a.tag_spacing;
-  board.first_id = a.first_id;
   std::string why;
-  if (!board.isValid(&why)) {
-    std::cerr << "nbv calibrate: error: board: " << why << "\n";
-    return 2;
-  }
+  const auto spec = a.board.spec(&why);
+  if (!spec) return fail("calibrate", why, 2);
+  const calib::BoardSpec& board = *spec;
   auto left = calib::expandImageList(a.left, &why);
   if (!left) {
     std::cerr << "nbv calibrate: error: --left: " << why << "\n";
@@ -83,20 +66,7 @@ void addCalibrateCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--right", args->right, "right images, matched with --left in order")
       ->required()
       ->expected(1, -1);
-  sub->add_option("--board", args->board, "board type: chessboard or apriltag (tag36h11 grid)")
-      ->capture_default_str();
-  sub->add_option("--cols", args->cols, "inner corners (chessboard) or tags per row")
-      ->capture_default_str();
-  sub->add_option("--rows", args->rows, "inner corners (chessboard) or tags per column")
-      ->capture_default_str();
-  sub->add_option("--square", args->square, "chessboard square size (its unit is b's), metres")
-      ->capture_default_str();
-  sub->add_option("--tag-size", args->tag_size, "AprilTag black-square edge, metres")
-      ->capture_default_str();
-  sub->add_option("--tag-spacing", args->tag_spacing, "gap between neighbouring tags, metres")
-      ->capture_default_str();
-  sub->add_option("--first-id", args->first_id, "id of the grid's top-left tag")
-      ->capture_default_str();
+  args->board.add(sub);
   sub->add_option("--out", args->out, "rig file to write")->capture_default_str();
   sub->add_option("--min-views", args->options.min_views, "usable pairs required")
       ->capture_default_str();

@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
+#include "board_args.hpp"
 #include "calib/board_render.hpp"
 #include "commands.hpp"
 #include "io/rig_file.hpp"
@@ -15,10 +16,7 @@ namespace {
 
 struct RenderBoardArgs {
   std::string rig = "defaults";
-  std::string board = "chessboard";
-  int cols = 9, rows = 6;
-  double square = 0.025, tag_size = 0.04, tag_spacing = 0.012;
-  int first_id = 0;
+  BoardArgs board;
   int views = 15;
   unsigned seed = 1;
   std::string out;
@@ -38,21 +36,10 @@ int runRenderBoard(const RenderBoardArgs& a) {
     }
     rig = rf->rig;
   }
-  auto type = calib::parseBoardType(a.board);
-  if (!type) {
-    std::cerr << "nbv render-board: error: unknown board '" << a.board
-              << "' (expected chessboard or apriltag)\n";
-    return 2;
-  }
-  calib::BoardSpec board;
-  board.type = *type;
-  board.cols = a.cols;
-  board.rows = a.rows;
-  board.square_m = a.square;
-  board.tag_size_m = a.tag_size;
-  board.spacing_m = a.tag_spacing;
-  board.first_id = a.first_id;
-  if (!board.isValid(&why) || !a.render.isValid(&why)) {
+  const auto spec = a.board.spec(&why);
+  if (!spec) return fail("render-board", why, 2);
+  const calib::BoardSpec& board = *spec;
+  if (!a.render.isValid(&why)) {
     std::cerr << "nbv render-board: error: " << why << "\n";
     return 2;
   }
@@ -109,20 +96,7 @@ void addRenderBoardCommand(CLI::App& app, int* exit_code) {
                                  "Render stereo pairs of a calibration board seen by a known rig");
   sub->add_option("--rig", args->rig, "rig file, or 'defaults' for the paper's rig")
       ->capture_default_str();
-  sub->add_option("--board", args->board, "board type: chessboard or apriltag")
-      ->capture_default_str();
-  sub->add_option("--cols", args->cols, "inner corners (chessboard) or tags per row")
-      ->capture_default_str();
-  sub->add_option("--rows", args->rows, "inner corners (chessboard) or tags per column")
-      ->capture_default_str();
-  sub->add_option("--square", args->square, "chessboard square size, metres")
-      ->capture_default_str();
-  sub->add_option("--tag-size", args->tag_size, "AprilTag black-square edge, metres")
-      ->capture_default_str();
-  sub->add_option("--tag-spacing", args->tag_spacing, "gap between neighbouring tags, metres")
-      ->capture_default_str();
-  sub->add_option("--first-id", args->first_id, "id of the grid's top-left tag")
-      ->capture_default_str();
+  args->board.add(sub);
   sub->add_option("--views", args->views, "number of stereo pairs")->capture_default_str();
   sub->add_option("--seed", args->seed, "seed of the board poses")->capture_default_str();
   sub->add_option("--out", args->out, "output folder (left_00.png, right_00.png, ...)")->required();

@@ -1,0 +1,22 @@
+// The board options shared by `nbv calibrate` and `nbv render-board`.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <optional>
+#include <string>
+
+#include "calib/board.hpp"
+
+namespace nbv::app {
+
+struct BoardArgs {
+  std::string board = "chessboard";
+  int cols = 9, rows = 6;
+  double square = 0.025, tag_size = 0.04, tag_spacing = 0.012;
+  int first_id = 0;
+  void add(CLI::App* sub);
+  /// The board these options describe; std::nullopt with *why naming the option at fault.
+  std::optional<calib::BoardSpec> spec(std::string* why) const;
+};
+
+}  // namespace nbv::app
