@@ -22,9 +22,10 @@ endfunction()
 # Estimator, controller, planners and the point-target simulator: Eigen only.
 nbv_module(nbv_core DIRS geometry stereo filter planning sim
            PUBLIC Eigen3::Eigen Threads::Threads)
-# Files: rig YAML (OpenCV FileStorage), scenes, sequences, CSV/JSON writers.
+# Files: rig YAML (OpenCV FileStorage; yaml-cpp for other tools' calibration files), scenes,
+# sequences, CSV/JSON writers.
 nbv_module(nbv_io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d
-           nlohmann_json::nlohmann_json)
+           nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
 # Annotated frames, top-down maps and plots (OpenCV drawing, PNG output).
 nbv_module(nbv_viz DIRS viz PUBLIC nbv_core opencv_core opencv_imgproc opencv_imgcodecs)
 # Off-screen OpenGL rendering of scenes with OSMesa; tag bitmaps from the AprilTag library.

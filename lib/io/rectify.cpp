@@ -33,13 +33,16 @@ bool toDouble(const cv::Mat& in, int rows, int cols, const char* name, cv::Mat* 
   return true;
 }
 
-bool distortion(const cv::Mat& in, const char* name, cv::Mat* out, std::string* why) {
+bool distortion(const cv::Mat& in, DistortionModel model, const char* name, cv::Mat* out,
+                std::string* why) {
   const int n = static_cast<int>(in.total()) * in.channels();
-  if (in.empty() || in.channels() != 1 || (in.rows != 1 && in.cols != 1) ||
-      !(n == 4 || n == 5 || n == 8 || n == 12 || n == 14)) {
+  const bool fisheye = model == DistortionModel::Equidistant;
+  const bool count_ok = fisheye ? n == 4 : (n == 4 || n == 5 || n == 8 || n == 12 || n == 14);
+  if (in.empty() || in.channels() != 1 || (in.rows != 1 && in.cols != 1) || !count_ok) {
     if (why)
       *why = std::string("stereo model: ") + name +
-             " must be a vector of 4, 5, 8, 12 or 14 distortion coefficients";
+             (fisheye ? " must be a vector of 4 equidistant (k1..k4) coefficients"
+                      : " must be a vector of 4, 5, 8, 12 or 14 distortion coefficients");
     return false;
   }
   return toDouble(in.reshape(1, 1), 1, n, name, out, why);
@@ -62,8 +65,10 @@ std::optional<Rectifier> Rectifier::create(const StereoModel& model, cv::Size im
   out.size_ = image_size;
   if (!toDouble(model.K1, 3, 3, "K1", &out.K_[0], why) ||
       !toDouble(model.K2, 3, 3, "K2", &out.K_[1], why) ||
-      !distortion(model.D1, "D1", &out.D_[0], why) || !distortion(model.D2, "D2", &out.D_[1], why))
+      !distortion(model.D1, model.distortion, "D1", &out.D_[0], why) ||
+      !distortion(model.D2, model.distortion, "D2", &out.D_[1], why))
     return std::nullopt;
+  out.fisheye_ = model.distortion == DistortionModel::Equidistant;
   cv::Mat R, T;
   if (model.R.total() == 3) {  // a Rodrigues vector
     cv::Mat rvec;
@@ -85,6 +90,11 @@ std::optional<Rectifier> Rectifier::create(const StereoModel& model, cv::Size im
           !toDouble(model.P1, 3, 4, "P1", &out.P_[0], why) ||
           !toDouble(model.P2, 3, 4, "P2", &out.P_[1], why))
         return std::nullopt;
+    } else if (out.fisheye_) {
+      cv::Mat Q;
+      cv::fisheye::stereoRectify(out.K_[0], out.D_[0], out.K_[1], out.D_[1], image_size, R, T,
+                                 out.R_[0], out.R_[1], out.P_[0], out.P_[1], Q,
+                                 cv::CALIB_ZERO_DISPARITY, image_size, 0.0, 1.0);
     } else {
       cv::Mat Q;
       cv::stereoRectify(out.K_[0], out.D_[0], out.K_[1], out.D_[1], image_size, R, T, out.R_[0],
@@ -106,9 +116,14 @@ std::optional<Rectifier> Rectifier::create(const StereoModel& model, cv::Size im
       return fail(
           "stereo model: P2(0,3) >= 0: the right camera is not to the right of the "
           "left one (T_x must be negative)");
-    for (int i = 0; i < 2; ++i)
-      cv::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size, CV_32FC1,
-                                  out.map_x_[i], out.map_y_[i]);
+    for (int i = 0; i < 2; ++i) {
+      if (out.fisheye_)
+        cv::fisheye::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size,
+                                             CV_32FC1, out.map_x_[i], out.map_y_[i]);
+      else
+        cv::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size,
+                                    CV_32FC1, out.map_x_[i], out.map_y_[i]);
+    }
   } catch (const cv::Exception& e) {
     return fail(std::string("stereo model: OpenCV rejected it: ") + e.what());
   }
@@ -135,7 +150,7 @@ void Rectifier::unrectify(const cv::Mat& rect_left, const cv::Mat& rect_right, c
         grid.emplace_back(static_cast<float>(u), static_cast<float>(v));
     for (int i = 0; i < 2; ++i) {
       std::vector<cv::Point2f> rect;
-      cv::undistortPoints(grid, rect, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
+      undistort(i, grid, &rect);
       inv_x_[i].create(size_, CV_32FC1);
       inv_y_[i].create(size_, CV_32FC1);
       std::size_t k = 0;
@@ -153,6 +168,14 @@ void Rectifier::unrectify(const cv::Mat& rect_left, const cv::Mat& rect_right, c
   cv::remap(rect_right, *raw_right, inv_x_[1], inv_y_[1], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
 }
 
+template <typename Point>
+void Rectifier::undistort(int i, const std::vector<Point>& raw, std::vector<Point>* rect) const {
+  if (fisheye_)
+    cv::fisheye::undistortPoints(raw, *rect, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
+  else
+    cv::undistortPoints(raw, *rect, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
+}
+
 StereoRig Rectifier::rectifiedRig() const {
   StereoRig rig;
   rig.image_width = size_.width;
@@ -168,7 +191,7 @@ StereoRig Rectifier::rectifiedRig() const {
 cv::Point2d Rectifier::rawToRectified(int camera, cv::Point2d raw_px) const {
   const int i = camera == 0 ? 0 : 1;
   std::vector<cv::Point2d> src{raw_px - cv::Point2d(0.5, 0.5)}, dst;
-  cv::undistortPoints(src, dst, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
+  undistort(i, src, &dst);
   return dst[0] + cv::Point2d(0.5, 0.5);
 }
 
@@ -179,7 +202,10 @@ cv::Point2d Rectifier::rectifiedToRaw(int camera, cv::Point2d rect_px) const {
   const cv::Vec3d ray = R.t() * (P.inv() * cv::Vec3d(rect_px.x - 0.5, rect_px.y - 0.5, 1.0));
   std::vector<cv::Point3d> obj{cv::Point3d(ray[0], ray[1], ray[2])};
   std::vector<cv::Point2d> img;
-  cv::projectPoints(obj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K_[i], D_[i], img);
+  if (fisheye_)
+    cv::fisheye::projectPoints(obj, img, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K_[i], D_[i]);
+  else
+    cv::projectPoints(obj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K_[i], D_[i], img);
   return img[0] + cv::Point2d(0.5, 0.5);
 }
 

@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "io/rig_file.hpp"
 #include "stereo/stereo_rig.hpp"
@@ -24,7 +25,9 @@ class Rectifier {
   /// Builds the rectification of `model` for images of `image_size`.
   ///  - If the model holds R1 R2 P1 P2, they are used as given.
   ///  - Otherwise cv::stereoRectify(K1, D1, K2, D2, size, R, T, ..., CALIB_ZERO_DISPARITY,
-  ///    alpha = 0) computes them (alpha 0: the rectified images hold valid pixels only).
+  ///    alpha = 0) computes them (alpha 0: the rectified images hold valid pixels only); for the
+  ///    equidistant model cv::fisheye::stereoRectify(..., CALIB_ZERO_DISPARITY, balance = 0).
+  ///    The maps and point functions use cv::fisheye's for that model.
   /// The rectified model must be horizontal (P2(1,3) = 0) with the right camera at +x of the left
   /// one (T_x < 0, so baseline > 0), the layout of DESIGN.md's rig. Otherwise std::nullopt and
   /// *why names the offending matrix.
@@ -55,6 +58,8 @@ class Rectifier {
   cv::Point2d rectifiedToRaw(int camera, cv::Point2d rect_px) const;
 
   cv::Size imageSize() const { return size_; }
+  /// True for the equidistant (fisheye) model: cv::fisheye functions throughout.
+  bool fisheye() const { return fisheye_; }
   const cv::Mat& R1() const { return R_[0]; }
   const cv::Mat& R2() const { return R_[1]; }
   const cv::Mat& P1() const { return P_[0]; }
@@ -62,7 +67,12 @@ class Rectifier {
 
  private:
   Rectifier() = default;
+  // Raw pixels (OpenCV convention) to rectified ones of camera i: cv::undistortPoints or
+  // cv::fisheye::undistortPoints with R_i, P_i.
+  template <typename Point>
+  void undistort(int i, const std::vector<Point>& raw, std::vector<Point>* rect) const;
   cv::Size size_;
+  bool fisheye_ = false;
   cv::Mat K_[2], D_[2], R_[2], P_[2];  // CV_64F
   cv::Mat map_x_[2], map_y_[2];        // rectified pixel -> raw pixel (CV_32FC1)
   // Raw pixel -> rectified pixel, built on first use by unrectify() (tests only).

@@ -1,8 +1,12 @@
 #include "io/rig_file.hpp"
 
+#include <cctype>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+
+#include "io/foreign_rig.hpp"
 
 namespace nbv {
 namespace {
@@ -13,21 +17,26 @@ bool readMat(const cv::FileNode& node, cv::Mat* out) {
   return !out->empty();
 }
 
-// The partner of an OpenCV stereo_calib file: "intrinsics" <-> "extrinsics" in the file name.
-std::string partnerFile(const std::string& path, const char* from, const char* to) {
-  namespace fs = std::filesystem;
-  const fs::path p(path);
-  std::string name = p.filename().string();
-  const size_t at = name.rfind(from);
-  if (at == std::string::npos) return (p.parent_path() / (std::string(to) + ".yml")).string();
-  name.replace(at, std::string(from).size(), to);
-  return (p.parent_path() / name).string();
-}
-
 }  // namespace
 
+const char* distortionModelName(DistortionModel model) {
+  return model == DistortionModel::Equidistant ? "equidistant" : "radtan";
+}
+
+std::optional<DistortionModel> parseDistortionModel(const std::string& name) {
+  std::string n;
+  for (char c : name) n += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (n == "radtan" || n == "radial-tangential" || n == "radial_tangential" || n == "plumb_bob" ||
+      n == "rational_polynomial" || n == "pinhole")
+    return DistortionModel::RadTan;
+  if (n == "equidistant" || n == "fisheye" || n == "kannalabrandt8" || n == "kannala-brandt")
+    return DistortionModel::Equidistant;
+  return std::nullopt;
+}
+
 std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
-                                            const std::string& extrinsics_path, std::string* why) {
+                                            const std::string& extrinsics_path, std::string* why,
+                                            cv::Size image_size) {
   auto fail = [&](const std::string& file, const std::string& what) -> std::optional<RigFile> {
     if (why) *why = file + ": " + what;
     return std::nullopt;
@@ -53,10 +62,9 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     if (m.P1.rows != 3 || m.P1.cols != 4 || m.P2.rows != 3 || m.P2.cols != 4)
       return fail(extrinsics_path, "P1 and P2 must be 3x4");
     if (m.K1.rows != 3 || m.K1.cols != 3) return fail(intrinsics_path, "M1 must be 3x3");
-    cv::Mat P1, P2, K1;
+    cv::Mat P1, P2;
     m.P1.convertTo(P1, CV_64F);
     m.P2.convertTo(P2, CV_64F);
-    m.K1.convertTo(K1, CV_64F);
     RigFile out;
     StereoRig& rig = out.rig;
     rig.focal_px = P1.at<double>(0, 0);
@@ -72,9 +80,11 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     if (!w.empty() && !h.empty()) {
       rig.image_width = static_cast<int>(w);
       rig.image_height = static_cast<int>(h);
+    } else if (image_size.width > 0 && image_size.height > 0) {
+      rig.image_width = image_size.width;
+      rig.image_height = image_size.height;
     } else {
-      rig.image_width = static_cast<int>(std::lround(2.0 * (K1.at<double>(0, 2) + 0.5)));
-      rig.image_height = static_cast<int>(std::lround(2.0 * (K1.at<double>(1, 2) + 0.5)));
+      return fail(intrinsics_path, "no image size (stereo_calib files do not store one)");
     }
     m.image_size = cv::Size(rig.image_width, rig.image_height);
     std::string bad;
@@ -92,26 +102,12 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
-  {
-    std::error_code ec;
-    if (std::filesystem::is_directory(path, ec)) {
-      const auto dir = std::filesystem::path(path);
-      const std::string in = (dir / "intrinsics.yml").string(),
-                        ex = (dir / "extrinsics.yml").string();
-      if (!std::ifstream(in).good() || !std::ifstream(ex).good())
-        return fail("folder without OpenCV stereo_calib's intrinsics.yml and extrinsics.yml");
-      return loadStereoCalibFiles(in, ex, why);
-    }
-  }
+  // Other formats, pairs "A,B" and folders: recognised by their content (foreign_rig.hpp).
+  if (!isNbvRigFile(path)) return readRig(path, RigReadOptions{}, nullptr, why);
   if (!std::ifstream(path).good()) return fail("cannot open rig file");
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) return fail("not a readable OpenCV YAML file");
-    // OpenCV stereo_calib output (no focal_px): read it together with its partner file.
-    if (fs["focal_px"].empty() && !fs["M1"].empty() && !fs["D1"].empty())
-      return loadStereoCalibFiles(path, partnerFile(path, "intrinsics", "extrinsics"), why);
-    if (fs["focal_px"].empty() && !fs["P1"].empty() && !fs["P2"].empty())
-      return loadStereoCalibFiles(partnerFile(path, "extrinsics", "intrinsics"), path, why);
     RigFile out;
     StereoRig& rig = out.rig;
     const char* keys[] = {"image_width", "image_height", "focal_px", "cx", "cy", "baseline_m"};
@@ -139,6 +135,15 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     readMat(fs["P1"], &m.P1);
     readMat(fs["P2"], &m.P2);
     readMat(fs["Q"], &m.Q);
+    if (!fs["distortion_model"].empty()) {
+      const std::string name = fs["distortion_model"].isString()
+                                   ? static_cast<std::string>(fs["distortion_model"])
+                                   : std::string("(not a name)");
+      const auto dm = parseDistortionModel(name);
+      if (!dm)
+        return fail("unknown distortion_model '" + name + "' (supported: radtan, equidistant)");
+      m.distortion = *dm;
+    }
     if (m.canRectify()) out.model = m;
     if (!fs["rms_px"].empty()) out.rms_px = static_cast<double>(fs["rms_px"]);
     return out;
@@ -165,6 +170,7 @@ bool saveRigFile(const std::string& path, const RigFile& in, std::string* why) {
           {"R1", &m.R1}, {"R2", &m.R2}, {"P1", &m.P1}, {"P2", &m.P2}, {"Q", &m.Q}};
       for (const auto& [key, mat] : mats)
         if (!mat->empty()) fs << key << *mat;
+      fs << "distortion_model" << distortionModelName(m.distortion);
     }
     if (in.rms_px) fs << "rms_px" << *in.rms_px;
     return true;
