@@ -105,7 +105,8 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
 }
 
 void RigArgs::add(CLI::App* sub) {
-  sub->add_option("--rig", file, "Rig calibration file (YAML, DESIGN.md format)");
+  sub->add_option("--rig", file,
+                  "Rig calibration: a file, a pair A,B or a folder, in any format nbv rig reads");
   sub->add_option("--width", width, "Image width [px]")->capture_default_str();
   sub->add_option("--height", height, "Image height [px]")->capture_default_str();
   sub->add_option("--fov-deg", fov_deg, "Horizontal field of view [deg]")->capture_default_str();

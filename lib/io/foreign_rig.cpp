@@ -217,7 +217,9 @@ bool isStereoCalibIntrinsics(const YAML::Node& r) {
   return has(r, "M1") && has(r, "D1") && !has(r, "focal_px");
 }
 bool isStereoCalibExtrinsics(const YAML::Node& r) {
-  return has(r, "R") && has(r, "T") && has(r, "P1") && has(r, "P2") && !has(r, "focal_px");
+  // Loose on purpose: a file with some of R T R1 R2 P1 P2 Q is stereo_calib's, and its reader
+  // names the matrix that is missing.
+  return ((has(r, "P1") && has(r, "P2")) || (has(r, "R") && has(r, "T"))) && !has(r, "focal_px");
 }
 bool isOwn(const YAML::Node& r) {
   return has(r, "focal_px");

@@ -10,8 +10,13 @@ const char* const kObservationLogHeader =
     "frame,cam_x,cam_y,cam_theta,tag_id,u_left,u_right,x_left,x_right,est_x,est_y,cov_xx,cov_xy,"
     "cov_yy,true_x,true_y";
 
+const char* const kObservationLogTimestampColumn = "timestamp_ns";
+
 namespace {
 constexpr std::size_t kColumns = 16;
+std::string timestampHeader() {
+  return std::string(kObservationLogHeader) + "," + kObservationLogTimestampColumn;
+}
 }  // namespace
 
 ObservationRow makeObservationRow(int frame, const Pose2& camera, int tag_id,
@@ -36,6 +41,7 @@ ObservationRow makeObservationRow(int frame, const Pose2& camera, int tag_id,
 
 struct ObservationLogWriter::Impl {
   std::unique_ptr<csv::Writer> out;
+  bool timestamps = false;
 };
 
 ObservationLogWriter::~ObservationLogWriter() {
@@ -43,14 +49,16 @@ ObservationLogWriter::~ObservationLogWriter() {
 }
 
 std::unique_ptr<ObservationLogWriter> ObservationLogWriter::create(const std::string& path,
-                                                                   std::string* why) {
+                                                                   std::string* why,
+                                                                   bool timestamp_column) {
   auto out = csv::Writer::create(path, false, why);
   if (!out) return nullptr;
-  out->field(std::string(kObservationLogHeader)).endRow();
+  out->field(timestamp_column ? timestampHeader() : std::string(kObservationLogHeader)).endRow();
   if (!out->flush(why)) return nullptr;
   std::unique_ptr<ObservationLogWriter> w(new ObservationLogWriter());
   w->impl_ = std::make_unique<Impl>();
   w->impl_->out = std::move(out);
+  w->impl_->timestamps = timestamp_column;
   return w;
 }
 
@@ -79,6 +87,12 @@ bool ObservationLogWriter::append(const ObservationRow& r, std::string* why) {
     w.field(r.truth->x()).field(r.truth->y());
   else
     w.empty().empty();
+  if (impl_->timestamps) {
+    if (r.timestamp_ns)
+      w.field(*r.timestamp_ns);
+    else
+      w.empty();
+  }
   w.endRow();
   ++rows_;
   return true;
@@ -113,16 +127,18 @@ std::unique_ptr<ObservationLogReader> ObservationLogReader::open(const std::stri
     return nullptr;
   }
   const std::vector<std::string> header = csv::splitRow(kObservationLogHeader);
-  if (row.fields != header) {
+  const std::vector<std::string> with_time = csv::splitRow(timestampHeader());
+  if (row.fields != header && row.fields != with_time) {
     if (why)
-      *why =
-          path + ":" + std::to_string(row.line) + ": expected the header " + kObservationLogHeader;
+      *why = path + ":" + std::to_string(row.line) + ": expected the header " +
+             kObservationLogHeader + " (optionally followed by ," + kObservationLogTimestampColumn +
+             ")";
     return nullptr;
   }
   std::unique_ptr<ObservationLogReader> r(new ObservationLogReader());
   r->impl_ = std::make_unique<Impl>();
   r->impl_->in = std::move(in);
-  r->impl_->header = header;
+  r->impl_->header = row.fields;
   return r;
 }
 
@@ -132,9 +148,9 @@ bool ObservationLogReader::next(ObservationRow* out, std::string* why) {
   csv::Reader& in = *impl_->in;
   if (!in.next(&row)) return false;
   const auto& h = impl_->header;
-  if (row.fields.size() != kColumns) {
+  if (row.fields.size() != h.size()) {
     if (why)
-      *why = in.path() + ":" + std::to_string(row.line) + ": expected " + std::to_string(kColumns) +
+      *why = in.path() + ":" + std::to_string(row.line) + ": expected " + std::to_string(h.size()) +
              " fields, got " + std::to_string(row.fields.size());
     return false;
   }
@@ -165,6 +181,11 @@ bool ObservationLogReader::next(ObservationRow* out, std::string* why) {
         !csv::parseDouble(f[15], in.at(row, 15, &h), &t.y(), why))
       return false;
     r.truth = t;
+  }
+  if (h.size() > kColumns && !f[kColumns].empty()) {
+    std::int64_t t = 0;
+    if (!csv::parseInt64(f[kColumns], in.at(row, kColumns, &h), &t, why)) return false;
+    r.timestamp_ns = t;
   }
   *out = r;
   return true;

@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "io/csv.hpp"
+#include "io/foreign_rig.hpp"
 
 namespace nbv {
 namespace fs = std::filesystem;
@@ -251,6 +252,44 @@ std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::strin
   return targets;
 }
 
+std::optional<std::map<int, std::int64_t>> readTimesCsv(const std::string& path, std::string* why) {
+  auto reader = csv::Reader::open(path, why);
+  if (!reader) return std::nullopt;
+  const std::vector<std::string> header{"frame", "timestamp_ns"};
+  std::map<int, std::int64_t> times;
+  std::map<int, int> line_of;
+  csv::Row row;
+  bool first = true;
+  while (reader->next(&row)) {
+    if (first) {
+      first = false;
+      bool is_header = false;
+      if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
+      if (is_header) continue;
+    }
+    if (row.fields.size() != 2) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) +
+               ": expected 2 fields (frame,timestamp_ns), got " + std::to_string(row.fields.size());
+      return std::nullopt;
+    }
+    int frame = 0;
+    std::int64_t t = 0;
+    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &frame, why) ||
+        !csv::parseInt64(row.fields[1], reader->at(row, 1, &header), &t, why))
+      return std::nullopt;
+    if (line_of.count(frame)) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": frame " + std::to_string(frame) +
+               " appears twice (first on line " + std::to_string(line_of[frame]) + ")";
+      return std::nullopt;
+    }
+    line_of[frame] = row.line;
+    times[frame] = t;
+  }
+  return times;
+}
+
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
                      std::string* why) {
   auto w = csv::Writer::create(path, false, why);
@@ -284,11 +323,6 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
   std::unique_ptr<SequenceReader> seq(new SequenceReader());
   seq->dir_ = dir;
 
-  const std::string rig_file = rig_path.empty() ? join(dir, "rig.yaml") : rig_path;
-  auto rig = loadRigFile(rig_file, why);
-  if (!rig) return nullptr;
-  seq->rig_ = *rig;
-
   const bool design =
       fs::exists(fs::path(dir) / "left", ec) || fs::exists(fs::path(dir) / "right", ec);
   const bool asl = fs::is_directory(fs::path(dir) / "mav0", ec);
@@ -300,9 +334,22 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
     std::map<int, Entry> entries;
     for (const auto& [i, rel] : left) entries[i].left = rel;
     for (const auto& [i, rel] : right) entries[i].right = rel;
+    // Optional times.csv (frame,timestamp_ns): the frames' clock.
+    std::map<int, std::int64_t> times;
+    const std::string times_path = join(dir, "times.csv");
+    if (fs::exists(times_path, ec)) {
+      auto t = readTimesCsv(times_path, why);
+      if (!t) return nullptr;
+      times = std::move(*t);
+    }
     for (auto& [i, e] : entries) {
       e.index = i;
       e.timestamp_s = i;
+      const auto t = times.find(i);
+      if (t != times.end()) {
+        e.timestamp_ns = t->second;
+        e.timestamp_s = static_cast<double>(t->second) * 1e-9;
+      }
       seq->entries_.push_back(e);
     }
     if (seq->entries_.empty())
@@ -319,6 +366,7 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
     for (auto& [t, e] : entries) {
       e.index = k++;
       e.timestamp_s = static_cast<double>(t) * 1e-9;
+      e.timestamp_ns = t;
       seq->entries_.push_back(e);
     }
     if (seq->entries_.empty())
@@ -330,6 +378,35 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
                 ": empty or unknown sequence folder (neither left/ and right/ nor "
                 "mav0/cam0 and mav0/cam1)");
   }
+
+  // The rig: the given file (or pair, or folder); else SEQ/rig.yaml; else, for the ASL layout,
+  // EuRoC's mav0/cam0/sensor.yaml and mav0/cam1/sensor.yaml. A format without an image size
+  // (stereo_calib) takes the first image's.
+  std::string rig_file = rig_path;
+  if (rig_file.empty()) {
+    rig_file = join(dir, "rig.yaml");
+    if (!fs::exists(rig_file, ec) && seq->layout_ == SequenceLayout::Asl &&
+        fs::exists(fs::path(dir) / "mav0" / "cam0" / "sensor.yaml", ec) &&
+        fs::exists(fs::path(dir) / "mav0" / "cam1" / "sensor.yaml", ec))
+      rig_file = join(dir, "mav0");
+  }
+  RigReadOptions rig_options;
+  const SequenceReader* self = seq.get();
+  rig_options.image_size = [self]() -> std::optional<cv::Size> {
+    for (const Entry& e : self->entries_) {
+      if (e.left.empty()) continue;
+      auto img = readPng(join(self->dir_, e.left), nullptr);
+      if (img) return img->size();
+    }
+    return std::nullopt;
+  };
+  auto rig = readRig(rig_file, rig_options, nullptr, why);
+  if (!rig) {
+    if (why && rig_path.empty() && seq->layout_ == SequenceLayout::Asl && !fs::exists(rig_file, ec))
+      *why += " (nor mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml)";
+    return nullptr;
+  }
+  seq->rig_ = *rig;
 
   const std::string poses_path = join(dir, "poses.csv");
   if (fs::exists(poses_path, ec)) {
@@ -360,6 +437,7 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
   out->index = e.index;
   out->name = e.left.empty() ? e.right : e.left;
   out->timestamp_s = e.timestamp_s;
+  out->timestamp_ns = e.timestamp_ns;
   out->left.release();
   out->right.release();
   out->pose.reset();

@@ -3,15 +3,18 @@
 //
 // DESIGN.md layout (contract):
 //   SEQ/rig.yaml, SEQ/left/NNNNNN.png, SEQ/right/NNNNNN.png (same numbers),
-//   SEQ/poses.csv (optional, frame,x,y,theta), SEQ/targets.csv (optional ground truth, id,x,y).
+//   SEQ/poses.csv (optional, frame,x,y,theta), SEQ/targets.csv (optional ground truth, id,x,y),
+//   SEQ/times.csv (optional, frame,timestamp_ns: the frames' clock).
 // EuRoC/ASL layout:
 //   SEQ/mav0/cam0/data/<t>.png with SEQ/mav0/cam0/data.csv ("#timestamp [ns],filename" rows),
 //   SEQ/mav0/cam1/... the same for the right camera; left and right paired by equal timestamp.
-//   The rig comes from the rig path given to open() (default SEQ/rig.yaml); SEQ/poses.csv and
+//   The rig comes from the rig path given to open() (default SEQ/rig.yaml, else EuRoC's
+//   SEQ/mav0/cam0/sensor.yaml + SEQ/mav0/cam1/sensor.yaml); SEQ/poses.csv and
 //   SEQ/targets.csv as above, poses keyed by frame index (see SequenceFrame::index).
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -31,8 +34,12 @@ struct SequenceFrame {
   int index = 0;
   /// Where the frame came from, for messages: "left/000042.png" or "mav0/cam0/data/<t>.png".
   std::string name;
-  /// ASL layout: the timestamp in seconds. DESIGN layout (which has no clock): the frame number.
+  /// ASL layout: the timestamp in seconds. DESIGN layout: times.csv's timestamp when the
+  /// sequence has one, else the frame number.
   double timestamp_s = 0.0;
+  /// The recorded clock: ASL data.csv's nanoseconds, or the DESIGN layout's optional times.csv
+  /// (frame,timestamp_ns). std::nullopt when the sequence has no clock.
+  std::optional<std::int64_t> timestamp_ns;
   cv::Mat left, right;  ///< as stored (cv::IMREAD_UNCHANGED: 8-bit gray stays gray)
   /// Camera pose of this frame: from poses.csv, or the origin (0, 0, 0) when the sequence has no
   /// poses.csv. Always set for a frame returned with ReadStatus::Ok.
@@ -53,7 +60,10 @@ enum class ReadStatus {
 /// list of file names and the poses are held).
 class SequenceReader {
  public:
-  /// Opens the sequence folder `dir`; `rig_path` "" means dir/rig.yaml. Fails (nullptr, *why
+  /// Opens the sequence folder `dir`; `rig_path` is any rig readRig takes (a file of a supported
+  /// format, a pair "A,B", a folder); "" means dir/rig.yaml or, when the ASL layout has no
+  /// rig.yaml, its mav0/cam{0,1}/sensor.yaml. A rig format without an image size (stereo_calib)
+  /// takes the size of the first image. Fails (nullptr, *why
   /// naming the file and, for CSV files, the line) when the whole sequence is unusable: no such
   /// folder, a missing or bad rig file, neither layout present, no frames at all, a data.csv,
   /// poses.csv or targets.csv that cannot be parsed (malformed row, NaN, duplicate key).
@@ -84,6 +94,7 @@ class SequenceReader {
   struct Entry {
     int index = 0;
     double timestamp_s = 0.0;
+    std::optional<std::int64_t> timestamp_ns;
     std::string left, right;  ///< paths relative to dir(); "" when that side is missing
   };
   /// The listing, sorted by index.
@@ -115,6 +126,8 @@ std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string
                                                                std::string* why);
 std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
                                                                 std::string* why);
+/// times.csv (frame,timestamp_ns; header optional): strict as poses.csv.
+std::optional<std::map<int, std::int64_t>> readTimesCsv(const std::string& path, std::string* why);
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
                      std::string* why);
 

@@ -37,6 +37,7 @@ bool replaySequence(const ReplayOptions& opt,
     so.known_ids = ids;
   }
   so.recommend_columns = true;
+  so.timestamp_column = true;
   auto session = Session::create(so, why);
   if (!session) return false;
   ReplayStats st;
@@ -69,6 +70,7 @@ bool replaySequence(const ReplayOptions& opt,
       right = frame.right;
     }
     session->detectPair(left, right, &dl, &dr);
+    session->setFrameTimestamp(frame.timestamp_ns);
     if (!session->processFrame(frame.index, *frame.pose, left, right, dl, dr, nullptr, why)) {
       ok = false;
       break;

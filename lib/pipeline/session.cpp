@@ -63,14 +63,15 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
   }
   if (options.dump_every > 0) fs::create_directories(fs::path(options.out_dir) / "frames", ec);
   s->files_ = std::make_unique<Files>();
-  s->files_->observations =
-      ObservationLogWriter::create((fs::path(options.out_dir) / "observations.csv").string(), why);
+  s->files_->observations = ObservationLogWriter::create(
+      (fs::path(options.out_dir) / "observations.csv").string(), why, options.timestamp_column);
   s->files_->trajectory =
       csv::Writer::create((fs::path(options.out_dir) / "trajectory.csv").string(), false, why);
   if (!s->files_->observations || !s->files_->trajectory) return nullptr;
   std::vector<std::string> header{"frame", "x", "y", "theta", "p_x", "p_z", "objective"};
   if (options.recommend_columns)
     for (const char* c : {"nbv_x", "nbv_y", "nbv_theta"}) header.push_back(c);
+  if (options.timestamp_column) header.push_back("timestamp_ns");
   s->files_->trajectory->row(header);
   return s;
 }
@@ -139,8 +140,9 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
     const auto t = opt_.truth.find(m.id);
     const std::optional<Vec2> truth =
         t == opt_.truth.end() ? std::nullopt : std::optional<Vec2>(t->second);
-    if (!files_->observations->append(makeObservationRow(frame, pose, m.id, m.m, e, truth), why))
-      return false;
+    ObservationRow row = makeObservationRow(frame, pose, m.id, m.m, e, truth);
+    row.timestamp_ns = timestamp_ns_;
+    if (!files_->observations->append(row, why)) return false;
   }
   if (!files_->observations->endFrame(why)) return false;
   // The barrier's quantity over the true targets (or the estimates without truth).
@@ -178,6 +180,12 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
       tr.field(rep.plan.pose.r.x()).field(rep.plan.pose.r.y()).field(rep.plan.pose.theta);
     else
       tr.empty().empty().empty();
+  }
+  if (opt_.timestamp_column) {
+    if (timestamp_ns_)
+      tr.field(*timestamp_ns_);
+    else
+      tr.empty();
   }
   tr.endRow();
   if (!tr.flush(why)) return false;
@@ -229,8 +237,12 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
     const cv::Mat img = viz::composeFrame(viz::annotateImage(left, annotations(dl, true)),
                                           viz::annotateImage(right, annotations(dr, false)),
                                           map.image(), caption, 2400);
-    char name[32];
-    std::snprintf(name, sizeof name, "%06d.png", frame);
+    char name[64];
+    if (opt_.timestamp_column && timestamp_ns_)
+      std::snprintf(name, sizeof name, "%06d_%lld.png", frame,
+                    static_cast<long long>(*timestamp_ns_));
+    else
+      std::snprintf(name, sizeof name, "%06d.png", frame);
     if (!viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why)) return false;
   }
   times_.frame_io += since(t0);

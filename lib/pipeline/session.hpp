@@ -29,7 +29,10 @@ struct SessionOptions {
   std::string out_dir;
   int dump_every = 0;              ///< annotated frames every N frames (0: none)
   bool recommend_columns = false;  ///< trajectory.csv gets nbv_x,nbv_y,nbv_theta (replay)
-  TrackerOptions tracker;          ///< detection around the previous frame's tags
+  /// observations.csv and trajectory.csv end with timestamp_ns, and annotated frames are named
+  /// NNNNNN_<timestamp_ns>.png, from setFrameTimestamp (replay of a recorded sequence).
+  bool timestamp_column = false;
+  TrackerOptions tracker;  ///< detection around the previous frame's tags
   bool isValid(std::string* why) const;
 };
 
@@ -63,6 +66,8 @@ class Session {
   bool processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
                     const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
                     FrameReport* report, std::string* why);
+  /// The recorded clock of the frames processed next (timestamp_column); std::nullopt: none.
+  void setFrameTimestamp(std::optional<std::int64_t> ns) { timestamp_ns_ = ns; }
   /// Counts a frame that could not be used at all (replay: unreadable image, ...).
   void skipFrame(int frame, const std::string& why);
   /// Writes summary.json (with `extra` members merged in at the top level, as JSON text).
@@ -107,6 +112,7 @@ class Session {
   std::optional<Pose2> last_pose_;
   std::vector<Pose2> path_;
   double min_g_ = 1e300;
+  std::optional<std::int64_t> timestamp_ns_;
 };
 
 }  // namespace nbv

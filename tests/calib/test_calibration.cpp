@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib_test_util.hpp"
+#include "io/foreign_rig.hpp"
 #include "io/rig_file.hpp"
 
 namespace nbv::calib {
@@ -256,16 +257,18 @@ TEST(StereoCalibrationOpenCvDoc, ConsistentWithOpenCvsStereoCalibSample) {
       << "ours " << result->rig.rig.baseline_m << ", sample " << sample.baseline;
   EXPECT_EQ(result->image_size, cv::Size(640, 480));
   EXPECT_GE(result->views_used, 10) << formatReport(*result);
-  // The sample's own output files are accepted wherever a rig file is read.
-  auto sample_rig = loadRigFile(dir.file("extrinsics.yml"), &why);
+  // The sample's own output files are read as a rig given the image size (they hold none) and
+  // the square size (their T is in squares; 25 mm assumed here).
+  RigReadOptions o;
+  o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
+  o.square_m = 0.025;
+  auto sample_rig = readRig(dir.file("extrinsics.yml"), o, nullptr, &why);
   ASSERT_TRUE(sample_rig) << why;
-  EXPECT_NEAR(sample_rig->rig.baseline_m, sample.baseline, 1e-9);
-  EXPECT_NEAR(sample_rig->rig.baseline_m / result->rig.rig.baseline_m, 1.0, 0.01);
+  EXPECT_NEAR(sample_rig->rig.baseline_m, sample.baseline * o.square_m, 1e-9);
+  EXPECT_NEAR(sample_rig->rig.baseline_m / (o.square_m * result->rig.rig.baseline_m), 1.0, 0.01);
   ASSERT_TRUE(sample_rig->model);
-  // No size in the sample's files: derived from M1's principal point (documented approximation).
-  const cv::Mat& M1 = sample_rig->model->K1;
-  EXPECT_EQ(sample_rig->rig.image_width, std::lround(2.0 * (M1.at<double>(0, 2) + 0.5)));
-  EXPECT_EQ(sample_rig->rig.image_height, std::lround(2.0 * (M1.at<double>(1, 2) + 0.5)));
+  EXPECT_EQ(sample_rig->rig.image_width, 640);
+  EXPECT_EQ(sample_rig->rig.image_height, 480);
   EXPECT_GE(sample_rig->model->D1.total(), 8u);  // the rational model's coefficients
 }
 

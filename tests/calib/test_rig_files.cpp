@@ -5,6 +5,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "calib_test_util.hpp"
+#include "io/foreign_rig.hpp"
 #include "io/rig_file.hpp"
 
 namespace nbv::calib {
@@ -34,19 +35,27 @@ TEST(RigFiles, StereoCalibPairIsReadFromEitherFileOrTheFolder) {
   TempDir dir("stereo_calib");
   const SampleFiles s;
   writeStereoCalibFiles(s, dir.file("intrinsics.yml"), dir.file("extrinsics.yml"));
+  // The image size: given (e.g. by a sequence's first image), never guessed from cx. T is in
+  // squares of 3 cm.
+  RigReadOptions o;
+  o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
+  o.square_m = 0.03;
   for (const std::string& path :
        {dir.file("intrinsics.yml"), dir.file("extrinsics.yml"), dir.path.string()}) {
     std::string why;
-    auto rf = loadRigFile(path, &why);
+    auto rf = readRig(path, o, nullptr, &why);
     ASSERT_TRUE(rf) << path << ": " << why;
     EXPECT_NEAR(rf->rig.focal_px, s.f, 1e-6) << path;
-    EXPECT_NEAR(rf->rig.baseline_m, s.b, 1e-9) << path;
-    EXPECT_NEAR(rf->rig.cx, s.cx_cv + 0.5, 1e-6) << path;  // DESIGN.md pixel convention
+    EXPECT_NEAR(rf->rig.baseline_m, s.b * o.square_m, 1e-9) << path;
+    EXPECT_NEAR(rf->rig.cx, s.cx_cv + 0.5, 1e-6) << path;  // nbv's pixel convention
     EXPECT_NEAR(rf->rig.cy, s.cy_cv + 0.5, 1e-6) << path;
-    EXPECT_EQ(rf->rig.image_width, 640) << path;  // from the principal point, documented
+    EXPECT_EQ(rf->rig.image_width, 640) << path;
     EXPECT_EQ(rf->rig.image_height, 480) << path;
     ASSERT_TRUE(rf->model) << path;
     EXPECT_TRUE(rf->model->canRectify());
+    // Without a size, loadRigFile (run's --rig) refuses them, saying why.
+    EXPECT_FALSE(loadRigFile(path, &why));
+    EXPECT_NE(why.find("hold no image size"), std::string::npos) << why;
   }
 }
 
@@ -55,7 +64,10 @@ TEST(RigFiles, StereoCalibPairKeepsAPrefix) {
   writeStereoCalibFiles(SampleFiles{}, dir.file("cam_intrinsics.yml"),
                         dir.file("cam_extrinsics.yml"));
   std::string why;
-  EXPECT_TRUE(loadRigFile(dir.file("cam_extrinsics.yml"), &why)) << why;
+  RigReadOptions o;
+  o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
+  o.square_m = 0.03;
+  EXPECT_TRUE(readRig(dir.file("cam_extrinsics.yml"), o, nullptr, &why)) << why;
 }
 
 TEST(RigFiles, StereoCalibMissingPartnerOrMatrixIsNamed) {
@@ -64,12 +76,14 @@ TEST(RigFiles, StereoCalibMissingPartnerOrMatrixIsNamed) {
   std::string why;
   EXPECT_FALSE(loadRigFile(dir.file("intrinsics.yml"), &why));
   EXPECT_NE(why.find("extrinsics.yml: cannot open"), std::string::npos) << why;
+  RigReadOptions o;
+  o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
   {
     cv::FileStorage fs(dir.file("extrinsics.yml"), cv::FileStorage::WRITE);
     fs << "R" << cv::Mat::eye(3, 3, CV_64F) << "P1" << cv::Mat::eye(3, 4, CV_64F) << "P2"
        << cv::Mat::eye(3, 4, CV_64F);
   }
-  EXPECT_FALSE(loadRigFile(dir.file("intrinsics.yml"), &why));
+  EXPECT_FALSE(readRig(dir.file("intrinsics.yml"), o, nullptr, &why));
   EXPECT_NE(why.find("missing matrix 'T'"), std::string::npos) << why;
   EXPECT_FALSE(loadRigFile(dir.file("nothing_here"), &why));
 }

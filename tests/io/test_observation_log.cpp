@@ -65,6 +65,43 @@ TEST(ObservationLog, HeaderIsTheDesignContract) {
   EXPECT_TRUE(rows->empty());
 }
 
+TEST(ObservationLog, TimestampColumnIsAppendedLast) {
+  ScratchDir dir;
+  const SimulatedRun run(5);
+  ASSERT_GE(run.rows.size(), 2u);
+  std::vector<ObservationRow> rows(run.rows.begin(), run.rows.begin() + 2);
+  rows[0].timestamp_ns = 1403636579763555584;  // a EuRoC clock value
+  rows[1].timestamp_ns.reset();                // a frame without a clock: empty
+  std::string why;
+  {
+    auto w = ObservationLogWriter::create(dir / "obs.csv", &why, true);
+    ASSERT_TRUE(w) << why;
+    ASSERT_TRUE(w->writeFrame(rows, &why)) << why;
+  }
+  const std::string text = readText(dir / "obs.csv");
+  EXPECT_EQ(text.substr(0, text.find('\n')), std::string(kObservationLogHeader) + ",timestamp_ns");
+  const size_t second = text.find('\n') + 1;
+  const std::string first_row = text.substr(second, text.find('\n', second) - second);
+  EXPECT_EQ(first_row.substr(first_row.rfind(',') + 1), "1403636579763555584");
+  const auto back = readObservationLog(dir / "obs.csv", &why);
+  ASSERT_TRUE(back) << why;
+  ASSERT_EQ(back->size(), 2u);
+  EXPECT_EQ((*back)[0].timestamp_ns, rows[0].timestamp_ns);
+  EXPECT_FALSE((*back)[1].timestamp_ns);
+  EXPECT_EQ((*back)[0].estimate, rows[0].estimate);
+  // A row of the wrong width names the header's count.
+  writeText(dir / "short.csv", std::string(kObservationLogHeader) +
+                                   ",timestamp_ns\n0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,"
+                                   "1e-6,0,2e-6,,\n");
+  EXPECT_FALSE(readObservationLog(dir / "short.csv", &why));
+  EXPECT_EQ(why, dir / "short.csv" + ":2: expected 17 fields, got 16");
+  writeText(dir / "bad.csv", std::string(kObservationLogHeader) +
+                                 ",timestamp_ns\n0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,"
+                                 "1e-6,0,2e-6,,,12.5\n");
+  EXPECT_FALSE(readObservationLog(dir / "bad.csv", &why));
+  EXPECT_NE(why.find("column 17 ('timestamp_ns')"), std::string::npos) << why;
+}
+
 TEST(ObservationLog, RowsRoundTripBitForBit) {
   ScratchDir dir;
   const SimulatedRun run(40);
@@ -172,7 +209,8 @@ TEST(ObservationLogBadInput, WrongHeader) {
   writeText(dir / "obs.csv", "frame,cam_x\n1,2\n");
   std::string why;
   EXPECT_FALSE(readObservationLog(dir / "obs.csv", &why));
-  EXPECT_EQ(why, dir / "obs.csv" + ":1: expected the header " + kObservationLogHeader);
+  EXPECT_EQ(why, dir / "obs.csv" + ":1: expected the header " + kObservationLogHeader +
+                     " (optionally followed by ,timestamp_ns)");
   writeText(dir / "empty.csv", "");
   EXPECT_FALSE(readObservationLog(dir / "empty.csv", &why));
   EXPECT_TRUE(contains(why, dir / "empty.csv" + ": empty file")) << why;

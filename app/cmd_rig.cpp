@@ -1,0 +1,86 @@
+// nbv rig: reads a stereo calibration in any supported format, prints what nbv understood and
+// writes nbv's rig file (the rectified rig and the full model).
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "commands.hpp"
+#include "io/foreign_rig.hpp"
+#include "io/rig_file.hpp"
+
+namespace nbv::app {
+namespace {
+
+struct RigCmdArgs {
+  std::string file, file2, out, size;
+  double baseline_units = 0.0, square = 0.0;
+};
+
+// "WxH" -> size; false when malformed.
+bool parseSize(const std::string& text, cv::Size* out) {
+  int w = 0, h = 0;
+  char x = 0, rest = 0;
+  std::istringstream in(text);
+  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> rest) || w <= 0 || h <= 0 ||
+      w > 100000 || h > 100000)
+    return false;
+  *out = cv::Size(w, h);
+  return true;
+}
+
+int runRig(const RigCmdArgs& a) {
+  RigReadOptions o;
+  if (a.baseline_units < 0.0 || a.square < 0.0)
+    return fail("rig", "--baseline-units and --square must be > 0", 2);
+  o.baseline_units_m = a.baseline_units;
+  o.square_m = a.square;
+  if (!a.size.empty()) {
+    cv::Size size;
+    if (!parseSize(a.size, &size))
+      return fail("rig", "--size: expected WxH in pixels (e.g. 1280x720), got '" + a.size + "'", 2);
+    o.image_size = [size] { return std::optional<cv::Size>(size); };
+  }
+  const std::string spec = a.file2.empty() ? a.file : a.file + "," + a.file2;
+  std::string why;
+  RigReadInfo info;
+  const auto rf = readRig(spec, o, &info, &why);
+  if (!rf) return fail("rig", why);
+  const StereoRig& r = rf->rig;
+  std::printf("format: %s\n", info.format.c_str());
+  for (const auto& f : info.files) std::printf("file: %s\n", f.c_str());
+  std::printf("image: %dx%d\n", r.image_width, r.image_height);
+  std::printf("distortion model: %s\n",
+              rf->model ? distortionModelName(rf->model->distortion) : "none (rectified)");
+  std::printf("rectified focal length: %.4f px (input fx %.4f px)\n", r.focal_px,
+              info.input_focal_px);
+  std::printf("principal point: (%.4f, %.4f) px (pixel i centred at i + 0.5)\n", r.cx, r.cy);
+  std::printf("baseline: %.6f m\n", r.baseline_m);
+  std::printf("rotation between the cameras: %.4f deg\n", info.rotation_deg);
+  for (const auto& w : info.warnings) std::fprintf(stderr, "nbv rig: warning: %s\n", w.c_str());
+  if (!a.out.empty()) {
+    if (!saveRigFile(a.out, *rf, &why)) return fail("rig", why);
+    std::printf("wrote %s\n", a.out.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+void addRigCommand(CLI::App& app, int* exit_code) {
+  auto a = std::make_shared<RigCmdArgs>();
+  auto* sub =
+      app.add_subcommand("rig", "Read a stereo calibration (" + supportedRigFormats() +
+                                    "), print what nbv understood and write nbv's rig file");
+  sub->add_option("FILE", a->file, "Calibration file or folder (or the first of a pair)")
+      ->required();
+  sub->add_option("FILE2", a->file2, "Second file of a pair (cam1/sensor.yaml, right.yaml, ...)");
+  sub->add_option("--out", a->out, "Write nbv's rig file here");
+  sub->add_option("--baseline-units", a->baseline_units,
+                  "Metres per unit of the file's translation (e.g. 0.001 for millimetres)");
+  sub->add_option("--square", a->square,
+                  "stereo_calib files: the board's square size in metres (their T is in squares)");
+  sub->add_option("--size", a->size, "Image size WxH when the file has none (stereo_calib)");
+  sub->callback([a, exit_code] { *exit_code = runRig(*a); });
+}
+
+}  // namespace nbv::app
