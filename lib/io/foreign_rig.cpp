@@ -669,6 +669,25 @@ std::optional<RigFile> readPair(const std::string& a, const std::string& b, cons
               why);
 }
 
+// One file of a pair: its partner is beside it (`a` <-> `b` in the file's or its folder's name);
+// the pair is read in the order a, b.
+std::optional<RigFile> readWithPartner(const std::string& path, const char* a, const char* b,
+                                       const std::string& what, const std::string& usage,
+                                       const RigReadOptions& o, RigReadInfo* info,
+                                       std::string* why) {
+  std::string other = partner(path, a, b);
+  bool first = true;
+  if (other.empty()) {
+    other = partner(path, b, a);
+    first = false;
+  }
+  if (other.empty() || !isFile(other))
+    return fail(path + ": " + what + (other.empty() ? "" : " (" + other + ": cannot open)") +
+                    "; give both as --rig " + usage,
+                why);
+  return first ? readPair(path, other, o, info, why) : readPair(other, path, o, info, why);
+}
+
 std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o, RigReadInfo* info,
                                std::string* why) {
   const auto y = loadYaml(path, why);
@@ -687,52 +706,20 @@ std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o,
     auto p = readOrbSlam2(*y, why);
     return p ? finish(*p, o, info, why) : std::nullopt;
   }
-  if (isStereoCalibIntrinsics(r)) {
-    const std::string other = partner(path, "intrinsics", "extrinsics");
-    if (other.empty() || !isFile(other))
-      return fail(path + ": OpenCV stereo_calib intrinsics without its extrinsics file" +
-                      (other.empty() ? std::string() : " " + other + ": cannot open") +
-                      "; give both as --rig intrinsics.yml,extrinsics.yml",
-                  why);
-    return readPair(path, other, o, info, why);
-  }
-  if (isStereoCalibExtrinsics(r)) {
-    const std::string other = partner(path, "extrinsics", "intrinsics");
-    if (other.empty() || !isFile(other))
-      return fail(path + ": OpenCV stereo_calib extrinsics without its intrinsics file" +
-                      (other.empty() ? std::string() : " " + other + ": cannot open") +
-                      "; give both as --rig intrinsics.yml,extrinsics.yml",
-                  why);
-    return readPair(other, path, o, info, why);
-  }
-  if (isEurocSensor(r)) {
-    std::string other = partner(path, "cam0", "cam1");
-    bool first = true;
-    if (other.empty()) {
-      other = partner(path, "cam1", "cam0");
-      first = false;
-    }
-    if (other.empty() || !isFile(other))
-      return fail(path +
-                      ": an EuRoC sensor.yaml describes one camera and its partner (cam0/cam1) "
-                      "is not beside it; give both as --rig cam0/sensor.yaml,cam1/sensor.yaml",
-                  why);
-    return first ? readPair(path, other, o, info, why) : readPair(other, path, o, info, why);
-  }
-  if (isRosCameraInfo(r)) {
-    std::string other = partner(path, "left", "right");
-    bool first = true;
-    if (other.empty()) {
-      other = partner(path, "right", "left");
-      first = false;
-    }
-    if (other.empty() || !isFile(other))
-      return fail(path +
-                      ": a ROS camera_info file describes one camera and its partner "
-                      "(left/right) is not beside it; give both as --rig left.yaml,right.yaml",
-                  why);
-    return first ? readPair(path, other, o, info, why) : readPair(other, path, o, info, why);
-  }
+  if (isStereoCalibIntrinsics(r) || isStereoCalibExtrinsics(r))
+    return readWithPartner(path, "intrinsics", "extrinsics",
+                           "an OpenCV stereo_calib file without its partner",
+                           "intrinsics.yml,extrinsics.yml", o, info, why);
+  if (isEurocSensor(r))
+    return readWithPartner(path, "cam0", "cam1",
+                           "an EuRoC sensor.yaml describes one camera and its partner (cam0/cam1) "
+                           "is not beside it",
+                           "cam0/sensor.yaml,cam1/sensor.yaml", o, info, why);
+  if (isRosCameraInfo(r))
+    return readWithPartner(path, "left", "right",
+                           "a ROS camera_info file describes one camera and its partner "
+                           "(left/right) is not beside it",
+                           "left.yaml,right.yaml", o, info, why);
   return fail(
       path + ": not a rig file of any supported format (supported: " + supportedRigFormats() + ")",
       why);

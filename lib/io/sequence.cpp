@@ -165,12 +165,19 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
   return img;
 }
 
-std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
-                                                               std::string* why) {
+namespace {
+
+// The rows of a keyed CSV file (poses.csv, targets.csv, times.csv): an optional header that must
+// be exactly `header`, then rows of header.size() fields whose first is an integer key (unique;
+// `key_name` names it in messages, e.g. "frame" or "target id"); parse(reader, row, value, why)
+// reads the other fields. Sorted by key.
+template <typename Value, typename Parse>
+std::optional<std::vector<std::pair<int, Value>>> readKeyedCsv(
+    const std::string& path, const std::vector<std::string>& header, const std::string& key_name,
+    bool non_negative, Parse parse, std::string* why) {
   auto reader = csv::Reader::open(path, why);
   if (!reader) return std::nullopt;
-  const std::vector<std::string> header{"frame", "x", "y", "theta"};
-  std::vector<std::pair<int, Pose2>> poses;
+  std::vector<std::pair<int, Value>> out;
   std::map<int, int> line_of;
   csv::Row row;
   bool first = true;
@@ -181,113 +188,75 @@ std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string
       if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
       if (is_header) continue;
     }
-    if (row.fields.size() != 4) {
+    if (row.fields.size() != header.size()) {
+      std::string names;
+      for (const auto& h : header) names += (names.empty() ? "" : ",") + h;
       if (why)
-        *why = path + ":" + std::to_string(row.line) +
-               ": expected 4 fields (frame,x,y,theta), got " + std::to_string(row.fields.size());
+        *why = path + ":" + std::to_string(row.line) + ": expected " +
+               std::to_string(header.size()) + " fields (" + names + "), got " +
+               std::to_string(row.fields.size());
       return std::nullopt;
     }
-    int frame = 0;
-    Pose2 pose;
-    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &frame, why) ||
-        !csv::parseDouble(row.fields[1], reader->at(row, 1, &header), &pose.r.x(), why) ||
-        !csv::parseDouble(row.fields[2], reader->at(row, 2, &header), &pose.r.y(), why) ||
-        !csv::parseDouble(row.fields[3], reader->at(row, 3, &header), &pose.theta, why))
+    int key = 0;
+    Value value{};
+    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &key, why) ||
+        !parse(*reader, row, &value, why))
       return std::nullopt;
-    if (frame < 0) {
-      if (why) *why = reader->at(row, 0, &header).str() + ": negative frame " + row.fields[0];
-      return std::nullopt;
-    }
-    if (line_of.count(frame)) {
+    if (non_negative && key < 0) {
       if (why)
-        *why = path + ":" + std::to_string(row.line) + ": frame " + std::to_string(frame) +
-               " appears twice (first on line " + std::to_string(line_of[frame]) + ")";
+        *why = reader->at(row, 0, &header).str() + ": negative " + key_name + " " + row.fields[0];
       return std::nullopt;
     }
-    line_of[frame] = row.line;
-    poses.emplace_back(frame, pose);
+    if (line_of.count(key)) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": " + key_name + " " + std::to_string(key) +
+               " appears twice (first on line " + std::to_string(line_of[key]) + ")";
+      return std::nullopt;
+    }
+    line_of[key] = row.line;
+    out.emplace_back(key, value);
   }
-  std::sort(poses.begin(), poses.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  return poses;
+  std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  return out;
+}
+
+}  // namespace
+
+std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
+                                                               std::string* why) {
+  const std::vector<std::string> header{"frame", "x", "y", "theta"};
+  return readKeyedCsv<Pose2>(
+      path, header, "frame", true,
+      [&](const csv::Reader& r, const csv::Row& row, Pose2* pose, std::string* w) {
+        return csv::parseDouble(row.fields[1], r.at(row, 1, &header), &pose->r.x(), w) &&
+               csv::parseDouble(row.fields[2], r.at(row, 2, &header), &pose->r.y(), w) &&
+               csv::parseDouble(row.fields[3], r.at(row, 3, &header), &pose->theta, w);
+      },
+      why);
 }
 
 std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
                                                                 std::string* why) {
-  auto reader = csv::Reader::open(path, why);
-  if (!reader) return std::nullopt;
   const std::vector<std::string> header{"id", "x", "y"};
-  std::vector<std::pair<int, Vec2>> targets;
-  std::map<int, int> line_of;
-  csv::Row row;
-  bool first = true;
-  while (reader->next(&row)) {
-    if (first) {
-      first = false;
-      bool is_header = false;
-      if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
-      if (is_header) continue;
-    }
-    if (row.fields.size() != 3) {
-      if (why)
-        *why = path + ":" + std::to_string(row.line) + ": expected 3 fields (id,x,y), got " +
-               std::to_string(row.fields.size());
-      return std::nullopt;
-    }
-    int id = 0;
-    Vec2 p;
-    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &id, why) ||
-        !csv::parseDouble(row.fields[1], reader->at(row, 1, &header), &p.x(), why) ||
-        !csv::parseDouble(row.fields[2], reader->at(row, 2, &header), &p.y(), why))
-      return std::nullopt;
-    if (line_of.count(id)) {
-      if (why)
-        *why = path + ":" + std::to_string(row.line) + ": target id " + std::to_string(id) +
-               " appears twice (first on line " + std::to_string(line_of[id]) + ")";
-      return std::nullopt;
-    }
-    line_of[id] = row.line;
-    targets.emplace_back(id, p);
-  }
-  return targets;
+  return readKeyedCsv<Vec2>(
+      path, header, "target id", false,
+      [&](const csv::Reader& r, const csv::Row& row, Vec2* p, std::string* w) {
+        return csv::parseDouble(row.fields[1], r.at(row, 1, &header), &p->x(), w) &&
+               csv::parseDouble(row.fields[2], r.at(row, 2, &header), &p->y(), w);
+      },
+      why);
 }
 
 std::optional<std::map<int, std::int64_t>> readTimesCsv(const std::string& path, std::string* why) {
-  auto reader = csv::Reader::open(path, why);
-  if (!reader) return std::nullopt;
   const std::vector<std::string> header{"frame", "timestamp_ns"};
-  std::map<int, std::int64_t> times;
-  std::map<int, int> line_of;
-  csv::Row row;
-  bool first = true;
-  while (reader->next(&row)) {
-    if (first) {
-      first = false;
-      bool is_header = false;
-      if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
-      if (is_header) continue;
-    }
-    if (row.fields.size() != 2) {
-      if (why)
-        *why = path + ":" + std::to_string(row.line) +
-               ": expected 2 fields (frame,timestamp_ns), got " + std::to_string(row.fields.size());
-      return std::nullopt;
-    }
-    int frame = 0;
-    std::int64_t t = 0;
-    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &frame, why) ||
-        !csv::parseInt64(row.fields[1], reader->at(row, 1, &header), &t, why))
-      return std::nullopt;
-    if (line_of.count(frame)) {
-      if (why)
-        *why = path + ":" + std::to_string(row.line) + ": frame " + std::to_string(frame) +
-               " appears twice (first on line " + std::to_string(line_of[frame]) + ")";
-      return std::nullopt;
-    }
-    line_of[frame] = row.line;
-    times[frame] = t;
-  }
-  return times;
+  const auto rows = readKeyedCsv<std::int64_t>(
+      path, header, "frame", true,
+      [&](const csv::Reader& r, const csv::Row& row, std::int64_t* t, std::string* w) {
+        return csv::parseInt64(row.fields[1], r.at(row, 1, &header), t, w);
+      },
+      why);
+  if (!rows) return std::nullopt;
+  return std::map<int, std::int64_t>(rows->begin(), rows->end());
 }
 
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,

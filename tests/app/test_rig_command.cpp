@@ -1,0 +1,119 @@
+// `nbv rig` end to end: each supported format of EuRoC MH_01's calibration prints the rig and
+// writes nbv's rig file; `--rig A,B` and `--rig DIR` are taken where a rig is read; refusals name
+// the problem with a non-zero exit.
+#include <gtest/gtest.h>
+
+#include <regex>
+
+#include "app/cli_fixture.hpp"
+#include "io/foreign_rig.hpp"
+#include "io/rig_file.hpp"
+#include "io/rig_fixtures.hpp"
+
+namespace nbv::testing {
+namespace {
+
+// A number printed after `label` ("baseline: 0.110078 m").
+double printed(const std::string& out, const std::string& label) {
+  std::smatch m;
+  const std::regex re(label + ": ([-0-9.eE+]+)");
+  if (!std::regex_search(out, m, re)) return std::nan("");
+  return std::stod(m[1]);
+}
+
+struct Case {
+  std::string name, args, format;
+};
+
+std::vector<Case> writeAllFormats(const TempDir& tmp) {
+  const std::string d = tmp.path().string();
+  test::writeEurocSensors(d + "/euroc");
+  test::write(d + "/camchain.yaml", test::kalibrCamchain());
+  const auto e = test::eurocCv();
+  test::write(d + "/ros/left.yaml", test::rosCameraInfo(0, e));
+  test::write(d + "/ros/right.yaml", test::rosCameraInfo(1, e));
+  test::write(d + "/orb2.yaml", test::orbSlam2Settings(e));
+  test::write(d + "/orb3.yaml", test::orbSlam3Settings());
+  test::writeStereoCalib(d + "/stereo_calib", e, 0.025);
+  return {{"euroc", d + "/euroc/mav0/cam0/sensor.yaml " + d + "/euroc/mav0/cam1/sensor.yaml",
+           "EuRoC sensor.yaml pair"},
+          {"kalibr", d + "/camchain.yaml", "Kalibr camchain"},
+          {"ros", d + "/ros/left.yaml " + d + "/ros/right.yaml", "ROS camera_info pair"},
+          {"orb2", d + "/orb2.yaml", "ORB-SLAM2 stereo settings"},
+          {"orb3", d + "/orb3.yaml", "ORB-SLAM3 stereo settings"},
+          {"stereo_calib", d + "/stereo_calib --size 752x480 --square 0.025",
+           "OpenCV stereo_calib intrinsics/extrinsics"}};
+}
+
+TEST(RigCommand, EveryFormatOfTheEurocCalibrationPrintsAndWritesTheRig) {
+  TempDir tmp;
+  for (const Case& c : writeAllFormats(tmp)) {
+    const std::string out = tmp / (c.name + "_rig.yaml");
+    const CommandResult r = runNbv("rig " + c.args + " --out " + out, tmp);
+    ASSERT_EQ(r.exit_code, 0) << c.name << ": " << r.err;
+    EXPECT_NE(r.out.find("format: " + c.format), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("image: 752x480"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("distortion model: radtan"), std::string::npos) << r.out;
+    const double b = printed(r.out, "baseline");
+    EXPECT_NEAR(b / 0.1101, 1.0, 0.005) << c.name << ": " << r.out;
+    EXPECT_NEAR(b, test::eurocBaseline(), 1e-6) << c.name;
+    EXPECT_NEAR(printed(r.out, "rectified focal length") / test::kOrbSlam2EurocFx, 1.0, 0.01)
+        << c.name << ": " << r.out;
+    EXPECT_GT(printed(r.out, "rotation between the cameras"), 0.5) << r.out;
+    EXPECT_NE(r.out.find("wrote " + out), std::string::npos) << r.out;
+    // The written file is nbv's rig file, read back to the same values and model.
+    std::string why;
+    const auto rf = loadRigFile(out, &why);
+    ASSERT_TRUE(rf) << c.name << ": " << why;
+    EXPECT_NEAR(rf->rig.baseline_m, b, 1e-6);
+    EXPECT_EQ(rf->rig.image_width, 752);
+    ASSERT_TRUE(rf->model);
+    EXPECT_TRUE(rf->model->canRectify());
+    EXPECT_TRUE(isNbvRigFile(out));
+  }
+}
+
+TEST(RigCommand, PairsAndFoldersAreTakenWhereverARigIsRead) {
+  TempDir tmp;
+  writeAllFormats(tmp);
+  const std::string d = tmp.path().string();
+  for (const std::string& rig :
+       {d + "/euroc/mav0/cam0/sensor.yaml," + d + "/euroc/mav0/cam1/sensor.yaml", d + "/euroc",
+        d + "/ros"}) {
+    const CommandResult r = runNbv("simulate --trials 1 --iterations 20 --methods straight --rig " +
+                                       rig + " --out " + d + "/sim",
+                                   tmp);
+    EXPECT_EQ(r.exit_code, 0) << rig << ": " << r.err;
+  }
+}
+
+TEST(RigCommand, RefusalsNameTheProblem) {
+  TempDir tmp;
+  writeAllFormats(tmp);
+  const std::string d = tmp.path().string();
+  test::write(d + "/other.yaml", "camera:\n  focal: 500\n");
+  CommandResult r = runNbv("rig " + d + "/other.yaml", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("not a rig file of any supported format"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("Kalibr camchain"), std::string::npos) << r.err;
+  r = runNbv("rig " + d + "/stereo_calib --square 0.025", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("hold no image size"), std::string::npos) << r.err;
+  r = runNbv("rig " + d + "/stereo_calib --size 752x480", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("outside 1 mm .. 2 m"), std::string::npos) << r.err;
+  r = runNbv("rig " + d + "/stereo_calib --size 752by480", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("--size: expected WxH"), std::string::npos) << r.err;
+  test::write(d + "/fov.yaml", test::kalibrCamchain("fov"));
+  r = runNbv("rig " + d + "/fov.yaml", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("unknown distortion model 'fov'"), std::string::npos) << r.err;
+  // run's --rig says the same.
+  r = runNbv("run --steps 1 --rig " + d + "/fov.yaml --out " + d + "/run", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("unknown distortion model 'fov'"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace nbv::testing
