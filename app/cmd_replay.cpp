@@ -54,7 +54,9 @@ void addReplayCommand(CLI::App& app, int* exit_code) {
   auto* sub = app.add_subcommand(
       "replay", "Localize the tags of a recorded stereo sequence (DESIGN.md or EuRoC/ASL layout)");
   sub->add_option("SEQ", a->sequence, "Sequence folder")->required();
-  sub->add_option("--rig", a->rig, "Rig file (default: SEQ/rig.yaml)");
+  sub->add_option("--rig", a->rig,
+                  "Rig: a file, a pair A,B or a folder, any format nbv rig reads (default: "
+                  "SEQ/rig.yaml, else SEQ/mav0/cam0+cam1/sensor.yaml)");
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runReplay(*a); });
 }

@@ -72,7 +72,8 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   auto* sub = app.add_subcommand(
       "run", "Closed loop on a rendered scene: render, detect, fuse, plan, move (the main job)");
   sub->add_option("--scene", a->scene, "Scene file (default: data/scenes/default.yaml)");
-  sub->add_option("--rig", a->rig, "Rig file overriding the scene's rig");
+  sub->add_option("--rig", a->rig,
+                  "Rig overriding the scene's: a file, a pair A,B or a folder (see nbv rig)");
   sub->add_option("--steps", a->steps, "Observations (frames)")->capture_default_str();
   sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder");
   a->session.add(sub);

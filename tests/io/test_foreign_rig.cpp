@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "io/foreign_rig.hpp"
 #include "io/io_test_util.hpp"
@@ -148,6 +149,27 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
   truth.D1 = cv::Mat(1, 4, CV_64F, const_cast<double*>(k0)).clone();
   truth.D2 = cv::Mat(1, 4, CV_64F, const_cast<double*>(k1)).clone();
   expectTriangulatesTruth(*rf, truth, true, 1e-4);
+  // The rectification maps (cv::fisheye's) move a raw image's dot to where rawToRectified says.
+  {
+    const auto rect = Rectifier::create(*rf->model, rf->model->image_size, &why);
+    ASSERT_TRUE(rect) << why;
+    std::vector<cv::Point2d> raw;
+    const std::vector<cv::Point3d> pt{cv::Point3d(0.3, -0.2, 2.0)};
+    cv::fisheye::projectPoints(pt, raw, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), truth.K1,
+                               truth.D1);
+    cv::Mat left(rf->model->image_size, CV_32FC1, cv::Scalar(0)), out_l, out_r;
+    cv::circle(left, cv::Point(cvRound(raw[0].x), cvRound(raw[0].y)), 2, cv::Scalar(1.0),
+               cv::FILLED);
+    cv::GaussianBlur(left, left, cv::Size(0, 0), 2.0);
+    rect->rectify(left, left, &out_l, &out_r);
+    cv::Point peak;
+    cv::minMaxLoc(out_l, nullptr, nullptr, nullptr, &peak);
+    const cv::Point2d expected =
+        rect->rawToRectified(0, cv::Point2d(cvRound(raw[0].x), cvRound(raw[0].y)) +
+                                    cv::Point2d(0.5, 0.5));
+    EXPECT_NEAR(peak.x + 0.5, expected.x, 1.0);
+    EXPECT_NEAR(peak.y + 0.5, expected.y, 1.0);
+  }
   // The model survives nbv's rig file.
   ASSERT_TRUE(saveRigFile(dir / "rig.yaml", *rf, &why)) << why;
   const auto back = loadRigFile(dir / "rig.yaml", &why);
