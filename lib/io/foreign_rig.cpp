@@ -49,6 +49,13 @@ std::optional<Yaml> loadYaml(const std::string& path, std::string* why) {
     if (why) *why = path + ": cannot open rig file";
     return std::nullopt;
   }
+  // Calibration files are a few kilobytes; anything this large is not one.
+  constexpr std::uintmax_t kMaxBytes = 16u << 20;
+  std::error_code ec;
+  if (fs::file_size(path, ec) > kMaxBytes && !ec) {
+    if (why) *why = path + ": too large for a rig file (over 16 MiB)";
+    return std::nullopt;
+  }
   std::ostringstream text;
   text << in.rdbuf();
   std::string s = text.str();

@@ -155,8 +155,7 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
     ASSERT_TRUE(rect) << why;
     std::vector<cv::Point2d> raw;
     const std::vector<cv::Point3d> pt{cv::Point3d(0.3, -0.2, 2.0)};
-    cv::fisheye::projectPoints(pt, raw, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), truth.K1,
-                               truth.D1);
+    cv::fisheye::projectPoints(pt, raw, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), truth.K1, truth.D1);
     cv::Mat left(rf->model->image_size, CV_32FC1, cv::Scalar(0)), out_l, out_r;
     cv::circle(left, cv::Point(cvRound(raw[0].x), cvRound(raw[0].y)), 2, cv::Scalar(1.0),
                cv::FILLED);
@@ -164,9 +163,8 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
     rect->rectify(left, left, &out_l, &out_r);
     cv::Point peak;
     cv::minMaxLoc(out_l, nullptr, nullptr, nullptr, &peak);
-    const cv::Point2d expected =
-        rect->rawToRectified(0, cv::Point2d(cvRound(raw[0].x), cvRound(raw[0].y)) +
-                                    cv::Point2d(0.5, 0.5));
+    const cv::Point2d expected = rect->rawToRectified(
+        0, cv::Point2d(cvRound(raw[0].x), cvRound(raw[0].y)) + cv::Point2d(0.5, 0.5));
     EXPECT_NEAR(peak.x + 0.5, expected.x, 1.0);
     EXPECT_NEAR(peak.y + 0.5, expected.y, 1.0);
   }
@@ -337,6 +335,10 @@ TEST(ForeignRig, UnknownFormatIsRefusedListingTheSupportedOnes) {
   EXPECT_NE(why.find("folder without a rig"), std::string::npos) << why;
   EXPECT_FALSE(readRig(dir / "calib.yaml" + "," + dir / "calib.yaml", {}, nullptr, &why));
   EXPECT_NE(why.find("not a supported pair"), std::string::npos) << why;
+  test::write(dir / "huge.yaml", "a: 1\n");
+  std::filesystem::resize_file(dir / "huge.yaml", 17u << 20);  // sparse
+  EXPECT_FALSE(readRig(dir / "huge.yaml", {}, nullptr, &why));
+  EXPECT_NE(why.find("huge.yaml: too large for a rig file"), std::string::npos) << why;
   EXPECT_FALSE(readRig(dir / "nothing.yaml", {}, nullptr, &why));
   EXPECT_NE(why.find("nothing.yaml: cannot open rig file"), std::string::npos) << why;
 }

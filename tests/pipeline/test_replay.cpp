@@ -86,7 +86,10 @@ std::set<int> observedFrames(const std::string& out_dir) {
 void expectSameObservations(const std::string& live_dir, const std::string& replay_dir) {
   const Table live = readTable(live_dir + "/observations.csv");
   const Table rep = readTable(replay_dir + "/observations.csv");
-  ASSERT_EQ(live.header, rep.header);
+  // The replay's log is the live one's with the recorded clock appended (timestamp_ns).
+  std::vector<std::string> expected_header = live.header;
+  expected_header.push_back("timestamp_ns");
+  ASSERT_EQ(rep.header, expected_header);
   ASSERT_FALSE(live.rows.empty()) << "the live run observed nothing";
   ASSERT_EQ(live.rows.size(), rep.rows.size());
   for (std::size_t i = 0; i < live.rows.size(); ++i) {
@@ -503,8 +506,10 @@ TEST_F(ReplayBadInput, EmptyFolder) {
   // Given a rig, the folder itself is reported as holding no sequence.
   expectFailure(replay(empty.string(), out(), {"--rig", (seq_ / "rig.yaml").string()}),
                 {empty.string(), "empty or unknown sequence folder"});
-  // Without one, the missing rig.yaml is named.
-  expectFailure(replay(empty.string(), out("out2")), {(empty / "rig.yaml").string()});
+  // Without one, the same: the folder is listed before its rig is read (a rig without an image
+  // size takes the first frame's).
+  expectFailure(replay(empty.string(), out("out2")),
+                {empty.string(), "empty or unknown sequence folder"});
 }
 
 TEST_F(ReplayBadInput, EmptyLeftAndRightFolders) {
