@@ -73,6 +73,8 @@ void expectTriangulatesTruth(const RigFile& rf, const test::EurocCv& truth, bool
 void expectEuroc(const RigFile& rf, const std::string& what) {
   const double b = test::eurocBaseline();
   EXPECT_NEAR(b, 0.1101, 0.0005);  // the fixture's T_BS give EuRoC's known baseline
+  // ... and the one ORB-SLAM2's published EuRoC settings imply (bf / fx), to 1e-9 m.
+  EXPECT_NEAR(b, test::kOrbSlam2EurocBf / test::kOrbSlam2EurocFx, 1e-9);
   EXPECT_NEAR(rf.rig.baseline_m / 0.1101, 1.0, 0.005) << what;
   EXPECT_NEAR(rf.rig.baseline_m, b, 1e-6 * b) << what;
   EXPECT_EQ(rf.rig.image_width, 752) << what;
