@@ -142,13 +142,17 @@ inline std::string kalibrCamchain(const std::string& model = "radtan",
 }
 
 /// ORB-SLAM3's stereo settings (format 1.0) with the EuRoC calibration: Stereo.T_c1_c2 = T_C0C1.
-inline std::string orbSlam3Settings() {
+/// With `type` "KannalaBrandt8" the coefficients are written as k1..k4 (equidistant).
+inline std::string orbSlam3Settings(const std::string& type = "PinHole",
+                                    const double* dist0 = kEurocDist0,
+                                    const double* dist1 = kEurocDist1) {
   const Eigen::Matrix4d T01 = eurocT10().inverse();
   std::ostringstream s;
-  s << "%YAML:1.0\n\nFile.version: \"1.0\"\n\nCamera.type: \"PinHole\"\n\n";
+  s << "%YAML:1.0\n\nFile.version: \"1.0\"\n\nCamera.type: \"" << type << "\"\n\n";
+  const bool kb = type == "KannalaBrandt8";
   for (int c = 0; c < 2; ++c) {
     const double* in = c == 0 ? kEurocIntr0 : kEurocIntr1;
-    const double* d = c == 0 ? kEurocDist0 : kEurocDist1;
+    const double* d = c == 0 ? dist0 : dist1;
     const std::string p = "Camera" + std::to_string(c + 1) + ".";
     s << p << "fx: " << num(in[0]) << "\n"
       << p << "fy: " << num(in[1]) << "\n"
@@ -156,8 +160,8 @@ inline std::string orbSlam3Settings() {
       << p << "cy: " << num(in[3]) << "\n\n"
       << p << "k1: " << num(d[0]) << "\n"
       << p << "k2: " << num(d[1]) << "\n"
-      << p << "p1: " << num(d[2]) << "\n"
-      << p << "p2: " << num(d[3]) << "\n\n";
+      << p << (kb ? "k3: " : "p1: ") << num(d[2]) << "\n"
+      << p << (kb ? "k4: " : "p2: ") << num(d[3]) << "\n\n";
   }
   s << "Camera.width: 752\nCamera.height: 480\n\nCamera.fps: 20\nCamera.RGB: 1\n\n"
     << "Stereo.ThDepth: 60.0\nStereo.T_c1_c2: !!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: f\n"

@@ -17,6 +17,11 @@ namespace {
 
 using test::ScratchDir;
 
+// Kannala-Brandt (equidistant) coefficients k1..k4 for the EuRoC cameras' intrinsics: a
+// synthetic fisheye rig (EuRoC has none).
+const double kEquidistant0[4] = {0.0034823894, 0.0007150348, -0.0020532361, 0.0002029367};
+const double kEquidistant1[4] = {0.0034003170, 0.0010137505, -0.0021830628, 0.0003223368};
+
 // Points in front of camera 0 (its frame, metres), spread over the common view.
 std::vector<cv::Point3d> scenePoints() {
   std::vector<cv::Point3d> pts;
@@ -135,10 +140,9 @@ TEST(ForeignRig, KalibrCamchainRadtan) {
 }
 
 TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
-  // An equidistant calibration: EuRoC's intrinsics and extrinsics with Kannala-Brandt
-  // coefficients (a synthetic rig: EuRoC has none).
-  const double k0[4] = {0.0034823894, 0.0007150348, -0.0020532361, 0.0002029367};
-  const double k1[4] = {0.0034003170, 0.0010137505, -0.0021830628, 0.0003223368};
+  // An equidistant calibration: EuRoC's intrinsics and extrinsics, kEquidistant coefficients.
+  const double* k0 = kEquidistant0;
+  const double* k1 = kEquidistant1;
   ScratchDir dir;
   test::write(dir / "camchain.yaml", test::kalibrCamchain("equidistant", k0, k1));
   std::string why;
@@ -177,6 +181,22 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
   ASSERT_TRUE(back->model);
   EXPECT_EQ(back->model->distortion, DistortionModel::Equidistant);
   expectTriangulatesTruth(*back, truth, true, 1e-4);
+}
+
+TEST(ForeignRig, OrbSlam3KannalaBrandt8UsesTheFisheyeModel) {
+  ScratchDir dir;
+  test::write(dir / "orb3.yaml",
+              test::orbSlam3Settings("KannalaBrandt8", kEquidistant0, kEquidistant1));
+  std::string why;
+  const auto rf = readRig(dir / "orb3.yaml", {}, nullptr, &why);
+  ASSERT_TRUE(rf) << why;
+  ASSERT_TRUE(rf->model);
+  EXPECT_EQ(rf->model->distortion, DistortionModel::Equidistant);
+  EXPECT_NEAR(rf->rig.baseline_m, test::eurocBaseline(), 1e-6);
+  test::EurocCv truth = test::eurocCv();
+  truth.D1 = cv::Mat(1, 4, CV_64F, const_cast<double*>(kEquidistant0)).clone();
+  truth.D2 = cv::Mat(1, 4, CV_64F, const_cast<double*>(kEquidistant1)).clone();
+  expectTriangulatesTruth(*rf, truth, true, 1e-4);
 }
 
 TEST(ForeignRig, RosCameraInfoPair) {
