@@ -369,7 +369,7 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
     }
     return std::nullopt;
   };
-  auto rig = readRig(rig_file, rig_options, nullptr, why);
+  auto rig = readRig(rig_file, rig_options, &seq->rig_info_, why);
   if (!rig) {
     if (why && rig_path.empty() && seq->layout_ == SequenceLayout::Asl && !fs::exists(rig_file, ec))
       *why += " (nor mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml)";

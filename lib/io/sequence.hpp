@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "geometry/pose2.hpp"
+#include "io/foreign_rig.hpp"
 #include "io/rig_file.hpp"
 
 namespace nbv {
@@ -74,6 +75,8 @@ class SequenceReader {
   SequenceReader& operator=(const SequenceReader&) = delete;
 
   const RigFile& rig() const { return rig_; }
+  /// What reading the rig found: its format, files and plausibility warnings.
+  const RigReadInfo& rigInfo() const { return rig_info_; }
   const std::string& dir() const { return dir_; }
   SequenceLayout layout() const { return layout_; }
   /// Ground truth from targets.csv (id,x,y), if the sequence has one.
@@ -106,6 +109,7 @@ class SequenceReader {
   SequenceReader() = default;
   std::string dir_;
   RigFile rig_;
+  RigReadInfo rig_info_;
   SequenceLayout layout_ = SequenceLayout::Design;
   std::optional<std::vector<std::pair<int, Vec2>>> targets_;
   bool has_poses_ = false;

@@ -95,7 +95,10 @@ bool replaySequence(const ReplayOptions& opt,
                         {{"focal_px", so.rig.focal_px},
                          {"cx", so.rig.cx},
                          {"cy", so.rig.cy},
-                         {"baseline_m", so.rig.baseline_m}}},
+                         {"baseline_m", so.rig.baseline_m},
+                         {"format", reader->rigInfo().format},
+                         {"files", reader->rigInfo().files},
+                         {"warnings", reader->rigInfo().warnings}}},
                        {"stopped_early", st.stopped},
                        {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
   std::string finish_why;

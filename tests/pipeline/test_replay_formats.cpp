@@ -59,6 +59,9 @@ TEST(ReplayFormats, AslSequenceWithSensorYamlReplaysWithoutRigAndLogsTheClock) {
   EXPECT_EQ(s["frames"], kFrames);
   EXPECT_EQ(s["rectified"], true);
   EXPECT_NEAR(s["rig"]["baseline_m"].get<double>(), recorded->rig.baseline_m, 1e-9);
+  EXPECT_EQ(s["rig"]["format"], "EuRoC sensor.yaml pair");
+  EXPECT_EQ(s["rig"]["files"].size(), 2u);
+  EXPECT_TRUE(s["rig"]["warnings"].empty());
   EXPECT_NEAR(s["rig"]["focal_px"].get<double>(), recorded->rig.focal_px,
               1e-6 * recorded->rig.focal_px);
   // The same targets as the live run, to well under a millimetre (the rectification of an ideal
