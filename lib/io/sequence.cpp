@@ -9,6 +9,7 @@
 #include <system_error>
 
 #include "io/csv.hpp"
+#include "io/foreign_rig.hpp"
 
 namespace nbv {
 namespace fs = std::filesystem;
@@ -164,12 +165,19 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
   return img;
 }
 
-std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
-                                                               std::string* why) {
+namespace {
+
+// The rows of a keyed CSV file (poses.csv, targets.csv, times.csv): an optional header that must
+// be exactly `header`, then rows of header.size() fields whose first is an integer key (unique;
+// `key_name` names it in messages, e.g. "frame" or "target id"); parse(reader, row, value, why)
+// reads the other fields. Sorted by key.
+template <typename Value, typename Parse>
+std::optional<std::vector<std::pair<int, Value>>> readKeyedCsv(
+    const std::string& path, const std::vector<std::string>& header, const std::string& key_name,
+    bool non_negative, Parse parse, std::string* why) {
   auto reader = csv::Reader::open(path, why);
   if (!reader) return std::nullopt;
-  const std::vector<std::string> header{"frame", "x", "y", "theta"};
-  std::vector<std::pair<int, Pose2>> poses;
+  std::vector<std::pair<int, Value>> out;
   std::map<int, int> line_of;
   csv::Row row;
   bool first = true;
@@ -180,75 +188,75 @@ std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string
       if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
       if (is_header) continue;
     }
-    if (row.fields.size() != 4) {
+    if (row.fields.size() != header.size()) {
+      std::string names;
+      for (const auto& h : header) names += (names.empty() ? "" : ",") + h;
       if (why)
-        *why = path + ":" + std::to_string(row.line) +
-               ": expected 4 fields (frame,x,y,theta), got " + std::to_string(row.fields.size());
+        *why = path + ":" + std::to_string(row.line) + ": expected " +
+               std::to_string(header.size()) + " fields (" + names + "), got " +
+               std::to_string(row.fields.size());
       return std::nullopt;
     }
-    int frame = 0;
-    Pose2 pose;
-    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &frame, why) ||
-        !csv::parseDouble(row.fields[1], reader->at(row, 1, &header), &pose.r.x(), why) ||
-        !csv::parseDouble(row.fields[2], reader->at(row, 2, &header), &pose.r.y(), why) ||
-        !csv::parseDouble(row.fields[3], reader->at(row, 3, &header), &pose.theta, why))
+    int key = 0;
+    Value value{};
+    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &key, why) ||
+        !parse(*reader, row, &value, why))
       return std::nullopt;
-    if (frame < 0) {
-      if (why) *why = reader->at(row, 0, &header).str() + ": negative frame " + row.fields[0];
-      return std::nullopt;
-    }
-    if (line_of.count(frame)) {
+    if (non_negative && key < 0) {
       if (why)
-        *why = path + ":" + std::to_string(row.line) + ": frame " + std::to_string(frame) +
-               " appears twice (first on line " + std::to_string(line_of[frame]) + ")";
+        *why = reader->at(row, 0, &header).str() + ": negative " + key_name + " " + row.fields[0];
       return std::nullopt;
     }
-    line_of[frame] = row.line;
-    poses.emplace_back(frame, pose);
+    if (line_of.count(key)) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": " + key_name + " " + std::to_string(key) +
+               " appears twice (first on line " + std::to_string(line_of[key]) + ")";
+      return std::nullopt;
+    }
+    line_of[key] = row.line;
+    out.emplace_back(key, value);
   }
-  std::sort(poses.begin(), poses.end(),
-            [](const auto& a, const auto& b) { return a.first < b.first; });
-  return poses;
+  std::sort(out.begin(), out.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  return out;
+}
+
+}  // namespace
+
+std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
+                                                               std::string* why) {
+  const std::vector<std::string> header{"frame", "x", "y", "theta"};
+  return readKeyedCsv<Pose2>(
+      path, header, "frame", true,
+      [&](const csv::Reader& r, const csv::Row& row, Pose2* pose, std::string* w) {
+        return csv::parseDouble(row.fields[1], r.at(row, 1, &header), &pose->r.x(), w) &&
+               csv::parseDouble(row.fields[2], r.at(row, 2, &header), &pose->r.y(), w) &&
+               csv::parseDouble(row.fields[3], r.at(row, 3, &header), &pose->theta, w);
+      },
+      why);
 }
 
 std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
                                                                 std::string* why) {
-  auto reader = csv::Reader::open(path, why);
-  if (!reader) return std::nullopt;
   const std::vector<std::string> header{"id", "x", "y"};
-  std::vector<std::pair<int, Vec2>> targets;
-  std::map<int, int> line_of;
-  csv::Row row;
-  bool first = true;
-  while (reader->next(&row)) {
-    if (first) {
-      first = false;
-      bool is_header = false;
-      if (!checkHeader(*reader, row, header, &is_header, why)) return std::nullopt;
-      if (is_header) continue;
-    }
-    if (row.fields.size() != 3) {
-      if (why)
-        *why = path + ":" + std::to_string(row.line) + ": expected 3 fields (id,x,y), got " +
-               std::to_string(row.fields.size());
-      return std::nullopt;
-    }
-    int id = 0;
-    Vec2 p;
-    if (!csv::parseInt(row.fields[0], reader->at(row, 0, &header), &id, why) ||
-        !csv::parseDouble(row.fields[1], reader->at(row, 1, &header), &p.x(), why) ||
-        !csv::parseDouble(row.fields[2], reader->at(row, 2, &header), &p.y(), why))
-      return std::nullopt;
-    if (line_of.count(id)) {
-      if (why)
-        *why = path + ":" + std::to_string(row.line) + ": target id " + std::to_string(id) +
-               " appears twice (first on line " + std::to_string(line_of[id]) + ")";
-      return std::nullopt;
-    }
-    line_of[id] = row.line;
-    targets.emplace_back(id, p);
-  }
-  return targets;
+  return readKeyedCsv<Vec2>(
+      path, header, "target id", false,
+      [&](const csv::Reader& r, const csv::Row& row, Vec2* p, std::string* w) {
+        return csv::parseDouble(row.fields[1], r.at(row, 1, &header), &p->x(), w) &&
+               csv::parseDouble(row.fields[2], r.at(row, 2, &header), &p->y(), w);
+      },
+      why);
+}
+
+std::optional<std::map<int, std::int64_t>> readTimesCsv(const std::string& path, std::string* why) {
+  const std::vector<std::string> header{"frame", "timestamp_ns"};
+  const auto rows = readKeyedCsv<std::int64_t>(
+      path, header, "frame", true,
+      [&](const csv::Reader& r, const csv::Row& row, std::int64_t* t, std::string* w) {
+        return csv::parseInt64(row.fields[1], r.at(row, 1, &header), t, w);
+      },
+      why);
+  if (!rows) return std::nullopt;
+  return std::map<int, std::int64_t>(rows->begin(), rows->end());
 }
 
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
@@ -284,11 +292,6 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
   std::unique_ptr<SequenceReader> seq(new SequenceReader());
   seq->dir_ = dir;
 
-  const std::string rig_file = rig_path.empty() ? join(dir, "rig.yaml") : rig_path;
-  auto rig = loadRigFile(rig_file, why);
-  if (!rig) return nullptr;
-  seq->rig_ = *rig;
-
   const bool design =
       fs::exists(fs::path(dir) / "left", ec) || fs::exists(fs::path(dir) / "right", ec);
   const bool asl = fs::is_directory(fs::path(dir) / "mav0", ec);
@@ -300,9 +303,22 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
     std::map<int, Entry> entries;
     for (const auto& [i, rel] : left) entries[i].left = rel;
     for (const auto& [i, rel] : right) entries[i].right = rel;
+    // Optional times.csv (frame,timestamp_ns): the frames' clock.
+    std::map<int, std::int64_t> times;
+    const std::string times_path = join(dir, "times.csv");
+    if (fs::exists(times_path, ec)) {
+      auto t = readTimesCsv(times_path, why);
+      if (!t) return nullptr;
+      times = std::move(*t);
+    }
     for (auto& [i, e] : entries) {
       e.index = i;
       e.timestamp_s = i;
+      const auto t = times.find(i);
+      if (t != times.end()) {
+        e.timestamp_ns = t->second;
+        e.timestamp_s = static_cast<double>(t->second) * 1e-9;
+      }
       seq->entries_.push_back(e);
     }
     if (seq->entries_.empty())
@@ -319,6 +335,7 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
     for (auto& [t, e] : entries) {
       e.index = k++;
       e.timestamp_s = static_cast<double>(t) * 1e-9;
+      e.timestamp_ns = t;
       seq->entries_.push_back(e);
     }
     if (seq->entries_.empty())
@@ -330,6 +347,35 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
                 ": empty or unknown sequence folder (neither left/ and right/ nor "
                 "mav0/cam0 and mav0/cam1)");
   }
+
+  // The rig: the given file (or pair, or folder); else SEQ/rig.yaml; else, for the ASL layout,
+  // EuRoC's mav0/cam0/sensor.yaml and mav0/cam1/sensor.yaml. A format without an image size
+  // (stereo_calib) takes the first image's.
+  std::string rig_file = rig_path;
+  if (rig_file.empty()) {
+    rig_file = join(dir, "rig.yaml");
+    if (!fs::exists(rig_file, ec) && seq->layout_ == SequenceLayout::Asl &&
+        fs::exists(fs::path(dir) / "mav0" / "cam0" / "sensor.yaml", ec) &&
+        fs::exists(fs::path(dir) / "mav0" / "cam1" / "sensor.yaml", ec))
+      rig_file = join(dir, "mav0");
+  }
+  RigReadOptions rig_options;
+  const SequenceReader* self = seq.get();
+  rig_options.image_size = [self]() -> std::optional<cv::Size> {
+    for (const Entry& e : self->entries_) {
+      if (e.left.empty()) continue;
+      auto img = readPng(join(self->dir_, e.left), nullptr);
+      if (img) return img->size();
+    }
+    return std::nullopt;
+  };
+  auto rig = readRig(rig_file, rig_options, &seq->rig_info_, why);
+  if (!rig) {
+    if (why && rig_path.empty() && seq->layout_ == SequenceLayout::Asl && !fs::exists(rig_file, ec))
+      *why += " (nor mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml)";
+    return nullptr;
+  }
+  seq->rig_ = *rig;
 
   const std::string poses_path = join(dir, "poses.csv");
   if (fs::exists(poses_path, ec)) {
@@ -360,6 +406,7 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
   out->index = e.index;
   out->name = e.left.empty() ? e.right : e.left;
   out->timestamp_s = e.timestamp_s;
+  out->timestamp_ns = e.timestamp_ns;
   out->left.release();
   out->right.release();
   out->pose.reset();

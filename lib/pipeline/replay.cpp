@@ -37,6 +37,7 @@ bool replaySequence(const ReplayOptions& opt,
     so.known_ids = ids;
   }
   so.recommend_columns = true;
+  so.timestamp_column = true;
   auto session = Session::create(so, why);
   if (!session) return false;
   ReplayStats st;
@@ -69,6 +70,7 @@ bool replaySequence(const ReplayOptions& opt,
       right = frame.right;
     }
     session->detectPair(left, right, &dl, &dr);
+    session->setFrameTimestamp(frame.timestamp_ns);
     if (!session->processFrame(frame.index, *frame.pose, left, right, dl, dr, nullptr, why)) {
       ok = false;
       break;
@@ -93,7 +95,10 @@ bool replaySequence(const ReplayOptions& opt,
                         {{"focal_px", so.rig.focal_px},
                          {"cx", so.rig.cx},
                          {"cy", so.rig.cy},
-                         {"baseline_m", so.rig.baseline_m}}},
+                         {"baseline_m", so.rig.baseline_m},
+                         {"format", reader->rigInfo().format},
+                         {"files", reader->rigInfo().files},
+                         {"warnings", reader->rigInfo().warnings}}},
                        {"stopped_early", st.stopped},
                        {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
   std::string finish_why;
