@@ -59,7 +59,7 @@ class InterruptGuard {
   const std::atomic<bool>& flag() const;
 };
 
-/// The data/ folder shipped with nbv (scenes, default rig): $NBV_DATA, else the source tree's.
+/// The data folder shipped with nbv (scenes): $NBV_DATA, else ../share/nbv from the executable.
 std::string dataDir();
 
 }  // namespace nbv::app

@@ -1,14 +1,21 @@
 // nbv: active target localization with a stereo camera (Freundlich, Mordohai, Zavlanos).
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
+#include <system_error>
 
 #include "commands.hpp"
 
 namespace nbv::app {
 
 std::string dataDir() {
-  if (const char* env = std::getenv("NBV_DATA")) return env;
-  return NBV_DATA_DIR;
+  if (const char* env = std::getenv("NBV_DATA"); env && *env) return env;
+  // Relative to the executable: <prefix>/bin/nbv -> <prefix>/share/nbv (in the build tree, a link
+  // to the source tree's data/ at the same place).
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) return (std::filesystem::path("..") / NBV_DATA_RELDIR).string();
+  return (exe.parent_path() / NBV_DATA_RELDIR).lexically_normal().string();
 }
 
 }  // namespace nbv::app

@@ -1,38 +1,61 @@
 # libnbv, split by what each part depends on so that the math never links OpenGL or images.
 # Every module is a folder of .cpp/.hpp files; headers are included as "module/file.hpp".
+# Installed, a module's headers go to include/nbv/<module>/ and its target is exported as
+# nbv::<export name> (nbv_core -> nbv::core); see install.cmake.
+
+# nbv_module(<target> EXPORT <name> DIRS <folders> [BASE <folder>] PUBLIC ... PRIVATE ...)
 function(nbv_module name)
-  cmake_parse_arguments(M "" "" "DIRS;PUBLIC;PRIVATE" ${ARGN})
+  cmake_parse_arguments(M "" "EXPORT;BASE" "DIRS;PUBLIC;PRIVATE" ${ARGN})
+  if(NOT M_BASE)
+    set(M_BASE ${CMAKE_CURRENT_SOURCE_DIR})
+  endif()
   set(srcs)
   foreach(dir ${M_DIRS})
-    file(GLOB dir_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+    file(GLOB dir_srcs CONFIGURE_DEPENDS ${M_BASE}/${dir}/*.cpp)
     list(APPEND srcs ${dir_srcs})
+    set_property(GLOBAL APPEND PROPERTY NBV_HEADER_DIRS ${M_BASE}/${dir})
   endforeach()
+  set(includes $<BUILD_INTERFACE:${M_BASE}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nbv>)
   if(NOT srcs)  # a module still being written: headers only
     add_library(${name} INTERFACE)
-    target_include_directories(${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+    set(scope INTERFACE)
+    target_include_directories(${name} INTERFACE ${includes})
     target_link_libraries(${name} INTERFACE ${M_PUBLIC} ${M_PRIVATE})
   else()
     add_library(${name} STATIC ${srcs})
-    target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE nbv_options ${M_PRIVATE})
+    set(scope PUBLIC)
+    target_include_directories(${name} PUBLIC ${includes})
+    target_link_libraries(${name} PUBLIC ${M_PUBLIC} PRIVATE $<BUILD_INTERFACE:nbv_options>
+                                                             ${M_PRIVATE})
   endif()
+  target_compile_features(${name} ${scope} cxx_std_17)
+  set_target_properties(${name} PROPERTIES EXPORT_NAME ${M_EXPORT})
   add_library(nbv::${name} ALIAS ${name})
+  add_library(nbv::${M_EXPORT} ALIAS ${name})
+  set_property(GLOBAL APPEND PROPERTY NBV_TARGETS ${name})
+  set_property(GLOBAL APPEND PROPERTY NBV_COMPONENTS ${M_EXPORT})
 endfunction()
 
 # Estimator, controller, planners and the point-target simulator: Eigen only.
-nbv_module(nbv_core DIRS geometry stereo filter planning sim
+nbv_module(nbv_core EXPORT core DIRS geometry stereo filter planning sim
            PUBLIC Eigen3::Eigen Threads::Threads)
-# Files: rig YAML (OpenCV FileStorage), scenes, sequences, CSV/JSON writers.
-nbv_module(nbv_io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d
-           nlohmann_json::nlohmann_json)
-# Annotated frames, top-down maps and plots (OpenCV drawing, PNG output).
-nbv_module(nbv_viz DIRS viz PUBLIC nbv_core opencv_core opencv_imgproc opencv_imgcodecs)
-# Off-screen OpenGL rendering of scenes with OSMesa; tag bitmaps from the AprilTag library.
-nbv_module(nbv_render DIRS render PUBLIC nbv_io opencv_core PRIVATE PkgConfig::OSMESA
-           PkgConfig::APRILTAG)
-# AprilTag detection and stereo association.
-nbv_module(nbv_detect DIRS detect PUBLIC nbv_core opencv_core opencv_imgproc
-           PRIVATE PkgConfig::APRILTAG)
-# The closed loop (render/replay -> detect -> estimate -> plan) shared by run and replay.
-nbv_module(nbv_pipeline DIRS pipeline
-           PUBLIC nbv_core nbv_io nbv_viz nbv_render nbv_detect opencv_imgcodecs opencv_calib3d)
+if(NBV_BUILD_IO)
+  # Files: rig YAML (OpenCV FileStorage), scenes, sequences, CSV/JSON writers.
+  nbv_module(nbv_io EXPORT io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc
+             opencv_calib3d nlohmann_json::nlohmann_json)
+  # Annotated frames, top-down maps, plots and videos (OpenCV drawing, PNG and MP4 output).
+  nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core opencv_core opencv_imgproc
+             opencv_imgcodecs opencv_videoio)
+endif()
+if(NBV_BUILD_RENDER)
+  # Off-screen OpenGL rendering of scenes with OSMesa; tag bitmaps from the AprilTag library.
+  nbv_module(nbv_render EXPORT render DIRS render PUBLIC nbv_io opencv_core
+             PRIVATE PkgConfig::OSMESA PkgConfig::APRILTAG)
+  # AprilTag detection and stereo association.
+  nbv_module(nbv_detect EXPORT detect DIRS detect PUBLIC nbv_core opencv_core opencv_imgproc
+             PRIVATE PkgConfig::APRILTAG)
+  # The closed loop (render/replay -> detect -> estimate -> plan) shared by run and replay.
+  nbv_module(nbv_pipeline EXPORT pipeline DIRS pipeline
+             PUBLIC nbv_core nbv_io nbv_viz nbv_render nbv_detect opencv_imgcodecs opencv_calib3d)
+endif()

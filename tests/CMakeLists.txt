@@ -13,6 +13,12 @@ file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${test_dirs})
   if(IS_DIRECTORY ${dir})
     get_filename_component(group ${dir} NAME)
+    # consumer/ is a separate project built against the installed package (.ci/consumer); a
+    # group whose modules are not built (NBV_BUILD_IO/RENDER/APP OFF) is left out.
+    if(group STREQUAL "consumer" OR (NOT group STREQUAL "core" AND NOT NBV_BUILD_IO)
+       OR (NOT group MATCHES "^(core|io|viz)$" AND NOT NBV_BUILD_APP))
+      continue()
+    endif()
     file(GLOB group_srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
     if(group STREQUAL "bench")
       if(NBV_BUILD_BENCHMARKS)

@@ -1,0 +1,52 @@
+# Install rules and the exported CMake package (included by the top-level CMakeLists.txt):
+#   <prefix>/lib/libnbv_<module>.a, include/nbv/<module>/*.hpp, bin/nbv, share/nbv/ (data),
+#   lib/cmake/nbv/nbvConfig.cmake (find_package(nbv CONFIG COMPONENTS core io ...), targets
+#   nbv::core, nbv::io, ...), lib/pkgconfig/nbv.pc.
+include(CMakePackageConfigHelpers)
+get_property(nbv_targets GLOBAL PROPERTY NBV_TARGETS)
+get_property(nbv_components GLOBAL PROPERTY NBV_COMPONENTS)
+get_property(nbv_header_dirs GLOBAL PROPERTY NBV_HEADER_DIRS)
+set(nbv_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/nbv)
+
+install(TARGETS ${nbv_targets} EXPORT nbvTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# Public headers under an nbv/ prefix: <nbv/stereo/stereo_rig.hpp>. The package also puts
+# include/nbv on the include path, so the headers' own "stereo/stereo_rig.hpp" includes resolve.
+foreach(dir ${nbv_header_dirs})
+  get_filename_component(module ${dir} NAME)
+  install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nbv/${module}
+          FILES_MATCHING PATTERN "*.hpp")
+endforeach()
+install(EXPORT nbvTargets NAMESPACE nbv:: DESTINATION ${nbv_cmake_dir})
+configure_package_config_file(${CMAKE_CURRENT_LIST_DIR}/nbvConfig.cmake.in
+                              ${CMAKE_BINARY_DIR}/nbvConfig.cmake INSTALL_DESTINATION ${nbv_cmake_dir})
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/nbvConfigVersion.cmake
+                                 COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/nbvConfig.cmake ${CMAKE_BINARY_DIR}/nbvConfigVersion.cmake
+        DESTINATION ${nbv_cmake_dir})
+
+# pkg-config: one nbv.pc for every installed module (static libraries: their dependencies are in
+# Requires, not Requires.private). Relocatable: paths relative to the .pc file's folder.
+file(RELATIVE_PATH nbv_pc_prefix /root/${CMAKE_INSTALL_LIBDIR}/pkgconfig /root)
+string(REGEX REPLACE "/$" "" nbv_pc_prefix "${nbv_pc_prefix}")
+set(nbv_pc_requires eigen3)
+set(nbv_pc_libs)
+if(NBV_BUILD_RENDER)
+  list(APPEND nbv_pc_requires opencv4 nlohmann_json osmesa apriltag)
+  list(APPEND nbv_pc_libs -lnbv_calib -lnbv_pipeline -lnbv_render -lnbv_detect)
+elseif(NBV_BUILD_IO)
+  list(APPEND nbv_pc_requires opencv4 nlohmann_json)
+endif()
+if(NBV_BUILD_IO)
+  list(APPEND nbv_pc_libs -lnbv_viz -lnbv_io)
+endif()
+list(APPEND nbv_pc_libs -lnbv_core -pthread)
+list(JOIN nbv_pc_requires " " nbv_pc_requires)
+list(JOIN nbv_pc_libs " " nbv_pc_libs)
+configure_file(${CMAKE_CURRENT_LIST_DIR}/nbv.pc.in ${CMAKE_BINARY_DIR}/nbv.pc @ONLY)
+install(FILES ${CMAKE_BINARY_DIR}/nbv.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+if(NBV_BUILD_APP)
+  install(TARGETS nbv RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(DIRECTORY ${NBV_DATA_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/nbv)
