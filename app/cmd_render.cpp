@@ -16,6 +16,7 @@ struct RenderArgs {
   std::string scene;
   std::string pose;  // "x,y,theta"; empty = the scene's start pose
   std::string out;
+  bool force = false;
 };
 
 bool parsePose(const std::string& text, Pose2* pose, std::string* why) {
@@ -49,13 +50,8 @@ int runRender(const RenderArgs& a) {
     std::cerr << "nbv render: " << why << "\n";
     return 2;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (ec) {
-    std::cerr << "nbv render: cannot create output folder " << a.out << ": " << ec.message()
-              << "\n";
-    return 1;
-  }
+  if (const int c = prepareOutputDir("--out", a.out, a.force, kRenderOutputs, &why))
+    return fail("render", why, c);
   auto renderer = StereoRenderer::create(*scene, defaultParallelEyes(), &why);
   if (!renderer) {
     std::cerr << "nbv render: " << a.scene << ": " << why << "\n";
@@ -93,6 +89,8 @@ void addRenderCommand(CLI::App& app, int* exit_code) {
                   "Rig pose x,y,theta (m, m, rad; heading CCW from east); default: the scene's "
                   "start pose");
   sub->add_option("--out", args->out, "Output folder for left.png and right.png")->required();
+  sub->add_flag("--force", args->force,
+                "Write into an existing non-empty --out, replacing left.png and right.png");
   sub->callback([args, exit_code] { *exit_code = runRender(*args); });
 }
 

@@ -23,6 +23,7 @@ struct RenderBoardArgs {
   calib::RenderOptions render;
   double max_tilt = 40.0;
   double min_visible = -1.0;  // < 0: whole board for a chessboard, 0.5 for an AprilTag grid
+  bool force = false;
 };
 
 int runRenderBoard(const RenderBoardArgs& a) {
@@ -47,13 +48,8 @@ int runRenderBoard(const RenderBoardArgs& a) {
     std::cerr << "nbv render-board: error: --views must be in 1..1000 (got " << a.views << ")\n";
     return 2;
   }
-  std::error_code ec;
-  std::filesystem::create_directories(a.out, ec);
-  if (ec) {
-    std::cerr << "nbv render-board: error: " << a.out << ": cannot create folder (" << ec.message()
-              << ")\n";
-    return 1;
-  }
+  if (const int c = prepareOutputDir("--out", a.out, a.force, kRenderBoardOutputs, &why))
+    return fail("render-board", why, c);
   calib::PoseSamplerOptions sampler;
   sampler.max_tilt_deg = a.max_tilt;
   sampler.min_visible = a.min_visible >= 0.0
@@ -100,6 +96,8 @@ void addRenderBoardCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--views", args->views, "number of stereo pairs")->capture_default_str();
   sub->add_option("--seed", args->seed, "seed of the board poses")->capture_default_str();
   sub->add_option("--out", args->out, "output folder (left_00.png, right_00.png, ...)")->required();
+  sub->add_flag("--force", args->force,
+                "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_option("--supersample", args->render.supersample, "anti-aliasing factor")
       ->capture_default_str();
   sub->add_option("--k1", args->render.k1, "radial lens distortion k1 of both eyes")

@@ -22,22 +22,26 @@ int runReplay(const ReplayArgs& a) {
   opt.rig_path = a.rig;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
-  if (!ensureWritableDir(s.out_dir, &why)) return fail("replay", why);
-  std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
+  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+    return fail("replay", why, c);
+  if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
   InterruptGuard interrupt;
   ReplayStats stats;
+  ProgressLine progress(a.session.quiet);
   const bool ok = replaySequence(
       opt,
-      [](const ReplayProgress& p) {
+      [&progress](const ReplayProgress& p) {
         if (!p.skipped.empty()) {
-          std::fprintf(stderr, "\nnbv replay: warning: skipped a frame: %s\n", p.skipped.c_str());
+          progress.note("nbv replay: warning: skipped a frame: " + p.skipped);
           return;
         }
-        std::fprintf(stderr, "\rnbv replay: frame %zu/%zu  mean trace %.3e m^2  %.1f fps   ",
-                     p.frame, p.frames, p.mean_trace, p.fps);
+        char line[160];
+        std::snprintf(line, sizeof line, "nbv replay: frame %zu/%zu  mean trace %.3e m^2  %.1f fps",
+                      p.frame, p.frames, p.mean_trace, p.fps);
+        progress.update(line);
       },
       &interrupt.flag(), &stats, &why);
-  std::fprintf(stderr, "\n");
+  progress.finish();
   if (!ok) return fail("replay", why);
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",

@@ -41,22 +41,30 @@ int runRun(const RunArgs& a) {
   if (a.steps < 1) return fail("run", "--steps must be >= 1, got " + std::to_string(a.steps), 2);
   s.rig = scene->rig;
   if (!s.isValid(&why)) return fail("run", why, 2);
-  if (!ensureWritableDir(s.out_dir, &why)) return fail("run", why);
-  std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
-            << " frames -> " << s.out_dir << "\n";
+  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+    return fail("run", why, c);
+  if (!a.record.empty())
+    if (const int c = prepareOutputDir("--record", a.record, a.session.force, kRecordOutputs, &why))
+      return fail("run", why, c);
+  if (!a.session.quiet)
+    std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
+              << " frames -> " << s.out_dir << "\n";
   InterruptGuard interrupt;
   RunStats stats;
+  ProgressLine progress(a.session.quiet);
   const bool ok = runClosedLoop(
       opt,
-      [](const RunProgress& p) {
-        std::fprintf(stderr,
-                     "\rnbv run: frame %d/%d  distance %.4f m  mean trace %.3e m^2  "
-                     "mean error %.2f mm  %.1f fps   ",
-                     p.frame + 1, p.frames, p.distance_m, p.mean_trace, 1e3 * p.mean_error_m,
-                     p.fps);
+      [&progress](const RunProgress& p) {
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "nbv run: frame %d/%d  distance %.4f m  mean trace %.3e m^2  "
+                      "mean error %.2f mm  %.1f fps",
+                      p.frame + 1, p.frames, p.distance_m, p.mean_trace, 1e3 * p.mean_error_m,
+                      p.fps);
+        progress.update(line);
       },
       &interrupt.flag(), &stats, &why);
-  std::fprintf(stderr, "\n");
+  progress.finish();
   if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,

@@ -18,12 +18,15 @@ struct SimulateArgs {
   std::string out;
   std::vector<std::string> merge;
   std::string oracle_objective = "supremum";
+  bool force = false, quiet = false;
 };
 
 int runSimulate(SimulateArgs a) {
   std::string why;
   const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
   if (!a.merge.empty()) {
+    if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
+      return fail("simulate", why, c);
     if (!mergeStudies(a.merge, out, &why)) return fail("simulate", why);
     std::cerr << "nbv simulate: merged " << a.merge.size() << " slices into " << out << "\n";
     std::cout << out << "\n";
@@ -44,21 +47,22 @@ int runSimulate(SimulateArgs a) {
   a.study.planner.oracle_objective =
       a.oracle_objective == "centroid" ? Objective::Centroid : Objective::Supremum;
   if (!a.study.isValid(&why)) return fail("simulate", why, 2);
-  if (!ensureWritableDir(out, &why)) return fail("simulate", why);
+  if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
+    return fail("simulate", why, c);
 
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  double last_print = -1.0;
+  ProgressLine progress(a.quiet);
   const auto results = runStudy(a.study, [&](int done, int total) {
     const double s = elapsed();
-    if (done != total && s - last_print < 0.5) return;  // a progress line twice a second
-    last_print = s;
-    std::fprintf(stderr, "\rnbv simulate: %d/%d trials, %.1f s elapsed, %.1f s left   ", done,
-                 total, s, s / done * (total - done));
-    if (done == total) std::fprintf(stderr, "\n");
+    char line[160];
+    std::snprintf(line, sizeof line, "nbv simulate: %d/%d trials, %.1f s elapsed, %.1f s left",
+                  done, total, s, s / done * (total - done));
+    progress.update(line);
   });
+  progress.finish();
   const double wall = elapsed();
   if (!writeStudy(out, a.study, results, wall, &why)) return fail("simulate", why);
   const auto curves = aggregate(results, a.study.methods);
@@ -105,6 +109,9 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   sub->add_option("--threads", s.threads, "Worker threads (0: all cores)")->capture_default_str();
   sub->add_option("--out", args->out, "Output folder (default: a new folder under out/)");
+  sub->add_flag("--force", args->force,
+                "Write into an existing non-empty --out, removing nbv's earlier outputs there");
+  sub->add_flag("--quiet", args->quiet, "No progress line");
   sub->add_option("--merge", args->merge,
                   "Merge the outputs of slices (folders written by --out) instead of running")
       ->expected(1, -1);

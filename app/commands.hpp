@@ -4,8 +4,10 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <chrono>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pipeline/session.hpp"
 #include "stereo/stereo_rig.hpp"
@@ -27,6 +29,44 @@ std::string newOutputDir(const std::string& prefix);
 /// Creates dir if needed and checks it can be written; false with *why naming it otherwise.
 bool ensureWritableDir(const std::string& dir, std::string* why);
 
+/// The files a command writes into its output folder, as paths relative to it with shell
+/// wildcards ("frames/[0-9]*.png"): what --force removes, and nothing else.
+extern const std::vector<std::string> kSessionOutputs;  ///< run and replay --out
+extern const std::vector<std::string> kRecordOutputs;   ///< run --record
+extern const std::vector<std::string> kStudyOutputs;    ///< simulate --out
+extern const std::vector<std::string> kRenderBoardOutputs;
+extern const std::vector<std::string> kRenderOutputs;
+/// Prepares the output folder given by `option`: refuses an existing non-empty folder (returns 2,
+/// *why naming it) unless force, which first removes the files matching nbv_outputs there (and
+/// then-empty folders of them); then creates it and checks it can be written (1 with *why when
+/// not). 0 when ready.
+int prepareOutputDir(const std::string& option, const std::string& dir, bool force,
+                     const std::vector<std::string>& nbv_outputs, std::string* why);
+
+/// The progress line of a long command on stderr: redrawn in place with \r on a terminal, a plain
+/// line every few seconds otherwise (logs), nothing with --quiet.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool quiet, double log_interval_s = 5.0);
+  ~ProgressLine();
+  /// The latest state (one line, no newline).
+  void update(const std::string& line);
+  /// A message that stays (a warning), printed on its own line even with --quiet.
+  void note(const std::string& line);
+  /// Ends the progress: the terminal line is closed; a log gets the last state if not yet printed.
+  void finish();
+
+ private:
+  bool quiet_, tty_;
+  double interval_s_;
+  double last_print_s_ = -1e300;
+  bool open_ = false;    ///< a terminal line is drawn and not yet closed
+  std::string pending_;  ///< the last state, not yet printed
+  std::chrono::steady_clock::time_point t0_;
+  double now() const;
+  void print(const std::string& line);
+};
+
 /// The rig of a command: a rig file, or the paper's defaults adjusted by options.
 struct RigArgs {
   std::string file;
@@ -41,8 +81,8 @@ struct RigArgs {
 struct SessionArgs {
   std::string objective = "supremum";
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
-  int threads = 1, dump_every = 0;
-  bool full_frame = false;
+  int detector_threads = 1, dump_every = 0;
+  bool full_frame = false, force = false, quiet = false;
   std::string out;
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming

@@ -1,5 +1,9 @@
+#include <fnmatch.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -64,6 +68,107 @@ bool ensureWritableDir(const std::string& dir, std::string* why) {
   return true;
 }
 
+const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.csv", "summary.json",
+                                               "frames/[0-9]*.png"};
+const std::vector<std::string> kRecordOutputs{"rig.yaml", "poses.csv", "targets.csv",
+                                              "left/[0-9]*.png", "right/[0-9]*.png"};
+const std::vector<std::string> kStudyOutputs{
+    "error_vs_distance.csv", "summary.json", "trajectories.csv", "snapshots.csv",
+    "fig[0-9]*_*.png",       "trials/*.csv", "trials/study.json"};
+const std::vector<std::string> kRenderBoardOutputs{"left_[0-9]*.png", "right_[0-9]*.png",
+                                                   "truth_rig.yaml"};
+const std::vector<std::string> kRenderOutputs{"left.png", "right.png"};
+
+int prepareOutputDir(const std::string& option, const std::string& dir, bool force,
+                     const std::vector<std::string>& nbv_outputs, std::string* why) {
+  std::error_code ec;
+  if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec)) {
+    if (!force) {
+      *why = option + " " + dir +
+             ": the folder exists and is not empty (--force replaces nbv's outputs there)";
+      return 2;
+    }
+    // Only nbv's own file names, never other files; then the folders of them left empty.
+    std::vector<fs::path> files, dirs;
+    for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+         it.increment(ec)) {
+      const std::string rel = it->path().lexically_relative(dir).generic_string();
+      if (it->is_directory(ec)) {
+        dirs.push_back(it->path());
+        continue;
+      }
+      for (const std::string& pattern : nbv_outputs)
+        if (fnmatch(pattern.c_str(), rel.c_str(), FNM_PATHNAME) == 0) {
+          files.push_back(it->path());
+          break;
+        }
+    }
+    for (const fs::path& f : files)
+      if (!fs::remove(f, ec) && ec) {
+        *why = f.string() + ": cannot remove (" + ec.message() + ")";
+        return 1;
+      }
+    for (auto d = dirs.rbegin(); d != dirs.rend(); ++d)
+      for (const std::string& pattern : nbv_outputs) {
+        const std::string rel = d->lexically_relative(dir).generic_string();
+        if (pattern.rfind(rel + "/", 0) == 0 && fs::is_empty(*d, ec)) {
+          fs::remove(*d, ec);
+          break;
+        }
+      }
+  }
+  return ensureWritableDir(dir, why) ? 0 : 1;
+}
+
+ProgressLine::ProgressLine(bool quiet, double log_interval_s)
+    : quiet_(quiet),
+      tty_(::isatty(STDERR_FILENO) == 1),
+      interval_s_(log_interval_s),
+      t0_(std::chrono::steady_clock::now()) {}
+
+ProgressLine::~ProgressLine() {
+  finish();
+}
+
+double ProgressLine::now() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+}
+
+void ProgressLine::update(const std::string& line) {
+  if (quiet_) return;
+  const double t = now();
+  // A terminal: redrawn at most ten times a second; a log: one line every interval_s_.
+  if (t - last_print_s_ < (tty_ ? 0.1 : interval_s_)) {
+    pending_ = line;
+    return;
+  }
+  print(line);
+  last_print_s_ = t;
+}
+
+void ProgressLine::print(const std::string& line) {
+  if (tty_) {
+    std::fprintf(stderr, "\r%s\033[K", line.c_str());
+    open_ = true;
+  } else {
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  std::fflush(stderr);
+  pending_.clear();
+}
+
+void ProgressLine::note(const std::string& line) {
+  if (open_) std::fprintf(stderr, "\n");
+  open_ = false;
+  std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+void ProgressLine::finish() {
+  if (!pending_.empty()) print(pending_);
+  if (open_) std::fprintf(stderr, "\n");
+  open_ = false;
+}
+
 void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
       ->capture_default_str();
@@ -76,7 +181,11 @@ void SessionArgs::add(CLI::App* sub) {
                   "Write annotated frames every N frames (N = 1 when given without a value)")
       ->expected(0, 1)
       ->default_str("1");
-  sub->add_option("--threads", threads, "AprilTag worker threads per eye")->capture_default_str();
+  sub->add_option("--detector-threads", detector_threads, "AprilTag worker threads per eye")
+      ->capture_default_str();
+  sub->add_flag("--force", force,
+                "Write into an existing non-empty --out, removing nbv's earlier outputs there");
+  sub->add_flag("--quiet", quiet, "No progress line");
   sub->add_flag("--full-frame", full_frame,
                 "Detect on the whole image every frame (default: around the previous frame's tags, "
                 "with a whole-image detection every 30 frames)");
@@ -96,7 +205,7 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;
   s->planner.flow.rho = rho;
-  s->detector.threads = threads;
+  s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
   s->tracker.enabled = !full_frame;
   s->dump_every = dump_every;
