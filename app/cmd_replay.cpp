@@ -25,6 +25,8 @@ int runReplay(const ReplayArgs& a) {
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
     return fail("replay", why, c);
   if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
+  VideoOutput video;
+  if (const int c = video.attach(a.session, &s, &why)) return fail("replay", why, c);
   InterruptGuard interrupt;
   ReplayStats stats;
   ProgressLine progress(a.session.quiet);
@@ -43,6 +45,8 @@ int runReplay(const ReplayArgs& a) {
       &interrupt.flag(), &stats, &why);
   progress.finish();
   if (!ok) return fail("replay", why);
+  if (!video.finish(&why)) return fail("replay", why);
+  if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
                stats.stopped ? ", interrupted" : "");

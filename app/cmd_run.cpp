@@ -49,6 +49,8 @@ int runRun(const RunArgs& a) {
   if (!a.session.quiet)
     std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
               << " frames -> " << s.out_dir << "\n";
+  VideoOutput video;
+  if (const int c = video.attach(a.session, &s, &why)) return fail("run", why, c);
   InterruptGuard interrupt;
   RunStats stats;
   ProgressLine progress(a.session.quiet);
@@ -66,6 +68,8 @@ int runRun(const RunArgs& a) {
       &interrupt.flag(), &stats, &why);
   progress.finish();
   if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
+  if (!video.finish(&why)) return fail("run", why);
+  if (!video.describe().empty()) std::cerr << "nbv run: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");

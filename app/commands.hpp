@@ -5,12 +5,14 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "pipeline/session.hpp"
 #include "stereo/stereo_rig.hpp"
+#include "viz/video.hpp"
 
 namespace nbv::app {
 
@@ -21,6 +23,7 @@ void addRunCommand(CLI::App& app, int* exit_code);
 void addReplayCommand(CLI::App& app, int* exit_code);
 void addCalibrateCommand(CLI::App& app, int* exit_code);
 void addRenderBoardCommand(CLI::App& app, int* exit_code);
+void addVideoCommand(CLI::App& app, int* exit_code);
 
 /// Prints "nbv <command>: error: <message>" to stderr and returns code.
 int fail(const std::string& command, const std::string& message, int code = 1);
@@ -84,10 +87,29 @@ struct SessionArgs {
   int detector_threads = 1, dump_every = 0;
   bool full_frame = false, force = false, quiet = false;
   std::string out;
+  std::string video;  ///< --video FILE.mp4: the annotated frames as a video
+  double video_fps = 30.0;
+  int video_every = 1;
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.
   bool apply(const std::string& command, SessionOptions* s, std::string* why) const;
+};
+
+/// --video of run and replay: a video of the session's annotated frames.
+class VideoOutput {
+ public:
+  /// Without --video, does nothing. Otherwise checks --video-fps, --video-every and that the file
+  /// does not exist (unless --force): 2 with *why naming the option otherwise; creates the file's
+  /// folder (1 with *why on failure) and hooks the writer into *s. 0 when ready.
+  int attach(const SessionArgs& args, SessionOptions* s, std::string* why);
+  /// Finishes the file. False with *why when it could not be written. True without --video.
+  bool finish(std::string* why);
+  /// "FILE: N frames of WxH at F fps", empty without --video.
+  std::string describe() const;
+
+ private:
+  std::shared_ptr<viz::VideoWriter> writer_;
 };
 
 /// While alive, Ctrl-C (SIGINT) sets flag() instead of killing the process, so a long command can

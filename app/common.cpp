@@ -186,6 +186,13 @@ void SessionArgs::add(CLI::App* sub) {
   sub->add_flag("--force", force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_flag("--quiet", quiet, "No progress line");
+  sub->add_option(
+      "--video", video,
+      "Write the annotated frames as a video (MPEG-4; FILE.mp4), besides --dump-frames");
+  sub->add_option("--video-fps", video_fps, "Frame rate of the --video file [frames/s]")
+      ->capture_default_str();
+  sub->add_option("--video-every", video_every, "Put every N-th frame into the --video file")
+      ->capture_default_str();
   sub->add_flag("--full-frame", full_frame,
                 "Detect on the whole image every frame (default: around the previous frame's tags, "
                 "with a whole-image detection every 30 frames)");
@@ -211,6 +218,48 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->dump_every = dump_every;
   s->out_dir = out.empty() ? newOutputDir(command) : out;
   return true;
+}
+
+int VideoOutput::attach(const SessionArgs& args, SessionOptions* s, std::string* why) {
+  if (args.video.empty()) return 0;
+  if (!(args.video_fps > 0.0 && args.video_fps <= 1000.0)) {
+    *why = "--video-fps must be in (0, 1000], got " + std::to_string(args.video_fps);
+    return 2;
+  }
+  if (args.video_every < 1) {
+    *why = "--video-every must be >= 1, got " + std::to_string(args.video_every);
+    return 2;
+  }
+  std::error_code ec;
+  if (fs::exists(args.video, ec) && !args.force) {
+    *why = "--video " + args.video + ": the file exists (--force replaces it)";
+    return 2;
+  }
+  const fs::path parent = fs::path(args.video).parent_path();
+  if (!parent.empty() && !fs::create_directories(parent, ec) && ec) {
+    *why = "--video " + args.video + ": cannot create its folder (" + ec.message() + ")";
+    return 1;
+  }
+  auto w = viz::VideoWriter::create(args.video, args.video_fps, why);
+  if (!w) return 1;
+  writer_ = std::move(w);
+  s->frame_sink = [w = writer_](int, const cv::Mat& image, std::string* sink_why) {
+    return w->write(image, sink_why);
+  };
+  s->frame_sink_every = args.video_every;
+  return 0;
+}
+
+bool VideoOutput::finish(std::string* why) {
+  return !writer_ || writer_->close(why);
+}
+
+std::string VideoOutput::describe() const {
+  if (!writer_) return "";
+  std::ostringstream os;
+  os << writer_->path() << ": " << writer_->frames() << " frames of " << writer_->size().width
+     << "x" << writer_->size().height << " at " << writer_->fps() << " fps";
+  return os.str();
 }
 
 void RigArgs::add(CLI::App* sub) {

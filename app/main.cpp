@@ -99,6 +99,7 @@ int main(int argc, char** argv) {
   addReplayCommand(app, &exit_code);
   addCalibrateCommand(app, &exit_code);
   addRenderBoardCommand(app, &exit_code);
+  addVideoCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -182,7 +182,9 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
   tr.endRow();
   if (!tr.flush(why)) return false;
 
-  if (opt_.dump_every > 0 && frame % opt_.dump_every == 0) {
+  const bool dump = opt_.dump_every > 0 && frame % opt_.dump_every == 0;
+  const bool sink = opt_.frame_sink && frame % std::max(1, opt_.frame_sink_every) == 0;
+  if (dump || sink) {
     auto annotations = [&](const std::vector<TagDetection>& dets, bool is_left) {
       std::vector<viz::TagAnnotation> out;
       for (const TagDetection& d : dets) {
@@ -231,7 +233,9 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
                                           map.image(), caption, 2400);
     char name[32];
     std::snprintf(name, sizeof name, "%06d.png", frame);
-    if (!viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why)) return false;
+    if (dump && !viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why))
+      return false;
+    if (sink && !opt_.frame_sink(frame, img, why)) return false;
   }
   times_.frame_io += since(t0);
   if (report) *report = std::move(rep);

@@ -4,6 +4,7 @@
 // with every output file written as frames come (a stopped run keeps what it computed).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -30,6 +31,10 @@ struct SessionOptions {
   int dump_every = 0;              ///< annotated frames every N frames (0: none)
   bool recommend_columns = false;  ///< trajectory.csv gets nbv_x,nbv_y,nbv_theta (replay)
   TrackerOptions tracker;          ///< detection around the previous frame's tags
+  /// When set, gets the annotated frame (as written by dump_every) every frame_sink_every frames,
+  /// e.g. a video; returning false (with *why) stops the session like a failed write.
+  std::function<bool(int frame, const cv::Mat& image, std::string* why)> frame_sink;
+  int frame_sink_every = 1;
   bool isValid(std::string* why) const;
 };
 
