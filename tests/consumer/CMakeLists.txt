@@ -19,4 +19,8 @@ if(NBV_CONSUMER_PKGCONFIG)
 else()
   find_package(nbv 0.1 CONFIG REQUIRED COMPONENTS ${NBV_CONSUMER_COMPONENTS})
   target_link_libraries(nbv_consumer PRIVATE nbv::core)
+  if("io" IN_LIST NBV_CONSUMER_COMPONENTS)  # also round-trips the rig through a rig file
+    target_link_libraries(nbv_consumer PRIVATE nbv::io)
+    target_compile_definitions(nbv_consumer PRIVATE NBV_CONSUMER_IO)
+  endif()
 endif()

@@ -1,12 +1,17 @@
 // Uses the installed nbv core: triangulates one target seen by the rectified rig (eq. 1, 7),
 // fuses two measurements (eq. 3-6) and plans one step (Algorithm 1). Exits 0 when each result is
-// consistent with the truth it was made from.
+// consistent with the truth it was made from. With NBV_CONSUMER_IO (nbv::io), also writes the rig
+// to a rig file and reads it back.
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
 #include <nbv/filter/target_estimate.hpp>
 #include <nbv/planning/planner.hpp>
 #include <nbv/stereo/stereo_rig.hpp>
+#ifdef NBV_CONSUMER_IO
+#include <cstdlib>
+#include <nbv/io/rig_file.hpp>
+#endif
 
 int main() {
   const nbv::StereoRig rig;  // the paper's 1024x768, 70 deg, b = 5 cm
@@ -46,6 +51,24 @@ int main() {
               step.predicted_trace);
   if (!(step.travel_m > 0.0 && step.travel_m <= opt.step_m * (1 + 1e-9))) return 1;
   if (!(step.predicted_trace > 0.0 && step.predicted_trace < fused->cov.trace())) return 1;
+#ifdef NBV_CONSUMER_IO
+  nbv::RigFile file;
+  file.rig = rig;
+  const char* tmp = std::getenv("TMPDIR");
+  const std::string path = std::string(tmp && *tmp ? tmp : "/tmp") + "/nbv_consumer_rig.yaml";
+  std::string why;
+  if (!nbv::saveRigFile(path, file, &why)) {
+    std::fprintf(stderr, "%s\n", why.c_str());
+    return 1;
+  }
+  const auto back = nbv::loadRigFile(path, &why);
+  std::remove(path.c_str());
+  if (!back || std::abs(back->rig.focal_px - rig.focal_px) > 1e-9) {
+    std::fprintf(stderr, "rig file round trip failed: %s\n", why.c_str());
+    return 1;
+  }
+  std::printf("rig file round trip: f = %.3f px\n", back->rig.focal_px);
+#endif
   std::printf("ok\n");
   return 0;
 }
