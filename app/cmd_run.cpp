@@ -26,6 +26,8 @@ int runRun(const RunArgs& a) {
       a.scene.empty() ? (std::filesystem::path(dataDir()) / "scenes" / "default.yaml").string()
                       : a.scene;
   auto scene = loadScene(scene_path, &why);
+  if (!scene && a.scene.empty())
+    why += " (the default scene: give --scene, or set NBV_DATA to nbv's data folder)";
   if (!scene) return fail("run", why);
   if (!a.rig.empty()) {
     const auto rf = loadRigFile(a.rig, &why);
