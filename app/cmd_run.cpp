@@ -26,6 +26,8 @@ int runRun(const RunArgs& a) {
       a.scene.empty() ? (std::filesystem::path(dataDir()) / "scenes" / "default.yaml").string()
                       : a.scene;
   auto scene = loadScene(scene_path, &why);
+  if (!scene && a.scene.empty())
+    why += " (the default scene: give --scene, or set NBV_DATA to nbv's data folder)";
   if (!scene) return fail("run", why);
   if (!a.rig.empty()) {
     const auto rf = loadRigFile(a.rig, &why);
@@ -41,23 +43,35 @@ int runRun(const RunArgs& a) {
   if (a.steps < 1) return fail("run", "--steps must be >= 1, got " + std::to_string(a.steps), 2);
   s.rig = scene->rig;
   if (!s.isValid(&why)) return fail("run", why, 2);
-  if (!ensureWritableDir(s.out_dir, &why)) return fail("run", why);
-  std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
-            << " frames -> " << s.out_dir << "\n";
+  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+    return fail("run", why, c);
+  if (!a.record.empty())
+    if (const int c = prepareOutputDir("--record", a.record, a.session.force, kRecordOutputs, &why))
+      return fail("run", why, c);
+  if (!a.session.quiet)
+    std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
+              << " frames -> " << s.out_dir << "\n";
+  VideoOutput video;
+  if (const int c = video.attach(a.session, &s, &why)) return fail("run", why, c);
   InterruptGuard interrupt;
   RunStats stats;
+  ProgressLine progress(a.session.quiet);
   const bool ok = runClosedLoop(
       opt,
-      [](const RunProgress& p) {
-        std::fprintf(stderr,
-                     "\rnbv run: frame %d/%d  distance %.4f m  mean trace %.3e m^2  "
-                     "mean error %.2f mm  %.1f fps   ",
-                     p.frame + 1, p.frames, p.distance_m, p.mean_trace, 1e3 * p.mean_error_m,
-                     p.fps);
+      [&progress](const RunProgress& p) {
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "nbv run: frame %d/%d  distance %.4f m  mean trace %.3e m^2  "
+                      "mean error %.2f mm  %.1f fps",
+                      p.frame + 1, p.frames, p.distance_m, p.mean_trace, 1e3 * p.mean_error_m,
+                      p.fps);
+        progress.update(line);
       },
       &interrupt.flag(), &stats, &why);
-  std::fprintf(stderr, "\n");
+  progress.finish();
   if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
+  if (!video.finish(&why)) return fail("run", why);
+  if (!video.describe().empty()) std::cerr << "nbv run: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");

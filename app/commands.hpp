@@ -4,11 +4,15 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <chrono>
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pipeline/session.hpp"
 #include "stereo/stereo_rig.hpp"
+#include "viz/video.hpp"
 
 namespace nbv::app {
 
@@ -20,6 +24,7 @@ void addReplayCommand(CLI::App& app, int* exit_code);
 void addCalibrateCommand(CLI::App& app, int* exit_code);
 void addRenderBoardCommand(CLI::App& app, int* exit_code);
 void addRigCommand(CLI::App& app, int* exit_code);
+void addVideoCommand(CLI::App& app, int* exit_code);
 
 /// Prints "nbv <command>: error: <message>" to stderr and returns code.
 int fail(const std::string& command, const std::string& message, int code = 1);
@@ -27,6 +32,44 @@ int fail(const std::string& command, const std::string& message, int code = 1);
 std::string newOutputDir(const std::string& prefix);
 /// Creates dir if needed and checks it can be written; false with *why naming it otherwise.
 bool ensureWritableDir(const std::string& dir, std::string* why);
+
+/// The files a command writes into its output folder, as paths relative to it with shell
+/// wildcards ("frames/[0-9]*.png"): what --force removes, and nothing else.
+extern const std::vector<std::string> kSessionOutputs;  ///< run and replay --out
+extern const std::vector<std::string> kRecordOutputs;   ///< run --record
+extern const std::vector<std::string> kStudyOutputs;    ///< simulate --out
+extern const std::vector<std::string> kRenderBoardOutputs;
+extern const std::vector<std::string> kRenderOutputs;
+/// Prepares the output folder given by `option`: refuses an existing non-empty folder (returns 2,
+/// *why naming it) unless force, which first removes the files matching nbv_outputs there (and
+/// then-empty folders of them); then creates it and checks it can be written (1 with *why when
+/// not). 0 when ready.
+int prepareOutputDir(const std::string& option, const std::string& dir, bool force,
+                     const std::vector<std::string>& nbv_outputs, std::string* why);
+
+/// The progress line of a long command on stderr: redrawn in place with \r on a terminal, a plain
+/// line every few seconds otherwise (logs), nothing with --quiet.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool quiet, double log_interval_s = 5.0);
+  ~ProgressLine();
+  /// The latest state (one line, no newline).
+  void update(const std::string& line);
+  /// A message that stays (a warning), printed on its own line even with --quiet.
+  void note(const std::string& line);
+  /// Ends the progress: the terminal line is closed; a log gets the last state if not yet printed.
+  void finish();
+
+ private:
+  bool quiet_, tty_;
+  double interval_s_;
+  double last_print_s_ = -1e300;
+  bool open_ = false;    ///< a terminal line is drawn and not yet closed
+  std::string pending_;  ///< the last state, not yet printed
+  std::chrono::steady_clock::time_point t0_;
+  double now() const;
+  void print(const std::string& line);
+};
 
 /// The rig of a command: a rig file, or the paper's defaults adjusted by options.
 struct RigArgs {
@@ -42,13 +85,32 @@ struct RigArgs {
 struct SessionArgs {
   std::string objective = "supremum";
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
-  int threads = 1, dump_every = 0;
-  bool full_frame = false;
+  int detector_threads = 1, dump_every = 0;
+  bool full_frame = false, force = false, quiet = false;
   std::string out;
+  std::string video;  ///< --video FILE.mp4: the annotated frames as a video
+  double video_fps = 30.0;
+  int video_every = 1;
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.
   bool apply(const std::string& command, SessionOptions* s, std::string* why) const;
+};
+
+/// --video of run and replay: a video of the session's annotated frames.
+class VideoOutput {
+ public:
+  /// Without --video, does nothing. Otherwise checks --video-fps, --video-every and that the file
+  /// does not exist (unless --force): 2 with *why naming the option otherwise; creates the file's
+  /// folder (1 with *why on failure) and hooks the writer into *s. 0 when ready.
+  int attach(const SessionArgs& args, SessionOptions* s, std::string* why);
+  /// Finishes the file. False with *why when it could not be written. True without --video.
+  bool finish(std::string* why);
+  /// "FILE: N frames of WxH at F fps", empty without --video.
+  std::string describe() const;
+
+ private:
+  std::shared_ptr<viz::VideoWriter> writer_;
 };
 
 /// While alive, Ctrl-C (SIGINT) sets flag() instead of killing the process, so a long command can
@@ -60,7 +122,7 @@ class InterruptGuard {
   const std::atomic<bool>& flag() const;
 };
 
-/// The data/ folder shipped with nbv (scenes, default rig): $NBV_DATA, else the source tree's.
+/// The data folder shipped with nbv (scenes): $NBV_DATA, else ../share/nbv from the executable.
 std::string dataDir();
 
 }  // namespace nbv::app

@@ -1,5 +1,9 @@
+#include <fnmatch.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -64,6 +68,107 @@ bool ensureWritableDir(const std::string& dir, std::string* why) {
   return true;
 }
 
+const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.csv", "summary.json",
+                                               "frames/[0-9]*.png"};
+const std::vector<std::string> kRecordOutputs{"rig.yaml", "poses.csv", "targets.csv",
+                                              "left/[0-9]*.png", "right/[0-9]*.png"};
+const std::vector<std::string> kStudyOutputs{
+    "error_vs_distance.csv", "summary.json", "trajectories.csv", "snapshots.csv",
+    "fig[0-9]*_*.png",       "trials/*.csv", "trials/study.json"};
+const std::vector<std::string> kRenderBoardOutputs{"left_[0-9]*.png", "right_[0-9]*.png",
+                                                   "truth_rig.yaml"};
+const std::vector<std::string> kRenderOutputs{"left.png", "right.png"};
+
+int prepareOutputDir(const std::string& option, const std::string& dir, bool force,
+                     const std::vector<std::string>& nbv_outputs, std::string* why) {
+  std::error_code ec;
+  if (fs::is_directory(dir, ec) && !fs::is_empty(dir, ec)) {
+    if (!force) {
+      *why = option + " " + dir +
+             ": the folder exists and is not empty (--force replaces nbv's outputs there)";
+      return 2;
+    }
+    // Only nbv's own file names, never other files; then the folders of them left empty.
+    std::vector<fs::path> files, dirs;
+    for (auto it = fs::recursive_directory_iterator(dir, ec); !ec && it != fs::end(it);
+         it.increment(ec)) {
+      const std::string rel = it->path().lexically_relative(dir).generic_string();
+      if (it->is_directory(ec)) {
+        dirs.push_back(it->path());
+        continue;
+      }
+      for (const std::string& pattern : nbv_outputs)
+        if (fnmatch(pattern.c_str(), rel.c_str(), FNM_PATHNAME) == 0) {
+          files.push_back(it->path());
+          break;
+        }
+    }
+    for (const fs::path& f : files)
+      if (!fs::remove(f, ec) && ec) {
+        *why = f.string() + ": cannot remove (" + ec.message() + ")";
+        return 1;
+      }
+    for (auto d = dirs.rbegin(); d != dirs.rend(); ++d)
+      for (const std::string& pattern : nbv_outputs) {
+        const std::string rel = d->lexically_relative(dir).generic_string();
+        if (pattern.rfind(rel + "/", 0) == 0 && fs::is_empty(*d, ec)) {
+          fs::remove(*d, ec);
+          break;
+        }
+      }
+  }
+  return ensureWritableDir(dir, why) ? 0 : 1;
+}
+
+ProgressLine::ProgressLine(bool quiet, double log_interval_s)
+    : quiet_(quiet),
+      tty_(::isatty(STDERR_FILENO) == 1),
+      interval_s_(log_interval_s),
+      t0_(std::chrono::steady_clock::now()) {}
+
+ProgressLine::~ProgressLine() {
+  finish();
+}
+
+double ProgressLine::now() const {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+}
+
+void ProgressLine::update(const std::string& line) {
+  if (quiet_) return;
+  const double t = now();
+  // A terminal: redrawn at most ten times a second; a log: one line every interval_s_.
+  if (t - last_print_s_ < (tty_ ? 0.1 : interval_s_)) {
+    pending_ = line;
+    return;
+  }
+  print(line);
+  last_print_s_ = t;
+}
+
+void ProgressLine::print(const std::string& line) {
+  if (tty_) {
+    std::fprintf(stderr, "\r%s\033[K", line.c_str());
+    open_ = true;
+  } else {
+    std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  std::fflush(stderr);
+  pending_.clear();
+}
+
+void ProgressLine::note(const std::string& line) {
+  if (open_) std::fprintf(stderr, "\n");
+  open_ = false;
+  std::fprintf(stderr, "%s\n", line.c_str());
+}
+
+void ProgressLine::finish() {
+  if (!pending_.empty()) print(pending_);
+  if (open_) std::fprintf(stderr, "\n");
+  open_ = false;
+}
+
 void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
       ->capture_default_str();
@@ -76,7 +181,18 @@ void SessionArgs::add(CLI::App* sub) {
                   "Write annotated frames every N frames (N = 1 when given without a value)")
       ->expected(0, 1)
       ->default_str("1");
-  sub->add_option("--threads", threads, "AprilTag worker threads per eye")->capture_default_str();
+  sub->add_option("--detector-threads", detector_threads, "AprilTag worker threads per eye")
+      ->capture_default_str();
+  sub->add_flag("--force", force,
+                "Write into an existing non-empty --out, removing nbv's earlier outputs there");
+  sub->add_flag("--quiet", quiet, "No progress line");
+  sub->add_option(
+      "--video", video,
+      "Write the annotated frames as a video (MPEG-4; FILE.mp4), besides --dump-frames");
+  sub->add_option("--video-fps", video_fps, "Frame rate of the --video file [frames/s]")
+      ->capture_default_str();
+  sub->add_option("--video-every", video_every, "Put every N-th frame into the --video file")
+      ->capture_default_str();
   sub->add_flag("--full-frame", full_frame,
                 "Detect on the whole image every frame (default: around the previous frame's tags, "
                 "with a whole-image detection every 30 frames)");
@@ -96,12 +212,54 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;
   s->planner.flow.rho = rho;
-  s->detector.threads = threads;
+  s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
   s->tracker.enabled = !full_frame;
   s->dump_every = dump_every;
   s->out_dir = out.empty() ? newOutputDir(command) : out;
   return true;
+}
+
+int VideoOutput::attach(const SessionArgs& args, SessionOptions* s, std::string* why) {
+  if (args.video.empty()) return 0;
+  if (!(args.video_fps > 0.0 && args.video_fps <= 1000.0)) {
+    *why = "--video-fps must be in (0, 1000], got " + std::to_string(args.video_fps);
+    return 2;
+  }
+  if (args.video_every < 1) {
+    *why = "--video-every must be >= 1, got " + std::to_string(args.video_every);
+    return 2;
+  }
+  std::error_code ec;
+  if (fs::exists(args.video, ec) && !args.force) {
+    *why = "--video " + args.video + ": the file exists (--force replaces it)";
+    return 2;
+  }
+  const fs::path parent = fs::path(args.video).parent_path();
+  if (!parent.empty() && !fs::create_directories(parent, ec) && ec) {
+    *why = "--video " + args.video + ": cannot create its folder (" + ec.message() + ")";
+    return 1;
+  }
+  auto w = viz::VideoWriter::create(args.video, args.video_fps, why);
+  if (!w) return 1;
+  writer_ = std::move(w);
+  s->frame_sink = [w = writer_](int, const cv::Mat& image, std::string* sink_why) {
+    return w->write(image, sink_why);
+  };
+  s->frame_sink_every = args.video_every;
+  return 0;
+}
+
+bool VideoOutput::finish(std::string* why) {
+  return !writer_ || writer_->close(why);
+}
+
+std::string VideoOutput::describe() const {
+  if (!writer_) return "";
+  std::ostringstream os;
+  os << writer_->path() << ": " << writer_->frames() << " frames of " << writer_->size().width
+     << "x" << writer_->size().height << " at " << writer_->fps() << " fps";
+  return os.str();
 }
 
 void RigArgs::add(CLI::App* sub) {

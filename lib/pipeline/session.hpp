@@ -4,6 +4,7 @@
 // with every output file written as frames come (a stopped run keeps what it computed).
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -32,7 +33,11 @@ struct SessionOptions {
   /// observations.csv and trajectory.csv end with timestamp_ns, and annotated frames are named
   /// NNNNNN_<timestamp_ns>.png, from setFrameTimestamp (replay of a recorded sequence).
   bool timestamp_column = false;
-  TrackerOptions tracker;  ///< detection around the previous frame's tags
+  TrackerOptions tracker;          ///< detection around the previous frame's tags
+  /// When set, gets the annotated frame (as written by dump_every) every frame_sink_every frames,
+  /// e.g. a video; returning false (with *why) stops the session like a failed write.
+  std::function<bool(int frame, const cv::Mat& image, std::string* why)> frame_sink;
+  int frame_sink_every = 1;
   bool isValid(std::string* why) const;
 };
 
