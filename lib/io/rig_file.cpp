@@ -1,5 +1,7 @@
 #include "io/rig_file.hpp"
 
+#include "io/yaml_guard.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +13,12 @@ bool readMat(const cv::FileNode& node, cv::Mat* out) {
   if (node.empty() || !node.isMap()) return false;
   node >> *out;
   return !out->empty();
+}
+
+// An image side: a number that is an integer within 1..kMaxImageSide (1024.7 or 1e20 refused).
+bool readSize(const cv::FileNode& node, int* out) {
+  if (node.empty() || (!node.isInt() && !node.isReal())) return false;
+  return toIntChecked(static_cast<double>(node), 1, kMaxImageSide, out);
 }
 
 // The partner of an OpenCV stereo_calib file: "intrinsics" <-> "extrinsics" in the file name.
@@ -34,10 +42,12 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
   };
   try {
     cv::FileStorage fi, fe;
-    if (!std::ifstream(intrinsics_path).good() || !fi.open(intrinsics_path, cv::FileStorage::READ))
+    if (!std::ifstream(intrinsics_path).good())
       return fail(intrinsics_path, "cannot open stereo_calib intrinsics file");
-    if (!std::ifstream(extrinsics_path).good() || !fe.open(extrinsics_path, cv::FileStorage::READ))
+    if (!openYamlFile(intrinsics_path, &fi, why)) return std::nullopt;
+    if (!std::ifstream(extrinsics_path).good())
       return fail(extrinsics_path, "cannot open stereo_calib extrinsics file");
+    if (!openYamlFile(extrinsics_path, &fe, why)) return std::nullopt;
     StereoModel m;
     const std::pair<const char*, cv::Mat*> in[] = {
         {"M1", &m.K1}, {"D1", &m.D1}, {"M2", &m.K2}, {"D2", &m.D2}};
@@ -70,18 +80,22 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     const cv::FileNode w = !fi["image_width"].empty() ? fi["image_width"] : fe["image_width"];
     const cv::FileNode h = !fi["image_height"].empty() ? fi["image_height"] : fe["image_height"];
     if (!w.empty() && !h.empty()) {
-      rig.image_width = static_cast<int>(w);
-      rig.image_height = static_cast<int>(h);
-    } else {
-      rig.image_width = static_cast<int>(std::lround(2.0 * (K1.at<double>(0, 2) + 0.5)));
-      rig.image_height = static_cast<int>(std::lround(2.0 * (K1.at<double>(1, 2) + 0.5)));
+      if (!readSize(w, &rig.image_width) || !readSize(h, &rig.image_height))
+        return fail(intrinsics_path, "image_width and image_height must be integers in 1.." +
+                                         std::to_string(kMaxImageSide));
+    } else if (!toIntChecked(std::round(2.0 * (K1.at<double>(0, 2) + 0.5)), 1, kMaxImageSide,
+                             &rig.image_width) ||
+               !toIntChecked(std::round(2.0 * (K1.at<double>(1, 2) + 0.5)), 1, kMaxImageSide,
+                             &rig.image_height)) {
+      return fail(intrinsics_path, "M1's principal point gives no image size in 1.." +
+                                       std::to_string(kMaxImageSide));
     }
     m.image_size = cv::Size(rig.image_width, rig.image_height);
     std::string bad;
     if (!rig.isValid(&bad)) return fail(extrinsics_path, bad);
     out.model = m;
     return out;
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
     return fail(intrinsics_path + " / " + extrinsics_path,
                 std::string("corrupt YAML: ") + e.what());
   }
@@ -105,8 +119,8 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
   }
   if (!std::ifstream(path).good()) return fail("cannot open rig file");
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("not a readable OpenCV YAML file");
+    cv::FileStorage fs;
+    if (!openYamlFile(path, &fs, why)) return std::nullopt;
     // OpenCV stereo_calib output (no focal_px): read it together with its partner file.
     if (fs["focal_px"].empty() && !fs["M1"].empty() && !fs["D1"].empty())
       return loadStereoCalibFiles(path, partnerFile(path, "intrinsics", "extrinsics"), why);
@@ -118,8 +132,10 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     for (const char* key : keys)
       if (fs[key].empty() || (!fs[key].isReal() && !fs[key].isInt()))
         return fail(std::string("missing or non-numeric key '") + key + "'");
-    rig.image_width = static_cast<int>(fs["image_width"]);
-    rig.image_height = static_cast<int>(fs["image_height"]);
+    if (!readSize(fs["image_width"], &rig.image_width) ||
+        !readSize(fs["image_height"], &rig.image_height))
+      return fail("image_width and image_height must be integers in 1.." +
+                  std::to_string(kMaxImageSide));
     rig.focal_px = static_cast<double>(fs["focal_px"]);
     rig.cx = static_cast<double>(fs["cx"]);
     rig.cy = static_cast<double>(fs["cy"]);
@@ -142,7 +158,7 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     if (m.canRectify()) out.model = m;
     if (!fs["rms_px"].empty()) out.rms_px = static_cast<double>(fs["rms_px"]);
     return out;
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
     return fail(std::string("corrupt YAML: ") + e.what());
   }
 }

@@ -3,11 +3,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <set>
 #include <sstream>
 
 #include "io/rig_file.hpp"
+#include "io/yaml_guard.hpp"
 
 namespace nbv {
 namespace {
@@ -47,10 +49,10 @@ bool readRigInline(const cv::FileNode& n, StereoRig* rig, std::string* err) {
       !readNumber(n, "cx", "rig.", &rig->cx, err) || !readNumber(n, "cy", "rig.", &rig->cy, err) ||
       !readNumber(n, "baseline_m", "rig.", &rig->baseline_m, err))
     return false;
-  rig->image_width = static_cast<int>(w);
-  rig->image_height = static_cast<int>(h);
-  if (rig->image_width != w || rig->image_height != h) {
-    *err = "rig.image_width and rig.image_height must be integers";
+  if (!toIntChecked(w, 1, kMaxImageSide, &rig->image_width) ||
+      !toIntChecked(h, 1, kMaxImageSide, &rig->image_height)) {
+    *err = "rig.image_width and rig.image_height must be integers in 1.." +
+           std::to_string(kMaxImageSide);
     return false;
   }
   std::string bad;
@@ -71,8 +73,8 @@ std::optional<Scene> loadScene(const std::string& path, std::string* why) {
   };
   if (!std::ifstream(path).good()) return fail("cannot open scene file");
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("not a readable OpenCV YAML file");
+    cv::FileStorage fs;
+    if (!openYamlFile(path, &fs, why)) return std::nullopt;
     Scene s;
     const cv::FileNode root = fs.root();
     if (!root["name"].empty()) {
@@ -88,7 +90,9 @@ std::optional<Scene> loadScene(const std::string& path, std::string* why) {
         !readOptional(root, "ground_seed", "", &seed, &err) ||
         !readOptional(root, "background_gray", "", &s.background_gray, &err))
       return fail(err);
-    s.ground_seed = static_cast<int>(seed);
+    if (!toIntChecked(seed, std::numeric_limits<int>::min(), std::numeric_limits<int>::max(),
+                      &s.ground_seed))
+      return fail("ground_seed must be an integer in the range of int");
     if (!(s.camera_height_m > 0.0)) return fail("camera_height_m must be > 0");
     if (!(s.background_gray >= 0.0 && s.background_gray <= 1.0))
       return fail("background_gray must lie in [0, 1]");
@@ -136,8 +140,8 @@ std::optional<Scene> loadScene(const std::string& path, std::string* why) {
           !readNumber(t, "y", where, &y, &err) ||
           !readOptional(t, "size_m", where, &tag.size_m, &err))
         return fail(err);
-      tag.id = static_cast<int>(id);
-      if (tag.id != id || tag.id < 0) return fail("key '" + where + "id' must be an integer >= 0");
+      if (!toIntChecked(id, 0, std::numeric_limits<int>::max(), &tag.id))
+        return fail("key '" + where + "id' must be an integer >= 0");
       if (!ids.insert(tag.id).second)
         return fail("tag id " + std::to_string(tag.id) + " appears twice (" + where + "id)");
       if (!(tag.size_m > 0.0)) return fail("key '" + where + "size_m' must be > 0");
@@ -150,7 +154,7 @@ std::optional<Scene> loadScene(const std::string& path, std::string* why) {
       s.tags.push_back(tag);
     }
     return s;
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
     return fail(std::string("corrupt YAML: ") + e.what());
   }
 }

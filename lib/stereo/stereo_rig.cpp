@@ -6,8 +6,10 @@ namespace nbv {
 
 bool StereoRig::isValid(std::string* why) const {
   std::ostringstream msg;
-  if (image_width <= 0 || image_height <= 0)
-    msg << "image size must be positive, got " << image_width << "x" << image_height;
+  if (image_width <= 0 || image_height <= 0 || image_width > kMaxImageSide ||
+      image_height > kMaxImageSide)
+    msg << "image size must be positive and at most " << kMaxImageSide << " px per side, got "
+        << image_width << "x" << image_height;
   else if (!(focal_px > 0.0) || !std::isfinite(focal_px))
     msg << "focal_px must be positive and finite, got " << focal_px;
   else if (!(baseline_m > 0.0) || !std::isfinite(baseline_m))

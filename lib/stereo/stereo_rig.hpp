@@ -9,6 +9,9 @@
 
 namespace nbv {
 
+/// Largest image side nbv accepts (px): bounds memory and keeps pixel arithmetic inside int.
+constexpr int kMaxImageSide = 16384;
+
 /// Rectified rig: left and right cameras at camera-frame x = -b/2 and +b/2, parallel optical axes,
 /// identical intrinsics. Defaults are the paper's (Sec. V): 1024x768, 70 deg horizontal field of
 /// view (f = 512 / tan 35 deg), b = 5 cm.
