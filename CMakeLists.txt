@@ -12,6 +12,7 @@ option(NBV_WERROR "Treat compiler warnings as errors" ON)
 option(NBV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(NBV_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(NBV_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(NBV_FUZZ "Build tests/fuzz with libFuzzer (clang only; see .ci/fuzz)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -26,6 +27,11 @@ if(NBV_SANITIZE)
   target_compile_options(nbv_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                -fno-sanitize-recover=undefined)
   target_link_options(nbv_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(NBV_FUZZ)
+  # Coverage instrumentation for libFuzzer in every target; the harnesses link the fuzzer itself.
+  target_compile_options(nbv_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "io/scene.hpp"
 #include "render/camera_renderer.hpp"
+#include "viz/png.hpp"
 
 namespace nbv::app {
 namespace {
@@ -68,14 +69,8 @@ int runRender(const RenderArgs& a) {
   }
   const std::string lp = (std::filesystem::path(a.out) / "left.png").string();
   const std::string rp = (std::filesystem::path(a.out) / "right.png").string();
-  bool ok = false;
-  try {
-    ok = cv::imwrite(lp, left) && cv::imwrite(rp, right);
-  } catch (const cv::Exception& e) {
-    why = e.what();
-  }
-  if (!ok) {
-    std::cerr << "nbv render: cannot write " << lp << " / " << rp << " " << why << "\n";
+  if (!viz::writePng(lp, left, &why) || !viz::writePng(rp, right, &why)) {
+    std::cerr << "nbv render: error: " << why << "\n";
     return 1;
   }
   std::cout << "wrote " << lp << " and " << rp << " (" << left.cols << "x" << left.rows

@@ -10,6 +10,7 @@
 #include "calib/board_render.hpp"
 #include "commands.hpp"
 #include "io/rig_file.hpp"
+#include "viz/png.hpp"
 
 namespace nbv::app {
 namespace {
@@ -43,6 +44,15 @@ int runRenderBoard(const RenderBoardArgs& a) {
     std::cerr << "nbv render-board: error: " << why << "\n";
     return 2;
   }
+  // The supersampled canvas (with a margin of up to a quarter side) must stay a sane allocation.
+  const double canvas_px =
+      1.5 * a.render.supersample * rig.image_width * 1.5 * a.render.supersample * rig.image_height;
+  if (canvas_px > 4e8) {
+    std::cerr << "nbv render-board: error: a " << rig.image_width << "x" << rig.image_height
+              << " rig at --supersample " << a.render.supersample
+              << " needs a canvas of more than 400 Mpx; lower --supersample\n";
+    return 2;
+  }
   if (a.views < 1 || a.views > 1000) {
     std::cerr << "nbv render-board: error: --views must be in 1..1000 (got " << a.views << ")\n";
     return 2;
@@ -68,8 +78,9 @@ int runRenderBoard(const RenderBoardArgs& a) {
       std::ostringstream name;
       name << (eye < 0 ? "left_" : "right_") << std::setw(2) << std::setfill('0') << i << ".png";
       const std::string path = (std::filesystem::path(a.out) / name.str()).string();
-      if (!cv::imwrite(path, img)) {
-        std::cerr << "nbv render-board: error: " << path << ": cannot write image\n";
+      std::string write_why;
+      if (!viz::writePng(path, img, &write_why)) {
+        std::cerr << "nbv render-board: error: " << write_why << "\n";
         return 1;
       }
     }

@@ -29,6 +29,10 @@ int runReplay(const ReplayArgs& a) {
   const bool ok = replaySequence(
       opt,
       [](const ReplayProgress& p) {
+        if (!p.warning.empty()) {
+          std::fprintf(stderr, "nbv replay: warning: %s\n", p.warning.c_str());
+          return;
+        }
         if (!p.skipped.empty()) {
           std::fprintf(stderr, "\nnbv replay: warning: skipped a frame: %s\n", p.skipped.c_str());
           return;
@@ -43,8 +47,18 @@ int runReplay(const ReplayArgs& a) {
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
                stats.stopped ? ", interrupted" : "");
   std::cout << s.out_dir << "\n";
+  if (!stats.conversion.empty())
+    std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
   if (stats.stopped) return 130;
-  return stats.frames == 0 ? fail("replay", a.sequence + ": no usable frame") : 0;
+  if (stats.frames == 0) return fail("replay", a.sequence + ": no usable frame");
+  if (stats.frames_with_detections == 0) {
+    std::fprintf(stderr,
+                 "nbv replay: warning: %s: no tag detected in any of the %d frames (wrong tag "
+                 "family, images too dark, or not a tag sequence?)\n",
+                 a.sequence.c_str(), stats.frames);
+    return kExitNoDetection;
+  }
+  return 0;
 }
 
 }  // namespace

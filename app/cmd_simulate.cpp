@@ -51,16 +51,30 @@ int runSimulate(SimulateArgs a) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   double last_print = -1.0;
-  const auto results = runStudy(a.study, [&](int done, int total) {
-    const double s = elapsed();
-    if (done != total && s - last_print < 0.5) return;  // a progress line twice a second
-    last_print = s;
-    std::fprintf(stderr, "\rnbv simulate: %d/%d trials, %.1f s elapsed, %.1f s left   ", done,
-                 total, s, s / done * (total - done));
-    if (done == total) std::fprintf(stderr, "\n");
-  });
+  InterruptGuard interrupt;
+  const auto results = runStudy(
+      a.study,
+      [&](int done, int total) {
+        const double s = elapsed();
+        if (done != total && s - last_print < 0.5) return;  // a progress line twice a second
+        last_print = s;
+        std::fprintf(stderr, "\rnbv simulate: %d/%d trials, %.1f s elapsed, %.1f s left   ", done,
+                     total, s, s / done * (total - done));
+        if (done == total) std::fprintf(stderr, "\n");
+      },
+      &interrupt.flag());
   const double wall = elapsed();
-  if (!writeStudy(out, a.study, results, wall, &why)) return fail("simulate", why);
+  const bool stopped = static_cast<int>(results.size()) < a.study.trials;
+  if (stopped) {
+    std::fprintf(stderr, "\nnbv simulate: interrupted after %zu of %d trials; writing them\n",
+                 results.size(), a.study.trials);
+    if (results.empty()) {
+      std::fprintf(stderr, "nbv simulate: no trial finished, nothing written\n");
+      return kExitInterrupted;
+    }
+    a.study.trials = static_cast<int>(results.size());  // the slice actually run
+  }
+  if (!writeStudy(out, a.study, results, wall, &why, stopped)) return fail("simulate", why);
   const auto curves = aggregate(results, a.study.methods);
   std::fprintf(stderr, "%-9s %10s %10s %10s %10s %10s\n", "method", "@2.5cm[mm]", "@5cm[mm]",
                "@15cm[mm]", "final[mm]", "dist[m]");
@@ -71,8 +85,13 @@ int runSimulate(SimulateArgs a) {
                  c.mean_distance_m);
   std::fprintf(stderr, "nbv simulate: %d trials in %.2f s, results in %s\n", a.study.trials, wall,
                out.c_str());
+  if (stopped)
+    std::fprintf(stderr,
+                 "nbv simulate: to complete the study run --first-trial %d with the remaining "
+                 "trials and --merge the two folders\n",
+                 a.study.first_trial + a.study.trials);
   std::cout << out << "\n";
-  return 0;
+  return stopped ? kExitInterrupted : 0;
 }
 
 }  // namespace

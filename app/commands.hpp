@@ -20,6 +20,11 @@ void addReplayCommand(CLI::App& app, int* exit_code);
 void addCalibrateCommand(CLI::App& app, int* exit_code);
 void addRenderBoardCommand(CLI::App& app, int* exit_code);
 
+/// Exit code of a command that ran to the end but found nothing (replay: no frame with a tag).
+constexpr int kExitNoDetection = 3;
+/// Exit code of a command stopped by SIGINT or SIGTERM after writing what it had.
+constexpr int kExitInterrupted = 130;
+
 /// Prints "nbv <command>: error: <message>" to stderr and returns code.
 int fail(const std::string& command, const std::string& message, int code = 1);
 /// A new folder name under out/ (out/<prefix>-YYYYmmdd-HHMMSS), not yet existing.
@@ -50,8 +55,9 @@ struct SessionArgs {
   bool apply(const std::string& command, SessionOptions* s, std::string* why) const;
 };
 
-/// While alive, Ctrl-C (SIGINT) sets flag() instead of killing the process, so a long command can
-/// stop cleanly with its outputs written.
+/// While alive, Ctrl-C (SIGINT) and SIGTERM (what batch schedulers and `kill` send) set flag()
+/// instead of killing the process, so a long command can stop cleanly with its outputs written
+/// (summary.json with "stopped_early": true) and exit with kExitInterrupted.
 class InterruptGuard {
  public:
   InterruptGuard();

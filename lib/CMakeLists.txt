@@ -26,7 +26,7 @@ nbv_module(nbv_core DIRS geometry stereo filter planning sim
 nbv_module(nbv_io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d
            nlohmann_json::nlohmann_json)
 # Annotated frames, top-down maps and plots (OpenCV drawing, PNG output).
-nbv_module(nbv_viz DIRS viz PUBLIC nbv_core opencv_core opencv_imgproc opencv_imgcodecs)
+nbv_module(nbv_viz DIRS viz PUBLIC nbv_core nbv_io opencv_core opencv_imgproc opencv_imgcodecs)
 # Off-screen OpenGL rendering of scenes with OSMesa; tag bitmaps from the AprilTag library.
 nbv_module(nbv_render DIRS render PUBLIC nbv_io opencv_core PRIVATE PkgConfig::OSMESA
            PkgConfig::APRILTAG)

@@ -1,8 +1,11 @@
 #include "io/csv.hpp"
 
+#include "io/atomic_file.hpp"
+
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 
 namespace nbv::csv {
@@ -98,6 +101,11 @@ std::string formatDouble(double v) {
 }
 
 std::unique_ptr<Reader> Reader::open(const std::string& path, std::string* why) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    if (why) *why = path + ": is a folder, not a CSV file";
+    return nullptr;
+  }
   std::ifstream in(path);
   if (!in.good()) {
     if (why) *why = path + ": cannot open";
@@ -110,7 +118,13 @@ bool Reader::next(Row* row) {
   std::string line;
   while (std::getline(in_, line)) {
     ++line_;
+    if (line_ == 1 && line.compare(0, 3, "\xEF\xBB\xBF") == 0) line.erase(0, 3);
     if (trim(line).empty()) continue;
+    if (in_.eof()) {  // getline stopped at the end of the file, not at a '\n'
+      truncation_ = path_ + ":" + std::to_string(line_) +
+                    ": last row has no line end (file cut short?); dropped";
+      return false;
+    }
     row->line = line_;
     row->fields = splitRow(line);
     return true;
@@ -134,7 +148,51 @@ std::unique_ptr<Writer> Writer::create(const std::string& path, bool append, std
     if (why) *why = path + ": cannot open for writing";
     return nullptr;
   }
-  return std::unique_ptr<Writer>(new Writer(path, std::move(out)));
+  std::unique_ptr<Writer> w(new Writer(path, std::move(out)));
+  std::error_code ec;
+  w->good_size_ = append ? std::filesystem::file_size(path, ec) : 0;
+  if (ec) w->good_size_ = 0;
+  return w;
+}
+
+std::unique_ptr<Writer> Writer::createAtomic(const std::string& path, std::string* why) {
+  std::ofstream out(partialName(path), std::ios::trunc);
+  if (!out.good()) {
+    if (why) *why = path + ": cannot open for writing";
+    return nullptr;
+  }
+  std::unique_ptr<Writer> w(new Writer(path, std::move(out)));
+  w->atomic_ = true;
+  return w;
+}
+
+Writer::~Writer() {
+  if (atomic_ && !committed_) {
+    out_.close();
+    std::error_code ec;
+    std::filesystem::remove(partialName(path_), ec);
+  }
+}
+
+bool Writer::commit(std::string* why) {
+  if (!atomic_) return flush(why);
+  if (failed_) {
+    if (why) *why = path_ + ": write failed (disk full or file-size limit?)";
+    return false;
+  }
+  out_.close();
+  if (out_.fail()) {
+    if (why) *why = path_ + ": write failed (disk full or file-size limit?)";
+    return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(partialName(path_), path_, ec);
+  if (ec) {
+    if (why) *why = path_ + ": cannot rename " + partialName(path_) + ": " + ec.message();
+    return false;
+  }
+  committed_ = true;
+  return true;
 }
 
 void Writer::separator() {
@@ -183,10 +241,22 @@ Writer& Writer::row(const std::vector<std::string>& fields) {
 }
 
 bool Writer::flush(std::string* why) {
-  out_.flush();
-  if (!out_.good()) {
-    if (why) *why = path_ + ": write failed (disk full or file removed?)";
+  if (!failed_) out_.flush();
+  if (failed_ || !out_.good()) {
+    if (!failed_ && !atomic_) {
+      // Cut the partly written row (or rows) off: the file stays valid to its last full row.
+      out_.close();
+      std::error_code ec;
+      std::filesystem::resize_file(path_, good_size_, ec);
+    }
+    failed_ = true;
+    if (why) *why = path_ + ": write failed (disk full or file-size limit?)";
     return false;
+  }
+  if (!atomic_) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(path_, ec);
+    if (!ec) good_size_ = size;
   }
   return true;
 }

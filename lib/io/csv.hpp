@@ -57,8 +57,13 @@ class Reader {
   /// nullptr (and *why = "<path>: cannot open") when the file cannot be read.
   static std::unique_ptr<Reader> open(const std::string& path, std::string* why);
 
-  /// Next non-blank row; false at the end of the file.
+  /// Next non-blank row; false at the end of the file. A UTF-8 byte-order mark before the first
+  /// line is ignored. A last line without its line end (a file cut short by a killed writer) is
+  /// not returned: it is dropped and reported by truncation().
   bool next(Row* row);
+  /// After next() returned false: "<file>:<line>: last row has no line end (file cut short?);
+  /// dropped", or "" when the file ended cleanly.
+  const std::string& truncation() const { return truncation_; }
 
   const std::string& path() const { return path_; }
   /// Location of field `column` (0-based index) of `row`, named after `header` when given.
@@ -70,15 +75,24 @@ class Reader {
   std::string path_;
   std::ifstream in_;
   int line_ = 0;
+  std::string truncation_;
 };
 
 /// Writes CSV rows; doubles through formatDouble. The caller flushes when a unit of data (a frame)
 /// is complete, so that a killed run leaves whole rows behind.
 class Writer {
  public:
-  /// nullptr (and *why = "<path>: cannot open for writing") on failure. append = false
-  /// truncates the file.
+  /// A log written row by row under its final name. nullptr (and *why = "<path>: cannot open
+  /// for writing") on failure. append = false truncates the file. When a flush fails (full
+  /// disk, file-size limit) the file is cut back to what the last successful flush wrote, so it
+  /// stays valid to its last full row.
   static std::unique_ptr<Writer> create(const std::string& path, bool append, std::string* why);
+  /// A table written whole: rows go to partialName(path) and commit() renames it to `path`; a
+  /// writer destroyed without a successful commit() removes the temporary.
+  static std::unique_ptr<Writer> createAtomic(const std::string& path, std::string* why);
+  ~Writer();
+  Writer(const Writer&) = delete;
+  Writer& operator=(const Writer&) = delete;
 
   Writer& field(const std::string& s);
   Writer& field(double v);
@@ -91,6 +105,9 @@ class Writer {
   Writer& row(const std::vector<std::string>& fields);
   /// Flushes to the OS; false (with *why naming the file) if any write so far failed.
   bool flush(std::string* why);
+  /// createAtomic only: flushes, closes and renames the temporary to the final name. False with
+  /// *why naming the file when anything failed (the temporary is then removed).
+  bool commit(std::string* why);
 
   const std::string& path() const { return path_; }
 
@@ -100,6 +117,8 @@ class Writer {
   std::string path_;
   std::ofstream out_;
   bool row_started_ = false;
+  bool atomic_ = false, committed_ = false, failed_ = false;
+  std::uintmax_t good_size_ = 0;  // bytes on disk after the last successful flush
 };
 
 }  // namespace nbv::csv

@@ -170,8 +170,13 @@ bool ObservationLogReader::next(ObservationRow* out, std::string* why) {
   return true;
 }
 
+const std::string& ObservationLogReader::truncation() const {
+  return impl_->in->truncation();
+}
+
 std::optional<std::vector<ObservationRow>> readObservationLog(const std::string& path,
-                                                              std::string* why) {
+                                                              std::string* why,
+                                                              std::vector<std::string>* warnings) {
   std::string err;
   auto reader = ObservationLogReader::open(path, &err);
   if (!reader) {
@@ -185,6 +190,7 @@ std::optional<std::vector<ObservationRow>> readObservationLog(const std::string&
     if (why) *why = err;
     return std::nullopt;
   }
+  if (warnings && !reader->truncation().empty()) warnings->push_back(reader->truncation());
   return rows;
 }
 

@@ -78,6 +78,9 @@ class ObservationLogReader {
   /// Reads the next row into *row. Returns false at the end of the file (*why left empty) or on a
   /// malformed row (*why set: check it to tell the two apart).
   bool next(ObservationRow* row, std::string* why);
+  /// After the end: non-empty when a last row without its line end was dropped (see
+  /// csv::Reader::truncation).
+  const std::string& truncation() const;
 
  private:
   ObservationLogReader() = default;
@@ -86,7 +89,8 @@ class ObservationLogReader {
 };
 
 /// Reads a whole log. std::nullopt with *why on the first malformed row.
-std::optional<std::vector<ObservationRow>> readObservationLog(const std::string& path,
-                                                              std::string* why);
+/// A last row cut short (no line end) is dropped and reported in *warnings (when not null).
+std::optional<std::vector<ObservationRow>> readObservationLog(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings = nullptr);
 
 }  // namespace nbv

@@ -1,5 +1,6 @@
 #include "io/rig_file.hpp"
 
+#include "io/atomic_file.hpp"
 #include "io/yaml_guard.hpp"
 
 #include <cmath>
@@ -165,11 +166,8 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
 
 bool saveRigFile(const std::string& path, const RigFile& in, std::string* why) {
   try {
-    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) {
-      if (why) *why = path + ": cannot open for writing";
-      return false;
-    }
+    cv::FileStorage fs(
+        ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     const StereoRig& rig = in.rig;
     fs << "image_width" << rig.image_width << "image_height" << rig.image_height;
     fs << "focal_px" << rig.focal_px << "cx" << rig.cx << "cy" << rig.cy;
@@ -183,7 +181,7 @@ bool saveRigFile(const std::string& path, const RigFile& in, std::string* why) {
         if (!mat->empty()) fs << key << *mat;
     }
     if (in.rms_px) fs << "rms_px" << *in.rms_px;
-    return true;
+    return writeFileAtomic(path, fs.releaseAndGetString(), why);
   } catch (const cv::Exception& e) {
     if (why) *why = path + ": " + e.what();
     return false;

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "io/atomic_file.hpp"
 #include "io/rig_file.hpp"
 #include "io/yaml_guard.hpp"
 
@@ -161,11 +162,8 @@ std::optional<Scene> loadScene(const std::string& path, std::string* why) {
 
 bool saveScene(const std::string& path, const Scene& s, std::string* why) {
   try {
-    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) {
-      if (why) *why = path + ": cannot open for writing";
-      return false;
-    }
+    cv::FileStorage fs(
+        ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     fs << "name" << s.name << "family" << s.family;
     fs << "camera_height_m" << s.camera_height_m << "ground_seed" << s.ground_seed;
     fs << "background_gray" << s.background_gray;
@@ -184,7 +182,7 @@ bool saveScene(const std::string& path, const Scene& s, std::string* why) {
          << "id" << t.id << "x" << t.position.x() << "y" << t.position.y() << "size_m" << t.size_m
          << "yaw" << t.yaw << "}";
     fs << "]";
-    return true;
+    return writeFileAtomic(path, fs.releaseAndGetString(), why);
   } catch (const cv::Exception& e) {
     if (why) *why = path + ": cannot write: " + e.what();
     return false;

@@ -6,8 +6,10 @@
 #include <fstream>
 #include <map>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <system_error>
 
+#include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 
 namespace nbv {
@@ -27,9 +29,11 @@ bool allDigits(const std::string& s) {
 }
 
 // Lists the frames of one camera folder of the DESIGN layout: *.png files whose stem is a frame
-// number. Other files (e.g. a writer's *.part temporaries) are ignored.
+// number. Other files (e.g. a writer's *.part temporaries) are ignored; a *.png whose name is not a
+// frame number is skipped with a warning.
 bool listDesignFolder(const std::string& dir, const std::string& sub,
-                      std::map<int, std::string>* frames, std::string* why) {
+                      std::map<int, std::string>* frames, std::vector<std::string>* warnings,
+                      std::string* why) {
   const fs::path folder = fs::path(dir) / sub;
   std::error_code ec;
   if (!fs::is_directory(folder, ec)) {
@@ -41,9 +45,9 @@ bool listDesignFolder(const std::string& dir, const std::string& sub,
     const std::string stem = it->path().stem().string();
     const std::string rel = sub + "/" + it->path().filename().string();
     if (!allDigits(stem) || stem.size() > 9) {
-      if (why)
-        *why = join(dir, rel) + ": file name is not a frame number (expected e.g. 000042.png)";
-      return false;
+      warnings->push_back(join(dir, rel) +
+                          ": file name is not a frame number (expected e.g. 000042.png); skipped");
+      continue;
     }
     const int index = std::stoi(stem);
     const auto [pos, inserted] = frames->emplace(index, rel);
@@ -63,7 +67,8 @@ bool listDesignFolder(const std::string& dir, const std::string& sub,
 
 // data.csv of one ASL camera: "#timestamp [ns],filename" rows; '#' lines are comments.
 bool readAslDataCsv(const std::string& dir, const std::string& cam,
-                    std::map<std::int64_t, std::string>* frames, std::string* why) {
+                    std::map<std::int64_t, std::string>* frames, std::vector<std::string>* warnings,
+                    std::string* why) {
   const std::string path = join(dir, "mav0/" + cam + "/data.csv");
   auto reader = csv::Reader::open(path, why);
   if (!reader) return false;
@@ -85,7 +90,7 @@ bool readAslDataCsv(const std::string& dir, const std::string& cam,
       return false;
     }
     const std::string& name = row.fields[1];
-    if (name.empty() || name.find('/') != std::string::npos ||
+    if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos ||
         name.find('\\') != std::string::npos) {
       if (why) *why = reader->at(row, 1).str() + ": '" + name + "' is not a file name";
       return false;
@@ -99,6 +104,7 @@ bool readAslDataCsv(const std::string& dir, const std::string& cam,
     line_of[t] = row.line;
     (*frames)[t] = "mav0/" + cam + "/data/" + name;
   }
+  if (!reader->truncation().empty()) warnings->push_back(reader->truncation());
   return true;
 }
 
@@ -139,10 +145,16 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return fail("is a folder, not an image");
   std::ifstream in(path, std::ios::binary);
   if (!in.good()) return fail("cannot open image");
-  std::vector<unsigned char> buf((std::istreambuf_iterator<char>(in)),
-                                 std::istreambuf_iterator<char>());
+  std::vector<unsigned char> buf;
+  try {
+    buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  } catch (const std::exception& e) {
+    return fail(std::string("cannot read image: ") + e.what());
+  }
   static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (buf.size() < 8 || !std::equal(kSignature, kSignature + 8, buf.begin()))
     return fail(buf.empty() ? "empty file, not a PNG image" : "not a PNG image (bad signature)");
@@ -154,6 +166,18 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
   if (iend == buf.end() || buf.end() - iend < 12)
     return fail("truncated PNG image (no IEND chunk at the end of its " +
                 std::to_string(buf.size()) + " bytes)");
+  // IHDR, the first chunk: length (4) 'IHDR' (4) width (4, big endian) height (4) ...
+  if (buf.size() < 33 || std::string(buf.begin() + 12, buf.begin() + 16) != "IHDR")
+    return fail("corrupt PNG image (no IHDR header chunk)");
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t{buf[at]} << 24) | (std::uint32_t{buf[at + 1]} << 16) |
+           (std::uint32_t{buf[at + 2]} << 8) | std::uint32_t{buf[at + 3]};
+  };
+  const std::uint32_t width = be32(16), height = be32(20);
+  if (width == 0 || height == 0 || width > static_cast<std::uint32_t>(kMaxImageSide) ||
+      height > static_cast<std::uint32_t>(kMaxImageSide))
+    return fail("PNG image of " + std::to_string(width) + "x" + std::to_string(height) +
+                " px; nbv reads images of 1.." + std::to_string(kMaxImageSide) + " px per side");
   cv::Mat img;
   try {
     img = cv::imdecode(buf, flags);
@@ -164,8 +188,40 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
   return img;
 }
 
+std::optional<cv::Mat> toGray8(const cv::Mat& image, std::string* note) {
+  note->clear();
+  const int depth = image.depth(), channels = image.channels();
+  if ((depth != CV_8U && depth != CV_16U) || channels < 1 || channels > 4) {
+    *note = "unsupported pixel type (depth " + std::to_string(depth) + ", " +
+            std::to_string(channels) + " channels)";
+    return std::nullopt;
+  }
+  if (depth == CV_8U && channels == 1) return image;
+  cv::Mat grey;
+  if (channels == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else if (channels == 4)
+    cv::cvtColor(image, grey, cv::COLOR_BGRA2GRAY);
+  else if (channels == 2)
+    cv::extractChannel(image, grey, 0);
+  else
+    grey = image;
+  cv::Mat out;
+  if (depth == CV_16U)
+    grey.convertTo(out, CV_8U, 255.0 / 65535.0);
+  else
+    out = grey;
+  *note = std::string(depth == CV_16U ? "16-bit " : "8-bit ") +
+          (channels == 1   ? "grey"
+           : channels == 2 ? "grey+alpha"
+                           : "colour") +
+          " converted to 8-bit grey";
+  return out;
+}
+
 std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
-                                                               std::string* why) {
+                                                               std::string* why,
+                                                               std::vector<std::string>* warnings) {
   auto reader = csv::Reader::open(path, why);
   if (!reader) return std::nullopt;
   const std::vector<std::string> header{"frame", "x", "y", "theta"};
@@ -208,11 +264,12 @@ std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string
   }
   std::sort(poses.begin(), poses.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (warnings && !reader->truncation().empty()) warnings->push_back(reader->truncation());
   return poses;
 }
 
-std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
-                                                                std::string* why) {
+std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings) {
   auto reader = csv::Reader::open(path, why);
   if (!reader) return std::nullopt;
   const std::vector<std::string> header{"id", "x", "y"};
@@ -248,16 +305,17 @@ std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::strin
     line_of[id] = row.line;
     targets.emplace_back(id, p);
   }
+  if (warnings && !reader->truncation().empty()) warnings->push_back(reader->truncation());
   return targets;
 }
 
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
                      std::string* why) {
-  auto w = csv::Writer::create(path, false, why);
+  auto w = csv::Writer::createAtomic(path, why);
   if (!w) return false;
   w->row({"id", "x", "y"});
   for (const auto& [id, p] : targets) w->field(id).field(p.x()).field(p.y()).endRow();
-  return w->flush(why);
+  return w->commit(why);
 }
 
 std::string frameFileName(int frame) {
@@ -295,7 +353,8 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
   if (design) {
     seq->layout_ = SequenceLayout::Design;
     std::map<int, std::string> left, right;
-    if (!listDesignFolder(dir, "left", &left, why) || !listDesignFolder(dir, "right", &right, why))
+    if (!listDesignFolder(dir, "left", &left, &seq->warnings_, why) ||
+        !listDesignFolder(dir, "right", &right, &seq->warnings_, why))
       return nullptr;
     std::map<int, Entry> entries;
     for (const auto& [i, rel] : left) entries[i].left = rel;
@@ -310,7 +369,8 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
   } else if (asl) {
     seq->layout_ = SequenceLayout::Asl;
     std::map<std::int64_t, std::string> left, right;
-    if (!readAslDataCsv(dir, "cam0", &left, why) || !readAslDataCsv(dir, "cam1", &right, why))
+    if (!readAslDataCsv(dir, "cam0", &left, &seq->warnings_, why) ||
+        !readAslDataCsv(dir, "cam1", &right, &seq->warnings_, why))
       return nullptr;
     std::map<std::int64_t, Entry> entries;
     for (const auto& [t, rel] : left) entries[t].left = rel;
@@ -333,14 +393,14 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
 
   const std::string poses_path = join(dir, "poses.csv");
   if (fs::exists(poses_path, ec)) {
-    auto poses = readPosesCsv(poses_path, why);
+    auto poses = readPosesCsv(poses_path, why, &seq->warnings_);
     if (!poses) return nullptr;
     seq->poses_ = std::move(*poses);
     seq->has_poses_ = true;
   }
   const std::string targets_path = join(dir, "targets.csv");
   if (fs::exists(targets_path, ec)) {
-    auto targets = readTargetsCsv(targets_path, why);
+    auto targets = readTargetsCsv(targets_path, why, &seq->warnings_);
     if (!targets) return nullptr;
     seq->targets_ = std::move(*targets);
   }
@@ -363,6 +423,7 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
   out->left.release();
   out->right.release();
   out->pose.reset();
+  out->conversion.clear();
   auto skip = [&](const std::string& what) {
     if (why) *why = what;
     return ReadStatus::Skipped;
@@ -390,6 +451,11 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
                 std::to_string(rig_.rig.image_width) + "x" + std::to_string(rig_.rig.image_height));
   if (left->type() != right->type())
     return skip(lpath + " and " + rpath + " have different pixel types (channels or depth)");
+  std::string note, right_note;
+  auto left8 = toGray8(*left, &note);
+  if (!left8) return skip(lpath + ": " + note);
+  auto right8 = toGray8(*right, &right_note);
+  if (!right8) return skip(rpath + ": " + right_note);
   if (has_poses_) {
     out->pose = poseOf(e.index);
     if (!out->pose)
@@ -398,8 +464,9 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
   } else {
     out->pose = Pose2{};
   }
-  out->left = std::move(*left);
-  out->right = std::move(*right);
+  out->left = std::move(*left8);
+  out->right = std::move(*right8);
+  out->conversion = note;
   return ReadStatus::Ok;
 }
 
@@ -473,17 +540,9 @@ bool SequenceWriter::write(int frame, const cv::Mat& left, const cv::Mat& right,
       return fail(std::string(sub) + ": cannot encode PNG: " + e.what());
     }
     const std::string path = join(dir_, std::string(sub) + "/" + frameFileName(frame));
-    const std::string part = path + ".part";
-    {
-      std::ofstream out(part, std::ios::binary | std::ios::trunc);
-      out.write(reinterpret_cast<const char*>(buf.data()),
-                static_cast<std::streamsize>(buf.size()));
-      out.flush();
-      if (!out.good()) return fail(part + ": write failed");
-    }
-    std::error_code ec;
-    fs::rename(part, path, ec);
-    if (ec) return fail("cannot rename " + part + " to " + path + ": " + ec.message());
+    std::string write_why;
+    if (!writeFileAtomic(path, std::string(buf.begin(), buf.end()), &write_why))
+      return fail(write_why);
   }
   impl_->poses->field(frame).field(pose.r.x()).field(pose.r.y()).field(pose.theta).endRow();
   if (!impl_->poses->flush(why)) return false;

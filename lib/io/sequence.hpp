@@ -33,7 +33,9 @@ struct SequenceFrame {
   std::string name;
   /// ASL layout: the timestamp in seconds. DESIGN layout (which has no clock): the frame number.
   double timestamp_s = 0.0;
-  cv::Mat left, right;  ///< as stored (cv::IMREAD_UNCHANGED: 8-bit gray stays gray)
+  cv::Mat left, right;  ///< 8-bit grey (16-bit or colour files are converted, see toGray8)
+  /// Non-empty when the stored images were not 8-bit grey: what toGray8 did.
+  std::string conversion;
   /// Camera pose of this frame: from poses.csv, or the origin (0, 0, 0) when the sequence has no
   /// poses.csv. Always set for a frame returned with ReadStatus::Ok.
   std::optional<Pose2> pose;
@@ -90,6 +92,9 @@ class SequenceReader {
   const std::vector<Entry>& entries() const { return entries_; }
   /// The poses.csv row of a frame; std::nullopt when there is none (or no poses.csv).
   std::optional<Pose2> poseOf(int index) const;
+  /// Problems open() worked around, each naming the file: a file in left/ or right/ that is not a
+  /// frame (skipped), a last CSV row cut short (dropped).
+  const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
   SequenceReader() = default;
@@ -100,21 +105,32 @@ class SequenceReader {
   bool has_poses_ = false;
   std::vector<Entry> entries_;
   std::vector<std::pair<int, Pose2>> poses_;  // sorted by frame
+  std::vector<std::string> warnings_;
   std::size_t next_ = 0;
 };
 
 /// Reads a PNG strictly: the file must exist, start with the PNG signature and end with an IEND
-/// chunk (so a file cut short by a killed writer is reported as truncated, not half-decoded).
+/// chunk (so a file cut short by a killed writer is reported as truncated, not half-decoded),
+/// and its header (IHDR) must declare at most kMaxImageSide pixels per side (so a small file
+/// cannot make the decoder allocate gigabytes).
 /// std::nullopt with *why = "<path>: <problem>" otherwise. Flags as for cv::imdecode.
 std::optional<cv::Mat> readPng(const std::string& path, std::string* why,
                                int flags = -1 /* cv::IMREAD_UNCHANGED */);
 
+/// The 8-bit single-channel image the detector needs: 8-bit grey is returned as is (*note
+/// empty); 16-bit is scaled by 255/65535 (rounded), colour (BGR, BGRA) converted to grey and
+/// grey+alpha reduced to its grey channel, with *note saying what was done (e.g. "16-bit colour
+/// converted to 8-bit grey"). std::nullopt with *note naming the type for other pixel types.
+std::optional<cv::Mat> toGray8(const cv::Mat& image, std::string* note);
+
 /// poses.csv (frame,x,y,theta; header optional) and targets.csv (id,x,y; header optional).
 /// Strict: every value finite, no duplicate frame / id; errors name file:line and column.
-std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string& path,
-                                                               std::string* why);
-std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(const std::string& path,
-                                                                std::string* why);
+/// A UTF-8 byte-order mark is ignored; a last row cut short (no line end) is dropped and reported
+/// in *warnings (when not null).
+std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings = nullptr);
+std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings = nullptr);
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
                      std::string* why);
 

@@ -41,6 +41,11 @@ bool replaySequence(const ReplayOptions& opt,
   if (!session) return false;
   ReplayStats st;
   st.rectified = rectifier.has_value();
+  for (const std::string& w : reader->warnings()) {
+    ReplayProgress p;
+    p.warning = w;
+    if (progress) progress(p);
+  }
   SequenceFrame frame;
   cv::Mat left, right;
   std::vector<TagDetection> dl, dr;
@@ -54,7 +59,7 @@ bool replaySequence(const ReplayOptions& opt,
     std::string frame_why;
     const ReadStatus status = reader->next(&frame, &frame_why);
     if (status == ReadStatus::End) break;
-    ReplayProgress p{reader->position(), reader->size(), 0, 0, 0, {}};
+    ReplayProgress p{reader->position(), reader->size(), 0, 0, 0, {}, {}};
     if (status == ReadStatus::Skipped) {
       ++st.skipped;
       session->skipFrame(frame.index, frame_why);
@@ -68,7 +73,9 @@ bool replaySequence(const ReplayOptions& opt,
       left = frame.left;
       right = frame.right;
     }
+    if (st.conversion.empty()) st.conversion = frame.conversion;
     session->detectPair(left, right, &dl, &dr);
+    if (!dl.empty() || !dr.empty()) ++st.frames_with_detections;
     if (!session->processFrame(frame.index, *frame.pose, left, right, dl, dr, nullptr, why)) {
       ok = false;
       break;
@@ -95,7 +102,10 @@ bool replaySequence(const ReplayOptions& opt,
                          {"cy", so.rig.cy},
                          {"baseline_m", so.rig.baseline_m}}},
                        {"stopped_early", st.stopped},
+                       {"frames_with_detections", st.frames_with_detections},
+                       {"warnings", reader->warnings()},
                        {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
+  if (!st.conversion.empty()) extra["image_conversion"] = st.conversion;
   std::string finish_why;
   if (!session->finish(extra.dump(), &finish_why) && ok) {
     *why = finish_why;

@@ -20,10 +20,13 @@ struct ReplayProgress {
   std::size_t frame = 0, frames = 0;
   double mean_trace = 0, mean_error_m = 0, fps = 0;
   std::string skipped;  ///< non-empty when this frame was skipped: why
+  std::string warning;  ///< non-empty for a problem of the sequence worked around (file named)
 };
 
 struct ReplayStats {
   int frames = 0, skipped = 0;
+  int frames_with_detections = 0;  ///< frames where either eye detected a tag
+  std::string conversion;          ///< how stored images were converted (toGray8), "" if not
   bool rectified = false, stopped = false;
   double wall_s = 0;
 };

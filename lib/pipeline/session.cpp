@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "io/observation_log.hpp"
 #include "viz/frame.hpp"
@@ -282,14 +283,7 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
                   {"output", times_.frame_io}};
   if (!extra_json.empty()) s.update(json::parse(extra_json));
   if (!s.contains("frames_per_second")) s["frames_per_second"] = total > 0 ? frames_ / total : 0.0;
-  const fs::path path = fs::path(opt_.out_dir) / "summary.json";
-  std::ofstream out(path);
-  out << s.dump(2) << "\n";
-  if (!out) {
-    *why = path.string() + ": write failed";
-    return false;
-  }
-  return true;
+  return writeFileAtomic((fs::path(opt_.out_dir) / "summary.json").string(), s.dump(2) + "\n", why);
 }
 
 }  // namespace nbv

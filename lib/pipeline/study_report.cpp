@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "viz/map.hpp"
 #include "viz/plot.hpp"
@@ -100,7 +101,7 @@ struct Files {
   std::string* why;
   std::unique_ptr<csv::Writer> open(const std::string& name,
                                     const std::vector<std::string>& header) {
-    auto w = csv::Writer::create((fs::path(dir) / name).string(), false, why);
+    auto w = csv::Writer::createAtomic((fs::path(dir) / name).string(), why);
     if (w) w->row(header);
     return w;
   }
@@ -195,7 +196,8 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
 
 /// Everything but the raw files: curves, summary and figures from sorted results.
 bool writeReports(const std::string& dir, const StudyOptions& o,
-                  const std::vector<TrialResult>& results, double wall_seconds, std::string* why) {
+                  const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                  bool stopped_early = false) {
   const std::vector<MethodCurve> curves = aggregate(results, o.methods);
   Files files{dir, why};
   {
@@ -209,11 +211,12 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
             .field(c.mean_error[j])
             .field(c.trials[j])
             .endRow();
-    if (!w->flush(why)) return false;
+    if (!w->commit(why)) return false;
   }
   json summary;
   summary["parameters"] = parametersJson(o);
   summary["trials_run"] = results.size();
+  summary["stopped_early"] = stopped_early;
   summary["wall_seconds"] = wall_seconds;
   json methods = json::object();
   for (const MethodCurve& c : curves) {
@@ -236,19 +239,16 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
     methods[toString(c.method)] = m;
   }
   summary["methods"] = methods;
-  std::ofstream js(fs::path(dir) / "summary.json");
-  js << summary.dump(2) << "\n";
-  if (!js) {
-    if (why) *why = (fs::path(dir) / "summary.json").string() + ": write failed";
+  if (!writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump(2) + "\n", why))
     return false;
-  }
   return writeFigures(dir, o, results, curves, why);
 }
 
 }  // namespace
 
 bool writeStudy(const std::string& dir, const StudyOptions& o,
-                const std::vector<TrialResult>& results, double wall_seconds, std::string* why) {
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early) {
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "trials", ec);
   if (ec) {
@@ -311,18 +311,15 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
     }
   }
   for (auto* w : {tm.get(), te.get(), tt.get(), tr.get(), ts.get()})
-    if (!w->flush(why)) return false;
+    if (!w->commit(why)) return false;
   {
     json params = parametersJson(o);
     params["wall_seconds"] = wall_seconds;
-    std::ofstream js(fs::path(dir) / "trials" / "study.json");
-    js << params.dump(2) << "\n";
-    if (!js) {
-      if (why) *why = (fs::path(dir) / "trials/study.json").string() + ": write failed";
+    if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2) + "\n",
+                         why))
       return false;
-    }
   }
-  return writeReports(dir, o, results, wall_seconds, why);
+  return writeReports(dir, o, results, wall_seconds, why, stopped_early);
 }
 
 namespace {

@@ -19,8 +19,11 @@ namespace nbv {
 ///   trials/*.csv           the raw per-trial results that `merge` reads
 ///   fig3_trajectories.png, fig4_error_vs_distance.png, fig5_ellipses.png
 /// `results` are sorted by trial. On failure false, *why naming the file.
+/// stopped_early (an interrupted run: `results` hold fewer trials than asked) is recorded in
+/// summary.json; options.trials must then be results.size().
 bool writeStudy(const std::string& dir, const StudyOptions& options,
-                const std::vector<TrialResult>& results, double wall_seconds, std::string* why);
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early = false);
 
 /// Reads the raw results of study runs (slices), checks they belong to one study (same
 /// parameters and seed, no trial twice) and writes the outputs one run of all their trials would

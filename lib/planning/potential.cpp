@@ -51,8 +51,8 @@ double viewPotential(const StereoRig& rig, const ViewGoal& goal, double rho, con
 
 bool FlowOptions::isValid(std::string* why) const {
   std::ostringstream msg;
-  if (!(rho >= 0.0))
-    msg << "rho must be >= 0, got " << rho;
+  if (!(rho >= 0.0) || !std::isfinite(rho))
+    msg << "rho must be finite and >= 0, got " << rho;
   else if (!(max_travel_m > 0.0))
     msg << "the step must be positive, got " << max_travel_m << " m";
   else if (!(dt > 0.0))

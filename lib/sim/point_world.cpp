@@ -5,7 +5,7 @@
 namespace nbv {
 
 std::uint64_t trialSeed(std::uint64_t seed, int trial) {
-  SplitMix64 mix(seed ^ (0xD1B54A32D192ED03ull * static_cast<std::uint64_t>(trial + 1)));
+  SplitMix64 mix(seed ^ (0xD1B54A32D192ED03ull * (static_cast<std::uint64_t>(trial) + 1)));
   return mix.next();
 }
 

@@ -78,6 +78,20 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "--trials must be >= 1, got " << trials;
   else if (first_trial < 0)
     msg << "--first-trial must be >= 0, got " << first_trial;
+  else if (first_trial > std::numeric_limits<int>::max() - trials)
+    msg << "--first-trial + --trials must stay below " << std::numeric_limits<int>::max()
+        << ", got " << first_trial << " + " << trials;
+  else if (targets > kMaxStudyTargets)
+    msg << "--targets must be at most " << kMaxStudyTargets << " (every target must be visible "
+        << "from the start; more rarely fit in the field of view), got " << targets;
+  else if (planner.step_m > start_distance_m + cluster_radius_m)
+    msg << "--step-mm " << 1e3 * planner.step_m << " is larger than the scene ("
+        << 1e3 * (start_distance_m + cluster_radius_m) << " mm from the start to the farthest "
+        << "target)";
+  else if (planner.step_m * iterations / grid_m > kMaxGridPoints)
+    msg << "--step-mm x --iterations (" << planner.step_m * iterations
+        << " m of travel) would record more than " << kMaxGridPoints
+        << " errors per trial and method (1 mm grid); lower one of them";
   else if (iterations < 1)
     msg << "--iterations must be >= 1, got " << iterations;
   else if (targets < 1)
@@ -129,13 +143,14 @@ TrialResult runTrial(const StudyOptions& opt, int trial, bool details) {
 }
 
 std::vector<TrialResult> runStudy(const StudyOptions& opt,
-                                  const std::function<void(int, int)>& progress) {
+                                  const std::function<void(int, int)>& progress,
+                                  const std::atomic<bool>* stop) {
   std::vector<TrialResult> results(opt.trials);
   std::atomic<int> next{0};
   std::mutex progress_mutex;
   int done = 0;
   auto worker = [&] {
-    for (int i; (i = next.fetch_add(1)) < opt.trials;) {
+    for (int i; !(stop && stop->load()) && (i = next.fetch_add(1)) < opt.trials;) {
       const int trial = opt.first_trial + i;
       results[i] = runTrial(opt, trial, trial == 0);
       if (progress) {
@@ -150,6 +165,8 @@ std::vector<TrialResult> runStudy(const StudyOptions& opt,
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
+  // Every trial index handed out ran to the end: the finished ones are a prefix.
+  results.resize(static_cast<std::size_t>(std::min(next.load(), opt.trials)));
   return results;
 }
 

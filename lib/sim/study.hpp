@@ -2,6 +2,7 @@
 // from the same start, the per-target error recorded against the distance traveled.
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -10,6 +11,12 @@
 #include "sim/point_world.hpp"
 
 namespace nbv {
+
+/// Most targets per trial (drawTargets redraws until all are visible from the start, which
+/// becomes ever less likely: 200 take seconds, 1000 never finish).
+constexpr int kMaxStudyTargets = 200;
+/// Most grid points (error_on_grid entries) a trial's method may record: bounds trials/errors.csv.
+constexpr double kMaxGridPoints = 1e5;
 
 struct StudyOptions {
   int trials = 100;        ///< trials in this run
@@ -54,9 +61,12 @@ TrialResult runTrial(const StudyOptions& options, int trial, bool details);
 
 /// Runs trials first_trial .. first_trial + trials - 1 on `threads` threads; results sorted by
 /// trial, identical whatever the thread count. progress(done, total) is called from workers,
-/// serialized.
+/// serialized. When *stop becomes true no new trial starts and those running finish, so the
+/// results are the trials first_trial .. first_trial + k - 1 for some k <= trials (a slice that
+/// merges with a rerun of the rest).
 std::vector<TrialResult> runStudy(const StudyOptions& options,
-                                  const std::function<void(int, int)>& progress = {});
+                                  const std::function<void(int, int)>& progress = {},
+                                  const std::atomic<bool>* stop = nullptr);
 
 /// Per-method averages over trials, in trial order (so slices merged give the same numbers).
 struct MethodCurve {

@@ -1,5 +1,7 @@
 #include "viz/png.hpp"
 
+#include "io/atomic_file.hpp"
+
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -21,18 +23,7 @@ bool writePng(const std::string& path, const cv::Mat& img, std::string* why) {
   } catch (const cv::Exception& e) {
     return fail("cannot encode the image as PNG for " + path + ": " + e.what());
   }
-  errno = 0;
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  if (!out) {
-    const int err = errno;
-    return fail("cannot open " + path + " for writing" +
-                (err ? std::string(": ") + std::strerror(err) : std::string()));
-  }
-  out.write(reinterpret_cast<const char*>(bytes.data()),
-            static_cast<std::streamsize>(bytes.size()));
-  out.close();
-  if (!out) return fail("error while writing " + path);
-  return true;
+  return writeFileAtomic(path, std::string(bytes.begin(), bytes.end()), why);
 }
 
 }  // namespace nbv::viz
