@@ -118,7 +118,7 @@ TEST(Sequence, WriterOutputReadsBackExactly) {
   EXPECT_EQ(seq->next(&f, &why), ReadStatus::End);
 }
 
-TEST(Sequence, ColourAndSixteenBitImagesAreKept) {
+TEST(Sequence, ColourAndSixteenBitImagesAreConvertedToEightBitGreyWithANote) {
   ScratchDir dir;
   std::string why;
   auto w = SequenceWriter::create(dir.str(), smallRigFile(), nullptr, &why);
@@ -129,8 +129,13 @@ TEST(Sequence, ColourAndSixteenBitImagesAreKept) {
   ASSERT_TRUE(seq) << why;
   const ReadAll all = readAll(*seq);
   ASSERT_EQ(all.ok.size(), 2u);
-  EXPECT_TRUE(sameImage(all.ok[0].left, noiseImage(1, CV_8UC3)));
-  EXPECT_TRUE(sameImage(all.ok[1].right, noiseImage(4, CV_16UC1)));
+  cv::Mat grey, grey16;
+  cv::cvtColor(noiseImage(1, CV_8UC3), grey, cv::COLOR_BGR2GRAY);
+  noiseImage(4, CV_16UC1).convertTo(grey16, CV_8U, 255.0 / 65535.0);
+  EXPECT_TRUE(sameImage(all.ok[0].left, grey));
+  EXPECT_TRUE(sameImage(all.ok[1].right, grey16));
+  EXPECT_EQ(all.ok[0].conversion, "8-bit colour converted to 8-bit grey");
+  EXPECT_EQ(all.ok[1].conversion, "16-bit grey converted to 8-bit grey");
   EXPECT_FALSE(seq->targets());
 }
 
@@ -318,13 +323,19 @@ TEST(SequenceBadInput, MissingRightFolder) {
   EXPECT_TRUE(contains(why, dir / "right" + ": missing folder")) << why;
 }
 
-TEST(SequenceBadInput, FrameNameThatIsNotANumber) {
+TEST(SequenceBadInput, StrayFileInLeftIsSkippedWithAWarning) {
   ScratchDir dir;
   writeSequence(dir.str(), 2);
-  fs::copy_file(dir / "left/000000.png", dir / "left/extra.png");
+  fs::copy_file(dir / "left/000000.png", dir / "left/abc.png");
   std::string why;
-  EXPECT_FALSE(SequenceReader::open(dir.str(), "", &why));
-  EXPECT_TRUE(contains(why, dir / "left/extra.png" + ": file name is not a frame number")) << why;
+  auto seq = SequenceReader::open(dir.str(), "", &why);
+  ASSERT_TRUE(seq) << why;
+  EXPECT_EQ(seq->size(), 2u);
+  ASSERT_EQ(seq->warnings().size(), 1u);
+  EXPECT_TRUE(
+      contains(seq->warnings()[0], dir / "left/abc.png" + ": file name is not a frame number"))
+      << seq->warnings()[0];
+  EXPECT_EQ(readAll(*seq).ok.size(), 2u);
 }
 
 TEST(SequenceBadInput, PosesMalformedRow) {
