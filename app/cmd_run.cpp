@@ -42,6 +42,12 @@ int runRun(const RunArgs& a) {
   s.rig = scene->rig;
   if (!s.isValid(&why)) return fail("run", why, 2);
   if (!ensureWritableDir(s.out_dir, &why)) return fail("run", why);
+  bool any_visible = false;
+  for (const SceneTag& t : scene->tags)
+    any_visible = any_visible || inCommonView(s.rig, scene->start.toCamera(t.position));
+  if (!any_visible)
+    std::cerr << "nbv run: warning: " << scene_path
+              << ": no tag is in both cameras' field of view from the start pose\n";
   std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
             << " frames -> " << s.out_dir << "\n";
   InterruptGuard interrupt;
@@ -62,7 +68,13 @@ int runRun(const RunArgs& a) {
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");
   std::cout << s.out_dir << "\n";
-  return stats.stopped ? 130 : 0;
+  if (stats.stopped) return kExitInterrupted;
+  if (stats.frames_with_detections == 0) {
+    std::fprintf(stderr, "nbv run: warning: %s: no tag detected in any of the %d frames\n",
+                 scene_path.c_str(), stats.frames);
+    return kExitNoDetection;
+  }
+  return 0;
 }
 
 }  // namespace

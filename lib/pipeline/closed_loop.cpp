@@ -92,6 +92,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
       ok = false;
       break;
     }
+    if (!left.detections.empty() || !right.detections.empty()) ++st.frames_with_detections;
     FrameReport rep;
     if (!session->processFrame(frame, pose, left.image, right.image, left.detections,
                                right.detections, &rep, why)) {

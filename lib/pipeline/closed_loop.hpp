@@ -30,6 +30,8 @@ struct RunStats {
   double render_cpu_s = 0;  ///< sum over eyes
   double detect_cpu_s = 0;  ///< sum over eyes
   bool stopped = false;     ///< interrupted by *stop
+  /// Frames where either eye detected a tag.
+  int frames_with_detections = 0;
   double fps() const { return wall_s > 0 ? frames / wall_s : 0; }
 };
 
