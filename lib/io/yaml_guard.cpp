@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -145,13 +146,13 @@ class Parser {
     const std::size_t indent = lines_[p_].indent;
     const int first_line = lines_[p_].no;
     auto m = make(Node::Map, lines_[p_].no, depth);
+    std::set<std::string> keys;
     while (p_ < lines_.size() && lines_[p_].indent == indent) {
       const int no = lines_[p_].no;
       std::string key, rest;
       if (!splitKey(content(p_), &key, &rest))
         throw Error{no, "expected 'key: value', got '" + content(p_).substr(0, 40) + "'"};
-      for (const auto& [k, v] : m->map)
-        if (k == key) throw Error{no, "key '" + key + "' appears twice"};
+      if (!keys.insert(key).second) throw Error{no, "key '" + key + "' appears twice"};
       m->map.emplace_back(key, value(rest, indent, true, depth + 1));
     }
     if (p_ < lines_.size() && lines_[p_].indent > indent)
@@ -257,14 +258,16 @@ class Parser {
     }
     if (rest[0] == '[' || rest[0] == '{') {
       // Gather the flow collection, which may span lines, until its brackets balance.
+      // The bracket count carries over from line to line (each line is scanned once).
       std::string text = rest;
-      int line_of_start = no;
-      while (!balanced(text, no)) {
+      Balance balance;
+      balance.scan(text, no);
+      while (!balance.closed()) {
         ++p_;
-        if (p_ >= lines_.size())
-          throw Error{line_of_start, "unterminated '" + rest.substr(0, 1) + "'"};
-        text += ' ';
-        text += trim(lines_[p_].text);
+        if (p_ >= lines_.size()) throw Error{no, "unterminated '" + rest.substr(0, 1) + "'"};
+        const std::string more = " " + trim(lines_[p_].text);
+        balance.scan(more, lines_[p_].no);
+        text += more;
       }
       ++p_;
       std::size_t pos = 0;
@@ -288,23 +291,25 @@ class Parser {
     return plain(rest, no, depth);
   }
 
-  // True when every [ and { of text (outside quotes) is closed.
-  static bool balanced(const std::string& text, int no) {
+  // Open [ and { (outside quotes) of the text scanned so far.
+  struct Balance {
     int open = 0;
     char quote = 0;
-    for (char c : text) {
-      if (quote) {
-        if (c == quote) quote = 0;
-      } else if (c == '"' || c == '\'') {
-        quote = c;
-      } else if (c == '[' || c == '{') {
-        ++open;
-      } else if (c == ']' || c == '}') {
-        if (--open < 0) throw Error{no, "unbalanced brackets"};
+    void scan(const std::string& text, int no) {
+      for (char c : text) {
+        if (quote) {
+          if (c == quote) quote = 0;
+        } else if (c == '"' || c == '\'') {
+          quote = c;
+        } else if (c == '[' || c == '{') {
+          ++open;
+        } else if (c == ']' || c == '}') {
+          if (--open < 0) throw Error{no, "unbalanced brackets"};
+        }
       }
     }
-    return open == 0 && !quote;
-  }
+    bool closed() const { return open == 0 && !quote; }
+  };
 
   static void skipSpaces(const std::string& s, std::size_t* pos) {
     while (*pos < s.size() && s[*pos] == ' ') ++*pos;
@@ -318,6 +323,7 @@ class Parser {
       const bool is_map = c == '{';
       const char close = is_map ? '}' : ']';
       auto n = make(is_map ? Node::Map : Node::Seq, no, depth);
+      std::set<std::string> keys;
       ++*pos;
       skipSpaces(s, pos);
       if (*pos < s.size() && s[*pos] == close) {
@@ -333,8 +339,7 @@ class Parser {
           if (k >= s.size() || s[k] != ':' || k - *pos > 64)
             throw Error{no, "expected 'key: value' in '{ }'"};
           std::string key = s.substr(*pos, k - *pos);
-          for (const auto& [kk, v] : n->map)
-            if (kk == key) throw Error{no, "key '" + key + "' appears twice"};
+          if (!keys.insert(key).second) throw Error{no, "key '" + key + "' appears twice"};
           *pos = k + 1;
           n->map.emplace_back(key, flowValue(s, pos, no, depth + 1));
         } else {

@@ -201,6 +201,19 @@ TEST(FullDisk, RunFailsAndLeavesNoHalfFileUnderAFinalName) {
   }
 }
 
+TEST(FullDisk, SimulateFailsNamingTheFileAndLeavesNoHalfFile) {
+  TempDir tmp;
+  const std::string out = tmp / "sim";
+  const auto r = runLimited(4, "simulate --trials 2 --iterations 300 --out " + out, tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "write failed")) << r.err;
+  for (const auto& e : fs::recursive_directory_iterator(out)) {
+    if (!e.is_regular_file()) continue;
+    EXPECT_FALSE(contains(e.path().string(), ".part")) << e.path();
+    EXPECT_FALSE(slurp(e.path().string()).empty()) << e.path();
+  }
+}
+
 // --- absurd options and runs that see nothing ------------------------------------------------
 
 TEST(Bounds, SimulateRefusesTrialIndexOverflowTooManyTargetsAndHugeSteps) {
