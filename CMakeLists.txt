@@ -25,6 +25,7 @@ cmake_dependent_option(NBV_BUILD_RENDER
                        ON "NBV_BUILD_IO" OFF)
 cmake_dependent_option(NBV_BUILD_APP "Build the nbv executable (needs CLI11)" ON "NBV_BUILD_RENDER"
                        OFF)
+option(NBV_FUZZ "Build tests/fuzz with libFuzzer (clang only; see .ci/fuzz)" OFF)
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -40,6 +41,11 @@ if(NBV_SANITIZE)
   target_compile_options(nbv_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                -fno-sanitize-recover=undefined)
   target_link_options(nbv_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+if(NBV_FUZZ)
+  # Coverage instrumentation for libFuzzer in every target; the harnesses link the fuzzer itself.
+  target_compile_options(nbv_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

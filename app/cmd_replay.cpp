@@ -33,6 +33,10 @@ int runReplay(const ReplayArgs& a) {
   const bool ok = replaySequence(
       opt,
       [&progress](const ReplayProgress& p) {
+        if (!p.warning.empty()) {
+          progress.note("nbv replay: warning: " + p.warning);
+          return;
+        }
         if (!p.skipped.empty()) {
           progress.note("nbv replay: warning: skipped a frame: " + p.skipped);
           return;
@@ -51,8 +55,18 @@ int runReplay(const ReplayArgs& a) {
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
                stats.stopped ? ", interrupted" : "");
   std::cout << s.out_dir << "\n";
+  if (!stats.conversion.empty())
+    std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
   if (stats.stopped) return 130;
-  return stats.frames == 0 ? fail("replay", a.sequence + ": no usable frame") : 0;
+  if (stats.frames == 0) return fail("replay", a.sequence + ": no usable frame");
+  if (stats.frames_with_detections == 0) {
+    std::fprintf(stderr,
+                 "nbv replay: warning: %s: no tag detected in any of the %d frames (wrong tag "
+                 "family, images too dark, or not a tag sequence?)\n",
+                 a.sequence.c_str(), stats.frames);
+    return kExitNoDetection;
+  }
+  return 0;
 }
 
 }  // namespace

@@ -46,7 +46,7 @@ if(NBV_BUILD_IO)
   nbv_module(nbv_io EXPORT io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc
              opencv_calib3d nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
   # Annotated frames, top-down maps, plots and videos (OpenCV drawing, PNG and MP4 output).
-  nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core opencv_core opencv_imgproc
+  nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core nbv_io opencv_core opencv_imgproc
              opencv_imgcodecs opencv_videoio)
 endif()
 if(NBV_BUILD_RENDER)
