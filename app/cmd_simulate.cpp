@@ -1,5 +1,6 @@
 // nbv simulate: the paper's Monte-Carlo study (Sec. V) on point targets.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -12,6 +13,7 @@ namespace {
 struct SimulateArgs {
   StudyOptions study;
   std::string methods = "supremum,centroid,circle,straight";
+  std::string fusions = "kalman,cells";
   double step_mm = 0.1;
   double sigma_px = 0.25;
   RigArgs rig;
@@ -32,6 +34,9 @@ int runSimulate(SimulateArgs a) {
   const auto methods = parseMethods(a.methods, &why);
   if (!methods) return fail("simulate", "--methods: " + why, 2);
   a.study.methods = *methods;
+  const auto fusions = parseFusions(a.fusions, &why);
+  if (!fusions) return fail("simulate", "--fusions: " + why, 2);
+  a.study.fusions = *fusions;
   const auto rig = a.rig.resolve(&why);
   if (!rig) return fail("simulate", why, 2);
   a.study.planner.rig = *rig;
@@ -61,14 +66,23 @@ int runSimulate(SimulateArgs a) {
   });
   const double wall = elapsed();
   if (!writeStudy(out, a.study, results, wall, &why)) return fail("simulate", why);
-  const auto curves = aggregate(results, a.study.methods);
-  std::fprintf(stderr, "%-9s %10s %10s %10s %10s %10s\n", "method", "@2.5cm[mm]", "@5cm[mm]",
-               "@15cm[mm]", "final[mm]", "dist[m]");
-  for (const MethodCurve& c : curves)
-    std::fprintf(stderr, "%-9s %10.3f %10.3f %10.3f %10.3f %10.3f\n", toString(c.method),
-                 1e3 * c.errorAt(0.025, a.study.grid_m), 1e3 * c.errorAt(0.05, a.study.grid_m),
-                 1e3 * c.errorAt(0.15, a.study.grid_m), 1e3 * c.mean_final_error_m,
-                 c.mean_distance_m);
+  const auto curves = aggregate(results, a.study);
+  std::fprintf(stderr, "%-9s %-6s %10s %10s %10s %10s %8s %8s %8s %8s\n", "method", "fusion",
+               "@2.5cm[mm]", "@5cm[mm]", "@15cm[mm]", "final[mm]", "dist[m]", "NEES@15", "NEESend",
+               "inside");
+  for (const MethodCurve& c : curves) {
+    const CheckpointStats& c15 = c.checkpoints[2];
+    const CheckpointStats& end = c.checkpoints.back();
+    std::fprintf(stderr, "%-9s %-6s %10.4f %10.4f %10.4f %10.4f %8.3f %8.2f %8.2f",
+                 toString(c.method), toString(c.fusion), 1e3 * c.errorAt(0.025, a.study.grid_m),
+                 1e3 * c.errorAt(0.05, a.study.grid_m), 1e3 * c.errorAt(0.15, a.study.grid_m),
+                 1e3 * c.mean_final_error_m, c.mean_distance_m,
+                 c15.targets ? c15.mean_nees : std::nan(""), end.mean_nees);
+    if (end.frac_contains >= 0)
+      std::fprintf(stderr, " %7.1f%%\n", 100.0 * end.frac_contains);
+    else
+      std::fprintf(stderr, " %8s\n", "-");
+  }
   std::fprintf(stderr, "nbv simulate: %d trials in %.2f s, results in %s\n", a.study.trials, wall,
                out.c_str());
   std::cout << out << "\n";
@@ -92,6 +106,15 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--seed", s.seed, "Seed of the target layouts")->capture_default_str();
   sub->add_option("--methods", args->methods,
                   "Comma-separated: supremum, centroid, circle, straight, oracle")
+      ->capture_default_str();
+  sub->add_option("--fusions", args->fusions,
+                  "Comma-separated fusions, each driving its own trajectories: kalman (the "
+                  "paper's filter), cells (quantization-cell intersection)")
+      ->capture_default_str();
+  sub->add_option("--fusion", args->fusions, "One fusion only (kalman or cells): --fusions X");
+  sub->add_option("--cell-margin-px", s.cells.margin_px,
+                  "Cells: widen each pixel column by this much on both sides [px] (0: exact "
+                  "quantization)")
       ->capture_default_str();
   sub->add_option("--targets", s.targets, "Targets per trial")->capture_default_str();
   sub->add_option("--step-mm", args->step_mm, "Most travel between observations [mm]")

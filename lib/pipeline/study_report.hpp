@@ -11,13 +11,19 @@
 namespace nbv {
 
 /// Writes every output of a study to `dir` (created if missing):
-///   error_vs_distance.csv  method,distance_m,mean_error_m,trials (1 mm grid)
-///   summary.json           per method: error at 2.5/5/10/15 cm, final error, distance, time;
-///                          the parameters and the seed
-///   trajectories.csv       trial,method,k,x,y,theta of the first trial (when it is in the run)
+///   error_vs_distance.csv  method,fusion,distance_m,mean_error_m,trials (1 mm grid)
+///   summary.json           "fusions": per fusion and method: error at 2.5/5/10/15 cm, final
+///                          error, distance, time, and per checkpoint (0.01, 0.05, 0.15 m, end)
+///                          mean NEES, fraction with NEES > 7.38, fraction of sets containing
+///                          the truth; "methods": the first fusion's entries without the
+///                          checkpoints (as before fusions existed); the parameters and the seed
+///   estimates.csv          every target's estimate at every checkpoint (all trials)
+///   trajectories.csv       trial,method,fusion,k,x,y,theta of the first trial (when in the run)
 ///   snapshots.csv          the first trial's estimates every snapshot_every observations
+///   snapshot_sets.csv      the first trial's sets (set fusions) at the same observations
 ///   trials/*.csv           the raw per-trial results that `merge` reads
-///   fig3_trajectories.png, fig4_error_vs_distance.png, fig5_ellipses.png
+///   fig3_trajectories.png, fig4_error_vs_distance.png (dashed: fusions after the first),
+///   fig5_ellipses.png (first fusion), fig5_<fusion>.png (the others, with their sets)
 /// `results` are sorted by trial. On failure false, *why naming the file.
 bool writeStudy(const std::string& dir, const StudyOptions& options,
                 const std::vector<TrialResult>& results, double wall_seconds, std::string* why);

@@ -23,23 +23,40 @@ std::vector<Vec2> drawTargets(SplitMix64& rng, int n, const Vec2& centre, double
   }
 }
 
-int PointWorld::observeAndFuse(const Pose2& pose, std::vector<TargetEstimate>* estimates) const {
+namespace {
+/// Calls fuse(i, measurement) for every target in view; returns the number out of view.
+template <typename F>
+int observeEach(const PointWorld& w, const Pose2& pose, F&& fuse) {
   int out_of_view = 0;
-  for (std::size_t i = 0; i < targets.size(); ++i) {
-    const Vec2 p = pose.toCamera(targets[i]);
-    if (!inCommonView(rig, p)) {
+  for (std::size_t i = 0; i < w.targets.size(); ++i) {
+    const Vec2 p = pose.toCamera(w.targets[i]);
+    if (!inCommonView(w.rig, p)) {
       ++out_of_view;
       continue;
     }
-    const StereoColumns c = project(rig, p);
-    const auto m = measureColumns(rig, noise, pose, c.u_left, c.u_right);
+    const StereoColumns c = project(w.rig, p);
+    const auto m = measureColumns(w.rig, w.noise, pose, c.u_left, c.u_right);
     if (!m) {
       ++out_of_view;
       continue;
     }
-    (*estimates)[i] = fuse((*estimates)[i], m->x_G, m->U_G);
+    fuse(i, *m);
   }
   return out_of_view;
+}
+}  // namespace
+
+int PointWorld::observeAndFuse(const Pose2& pose, std::vector<TargetEstimate>* estimates) const {
+  return observeEach(*this, pose, [&](std::size_t i, const StereoMeasurement& m) {
+    (*estimates)[i] = fuse((*estimates)[i], m.x_G, m.U_G);
+  });
+}
+
+int PointWorld::observeAndFuse(const Pose2& pose, FusionMap* fusion,
+                               std::vector<TargetEstimate>* estimates) const {
+  return observeEach(*this, pose, [&](std::size_t i, const StereoMeasurement& m) {
+    (*estimates)[i] = fusion->update(static_cast<int>(i), Observation{pose, m});
+  });
 }
 
 double PointWorld::meanError(const std::vector<TargetEstimate>& estimates) const {

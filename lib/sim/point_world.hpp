@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "filter/target_estimate.hpp"
+#include "filter/fusion.hpp"
 #include "stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -45,6 +45,9 @@ struct PointWorld {
   /// Observes from `pose` and fuses into `estimates` (one per target, same order). Returns the
   /// number of targets that were out of view (not updated).
   int observeAndFuse(const Pose2& pose, std::vector<TargetEstimate>* estimates) const;
+  /// The same through a fusion (target i has id i); estimates[i] receives its estimate.
+  int observeAndFuse(const Pose2& pose, FusionMap* fusion,
+                     std::vector<TargetEstimate>* estimates) const;
   /// Mean over targets of |x_hat_i - x_i|.
   double meanError(const std::vector<TargetEstimate>& estimates) const;
 };

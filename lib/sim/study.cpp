@@ -1,5 +1,6 @@
 #include "sim/study.hpp"
 
+#include <Eigen/LU>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -26,18 +27,46 @@ double minTrueConstraint(const StereoRig& rig, const Pose2& pose, const std::vec
   return gmin;
 }
 
+CheckpointEstimates checkpoint(const std::string& label, double s, const PointWorld& world,
+                               const FusionMap& fusion, const std::vector<TargetEstimate>& est) {
+  CheckpointEstimates c;
+  c.label = label;
+  c.distance_m = s;
+  c.targets = est;
+  c.area_m2.assign(est.size(), std::numeric_limits<double>::quiet_NaN());
+  c.contains_truth.assign(est.size(), -1);
+  for (std::size_t i = 0; i < est.size(); ++i)
+    if (const auto set = fusion.setOf(static_cast<int>(i))) {
+      c.area_m2[i] = set->area_m2;
+      c.contains_truth[i] = set->contains(world.targets[i]) ? 1 : 0;
+    }
+  return c;
+}
+
+void recordSets(const FusionMap& fusion, std::size_t n, MethodTrial* out) {
+  if (fusion.kind() == Fusion::Kalman) return;
+  std::vector<std::vector<Vec2>> sets(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (const auto set = fusion.setOf(static_cast<int>(i))) sets[i] = set->polygon;
+  out->snapshot_sets.push_back(std::move(sets));
+}
+
 MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Pose2& start,
-                      Method method, double baseline_step, bool details) {
+                      Method method, Fusion fusion_kind, double baseline_step, bool details) {
   const auto t0 = std::chrono::steady_clock::now();
   PlannerOptions popt = opt.planner;
   popt.baseline_step_m = baseline_step;
   const auto planner = makePlanner(method, popt);
+  const auto fusion = makeFusion(fusion_kind, world.rig, opt.cells);
   MethodTrial out;
   out.method = method;
+  out.fusion = fusion_kind;
   const std::size_t n = world.targets.size();
   std::vector<TargetEstimate> est(n);
   Pose2 pose = start;
-  out.out_of_view += world.observeAndFuse(pose, &est);
+  const auto& checkpoints = studyCheckpoints();
+  std::size_t next_checkpoint = 0;
+  out.out_of_view += world.observeAndFuse(pose, fusion.get(), &est);
   out.min_g = minTrueConstraint(world.rig, pose, world.targets);
   double s = 0.0;
   out.error_on_grid.reserve(256);
@@ -46,6 +75,7 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
     out.trajectory.reserve(opt.iterations + 1);
     out.trajectory.push_back(pose);
     out.snapshots.emplace_back(0, est);
+    recordSets(*fusion, n, &out);
   }
   for (int k = 1; k <= opt.iterations; ++k) {
     const PlanResult plan = planner->plan(pose, est);
@@ -53,23 +83,47 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
     out.max_step_m = std::max(out.max_step_m, travel);
     pose = plan.pose;
     s += travel;
-    out.out_of_view += world.observeAndFuse(pose, &est);
+    out.out_of_view += world.observeAndFuse(pose, fusion.get(), &est);
+    for (; next_checkpoint + 1 < checkpoints.size() && s >= checkpoints[next_checkpoint].distance_m;
+         ++next_checkpoint)
+      out.checkpoints.push_back(
+          checkpoint(checkpoints[next_checkpoint].label, s, world, *fusion, est));
     out.min_g = std::min(out.min_g, minTrueConstraint(world.rig, pose, world.targets));
     const double err = world.meanError(est);
     while (static_cast<double>(out.error_on_grid.size()) * opt.grid_m <= s)
       out.error_on_grid.push_back(err);
     if (details) {
       out.trajectory.push_back(pose);
-      if (k % opt.snapshot_every == 0 || k == opt.iterations) out.snapshots.emplace_back(k, est);
+      if (k % opt.snapshot_every == 0 || k == opt.iterations) {
+        out.snapshots.emplace_back(k, est);
+        recordSets(*fusion, n, &out);
+      }
     }
   }
   out.distance_m = s;
   out.final_error_m = world.meanError(est);
+  out.checkpoints.push_back(checkpoint(checkpoints.back().label, s, world, *fusion, est));
+  for (std::size_t i = 0; i < n; ++i)
+    if (const auto set = fusion->setOf(static_cast<int>(i)))
+      out.empty_recoveries += set->empty_recoveries;
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 
 }  // namespace
+
+const std::vector<Checkpoint>& studyCheckpoints() {
+  static const std::vector<Checkpoint> c{{"0.01", 0.01},
+                                         {"0.05", 0.05},
+                                         {"0.15", 0.15},
+                                         {"end", std::numeric_limits<double>::infinity()}};
+  return c;
+}
+
+double nees(const Vec2& e, const Mat2& P) {
+  if (!(P(0, 0) > 0.0) || !(P.determinant() > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  return e.dot(P.inverse() * e);
+}
 
 bool StudyOptions::isValid(std::string* why) const {
   std::ostringstream msg;
@@ -84,6 +138,10 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "--targets must be >= 1, got " << targets;
   else if (methods.empty())
     msg << "no method given";
+  else if (fusions.empty())
+    msg << "no fusion given";
+  else if (!cells.isValid(&sub))
+    msg << sub;
   else if (threads < 0)
     msg << "--threads must be >= 0, got " << threads;
   else if (!(start_distance_m > 0.0))
@@ -113,18 +171,23 @@ TrialResult runTrial(const StudyOptions& opt, int trial, bool details) {
   PointWorld world{opt.planner.rig, opt.planner.noise, {}};
   world.targets = drawTargets(rng, opt.targets, centre, opt.cluster_radius_m, world.rig, start);
   out.targets = world.targets;
-  out.methods.resize(opt.methods.size());
-  // Gradient methods first: the baselines travel as far as the farther of them.
-  double farthest = -1.0;
-  for (std::size_t i = 0; i < opt.methods.size(); ++i)
-    if (isGradient(opt.methods[i])) {
-      out.methods[i] = runMethod(opt, world, start, opt.methods[i], 0.0, details);
-      farthest = std::max(farthest, out.methods[i].distance_m);
-    }
-  const double baseline_step = farthest >= 0.0 ? farthest / opt.iterations : opt.planner.step_m;
-  for (std::size_t i = 0; i < opt.methods.size(); ++i)
-    if (!isGradient(opt.methods[i]))
-      out.methods[i] = runMethod(opt, world, start, opt.methods[i], baseline_step, details);
+  const std::size_t nm = opt.methods.size();
+  out.methods.resize(opt.fusions.size() * nm);
+  for (std::size_t f = 0; f < opt.fusions.size(); ++f) {
+    MethodTrial* row = &out.methods[f * nm];
+    // Gradient methods first: the baselines travel as far as the farther of them.
+    double farthest = -1.0;
+    for (std::size_t i = 0; i < nm; ++i)
+      if (isGradient(opt.methods[i])) {
+        row[i] = runMethod(opt, world, start, opt.methods[i], opt.fusions[f], 0.0, details);
+        farthest = std::max(farthest, row[i].distance_m);
+      }
+    const double baseline_step = farthest >= 0.0 ? farthest / opt.iterations : opt.planner.step_m;
+    for (std::size_t i = 0; i < nm; ++i)
+      if (!isGradient(opt.methods[i]))
+        row[i] =
+            runMethod(opt, world, start, opt.methods[i], opt.fusions[f], baseline_step, details);
+  }
   return out;
 }
 
@@ -160,11 +223,18 @@ double MethodCurve::errorAt(double distance_m, double grid_m) const {
 }
 
 std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
-                                   const std::vector<Method>& methods) {
-  std::vector<MethodCurve> curves(methods.size());
-  for (std::size_t m = 0; m < methods.size(); ++m) {
+                                   const StudyOptions& opt) {
+  const std::size_t nm = opt.methods.size();
+  std::vector<MethodCurve> curves(opt.fusions.size() * nm);
+  for (std::size_t m = 0; m < curves.size(); ++m) {
     MethodCurve& c = curves[m];
-    c.method = methods[m];
+    c.method = opt.methods[m % nm];
+    c.fusion = opt.fusions[m / nm];
+    const auto& labels = studyCheckpoints();
+    c.checkpoints.resize(labels.size());
+    std::vector<int> with_sets(labels.size(), 0), contained(labels.size(), 0);
+    std::vector<double> area(labels.size(), 0.0);
+    for (std::size_t k = 0; k < labels.size(); ++k) c.checkpoints[k].label = labels[k].label;
     c.min_g = std::numeric_limits<double>::infinity();
     std::vector<double> sum;
     for (const TrialResult& t : trials) {
@@ -183,6 +253,47 @@ std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
       c.min_g = std::min(c.min_g, r.min_g);
       c.max_step_m = std::max(c.max_step_m, r.max_step_m);
       c.seconds += r.seconds;
+      c.empty_recoveries += r.empty_recoveries;
+      for (const CheckpointEstimates& ce : r.checkpoints) {
+        std::size_t k = 0;
+        while (k < labels.size() && labels[k].label != ce.label) ++k;
+        if (k == labels.size()) continue;
+        CheckpointStats& cs = c.checkpoints[k];
+        for (std::size_t i = 0; i < ce.targets.size() && i < t.targets.size(); ++i) {
+          const Vec2 e = ce.targets[i].mean - t.targets[i];
+          const double q = nees(e, ce.targets[i].cov);
+          ++cs.targets;
+          cs.mean_error_m += e.norm();
+          cs.mean_sqrt_trace_m += std::sqrt(std::max(ce.targets[i].cov.trace(), 0.0));
+          if (std::isnan(q)) {
+            ++cs.nees_undefined;
+          } else {
+            cs.mean_nees += q;
+            if (q > kNeesBound) cs.frac_nees_above += 1.0;
+          }
+          if (i < ce.contains_truth.size() && ce.contains_truth[i] >= 0) {
+            ++with_sets[k];
+            contained[k] += ce.contains_truth[i];
+            area[k] += ce.area_m2[i];
+          }
+        }
+      }
+    }
+    for (std::size_t k = 0; k < labels.size(); ++k) {
+      CheckpointStats& cs = c.checkpoints[k];
+      const int defined = cs.targets - cs.nees_undefined;
+      if (cs.targets > 0) {
+        cs.mean_error_m /= cs.targets;
+        cs.mean_sqrt_trace_m /= cs.targets;
+      }
+      if (defined > 0) {
+        cs.mean_nees /= defined;
+        cs.frac_nees_above /= defined;
+      }
+      if (with_sets[k] > 0) {
+        cs.frac_contains = static_cast<double>(contained[k]) / with_sets[k];
+        cs.mean_area_m2 = area[k] / with_sets[k];
+      }
     }
     c.mean_error.resize(sum.size());
     for (std::size_t j = 0; j < sum.size(); ++j) c.mean_error[j] = sum[j] / c.trials[j];

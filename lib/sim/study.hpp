@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "filter/fusion.hpp"
 #include "planning/planner.hpp"
 #include "sim/point_world.hpp"
 
@@ -18,6 +19,9 @@ struct StudyOptions {
   int targets = 4;
   std::uint64_t seed = 1;
   std::vector<Method> methods{Method::Supremum, Method::Centroid, Method::Circle, Method::Straight};
+  /// Each fusion drives its own trajectories: every method runs once per fusion.
+  std::vector<Fusion> fusions{Fusion::Kalman, Fusion::Cells};
+  CellOptions cells;              ///< margin 0: the point targets are quantized exactly
   PlannerOptions planner;         ///< rig, pixel noise, step (0.1 mm), rho, oracle search
   double start_distance_m = 1.5;  ///< the camera starts this far west of the cluster centre
   double cluster_radius_m = 1.0;  ///< targets uniform in this disc
@@ -27,9 +31,28 @@ struct StudyOptions {
   bool isValid(std::string* why = nullptr) const;
 };
 
-/// One method in one trial.
+/// Checkpoints of the consistency report (metres traveled; "end" after the last observation).
+struct Checkpoint {
+  std::string label;  ///< "0.01", "0.05", "0.15" or "end"
+  double distance_m = 0;
+};
+const std::vector<Checkpoint>& studyCheckpoints();
+
+/// The estimates of one method and fusion when a checkpoint was reached.
+struct CheckpointEstimates {
+  std::string label;
+  double distance_m = 0;                ///< traveled when recorded
+  std::vector<TargetEstimate> targets;  ///< per target
+  std::vector<double> area_m2;          ///< the set's area (NaN: the fusion has no set)
+  std::vector<int> contains_truth;      ///< 1/0, -1: the fusion has no set
+};
+
+/// One method with one fusion in one trial.
 struct MethodTrial {
   Method method = Method::Supremum;
+  Fusion fusion = Fusion::Kalman;
+  std::vector<CheckpointEstimates> checkpoints;  ///< those reached, then "end"
+  int empty_recoveries = 0;                      ///< cells: over all targets
   std::vector<double> error_on_grid;  ///< [j]: mean target error once j * grid_m was traveled
   double distance_m = 0;              ///< total camera travel
   double final_error_m = 0;
@@ -40,16 +63,21 @@ struct MethodTrial {
   // Recorded for the trials asked for in detail (the first of a study):
   std::vector<Pose2> trajectory;  ///< pose at every observation
   std::vector<std::pair<int, std::vector<TargetEstimate>>> snapshots;  ///< (k, estimates)
+  /// Set fusions: snapshot_sets[s][i] is target i's polygon at snapshots[s] (global frame).
+  std::vector<std::vector<std::vector<Vec2>>> snapshot_sets;
 };
 
 struct TrialResult {
   int trial = 0;
-  std::vector<Vec2> targets;         ///< ground truth
-  std::vector<MethodTrial> methods;  ///< in StudyOptions::methods order
+  std::vector<Vec2> targets;  ///< ground truth
+  /// For each fusion (StudyOptions::fusions order) each method (StudyOptions::methods order):
+  /// index fusion_index * methods.size() + method_index.
+  std::vector<MethodTrial> methods;
 };
 
 /// Runs one trial. The baselines travel, per observation, the farther gradient method's total
-/// distance divided by the iterations (Sec. V); without a gradient method, the step.
+/// distance (with the same fusion) divided by the iterations (Sec. V); without a gradient method,
+/// the step.
 TrialResult runTrial(const StudyOptions& options, int trial, bool details);
 
 /// Runs trials first_trial .. first_trial + trials - 1 on `threads` threads; results sorted by
@@ -58,9 +86,27 @@ TrialResult runTrial(const StudyOptions& options, int trial, bool details);
 std::vector<TrialResult> runStudy(const StudyOptions& options,
                                   const std::function<void(int, int)>& progress = {});
 
+/// Consistency of one method and fusion at one checkpoint, over the trials' targets.
+struct CheckpointStats {
+  std::string label;
+  int targets = 0;               ///< (trial, target) pairs that reached the checkpoint
+  double mean_error_m = 0;       ///< mean |x_hat - x|
+  double mean_nees = 0;          ///< mean e^T P^-1 e (2 DOF; the chi-square mean is 2)
+  double frac_nees_above = 0;    ///< fraction with NEES > 7.38 (the 97.5% chi-square(2) bound)
+  double frac_contains = -1;     ///< fraction whose set contains the truth (-1: no sets)
+  double mean_area_m2 = -1;      ///< mean set area (-1: no sets)
+  double mean_sqrt_trace_m = 0;  ///< mean sqrt(tr P)
+  int nees_undefined = 0;        ///< targets whose covariance was not positive definite
+};
+/// NEES > this is outside the 97.5% chi-square(2) ellipse.
+constexpr double kNeesBound = 7.38;
+
 /// Per-method averages over trials, in trial order (so slices merged give the same numbers).
 struct MethodCurve {
   Method method = Method::Supremum;
+  Fusion fusion = Fusion::Kalman;
+  std::vector<CheckpointStats> checkpoints;  ///< studyCheckpoints() order
+  long empty_recoveries = 0;
   std::vector<double> mean_error;  ///< on the grid, over the trials that traveled that far
   std::vector<int> trials;         ///< how many trials reached each grid distance
   double mean_distance_m = 0, mean_final_error_m = 0, min_g = 0, max_step_m = 0, seconds = 0;
@@ -68,7 +114,11 @@ struct MethodCurve {
   /// Mean error at a distance (the grid point at or below it); NaN where no trial got there.
   double errorAt(double distance_m, double grid_m) const;
 };
+/// One curve per (fusion, method), TrialResult::methods order.
 std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
-                                   const std::vector<Method>& methods);
+                                   const StudyOptions& options);
+
+/// e^T P^-1 e; NaN when P is not positive definite.
+double nees(const Vec2& error, const Mat2& P);
 
 }  // namespace nbv

@@ -260,6 +260,16 @@ void TopDownMap::drawPath(const std::vector<Vec2>& points, const cv::Scalar& col
   drawPolyline(image_, pts, color, thickness, dashed);
 }
 
+void TopDownMap::drawPolygon(const std::vector<Vec2>& vertices, const cv::Scalar& color,
+                             bool dashed, int thickness) {
+  if (vertices.empty()) return;
+  std::vector<cv::Point2d> pts;
+  pts.reserve(vertices.size() + 1);
+  for (const auto& p : vertices) pts.push_back(toPixel(p));
+  pts.push_back(pts.front());
+  drawPolyline(image_, pts, color, thickness, dashed);
+}
+
 void TopDownMap::drawPoint(const Vec2& p, const cv::Scalar& color, Marker marker, int size_px,
                            int thickness) {
   drawMarker(image_, toPixel(p), marker, color, size_px, thickness);

@@ -94,6 +94,9 @@ class TopDownMap {
   /// heading), with a light fill. The body is a dot with the baseline and a short heading tick.
   void drawCamera(const Pose2& pose, const StereoRig& rig, double fov_length_m,
                   const cv::Scalar& color);
+  /// A closed polygon (e.g. a target's set of the cell fusion) through global-frame vertices.
+  void drawPolygon(const std::vector<Vec2>& vertices, const cv::Scalar& color, bool dashed = false,
+                   int thickness = 2);
   /// A polyline through the poses' positions (or the points).
   void drawPath(const std::vector<Pose2>& poses, const cv::Scalar& color, bool dashed = false,
                 int thickness = 2);

@@ -21,11 +21,13 @@ TEST(Simulate, WritesEveryOutput) {
   const auto r = runNbv("simulate --trials 2 --iterations 800 --seed 3 --out " + tmp / "s", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string curve = slurp(tmp / "s/error_vs_distance.csv");
-  EXPECT_EQ(curve.rfind("method,distance_m,mean_error_m,trials\n", 0), 0u);
+  EXPECT_EQ(curve.rfind("method,fusion,distance_m,mean_error_m,trials\n", 0), 0u);
   for (const char* m : {"supremum,", "centroid,", "circle,", "straight,"})
-    EXPECT_NE(curve.find(std::string("\n") + m), std::string::npos) << m;
-  EXPECT_EQ(slurp(tmp / "s/trajectories.csv").rfind("trial,method,k,x,y,theta\n", 0), 0u);
-  for (const char* f : {"fig3_trajectories.png", "fig4_error_vs_distance.png", "fig5_ellipses.png"})
+    for (const char* f : {"kalman,", "cells,"})
+      EXPECT_NE(curve.find(std::string("\n") + m + f), std::string::npos) << m << f;
+  EXPECT_EQ(slurp(tmp / "s/trajectories.csv").rfind("trial,method,fusion,k,x,y,theta\n", 0), 0u);
+  for (const char* f : {"fig3_trajectories.png", "fig4_error_vs_distance.png", "fig5_ellipses.png",
+                        "fig5_cells.png"})
     EXPECT_TRUE(isPng(tmp / (std::string("s/") + f))) << f;
   const auto j = readJson(tmp / "s/summary.json");
   EXPECT_EQ(j["parameters"]["seed"], 3);
@@ -38,6 +40,49 @@ TEST(Simulate, WritesEveryOutput) {
     EXPECT_LE(j["methods"][m]["max_step_m"].get<double>(), 1e-4 * (1 + 1e-9));
   }
   EXPECT_NE(r.err.find("trials"), std::string::npos) << "a progress line on stderr";
+  // Per fusion and method the consistency at every checkpoint; the cells hold the truth.
+  for (const char* f : {"kalman", "cells"})
+    for (const char* m : {"supremum", "centroid", "circle", "straight"}) {
+      const auto& c = j["fusions"][f][m]["consistency"];
+      for (const char* k : {"0.01", "0.05", "end"}) {
+        ASSERT_TRUE(c.contains(k)) << f << " " << m << " " << k;
+        // Every target of both trials at the end; a trial that stalls may miss a distance.
+        if (std::string(k) == "end")
+          EXPECT_EQ(c[k]["targets"], 8) << f << " " << m;
+        else
+          EXPECT_GE(c[k]["targets"].get<int>(), 4) << f << " " << m << " " << k;
+        EXPECT_TRUE(c[k]["mean_nees"].is_number()) << f << " " << m << " " << k;
+        if (std::string(f) == "cells") {
+          EXPECT_EQ(c[k]["frac_contains_truth"], 1.0) << m << " " << k;
+          EXPECT_GT(c[k]["mean_area_m2"].get<double>(), 0.0);
+        } else {
+          EXPECT_TRUE(c[k]["frac_contains_truth"].is_null());
+        }
+      }
+    }
+  // estimates.csv: one row per trial, method, fusion, checkpoint reached and target.
+  const std::string est = slurp(tmp / "s/estimates.csv");
+  EXPECT_EQ(est.rfind("trial,method,fusion,checkpoint,distance_m,target,true_x,true_y,est_x,est_y,"
+                      "cov_xx,cov_xy,cov_yy,area_m2,contains_truth\n",
+                      0),
+            0u);
+  EXPECT_NE(est.find(",supremum,cells,end,"), std::string::npos);
+  EXPECT_NE(est.find(",supremum,kalman,0.01,"), std::string::npos);
+  EXPECT_EQ(est.find(",cells,end,", 0) == std::string::npos, false);
+}
+
+TEST(Simulate, OneFusionAndItsNameChecked) {
+  TempDir tmp;
+  auto r = runNbv("simulate --trials 1 --iterations 100 --fusion kalman --out " + tmp / "k", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = readJson(tmp / "k/summary.json");
+  EXPECT_FALSE(j["fusions"].contains("cells"));
+  EXPECT_TRUE(j["fusions"].contains("kalman"));
+  EXPECT_EQ(slurp(tmp / "k/estimates.csv").find(",cells,"), std::string::npos);
+  r = runNbv("simulate --trials 1 --iterations 10 --fusions kalman,particles --out " + tmp / "x",
+             tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("particles"), std::string::npos) << r.err;
 }
 
 TEST(Simulate, SlicesMergedEqualTheSingleRun) {
@@ -51,8 +96,9 @@ TEST(Simulate, SlicesMergedEqualTheSingleRun) {
   const auto m =
       runNbv("simulate --merge " + tmp / "b" + " " + tmp / "a" + " --out " + tmp / "merged", tmp);
   ASSERT_EQ(m.exit_code, 0) << m.err;
-  for (const char* f : {"error_vs_distance.csv", "trajectories.csv", "snapshots.csv",
-                        "trials/errors.csv", "trials/targets.csv"})
+  for (const char* f :
+       {"error_vs_distance.csv", "trajectories.csv", "snapshots.csv", "snapshot_sets.csv",
+        "estimates.csv", "trials/errors.csv", "trials/targets.csv"})
     EXPECT_EQ(slurp(tmp / (std::string("whole/") + f)), slurp(tmp / (std::string("merged/") + f)))
         << f;
   const auto a = readJson(tmp / "whole/summary.json"), b = readJson(tmp / "merged/summary.json");
@@ -61,6 +107,9 @@ TEST(Simulate, SlicesMergedEqualTheSingleRun) {
     EXPECT_EQ(v["final_error_m"], b["methods"][method]["final_error_m"]) << method;
     EXPECT_EQ(v["distance_m"], b["methods"][method]["distance_m"]) << method;
   }
+  for (const char* f : {"kalman", "cells"})
+    for (const auto& [method, v] : a["fusions"][f].items())
+      EXPECT_EQ(v["consistency"], b["fusions"][f][method]["consistency"]) << f << " " << method;
   EXPECT_EQ(b["trials_run"], 4);
 }
 

@@ -281,7 +281,8 @@ TEST(Study, GradientMethodsBeatBaselinesEarly) {
   StudyOptions opt;
   opt.trials = 8;
   opt.iterations = 1500;
-  const auto curves = aggregate(runStudy(opt), opt.methods);
+  opt.fusions = {Fusion::Kalman};
+  const auto curves = aggregate(runStudy(opt), opt);
   ASSERT_EQ(curves.size(), 4u);
   for (double d : {0.025, 0.05}) {
     const double sup = curves[0].errorAt(d, opt.grid_m), cen = curves[1].errorAt(d, opt.grid_m);
