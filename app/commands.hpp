@@ -40,6 +40,8 @@ struct RigArgs {
 /// Options shared by run and replay: the objective, estimator and detector settings, the outputs.
 struct SessionArgs {
   std::string objective = "supremum";
+  std::string fusion = "cells";
+  double cell_margin_px = kDetectedCellMarginPx;
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
   int threads = 1, dump_every = 0;
   bool full_frame = false;

@@ -67,6 +67,15 @@ bool ensureWritableDir(const std::string& dir, std::string* why) {
 void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
       ->capture_default_str();
+  sub->add_option("--fusion", fusion,
+                  "Fusion driving the planner and observations.csv's estimates: cells "
+                  "(quantization-cell intersection) or kalman (the paper's filter); both are "
+                  "computed and reported in summary.json")
+      ->capture_default_str();
+  sub->add_option("--cell-margin-px", cell_margin_px,
+                  "Cells: widen each detected pixel column by this much on both sides [px] (the "
+                  "detector's error)")
+      ->capture_default_str();
   sub->add_option("--step-mm", step_mm, "Most travel between observations [mm]")
       ->capture_default_str();
   sub->add_option("--sigma-px", sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
@@ -92,6 +101,14 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
     return false;
   }
   s->method = *method;
+  const auto f = parseFusion(fusion);
+  if (!f) {
+    *why = "--fusion: unknown '" + fusion + "' (known: kalman, cells)";
+    return false;
+  }
+  s->fusion = *f;
+  s->cells.margin_px = cell_margin_px;
+  if (!s->cells.isValid(why)) return false;
   s->noise = PixelNoise{sigma_px, sigma_px};
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;

@@ -1,5 +1,6 @@
 #include "filter/fusion.hpp"
 
+#include <limits>
 #include <sstream>
 
 #include "filter/cell_fusion.hpp"
@@ -55,6 +56,14 @@ const TargetEstimate& KalmanFusion::update(int id, const Observation& obs) {
   TargetEstimate& est = estimates_[id];
   est = fuse(est, obs.m.x_G, obs.m.U_G);
   return est;
+}
+
+double nees(const Vec2& e, const Mat2& P) {
+  const double det = P(0, 0) * P(1, 1) - P(0, 1) * P(1, 0);
+  if (!(P(0, 0) > 0.0) || !(det > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  // P^-1 = [[p11, -p01], [-p10, p00]] / det
+  return (P(1, 1) * e.x() * e.x() - (P(0, 1) + P(1, 0)) * e.x() * e.y() + P(0, 0) * e.y() * e.y()) /
+         det;
 }
 
 std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells) {

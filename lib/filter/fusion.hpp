@@ -81,6 +81,12 @@ class KalmanFusion final : public FusionMap {
   const TargetEstimate& update(int id, const Observation& obs) override;
 };
 
+/// Normalized estimation error squared, e^T P^-1 e (2 DOF: chi-square mean 2, 97.5% bound
+/// kNeesBound); NaN when P is not positive definite.
+double nees(const Vec2& error, const Mat2& P);
+/// NEES above this lies outside the 97.5% chi-square(2) ellipse.
+constexpr double kNeesBound = 7.38;
+
 std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells);
 
 }  // namespace nbv

@@ -31,6 +31,7 @@ struct Session::Files {
 
 bool SessionOptions::isValid(std::string* why) const {
   if (!rig.isValid(why) || !detector.isValid(why)) return false;
+  if (!cells.isValid(why)) return false;
   if (dump_every < 0) {
     *why = "--dump-frames must be >= 0, got " + std::to_string(dump_every);
     return false;
@@ -55,6 +56,10 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
   s->track_left_ = std::make_unique<TagTracker>(*s->det_left_, options.tracker);
   s->track_right_ = std::make_unique<TagTracker>(*s->det_right_, options.tracker);
   s->planner_ = makePlanner(options.method, s->opt_.planner);
+  for (Fusion f : {Fusion::Kalman, Fusion::Cells}) {
+    if (f == options.fusion) s->active_ = s->fusions_.size();
+    s->fusions_.push_back(makeFusion(f, options.rig, options.cells));
+  }
   std::error_code ec;
   fs::create_directories(options.out_dir, ec);
   if (ec) {
@@ -88,17 +93,23 @@ std::vector<TagDetection> Session::detectEye(int eye, const cv::Mat& image) {
   return (eye == 0 ? track_left_ : track_right_)->detect(image);
 }
 
+const FusionMap* Session::fusion(Fusion f) const {
+  for (const auto& m : fusions_)
+    if (m->kind() == f) return m.get();
+  return nullptr;
+}
+
 std::vector<TargetEstimate> Session::estimateList() const {
   std::vector<TargetEstimate> out;
-  out.reserve(map_.size());
-  for (const auto& [id, e] : map_.estimates()) out.push_back(e);
+  out.reserve(estimates().size());
+  for (const auto& [id, e] : estimates()) out.push_back(e);
   return out;
 }
 
 double Session::meanError() const {
   double sum = 0;
   int n = 0;
-  for (const auto& [id, e] : map_.estimates()) {
+  for (const auto& [id, e] : estimates()) {
     const auto t = opt_.truth.find(id);
     if (t == opt_.truth.end()) continue;
     sum += (e.mean - t->second).norm();
@@ -109,15 +120,15 @@ double Session::meanError() const {
 
 double Session::worstTrace() const {
   double w = std::nan("");
-  for (const auto& [id, e] : map_.estimates())
+  for (const auto& [id, e] : estimates())
     w = std::isnan(w) ? e.cov.trace() : std::max(w, e.cov.trace());
   return w;
 }
 
 double Session::meanTrace() const {
   double sum = 0;
-  for (const auto& [id, e] : map_.estimates()) sum += e.cov.trace();
-  return map_.empty() ? std::nan("") : sum / static_cast<double>(map_.size());
+  for (const auto& [id, e] : estimates()) sum += e.cov.trace();
+  return estimates().empty() ? std::nan("") : sum / static_cast<double>(estimates().size());
 }
 
 bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
@@ -135,7 +146,10 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
   path_.push_back(pose);
   ++frames_;
   for (const TagMeasurement& m : rep.result.measurements) {
-    const TargetEstimate& e = map_.update(m.id, m.m.x_G, m.m.U_G);
+    const Observation obs{pose, m.m};
+    for (std::size_t f = 0; f < fusions_.size(); ++f)
+      if (f != active_) fusions_[f]->update(m.id, obs);
+    const TargetEstimate& e = fusions_[active_]->update(m.id, obs);
     const auto t = opt_.truth.find(m.id);
     const std::optional<Vec2> truth =
         t == opt_.truth.end() ? std::nullopt : std::optional<Vec2>(t->second);
@@ -153,12 +167,12 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
     if (!opt_.truth.empty())
       for (const auto& [id, x] : opt_.truth) consider(x);
     else
-      for (const auto& [id, e] : map_.estimates()) consider(e.mean);
+      for (const auto& [id, e] : estimates()) consider(e.mean);
   }
   times_.estimate += since(t0);
 
   t0 = Clock::now();
-  if (!map_.empty()) {
+  if (!estimates().empty()) {
     rep.plan = planner_->plan(pose, estimateList());
     rep.planned = true;
   } else {
@@ -204,7 +218,7 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
     if (!files_->map_bounds) {
       std::vector<Vec2> pts{pose.r};
       for (const auto& [id, x] : opt_.truth) pts.push_back(x);
-      for (const auto& [id, e] : map_.estimates()) pts.push_back(e.mean);
+      for (const auto& [id, e] : estimates()) pts.push_back(e.mean);
       files_->map_bounds = viz::boundsOf(pts, 0.4);
     }
     viz::TopDownMap map(*files_->map_bounds, 700, 700);
@@ -212,7 +226,7 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
     map.drawPath(path_, viz::colors::kBlue);
     map.drawCamera(pose, opt_.rig, 0.4, viz::colors::kGray);
     for (const auto& [id, x] : opt_.truth) map.drawTrueTarget(x, viz::colors::kBlack);
-    map.drawEstimates(map_.estimates(), 3.0, viz::colors::kRed, true);
+    map.drawEstimates(estimates(), 3.0, viz::colors::kRed, true);
     if (rep.planned)
       map.drawPoint(pose.toGlobal(rep.plan.p_nbv), viz::colors::kGreen, viz::Marker::Diamond, 10);
     map.drawTitle("frame " + std::to_string(frame));
@@ -251,8 +265,10 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
   const double err = meanError();
   s["mean_error_m"] = std::isnan(err) ? json(nullptr) : json(err);
   s["min_fov_constraint"] = frames_ ? json(min_g_) : json(nullptr);
+  s["fusion"] = toString(opt_.fusion);
+  // Per target: the fusion in use at the top level, every fusion under "fusions".
   json targets = json::object();
-  for (const auto& [id, e] : map_.estimates()) {
+  for (const auto& [id, e] : estimates()) {
     json t{{"estimate", {e.mean.x(), e.mean.y()}},
            {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
            {"trace", e.cov.trace()},
@@ -264,6 +280,64 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
     }
     targets[std::to_string(id)] = t;
   }
+  // Per fusion and target: estimate, covariance, error, NEES and (sets) area, vertices,
+  // contains_truth, empty-set recoveries; and the means over targets with truth.
+  json fusion_means = json::object();
+  for (const auto& fm : fusions_) {
+    const std::string name = toString(fm->kind());
+    double err_sum = 0, q = 0, area = 0, above = 0, sqrt_trace = 0;
+    int n = 0, nq = 0, nsets = 0, inside = 0, recoveries = 0;
+    for (const auto& [id, e] : fm->estimates()) {
+      json t{{"estimate", {e.mean.x(), e.mean.y()}},
+             {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
+             {"sqrt_trace_m", std::sqrt(std::max(e.cov.trace(), 0.0))}};
+      const auto tr = opt_.truth.find(id);
+      const auto set = fm->setOf(id);
+      if (set) {
+        t["area_m2"] = set->area_m2;
+        t["vertices"] = set->polygon.size();
+        t["empty_set_recoveries"] = set->empty_recoveries;
+        t["far_bounded_observations"] = set->far_bounded;
+        t["margin_px"] = set->margin_px;
+        recoveries += set->empty_recoveries;
+      }
+      if (tr != opt_.truth.end()) {
+        const Vec2 d = e.mean - tr->second;
+        const double v = nees(d, e.cov);
+        t["error_m"] = d.norm();
+        t["nees"] = std::isnan(v) ? json(nullptr) : json(v);
+        err_sum += d.norm();
+        sqrt_trace += std::sqrt(std::max(e.cov.trace(), 0.0));
+        ++n;
+        if (!std::isnan(v)) {
+          q += v;
+          above += v > kNeesBound ? 1 : 0;
+          ++nq;
+        }
+        if (set) {
+          const bool in = set->contains(tr->second);
+          t["contains_truth"] = in;
+          inside += in ? 1 : 0;
+          area += set->area_m2;
+          ++nsets;
+        }
+      }
+      targets[std::to_string(id)]["fusions"][name] = t;
+    }
+    json m{{"targets_with_truth", n},
+           {"mean_error_m", n ? json(err_sum / n) : json(nullptr)},
+           {"mean_sqrt_trace_m", n ? json(sqrt_trace / n) : json(nullptr)},
+           {"mean_nees", nq ? json(q / nq) : json(nullptr)},
+           {"frac_nees_above_7.38", nq ? json(above / nq) : json(nullptr)}};
+    if (fm->kind() != Fusion::Kalman) {
+      m["frac_contains_truth"] = nsets ? json(static_cast<double>(inside) / nsets) : json(nullptr);
+      m["mean_area_m2"] = nsets ? json(area / nsets) : json(nullptr);
+      m["empty_set_recoveries"] = recoveries;
+      m["margin_px"] = opt_.cells.margin_px;
+    }
+    fusion_means[name] = m;
+  }
+  s["fusion_means"] = fusion_means;
   s["targets"] = targets;
   json rej = json::object();
   for (const auto& [reason, n] : rejected_) rej[reason] = n;

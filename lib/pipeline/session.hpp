@@ -12,17 +12,26 @@
 
 #include "detect/apriltag_detector.hpp"
 #include "detect/stereo_association.hpp"
-#include "filter/target_estimate.hpp"
+#include "filter/fusion.hpp"
 #include "pipeline/tag_tracker.hpp"
 #include "planning/planner.hpp"
 
 namespace nbv {
+
+/// Default cell margin for detected columns, px (see README, "Cell fusion").
+constexpr double kDetectedCellMarginPx = 0.5;
 
 struct SessionOptions {
   StereoRig rig;
   PixelNoise noise;
   DetectorOptions detector;
   Method method = Method::Supremum;
+  /// The fusion that drives the planner and fills observations.csv's est_/cov_ columns; every
+  /// fusion is computed side by side on the same observations and reported in summary.json.
+  Fusion fusion = Fusion::Cells;
+  /// Cells of detected (rendered or recorded) columns: the margin covers the detector's error
+  /// (measured on renders: about 0.07 px sd, -0.05 px bias, strongly correlated across frames).
+  CellOptions cells{kDetectedCellMarginPx};
   PlannerOptions planner;                     ///< rig and noise are overwritten with the above
   std::optional<std::vector<int>> known_ids;  ///< tag ids of the scene, when known
   std::map<int, Vec2> truth;                  ///< ground truth per tag id (may be empty)
@@ -68,7 +77,11 @@ class Session {
   /// Writes summary.json (with `extra` members merged in at the top level, as JSON text).
   bool finish(const std::string& extra_json, std::string* why);
 
-  const TargetMap& estimates() const { return map_; }
+  /// The estimates of the fusion in use (SessionOptions::fusion).
+  const std::map<int, TargetEstimate>& estimates() const { return fusion().estimates(); }
+  /// The fusion in use, or any fusion computed side by side.
+  const FusionMap& fusion() const { return *fusions_[active_]; }
+  const FusionMap* fusion(Fusion f) const;
   std::vector<TargetEstimate> estimateList() const;
   StageTimes& times() { return times_; }
   int frames() const { return frames_; }
@@ -98,7 +111,8 @@ class Session {
   std::unique_ptr<TagTracker> track_left_, track_right_;
   std::unique_ptr<Planner> planner_;
   std::unique_ptr<Files> files_;
-  TargetMap map_;
+  std::vector<std::unique_ptr<FusionMap>> fusions_;  // every fusion, side by side
+  std::size_t active_ = 0;                           // the one in use
   StageTimes times_;
   int frames_ = 0, frames_without_detections_ = 0;
   std::vector<std::pair<int, std::string>> skipped_;

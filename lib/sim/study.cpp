@@ -1,6 +1,5 @@
 #include "sim/study.hpp"
 
-#include <Eigen/LU>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -118,11 +117,6 @@ const std::vector<Checkpoint>& studyCheckpoints() {
                                          {"0.15", 0.15},
                                          {"end", std::numeric_limits<double>::infinity()}};
   return c;
-}
-
-double nees(const Vec2& e, const Mat2& P) {
-  if (!(P(0, 0) > 0.0) || !(P.determinant() > 0.0)) return std::numeric_limits<double>::quiet_NaN();
-  return e.dot(P.inverse() * e);
 }
 
 bool StudyOptions::isValid(std::string* why) const {

@@ -98,8 +98,6 @@ struct CheckpointStats {
   double mean_sqrt_trace_m = 0;  ///< mean sqrt(tr P)
   int nees_undefined = 0;        ///< targets whose covariance was not positive definite
 };
-/// NEES > this is outside the 97.5% chi-square(2) ellipse.
-constexpr double kNeesBound = 7.38;
 
 /// Per-method averages over trials, in trial order (so slices merged give the same numbers).
 struct MethodCurve {
@@ -117,8 +115,5 @@ struct MethodCurve {
 /// One curve per (fusion, method), TrialResult::methods order.
 std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
                                    const StudyOptions& options);
-
-/// e^T P^-1 e; NaN when P is not positive definite.
-double nees(const Vec2& error, const Mat2& P);
 
 }  // namespace nbv
