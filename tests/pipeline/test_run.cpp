@@ -4,11 +4,13 @@
 
 #include "app/cli_fixture.hpp"
 #include "detect/apriltag_detector.hpp"
+#include "filter/cell_fusion.hpp"
 #include "filter/target_estimate.hpp"
 #include "io/csv.hpp"
 #include "io/observation_log.hpp"
 #include "io/scene.hpp"
 #include "io/sequence.hpp"
+#include "pipeline/session.hpp"
 #include "pipeline/tag_tracker.hpp"
 
 using namespace nbv;
@@ -48,12 +50,12 @@ std::map<int, FrameStats> perFrame(const std::vector<ObservationRow>& rows) {
 
 }  // namespace
 
-// A 300-frame run of the default scene: the error and the worst trace fall, the barrier keeps
-// every target in view, the outputs parse, and re-fusing the logged pixel columns through the
-// one measurement path reproduces the logged estimates.
+// A 300-frame run of the default scene driven by the paper's filter: the error and the worst
+// trace fall, the barrier keeps every target in view, the outputs parse, and re-fusing the logged
+// pixel columns through the one measurement path reproduces the logged estimates.
 TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
   TempDir tmp;
-  const auto r = runNbv("run --steps 300 --out " + tmp / "run", tmp);
+  const auto r = runNbv("run --steps 300 --fusion kalman --out " + tmp / "run", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("fps"), std::string::npos) << "a progress line on stderr";
 
@@ -94,6 +96,74 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
     ASSERT_TRUE(o.truth.has_value());
     EXPECT_EQ(*o.truth, scene->findTag(o.tag_id)->position);
   }
+}
+
+// The default fusion, cells: observations.csv carries the cells' estimates (re-fusing the logged
+// columns through CellFusion reproduces them), summary.json reports both fusions per target with
+// NEES, and the truth stays inside every tag's set.
+TEST(Run, CellsDriveByDefaultAndSummaryReportsBothFusions) {
+  TempDir tmp;
+  const auto r = runNbv("run --steps 80 --out " + tmp / "run", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::string why;
+  const auto scene = loadScene(defaultScene(), &why);
+  ASSERT_TRUE(scene) << why;
+  const auto rows = readLog(tmp / "run/observations.csv");
+  ASSERT_FALSE(rows.empty());
+  CellOptions copt;
+  copt.margin_px = kDetectedCellMarginPx;
+  CellFusion cells(scene->rig, copt);
+  KalmanFusion kalman;
+  const PixelNoise noise;
+  for (const ObservationRow& o : rows) {
+    const auto m = measureColumns(scene->rig, noise, o.camera, o.u_left, o.u_right, &why);
+    ASSERT_TRUE(m) << why;
+    const TargetEstimate& e = cells.update(o.tag_id, Observation{o.camera, *m});
+    kalman.update(o.tag_id, Observation{o.camera, *m});
+    EXPECT_LT((e.mean - o.estimate).norm(), 1e-9) << "frame " << o.frame;
+    EXPECT_LT((e.cov - o.covariance).norm(), 1e-9 * o.covariance.norm()) << "frame " << o.frame;
+    ASSERT_TRUE(cells.setOf(o.tag_id)->contains(*o.truth, 1e-9)) << "frame " << o.frame;
+  }
+  const auto s = nlohmann::json::parse(slurp(tmp / "run/summary.json"));
+  EXPECT_EQ(s["fusion"], "cells");
+  ASSERT_EQ(s["targets"].size(), 4u);
+  for (const auto& [id, t] : s["targets"].items()) {
+    const auto& c = t["fusions"]["cells"];
+    const auto& k = t["fusions"]["kalman"];
+    EXPECT_EQ(c["contains_truth"], true) << id;
+    EXPECT_GT(c["area_m2"].get<double>(), 0.0) << id;
+    EXPECT_GE(c["vertices"].get<int>(), 3) << id;
+    EXPECT_EQ(c["empty_set_recoveries"], 0) << id;
+    EXPECT_FALSE(k.contains("contains_truth")) << id;
+    // The reported NEES is e^T P^-1 e of the reported estimate and covariance.
+    for (const auto* f : {&c, &k}) {
+      const Vec2 e = Vec2((*f)["estimate"][0].get<double>(), (*f)["estimate"][1].get<double>()) -
+                     scene->findTag(std::stoi(id))->position;
+      Mat2 P;
+      P << (*f)["covariance"][0][0].get<double>(), (*f)["covariance"][0][1].get<double>(),
+          (*f)["covariance"][1][0].get<double>(), (*f)["covariance"][1][1].get<double>();
+      EXPECT_NEAR((*f)["nees"].get<double>(), nees(e, P), 1e-9 * (1 + nees(e, P))) << id;
+      EXPECT_NEAR((*f)["error_m"].get<double>(), e.norm(), 1e-12) << id;
+    }
+    const TargetEstimate* ke = kalman.find(std::stoi(id));
+    ASSERT_TRUE(ke);
+    EXPECT_NEAR(k["estimate"][0].get<double>(), ke->mean.x(), 1e-9) << id;
+  }
+  for (const char* f : {"kalman", "cells"}) {
+    const auto& m = s["fusion_means"][f];
+    EXPECT_EQ(m["targets_with_truth"], 4) << f;
+    EXPECT_TRUE(m["mean_nees"].is_number()) << f;
+    EXPECT_TRUE(m["mean_error_m"].is_number()) << f;
+  }
+  EXPECT_EQ(s["fusion_means"]["cells"]["frac_contains_truth"], 1.0);
+  EXPECT_EQ(s["fusion_means"]["cells"]["empty_set_recoveries"], 0);
+  // A bad fusion name or margin is refused with the option named.
+  auto bad = runNbv("run --steps 2 --fusion particles --out " + tmp / "bad", tmp);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--fusion"), std::string::npos) << bad.err;
+  bad = runNbv("run --steps 2 --cell-margin-px -1 --out " + tmp / "bad2", tmp);
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.err.find("--cell-margin-px"), std::string::npos) << bad.err;
 }
 
 // --record writes the sequence format, and its images are the frames the loop saw: detecting the
