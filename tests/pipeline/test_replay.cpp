@@ -227,6 +227,31 @@ TEST_F(Replay, WithTargetsTheErrorsAgainstTheTruthAreReported) {
   ASSERT_FALSE(obs.rows.empty());
   for (std::size_t i = 0; i < obs.rows.size(); ++i) EXPECT_FALSE(obs.text(i, "true_x").empty());
 
+  // Both fusions on the same (recorded) observations: the side-by-side kalman of the default run
+  // is what --fusion kalman reports at the top level, and the cells hold the truth.
+  EXPECT_EQ(s["fusion"], "cells");
+  const CommandResult ck = replay(r.rec.string(), out("out_kalman"), {"--fusion", "kalman"});
+  ASSERT_EQ(ck.exit_code, 0) << ck.command << "\n" << ck.err;
+  const auto sk = readJson(out("out_kalman/summary.json"));
+  EXPECT_EQ(sk["fusion"], "kalman");
+  for (const auto& [id, x] : *truth) {
+    const auto& t = s["targets"][std::to_string(id)];
+    const auto& k = sk["targets"][std::to_string(id)];
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_TRUE(near9(t["fusions"]["kalman"]["estimate"][i].get<double>(),
+                        k["estimate"][i].get<double>()))
+          << "target " << id;
+      EXPECT_TRUE(
+          near9(t["estimate"][i].get<double>(), k["fusions"]["cells"]["estimate"][i].get<double>()))
+          << "target " << id;
+    }
+    EXPECT_EQ(t["fusions"]["cells"]["contains_truth"], true) << "target " << id;
+    EXPECT_TRUE(t["fusions"]["cells"]["nees"].is_number()) << "target " << id;
+    EXPECT_TRUE(t["fusions"]["kalman"]["nees"].is_number()) << "target " << id;
+  }
+  EXPECT_TRUE(s["fusion_means"]["cells"]["frac_contains_truth"].is_number());
+  EXPECT_TRUE(sk["fusion_means"]["kalman"]["mean_nees"].is_number());
+
   // Without targets.csv there is nothing to compare with: no errors, empty truth columns.
   const fs::path seq = scratch_.path() / "no_targets";
   copySequence(r.rec, seq);
