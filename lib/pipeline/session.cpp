@@ -226,13 +226,30 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
     map.drawPath(path_, viz::colors::kBlue);
     map.drawCamera(pose, opt_.rig, 0.4, viz::colors::kGray);
     for (const auto& [id, x] : opt_.truth) map.drawTrueTarget(x, viz::colors::kBlack);
+    // Each target's set (the cells, dashed) beside the 3-sigma ellipse of the fusion in use;
+    // those too small for the map's scale again in zoomed insets.
+    const FusionMap* cells = fusion(Fusion::Cells);
+    std::vector<viz::TargetInset> insets;
+    for (const auto& [id, e] : estimates()) {
+      viz::TargetInset in{"tag " + std::to_string(id), {}, e.mean, e.cov, std::nullopt};
+      if (const auto set = cells->setOf(id)) {
+        in.set = set->polygon;
+        map.drawPolygon(set->polygon, viz::colors::kPurple, true, 1);
+      }
+      const auto t = opt_.truth.find(id);
+      if (t != opt_.truth.end()) in.truth = t->second;
+      insets.push_back(std::move(in));
+    }
     map.drawEstimates(estimates(), 3.0, viz::colors::kRed, true);
+    viz::drawZoomInsets(map, insets, 3.0, viz::colors::kPurple, viz::colors::kRed);
     if (rep.planned)
       map.drawPoint(pose.toGlobal(rep.plan.p_nbv), viz::colors::kGreen, viz::Marker::Diamond, 10);
     map.drawTitle("frame " + std::to_string(frame));
     map.drawLegend({{"trajectory", viz::colors::kBlue},
                     {"true target", viz::colors::kBlack, false, false, viz::Marker::Cross},
-                    {"estimate, 3 sigma", viz::colors::kRed, false, false, viz::Marker::Plus},
+                    {std::string("estimate, 3 sigma (") + toString(opt_.fusion) + ")",
+                     viz::colors::kRed, false, false, viz::Marker::Plus},
+                    {"set (cells)", viz::colors::kPurple, true, true},
                     {"next best view", viz::colors::kGreen, false, false, viz::Marker::Diamond}});
     map.drawScaleBar();
     char caption[256];

@@ -370,4 +370,32 @@ void TopDownMap::drawNorthArrow() {
            colors::kBlack);
 }
 
+void drawZoomInsets(TopDownMap& map, const std::vector<TargetInset>& targets, double n_sigma,
+                    const cv::Scalar& set_color, const cv::Scalar& ellipse_color, int inset_px,
+                    double min_span_px) {
+  cv::Mat& img = map.image();
+  inset_px = std::max(48, std::min(inset_px, std::min(img.cols, img.rows) / 2));
+  const int gap = 8;
+  int x = gap;
+  const int y = img.rows - inset_px - gap - 48;  // above the scale bar
+  if (y < 0) return;
+  for (const TargetInset& t : targets) {
+    Bounds b = ellipseBounds(t.mean, t.cov, n_sigma);
+    for (const Vec2& v : t.set) b.include(v);
+    if (t.truth) b.include(*t.truth);
+    if (std::max(b.width(), b.height()) * map.pixelsPerMetre() >= min_span_px) continue;
+    if (x + inset_px > img.cols - gap) break;
+    TopDownMap inset(b.padded(0.15), inset_px, inset_px);
+    if (!t.set.empty()) inset.drawPolygon(t.set, set_color, true, 1);
+    inset.drawEstimate(t.mean, t.cov, n_sigma, ellipse_color, Marker::Plus, 8, 1);
+    if (t.truth) inset.drawTrueTarget(*t.truth, colors::kBlack, 10);
+    inset.drawScaleBar();
+    drawText(inset.image(), t.label, {6, 6 + textSize(t.label, 0.45, 1).height}, 0.45,
+             colors::kBlack);
+    cv::rectangle(inset.image(), cv::Rect(0, 0, inset_px, inset_px), colors::kGray, 1);
+    inset.image().copyTo(img(cv::Rect(x, y, inset_px, inset_px)));
+    x += inset_px + gap;
+  }
+}
+
 }  // namespace nbv::viz

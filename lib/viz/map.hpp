@@ -5,6 +5,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -127,5 +128,23 @@ class TopDownMap {
   int top_reserved_ = 0;  ///< rows taken by the title
   cv::Mat image_;
 };
+
+/// One target of a zoomed inset: its set (may be empty), its estimate and n-sigma ellipse, the
+/// truth when known.
+struct TargetInset {
+  std::string label;
+  std::vector<Vec2> set;
+  Vec2 mean = Vec2::Zero();
+  Mat2 cov = Mat2::Zero();
+  std::optional<Vec2> truth;
+};
+
+/// Draws targets too small to see at the map's scale as zoomed square insets (inset_px wide,
+/// their own scale bar) along the bottom of the map: each shows the set (dashed), the n_sigma
+/// ellipse and the truth, framing all of them. Targets whose ellipse and set span at least
+/// min_span_px on the map are left out. At most as many insets as fit in one row.
+void drawZoomInsets(TopDownMap& map, const std::vector<TargetInset>& targets, double n_sigma,
+                    const cv::Scalar& set_color, const cv::Scalar& ellipse_color,
+                    int inset_px = 170, double min_span_px = 24.0);
 
 }  // namespace nbv::viz
