@@ -20,6 +20,7 @@ struct SimulateArgs {
   std::string out;
   std::vector<std::string> merge;
   std::string oracle_objective = "supremum";
+  bool rho_given = false;  ///< --rho: one barrier weight for every fusion
 };
 
 int runSimulate(SimulateArgs a) {
@@ -37,6 +38,9 @@ int runSimulate(SimulateArgs a) {
   const auto fusions = parseFusions(a.fusions, &why);
   if (!fusions) return fail("simulate", "--fusions: " + why, 2);
   a.study.fusions = *fusions;
+  a.study.rho_by_fusion.clear();
+  for (Fusion f : a.study.fusions)
+    a.study.rho_by_fusion[f] = a.rho_given ? a.study.planner.flow.rho : defaultRho(f);
   const auto rig = a.rig.resolve(&why);
   if (!rig) return fail("simulate", why, 2);
   a.study.planner.rig = *rig;
@@ -121,8 +125,9 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   sub->add_option("--sigma-px", args->sigma_px, "Pixel noise sigma of Q [px]")
       ->capture_default_str();
-  sub->add_option("--rho", s.planner.flow.rho, "Field-of-view barrier weight (eq. 13)")
-      ->capture_default_str();
+  auto* rho = sub->add_option("--rho", s.planner.flow.rho,
+                              "Field-of-view barrier weight (eq. 13) for every fusion (default: "
+                              "per fusion, see the README; the paper's is 1e-5)");
   sub->add_option("--oracle-objective", args->oracle_objective,
                   "Objective the oracle minimizes: supremum or centroid")
       ->capture_default_str();
@@ -132,7 +137,10 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
                   "Merge the outputs of slices (folders written by --out) instead of running")
       ->expected(1, -1);
   args->rig.add(sub);
-  sub->callback([args, exit_code] { *exit_code = runSimulate(*args); });
+  sub->callback([args, exit_code, rho] {
+    args->rho_given = rho->count() > 0;
+    *exit_code = runSimulate(*args);
+  });
 }
 
 }  // namespace nbv::app

@@ -46,6 +46,7 @@ struct SessionArgs {
   int threads = 1, dump_every = 0;
   bool full_frame = false;
   std::string out;
+  CLI::Option* rho_option = nullptr;  ///< given: that rho; otherwise the fusion's default
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.

@@ -79,7 +79,9 @@ void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--step-mm", step_mm, "Most travel between observations [mm]")
       ->capture_default_str();
   sub->add_option("--sigma-px", sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
-  sub->add_option("--rho", rho, "Field-of-view barrier weight (eq. 13)")->capture_default_str();
+  rho_option = sub->add_option("--rho", rho,
+                               "Field-of-view barrier weight (eq. 13) (default: the --fusion's, "
+                               "see the README; the paper's is 1e-5)");
   sub->add_option("--out", out, "Output folder (default: a new folder under out/)");
   sub->add_option("--dump-frames", dump_every,
                   "Write annotated frames every N frames (N = 1 when given without a value)")
@@ -112,7 +114,7 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->noise = PixelNoise{sigma_px, sigma_px};
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;
-  s->planner.flow.rho = rho;
+  s->planner.flow.rho = rho_option && rho_option->count() > 0 ? rho : defaultRho(*f);
   s->detector.threads = threads;
   s->detector.decimate = decimate;
   s->tracker.enabled = !full_frame;

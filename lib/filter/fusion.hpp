@@ -49,7 +49,7 @@ struct CellOptions {
   double max_range_m = 50.0;
   int max_vertices = 12;  ///< vertex cap (outer approximation beyond it)
   int history = 16;       ///< recent cells kept per target for rebuilding after an empty set
-  double recovery_widen_px = 0.5;  ///< margin added per empty-set recovery
+  double recovery_widen_px = 0.1;  ///< margin added when a recovery finds it too narrow
   bool isValid(std::string* why = nullptr) const;
 };
 

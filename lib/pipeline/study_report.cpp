@@ -41,8 +41,11 @@ cv::Scalar methodColor(Method m) {
 json parametersJson(const StudyOptions& o) {
   json methods = json::array();
   for (Method m : o.methods) methods.push_back(toString(m));
-  json fusions = json::array();
-  for (Fusion f : o.fusions) fusions.push_back(toString(f));
+  json fusions = json::array(), rho = json::object();
+  for (Fusion f : o.fusions) {
+    fusions.push_back(toString(f));
+    rho[toString(f)] = o.rhoFor(f);
+  }
   const StereoRig& rig = o.planner.rig;
   return {{"trials", o.trials},
           {"first_trial", o.first_trial},
@@ -51,6 +54,7 @@ json parametersJson(const StudyOptions& o) {
           {"seed", o.seed},
           {"methods", methods},
           {"fusions", fusions},
+          {"rho_by_fusion", rho},
           {"cell_margin_px", o.cells.margin_px},
           {"cell_max_range_m", o.cells.max_range_m},
           {"cell_max_vertices", o.cells.max_vertices},
@@ -84,6 +88,9 @@ bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
     for (const auto& m : p.at("methods")) o->methods.push_back(parseMethod(m).value());
     o->fusions.clear();
     for (const auto& f : p.at("fusions")) o->fusions.push_back(parseFusion(f).value());
+    o->rho_by_fusion.clear();
+    for (const auto& [name, v] : p.at("rho_by_fusion").items())
+      o->rho_by_fusion[parseFusion(name).value()] = v.get<double>();
     o->cells.margin_px = p.at("cell_margin_px");
     o->cells.max_range_m = p.at("cell_max_range_m");
     o->cells.max_vertices = p.at("cell_max_vertices");

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "filter/target_estimate.hpp"
+#include "filter/fusion.hpp"
 #include "planning/nbv.hpp"
 #include "planning/potential.hpp"
 
@@ -20,6 +20,12 @@ const char* toString(Method m);
 std::optional<Method> parseMethod(const std::string& name);
 /// Parses "supremum,centroid,..."; on an unknown name std::nullopt and *why names it.
 std::optional<std::vector<Method>> parseMethods(const std::string& list, std::string* why);
+
+/// The paper's barrier weight (Sec. V), rho of eq. (13).
+constexpr double kPaperRho = 1e-5;
+/// The default barrier weight when `fusion` drives the planner, chosen by a sweep (README,
+/// "Barrier weight"): the paper's value lets the barrier dominate psi (units m^2 against 1/m).
+double defaultRho(Fusion fusion);
 
 struct PlannerOptions {
   StereoRig rig;

@@ -55,6 +55,7 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
   const auto t0 = std::chrono::steady_clock::now();
   PlannerOptions popt = opt.planner;
   popt.baseline_step_m = baseline_step;
+  popt.flow.rho = opt.rhoFor(fusion_kind);
   const auto planner = makePlanner(method, popt);
   const auto fusion = makeFusion(fusion_kind, world.rig, opt.cells);
   MethodTrial out;
@@ -136,6 +137,10 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "no fusion given";
   else if (!cells.isValid(&sub))
     msg << sub;
+  else if (std::any_of(rho_by_fusion.begin(), rho_by_fusion.end(), [](const auto& r) {
+             return !(r.second >= 0.0) || !std::isfinite(r.second);
+           }))
+    msg << "--rho must be >= 0";
   else if (threads < 0)
     msg << "--threads must be >= 0, got " << threads;
   else if (!(start_distance_m > 0.0))

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,8 +22,14 @@ struct StudyOptions {
   std::vector<Method> methods{Method::Supremum, Method::Centroid, Method::Circle, Method::Straight};
   /// Each fusion drives its own trajectories: every method runs once per fusion.
   std::vector<Fusion> fusions{Fusion::Kalman, Fusion::Cells};
-  CellOptions cells;              ///< margin 0: the point targets are quantized exactly
-  PlannerOptions planner;         ///< rig, pixel noise, step (0.1 mm), rho, oracle search
+  CellOptions cells;       ///< margin 0: the point targets are quantized exactly
+  PlannerOptions planner;  ///< rig, pixel noise, step (0.1 mm), rho, oracle search
+  /// Barrier weight (eq. 13) per fusion; a fusion missing here uses planner.flow.rho.
+  std::map<Fusion, double> rho_by_fusion;
+  double rhoFor(Fusion f) const {
+    const auto it = rho_by_fusion.find(f);
+    return it == rho_by_fusion.end() ? planner.flow.rho : it->second;
+  }
   double start_distance_m = 1.5;  ///< the camera starts this far west of the cluster centre
   double cluster_radius_m = 1.0;  ///< targets uniform in this disc
   int threads = 0;                ///< 0: all cores
