@@ -19,7 +19,7 @@
 namespace nbv {
 
 /// Default cell margin for detected columns, px (see README, "Cell fusion").
-constexpr double kDetectedCellMarginPx = 0.5;
+constexpr double kDetectedCellMarginPx = 0.35;
 
 struct SessionOptions {
   StereoRig rig;
