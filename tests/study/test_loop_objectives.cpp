@@ -1,7 +1,8 @@
-// The paper's Fig. 4 on the closed loop: on the default rendered scene, the supremum and centroid
-// objectives localize the tags better than the circle and straight baselines after 250 and 500
-// frames (2.5 and 5 cm of travel). Four 500-frame runs: a long test (ctest label "long"), run in
-// the Release pass of CI.
+// The paper's Fig. 4 on the closed loop with the paper's filter (--fusion kalman, rho 1e-5): on
+// the default rendered scene, the supremum and centroid objectives localize the tags better than
+// the circle and straight baselines after 250 and 500 frames (2.5 and 5 cm of travel). Four
+// 500-frame runs: a long test (ctest label "long"), run in the Release pass of CI. (With the
+// cells driving the planner this claim does not hold on the rendered loop: see the README.)
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -45,6 +46,8 @@ TEST(LoopObjectives, GradientObjectivesBeatTheBaselinesEarly) {
     opt.scene = *scene;
     opt.steps = 500;
     opt.session.method = m;
+    opt.session.fusion = Fusion::Kalman;
+    opt.session.planner.flow.rho = kPaperRho;
     opt.session.out_dir = (dir / toString(m)).string();
     RunStats stats;
     ASSERT_TRUE(runClosedLoop(opt, {}, nullptr, &stats, &why)) << why;
