@@ -171,10 +171,10 @@ bool writeFig5(const std::string& path, const StudyOptions& o, const TrialResult
   if (sets) legend.push_back({"set (cell intersection)", viz::colors::kBlack, true, true});
   legend.push_back({"final estimate", viz::colors::kRed});
   legend.push_back({"ground truth", viz::colors::kBlue, false, false, viz::Marker::Cross});
-  z.drawLegend(legend);
-  z.drawScaleBar();
   z.drawTitle(std::string(toString(m0.method)) + ", " + toString(m0.fusion) + ": target " +
               std::to_string(target) + " of trial 0");
+  z.drawLegend(legend);
+  z.drawScaleBar();
   return viz::writePng(path, z.image(), why);
 }
 
@@ -231,9 +231,9 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   for (const Vec2& x : t0.targets) map.drawTrueTarget(x, viz::colors::kBlack);
   map.drawCamera(t0.methods[0].trajectory.front(), o.planner.rig, 0.3, viz::colors::kGray);
   legend.push_back({"true target", viz::colors::kBlack, false, false, viz::Marker::Cross});
+  map.drawTitle("Camera trajectories, trial 0");
   map.drawLegend(legend);
   map.drawScaleBar();
-  map.drawTitle("Camera trajectories, trial 0");
   if (!viz::writePng((fs::path(dir) / "fig3_trajectories.png").string(), map.image(), why))
     return false;
   // Fig. 5 per fusion: fig5_ellipses.png for the first, fig5_<fusion>.png for the others.
