@@ -89,6 +89,8 @@ struct RigArgs {
 /// Options shared by run and replay: the objective, estimator and detector settings, the outputs.
 struct SessionArgs {
   std::string objective = "supremum";
+  std::string fusion = "cells";
+  double cell_margin_px = kDetectedCellMarginPx;
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
   int detector_threads = 1, dump_every = 0;
   bool full_frame = false, force = false, quiet = false;
@@ -96,6 +98,7 @@ struct SessionArgs {
   std::string video;  ///< --video FILE.mp4: the annotated frames as a video
   double video_fps = 30.0;
   int video_every = 1;
+  CLI::Option* rho_option = nullptr;  ///< given: that rho; otherwise the fusion's default
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.

@@ -82,8 +82,9 @@ const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.c
 const std::vector<std::string> kRecordOutputs{"rig.yaml", "poses.csv", "targets.csv",
                                               "left/[0-9]*.png", "right/[0-9]*.png"};
 const std::vector<std::string> kStudyOutputs{
-    "error_vs_distance.csv", "summary.json", "trajectories.csv", "snapshots.csv",
-    "fig[0-9]*_*.png",       "trials/*.csv", "trials/study.json"};
+    "error_vs_distance.csv", "summary.json",      "trajectories.csv",
+    "snapshots.csv",         "snapshot_sets.csv", "estimates.csv",
+    "fig[0-9]*_*.png",       "trials/*.csv",      "trials/study.json"};
 const std::vector<std::string> kRenderBoardOutputs{"left_[0-9]*.png", "right_[0-9]*.png",
                                                    "truth_rig.yaml"};
 const std::vector<std::string> kRenderOutputs{"left.png", "right.png"};
@@ -181,10 +182,21 @@ void ProgressLine::finish() {
 void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
       ->capture_default_str();
+  sub->add_option("--fusion", fusion,
+                  "Fusion driving the planner and observations.csv's estimates: cells "
+                  "(quantization-cell intersection) or kalman (the paper's filter); both are "
+                  "computed and reported in summary.json")
+      ->capture_default_str();
+  sub->add_option("--cell-margin-px", cell_margin_px,
+                  "Cells: widen each detected pixel column by this much on both sides [px] (the "
+                  "detector's error)")
+      ->capture_default_str();
   sub->add_option("--step-mm", step_mm, "Most travel between observations [mm]")
       ->capture_default_str();
   sub->add_option("--sigma-px", sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
-  sub->add_option("--rho", rho, "Field-of-view barrier weight (eq. 13)")->capture_default_str();
+  rho_option = sub->add_option("--rho", rho,
+                               "Field-of-view barrier weight (eq. 13) (default: the --fusion's, "
+                               "see the README; the paper's is 1e-5)");
   sub->add_option("--out", out, "Output folder (default: a new folder under out/)");
   sub->add_option("--dump-frames", dump_every,
                   "Write annotated frames every N frames (N = 1 when given without a value)")
@@ -217,10 +229,18 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
     return false;
   }
   s->method = *method;
+  const auto f = parseFusion(fusion);
+  if (!f) {
+    *why = "--fusion: unknown '" + fusion + "' (known: kalman, cells)";
+    return false;
+  }
+  s->fusion = *f;
+  s->cells.margin_px = cell_margin_px;
+  if (!s->cells.isValid(why)) return false;
   s->noise = PixelNoise{sigma_px, sigma_px};
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;
-  s->planner.flow.rho = rho;
+  s->planner.flow.rho = rho_option && rho_option->count() > 0 ? rho : defaultRho(*f);
   s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
   s->tracker.enabled = !full_frame;
