@@ -76,14 +76,16 @@ bool SubpixelFusion::initialize(Track* t, const Pose2& pose, const Vec2& z,
 }
 
 void SubpixelFusion::predict(Track* t, int gap) const {
-  for (int e = 0; e < 2; ++e) {
-    const EyeNoise& n = noise_.eye(e);
-    const double a = std::pow(n.phi, gap);
-    const int i = 3 + e;
+  // F and Qd of the header: state i decays by phi^g and gains s^2 (1 - phi^(2 g)).
+  const double phi[3] = {noise_.phi_bias, noise_.left.phi, noise_.right.phi};
+  const double sd[3] = {noise_.sigma_bias_px, noise_.left.sigma_ar_px, noise_.right.sigma_ar_px};
+  for (int j = 0; j < 3; ++j) {
+    const double a = std::pow(phi[j], gap);
+    const int i = 2 + j;
     t->s(i) *= a;
     t->P.row(i) *= a;
     t->P.col(i) *= a;
-    t->P(i, i) += n.sigma_ar_px * n.sigma_ar_px * (1.0 - a * a);
+    t->P(i, i) += sd[j] * sd[j] * (1.0 - a * a);
   }
 }
 

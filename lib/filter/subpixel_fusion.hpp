@@ -5,12 +5,13 @@
 // State of target i after its k-th observation (an iterated extended Kalman filter, which is
 // Gauss-Newton on the accumulated information, relinearized at every iterate):
 //
-//   s = [x, y, beta, c_L, c_R]^T   x, y: global position (m); beta: shared bias (px);
-//                                  c_e: the AR(1) noise of eye e at the current frame (px).
+//   s = [x, y, beta, c_L, c_R]^T   x, y: global position (m); beta: the slowly drifting error
+//                                  shared by both eyes (px); c_e: the fast AR(1) noise of eye e
+//                                  (px), all at the current frame.
 //
-// Prediction over a gap of g frames (x, y and beta are static; (N2) for c_e):
-//   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, 1, phi_L^g, phi_R^g),
-//   Qd = diag(0, 0, 0, s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
+// Prediction over a gap of g frames (x, y are static; (N2) for beta and c_e):
+//   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, phi_b^g, phi_L^g, phi_R^g),
+//   Qd = diag(0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
 //
 // Measurement (N1) with the known offsets removed, z = (u_L - mu_L, u_R - mu_R):
 //   z = h(s) + w,  h(s) = pi(x; pose) + beta 1 + c,  w ~ N(0, diag(s_w,L^2, s_w,R^2)),
@@ -22,10 +23,11 @@
 //   K_j = P- H_j^T (H_j P- H_j^T + W)^-1,
 //   s_{j+1} = s- + K_j (z - h(s_j) - H_j (s- - s_j)),                                     (S2)
 //   P = (I - K H) P- (I - K H)^T + K W K^T   (Joseph form, valid for any K).
-// With BiasHandling::Consider the bias is a Schmidt consider parameter: the row of K for beta is
-// zeroed, so beta is never estimated, but its variance s_b^2 stays in P and in the cross terms,
-// and the position covariance stops shrinking where the bias dominates. With Estimate, beta is a
-// nuisance state the motion of the rig slowly makes observable.
+// With BiasHandling::Consider the shared error is a Schmidt consider parameter: the row of K for
+// beta is zeroed, so beta is never estimated, but its variance stays in P and in the cross
+// terms, and the position covariance stops shrinking as 1/N where beta dominates (it then
+// shrinks only as beta decorrelates, over 1 / (1 - phi_b) frames, and as the views change). With
+// Estimate, beta is a nuisance state that the motion of the rig slowly makes observable.
 //
 // Initialization at the first observation (flat prior on x): the noise states keep their prior
 // (beta ~ N(0, s_b^2), c_e ~ N(0, s_c,e^2)) and x = T(z - beta 1 - c - w) with T the

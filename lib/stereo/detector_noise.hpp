@@ -3,32 +3,36 @@
 //
 // The model. Target i seen at frame k by eye e in {L, R} at continuous column
 //
-//   u_{e,k} = pi_e(x_i; pose_k) + mu_e + beta_i + c_{e,k} + w_{e,k}                          (N1)
+//   u_{e,k} = pi_e(x_i; pose_k) + mu_e + beta_{i,k} + c_{e,k} + w_{e,k}                      (N1)
 //
 //   pi_e      the projection of eq. (1) inverted: pi_L = f (p_x + b/2) / p_z + cx,
 //             pi_R = f (p_x - b/2) / p_z + cx, p = R(theta)^T (x_i - r) (camera frame);
 //   mu_e      a known systematic offset of the eye (the mean error over all tags), pixels;
-//   beta_i    a bias of target i shared by both eyes, constant over frames, beta_i ~ N(0, s_b^2):
-//             it does not average out (it shifts the bearing of the target, not its depth);
-//   c_{e,k}   frame-to-frame correlated noise, AR(1) per eye, stationary variance s_c,e^2:
-//               c_{e,k} = phi_e^g c_{e,k-g} + eta,  eta ~ N(0, s_c,e^2 (1 - phi_e^(2 g)))     (N2)
-//             for a gap of g frames since the target's previous observation;
+//   beta_i,k  an error shared by both eyes that drifts slowly (over hundreds of frames): AR(1)
+//             with coefficient phi_b close to 1 and stationary variance s_b^2 (phi_b = 1: a
+//             constant bias per target). It does not average out over a short run: it shifts the
+//             bearing of the target (both columns alike), not its depth;
+//   c_{e,k}   fast frame-to-frame correlated noise, AR(1) per eye, independent between the eyes;
 //   w_{e,k}   white noise, w ~ N(0, s_w,e^2), independent of everything else.
+// For a gap of g frames since the target's previous observation the AR(1) parts evolve as
+//   a_k = phi^g a_{k-g} + eta,  eta ~ N(0, s^2 (1 - phi^(2 g)))                            (N2)
+// with (phi, s) = (phi_b, s_b) for beta and (phi_e, s_c,e) for c_e.
 //
 // Implied statistics of one eye's residual r = u - pi (what the detector-noise study reports):
-//   mean       mu_e;
-//   variance   s_b^2 + s_c,e^2 + s_w,e^2 (over targets and frames);
-//   lag-j autocovariance within a target's series, after removing that series' mean:
-//              gamma_j = phi_e^j s_c,e^2 (j >= 1),  gamma_0 = s_c,e^2 + s_w,e^2            (N3)
-//   so the frame-to-frame correlation is rho_1 = phi_e s_c,e^2 / (s_c,e^2 + s_w,e^2).
+//   mean       mu_e;  variance  s_b^2 + s_c,e^2 + s_w,e^2;
+//   lag-j autocovariance about mu, per eye and of the common mode m = (r_L + r_R) / 2:
+//     gamma_e(j) = s_b^2 phi_b^j + s_c,e^2 phi_e^j + s_w,e^2 [j = 0]                        (N3)
+//     gamma_m(j) = s_b^2 phi_b^j + (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4 + ... [j = 0]
+//   so the frame-to-frame correlation is rho_1 = gamma_e(1) / gamma_e(0).
 //
-// Fitting (fitDetectorNoise): mu_e is the pooled mean; gamma_0..2 are pooled over the series after
-// removing each series' mean; then by (N3)  phi = gamma_2 / gamma_1,  s_c^2 = gamma_1 / phi,
-// s_w^2 = gamma_0 - s_c^2 (each clamped to its valid range). The shared bias of series s is
-// beta_s = (m_L,s + m_R,s) / 2 - (mu_L + mu_R) / 2 from its per-eye means m_e,s, and
-//   s_b^2 = mean_s(beta_s^2) - mean_s(v_s),
-//   v_s = 1/4 sum_e [s_c,e^2 (1 + phi_e) / (1 - phi_e) + s_w,e^2] / n_s                   (N4)
-// the part of beta_s^2 the AR(1) and white noise leave in a mean of n_s samples.
+// Fitting (fitDetectorNoise) on series of consecutive frames, about the pooled means mu_e:
+//   slow part from two long lags j1 < j2 of the common mode, where the fast part has died out
+//   (its remainder, from the previous iterate, is subtracted; three iterations):
+//     phi_b = (G(j2) / G(j1))^(1 / (j2 - j1)),  s_b^2 = G(j1) / phi_b^j1,
+//     G(j) = gamma_m(j) - (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4;                         (N4)
+//   fast part per eye from g(j) = gamma_e(j) - s_b^2 phi_b^j at lags 0, 1, 2:
+//     phi_e = g(2) / g(1),  s_c,e^2 = g(1) / phi_e,  s_w,e^2 = g(0) - s_c,e^2               (N5)
+//   each clamped to its valid range.
 #pragma once
 
 #include <array>
@@ -54,9 +58,10 @@ struct EyeNoise {
 /// The detector noise model (N1)-(N2). The defaults were measured by `nbv detector-noise` on
 /// data/scenes/default.yaml (see the README).
 struct DetectorNoise {
-  EyeNoise left{-0.047, 0.055, 0.95, 0.030};
-  EyeNoise right{-0.047, 0.055, 0.95, 0.030};
-  double sigma_bias_px = 0.04;  ///< s_b: sd of the bias beta_i shared by both eyes
+  EyeNoise left{-0.044, 0.053, 0.87, 0.01};
+  EyeNoise right{-0.042, 0.053, 0.87, 0.01};
+  double sigma_bias_px = 0.058;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.992;       ///< phi_b: its AR(1) coefficient per frame, in [0, 1]
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
@@ -64,13 +69,15 @@ struct DetectorNoise {
   EyeNoise& eye(int e) { return e == 0 ? left : right; }
   /// Total sd of one eye's residual about mu_e: sqrt(s_b^2 + s_c^2 + s_w^2).
   double sigmaTotal(int e) const;
-  /// Every value finite, sds >= 0, phi in [0, 1), and some noise in each eye (s_c + s_w > 0).
+  /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
+  double lag1Correlation(int e) const;
+  /// Every value finite, sds >= 0, phi_e in [0, 1), phi_b in [0, 1], s_w > 0 in each eye.
   /// Otherwise false with *why naming the value.
   bool isValid(std::string* why = nullptr) const;
 };
 
-/// Draws the noise mu_e + beta + c_{e,k} + w_{e,k} of (N1) for one target over n consecutive
-/// frames (beta drawn once, c started from its stationary distribution). [k][e], e = 0 left.
+/// Draws the noise mu_e + beta_k + c_{e,k} + w_{e,k} of (N1) for one target over n consecutive
+/// frames (beta and c started from their stationary distributions). [k][e], e = 0 left.
 std::vector<std::array<double, 2>> sampleNoiseSeries(const DetectorNoise& model, int n,
                                                      std::mt19937_64& rng);
 
@@ -99,11 +106,17 @@ struct ResidualStats {
 };
 ResidualStats residualStats(const std::vector<ResidualSeries>& series);
 
-/// Fits (N1)-(N2) by (N3)-(N4). Series of length 1 (independent samples, e.g. random poses) count
-/// for mu only; the correlation needs series of length >= 3 and the bias series of length
-/// >= min_bias_length. False with *why when there are too few samples (fewer than 2 series of
-/// length >= 3) or a residual is not finite. A floor `min_white_px` keeps s_w > 0.
+struct NoiseFitOptions {
+  int lag_short = 30;           ///< j1 of (N4), frames
+  int lag_long = 90;            ///< j2 of (N4), frames (> j1)
+  double min_white_px = 0.005;  ///< floor of s_w (the fusion needs some white noise)
+};
+
+/// Fits (N1)-(N2) by (N4)-(N5). Series of length 1 (independent samples, e.g. random poses)
+/// count for mu only. False with *why when a residual is not finite, the eyes' lengths differ, or
+/// there is too little data: fewer than 2 series longer than j2 (the slow shared part needs
+/// them).
 bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* model,
-                      std::string* why, int min_bias_length = 20, double min_white_px = 0.005);
+                      std::string* why, const NoiseFitOptions& options = {});
 
 }  // namespace nbv

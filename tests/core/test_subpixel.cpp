@@ -81,6 +81,14 @@ DetectorNoise correlatedModel() {
   m.left = EyeNoise{-0.05, 0.06, 0.9, 0.03};
   m.right = EyeNoise{-0.04, 0.05, 0.85, 0.035};
   m.sigma_bias_px = 0.04;
+  m.phi_bias = 0.99;
+  return m;
+}
+
+// The same with a constant bias per target (phi_b = 1).
+DetectorNoise constantBiasModel() {
+  DetectorNoise m = correlatedModel();
+  m.phi_bias = 1.0;
   return m;
 }
 
@@ -148,10 +156,17 @@ TEST(DetectorNoise, Validation) {
   m = DetectorNoise{};
   m.left.sigma_white_px = 0.0;
   EXPECT_FALSE(m.isValid(&why));
+  m = DetectorNoise{};
+  m.phi_bias = 1.0;
+  EXPECT_TRUE(m.isValid(&why)) << why;
+  m.phi_bias = 1.5;
+  EXPECT_FALSE(m.isValid(&why));
+  EXPECT_NE(why.find("phi_bias"), std::string::npos);
 }
 
 TEST(DetectorNoise, SampledSeriesHaveTheModelsStatistics) {
-  const DetectorNoise m = correlatedModel();
+  // A constant bias per series, so removing each series' mean leaves the fast part alone.
+  const DetectorNoise m = constantBiasModel();
   std::mt19937_64 rng(11);
   std::vector<ResidualSeries> series;
   for (int s = 0; s < 400; ++s) {
@@ -171,6 +186,16 @@ TEST(DetectorNoise, SampledSeriesHaveTheModelsStatistics) {
   EXPECT_NEAR(st.left.lag1_correlation, m.left.lag1Correlation(), 0.03);
   EXPECT_NEAR(st.right.lag1_correlation, m.right.lag1Correlation(), 0.03);
   EXPECT_NEAR(st.eye_correlation, 0.0, 0.03);
+  // The series means spread as the bias does.
+  double b2 = 0;
+  for (double b : st.series_bias_px)
+    b2 += (b - 0.5 * (st.left.mean_px + st.right.mean_px)) *
+          (b - 0.5 * (st.left.mean_px + st.right.mean_px));
+  EXPECT_NEAR(std::sqrt(b2 / static_cast<double>(st.series_bias_px.size())), m.sigma_bias_px,
+              0.2 * m.sigma_bias_px);
+  // The model's own lag-1 correlation counts the bias in.
+  EXPECT_GT(m.lag1Correlation(0), m.left.lag1Correlation());
+  EXPECT_LT(m.lag1Correlation(0), 1.0);
 }
 
 TEST(DetectorNoise, FitRecoversInjectedConstants) {
@@ -196,8 +221,9 @@ TEST(DetectorNoise, FitRecoversInjectedConstants) {
     EXPECT_NEAR(fit.eye(e).sigma_white_px, m.eye(e).sigma_white_px, 0.15 * m.eye(e).sigma_white_px)
         << e;
   }
-  // 200 biases: relative SE of their sd about 5%.
+  // 200 series of 10 correlation times of the shared part each.
   EXPECT_NEAR(fit.sigma_bias_px, m.sigma_bias_px, 0.2 * m.sigma_bias_px);
+  EXPECT_NEAR(fit.phi_bias, m.phi_bias, 0.004);
 
   // White noise only: no correlation, no bias found.
   series.clear();
@@ -224,6 +250,8 @@ TEST(DetectorNoise, FitRejectsTooLittleOrBadData) {
   EXPECT_FALSE(fitDetectorNoise({}, &fit, &why));
   EXPECT_NE(why.find("too few"), std::string::npos);
   std::vector<ResidualSeries> s(3, ResidualSeries{{0.1, 0.2, 0.0}, {0.1, 0.0, 0.2}});
+  EXPECT_FALSE(fitDetectorNoise(s, &fit, &why));  // too short for the slow part
+  EXPECT_NE(why.find("too few"), std::string::npos);
   s[1].left[1] = std::nan("");
   EXPECT_FALSE(fitDetectorNoise(s, &fit, &why));
   EXPECT_NE(why.find("finite"), std::string::npos);
@@ -290,7 +318,7 @@ TEST(SubpixelFusion, BiasKeepsTheCovarianceFromShrinkingAsOneOverN) {
   for (BiasHandling b : {BiasHandling::Estimate, BiasHandling::Consider}) {
     SubpixelOptions opt;
     opt.bias = b;
-    const DetectorNoise m = correlatedModel();
+    const DetectorNoise m = constantBiasModel();
     SubpixelFusion fusion(rig, m, opt);
     SubpixelFusion white(rig, DetectorNoise::white(0.05), opt);
     const double floor = m.sigma_bias_px * m.sigma_bias_px * a.squaredNorm();
