@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   nbv::app::addReplayCommand(app, &exit_code);
   nbv::app::addCalibrateCommand(app, &exit_code);
   nbv::app::addRenderBoardCommand(app, &exit_code);
+  nbv::app::addDetectorNoiseCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -302,10 +302,10 @@ bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
       return false;
     }
     fs.writeComment(
-        "Detector noise model: u = pi(x) + mean_px + beta + c_k + w_k per eye, beta ~ N(0, "
-        "sigma_bias_px^2) shared by both eyes, c AR(1) (phi, sigma_ar_px), w white "
-        "(sigma_white_px).");
-    fs << "sigma_bias_px" << m.sigma_bias_px;
+        "Detector noise model: u = pi(x) + mean_px + beta_k + c_k + w_k per eye; beta shared by "
+        "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
+        "(sigma_white_px). Pixels, per frame.");
+    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias;
     const char* names[2] = {"left", "right"};
     for (int e = 0; e < 2; ++e) {
       const EyeNoise& n = m.eye(e);
@@ -347,6 +347,7 @@ std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::str
     DetectorNoise m;
     if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
       return fail("missing or non-numeric key sigma_bias_px");
+    if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
     const char* names[2] = {"left", "right"};
     for (int e = 0; e < 2; ++e) {
       const cv::FileNode node = fs[names[e]];

@@ -1,0 +1,114 @@
+// nbv detector-noise: measure the AprilTag detector's error against the projected truth on
+// rendered frames of a scene (random and slowly moving poses) or on a recorded sequence with
+// poses.csv and targets.csv, and write the fitted noise model (OpenCV FileStorage YAML).
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "io/scene.hpp"
+#include "pipeline/detector_noise_study.hpp"
+
+namespace nbv::app {
+namespace {
+
+struct NoiseArgs {
+  std::string scene, sequence, rig, out;
+  DetectorNoiseStudyOptions study;
+  int threads = 1;
+  double step_mm = 0.1;
+};
+
+void printStats(const char* what, const ResidualStats& st) {
+  if (st.left.samples == 0) return;
+  std::printf("%s (%zu observations)\n", what, st.left.samples);
+  std::printf("  eye    bias_px   sd_px   frame-to-frame corr\n");
+  const EyeResidualStats* e[2] = {&st.left, &st.right};
+  const char* names[2] = {"left ", "right"};
+  for (int i = 0; i < 2; ++i)
+    std::printf("  %s  %+8.4f  %7.4f   %s\n", names[i], e[i]->mean_px, e[i]->sd_px,
+                std::isfinite(e[i]->lag1_correlation)
+                    ? std::to_string(e[i]->lag1_correlation).substr(0, 6).c_str()
+                    : "-");
+  if (std::isfinite(st.eye_correlation))
+    std::printf("  correlation between the eyes (series means removed): %.3f\n",
+                st.eye_correlation);
+}
+
+int runDetectorNoise(const NoiseArgs& a) {
+  std::string why;
+  if (!a.scene.empty() && !a.sequence.empty())
+    return fail("detector-noise", "give either --scene or --sequence, not both", 2);
+  if (a.threads < 1) return fail("detector-noise", "--threads must be >= 1", 2);
+  DetectorNoiseStudyOptions opt = a.study;
+  opt.detector.threads = a.threads;
+  opt.step_m = 1e-3 * a.step_mm;
+  if (!opt.isValid(&why)) return fail("detector-noise", why, 2);
+  std::string out = a.out;
+  if (out.empty())
+    out = (std::filesystem::path(newOutputDir("detector-noise")) / "noise.yaml").string();
+  const std::string dir = std::filesystem::path(out).parent_path().string();
+  if (!dir.empty() && !ensureWritableDir(dir, &why)) return fail("detector-noise", why);
+  InterruptGuard interrupt;
+  auto progress = [](const NoiseStudyProgress& p) {
+    if (p.done % 20 == 0 || p.done == p.total)
+      std::fprintf(stderr, "\rnbv detector-noise: frame %d/%d   ", p.done, p.total);
+  };
+  std::optional<DetectorNoiseReport> rep;
+  if (!a.sequence.empty()) {
+    rep = studySequenceNoise(a.sequence, a.rig, opt.detector, progress, &interrupt.flag(), &why);
+  } else {
+    const std::string path =
+        a.scene.empty() ? (std::filesystem::path(dataDir()) / "scenes" / "default.yaml").string()
+                        : a.scene;
+    auto scene = loadScene(path, &why);
+    if (!scene) return fail("detector-noise", why);
+    rep = studyDetectorNoise(*scene, opt, progress, &interrupt.flag(), &why);
+    if (rep) rep->source = path;
+  }
+  std::fprintf(stderr, "\n");
+  if (!rep) return fail("detector-noise", why);
+  std::printf("detector noise on %s: %d frames, %d tag observations, %d missed\n",
+              rep->source.c_str(), rep->frames, rep->detections, rep->missed);
+  printStats("random poses", rep->random);
+  printStats("slowly moving poses", rep->moving);
+  const DetectorNoise& m = rep->model;
+  std::printf("model (u = pi(x) + mean + beta + c + w):\n");
+  std::printf("  shared drift beta: sd %.4f px, phi_b %.4f per frame\n", m.sigma_bias_px,
+              m.phi_bias);
+  for (int e = 0; e < 2; ++e)
+    std::printf("  %s: mean %+.4f px, AR(1) sd %.4f px phi %.3f, white sd %.4f px\n",
+                e == 0 ? "left " : "right", m.eye(e).mean_px, m.eye(e).sigma_ar_px, m.eye(e).phi,
+                m.eye(e).sigma_white_px);
+  if (!saveDetectorNoise(out, m, &*rep, &why)) return fail("detector-noise", why);
+  std::printf("wrote %s\n", out.c_str());
+  return interrupt.flag().load() ? 130 : 0;
+}
+
+}  // namespace
+
+void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
+  auto a = std::make_shared<NoiseArgs>();
+  auto* sub = app.add_subcommand(
+      "detector-noise",
+      "Measure the AprilTag detector's error (bias, sd, frame-to-frame correlation) against the "
+      "projected truth and write the noise model file");
+  sub->add_option("--scene", a->scene, "Scene to render (default: data/scenes/default.yaml)");
+  sub->add_option("--sequence", a->sequence,
+                  "Recorded sequence with poses.csv and targets.csv instead of a scene");
+  sub->add_option("--rig", a->rig, "Rig file of the sequence (default: SEQ/rig.yaml)");
+  sub->add_option("--frames", a->study.frames, "Frames per slowly moving path (>= 3)")
+      ->capture_default_str();
+  sub->add_option("--paths", a->study.paths, "Slowly moving paths")->capture_default_str();
+  sub->add_option("--random-poses", a->study.random_poses, "Independent random poses")
+      ->capture_default_str();
+  sub->add_option("--step-mm", a->step_mm, "Travel per frame along a path, mm (the run's step)")
+      ->capture_default_str();
+  sub->add_option("--seed", a->study.seed, "Seed of the poses")->capture_default_str();
+  sub->add_option("--threads", a->threads, "AprilTag threads")->capture_default_str();
+  sub->add_option("--out", a->out,
+                  "Noise file to write (default: out/detector-noise-<time>/noise.yaml)");
+  sub->callback([a, exit_code] { *exit_code = runDetectorNoise(*a); });
+}
+
+}  // namespace nbv::app

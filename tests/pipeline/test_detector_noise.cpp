@@ -1,0 +1,140 @@
+// `nbv detector-noise` and the noise file: the study on rendered frames and on a recorded
+// sequence, the file round trip, bad input.
+#include <fstream>
+
+#include "app/cli_fixture.hpp"
+#include "pipeline/detector_noise_study.hpp"
+
+using namespace nbv;
+using nbv::testing::runNbv;
+using nbv::testing::TempDir;
+
+namespace {
+
+void writeFile(const std::string& path, const std::string& text) {
+  std::ofstream(path) << text;
+}
+
+const char* const kNoiseFile = R"(%YAML:1.0
+---
+sigma_bias_px: 0.05
+phi_bias: 0.99
+left: { mean_px: -0.04, sigma_ar_px: 0.05, phi: 0.9, sigma_white_px: 0.01 }
+right: { mean_px: -0.03, sigma_ar_px: 0.04, phi: 0.8, sigma_white_px: 0.02 }
+)";
+
+}  // namespace
+
+TEST(NoiseFile, RoundTrip) {
+  TempDir tmp;
+  DetectorNoise m;
+  m.left = EyeNoise{-0.04, 0.05, 0.9, 0.01};
+  m.right = EyeNoise{-0.03, 0.04, 0.8, 0.02};
+  m.sigma_bias_px = 0.05;
+  m.phi_bias = 0.99;
+  std::string why;
+  ASSERT_TRUE(saveDetectorNoise(tmp / "n.yaml", m, nullptr, &why)) << why;
+  auto back = loadDetectorNoise(tmp / "n.yaml", &why);
+  ASSERT_TRUE(back) << why;
+  EXPECT_EQ(back->sigma_bias_px, m.sigma_bias_px);
+  EXPECT_EQ(back->phi_bias, m.phi_bias);
+  for (int e = 0; e < 2; ++e) {
+    EXPECT_EQ(back->eye(e).mean_px, m.eye(e).mean_px);
+    EXPECT_EQ(back->eye(e).sigma_ar_px, m.eye(e).sigma_ar_px);
+    EXPECT_EQ(back->eye(e).phi, m.eye(e).phi);
+    EXPECT_EQ(back->eye(e).sigma_white_px, m.eye(e).sigma_white_px);
+  }
+  // A hand-written file in the documented layout reads.
+  writeFile(tmp / "hand.yaml", kNoiseFile);
+  back = loadDetectorNoise(tmp / "hand.yaml", &why);
+  ASSERT_TRUE(back) << why;
+  EXPECT_EQ(back->right.phi, 0.8);
+}
+
+TEST(NoiseFile, BadFilesNameTheProblem) {
+  TempDir tmp;
+  std::string why;
+  EXPECT_FALSE(loadDetectorNoise(tmp / "missing.yaml", &why));
+  EXPECT_NE(why.find("missing.yaml"), std::string::npos) << why;
+  writeFile(tmp / "garbage.yaml", "%YAML:1.0\n---\nleft: [1, 2\n");
+  EXPECT_FALSE(loadDetectorNoise(tmp / "garbage.yaml", &why));
+  EXPECT_NE(why.find("garbage.yaml"), std::string::npos) << why;
+  std::string text = kNoiseFile;
+  writeFile(tmp / "nophi.yaml", text.replace(text.find("phi: 0.9,"), 9, ""));
+  EXPECT_FALSE(loadDetectorNoise(tmp / "nophi.yaml", &why));
+  EXPECT_NE(why.find("left.phi"), std::string::npos) << why;
+  text = kNoiseFile;
+  writeFile(tmp / "badphi.yaml", text.replace(text.find("phi: 0.8"), 8, "phi: 1.5"));
+  EXPECT_FALSE(loadDetectorNoise(tmp / "badphi.yaml", &why));
+  EXPECT_NE(why.find("phi must be"), std::string::npos) << why;
+  text = kNoiseFile;
+  writeFile(tmp / "text.yaml",
+            text.replace(text.find("sigma_bias_px: 0.05"), 19, "sigma_bias_px: abc"));
+  EXPECT_FALSE(loadDetectorNoise(tmp / "text.yaml", &why));
+  EXPECT_NE(why.find("sigma_bias_px"), std::string::npos) << why;
+}
+
+// A short study of the default scene: the detector's error against the projected truth is far
+// below a pixel, correlated from frame to frame, and the file the command writes loads back.
+TEST(DetectorNoiseCommand, DefaultSceneWritesAFileThatLoadsBack) {
+  TempDir tmp;
+  const auto r = runNbv(
+      "detector-noise --frames 120 --paths 2 --random-poses 6 --out " + tmp / "noise.yaml", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("random poses"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("slowly moving poses"), std::string::npos) << r.out;
+  std::string why;
+  auto m = loadDetectorNoise(tmp / "noise.yaml", &why);
+  ASSERT_TRUE(m) << why;
+  for (int e = 0; e < 2; ++e) {
+    EXPECT_LT(std::abs(m->eye(e).mean_px), 0.2) << e;
+    EXPECT_LT(m->sigmaTotal(e), 0.25) << e;
+    EXPECT_GT(m->lag1Correlation(e), 0.5) << e;  // slowly moving poses: strongly correlated
+  }
+  // The report is in the file too.
+  std::ifstream in(tmp / "noise.yaml");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("lag1_correlation"), std::string::npos);
+  EXPECT_NE(text.find("random_poses"), std::string::npos);
+}
+
+// The same report on a recorded sequence with poses.csv and targets.csv.
+TEST(DetectorNoiseCommand, RecordedSequence) {
+  TempDir tmp;
+  auto r = runNbv("run --steps 120 --record " + tmp / "seq" + " --out " + tmp / "run", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = runNbv("detector-noise --sequence " + tmp / "seq" + " --out " + tmp / "seq.yaml", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("slowly moving poses (480 observations)"), std::string::npos) << r.out;
+  std::string why;
+  auto m = loadDetectorNoise(tmp / "seq.yaml", &why);
+  ASSERT_TRUE(m) << why;
+  EXPECT_LT(m->sigmaTotal(0), 0.25);
+  // Without poses and targets there is no truth to measure against.
+  std::filesystem::remove(tmp / "seq/targets.csv");
+  r = runNbv("detector-noise --sequence " + tmp / "seq" + " --out " + tmp / "x.yaml", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("targets.csv"), std::string::npos) << r.err;
+}
+
+TEST(DetectorNoiseCommand, BadInputGetsAClearError) {
+  TempDir tmp;
+  auto r = runNbv("detector-noise --scene " + tmp / "nope.yaml" + " --out " + tmp / "n.yaml", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("nope.yaml"), std::string::npos) << r.err;
+  r = runNbv("detector-noise --frames 0 --out " + tmp / "n.yaml", tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("frames must be >= 3"), std::string::npos) << r.err;
+  r = runNbv("detector-noise --random-poses -1 --out " + tmp / "n.yaml", tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("random poses"), std::string::npos) << r.err;
+  r = runNbv("detector-noise --scene a.yaml --sequence b --out " + tmp / "n.yaml", tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("not both"), std::string::npos) << r.err;
+  // Too few frames per path to see the slow shared drift: the fit says so, no file.
+  r = runNbv("detector-noise --frames 20 --paths 1 --random-poses 0 --out " + tmp / "n.yaml", tmp);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("too few"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "n.yaml"));
+  EXPECT_FALSE(std::filesystem::exists(tmp / "nope.yaml"));
+}
