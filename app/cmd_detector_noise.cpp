@@ -56,7 +56,8 @@ int runDetectorNoise(const NoiseArgs& a) {
   };
   std::optional<DetectorNoiseReport> rep;
   if (!a.sequence.empty()) {
-    rep = studySequenceNoise(a.sequence, a.rig, opt.detector, progress, &interrupt.flag(), &why);
+    rep = studySequenceNoise(a.sequence, a.rig, opt.detector, opt.outlier_px, progress,
+                             &interrupt.flag(), &why);
   } else {
     const std::string path =
         a.scene.empty() ? (std::filesystem::path(dataDir()) / "scenes" / "default.yaml").string()
@@ -68,8 +69,11 @@ int runDetectorNoise(const NoiseArgs& a) {
   }
   std::fprintf(stderr, "\n");
   if (!rep) return fail("detector-noise", why);
-  std::printf("detector noise on %s: %d frames, %d tag observations, %d missed\n",
-              rep->source.c_str(), rep->frames, rep->detections, rep->missed);
+  std::printf(
+      "detector noise on %s: %d frames, %d tag observations; left out: %d missed, %d possibly "
+      "occluded, %d outliers (> %g px)\n",
+      rep->source.c_str(), rep->frames, rep->detections, rep->missed, rep->occluded, rep->outliers,
+      opt.outlier_px);
   printStats("random poses", rep->random);
   printStats("slowly moving poses", rep->moving);
   const DetectorNoise& m = rep->model;
@@ -103,6 +107,9 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--random-poses", a->study.random_poses, "Independent random poses")
       ->capture_default_str();
   sub->add_option("--step-mm", a->step_mm, "Travel per frame along a path, mm (the run's step)")
+      ->capture_default_str();
+  sub->add_option("--outlier-px", a->study.outlier_px,
+                  "Residuals beyond this are outliers, left out and counted")
       ->capture_default_str();
   sub->add_option("--seed", a->study.seed, "Seed of the poses")->capture_default_str();
   sub->add_option("--threads", a->threads, "AprilTag threads")->capture_default_str();

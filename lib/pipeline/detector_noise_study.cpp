@@ -27,6 +27,8 @@ bool DetectorNoiseStudyOptions::isValid(std::string* why) const {
     msg << "step must be positive, got " << step_m;
   else if (!(start_spread_m >= 0.0) || !(heading_spread_rad >= 0.0) || !(margin_px >= 0.0))
     msg << "spreads and margin must be >= 0";
+  else if (!(outlier_px > 0.0))
+    msg << "outlier threshold must be > 0, got " << outlier_px;
   else if (!detector.isValid(why))
     return false;
   else
@@ -38,28 +40,63 @@ bool DetectorNoiseStudyOptions::isValid(std::string* why) const {
 namespace {
 
 // The residuals of one stereo frame: per known tag id, detected minus projected column per eye.
-// Tags in view that were not measured count as missed.
+// Tags in view that were not measured count as missed. With sizes (a rendered scene), a tag that
+// another, nearer tag may hide in either image (their column spans f s / z around the centres,
+// widened by 5 px, overlap) is left out: its centre measures the occlusion, not the detector.
 struct FrameResiduals {
   std::map<int, std::array<double, 2>> r;
-  int missed = 0;
+  int missed = 0, occluded = 0, outliers = 0;
 };
+
+bool occluded(const StereoRig& rig, const Pose2& pose,
+              const std::vector<std::pair<int, Vec2>>& truth, const std::vector<double>& sizes,
+              std::size_t i) {
+  if (sizes.empty()) return false;
+  const Vec2 pi = pose.toCamera(truth[i].second);
+  auto ui = projectGlobal(rig, pose, truth[i].second);
+  if (!ui) return false;
+  for (std::size_t j = 0; j < truth.size(); ++j) {
+    if (j == i) continue;
+    const Vec2 pj = pose.toCamera(truth[j].second);
+    auto uj = projectGlobal(rig, pose, truth[j].second);
+    if (!uj || !(pj.y() < pi.y())) continue;
+    const double reach = 0.5 * rig.focal_px * (sizes[i] / pi.y() + sizes[j] / pj.y()) + 5.0;
+    if (std::abs(ui->x() - uj->x()) < reach || std::abs(ui->y() - uj->y()) < reach) return true;
+  }
+  return false;
+}
 
 FrameResiduals measureFrame(const std::vector<TagDetection>& dl,
                             const std::vector<TagDetection>& dr, const StereoRig& rig,
                             const Pose2& pose, const std::vector<std::pair<int, Vec2>>& truth,
-                            double min_margin, double view_margin_px) {
+                            const std::vector<double>& sizes, double min_margin,
+                            double view_margin_px, double outlier_px) {
   std::vector<int> ids;
   for (const auto& [id, x] : truth) ids.push_back(id);
   const StereoFrameResult res = associate(dl, dr, rig, PixelNoise{}, pose, &ids, min_margin);
   FrameResiduals out;
-  for (const auto& m : res.measurements)
-    for (const auto& [id, x] : truth)
-      if (id == m.id) {
-        auto u = projectGlobal(rig, pose, x);
-        if (u) out.r[id] = {m.left.centre.x - u->x(), m.right.centre.x - u->y()};
-      }
-  for (const auto& [id, x] : truth)
-    if (!out.r.count(id) && inCommonView(rig, pose.toCamera(x), view_margin_px)) ++out.missed;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const auto& [id, x] = truth[i];
+    if (!inCommonView(rig, pose.toCamera(x), view_margin_px)) continue;
+    if (occluded(rig, pose, truth, sizes, i)) {
+      ++out.occluded;
+      continue;
+    }
+    const TagMeasurement* m = nullptr;
+    for (const auto& mm : res.measurements)
+      if (mm.id == id) m = &mm;
+    auto u = projectGlobal(rig, pose, x);
+    if (!m || !u) {
+      ++out.missed;
+      continue;
+    }
+    const std::array<double, 2> r = {m->left.centre.x - u->x(), m->right.centre.x - u->y()};
+    if (std::abs(r[0]) > outlier_px || std::abs(r[1]) > outlier_px) {
+      ++out.outliers;
+      continue;
+    }
+    out.r[id] = r;
+  }
   return out;
 }
 
@@ -121,9 +158,11 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
   if (!detector) return std::nullopt;
   const StereoRig& rig = scene.rig;
   std::vector<std::pair<int, Vec2>> truth;
+  std::vector<double> sizes;
   Vec2 centroid = Vec2::Zero();
   for (const auto& t : scene.tags) {
     truth.emplace_back(t.id, t.position);
+    sizes.push_back(t.size_m);
     centroid += t.position;
   }
   centroid /= static_cast<double>(scene.tags.size());
@@ -153,6 +192,11 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
   };
   DetectorNoiseReport rep;
   rep.source = scene.name;
+  auto count = [&rep](const FrameResiduals& f) {
+    rep.missed += f.missed;
+    rep.occluded += f.occluded;
+    rep.outliers += f.outliers;
+  };
   const int total = opt.random_poses + opt.paths * opt.frames;
   NoiseStudyProgress prog{0, total};
   cv::Mat left, right;
@@ -168,10 +212,11 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
       return std::nullopt;
     }
     if (!renderer->render(p, &left, &right, why)) return std::nullopt;
-    const FrameResiduals f = measureFrame(detector->detect(left), detector->detect(right), rig, p,
-                                          truth, opt.detector.min_decision_margin, opt.margin_px);
+    const FrameResiduals f =
+        measureFrame(detector->detect(left), detector->detect(right), rig, p, truth, sizes,
+                     opt.detector.min_decision_margin, opt.margin_px, opt.outlier_px);
     ++rep.frames;
-    rep.missed += f.missed;
+    count(f);
     for (const auto& [id, r] : f.r) {
       random.push_back(ResidualSeries{{r[0]}, {r[1]}});
       ++rep.detections;
@@ -199,10 +244,10 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
       }
       if (!renderer->render(p, &left, &right, why)) return std::nullopt;
       const FrameResiduals f =
-          measureFrame(track_left.detect(left), track_right.detect(right), rig, p, truth,
-                       opt.detector.min_decision_margin, opt.margin_px);
+          measureFrame(track_left.detect(left), track_right.detect(right), rig, p, truth, sizes,
+                       opt.detector.min_decision_margin, opt.margin_px, opt.outlier_px);
       ++rep.frames;
-      rep.missed += f.missed;
+      count(f);
       rep.detections += static_cast<int>(f.r.size());
       moving.add(f);
       ++prog.done;
@@ -216,8 +261,8 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
 
 std::optional<DetectorNoiseReport> studySequenceNoise(
     const std::string& dir, const std::string& rig_path, const DetectorOptions& detector_options,
-    const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
-    std::string* why) {
+    double outlier_px, const std::function<void(const NoiseStudyProgress&)>& progress,
+    const std::atomic<bool>* stop, std::string* why) {
   auto reader = SequenceReader::open(dir, rig_path, why);
   if (!reader) return std::nullopt;
   if (!reader->hasPoses() || !reader->targets()) {
@@ -259,10 +304,11 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
       right = frame.right;
     }
     const FrameResiduals f =
-        measureFrame(detector->detect(left), detector->detect(right), rig, *frame.pose, truth,
-                     detector_options.min_decision_margin, 0.0);
+        measureFrame(detector->detect(left), detector->detect(right), rig, *frame.pose, truth, {},
+                     detector_options.min_decision_margin, 0.0, outlier_px);
     ++rep.frames;
     rep.missed += f.missed;
+    rep.outliers += f.outliers;
     rep.detections += static_cast<int>(f.r.size());
     series.add(f);
   }

@@ -27,13 +27,17 @@
 namespace nbv {
 
 struct DetectorNoiseStudyOptions {
-  int frames = 1500;            ///< frames per slowly moving path (>= 3), as many as a run's steps
-  int paths = 4;                ///< slowly moving paths (>= 1); the first starts at the scene start
-  int random_poses = 200;       ///< independent random poses (>= 0)
-  double step_m = 1e-4;         ///< travel per frame along a path (the run's 0.1 mm)
-  double start_spread_m = 0.3;  ///< random poses and path starts: within this of the start
+  int frames = 1500;       ///< frames per slowly moving path (>= 3), as many as a run's steps
+  int paths = 4;           ///< slowly moving paths (>= 1); the first starts at the scene start
+  int random_poses = 200;  ///< independent random poses (>= 0)
+  double step_m = 1e-4;    ///< travel per frame along a path (the run's 0.1 mm)
+  /// Random poses and path starts: within this of the start (a run travels 0.15 m).
+  double start_spread_m = 0.15;
   double heading_spread_rad = 0.1;  ///< ... looking at the tags' centroid within this angle
   double margin_px = 20.0;  ///< every tag at least this far inside both images, else redrawn
+  /// A residual beyond this (either eye) is an outlier (a wrong detection, not noise): counted,
+  /// left out of the statistics.
+  double outlier_px = 1.0;
   std::uint64_t seed = 1;
   DetectorOptions detector;
   TrackerOptions tracker;  ///< paths detect in windows as `nbv run` does
@@ -46,6 +50,8 @@ struct DetectorNoiseReport {
   int frames = 0;        ///< stereo frames used
   int detections = 0;    ///< tag observations in both eyes
   int missed = 0;        ///< tags in view not measured (not detected or rejected)
+  int occluded = 0;      ///< tags in view left out: a nearer tag may hide them
+  int outliers = 0;      ///< residuals beyond outlier_px, left out
   ResidualStats random;  ///< random poses (each observation its own series)
   ResidualStats moving;  ///< slowly moving poses (one series per tag and path)
   DetectorNoise model;   ///< fitted to the moving series (and random samples for mu)
@@ -68,8 +74,8 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
 /// frame numbers; there are no random poses.
 std::optional<DetectorNoiseReport> studySequenceNoise(
     const std::string& sequence_dir, const std::string& rig_path, const DetectorOptions& detector,
-    const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
-    std::string* why);
+    double outlier_px, const std::function<void(const NoiseStudyProgress&)>& progress,
+    const std::atomic<bool>* stop, std::string* why);
 
 /// Writes the model (and, when given, the report under `report`). False with *why naming the file.
 bool saveDetectorNoise(const std::string& path, const DetectorNoise& model,
