@@ -49,9 +49,9 @@ struct EyeNoise {
   double phi = 0.0;             ///< phi_e: AR(1) coefficient per frame, in [0, 1)
   double sigma_white_px = 0.0;  ///< s_w,e: sd of the white part
 
-  /// sqrt(s_c^2 + s_w^2): the sd of the time-varying part.
+  /// sqrt(s_c^2 + s_w^2): the sd of the eye's own (fast) part, without the shared drift.
   double sigmaVarying() const;
-  /// Lag-1 correlation of the time-varying part: phi s_c^2 / (s_c^2 + s_w^2) (0 when both are 0).
+  /// Lag-1 correlation of the fast part: phi s_c^2 / (s_c^2 + s_w^2) (0 when both are 0).
   double lag1Correlation() const;
 };
 
@@ -98,12 +98,13 @@ struct EyeResidualStats {
   double lag1_correlation = 0.0;
 };
 
-/// Statistics of both eyes, plus the correlation between the eyes' time-varying parts and the
-/// per-series shared biases beta_s.
+/// Statistics of both eyes, plus the correlation between the eyes and the per-series means.
 struct ResidualStats {
   EyeResidualStats left, right;
-  double eye_correlation = 0.0;        ///< corr(d_L, d_R) of the series-mean-removed residuals
-  std::vector<double> series_bias_px;  ///< beta_s + (mu_L + mu_R) / 2, per series (n >= 2)
+  /// corr(r_L, r_R) after removing each series' mean (what is left of the shared drift within a
+  /// series makes it positive).
+  double eye_correlation = 0.0;
+  std::vector<double> series_bias_px;  ///< (m_L + m_R) / 2 per series (n >= 2): shared bias
 };
 ResidualStats residualStats(const std::vector<ResidualSeries>& series);
 
