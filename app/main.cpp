@@ -101,6 +101,7 @@ int main(int argc, char** argv) {
   addRenderBoardCommand(app, &exit_code);
   addRigCommand(app, &exit_code);
   addVideoCommand(app, &exit_code);
+  addDetectorNoiseCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,124 @@
+// A model of the AprilTag detector's error on the continuous centre columns, and the estimation of
+// its constants from residual series (detected minus projected truth). Pure math: Eigen only.
+//
+// The model. Target i seen at frame k by eye e in {L, R} at continuous column
+//
+//   u_{e,k} = pi_e(x_i; pose_k) + mu_e + beta_{i,k} + c_{e,k} + w_{e,k}                      (N1)
+//
+//   pi_e      the projection of eq. (1) inverted: pi_L = f (p_x + b/2) / p_z + cx,
+//             pi_R = f (p_x - b/2) / p_z + cx, p = R(theta)^T (x_i - r) (camera frame);
+//   mu_e      a known systematic offset of the eye (the mean error over all tags), pixels;
+//   beta_i,k  an error shared by both eyes that drifts slowly (over hundreds of frames): AR(1)
+//             with coefficient phi_b close to 1 and stationary variance s_b^2 (phi_b = 1: a
+//             constant bias per target). It does not average out over a short run: it shifts the
+//             bearing of the target (both columns alike), not its depth;
+//   c_{e,k}   fast frame-to-frame correlated noise, AR(1) per eye, independent between the eyes;
+//   w_{e,k}   white noise, w ~ N(0, s_w,e^2), independent of everything else.
+// For a gap of g frames since the target's previous observation the AR(1) parts evolve as
+//   a_k = phi^g a_{k-g} + eta,  eta ~ N(0, s^2 (1 - phi^(2 g)))                            (N2)
+// with (phi, s) = (phi_b, s_b) for beta and (phi_e, s_c,e) for c_e.
+//
+// Implied statistics of one eye's residual r = u - pi (what the detector-noise study reports):
+//   mean       mu_e;  variance  s_b^2 + s_c,e^2 + s_w,e^2;
+//   lag-j autocovariance about mu, per eye and of the common mode m = (r_L + r_R) / 2:
+//     gamma_e(j) = s_b^2 phi_b^j + s_c,e^2 phi_e^j + s_w,e^2 [j = 0]                        (N3)
+//     gamma_m(j) = s_b^2 phi_b^j + (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4 + ... [j = 0]
+//   so the frame-to-frame correlation is rho_1 = gamma_e(1) / gamma_e(0).
+//
+// Fitting (fitDetectorNoise) on series of consecutive frames, about the pooled means mu_e:
+//   slow part from two long lags j1 < j2 of the common mode, where the fast part has died out
+//   (its remainder, from the previous iterate, is subtracted; three iterations):
+//     phi_b = (G(j2) / G(j1))^(1 / (j2 - j1)),  s_b^2 = G(j1) / phi_b^j1,
+//     G(j) = gamma_m(j) - (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4;                         (N4)
+//   fast part per eye from g(j) = gamma_e(j) - s_b^2 phi_b^j at lags 0, 1, 2:
+//     phi_e = g(2) / g(1),  s_c,e^2 = g(1) / phi_e,  s_w,e^2 = g(0) - s_c,e^2               (N5)
+//   each clamped to its valid range.
+#pragma once
+
+#include <array>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace nbv {
+
+/// The constants of one eye in (N1)-(N2). Pixels.
+struct EyeNoise {
+  double mean_px = 0.0;         ///< mu_e: systematic offset, subtracted by the subpixel fusion
+  double sigma_ar_px = 0.0;     ///< s_c,e: stationary sd of the AR(1) part
+  double phi = 0.0;             ///< phi_e: AR(1) coefficient per frame, in [0, 1)
+  double sigma_white_px = 0.0;  ///< s_w,e: sd of the white part
+
+  /// sqrt(s_c^2 + s_w^2): the sd of the eye's own (fast) part, without the shared drift.
+  double sigmaVarying() const;
+  /// Lag-1 correlation of the fast part: phi s_c^2 / (s_c^2 + s_w^2) (0 when both are 0).
+  double lag1Correlation() const;
+};
+
+/// The detector noise model (N1)-(N2). The defaults were measured by `nbv detector-noise` (its
+/// defaults: 4 paths x 1500 frames at 0.1 mm per frame and 200 random poses, seed 1) on
+/// data/scenes/default.yaml; per frame at the run's 0.1 mm step (see the README).
+struct DetectorNoise {
+  EyeNoise left{-0.0365, 0.0583, 0.954, 0.0057};
+  EyeNoise right{-0.0384, 0.0563, 0.948, 0.0050};
+  double sigma_bias_px = 0.0529;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.9907;       ///< phi_b: its AR(1) coefficient per frame, in [0, 1]
+
+  /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
+  static DetectorNoise white(double sigma_px);
+  const EyeNoise& eye(int e) const { return e == 0 ? left : right; }
+  EyeNoise& eye(int e) { return e == 0 ? left : right; }
+  /// Total sd of one eye's residual about mu_e: sqrt(s_b^2 + s_c^2 + s_w^2).
+  double sigmaTotal(int e) const;
+  /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
+  double lag1Correlation(int e) const;
+  /// Every value finite, sds >= 0, phi_e in [0, 1), phi_b in [0, 1], s_w > 0 in each eye.
+  /// Otherwise false with *why naming the value.
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// Draws the noise mu_e + beta_k + c_{e,k} + w_{e,k} of (N1) for one target over n consecutive
+/// frames (beta and c started from their stationary distributions). [k][e], e = 0 left.
+std::vector<std::array<double, 2>> sampleNoiseSeries(const DetectorNoise& model, int n,
+                                                     std::mt19937_64& rng);
+
+/// One target's residuals r_e = u_e - pi_e over consecutive frames, both eyes (same length).
+struct ResidualSeries {
+  std::vector<double> left, right;
+  std::size_t size() const { return left.size(); }
+};
+
+/// Plain statistics of a set of residuals of one eye.
+struct EyeResidualStats {
+  std::size_t samples = 0;
+  double mean_px = 0.0;  ///< pooled mean (bias against the projected truth)
+  double sd_px = 0.0;    ///< pooled sd about that mean
+  /// Lag-1 correlation within series of length >= 2 after removing each series' mean (NaN when
+  /// there are no such pairs).
+  double lag1_correlation = 0.0;
+};
+
+/// Statistics of both eyes, plus the correlation between the eyes and the per-series means.
+struct ResidualStats {
+  EyeResidualStats left, right;
+  /// corr(r_L, r_R) after removing each series' mean (what is left of the shared drift within a
+  /// series makes it positive).
+  double eye_correlation = 0.0;
+  std::vector<double> series_bias_px;  ///< (m_L + m_R) / 2 per series (n >= 2): shared bias
+};
+ResidualStats residualStats(const std::vector<ResidualSeries>& series);
+
+struct NoiseFitOptions {
+  int lag_short = 30;           ///< j1 of (N4), frames
+  int lag_long = 90;            ///< j2 of (N4), frames (> j1)
+  double min_white_px = 0.005;  ///< floor of s_w (the fusion needs some white noise)
+};
+
+/// Fits (N1)-(N2) by (N4)-(N5). Series of length 1 (independent samples, e.g. random poses)
+/// count for mu only. False with *why when a residual is not finite, the eyes' lengths differ, or
+/// there is too little data: fewer than 2 series longer than j2 (the slow shared part needs
+/// them).
+bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* model,
+                      std::string* why, const NoiseFitOptions& options = {});
+
+}  // namespace nbv
