@@ -5,7 +5,7 @@
 #include <optional>
 #include <string>
 
-#include "calib/board.hpp"
+#include "nbv/calib/board.hpp"
 
 namespace nbv::app {
 

@@ -1,10 +1,10 @@
-// nbv calibrate: stereo calibration from board pairs -> rig file (DESIGN.md format).
+// nbv calibrate: stereo calibration from board pairs -> rig file (lib/CONVENTIONS.md format).
 #include <iostream>
 
 #include "board_args.hpp"
-#include "calib/stereo_calibration.hpp"
 #include "commands.hpp"
-#include "io/rig_file.hpp"
+#include "nbv/calib/stereo_calibration.hpp"
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::app {
 namespace {

@@ -6,8 +6,8 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "io/scene.hpp"
-#include "pipeline/detector_noise_study.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/pipeline/detector_noise_study.hpp"
 
 namespace nbv::app {
 namespace {

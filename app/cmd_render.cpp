@@ -6,9 +6,9 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "io/scene.hpp"
-#include "render/camera_renderer.hpp"
-#include "viz/png.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/render/camera_renderer.hpp"
+#include "nbv/viz/png.hpp"
 
 namespace nbv::app {
 namespace {

@@ -7,10 +7,10 @@
 #include <sstream>
 
 #include "board_args.hpp"
-#include "calib/board_render.hpp"
 #include "commands.hpp"
-#include "io/rig_file.hpp"
-#include "viz/png.hpp"
+#include "nbv/calib/board_render.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/viz/png.hpp"
 
 namespace nbv::app {
 namespace {

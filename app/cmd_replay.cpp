@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "pipeline/replay.hpp"
+#include "nbv/pipeline/replay.hpp"
 
 namespace nbv::app {
 namespace {
@@ -74,7 +74,7 @@ int runReplay(const ReplayArgs& a) {
 void addReplayCommand(CLI::App& app, int* exit_code) {
   auto a = std::make_shared<ReplayArgs>();
   auto* sub = app.add_subcommand(
-      "replay", "Localize the tags of a recorded stereo sequence (DESIGN.md or EuRoC/ASL layout)");
+      "replay", "Localize the tags of a recorded stereo sequence (nbv's own or EuRoC/ASL layout)");
   sub->add_option("SEQ", a->sequence, "Sequence folder")->required();
   sub->add_option("--rig", a->rig,
                   "Rig: a file, a pair A,B or a folder, any format nbv rig reads (default: "

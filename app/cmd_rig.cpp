@@ -5,8 +5,8 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "io/foreign_rig.hpp"
-#include "io/rig_file.hpp"
+#include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::app {
 namespace {

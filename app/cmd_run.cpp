@@ -5,9 +5,9 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "io/rig_file.hpp"
-#include "io/scene.hpp"
-#include "pipeline/closed_loop.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/pipeline/closed_loop.hpp"
 
 namespace nbv::app {
 namespace {

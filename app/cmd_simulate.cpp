@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "pipeline/study_report.hpp"
+#include "nbv/pipeline/study_report.hpp"
 
 namespace nbv::app {
 namespace {

@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "viz/video.hpp"
+#include "nbv/viz/video.hpp"
 
 namespace nbv::app {
 namespace {

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "pipeline/session.hpp"
-#include "stereo/stereo_rig.hpp"
-#include "viz/video.hpp"
+#include "nbv/pipeline/session.hpp"
+#include "nbv/stereo/stereo_rig.hpp"
+#include "nbv/viz/video.hpp"
 
 namespace nbv::app {
 

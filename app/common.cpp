@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "io/rig_file.hpp"
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::app {
 namespace fs = std::filesystem;

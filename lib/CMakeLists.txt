@@ -1,7 +1,7 @@
 # libnbv, split by what each part depends on so that the math never links OpenGL or images.
-# Every module is a folder of .cpp/.hpp files; headers are included as "module/file.hpp".
-# Installed, a module's headers go to include/nbv/<module>/ and its target is exported as
-# nbv::<export name> (nbv_core -> nbv::core); see install.cmake.
+# Every module is a folder nbv/<module>/ of .cpp/.hpp files; headers are included as
+# <nbv/module/file.hpp>, in the source tree as installed (include/nbv/<module>/). A module's
+# target is exported as nbv::<export name> (nbv_core -> nbv::core); see install.cmake.
 
 # nbv_module(<target> EXPORT <name> DIRS <folders> [BASE <folder>] PUBLIC ... PRIVATE ...)
 function(nbv_module name)
@@ -11,12 +11,11 @@ function(nbv_module name)
   endif()
   set(srcs)
   foreach(dir ${M_DIRS})
-    file(GLOB dir_srcs CONFIGURE_DEPENDS ${M_BASE}/${dir}/*.cpp)
+    file(GLOB dir_srcs CONFIGURE_DEPENDS ${M_BASE}/nbv/${dir}/*.cpp)
     list(APPEND srcs ${dir_srcs})
-    set_property(GLOBAL APPEND PROPERTY NBV_HEADER_DIRS ${M_BASE}/${dir})
+    set_property(GLOBAL APPEND PROPERTY NBV_HEADER_DIRS ${M_BASE}/nbv/${dir})
   endforeach()
-  set(includes $<BUILD_INTERFACE:${M_BASE}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/nbv>)
+  set(includes $<BUILD_INTERFACE:${M_BASE}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   if(NOT srcs)  # a module still being written: headers only
     add_library(${name} INTERFACE)
     set(scope INTERFACE)

@@ -10,8 +10,7 @@ set(nbv_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/nbv)
 
 install(TARGETS ${nbv_targets} EXPORT nbvTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-# Public headers under an nbv/ prefix: <nbv/stereo/stereo_rig.hpp>. The package also puts
-# include/nbv on the include path, so the headers' own "stereo/stereo_rig.hpp" includes resolve.
+# Public headers under an nbv/ prefix, as in the source tree: <nbv/stereo/stereo_rig.hpp>.
 foreach(dir ${nbv_header_dirs})
   get_filename_component(module ${dir} NAME)
   install(DIRECTORY ${dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/nbv/${module}

@@ -6,9 +6,9 @@
 #include <regex>
 
 #include "app/cli_fixture.hpp"
-#include "io/foreign_rig.hpp"
-#include "io/rig_file.hpp"
 #include "io/rig_fixtures.hpp"
+#include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::testing {
 namespace {
@@ -81,7 +81,7 @@ TEST(RigCommand, PairsAndFoldersAreTakenWhereverARigIsRead) {
        {d + "/euroc/mav0/cam0/sensor.yaml," + d + "/euroc/mav0/cam1/sensor.yaml", d + "/euroc",
         d + "/ros"}) {
     const CommandResult r = runNbv("simulate --trials 1 --iterations 20 --methods straight --rig " +
-                                       rig + " --out " + d + "/sim",
+                                       rig + " --force --out " + d + "/sim",
                                    tmp);
     EXPECT_EQ(r.exit_code, 0) << rig << ": " << r.err;
   }

@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "app/cli_fixture.hpp"
-#include "io/rig_file.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/sequence.hpp"
 
 namespace nbv {
 namespace {

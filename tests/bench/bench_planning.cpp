@@ -2,7 +2,7 @@
 // paper's set-up. The full study's wall time is reported by `nbv simulate` itself.
 #include <benchmark/benchmark.h>
 
-#include "sim/study.hpp"
+#include "nbv/sim/study.hpp"
 
 using namespace nbv;
 

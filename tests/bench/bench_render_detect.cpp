@@ -9,10 +9,10 @@
 
 #include <stdexcept>
 
-#include "detect/apriltag_detector.hpp"
-#include "detect/stereo_association.hpp"
-#include "io/scene.hpp"
-#include "render/camera_renderer.hpp"
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/stereo_association.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/render/camera_renderer.hpp"
 
 using namespace nbv;
 

@@ -5,8 +5,8 @@
 #include <memory>
 #include <random>
 
-#include "filter/subpixel_fusion.hpp"
-#include "filter/target_estimate.hpp"
+#include "nbv/filter/subpixel_fusion.hpp"
+#include "nbv/filter/target_estimate.hpp"
 
 using namespace nbv;
 

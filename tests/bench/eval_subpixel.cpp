@@ -20,10 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "filter/subpixel_fusion.hpp"
-#include "io/observation_log.hpp"
-#include "io/rig_file.hpp"
-#include "pipeline/detector_noise_study.hpp"
+#include "nbv/filter/subpixel_fusion.hpp"
+#include "nbv/io/observation_log.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/pipeline/detector_noise_study.hpp"
 
 using namespace nbv;
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "calib/board_render.hpp"
-#include "calib/stereo_calibration.hpp"
+#include "nbv/calib/board_render.hpp"
+#include "nbv/calib/stereo_calibration.hpp"
 
 namespace nbv::calib::test {
 

@@ -7,7 +7,7 @@
 
 #include <nlohmann/json.hpp>
 #include "calib_test_util.hpp"
-#include "io/rig_file.hpp"
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::calib {
 namespace {

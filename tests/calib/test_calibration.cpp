@@ -8,8 +8,8 @@
 #include <opencv2/imgproc.hpp>
 
 #include "calib_test_util.hpp"
-#include "io/foreign_rig.hpp"
-#include "io/rig_file.hpp"
+#include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::calib {
 namespace {

@@ -6,8 +6,8 @@
 #include <cmath>
 #include <random>
 
-#include "filter/cell_fusion.hpp"
-#include "sim/point_world.hpp"
+#include "nbv/filter/cell_fusion.hpp"
+#include "nbv/sim/point_world.hpp"
 
 using namespace nbv;
 

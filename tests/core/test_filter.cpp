@@ -3,7 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <random>
 
-#include "filter/target_estimate.hpp"
+#include "nbv/filter/target_estimate.hpp"
 
 using namespace nbv;
 

@@ -3,8 +3,8 @@
 #include <Eigen/LU>
 #include <random>
 
-#include "planning/planner.hpp"
-#include "sim/study.hpp"
+#include "nbv/planning/planner.hpp"
+#include "nbv/sim/study.hpp"
 
 using namespace nbv;
 

@@ -3,7 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <random>
 
-#include "stereo/stereo_rig.hpp"
+#include "nbv/stereo/stereo_rig.hpp"
 
 using namespace nbv;
 

@@ -8,8 +8,8 @@
 #include <random>
 #include <vector>
 
-#include "filter/subpixel_fusion.hpp"
-#include "stereo/detector_noise.hpp"
+#include "nbv/filter/subpixel_fusion.hpp"
+#include "nbv/stereo/detector_noise.hpp"
 
 using namespace nbv;
 

@@ -7,8 +7,8 @@
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
-#include "detect/apriltag_detector.hpp"
-#include "detect/stereo_association.hpp"
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/stereo_association.hpp"
 
 using namespace nbv;
 

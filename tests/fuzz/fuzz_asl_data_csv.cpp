@@ -3,8 +3,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fuzz_util.hpp"
-#include "io/rig_file.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/sequence.hpp"
 
 namespace {
 

@@ -1,6 +1,6 @@
 // libFuzzer harness: observation logs (readObservationLog).
 #include "fuzz_util.hpp"
-#include "io/observation_log.hpp"
+#include "nbv/io/observation_log.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string why;

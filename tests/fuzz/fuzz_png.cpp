@@ -1,6 +1,6 @@
 // libFuzzer harness: PNG images (readPng, then the conversion to 8-bit grey a sequence applies).
 #include "fuzz_util.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/sequence.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string why;

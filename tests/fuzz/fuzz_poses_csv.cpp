@@ -1,6 +1,6 @@
 // libFuzzer harness: poses.csv and targets.csv (readPosesCsv, readTargetsCsv).
 #include "fuzz_util.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/sequence.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string path = nbv::fuzz::inputFile(data, size, "poses.csv");

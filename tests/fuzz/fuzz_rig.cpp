@@ -1,6 +1,6 @@
 // libFuzzer harness: rig files (loadRigFile).
 #include "fuzz_util.hpp"
-#include "io/rig_file.hpp"
+#include "nbv/io/rig_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string why;

@@ -1,11 +1,11 @@
-// libFuzzer harness: a DESIGN-layout sequence whose poses.csv, targets.csv and left/000000.png
+// libFuzzer harness: a nbv-layout sequence whose poses.csv, targets.csv and left/000000.png
 // come from the input (split at "\n--\n" markers), with a fixed rig and right image; runs
 // SequenceReader::open and next over every frame.
 #include <opencv2/imgcodecs.hpp>
 
 #include "fuzz_util.hpp"
-#include "io/rig_file.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/sequence.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 #include <limits>
 #include <random>
 
-#include "io/csv.hpp"
 #include "io_test_util.hpp"
+#include "nbv/io/csv.hpp"
 
 using namespace nbv;
 using nbv::test::ScratchDir;

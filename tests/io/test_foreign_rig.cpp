@@ -7,10 +7,10 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "io/foreign_rig.hpp"
 #include "io/io_test_util.hpp"
-#include "io/rectify.hpp"
 #include "io/rig_fixtures.hpp"
+#include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/rectify.hpp"
 
 namespace nbv {
 namespace {

@@ -10,14 +10,14 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "io/atomic_file.hpp"
-#include "io/csv.hpp"
-#include "io/observation_log.hpp"
-#include "io/rig_file.hpp"
-#include "io/scene.hpp"
-#include "io/sequence.hpp"
-#include "io/yaml_guard.hpp"
 #include "io_test_util.hpp"
+#include "nbv/io/atomic_file.hpp"
+#include "nbv/io/csv.hpp"
+#include "nbv/io/observation_log.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/io/sequence.hpp"
+#include "nbv/io/yaml_guard.hpp"
 
 namespace nbv {
 namespace {

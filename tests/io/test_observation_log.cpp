@@ -2,9 +2,9 @@
 
 #include <random>
 
-#include "filter/target_estimate.hpp"
-#include "io/observation_log.hpp"
 #include "io_test_util.hpp"
+#include "nbv/filter/target_estimate.hpp"
+#include "nbv/io/observation_log.hpp"
 
 using namespace nbv;
 using nbv::test::readText;

@@ -4,9 +4,9 @@
 #include <opencv2/calib3d.hpp>
 #include <random>
 
-#include "io/rectify.hpp"
-#include "io/rig_file.hpp"
 #include "io_test_util.hpp"
+#include "nbv/io/rectify.hpp"
+#include "nbv/io/rig_file.hpp"
 
 using namespace nbv;
 
@@ -37,7 +37,7 @@ StereoModel idealModel(const StereoRig& rig) {
   return m;
 }
 
-// Image of Gaussian blobs (sigma 1.5 px) centred at `centres` (DESIGN convention: pixel (i, j)
+// Image of Gaussian blobs (sigma 1.5 px) centred at `centres` (nbv convention: pixel (i, j)
 // has its centre at (i + 0.5, j + 0.5)).
 cv::Mat blobImage(cv::Size size, const std::vector<cv::Point2d>& centres) {
   cv::Mat img(size, CV_32FC1, cv::Scalar(0));
@@ -51,7 +51,7 @@ cv::Mat blobImage(cv::Size size, const std::vector<cv::Point2d>& centres) {
   return img;
 }
 
-// Intensity-weighted centroid (DESIGN convention) in a window of radius r around `guess`.
+// Intensity-weighted centroid (nbv convention) in a window of radius r around `guess`.
 cv::Point2d centroid(const cv::Mat& img, cv::Point2d guess, int r = 6) {
   double sw = 0, su = 0, sv = 0;
   for (int v = int(guess.y) - r; v <= int(guess.y) + r; ++v)
@@ -181,7 +181,7 @@ TEST(Rectifier, UsesGivenRectificationMatrices) {
   ASSERT_TRUE(rect) << why;
   const StereoRig rr = rect->rectifiedRig();
   EXPECT_EQ(rr.focal_px, 500.0);
-  EXPECT_EQ(rr.cx, 300.5);  // OpenCV centre-at-i to DESIGN's centre-at-i+0.5
+  EXPECT_EQ(rr.cx, 300.5);  // OpenCV centre-at-i to nbv's centre-at-i+0.5
   EXPECT_EQ(rr.cy, 200.5);
   EXPECT_DOUBLE_EQ(rr.baseline_m, 0.08);
 }

@@ -5,9 +5,9 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "io/rectify.hpp"
-#include "io/sequence.hpp"
 #include "io_test_util.hpp"
+#include "nbv/io/rectify.hpp"
+#include "nbv/io/sequence.hpp"
 
 using namespace nbv;
 using nbv::test::readText;
@@ -558,7 +558,7 @@ TEST(Sequence, UnrectifiedRecordingIsRectifiedWithTheRigFilesModel) {
   rect2->rectify(f.left, f.right, &l, &r);
   for (const cv::Mat* img : {&l, &r})
     for (const auto& c : centres) {
-      // Centroid of the bright square above the background, in DESIGN pixel coordinates.
+      // Centroid of the bright square above the background, in nbv pixel coordinates.
       double sw = 0, su = 0, sv = 0;
       for (int v = int(c.y) - 9; v <= int(c.y) + 9; ++v)
         for (int u = int(c.x) - 9; u <= int(c.x) + 9; ++u) {

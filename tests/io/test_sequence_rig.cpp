@@ -4,10 +4,10 @@
 
 #include <filesystem>
 
-#include "io/foreign_rig.hpp"
 #include "io/io_test_util.hpp"
 #include "io/rig_fixtures.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/sequence.hpp"
 
 namespace nbv {
 namespace {
@@ -15,7 +15,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::ScratchDir;
 
-// A DESIGN-layout sequence of n EuRoC-sized (752x480) gray frames with a placeholder rig.
+// A nbv-layout sequence of n EuRoC-sized (752x480) gray frames with a placeholder rig.
 void writeEurocSizedSequence(const std::string& dir, int n) {
   RigFile rf;
   rf.rig.image_width = test::kEurocWidth;

@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-#include "io/csv.hpp"
+#include "nbv/io/csv.hpp"
 
 extern char** environ;
 

@@ -3,7 +3,7 @@
 #include <fstream>
 
 #include "app/cli_fixture.hpp"
-#include "pipeline/detector_noise_study.hpp"
+#include "nbv/pipeline/detector_noise_study.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;

@@ -11,10 +11,10 @@
 #include <set>
 #include <sstream>
 
-#include "io/rectify.hpp"
-#include "io/rig_file.hpp"
-#include "io/sequence.hpp"
-#include "pipeline/replay.hpp"
+#include "nbv/io/rectify.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/replay.hpp"
 #include "pipeline/replay_fixture.hpp"
 
 namespace nbv::replay_test {
@@ -61,7 +61,7 @@ const Recording& shortRecording() {
   return r;
 }
 
-/// Copies a DESIGN-layout sequence (all files, recursively).
+/// Copies a nbv-layout sequence (all files, recursively).
 void copySequence(const fs::path& from, const fs::path& to) {
   fs::create_directories(to);
   fs::copy(from, to, fs::copy_options::recursive | fs::copy_options::overwrite_existing);

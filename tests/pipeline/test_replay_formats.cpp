@@ -2,8 +2,8 @@
 // (no rig.yaml, no --rig), and the recorded clock in its outputs (timestamp_ns).
 #include <cstdio>
 
-#include "io/rig_file.hpp"
-#include "io/sequence.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/sequence.hpp"
 #include "pipeline/replay_fixture.hpp"
 
 namespace nbv::replay_test {

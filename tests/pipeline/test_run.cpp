@@ -3,15 +3,15 @@
 #include <nlohmann/json.hpp>
 
 #include "app/cli_fixture.hpp"
-#include "detect/apriltag_detector.hpp"
-#include "filter/cell_fusion.hpp"
-#include "filter/target_estimate.hpp"
-#include "io/csv.hpp"
-#include "io/observation_log.hpp"
-#include "io/scene.hpp"
-#include "io/sequence.hpp"
-#include "pipeline/session.hpp"
-#include "pipeline/tag_tracker.hpp"
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/filter/cell_fusion.hpp"
+#include "nbv/filter/target_estimate.hpp"
+#include "nbv/io/csv.hpp"
+#include "nbv/io/observation_log.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/session.hpp"
+#include "nbv/pipeline/tag_tracker.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;

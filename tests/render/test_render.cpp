@@ -9,12 +9,12 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 
-#include "detect/apriltag_detector.hpp"
-#include "detect/stereo_association.hpp"
-#include "io/rig_file.hpp"
-#include "io/scene.hpp"
-#include "render/camera_renderer.hpp"
-#include "render/scene_layout.hpp"
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/stereo_association.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/render/camera_renderer.hpp"
+#include "nbv/render/scene_layout.hpp"
 
 using namespace nbv;
 

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <map>
 
-#include "io/observation_log.hpp"
-#include "io/scene.hpp"
-#include "pipeline/closed_loop.hpp"
+#include "nbv/io/observation_log.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/pipeline/closed_loop.hpp"
 
 using namespace nbv;
 

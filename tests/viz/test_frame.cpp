@@ -3,7 +3,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
-#include "viz/frame.hpp"
+#include "nbv/viz/frame.hpp"
 
 namespace nbv::viz {
 namespace {

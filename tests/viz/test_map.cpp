@@ -3,7 +3,7 @@
 #include <cmath>
 #include <random>
 
-#include "viz/map.hpp"
+#include "nbv/viz/map.hpp"
 
 namespace nbv::viz {
 namespace {

@@ -4,8 +4,8 @@
 #include <limits>
 #include <opencv2/core.hpp>
 
-#include "viz/draw.hpp"
-#include "viz/plot.hpp"
+#include "nbv/viz/draw.hpp"
+#include "nbv/viz/plot.hpp"
 
 namespace nbv::viz {
 namespace {

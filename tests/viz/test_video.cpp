@@ -7,7 +7,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "viz/video.hpp"
+#include "nbv/viz/video.hpp"
 
 namespace nbv::viz {
 namespace {

@@ -1,0 +1,373 @@
+#include "nbv/calib/stereo_calibration.hpp"
+
+#include <glob.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <map>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+namespace nbv::calib {
+namespace {
+
+std::string sizeText(const cv::Size& s) {
+  return std::to_string(s.width) + "x" + std::to_string(s.height);
+}
+
+std::string fixed(double v, int digits) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << v;
+  return o.str();
+}
+
+// Board points seen in both images of a pair, matched by board point index.
+struct PairPoints {
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> left, right;
+};
+
+PairPoints commonPoints(const BoardSpec& board, const BoardDetection& l, const BoardDetection& r) {
+  std::map<int, cv::Point2f> right;
+  for (size_t i = 0; i < r.ids.size(); ++i) right[r.ids[i]] = r.image_points[i];
+  PairPoints out;
+  for (size_t i = 0; i < l.ids.size(); ++i) {
+    auto it = right.find(l.ids[i]);
+    if (it == right.end()) continue;
+    out.object.push_back(board.point(l.ids[i]));
+    out.left.push_back(l.image_points[i]);
+    out.right.push_back(it->second);
+  }
+  return out;
+}
+
+// findChessboardCorners may list the corners of a view from either end. In a horizontal rig a
+// corner has about the same row in both images: when the reversed right list matches the left
+// rows better, reverse it so that both follow the same board numbering.
+void alignChessboardOrder(BoardDetection* l, BoardDetection* r) {
+  const auto& a = l->image_points;
+  auto& b = r->image_points;
+  double same = 0.0, reversed = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    same += std::pow(a[i].y - b[i].y, 2) + 0.1 * std::pow(a[i].x - b[i].x, 2);
+    const auto& c = b[b.size() - 1 - i];
+    reversed += std::pow(a[i].y - c.y, 2) + 0.1 * std::pow(a[i].x - c.x, 2);
+  }
+  if (reversed < same) std::reverse(b.begin(), b.end());
+}
+
+int modelFlags(const CalibrationOptions& o) {
+  int flags = 0;
+  if (o.fix_k3) flags |= cv::CALIB_FIX_K3;
+  if (o.zero_tangent) flags |= cv::CALIB_ZERO_TANGENT_DIST;
+  return flags;
+}
+
+}  // namespace
+
+std::optional<std::vector<std::string>> expandImageList(const std::vector<std::string>& items,
+                                                        std::string* why) {
+  std::vector<std::string> out;
+  for (const auto& item : items) {
+    if (item.find_first_of("*?[") == std::string::npos) {
+      out.push_back(item);
+      continue;
+    }
+    glob_t g{};
+    const int rc = ::glob(item.c_str(), 0, nullptr, &g);
+    if (rc != 0) {
+      globfree(&g);
+      if (why) *why = "no file matches '" + item + "'";
+      return std::nullopt;
+    }
+    std::vector<std::string> matches(g.gl_pathv, g.gl_pathv + g.gl_pathc);
+    globfree(&g);
+    std::sort(matches.begin(), matches.end());
+    out.insert(out.end(), matches.begin(), matches.end());
+  }
+  return out;
+}
+
+std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::string>& left,
+                                                         const std::vector<std::string>& right,
+                                                         std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<std::vector<StereoImages>> {
+    if (why) *why = what;
+    return std::nullopt;
+  };
+  if (left.empty() && right.empty()) return fail("no images given");
+  if (left.size() != right.size())
+    return fail("unmatched left and right lists: " + std::to_string(left.size()) +
+                " left image(s) but " + std::to_string(right.size()) + " right image(s)");
+  std::vector<StereoImages> out;
+  for (size_t i = 0; i < left.size(); ++i) {
+    StereoImages v;
+    v.left_name = left[i];
+    v.right_name = right[i];
+    for (int k = 0; k < 2; ++k) {
+      const std::string& name = k == 0 ? left[i] : right[i];
+      cv::Mat img;
+      try {
+        img = cv::imread(name, cv::IMREAD_GRAYSCALE);
+      } catch (const cv::Exception&) {
+        img.release();
+      }
+      if (img.empty())
+        return fail(name + ": cannot read image (missing, unreadable or not an image)");
+      (k == 0 ? v.left : v.right) = img;
+    }
+    out.push_back(std::move(v));
+  }
+  return out;
+}
+
+bool CalibrationOptions::isValid(std::string* why) const {
+  auto fail = [&](const std::string& what) {
+    if (why) *why = what;
+    return false;
+  };
+  if (min_views < 2) return fail("min_views must be >= 2 (got " + std::to_string(min_views) + ")");
+  if (min_common_points < 4)
+    return fail("min_common_points must be >= 4 (got " + std::to_string(min_common_points) + ")");
+  if (!(rectify_alpha == -1.0 || (rectify_alpha >= 0.0 && rectify_alpha <= 1.0)))
+    return fail("rectify alpha must be -1 or in [0, 1] (got " + std::to_string(rectify_alpha) +
+                ")");
+  if (!(detect.quad_decimate >= 1.0f)) return fail("quad decimate must be >= 1");
+  return true;
+}
+
+std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>& views,
+                                                 const BoardSpec& board,
+                                                 const CalibrationOptions& options,
+                                                 std::string* why, const ProgressFn& progress) {
+  auto fail = [&](const std::string& what) -> std::optional<CalibrationResult> {
+    if (why) *why = what;
+    return std::nullopt;
+  };
+  auto say = [&](const std::string& msg) {
+    if (progress) progress(msg);
+  };
+  std::string bad;
+  if (!board.isValid(&bad)) return fail("board: " + bad);
+  if (!options.isValid(&bad)) return fail("options: " + bad);
+  if (views.empty()) return fail("no stereo pairs given");
+
+  CalibrationResult result;
+  // 1. Image sizes: every image must have the size of the first.
+  const cv::Size size = views.front().left.size();
+  for (const auto& v : views) {
+    if (v.left.empty()) return fail(v.left_name + ": empty image");
+    if (v.right.empty()) return fail(v.right_name + ": empty image");
+    if (v.left.size() != size)
+      return fail(v.left_name + ": image size " + sizeText(v.left.size()) +
+                  " differs from the first image's " + sizeText(size) + " (" +
+                  views.front().left_name + ")");
+    if (v.right.size() != size)
+      return fail(v.right_name + ": image size " + sizeText(v.right.size()) +
+                  " differs from the first image's " + sizeText(size) + " (" +
+                  views.front().left_name + ")");
+  }
+  result.image_size = size;
+
+  // 2. Detection in every image; a pair counts with enough points seen in both.
+  std::vector<PairPoints> pairs;  // used pairs
+  std::vector<size_t> pair_view;  // index into views of each used pair
+  std::vector<std::vector<cv::Point3f>> mono_obj[2];
+  std::vector<std::vector<cv::Point2f>> mono_img[2];
+  for (size_t i = 0; i < views.size(); ++i) {
+    ViewReport rep;
+    rep.left_name = views[i].left_name;
+    rep.right_name = views[i].right_name;
+    std::string wl, wr;
+    auto dl = detectBoard(views[i].left, board, options.detect, &wl);
+    auto dr = detectBoard(views[i].right, board, options.detect, &wr);
+    // Each camera's own calibration also uses views the other camera missed.
+    for (int k = 0; k < 2; ++k) {
+      const auto& d = k == 0 ? dl : dr;
+      if (!d || static_cast<int>(d->ids.size()) < options.min_common_points) continue;
+      std::vector<cv::Point3f> obj;
+      for (int id : d->ids) obj.push_back(board.point(id));
+      mono_obj[k].push_back(obj);
+      mono_img[k].push_back(d->image_points);
+    }
+    if (!dl || !dr) {
+      rep.reason = !dl && !dr ? "board not found in either image (" + wl + ")"
+                   : !dl      ? "board not found in the left image (" + wl + ")"
+                              : "board not found in the right image (" + wr + ")";
+    } else {
+      if (board.type == BoardType::Chessboard) alignChessboardOrder(&*dl, &*dr);
+      PairPoints pp = commonPoints(board, *dl, *dr);
+      rep.points = static_cast<int>(pp.object.size());
+      if (rep.points < options.min_common_points) {
+        rep.reason = "only " + std::to_string(rep.points) +
+                     " board points seen in both images (need " +
+                     std::to_string(options.min_common_points) + ")";
+      } else {
+        rep.used = true;
+        pairs.push_back(std::move(pp));
+        pair_view.push_back(i);
+      }
+    }
+    say("pair " + std::to_string(i + 1) + "/" + std::to_string(views.size()) + ": " +
+        (rep.used ? std::to_string(rep.points) + " points" : "rejected, " + rep.reason));
+    result.views.push_back(rep);
+  }
+  if (pairs.empty()) {
+    std::string reasons;
+    for (const auto& r : result.views) reasons += "\n  " + r.left_name + ": " + r.reason;
+    return fail("no board found in any of the " + std::to_string(views.size()) + " pair(s) (" +
+                board.describe() + ")" + reasons);
+  }
+  auto tooFew = [&](size_t n) {
+    return fail("only " + std::to_string(n) + " usable stereo view(s), need at least " +
+                std::to_string(options.min_views) + " (" + std::to_string(views.size()) +
+                " pair(s) given; see the rejected views' reasons)");
+  };
+  if (static_cast<int>(pairs.size()) < options.min_views) return tooFew(pairs.size());
+
+  // 3. Calibration: mono intrinsics, then joint stereo refinement; one outlier pass.
+  const int flags = modelFlags(options);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7);
+  cv::Mat K[2], D[2], R, T, E, F, per_view;
+  double rms = 0.0;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> img[2];
+    for (const auto& p : pairs) {
+      obj.push_back(p.object);
+      img[0].push_back(p.left);
+      img[1].push_back(p.right);
+    }
+    try {
+      for (int k = 0; k < 2; ++k) {
+        std::vector<cv::Mat> rv, tv;
+        K[k] = cv::Mat();
+        D[k] = cv::Mat();
+        const double mono =
+            cv::calibrateCamera(mono_obj[k], mono_img[k], size, K[k], D[k], rv, tv, flags, crit);
+        (k == 0 ? result.rms_left_px : result.rms_right_px) = mono;
+      }
+      R = cv::Mat();
+      T = cv::Mat();
+      rms = cv::stereoCalibrate(obj, img[0], img[1], K[0], D[0], K[1], D[1], size, R, T, E, F,
+                                per_view, flags | cv::CALIB_USE_INTRINSIC_GUESS, crit);
+    } catch (const cv::Exception& e) {
+      return fail(std::string("OpenCV calibration failed: ") + e.what());
+    }
+    if (!std::isfinite(rms)) return fail("calibration diverged (non-finite RMS)");
+    std::vector<double> view_rms(pairs.size());
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      const double a = per_view.at<double>(static_cast<int>(i), 0);
+      const double b = per_view.at<double>(static_cast<int>(i), 1);
+      view_rms[i] = std::sqrt(0.5 * (a * a + b * b));
+      result.views[pair_view[i]].rms_px = view_rms[i];
+    }
+    if (pass == 1 || options.outlier_factor <= 0.0) break;
+    std::vector<double> sorted = view_rms;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double limit =
+        std::max(options.outlier_factor * sorted[sorted.size() / 2], options.outlier_floor_px);
+    std::vector<PairPoints> kept;
+    std::vector<size_t> kept_view;
+    for (size_t i = 0; i < pairs.size(); ++i) {
+      if (view_rms[i] <= limit) {
+        kept.push_back(pairs[i]);
+        kept_view.push_back(pair_view[i]);
+        continue;
+      }
+      ViewReport& rep = result.views[pair_view[i]];
+      rep.used = false;
+      rep.reason = "outlier: reprojection RMS " + fixed(view_rms[i], 2) + " px above the limit " +
+                   fixed(limit, 2) + " px";
+      say("pair " + std::to_string(pair_view[i] + 1) + " rejected, " + rep.reason);
+    }
+    if (kept.size() == pairs.size()) break;
+    if (static_cast<int>(kept.size()) < options.min_views) return tooFew(kept.size());
+    pairs = std::move(kept);
+    pair_view = std::move(kept_view);
+  }
+  result.views_used = static_cast<int>(pairs.size());
+  result.rms_px = rms;
+
+  // 4. Epipolar check (as OpenCV's stereo_calib): undistorted points against F's epipolar lines.
+  double err = 0.0;
+  size_t npoints = 0;
+  for (const auto& p : pairs) {
+    std::vector<cv::Point2f> und[2];
+    std::vector<cv::Vec3f> lines[2];
+    cv::undistortPoints(p.left, und[0], K[0], D[0], cv::noArray(), K[0]);
+    cv::undistortPoints(p.right, und[1], K[1], D[1], cv::noArray(), K[1]);
+    cv::computeCorrespondEpilines(und[0], 1, F, lines[0]);
+    cv::computeCorrespondEpilines(und[1], 2, F, lines[1]);
+    for (size_t j = 0; j < p.left.size(); ++j) {
+      err +=
+          std::abs(und[0][j].x * lines[1][j][0] + und[0][j].y * lines[1][j][1] + lines[1][j][2]) +
+          std::abs(und[1][j].x * lines[0][j][0] + und[1][j].y * lines[0][j][1] + lines[0][j][2]);
+    }
+    npoints += p.left.size();
+  }
+  result.epipolar_px = npoints ? err / static_cast<double>(npoints) : 0.0;
+
+  // 5. Rectification and the rectified rig.
+  StereoModel m;
+  m.K1 = K[0];
+  m.D1 = D[0];
+  m.K2 = K[1];
+  m.D2 = D[1];
+  m.R = R;
+  m.T = T;
+  m.image_size = size;
+  try {
+    cv::stereoRectify(K[0], D[0], K[1], D[1], size, R, T, m.R1, m.R2, m.P1, m.P2, m.Q,
+                      cv::CALIB_ZERO_DISPARITY, options.rectify_alpha, size);
+  } catch (const cv::Exception& e) {
+    return fail(std::string("OpenCV stereoRectify failed: ") + e.what());
+  }
+  if (std::abs(m.P2.at<double>(1, 3)) > std::abs(m.P2.at<double>(0, 3)))
+    return fail("the cameras are stacked vertically (T = " + fixed(T.at<double>(0), 4) + ", " +
+                fixed(T.at<double>(1), 4) + ", " + fixed(T.at<double>(2), 4) +
+                "); nbv needs a horizontal rig");
+  if (T.at<double>(0) > 0.0)
+    return fail("the left camera is to the right of the right camera (T_x = " +
+                fixed(T.at<double>(0), 4) + " > 0): swap the --left and --right images");
+  RigFile& rf = result.rig;
+  rf.rig.image_width = size.width;
+  rf.rig.image_height = size.height;
+  rf.rig.focal_px = m.P1.at<double>(0, 0);
+  rf.rig.cx = m.P1.at<double>(0, 2) + 0.5;
+  rf.rig.cy = m.P1.at<double>(1, 2) + 0.5;
+  rf.rig.baseline_m = std::abs(m.P2.at<double>(0, 3) / m.P2.at<double>(0, 0));
+  rf.model = m;
+  rf.rms_px = rms;
+  if (!rf.rig.isValid(&bad)) return fail("calibrated rig is not valid: " + bad);
+  say("calibrated " + std::to_string(result.views_used) + " views, RMS " + fixed(rms, 3) + " px");
+  return result;
+}
+
+std::string formatReport(const CalibrationResult& r) {
+  std::ostringstream o;
+  const auto& rig = r.rig.rig;
+  int rejected = 0;
+  for (const auto& v : r.views) rejected += v.used ? 0 : 1;
+  o << "stereo calibration: " << r.views_used << " view(s) used, " << rejected
+    << " rejected, image " << sizeText(r.image_size) << "\n";
+  for (size_t i = 0; i < r.views.size(); ++i) {
+    const auto& v = r.views[i];
+    o << "  view " << std::setw(2) << i + 1 << "  " << v.left_name << " | " << v.right_name << ": ";
+    if (v.used)
+      o << "used, " << v.points << " points, RMS " << fixed(v.rms_px, 3) << " px\n";
+    else
+      o << "REJECTED: " << v.reason << "\n";
+  }
+  o << "RMS reprojection error: " << fixed(r.rms_px, 4) << " px (stereo), left "
+    << fixed(r.rms_left_px, 4) << " px, right " << fixed(r.rms_right_px, 4) << " px (mono)\n";
+  o << "mean epipolar error: " << fixed(r.epipolar_px, 4) << " px\n";
+  o << "rectified: f = " << fixed(rig.focal_px, 3) << " px, cx = " << fixed(rig.cx, 3)
+    << " px, cy = " << fixed(rig.cy, 3) << " px, b = " << fixed(rig.baseline_m, 6)
+    << " (board units)\n";
+  return o.str();
+}
+
+}  // namespace nbv::calib

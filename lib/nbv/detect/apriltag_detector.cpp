@@ -1,0 +1,131 @@
+#include "nbv/detect/apriltag_detector.hpp"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h10.h>
+#include <apriltag/tag36h11.h>
+
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+namespace nbv {
+
+bool DetectorOptions::isValid(std::string* why) const {
+  std::ostringstream msg;
+  if (family != "tag36h11" && family != "tag36h10" && family != "tag25h9" && family != "tag16h5")
+    msg << "family '" << family << "' is not supported (tag36h11, tag36h10, tag25h9, tag16h5)";
+  else if (!(decimate >= 1.0) || !std::isfinite(decimate))
+    msg << "decimate must be >= 1, got " << decimate;
+  else if (threads < 1)
+    msg << "threads must be >= 1, got " << threads;
+  else if (!(sharpening >= 0.0) || !std::isfinite(sharpening))
+    msg << "sharpening must be >= 0, got " << sharpening;
+  else if (!(blur_sigma >= 0.0) || !std::isfinite(blur_sigma))
+    msg << "blur_sigma must be >= 0, got " << blur_sigma;
+  else if (max_hamming < 0 || max_hamming > 2)
+    msg << "max_hamming must be 0, 1 or 2, got " << max_hamming;
+  else if (!(min_decision_margin >= 0.0) || !std::isfinite(min_decision_margin))
+    msg << "min_decision_margin must be >= 0, got " << min_decision_margin;
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
+struct AprilTagDetector::Impl {
+  apriltag_family_t* family = nullptr;
+  void (*destroy_family)(apriltag_family_t*) = nullptr;
+  apriltag_detector_t* td = nullptr;
+  cv::Mat scratch;  // reused copy of the input when the library would write to it
+  ~Impl() {
+    if (td) apriltag_detector_destroy(td);  // does not free the family
+    if (family) destroy_family(family);
+  }
+};
+
+AprilTagDetector::AprilTagDetector(std::unique_ptr<Impl> impl, const DetectorOptions& options)
+    : impl_(std::move(impl)), options_(options) {}
+
+AprilTagDetector::~AprilTagDetector() = default;
+
+std::unique_ptr<AprilTagDetector> AprilTagDetector::create(const DetectorOptions& o,
+                                                           std::string* why) {
+  std::string bad;
+  if (!o.isValid(&bad)) {
+    if (why) *why = "detector options: " + bad;
+    return nullptr;
+  }
+  auto impl = std::make_unique<Impl>();
+  if (o.family == "tag36h11") {
+    impl->family = tag36h11_create();
+    impl->destroy_family = tag36h11_destroy;
+  } else if (o.family == "tag36h10") {
+    impl->family = tag36h10_create();
+    impl->destroy_family = tag36h10_destroy;
+  } else if (o.family == "tag25h9") {
+    impl->family = tag25h9_create();
+    impl->destroy_family = tag25h9_destroy;
+  } else {
+    impl->family = tag16h5_create();
+    impl->destroy_family = tag16h5_destroy;
+  }
+  impl->td = apriltag_detector_create();
+  if (!impl->family || !impl->td) {
+    if (why) *why = "apriltag: cannot create the detector or family " + o.family;
+    return nullptr;
+  }
+  apriltag_detector_add_family_bits(impl->td, impl->family, o.max_hamming);
+  impl->td->quad_decimate = static_cast<float>(o.decimate);
+  impl->td->quad_sigma = static_cast<float>(o.blur_sigma);
+  impl->td->nthreads = o.threads;
+  impl->td->refine_edges = o.refine_edges;
+  impl->td->decode_sharpening = o.sharpening;
+  impl->td->debug = false;
+  return std::unique_ptr<AprilTagDetector>(new AprilTagDetector(std::move(impl), o));
+}
+
+std::vector<TagDetection> AprilTagDetector::detect(const cv::Mat& image) const {
+  std::vector<TagDetection> out;
+  if (image.empty() || image.depth() != CV_8U) return out;
+  cv::Mat gray = image;
+  if (image.channels() == 3)
+    cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  else if (image.channels() == 4)
+    cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
+  else if (image.channels() != 1)
+    return out;
+  std::lock_guard<std::mutex> lock(mutex_);
+  // apriltag_detector_detect() blurs its input IN PLACE when quad_sigma != 0 and quad_decimate
+  // <= 1 (quad_im is then im_orig), so detecting twice on one image would not give the same
+  // tags. In that case the library gets a reused private copy; otherwise a view on the caller's
+  // pixels, which it only reads. Either way the view's stride comes from cv::Mat::step.
+  const cv::Mat* src = &gray;
+  if (options_.blur_sigma != 0.0 && options_.decimate <= 1.0) {
+    gray.copyTo(impl_->scratch);
+    src = &impl_->scratch;
+  }
+  image_u8_t view{src->cols, src->rows, static_cast<int32_t>(src->step[0]),
+                  const_cast<uint8_t*>(src->ptr<uint8_t>(0))};
+  zarray_t* dets = apriltag_detector_detect(impl_->td, &view);
+  out.reserve(static_cast<std::size_t>(zarray_size(dets)));
+  for (int i = 0; i < zarray_size(dets); ++i) {
+    apriltag_detection_t* d = nullptr;
+    zarray_get(dets, i, &d);
+    // The library already uses the contract's convention (pixel i covers [i, i+1), centre at
+    // i + 0.5): tests/render ground-truth tests check the detected centres against projected
+    // true centres with no offset.
+    TagDetection t;
+    t.id = d->id;
+    t.hamming = d->hamming;
+    t.decision_margin = d->decision_margin;
+    t.centre = cv::Point2d(d->c[0], d->c[1]);
+    for (int k = 0; k < 4; ++k) t.corners[k] = cv::Point2d(d->p[k][0], d->p[k][1]);
+    out.push_back(t);
+  }
+  apriltag_detections_destroy(dets);
+  return out;
+}
+
+}  // namespace nbv

@@ -1,0 +1,86 @@
+#include "nbv/detect/stereo_association.hpp"
+
+#include <algorithm>
+#include <map>
+#include <sstream>
+
+namespace nbv {
+
+const char* toString(RejectReason reason) {
+  switch (reason) {
+    case RejectReason::OneImageOnly:
+      return "one_image_only";
+    case RejectReason::NonPositiveDisparity:
+      return "non_positive_disparity";
+    case RejectReason::DuplicateId:
+      return "duplicate_id";
+    case RejectReason::UnknownId:
+      return "unknown_id";
+    case RejectReason::LowMargin:
+      return "low_margin";
+  }
+  return "unknown_reason";
+}
+
+StereoFrameResult associate(const std::vector<TagDetection>& left,
+                            const std::vector<TagDetection>& right, const StereoRig& rig,
+                            const PixelNoise& noise, const Pose2& pose,
+                            const std::vector<int>* known_ids, double min_decision_margin) {
+  std::map<int, std::vector<const TagDetection*>> by_id_left, by_id_right;
+  std::map<int, bool> ids;
+  for (const auto& d : left) by_id_left[d.id].push_back(&d), ids[d.id] = true;
+  for (const auto& d : right) by_id_right[d.id].push_back(&d), ids[d.id] = true;
+
+  StereoFrameResult out;
+  auto reject = [&](int id, RejectReason r, const std::string& detail) {
+    out.rejections.push_back({id, r, detail});
+  };
+  for (const auto& entry : ids) {
+    const int id = entry.first;
+    const auto& L = by_id_left[id];
+    const auto& R = by_id_right[id];
+    std::ostringstream msg;
+    if (L.size() > 1 || R.size() > 1) {
+      msg << "tag " << id << " detected " << L.size() << " times in the left image and " << R.size()
+          << " times in the right image";
+      reject(id, RejectReason::DuplicateId, msg.str());
+      continue;
+    }
+    if (known_ids && std::find(known_ids->begin(), known_ids->end(), id) == known_ids->end()) {
+      msg << "tag " << id << " is not in the scene";
+      reject(id, RejectReason::UnknownId, msg.str());
+      continue;
+    }
+    if (L.empty() || R.empty()) {
+      msg << "tag " << id << " seen in the " << (L.empty() ? "right" : "left") << " image only";
+      reject(id, RejectReason::OneImageOnly, msg.str());
+      continue;
+    }
+    const TagDetection& dl = *L.front();
+    const TagDetection& dr = *R.front();
+    if (dl.decision_margin < min_decision_margin || dr.decision_margin < min_decision_margin) {
+      msg << "tag " << id << " decision margin " << dl.decision_margin << " (left), "
+          << dr.decision_margin << " (right) below " << min_decision_margin;
+      reject(id, RejectReason::LowMargin, msg.str());
+      continue;
+    }
+    std::string why;
+    auto m = measureColumns(rig, noise, pose, dl.centre.x, dr.centre.x, &why);
+    if (!m) {
+      reject(id, RejectReason::NonPositiveDisparity, "tag " + std::to_string(id) + ": " + why);
+      continue;
+    }
+    out.measurements.push_back({id, dl, dr, *m});
+  }
+  return out;
+}
+
+StereoFrameResult measureStereoPair(const AprilTagDetector& detector, const cv::Mat& left,
+                                    const cv::Mat& right, const StereoRig& rig,
+                                    const PixelNoise& noise, const Pose2& pose,
+                                    const std::vector<int>* known_ids) {
+  return associate(detector.detect(left), detector.detect(right), rig, noise, pose, known_ids,
+                   detector.options().min_decision_margin);
+}
+
+}  // namespace nbv

@@ -1,0 +1,190 @@
+#include "nbv/filter/cell_fusion.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace nbv {
+namespace {
+// Vertices closer than this are merged (metres); far below any set the rig can resolve.
+constexpr double kMergeTol = 1e-12;
+
+/// Camera-frame half-plane n . p <= k to global coordinates relative to `origin`.
+HalfPlane toGlobal(const Pose2& pose, const Mat2& R, const Vec2& n_cam, double k,
+                   const Vec2& origin) {
+  const Vec2 n = R * n_cam;
+  return HalfPlane::fromUnnormalized(n, k + n.dot(pose.r - origin));
+}
+}  // namespace
+
+bool CellOptions::isValid(std::string* why) const {
+  std::ostringstream msg;
+  if (!(margin_px >= 0.0) || !std::isfinite(margin_px))
+    msg << "--cell-margin-px must be >= 0, got " << margin_px;
+  else if (!(max_range_m > 0.0) || !std::isfinite(max_range_m))
+    msg << "cell max range must be positive, got " << max_range_m;
+  else if (max_vertices < 5)
+    msg << "cell vertex cap must be >= 5, got " << max_vertices;
+  else if (history < 1)
+    msg << "cell history must be >= 1, got " << history;
+  else if (!(recovery_widen_px > 0.0))
+    msg << "cell recovery widening must be positive, got " << recovery_widen_px;
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
+CellConstraints cellConstraints(const StereoRig& rig, const Pose2& pose, double u_left,
+                                double u_right, double margin_px, double max_range_m,
+                                const Vec2& origin) {
+  const double f = rig.focal_px, hb = 0.5 * rig.baseline_m, cx = rig.cx;
+  const double iL = std::floor(u_left), iR = std::floor(u_right);
+  const double l0 = iL - margin_px - cx, l1 = iL + 1.0 + margin_px - cx;
+  const double r0 = iR - margin_px - cx, r1 = iR + 1.0 + margin_px - cx;
+  const Mat2 R = pose.R_CtoG();
+  CellConstraints c;
+  c.planes[0] = toGlobal(pose, R, Vec2(-f, l0), f * hb, origin);   // u_L >= iL - m
+  c.planes[1] = toGlobal(pose, R, Vec2(f, -l1), -f * hb, origin);  // u_L <= iL + 1 + m
+  c.planes[2] = toGlobal(pose, R, Vec2(-f, r0), -f * hb, origin);  // u_R >= iR - m
+  c.planes[3] = toGlobal(pose, R, Vec2(f, -r1), f * hb, origin);   // u_R <= iR + 1 + m
+  // Disparity u_L - u_R = f b / z over the cell: in (l0 - r1, l1 - r0).
+  const double d_min = l0 - r1, d_max = l1 - r0;
+  c.z_near = d_max > 0.0 ? 2.0 * f * hb / d_max : 0.0;
+  if (d_min > 0.0) {
+    c.z_far = 2.0 * f * hb / d_min;
+  } else {
+    c.z_far = max_range_m;
+    c.far_bounded = true;
+    c.planes[4] = toGlobal(pose, R, Vec2(0.0, 1.0), max_range_m, origin);  // z <= max range
+    c.count = 5;
+  }
+  return c;
+}
+
+ConvexPolygon cellPolygon(const StereoRig& rig, const Pose2& pose, double u_left, double u_right,
+                          double margin_px, double max_range_m, const Vec2& origin,
+                          bool* far_bounded) {
+  const CellConstraints c =
+      cellConstraints(rig, pose, u_left, u_right, margin_px, max_range_m, origin);
+  if (far_bounded) *far_bounded = c.far_bounded;
+  if (!(c.z_near > 0.0) || !(c.z_far > c.z_near)) return ConvexPolygon();
+  const double f = rig.focal_px, b = rig.baseline_m;
+  const double l0 = std::floor(u_left) - margin_px - rig.cx, l1 = l0 + 1.0 + 2.0 * margin_px;
+  const double r0 = std::floor(u_right) - margin_px - rig.cx, r1 = r0 + 1.0 + 2.0 * margin_px;
+  // The point on left column l at depth z: x = z l / f - b/2.
+  auto at = [&](double z, double l) {
+    return Vec2(pose.toGlobal(Vec2(z * l / f - 0.5 * b, z)) - origin);
+  };
+  // Left column l meets right column r at disparity D = l - r: z = f b / D.
+  auto meet = [&](double l, double r) { return at(f * b / (l - r), l); };
+  if (!c.far_bounded)
+    return ConvexPolygon({meet(l0, r0), meet(l0, r1), meet(l1, r1), meet(l1, r0)});
+  // Far side open: the left wedge between z_near and the far bound, cut by the right wedge.
+  ConvexPolygon poly({at(c.z_near, l0), at(c.z_near, l1), at(c.z_far, l1), at(c.z_far, l0)});
+  for (int i = 2; i < 4 && !poly.empty(); ++i) poly.clip(c.planes[i], kMergeTol);
+  return poly;
+}
+
+bool CellFusion::cut(Target& t, const Record& r, ConvexPolygon* poly) const {
+  const CellConstraints c =
+      cellConstraints(rig_, r.pose, r.u_left, r.u_right, t.margin_px, opt_.max_range_m, t.origin);
+  for (int i = 0; i < c.count; ++i) {
+    poly->clip(c.planes[i], kMergeTol);
+    if (poly->empty()) return false;
+  }
+  return true;
+}
+
+int CellFusion::rebuild(Target& t) const {
+  // Greedy, in both orders: newest first and oldest first; each cell that would empty the set
+  // is skipped. The order that keeps more cells wins (a single outlier, old or new, is dropped).
+  auto greedy = [&](auto first, auto last, ConvexPolygon* out) {
+    ConvexPolygon poly = cellPolygon(rig_, first->pose, first->u_left, first->u_right, t.margin_px,
+                                     opt_.max_range_m, t.origin);
+    int kept = poly.empty() ? 0 : 1;
+    for (auto it = std::next(first); it != last && !poly.empty(); ++it) {
+      ConvexPolygon trial = poly;
+      if (cut(t, *it, &trial)) {
+        poly = std::move(trial);
+        ++kept;
+      }
+    }
+    *out = std::move(poly);
+    return kept;
+  };
+  ConvexPolygon newest, oldest;
+  const int kept_new = greedy(t.history.rbegin(), t.history.rend(), &newest);
+  const int kept_old = greedy(t.history.begin(), t.history.end(), &oldest);
+  t.poly = kept_old > kept_new ? std::move(oldest) : std::move(newest);
+  return static_cast<int>(t.history.size()) - std::max(kept_new, kept_old);
+}
+
+const TargetEstimate& CellFusion::update(int id, const Observation& obs) {
+  auto [it, is_new] = targets_.try_emplace(id);
+  Target& t = it->second;
+  const Record rec{obs.pose, obs.m.u_left, obs.m.u_right};
+  TargetEstimate& est = estimates_[id];
+  bool changed = true;
+  const CellConstraints c = cellConstraints(rig_, rec.pose, rec.u_left, rec.u_right,
+                                            is_new ? opt_.margin_px : t.margin_px, opt_.max_range_m,
+                                            is_new ? obs.m.x_G : t.origin);
+  if (c.far_bounded) ++t.far_bounded;
+  t.history.push_back(rec);
+  if (static_cast<int>(t.history.size()) > opt_.history) t.history.pop_front();
+  if (is_new) {
+    t.origin = obs.m.x_G;
+    t.margin_px = opt_.margin_px;
+    t.poly = cellPolygon(rig_, rec.pose, rec.u_left, rec.u_right, t.margin_px, opt_.max_range_m,
+                         t.origin);
+  } else {
+    changed = false;
+    for (int i = 0; i < c.count && !t.poly.empty(); ++i)
+      changed = t.poly.clip(c.planes[i], kMergeTol) || changed;
+  }
+  // Empty: rebuild from the recent cells; when more than one of them disagrees (the margin is
+  // too narrow for this target's detector error rather than one outlier), widen and rebuild.
+  if (t.poly.empty()) {
+    ++t.recoveries;
+    changed = true;
+    if (rebuild(t) > 1) {
+      t.margin_px += opt_.recovery_widen_px;
+      rebuild(t);
+    }
+  }
+  for (int tries = 0; t.poly.empty(); ++tries) {
+    t.margin_px += opt_.recovery_widen_px;
+    rebuild(t);
+    if (t.poly.empty() && tries >= 64) {
+      // The newest cell alone stays empty (max range below its near side): fall back to the
+      // 3-sigma box of the triangulated measurement so that a set is still reported.
+      const Vec2 h(3.0 * std::sqrt(obs.m.U_G(0, 0)), 3.0 * std::sqrt(obs.m.U_G(1, 1)));
+      const Vec2 x = obs.m.x_G - t.origin;
+      t.poly = ConvexPolygon(
+          {x - h, Vec2(x.x() + h.x(), x.y() - h.y()), x + h, Vec2(x.x() - h.x(), x.y() + h.y())});
+    }
+  }
+  if (changed) {
+    t.poly.capVertices(opt_.max_vertices);
+    Vec2 centroid;
+    t.poly.moments(&centroid, &est.cov);
+    est.mean = t.origin + centroid;
+  }
+  ++est.updates;
+  return est;
+}
+
+std::optional<TargetSet> CellFusion::setOf(int id) const {
+  const auto it = targets_.find(id);
+  if (it == targets_.end()) return std::nullopt;
+  const Target& t = it->second;
+  TargetSet s;
+  s.polygon = t.poly.vertices();
+  for (Vec2& p : s.polygon) p += t.origin;
+  s.area_m2 = t.poly.area();
+  s.empty_recoveries = t.recoveries;
+  s.far_bounded = t.far_bounded;
+  s.margin_px = t.margin_px;
+  return s;
+}
+
+}  // namespace nbv

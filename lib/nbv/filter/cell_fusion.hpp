@@ -1,0 +1,74 @@
+// The quantization-cell intersection (set membership, "consistent reconstruction"): a quantized
+// pair of columns (floor(u_L), floor(u_R)) says that the target lies in the wedge between the
+// rays through the edges of that pixel column of the left camera, intersected with the same
+// wedge of the right camera. Each target's set is the intersection of these cells over all its
+// observations: a convex polygon in the global frame. Estimate = its centroid, covariance = the
+// second moment of the uniform distribution on it.
+#pragma once
+
+#include <array>
+#include <deque>
+
+#include "nbv/filter/convex_polygon.hpp"
+#include "nbv/filter/fusion.hpp"
+
+namespace nbv {
+
+/// The half-planes of one observation's cell, in coordinates relative to `origin` (global frame).
+/// Column i = floor(u) of each eye, widened to [i - m, i + 1 + m). In the camera frame (z > 0),
+/// u_L = f (x + b/2) / z + cx, so for a column boundary c:
+///   u_L >= c  <=>  -f x + (c - cx) z <= f b / 2,      u_L <= c  <=>  f x - (c - cx) z <= -f b / 2,
+///   u_R >= c  <=>  -f x + (c - cx) z <= -f b / 2,     u_R <= c  <=>  f x - (c - cx) z <= f b / 2,
+/// and n . p_cam <= k with p_cam = R^T (x_G - r) is (R n) . (x_G - o) <= k + (R n) . (r - o).
+/// The two wedges meet in a bounded quadrilateral while the widened disparity range stays
+/// positive, d - 1 - 2m > 0 (d = floor(u_L) - floor(u_R)); otherwise a fifth half-plane bounds
+/// the depth, z <= max_range_m, and far_bounded is set.
+struct CellConstraints {
+  std::array<HalfPlane, 5> planes;
+  int count = 4;
+  bool far_bounded = false;
+  double z_near = 0.0, z_far = 0.0;  ///< depth range of the cell (camera frame)
+};
+CellConstraints cellConstraints(const StereoRig& rig, const Pose2& pose, double u_left,
+                                double u_right, double margin_px, double max_range_m,
+                                const Vec2& origin);
+
+/// The cell of one observation alone as a polygon relative to `origin` (empty when the
+/// columns give no positive disparity range).
+ConvexPolygon cellPolygon(const StereoRig& rig, const Pose2& pose, double u_left, double u_right,
+                          double margin_px, double max_range_m, const Vec2& origin,
+                          bool* far_bounded = nullptr);
+
+/// Per-target cell intersection. An empty intersection (detector error beyond the margin, a
+/// wrong association) is counted and recovered: the set is rebuilt from the target's most recent
+/// `history` cells greedily, newest first and oldest first, skipping every cell that would empty
+/// it, and the order that keeps more cells wins (so one outlier, old or new, is dropped). When
+/// more than one cell had to be skipped the margin is too narrow for this target: it is widened
+/// by recovery_widen_px (for good) and the set rebuilt again. An empty set is never reported.
+class CellFusion final : public FusionMap {
+ public:
+  CellFusion(const StereoRig& rig, const CellOptions& options) : rig_(rig), opt_(options) {}
+  Fusion kind() const override { return Fusion::Cells; }
+  const TargetEstimate& update(int id, const Observation& obs) override;
+  std::optional<TargetSet> setOf(int id) const override;
+
+ private:
+  struct Record {
+    Pose2 pose;
+    double u_left, u_right;
+  };
+  struct Target {
+    Vec2 origin = Vec2::Zero();  // the first triangulated position: coordinates are relative
+    ConvexPolygon poly;
+    double margin_px = 0.0;
+    int recoveries = 0, far_bounded = 0;
+    std::deque<Record> history;  // newest at the back
+  };
+  bool cut(Target& t, const Record& r, ConvexPolygon* poly) const;
+  int rebuild(Target& t) const;  // returns the cells it had to skip
+  StereoRig rig_;
+  CellOptions opt_;
+  std::map<int, Target> targets_;
+};
+
+}  // namespace nbv

@@ -1,0 +1,92 @@
+// The fusions behind one interface: the paper's Kalman filter (eq. 3-6) and the quantization-cell
+// intersection (set membership). Each keeps one estimate per target id, updated from one
+// observation at a time; the planner reads their {mean, covariance} (eq. 8-10 unchanged).
+#pragma once
+
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nbv/filter/target_estimate.hpp"
+#include "nbv/stereo/stereo_rig.hpp"
+
+namespace nbv {
+
+enum class Fusion { Kalman, Cells };
+
+const char* toString(Fusion f);
+std::optional<Fusion> parseFusion(const std::string& name);
+/// Parses "kalman,cells"; on an unknown or repeated name std::nullopt and *why names it.
+std::optional<std::vector<Fusion>> parseFusions(const std::string& list, std::string* why);
+
+/// One stereo observation of one target: everything a fusion may use. The Kalman filter uses
+/// the triangulated measurement (x_G, U_G); the cells use the pose and the quantized columns
+/// floor(u); a continuous-column fusion could use u_left, u_right.
+struct Observation {
+  Pose2 pose;
+  StereoMeasurement m;  ///< m.u_left, m.u_right: the continuous (detected) columns
+};
+
+/// The set of a set-membership fusion, in global coordinates.
+struct TargetSet {
+  std::vector<Vec2> polygon;  ///< counter-clockwise vertices
+  double area_m2 = 0.0;
+  int empty_recoveries = 0;  ///< times the intersection came out empty and was rebuilt
+  int far_bounded = 0;       ///< observations whose far side was bounded by max range
+  double margin_px = 0.0;    ///< the margin in use (widened by recoveries)
+  /// True when x lies inside or within tol (metres) of the polygon.
+  bool contains(const Vec2& x, double tol = 1e-10) const;
+};
+
+/// Options of the cell fusion.
+struct CellOptions {
+  /// The cell of column i is [i - m, i + 1 + m): m = 0 for exact quantization (point
+  /// simulator); rendered/recorded frames need the detector's error.
+  double margin_px = 0.0;
+  /// Far bound (camera-frame depth, metres) where the widened disparity range reaches 0.
+  double max_range_m = 50.0;
+  int max_vertices = 12;  ///< vertex cap (outer approximation beyond it)
+  int history = 16;       ///< recent cells kept per target for rebuilding after an empty set
+  double recovery_widen_px = 0.1;  ///< margin added when a recovery finds it too narrow
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// Per-target estimates of one fusion, keyed by target id.
+class FusionMap {
+ public:
+  virtual ~FusionMap() = default;
+  virtual Fusion kind() const = 0;
+  /// Fuses one observation of target `id`; returns its estimate afterwards.
+  virtual const TargetEstimate& update(int id, const Observation& obs) = 0;
+  const TargetEstimate* find(int id) const {
+    const auto it = estimates_.find(id);
+    return it == estimates_.end() ? nullptr : &it->second;
+  }
+  const std::map<int, TargetEstimate>& estimates() const { return estimates_; }
+  bool empty() const { return estimates_.empty(); }
+  std::size_t size() const { return estimates_.size(); }
+  /// The set of target `id` (set-membership fusions), std::nullopt otherwise.
+  virtual std::optional<TargetSet> setOf(int /*id*/) const { return std::nullopt; }
+
+ protected:
+  std::map<int, TargetEstimate> estimates_;
+};
+
+/// The paper's filter: eq. (3)-(6) on (x_G, U_G), exactly as fuse().
+class KalmanFusion final : public FusionMap {
+ public:
+  Fusion kind() const override { return Fusion::Kalman; }
+  const TargetEstimate& update(int id, const Observation& obs) override;
+};
+
+/// Normalized estimation error squared, e^T P^-1 e (2 DOF: chi-square mean 2, 97.5% bound
+/// kNeesBound); NaN when P is not positive definite.
+double nees(const Vec2& error, const Mat2& P);
+/// NEES above this lies outside the 97.5% chi-square(2) ellipse.
+constexpr double kNeesBound = 7.38;
+
+std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells);
+
+}  // namespace nbv

@@ -1,0 +1,118 @@
+// Sub-pixel fusion: per target, the static position estimated from all its observations' continuous
+// columns (u_L, u_R) with the rig poses known, under the detector noise model of
+// stereo/detector_noise.hpp (white + AR(1) + a bias shared by both eyes).
+//
+// State of target i after its k-th observation (an iterated extended Kalman filter, which is
+// Gauss-Newton on the accumulated information, relinearized at every iterate):
+//
+//   s = [x, y, beta, c_L, c_R]^T   x, y: global position (m); beta: the slowly drifting error
+//                                  shared by both eyes (px); c_e: the fast AR(1) noise of eye e
+//                                  (px), all at the current frame.
+//
+// Prediction over a gap of g frames (x, y are static; (N2) for beta and c_e):
+//   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, phi_b^g, phi_L^g, phi_R^g),
+//   Qd = diag(0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
+//
+// Measurement (N1) with the known offsets removed, z = (u_L - mu_L, u_R - mu_R):
+//   z = h(s) + w,  h(s) = pi(x; pose) + beta 1 + c,  w ~ N(0, diag(s_w,L^2, s_w,R^2)),
+//   pi(x; pose) = (f (p_x + b/2) / p_z + cx,  f (p_x - b/2) / p_z + cx),  p = R^T (x - r),
+//   H = [J_u_x, 1, I_2],  J_u_x = [[f / p_z, -f (p_x + b/2) / p_z^2],
+//                                  [f / p_z, -f (p_x - b/2) / p_z^2]] R^T              (S1)
+//
+// Update (iterated: relinearize H and h at each iterate s_j, starting at the prediction s-):
+//   K_j = P- H_j^T (H_j P- H_j^T + W)^-1,
+//   s_{j+1} = s- + K_j (z - h(s_j) - H_j (s- - s_j)),                                     (S2)
+//   P = (I - K H) P- (I - K H)^T + K W K^T   (Joseph form, valid for any K).
+// With BiasHandling::Consider the shared error is a Schmidt consider parameter: the row of K for
+// beta is zeroed, so beta is never estimated, but its variance stays in P and in the cross
+// terms, and the position covariance stops shrinking as 1/N where beta dominates (it then
+// shrinks only as beta decorrelates, over 1 / (1 - phi_b) frames, and as the views change). With
+// Estimate, beta is a nuisance state that the motion of the rig slowly makes observable.
+//
+// Initialization at the first observation (flat prior on x): the noise states keep their prior
+// (beta ~ N(0, s_b^2), c_e ~ N(0, s_c,e^2)) and x = T(z - beta 1 - c - w) with T the
+// triangulation of eq. (1) taken to the global frame (eq. 2), linearized with A = R J_p_x:
+//   x0 = T(z),  P_xx = A (s_b^2 1 1^T + diag(s_c^2 + s_w^2)) A^T,
+//   P_x,beta = -A 1 s_b^2,  P_x,c = -A diag(s_c^2),  P_beta = s_b^2,  P_c = diag(s_c^2).      (S3)
+//
+// Cost: fixed-size 5x5 algebra, a few iterations per observation: O(1), no growing batch.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "nbv/filter/target_estimate.hpp"
+#include "nbv/geometry/pose2.hpp"
+#include "nbv/stereo/detector_noise.hpp"
+#include "nbv/stereo/stereo_rig.hpp"
+
+namespace nbv {
+
+/// pi(x; pose) of (S1): the continuous columns (u_L, u_R) of a global point x_G seen from
+/// rig_pose, and optionally J_u_x (2x2, d(u_L, u_R)/d(x, y)). std::nullopt when the point is not
+/// in front of the rig (p_z <= 0).
+std::optional<Vec2> projectGlobal(const StereoRig& rig, const Pose2& rig_pose, const Vec2& x_G,
+                                  Mat2* J_u_x = nullptr);
+
+enum class BiasHandling { Estimate, Consider };
+
+struct SubpixelOptions {
+  /// Estimate: measured lower error (0.30 vs 0.37 mm) and as many tags inside their 95% ellipse
+  /// (95% vs 93%) on the default + 10 random scenes (README).
+  BiasHandling bias = BiasHandling::Estimate;
+  int max_iterations = 4;       ///< Gauss-Newton iterations per update (>= 1)
+  double convergence_m = 1e-9;  ///< stop iterating when the step in x is below this
+  bool isValid(std::string* why) const;
+};
+
+class SubpixelFusion {
+ public:
+  using State = Eigen::Matrix<double, 5, 1>;
+  using Cov = Eigen::Matrix<double, 5, 5>;
+
+  /// The rig and noise must be valid (asserted: check them with isValid first).
+  SubpixelFusion(const StereoRig& rig, const DetectorNoise& noise,
+                 const SubpixelOptions& options = {});
+
+  /// Fuses one observation of target `id` at frame `frame` (frames increase per target; a gap
+  /// of g frames decorrelates the AR(1) noise by phi^g). Returns the estimate after the update,
+  /// or nullptr with *why (the estimate, if any, unchanged) when the observation cannot be used:
+  /// a value not finite, a frame not after the target's previous one, a first observation with
+  /// disparity <= 0, or a target behind the rig.
+  const TargetEstimate* update(int id, int frame, const Pose2& pose, double u_left, double u_right,
+                               std::string* why = nullptr);
+  /// As above with the frame one after the target's previous observation.
+  const TargetEstimate* update(int id, const Pose2& pose, double u_left, double u_right,
+                               std::string* why = nullptr);
+
+  const TargetEstimate* find(int id) const;
+  const std::map<int, TargetEstimate>& estimates() const { return estimates_; }
+  /// The full state and covariance of a target (nullptr when unseen), for diagnostics.
+  const State* state(int id) const;
+  const Cov* stateCovariance(int id) const;
+  std::size_t size() const { return estimates_.size(); }
+
+  const StereoRig& rig() const { return rig_; }
+  const DetectorNoise& noise() const { return noise_; }
+
+ private:
+  struct Track {
+    State s = State::Zero();
+    Cov P = Cov::Zero();
+    int last_frame = 0;
+  };
+  bool initialize(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
+  bool correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
+  void predict(Track* t, int gap) const;
+
+  StereoRig rig_;
+  DetectorNoise noise_;
+  SubpixelOptions opt_;
+  std::map<int, Track> tracks_;
+  std::map<int, TargetEstimate> estimates_;
+};
+
+}  // namespace nbv

@@ -1,0 +1,805 @@
+#include "nbv/io/foreign_rig.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <opencv2/calib3d.hpp>
+
+#include "nbv/io/rectify.hpp"
+
+namespace nbv {
+namespace {
+namespace fs = std::filesystem;
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+bool isFile(const std::string& path) {
+  std::error_code ec;
+  return fs::is_regular_file(path, ec);
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+// A parsed YAML file. OpenCV FileStorage writes "%YAML:1.0" as its first line, which is not a
+// valid YAML directive ("%YAML 1.0"): that line is dropped before parsing. OpenCV's
+// "!!opencv-matrix" tag is an ordinary tag to yaml-cpp (the node stays a map: rows, cols, dt,
+// data).
+struct Yaml {
+  std::string path;
+  YAML::Node root;
+};
+
+std::optional<Yaml> loadYaml(const std::string& path, std::string* why) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    if (why) *why = path + ": cannot open rig file";
+    return std::nullopt;
+  }
+  // Calibration files are a few kilobytes; anything this large is not one.
+  constexpr std::uintmax_t kMaxBytes = 16u << 20;
+  std::error_code ec;
+  if (fs::file_size(path, ec) > kMaxBytes && !ec) {
+    if (why) *why = path + ": too large for a rig file (over 16 MiB)";
+    return std::nullopt;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  if (s.rfind("%YAML:", 0) == 0) {
+    const size_t eol = s.find('\n');
+    s = eol == std::string::npos ? std::string() : s.substr(eol + 1);
+  }
+  try {
+    Yaml y{path, YAML::Load(s)};
+    if (!y.root.IsMap()) {
+      if (why)
+        *why =
+            path + ": not a rig file (not a YAML map); supported formats: " + supportedRigFormats();
+      return std::nullopt;
+    }
+    return y;
+  } catch (const YAML::Exception& e) {
+    if (why) *why = path + ": corrupt YAML: " + e.what();
+    return std::nullopt;
+  }
+}
+
+bool has(const YAML::Node& map, const std::string& key) {
+  return map.IsMap() && map[key].IsDefined() && !map[key].IsNull();
+}
+
+// Reads the numbers of a node: a scalar, a flat or nested sequence, or a matrix map with `data`
+// (ROS, EuRoC, OpenCV's !!opencv-matrix).
+bool numbers(const YAML::Node& node, std::vector<double>* out) {
+  try {
+    if (node.IsScalar()) {
+      const double v = node.as<double>();
+      if (!std::isfinite(v)) return false;
+      out->push_back(v);
+      return true;
+    }
+    if (node.IsMap()) return node["data"].IsDefined() && numbers(node["data"], out);
+    if (node.IsSequence()) {
+      for (const auto& item : node)
+        if (!numbers(item, out)) return false;
+      return true;
+    }
+  } catch (const YAML::Exception&) {
+  }
+  return false;
+}
+
+// The reading context of one file: every error names the file and the key.
+class Reader {
+ public:
+  Reader(const Yaml& y, std::string* why) : y_(y), why_(why) {}
+  const YAML::Node& root() const { return y_.root; }
+  const std::string& path() const { return y_.path; }
+
+  bool fail(const std::string& what) const {
+    if (why_) *why_ = y_.path + ": " + what;
+    return false;
+  }
+  bool number(const YAML::Node& map, const std::string& key, double* out,
+              const std::string& label = "") const {
+    std::vector<double> v;
+    if (!map.IsMap() || !map[key].IsDefined() || !numbers(map[key], &v) || v.size() != 1)
+      return fail("missing or non-numeric key '" + (label.empty() ? key : label) + "'");
+    *out = v[0];
+    return true;
+  }
+  bool integer(const YAML::Node& map, const std::string& key, int* out) const {
+    double v = 0.0;
+    if (!number(map, key, &v)) return false;
+    if (!(v >= 1.0 && v <= 1e6) || v != std::floor(v))
+      return fail("'" + key + "' must be a positive whole number of pixels, got " + fmt(v));
+    *out = static_cast<int>(v);
+    return true;
+  }
+  // A rows x cols matrix (rows 0: a vector of any length > 0) from a node's numbers.
+  bool matrix(const YAML::Node& map, const std::string& key, int rows, int cols, cv::Mat* out,
+              const std::string& label = "") const {
+    const std::string name = label.empty() ? key : label;
+    std::vector<double> v;
+    if (!map.IsMap() || !map[key].IsDefined() || !numbers(map[key], &v) || v.empty())
+      return fail("missing or non-numeric key '" + name + "'");
+    if (rows == 0) {
+      *out = cv::Mat(v, true).reshape(1, 1);
+      return true;
+    }
+    if (v.size() != static_cast<size_t>(rows * cols))
+      return fail("'" + name + "' must hold " + std::to_string(rows * cols) + " numbers (" +
+                  std::to_string(rows) + "x" + std::to_string(cols) + "), got " +
+                  std::to_string(v.size()));
+    *out = cv::Mat(v, true).reshape(1, rows);
+    return true;
+  }
+  bool text(const YAML::Node& map, const std::string& key, std::string* out) const {
+    try {
+      if (map.IsMap() && map[key].IsScalar()) {
+        *out = map[key].as<std::string>();
+        return true;
+      }
+    } catch (const YAML::Exception&) {
+    }
+    return fail("missing key '" + key + "'");
+  }
+  bool distortionModel(const YAML::Node& map, const std::string& key, DistortionModel* out) const {
+    std::string name;
+    if (!text(map, key, &name)) return false;
+    const auto m = parseDistortionModel(name);
+    if (!m)
+      return fail("unknown distortion model '" + name + "' (" + key +
+                  "; supported: radtan / radial-tangential / plumb_bob / rational_polynomial, "
+                  "equidistant / KannalaBrandt8)");
+    *out = *m;
+    return true;
+  }
+
+ private:
+  const Yaml& y_;
+  std::string* why_;
+};
+
+cv::Mat cameraMatrix(double fx, double fy, double cx, double cy) {
+  return (cv::Mat_<double>(3, 3) << fx, 0, cx, 0, fy, cy, 0, 0, 1);
+}
+
+// An unrectified (or, with R1 R2 P1 P2 set, rectified as given) pair before plausibility checks.
+struct Pair {
+  std::string format;
+  std::vector<std::string> files;
+  StereoModel model;  // K1 D1 K2 D2 R T (R1 R2 P1 P2 when given)
+  std::optional<cv::Size> size;
+  std::optional<double> bf_baseline;  // ORB-SLAM2's Camera.bf / Camera.fx, cross-checked
+};
+
+// R, T (x1 = R x0 + T) from a 4x4 homogeneous transform T_10.
+void fromTransform(const cv::Mat& T10, StereoModel* m) {
+  m->R = T10(cv::Rect(0, 0, 3, 3)).clone();
+  m->T = T10(cv::Rect(3, 0, 1, 3)).clone();
+}
+
+// The extrinsics a given rectification implies: the rectified frames are x'_i = R_i x_i and
+// x'_1 = x'_0 + t with P2 = K' [I | K'^-1 (Tx, Ty, 0)], so x_1 = R2^T (R1 x_0 + t).
+void fromRectification(StereoModel* m) {
+  const cv::Mat& P2 = m->P2;
+  const cv::Mat t = (cv::Mat_<double>(3, 1) << P2.at<double>(0, 3) / P2.at<double>(0, 0),
+                     P2.at<double>(1, 3) / P2.at<double>(1, 1), 0.0);
+  m->R = m->R2.t() * m->R1;
+  m->T = m->R2.t() * t;
+}
+
+bool isEurocSensor(const YAML::Node& r) {
+  return has(r, "T_BS") && has(r, "intrinsics") && has(r, "distortion_coefficients");
+}
+bool isRosCameraInfo(const YAML::Node& r) {
+  return has(r, "camera_matrix") && has(r, "distortion_coefficients") &&
+         has(r, "projection_matrix");
+}
+bool isKalibr(const YAML::Node& r) {
+  return has(r, "cam0") && has(r, "cam1") && r["cam0"].IsMap() && r["cam1"].IsMap();
+}
+bool isOrbSlam3(const YAML::Node& r) {
+  return has(r, "Camera1.fx") || (has(r, "Camera.type") && has(r, "Stereo.T_c1_c2"));
+}
+bool isOrbSlam2(const YAML::Node& r) {
+  return has(r, "Camera.fx") && (has(r, "Camera.bf") || has(r, "LEFT.K"));
+}
+bool isStereoCalibIntrinsics(const YAML::Node& r) {
+  return has(r, "M1") && has(r, "D1") && !has(r, "focal_px");
+}
+bool isStereoCalibExtrinsics(const YAML::Node& r) {
+  // Loose on purpose: a file with some of R T R1 R2 P1 P2 Q is stereo_calib's, and its reader
+  // names the matrix that is missing.
+  return ((has(r, "P1") && has(r, "P2")) || (has(r, "R") && has(r, "T"))) && !has(r, "focal_px");
+}
+bool isOwn(const YAML::Node& r) {
+  return has(r, "focal_px");
+}
+
+// One camera of an EuRoC sensor.yaml: K, D, model, resolution and T_BS.
+bool readEurocCamera(const Reader& r, cv::Mat* K, cv::Mat* D, DistortionModel* model,
+                     cv::Size* size, cv::Mat* T_BS) {
+  std::string camera_model;
+  if (has(r.root(), "camera_model")) {
+    r.text(r.root(), "camera_model", &camera_model);
+    if (lower(camera_model) != "pinhole")
+      return r.fail("camera_model '" + camera_model + "' is not supported (pinhole only)");
+  }
+  cv::Mat intr, res;
+  if (!r.matrix(r.root(), "intrinsics", 1, 4, &intr) ||
+      !r.distortionModel(r.root(), "distortion_model", model) ||
+      !r.matrix(r.root(), "distortion_coefficients", 0, 0, D) ||
+      !r.matrix(r.root(), "resolution", 1, 2, &res) || !r.matrix(r.root(), "T_BS", 4, 4, T_BS))
+    return false;
+  *K = cameraMatrix(intr.at<double>(0), intr.at<double>(1), intr.at<double>(2), intr.at<double>(3));
+  const double w = res.at<double>(0), h = res.at<double>(1);
+  if (!(w >= 1 && h >= 1 && w <= 1e6 && h <= 1e6))
+    return r.fail("resolution must be two positive numbers of pixels");
+  *size = cv::Size(static_cast<int>(w), static_cast<int>(h));
+  return true;
+}
+
+std::optional<Pair> readEurocPair(const Yaml& y0, const Yaml& y1, std::string* why) {
+  const Reader r0(y0, why), r1(y1, why);
+  Pair p;
+  p.format = "EuRoC sensor.yaml pair";
+  p.files = {y0.path, y1.path};
+  StereoModel& m = p.model;
+  cv::Size s0, s1;
+  DistortionModel d0{}, d1{};
+  cv::Mat T0, T1;
+  if (!readEurocCamera(r0, &m.K1, &m.D1, &d0, &s0, &T0) ||
+      !readEurocCamera(r1, &m.K2, &m.D2, &d1, &s1, &T1))
+    return std::nullopt;
+  if (d0 != d1) {
+    r1.fail("distortion model differs from " + y0.path + "'s");
+    return std::nullopt;
+  }
+  if (s0 != s1) {
+    r1.fail("resolution differs from " + y0.path + "'s");
+    return std::nullopt;
+  }
+  m.distortion = d0;
+  // p_B = T_BS p_S for either camera, so p_C1 = T_BS1^-1 T_BS0 p_C0.
+  fromTransform(T1.inv() * T0, &m);
+  p.size = s0;
+  return p;
+}
+
+// Kalibr: cam0 and cam1 (cam1.T_cn_cnm1 = T_C1C0).
+std::optional<Pair> readKalibr(const Yaml& y, std::string* why) {
+  const Reader r(y, why);
+  Pair p;
+  p.format = "Kalibr camchain";
+  p.files = {y.path};
+  StereoModel& m = p.model;
+  cv::Size sizes[2];
+  DistortionModel models[2]{};
+  for (int i = 0; i < 2; ++i) {
+    const std::string cam = "cam" + std::to_string(i);
+    const YAML::Node c = r.root()[cam];
+    if (!c.IsMap()) {
+      r.fail("'" + cam + "' is not a map");
+      return std::nullopt;
+    }
+    std::string camera_model;
+    if (!r.text(c, "camera_model", &camera_model)) return std::nullopt;
+    if (lower(camera_model) != "pinhole") {
+      r.fail(cam + ".camera_model '" + camera_model + "' is not supported (pinhole only)");
+      return std::nullopt;
+    }
+    cv::Mat intr, res, D;
+    if (!r.matrix(c, "intrinsics", 1, 4, &intr, cam + ".intrinsics") ||
+        !r.distortionModel(c, "distortion_model", &models[i]) ||
+        !r.matrix(c, "distortion_coeffs", 0, 0, &D, cam + ".distortion_coeffs") ||
+        !r.matrix(c, "resolution", 1, 2, &res, cam + ".resolution"))
+      return std::nullopt;
+    (i == 0 ? m.K1 : m.K2) = cameraMatrix(intr.at<double>(0), intr.at<double>(1),
+                                          intr.at<double>(2), intr.at<double>(3));
+    (i == 0 ? m.D1 : m.D2) = D;
+    const double w = res.at<double>(0), h = res.at<double>(1);
+    if (!(w >= 1 && h >= 1 && w <= 1e6 && h <= 1e6)) {
+      r.fail(cam + ".resolution must be two positive numbers of pixels");
+      return std::nullopt;
+    }
+    sizes[i] = cv::Size(static_cast<int>(w), static_cast<int>(h));
+  }
+  if (models[0] != models[1] || sizes[0] != sizes[1]) {
+    r.fail("cam0 and cam1 differ in distortion model or resolution");
+    return std::nullopt;
+  }
+  cv::Mat T10;
+  if (!r.matrix(r.root()["cam1"], "T_cn_cnm1", 4, 4, &T10, "cam1.T_cn_cnm1")) return std::nullopt;
+  fromTransform(T10, &m);
+  m.distortion = models[0];
+  p.size = sizes[0];
+  return p;
+}
+
+// One side of a ROS camera_info pair or of ORB-SLAM2's LEFT./RIGHT. keys.
+bool readRectifiedCamera(const Reader& r, const std::string& prefix, const char* k, const char* d,
+                         const char* rr, const char* pp, cv::Mat* K, cv::Mat* D, cv::Mat* R,
+                         cv::Mat* P) {
+  return r.matrix(r.root(), prefix + k, 3, 3, K) && r.matrix(r.root(), prefix + d, 0, 0, D) &&
+         r.matrix(r.root(), prefix + rr, 3, 3, R) && r.matrix(r.root(), prefix + pp, 3, 4, P);
+}
+
+std::optional<Pair> readRosPair(const Yaml& y0, const Yaml& y1, std::string* why) {
+  const Reader r0(y0, why), r1(y1, why);
+  Pair p;
+  p.format = "ROS camera_info pair";
+  p.files = {y0.path, y1.path};
+  StereoModel& m = p.model;
+  if (!readRectifiedCamera(r0, "", "camera_matrix", "distortion_coefficients",
+                           "rectification_matrix", "projection_matrix", &m.K1, &m.D1, &m.R1,
+                           &m.P1) ||
+      !readRectifiedCamera(r1, "", "camera_matrix", "distortion_coefficients",
+                           "rectification_matrix", "projection_matrix", &m.K2, &m.D2, &m.R2, &m.P2))
+    return std::nullopt;
+  DistortionModel d0 = DistortionModel::RadTan, d1 = DistortionModel::RadTan;
+  if (has(r0.root(), "distortion_model") && !r0.distortionModel(r0.root(), "distortion_model", &d0))
+    return std::nullopt;
+  if (has(r1.root(), "distortion_model") && !r1.distortionModel(r1.root(), "distortion_model", &d1))
+    return std::nullopt;
+  if (d0 != d1) {
+    r1.fail("distortion model differs from " + y0.path + "'s");
+    return std::nullopt;
+  }
+  m.distortion = d0;
+  int w0 = 0, h0 = 0, w1 = 0, h1 = 0;
+  if (!r0.integer(r0.root(), "image_width", &w0) || !r0.integer(r0.root(), "image_height", &h0) ||
+      !r1.integer(r1.root(), "image_width", &w1) || !r1.integer(r1.root(), "image_height", &h1))
+    return std::nullopt;
+  if (w0 != w1 || h0 != h1) {
+    r1.fail("image size differs from " + y0.path + "'s");
+    return std::nullopt;
+  }
+  if (std::abs(m.P2.at<double>(0, 3)) < std::abs(m.P1.at<double>(0, 3))) {
+    r0.fail("projection_matrix has a larger Tx than " + y1.path +
+            "'s: give the left camera first (left.yaml,right.yaml)");
+    return std::nullopt;
+  }
+  p.size = cv::Size(w0, h0);
+  fromRectification(&m);
+  return p;
+}
+
+// ORB-SLAM2: Camera.* (rectified intrinsics, bf = f b) and, for raw images, LEFT.* / RIGHT.*.
+std::optional<Pair> readOrbSlam2(const Yaml& y, std::string* why) {
+  const Reader r(y, why);
+  Pair p;
+  p.format = "ORB-SLAM2 stereo settings";
+  p.files = {y.path};
+  double fx = 0, fy = 0, cx = 0, cy = 0, bf = 0;
+  if (!r.number(r.root(), "Camera.fx", &fx) || !r.number(r.root(), "Camera.fy", &fy) ||
+      !r.number(r.root(), "Camera.cx", &cx) || !r.number(r.root(), "Camera.cy", &cy) ||
+      !r.number(r.root(), "Camera.bf", &bf))
+    return std::nullopt;
+  if (!(fx > 0.0)) {
+    r.fail("Camera.fx must be > 0");
+    return std::nullopt;
+  }
+  p.bf_baseline = bf / fx;
+  int w = 0, h = 0;
+  if (has(r.root(), "Camera.width") || has(r.root(), "Camera.height")) {
+    if (!r.integer(r.root(), "Camera.width", &w) || !r.integer(r.root(), "Camera.height", &h))
+      return std::nullopt;
+    p.size = cv::Size(w, h);
+  }
+  StereoModel& m = p.model;
+  if (has(r.root(), "LEFT.K") || has(r.root(), "RIGHT.K")) {
+    if (!readRectifiedCamera(r, "LEFT.", "K", "D", "R", "P", &m.K1, &m.D1, &m.R1, &m.P1) ||
+        !readRectifiedCamera(r, "RIGHT.", "K", "D", "R", "P", &m.K2, &m.D2, &m.R2, &m.P2))
+      return std::nullopt;
+    if (has(r.root(), "LEFT.width") && has(r.root(), "LEFT.height")) {
+      if (!r.integer(r.root(), "LEFT.width", &w) || !r.integer(r.root(), "LEFT.height", &h))
+        return std::nullopt;
+      p.size = cv::Size(w, h);
+    }
+    fromRectification(&m);
+  } else {
+    // Already rectified (e.g. KITTI's settings): the pinhole f = fx, b = bf / fx, no distortion.
+    m.K1 = cameraMatrix(fx, fy, cx, cy);
+    m.K2 = m.K1.clone();
+    m.D1 = cv::Mat::zeros(1, 5, CV_64F);
+    m.D2 = m.D1.clone();
+    m.R = cv::Mat::eye(3, 3, CV_64F);
+    m.T = (cv::Mat_<double>(3, 1) << -bf / fx, 0, 0);
+    m.R1 = m.R.clone();
+    m.R2 = m.R.clone();
+    m.P1 = (cv::Mat_<double>(3, 4) << fx, 0, cx, 0, 0, fx, cy, 0, 0, 0, 1, 0);
+    m.P2 = m.P1.clone();
+    m.P2.at<double>(0, 3) = -bf;
+  }
+  return p;
+}
+
+// ORB-SLAM3: Camera.type PinHole (k1 k2 p1 p2 [k3]) or KannalaBrandt8 (k1..k4), Camera1.* and
+// Camera2.*, Stereo.T_c1_c2 = T_C0C1 (so T_C1C0 is its inverse); Camera.type Rectified: Camera1.*
+// and Stereo.b.
+std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
+  const Reader r(y, why);
+  Pair p;
+  p.format = "ORB-SLAM3 stereo settings";
+  p.files = {y.path};
+  std::string type;
+  if (!r.text(r.root(), "Camera.type", &type)) return std::nullopt;
+  const std::string t = lower(type);
+  if (t != "pinhole" && t != "kannalabrandt8" && t != "rectified") {
+    r.fail("unknown Camera.type '" + type + "' (supported: PinHole, KannalaBrandt8, Rectified)");
+    return std::nullopt;
+  }
+  int w = 0, h = 0;
+  if (!r.integer(r.root(), "Camera.width", &w) || !r.integer(r.root(), "Camera.height", &h))
+    return std::nullopt;
+  p.size = cv::Size(w, h);
+  StereoModel& m = p.model;
+  m.distortion = t == "kannalabrandt8" ? DistortionModel::Equidistant : DistortionModel::RadTan;
+  const int cameras = t == "rectified" ? 1 : 2;
+  for (int i = 1; i <= cameras; ++i) {
+    const std::string c = "Camera" + std::to_string(i) + ".";
+    double fx = 0, fy = 0, cx = 0, cy = 0;
+    if (!r.number(r.root(), c + "fx", &fx) || !r.number(r.root(), c + "fy", &fy) ||
+        !r.number(r.root(), c + "cx", &cx) || !r.number(r.root(), c + "cy", &cy))
+      return std::nullopt;
+    std::vector<std::string> keys;
+    if (t == "kannalabrandt8")
+      keys = {"k1", "k2", "k3", "k4"};
+    else if (t == "pinhole")
+      keys = has(r.root(), c + "k3") ? std::vector<std::string>{"k1", "k2", "p1", "p2", "k3"}
+                                     : std::vector<std::string>{"k1", "k2", "p1", "p2"};
+    std::vector<double> d;
+    for (const auto& k : keys) {
+      double v = 0;
+      if (!r.number(r.root(), c + k, &v)) return std::nullopt;
+      d.push_back(v);
+    }
+    cv::Mat D = d.empty() ? cv::Mat::zeros(1, 5, CV_64F) : cv::Mat(d, true).reshape(1, 1);
+    (i == 1 ? m.K1 : m.K2) = cameraMatrix(fx, fy, cx, cy);
+    (i == 1 ? m.D1 : m.D2) = D;
+  }
+  if (t == "rectified") {
+    double b = 0;
+    if (!r.number(r.root(), "Stereo.b", &b)) return std::nullopt;
+    const double fx = m.K1.at<double>(0, 0), cx = m.K1.at<double>(0, 2), cy = m.K1.at<double>(1, 2);
+    m.K2 = m.K1.clone();
+    m.D2 = m.D1.clone();
+    m.R = cv::Mat::eye(3, 3, CV_64F);
+    m.T = (cv::Mat_<double>(3, 1) << -b, 0, 0);
+    m.R1 = m.R.clone();
+    m.R2 = m.R.clone();
+    m.P1 = (cv::Mat_<double>(3, 4) << fx, 0, cx, 0, 0, fx, cy, 0, 0, 0, 1, 0);
+    m.P2 = m.P1.clone();
+    m.P2.at<double>(0, 3) = -fx * b;
+    return p;
+  }
+  cv::Mat T01;
+  if (!r.matrix(r.root(), "Stereo.T_c1_c2", 4, 4, &T01)) return std::nullopt;
+  fromTransform(T01.inv(), &m);
+  return p;
+}
+
+// The partner of a file of a pair: `from` -> `to` in the file name, else in the parent folder's
+// name (EuRoC's cam0/sensor.yaml -> cam1/sensor.yaml).
+std::string partner(const std::string& path, const std::string& from, const std::string& to) {
+  const fs::path p(path);
+  std::string name = p.filename().string();
+  size_t at = name.rfind(from);
+  if (at != std::string::npos) {
+    name.replace(at, from.size(), to);
+    return (p.parent_path() / name).string();
+  }
+  const fs::path parent = p.parent_path();
+  std::string dir = parent.filename().string();
+  at = dir.rfind(from);
+  if (at == std::string::npos) return "";
+  dir.replace(at, from.size(), to);
+  return (parent.parent_path() / dir / p.filename()).string();
+}
+
+std::optional<RigFile> fail(const std::string& what, std::string* why) {
+  if (why) *why = what;
+  return std::nullopt;
+}
+
+// Scales a model's translation (T, the last column of P2, Q's 1/Tx) by s.
+void scaleTranslation(StereoModel* m, double s) {
+  if (!m->T.empty()) m->T = m->T * s;
+  if (!m->P2.empty()) m->P2.col(3) = m->P2.col(3) * s;
+  if (!m->Q.empty() && m->Q.rows == 4 && m->Q.cols == 4) {
+    cv::Mat Q;
+    m->Q.convertTo(Q, CV_64F);
+    Q.at<double>(3, 2) /= s;
+    Q.at<double>(3, 3) /= s;
+    m->Q = Q;
+  }
+}
+
+// A baseline in [kMinBaselineM, kMaxBaselineM] or a refusal naming the files and the remedy.
+bool plausibleBaseline(double b, const std::string& files, bool stereo_calib, bool scaled,
+                       std::string* why) {
+  if (b >= kMinBaselineM && b <= kMaxBaselineM) return true;
+  if (why) {
+    *why = files + ": baseline " + fmt(b) + (scaled ? " m" : " (in the file's units)") +
+           " is outside 1 mm .. 2 m";
+    if (!scaled)
+      *why += stereo_calib
+                  ? "; stereo_calib's T is in board squares: give the square size in metres "
+                    "(nbv rig --square)"
+                  : "; if the file is not in metres give its unit (nbv rig --baseline-units, "
+                    "metres per unit)";
+  }
+  return false;
+}
+
+std::string join(const std::vector<std::string>& files) {
+  std::string s;
+  for (const auto& f : files) s += (s.empty() ? "" : " + ") + f;
+  return s;
+}
+
+void fillInfo(const RigFile& rf, const std::string& format, const std::vector<std::string>& files,
+              RigReadInfo* info) {
+  if (!info) return;
+  info->format = format;
+  info->files = files;
+  if (rf.model && !rf.model->K1.empty()) {
+    cv::Mat K;
+    rf.model->K1.convertTo(K, CV_64F);
+    info->input_focal_px = K.at<double>(0, 0);
+  } else {
+    info->input_focal_px = rf.rig.focal_px;
+  }
+  info->rotation_deg = rf.model && !rf.model->R.empty() ? rotationAngleDeg(rf.model->R) : 0.0;
+  if (rf.model && !rf.model->K1.empty() && !rf.model->K2.empty()) {
+    for (const cv::Mat* Km : {&rf.model->K1, &rf.model->K2}) {
+      cv::Mat K;
+      Km->convertTo(K, CV_64F);
+      const double fin = K.at<double>(0, 0);
+      if (std::abs(rf.rig.focal_px / fin - 1.0) > 0.2) {
+        info->warnings.push_back("rectified focal length " + fmt(rf.rig.focal_px) +
+                                 " px differs from the input's " + fmt(fin) +
+                                 " px by more than 20%");
+        break;
+      }
+    }
+  }
+}
+
+// Rectifies a pair, checks it and makes it nbv's rig.
+std::optional<RigFile> finish(Pair p, const RigReadOptions& o, RigReadInfo* info,
+                              std::string* why) {
+  const std::string files = join(p.files);
+  if (!p.size && o.image_size) p.size = o.image_size();
+  if (!p.size)
+    return fail(files + ": the file gives no image size (and no image of a sequence gives it)",
+                why);
+  StereoModel& m = p.model;
+  m.image_size = *p.size;
+  const bool scaled = o.baseline_units_m > 0.0;
+  if (scaled) {
+    scaleTranslation(&m, o.baseline_units_m);
+    if (p.bf_baseline) *p.bf_baseline *= o.baseline_units_m;
+  }
+  std::string bad;
+  const auto rect = Rectifier::create(m, *p.size, &bad);
+  if (!rect) return fail(files + ": " + bad, why);
+  m.R1 = rect->R1().clone();
+  m.R2 = rect->R2().clone();
+  m.P1 = rect->P1().clone();
+  m.P2 = rect->P2().clone();
+  RigFile out;
+  out.rig = rect->rectifiedRig();
+  out.model = m;
+  if (!plausibleBaseline(out.rig.baseline_m, files, false, scaled, why)) return std::nullopt;
+  fillInfo(out, p.format, p.files, info);
+  if (info && p.bf_baseline &&
+      std::abs(*p.bf_baseline - out.rig.baseline_m) > 0.01 * out.rig.baseline_m)
+    info->warnings.push_back("Camera.bf / Camera.fx = " + fmt(*p.bf_baseline) +
+                             " differs from the baseline of RIGHT.P, " + fmt(out.rig.baseline_m));
+  return out;
+}
+
+std::optional<RigFile> readStereoCalib(const std::string& intr, const std::string& extr,
+                                       const Yaml* yi, const Yaml* ye, const RigReadOptions& o,
+                                       RigReadInfo* info, std::string* why) {
+  const bool sized = (yi && has(yi->root, "image_width")) || (ye && has(ye->root, "image_width"));
+  cv::Size size;
+  if (!sized) {
+    std::optional<cv::Size> s;
+    if (o.image_size) s = o.image_size();
+    if (!s)
+      return fail(intr + " + " + extr +
+                      ": OpenCV stereo_calib files hold no image size; give it (nbv rig --size "
+                      "WxH) or read them with a sequence, whose first image gives it",
+                  why);
+    size = *s;
+  }
+  auto rf = loadStereoCalibFiles(intr, extr, why, size);
+  if (!rf) return std::nullopt;
+  const double scale = o.square_m > 0.0 ? o.square_m : o.baseline_units_m;
+  if (scale > 0.0) {
+    rf->rig.baseline_m *= scale;
+    if (rf->model) scaleTranslation(&*rf->model, scale);
+  }
+  if (!plausibleBaseline(rf->rig.baseline_m, intr + " + " + extr, true, scale > 0.0, why))
+    return std::nullopt;
+  fillInfo(*rf, "OpenCV stereo_calib intrinsics/extrinsics", {intr, extr}, info);
+  return rf;
+}
+
+std::optional<RigFile> readOwn(const std::string& path, const RigReadOptions&, RigReadInfo* info,
+                               std::string* why) {
+  auto rf = loadRigFile(path, why);
+  if (rf) fillInfo(*rf, "nbv rig file", {path}, info);
+  return rf;
+}
+
+std::optional<RigFile> readPair(const std::string& a, const std::string& b, const RigReadOptions& o,
+                                RigReadInfo* info, std::string* why) {
+  const auto ya = loadYaml(a, why);
+  if (!ya) return std::nullopt;
+  const auto yb = loadYaml(b, why);
+  if (!yb) return std::nullopt;
+  if (isEurocSensor(ya->root) && isEurocSensor(yb->root)) {
+    auto p = readEurocPair(*ya, *yb, why);
+    return p ? finish(*p, o, info, why) : std::nullopt;
+  }
+  if (isRosCameraInfo(ya->root) && isRosCameraInfo(yb->root)) {
+    auto p = readRosPair(*ya, *yb, why);
+    return p ? finish(*p, o, info, why) : std::nullopt;
+  }
+  if (isStereoCalibIntrinsics(ya->root) && isStereoCalibExtrinsics(yb->root))
+    return readStereoCalib(a, b, &*ya, &*yb, o, info, why);
+  if (isStereoCalibExtrinsics(ya->root) && isStereoCalibIntrinsics(yb->root))
+    return readStereoCalib(b, a, &*yb, &*ya, o, info, why);
+  return fail(a + "," + b +
+                  ": not a supported pair (two EuRoC sensor.yaml, two ROS camera_info files, "
+                  "or stereo_calib's intrinsics.yml and extrinsics.yml); supported formats: " +
+                  supportedRigFormats(),
+              why);
+}
+
+// One file of a pair: its partner is beside it (`a` <-> `b` in the file's or its folder's name);
+// the pair is read in the order a, b.
+std::optional<RigFile> readWithPartner(const std::string& path, const char* a, const char* b,
+                                       const std::string& what, const std::string& usage,
+                                       const RigReadOptions& o, RigReadInfo* info,
+                                       std::string* why) {
+  std::string other = partner(path, a, b);
+  bool first = true;
+  if (other.empty()) {
+    other = partner(path, b, a);
+    first = false;
+  }
+  if (other.empty() || !isFile(other))
+    return fail(path + ": " + what + (other.empty() ? "" : " (" + other + ": cannot open)") +
+                    "; give both as --rig " + usage,
+                why);
+  return first ? readPair(path, other, o, info, why) : readPair(other, path, o, info, why);
+}
+
+std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o, RigReadInfo* info,
+                               std::string* why) {
+  const auto y = loadYaml(path, why);
+  if (!y) return std::nullopt;
+  const YAML::Node& r = y->root;
+  if (isOwn(r)) return readOwn(path, o, info, why);
+  if (isKalibr(r)) {
+    auto p = readKalibr(*y, why);
+    return p ? finish(*p, o, info, why) : std::nullopt;
+  }
+  if (isOrbSlam3(r)) {
+    auto p = readOrbSlam3(*y, why);
+    return p ? finish(*p, o, info, why) : std::nullopt;
+  }
+  if (isOrbSlam2(r)) {
+    auto p = readOrbSlam2(*y, why);
+    return p ? finish(*p, o, info, why) : std::nullopt;
+  }
+  if (isStereoCalibIntrinsics(r) || isStereoCalibExtrinsics(r))
+    return readWithPartner(path, "intrinsics", "extrinsics",
+                           "an OpenCV stereo_calib file without its partner",
+                           "intrinsics.yml,extrinsics.yml", o, info, why);
+  if (isEurocSensor(r))
+    return readWithPartner(path, "cam0", "cam1",
+                           "an EuRoC sensor.yaml describes one camera and its partner (cam0/cam1) "
+                           "is not beside it",
+                           "cam0/sensor.yaml,cam1/sensor.yaml", o, info, why);
+  if (isRosCameraInfo(r))
+    return readWithPartner(path, "left", "right",
+                           "a ROS camera_info file describes one camera and its partner "
+                           "(left/right) is not beside it",
+                           "left.yaml,right.yaml", o, info, why);
+  return fail(
+      path + ": not a rig file of any supported format (supported: " + supportedRigFormats() + ")",
+      why);
+}
+
+std::optional<RigFile> readFolder(const std::string& dir, const RigReadOptions& o,
+                                  RigReadInfo* info, std::string* why) {
+  const fs::path d(dir);
+  auto both = [&](const fs::path& a, const fs::path& b) {
+    return isFile(a.string()) && isFile(b.string());
+  };
+  for (const fs::path& base : {d / "mav0", d})
+    if (both(base / "cam0" / "sensor.yaml", base / "cam1" / "sensor.yaml"))
+      return readPair((base / "cam0" / "sensor.yaml").string(),
+                      (base / "cam1" / "sensor.yaml").string(), o, info, why);
+  if (both(d / "left.yaml", d / "right.yaml"))
+    return readPair((d / "left.yaml").string(), (d / "right.yaml").string(), o, info, why);
+  if (both(d / "intrinsics.yml", d / "extrinsics.yml"))
+    return readPair((d / "intrinsics.yml").string(), (d / "extrinsics.yml").string(), o, info, why);
+  if (isFile((d / "rig.yaml").string())) return readOne((d / "rig.yaml").string(), o, info, why);
+  std::vector<std::string> chains;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(d, ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && name.rfind("camchain", 0) == 0) chains.push_back(e.path().string());
+  }
+  if (chains.size() == 1) return readOne(chains[0], o, info, why);
+  return fail(dir +
+                  ": folder without a rig (looked for mav0/cam0+cam1/sensor.yaml, "
+                  "cam0+cam1/sensor.yaml, left.yaml+right.yaml, intrinsics.yml+extrinsics.yml, "
+                  "rig.yaml, one camchain*.yaml)",
+              why);
+}
+
+}  // namespace
+
+std::string supportedRigFormats() {
+  return "nbv rig file (rig.yaml), EuRoC sensor.yaml pair (cam0,cam1), Kalibr camchain, ROS "
+         "camera_info pair (left,right), ORB-SLAM2 stereo settings, ORB-SLAM3 stereo settings, "
+         "OpenCV stereo_calib intrinsics.yml + extrinsics.yml";
+}
+
+double rotationAngleDeg(const cv::Mat& R) {
+  cv::Mat r;
+  if (R.total() == 3)
+    R.reshape(1, 3).convertTo(r, CV_64F);
+  else
+    cv::Rodrigues(R, r);
+  return cv::norm(r) * 180.0 / kPi;
+}
+
+bool isNbvRigFile(const std::string& path) {
+  if (!isFile(path)) return false;
+  const auto y = loadYaml(path, nullptr);
+  return y && isOwn(y->root);
+}
+
+std::optional<RigFile> readRig(const std::string& spec, const RigReadOptions& options,
+                               RigReadInfo* info, std::string* why) {
+  std::error_code ec;
+  if (spec.empty()) return fail("no rig file given", why);
+  if (!fs::exists(spec, ec) && spec.find(',') != std::string::npos) {
+    const size_t comma = spec.find(',');
+    const std::string a = spec.substr(0, comma), b = spec.substr(comma + 1);
+    if (a.empty() || b.empty() || b.find(',') != std::string::npos)
+      return fail(spec + ": a rig pair is two files: A,B", why);
+    for (const std::string& f : {a, b})
+      if (!isFile(f)) return fail(f + ": cannot open rig file", why);
+    return readPair(a, b, options, info, why);
+  }
+  if (fs::is_directory(spec, ec)) return readFolder(spec, options, info, why);
+  if (!isFile(spec)) return fail(spec + ": cannot open rig file", why);
+  return readOne(spec, options, info, why);
+}
+
+}  // namespace nbv

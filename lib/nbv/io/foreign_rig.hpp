@@ -1,0 +1,84 @@
+// Stereo calibrations as other tools write them, read into nbv's rig (RigFile): the format is
+// recognised from the content, the cameras' model is rectified (cv::stereoRectify, or
+// cv::fisheye::stereoRectify for the equidistant model) and the result is checked for
+// plausibility. Supported:
+//   - nbv's own rig file (image_width, image_height, focal_px, cx, cy, baseline_m[, K1 ... Q,
+//     distortion_model]), read with OpenCV FileStorage (loadRigFile);
+//   - EuRoC / ASL mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml (T_BS, intrinsics [fu fv cu cv],
+//     distortion_model, distortion_coefficients, resolution [w h]). The left-to-right transform is
+//     T_C1C0 = T_BS1^-1 T_BS0;
+//   - a Kalibr camchain (cam0, cam1 with intrinsics, distortion_model radtan or equidistant,
+//     distortion_coeffs, resolution; cam1.T_cn_cnm1 = T_C1C0);
+//   - a ROS camera_info pair (left.yaml, right.yaml: image_width, image_height, camera_matrix,
+//     distortion_model, distortion_coefficients, rectification_matrix, projection_matrix). The
+//     rectification is used as given; with P2's Tx = -f' B the transform is R = R2^T R1,
+//     T = R2^T (Tx / f', Ty / f', 0);
+//   - ORB-SLAM2 stereo settings (Camera.fx fy cx cy, Camera.bf, Camera.width/height and, for
+//     unrectified input, LEFT.K/D/R/P and RIGHT.K/D/R/P, used as ROS's);
+//   - ORB-SLAM3 stereo settings (Camera.type PinHole or KannalaBrandt8, Camera1.* and Camera2.*
+//     intrinsics and distortion, Stereo.T_c1_c2 = T_C0C1; or Camera.type Rectified with
+//     Stereo.b);
+//   - OpenCV's stereo_calib sample output (intrinsics.yml M1 D1 M2 D2, extrinsics.yml R T R1 R2
+//     P1 P2 Q), which has no image size and whose T is in board squares.
+// OpenCV FileStorage files (a "%YAML:1.0" first line, !!opencv-matrix maps) and plain YAML are
+// both read. All camera matrices use OpenCV's pixel convention (pixel i centred at i); the rig's
+// cx, cy are in nbv's (i + 0.5), see lib/CONVENTIONS.md.
+#pragma once
+
+#include <functional>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nbv/io/rig_file.hpp"
+
+namespace nbv {
+
+/// How to read a rig when the file leaves something open.
+struct RigReadOptions {
+  /// Metres per unit of the file's translation (e.g. 0.001 for millimetres); 0: the file is in
+  /// metres. Without it, a baseline outside [kMinBaselineM, kMaxBaselineM] is refused.
+  double baseline_units_m = 0.0;
+  /// stereo_calib only: the board's square size in metres (its T is in squares).
+  double square_m = 0.0;
+  /// The image size when the file has none (stereo_calib): e.g. the first image of a sequence.
+  /// Called at most once, only when needed; std::nullopt: unknown (the file is then refused).
+  std::function<std::optional<cv::Size>()> image_size;
+};
+
+/// What readRig found, for `nbv rig` to print.
+struct RigReadInfo {
+  std::string format;              ///< e.g. "EuRoC sensor.yaml pair"
+  std::vector<std::string> files;  ///< the files read
+  double input_focal_px = 0.0;     ///< the left camera's fx as the file gives it
+  double rotation_deg = 0.0;       ///< angle of the rotation between the two cameras
+  std::vector<std::string> warnings;
+};
+
+constexpr double kMinBaselineM = 1e-3;
+constexpr double kMaxBaselineM = 2.0;
+
+/// The supported formats, for messages: "nbv rig file, EuRoC sensor.yaml pair (...), ...".
+std::string supportedRigFormats();
+
+/// Reads a rig given as `spec`: a file, a pair "A,B" (EuRoC or ROS pair, stereo_calib's two
+/// files, in either order for stereo_calib; left/cam0 first otherwise), or a folder holding one of
+/// mav0/cam0+cam1/sensor.yaml, cam0+cam1/sensor.yaml, left.yaml+right.yaml, intrinsics.yml+
+/// extrinsics.yml, rig.yaml or a single camchain*.yaml. A single EuRoC sensor.yaml finds its
+/// partner in the sibling cam0/cam1 folder, a ROS left.yaml its right.yaml, a stereo_calib file
+/// its partner. The returned RigFile holds the rectified rig and the full model with R1 R2 P1 P2,
+/// ready for Rectifier::create. std::nullopt with *why naming the file and the problem otherwise
+/// (unknown format, listing the supported ones; unknown distortion model, by name; missing or
+/// non-numeric key; missing image size; implausible baseline; a model OpenCV cannot rectify).
+std::optional<RigFile> readRig(const std::string& spec, const RigReadOptions& options,
+                               RigReadInfo* info, std::string* why);
+
+/// True when `path` is a file in nbv's own rig format (a YAML map with focal_px): the files
+/// loadRigFile reads itself rather than through readRig.
+bool isNbvRigFile(const std::string& path);
+
+/// The angle of a rotation matrix (or Rodrigues vector) in degrees.
+double rotationAngleDeg(const cv::Mat& R);
+
+}  // namespace nbv

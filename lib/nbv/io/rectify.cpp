@@ -1,0 +1,241 @@
+#include "nbv/io/rectify.hpp"
+
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+namespace nbv {
+namespace {
+
+// Iterations of the distortion inversion in undistortPoints: OpenCV's default (5) leaves errors
+// of a tenth of a pixel at the corners of strongly distorted images. These stop once the point
+// reprojects within 1e-7 px of the input (or after 100 iterations).
+const cv::TermCriteria kUndistortCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100,
+                                          1e-7);
+
+bool toDouble(const cv::Mat& in, int rows, int cols, const char* name, cv::Mat* out,
+              std::string* why) {
+  if (in.empty() || in.channels() != 1 || in.rows != rows || in.cols != cols) {
+    if (why)
+      *why = std::string("stereo model: ") + name + " must be " + std::to_string(rows) + "x" +
+             std::to_string(cols) + " (got " + std::to_string(in.rows) + "x" +
+             std::to_string(in.cols) + "x" + std::to_string(in.channels()) + ")";
+    return false;
+  }
+  in.convertTo(*out, CV_64F);
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c)
+      if (!std::isfinite(out->at<double>(r, c))) {
+        if (why) *why = std::string("stereo model: ") + name + " holds a non-finite value";
+        return false;
+      }
+  return true;
+}
+
+bool distortion(const cv::Mat& in, DistortionModel model, const char* name, cv::Mat* out,
+                std::string* why) {
+  const int n = static_cast<int>(in.total()) * in.channels();
+  const bool fisheye = model == DistortionModel::Equidistant;
+  const bool count_ok = fisheye ? n == 4 : (n == 4 || n == 5 || n == 8 || n == 12 || n == 14);
+  if (in.empty() || in.channels() != 1 || (in.rows != 1 && in.cols != 1) || !count_ok) {
+    if (why)
+      *why = std::string("stereo model: ") + name +
+             (fisheye ? " must be a vector of 4 equidistant (k1..k4) coefficients"
+                      : " must be a vector of 4, 5, 8, 12 or 14 distortion coefficients");
+    return false;
+  }
+  return toDouble(in.reshape(1, 1), 1, n, name, out, why);
+}
+
+}  // namespace
+
+std::optional<Rectifier> Rectifier::create(const StereoModel& model, cv::Size image_size,
+                                           std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<Rectifier> {
+    if (why) *why = what;
+    return std::nullopt;
+  };
+  if (image_size.width <= 0 || image_size.height <= 0)
+    return fail("stereo model: image size " + std::to_string(image_size.width) + "x" +
+                std::to_string(image_size.height) + " is not positive");
+  if (!model.canRectify())
+    return fail("stereo model: K1 D1 K2 D2 R T are needed to rectify (some are missing)");
+  Rectifier out;
+  out.size_ = image_size;
+  if (!toDouble(model.K1, 3, 3, "K1", &out.K_[0], why) ||
+      !toDouble(model.K2, 3, 3, "K2", &out.K_[1], why) ||
+      !distortion(model.D1, model.distortion, "D1", &out.D_[0], why) ||
+      !distortion(model.D2, model.distortion, "D2", &out.D_[1], why))
+    return std::nullopt;
+  out.fisheye_ = model.distortion == DistortionModel::Equidistant;
+  cv::Mat R, T;
+  if (model.R.total() == 3) {  // a Rodrigues vector
+    cv::Mat rvec;
+    if (!toDouble(model.R.reshape(1, 3), 3, 1, "R", &rvec, why)) return std::nullopt;
+    cv::Rodrigues(rvec, R);
+  } else if (!toDouble(model.R, 3, 3, "R", &R, why)) {
+    return std::nullopt;
+  }
+  if (model.T.total() * model.T.channels() != 3)
+    return fail("stereo model: T must have 3 elements");
+  if (!toDouble(model.T.reshape(1, 3), 3, 1, "T", &T, why)) return std::nullopt;
+
+  const bool given =
+      !model.R1.empty() && !model.R2.empty() && !model.P1.empty() && !model.P2.empty();
+  try {
+    if (given) {
+      if (!toDouble(model.R1, 3, 3, "R1", &out.R_[0], why) ||
+          !toDouble(model.R2, 3, 3, "R2", &out.R_[1], why) ||
+          !toDouble(model.P1, 3, 4, "P1", &out.P_[0], why) ||
+          !toDouble(model.P2, 3, 4, "P2", &out.P_[1], why))
+        return std::nullopt;
+    } else if (out.fisheye_) {
+      cv::Mat Q;
+      cv::fisheye::stereoRectify(out.K_[0], out.D_[0], out.K_[1], out.D_[1], image_size, R, T,
+                                 out.R_[0], out.R_[1], out.P_[0], out.P_[1], Q,
+                                 cv::CALIB_ZERO_DISPARITY, image_size, 0.0, 1.0);
+    } else {
+      cv::Mat Q;
+      cv::stereoRectify(out.K_[0], out.D_[0], out.K_[1], out.D_[1], image_size, R, T, out.R_[0],
+                        out.R_[1], out.P_[0], out.P_[1], Q, cv::CALIB_ZERO_DISPARITY, 0.0,
+                        image_size);
+    }
+    const cv::Mat& P1 = out.P_[0];
+    const cv::Mat& P2 = out.P_[1];
+    const double f = P1.at<double>(0, 0);
+    if (!(f > 0.0)) return fail("stereo model: rectified focal length P1(0,0) is not positive");
+    if (std::abs(P1.at<double>(1, 1) - f) > 1e-6 * f ||
+        std::abs(P2.at<double>(0, 0) - f) > 1e-6 * f)
+      return fail("stereo model: P1 and P2 must share one focal length (square pixels)");
+    if (std::abs(P2.at<double>(1, 3)) > 1e-9 * std::max(1.0, std::abs(P2.at<double>(0, 3))))
+      return fail("stereo model: P2(1,3) != 0: the rig is vertical, nbv needs a horizontal rig");
+    if (std::abs(P1.at<double>(0, 2) - P2.at<double>(0, 2)) > 1e-6)
+      return fail("stereo model: P1 and P2 have different cx (not CALIB_ZERO_DISPARITY)");
+    if (!(-P2.at<double>(0, 3) / f > 0.0))
+      return fail(
+          "stereo model: P2(0,3) >= 0: the right camera is not to the right of the "
+          "left one (T_x must be negative)");
+    for (int i = 0; i < 2; ++i) {
+      if (out.fisheye_)
+        cv::fisheye::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size,
+                                             CV_32FC1, out.map_x_[i], out.map_y_[i]);
+      else
+        cv::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size,
+                                    CV_32FC1, out.map_x_[i], out.map_y_[i]);
+    }
+  } catch (const cv::Exception& e) {
+    return fail(std::string("stereo model: OpenCV rejected it: ") + e.what());
+  }
+  std::string bad;
+  if (!out.rectifiedRig().isValid(&bad)) return fail("stereo model: rectified rig: " + bad);
+  return out;
+}
+
+void Rectifier::rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
+                        cv::Mat* right_out) const {
+  cv::remap(left, *left_out, map_x_[0], map_y_[0], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::remap(right, *right_out, map_x_[1], map_y_[1], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+}
+
+void Rectifier::unrectify(const cv::Mat& rect_left, const cv::Mat& rect_right, cv::Mat* raw_left,
+                          cv::Mat* raw_right) const {
+  if (inv_x_[0].empty()) {
+    // For every raw pixel (OpenCV coordinates: centre of pixel i at i), where it lands in the
+    // rectified image: undistortPoints with R_i and P_i.
+    std::vector<cv::Point2f> grid;
+    grid.reserve(static_cast<std::size_t>(size_.area()));
+    for (int v = 0; v < size_.height; ++v)
+      for (int u = 0; u < size_.width; ++u)
+        grid.emplace_back(static_cast<float>(u), static_cast<float>(v));
+    for (int i = 0; i < 2; ++i) {
+      std::vector<cv::Point2f> rect;
+      undistort(i, grid, &rect);
+      inv_x_[i].create(size_, CV_32FC1);
+      inv_y_[i].create(size_, CV_32FC1);
+      std::size_t k = 0;
+      for (int v = 0; v < size_.height; ++v) {
+        float* px = inv_x_[i].ptr<float>(v);
+        float* py = inv_y_[i].ptr<float>(v);
+        for (int u = 0; u < size_.width; ++u, ++k) {
+          px[u] = rect[k].x;
+          py[u] = rect[k].y;
+        }
+      }
+    }
+  }
+  cv::remap(rect_left, *raw_left, inv_x_[0], inv_y_[0], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+  cv::remap(rect_right, *raw_right, inv_x_[1], inv_y_[1], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+}
+
+template <typename Point>
+void Rectifier::undistort(int i, const std::vector<Point>& raw, std::vector<Point>* rect) const {
+  if (fisheye_)
+    cv::fisheye::undistortPoints(raw, *rect, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
+  else
+    cv::undistortPoints(raw, *rect, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
+}
+
+StereoRig Rectifier::rectifiedRig() const {
+  StereoRig rig;
+  rig.image_width = size_.width;
+  rig.image_height = size_.height;
+  const cv::Mat& P1 = P_[0];
+  rig.focal_px = P1.at<double>(0, 0);
+  rig.cx = P1.at<double>(0, 2) + 0.5;  // OpenCV pixel centres at i, nbv's at i + 0.5
+  rig.cy = P1.at<double>(1, 2) + 0.5;
+  rig.baseline_m = -P_[1].at<double>(0, 3) / P_[1].at<double>(0, 0);
+  return rig;
+}
+
+cv::Point2d Rectifier::rawToRectified(int camera, cv::Point2d raw_px) const {
+  const int i = camera == 0 ? 0 : 1;
+  std::vector<cv::Point2d> src{raw_px - cv::Point2d(0.5, 0.5)}, dst;
+  undistort(i, src, &dst);
+  return dst[0] + cv::Point2d(0.5, 0.5);
+}
+
+cv::Point2d Rectifier::rectifiedToRaw(int camera, cv::Point2d rect_px) const {
+  const int i = camera == 0 ? 0 : 1;
+  const cv::Matx33d P(P_[i](cv::Rect(0, 0, 3, 3)));
+  const cv::Matx33d R(R_[i]);
+  const cv::Vec3d ray = R.t() * (P.inv() * cv::Vec3d(rect_px.x - 0.5, rect_px.y - 0.5, 1.0));
+  std::vector<cv::Point3d> obj{cv::Point3d(ray[0], ray[1], ray[2])};
+  std::vector<cv::Point2d> img;
+  if (fisheye_)
+    cv::fisheye::projectPoints(obj, img, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K_[i], D_[i]);
+  else
+    cv::projectPoints(obj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K_[i], D_[i], img);
+  return img[0] + cv::Point2d(0.5, 0.5);
+}
+
+bool unrectifyPair(const StereoModel& model, const cv::Mat& rect_left, const cv::Mat& rect_right,
+                   cv::Mat* raw_left, cv::Mat* raw_right, std::string* why) {
+  if (rect_left.size() != rect_right.size()) {
+    if (why) *why = "unrectifyPair: left and right images differ in size";
+    return false;
+  }
+  const auto rectifier = Rectifier::create(model, rect_left.size(), why);
+  if (!rectifier) return false;
+  rectifier->unrectify(rect_left, rect_right, raw_left, raw_right);
+  return true;
+}
+
+StereoModel syntheticStereoModel(const StereoRig& nominal, double k1, double rotation_deg) {
+  StereoModel m;
+  m.image_size = cv::Size(nominal.image_width, nominal.image_height);
+  const double f = nominal.focal_px;
+  const double cx = nominal.cx - 0.5, cy = nominal.cy - 0.5;  // to OpenCV's pixel convention
+  m.K1 = (cv::Mat_<double>(3, 3) << 1.01 * f, 0, cx + 3.2, 0, 1.01 * f, cy - 2.1, 0, 0, 1);
+  m.K2 = (cv::Mat_<double>(3, 3) << 0.995 * f, 0, cx - 1.7, 0, 0.995 * f, cy + 2.4, 0, 0, 1);
+  m.D1 = (cv::Mat_<double>(1, 5) << k1, 0.3 * k1 * k1, 4e-4, -3e-4, 0.0);
+  m.D2 = (cv::Mat_<double>(1, 5) << 0.9 * k1, 0.2 * k1 * k1, -2e-4, 5e-4, 0.0);
+  cv::Vec3d axis(0.3, 1.0, 0.2);
+  axis *= (rotation_deg * kPi / 180.0) / cv::norm(axis);
+  cv::Rodrigues(axis, m.R);
+  const double b = nominal.baseline_m;
+  m.T = (cv::Mat_<double>(3, 1) << -b, 0.01 * b, 0.02 * b);
+  return m;
+}
+
+}  // namespace nbv

@@ -1,0 +1,96 @@
+// Stereo rectification of unrectified recorded images (OpenCV calib3d), the rectified rig it
+// implies, and the inverse warp that turns rectified (e.g. rendered) images into unrectified ones
+// for tests.
+//
+// Pixel conventions. OpenCV's camera matrices (K1, K2, P1, P2) put the centre of pixel i at
+// coordinate i; nbv (lib/CONVENTIONS.md) puts it at i + 0.5. rectifiedRig() therefore
+// reports cx = P1(0,2) + 0.5 and cy = P1(1,2) + 0.5, and the point functions below take and return
+// nbv-convention pixel coordinates. Focal length and baseline do not depend on the convention.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nbv/io/rig_file.hpp"
+#include "nbv/stereo/stereo_rig.hpp"
+
+namespace nbv {
+
+/// Rectifies pairs of one stereo model. Built once (the maps cost one full-image pass each), then
+/// rectify() is a pair of cv::remap calls. Copyable; the maps are shared (cv::Mat semantics).
+class Rectifier {
+ public:
+  /// Builds the rectification of `model` for images of `image_size`.
+  ///  - If the model holds R1 R2 P1 P2, they are used as given.
+  ///  - Otherwise cv::stereoRectify(K1, D1, K2, D2, size, R, T, ..., CALIB_ZERO_DISPARITY,
+  ///    alpha = 0) computes them (alpha 0: the rectified images hold valid pixels only); for the
+  ///    equidistant model cv::fisheye::stereoRectify(..., CALIB_ZERO_DISPARITY, balance = 0).
+  ///    The maps and point functions use cv::fisheye's for that model.
+  /// The rectified model must be horizontal (P2(1,3) = 0) with the right camera at +x of the left
+  /// one (T_x < 0, so baseline > 0), the layout of nbv's rig. Otherwise std::nullopt and
+  /// *why names the offending matrix.
+  static std::optional<Rectifier> create(const StereoModel& model, cv::Size image_size,
+                                         std::string* why);
+
+  /// Rectifies a raw pair with cv::remap (bilinear, constant black border). Inputs must have
+  /// imageSize(); any type cv::remap supports (8U/16U/32F, 1 to 4 channels). Outputs are
+  /// allocated by OpenCV; they must not alias the inputs.
+  void rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
+               cv::Mat* right_out) const;
+
+  /// The inverse warp, for building unrectified test data: raw(q) = rectified(rect(q)) where
+  /// rect(q) maps a raw pixel through the model (undistort with K, D; rotate by R1/R2; project
+  /// with P1/P2). Raw pixels whose ray falls outside the rectified image are black.
+  void unrectify(const cv::Mat& rect_left, const cv::Mat& rect_right, cv::Mat* raw_left,
+                 cv::Mat* raw_right) const;
+
+  /// The rectified rig of nbv: image size as given, f = P1(0,0), cx = P1(0,2) + 0.5,
+  /// cy = P1(1,2) + 0.5 and, because P2(0,3) = f T'_x with T'_x = -b the rectified baseline,
+  ///   b = -P2(0,3) / P2(0,0)   (in the units of T; nbv expects metres).
+  StereoRig rectifiedRig() const;
+
+  /// Maps a raw pixel of camera 0 (left) or 1 (right) to the rectified image (nbv pixel
+  /// convention both sides): q_rect = P_i[:, 0:3] R_i undistort(K_i, D_i, q_raw).
+  cv::Point2d rawToRectified(int camera, cv::Point2d raw_px) const;
+  /// The inverse: the rectified pixel's ray R_i^T P_i[:, 0:3]^-1 (u, v, 1) projected with K_i, D_i.
+  cv::Point2d rectifiedToRaw(int camera, cv::Point2d rect_px) const;
+
+  cv::Size imageSize() const { return size_; }
+  /// True for the equidistant (fisheye) model: cv::fisheye functions throughout.
+  bool fisheye() const { return fisheye_; }
+  const cv::Mat& R1() const { return R_[0]; }
+  const cv::Mat& R2() const { return R_[1]; }
+  const cv::Mat& P1() const { return P_[0]; }
+  const cv::Mat& P2() const { return P_[1]; }
+
+ private:
+  Rectifier() = default;
+  // Raw pixels (OpenCV convention) to rectified ones of camera i: cv::undistortPoints or
+  // cv::fisheye::undistortPoints with R_i, P_i.
+  template <typename Point>
+  void undistort(int i, const std::vector<Point>& raw, std::vector<Point>* rect) const;
+  cv::Size size_;
+  bool fisheye_ = false;
+  cv::Mat K_[2], D_[2], R_[2], P_[2];  // CV_64F
+  cv::Mat map_x_[2], map_y_[2];        // rectified pixel -> raw pixel (CV_32FC1)
+  // Raw pixel -> rectified pixel, built on first use by unrectify() (tests only).
+  mutable cv::Mat inv_x_[2], inv_y_[2];
+};
+
+/// Warps a rectified pair into the unrectified images the model's cameras would have seen:
+/// Rectifier::create(model, rectified size) then unrectify(). False with *why when the model is
+/// unusable or the images do not have the given size.
+bool unrectifyPair(const StereoModel& model, const cv::Mat& rect_left, const cv::Mat& rect_right,
+                   cv::Mat* raw_left, cv::Mat* raw_right, std::string* why);
+
+/// A plausible unrectified model for tests, built around a nominal rectified rig: both cameras
+/// with f and principal point near the nominal ones (a few pixels off), radial/tangential
+/// distortion (k1 = `k1`, small k2, p1, p2), and the right camera rotated by `rotation_deg` about
+/// an oblique axis, T = (-b, small, small). The R1 R2 P1 P2 are left empty (stereoRectify fills
+/// them in Rectifier::create).
+StereoModel syntheticStereoModel(const StereoRig& nominal, double k1 = -0.15,
+                                 double rotation_deg = 1.5);
+
+}  // namespace nbv

@@ -1,0 +1,205 @@
+// Recorded stereo sequences: streaming reader of nbv's own folder layout and of the EuRoC/ASL
+// layout, a writer of nbv's own layout, and a converter between the two (for tests).
+//
+// nbv's own layout (lib/CONVENTIONS.md):
+//   SEQ/rig.yaml, SEQ/left/NNNNNN.png, SEQ/right/NNNNNN.png (same numbers),
+//   SEQ/poses.csv (optional, frame,x,y,theta), SEQ/targets.csv (optional ground truth, id,x,y),
+//   SEQ/times.csv (optional, frame,timestamp_ns: the frames' clock).
+// EuRoC/ASL layout:
+//   SEQ/mav0/cam0/data/<t>.png with SEQ/mav0/cam0/data.csv ("#timestamp [ns],filename" rows),
+//   SEQ/mav0/cam1/... the same for the right camera; left and right paired by equal timestamp.
+//   The rig comes from the rig path given to open() (default SEQ/rig.yaml, else EuRoC's
+//   SEQ/mav0/cam0/sensor.yaml + SEQ/mav0/cam1/sensor.yaml); SEQ/poses.csv and
+//   SEQ/targets.csv as above, poses keyed by frame index (see SequenceFrame::index).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "nbv/geometry/pose2.hpp"
+#include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/rig_file.hpp"
+
+namespace nbv {
+
+/// One stereo pair of a sequence.
+struct SequenceFrame {
+  /// Frame number. nbv layout: the number of the file name (000042.png -> 42). ASL layout: the
+  /// position of the timestamp in the sorted union of both cameras' timestamps (0, 1, 2, ...).
+  int index = 0;
+  /// Where the frame came from, for messages: "left/000042.png" or "mav0/cam0/data/<t>.png".
+  std::string name;
+  /// ASL layout: the timestamp in seconds. nbv layout: times.csv's timestamp when the
+  /// sequence has one, else the frame number.
+  double timestamp_s = 0.0;
+  /// The recorded clock: ASL data.csv's nanoseconds, or nbv's own layout's optional times.csv
+  /// (frame,timestamp_ns). std::nullopt when the sequence has no clock.
+  std::optional<std::int64_t> timestamp_ns;
+  cv::Mat left, right;  ///< 8-bit grey (16-bit or colour files are converted, see toGray8)
+  /// Non-empty when the stored images were not 8-bit grey: what toGray8 did.
+  std::string conversion;
+  /// Camera pose of this frame: from poses.csv, or the origin (0, 0, 0) when the sequence has no
+  /// poses.csv. Always set for a frame returned with ReadStatus::Ok.
+  std::optional<Pose2> pose;
+};
+
+/// Sequence layouts SequenceReader understands.
+enum class SequenceLayout { Design, Asl };
+
+/// Result of SequenceReader::next().
+enum class ReadStatus {
+  Ok,       ///< *out holds the next pair
+  Skipped,  ///< this frame is unusable (*why names the file); out->index and name are set
+  End,      ///< no frames left
+};
+
+/// Streams a recorded sequence one pair at a time: memory does not grow with its length (only the
+/// list of file names and the poses are held).
+class SequenceReader {
+ public:
+  /// Opens the sequence folder `dir`; `rig_path` is any rig readRig takes (a file of a supported
+  /// format, a pair "A,B", a folder); "" means dir/rig.yaml or, when the ASL layout has no
+  /// rig.yaml, its mav0/cam{0,1}/sensor.yaml. A rig format without an image size (stereo_calib)
+  /// takes the size of the first image. Fails (nullptr, *why
+  /// naming the file and, for CSV files, the line) when the whole sequence is unusable: no such
+  /// folder, a missing or bad rig file, neither layout present, no frames at all, a data.csv,
+  /// poses.csv or targets.csv that cannot be parsed (malformed row, NaN, duplicate key).
+  static std::unique_ptr<SequenceReader> open(const std::string& dir, const std::string& rig_path,
+                                              std::string* why);
+  ~SequenceReader();
+  SequenceReader(const SequenceReader&) = delete;
+  SequenceReader& operator=(const SequenceReader&) = delete;
+
+  const RigFile& rig() const { return rig_; }
+  /// What reading the rig found: its format, files and plausibility warnings.
+  const RigReadInfo& rigInfo() const { return rig_info_; }
+  const std::string& dir() const { return dir_; }
+  SequenceLayout layout() const { return layout_; }
+  /// Ground truth from targets.csv (id,x,y), if the sequence has one.
+  const std::optional<std::vector<std::pair<int, Vec2>>>& targets() const { return targets_; }
+  /// True when the sequence has a poses.csv (otherwise every pose is the origin).
+  bool hasPoses() const { return has_poses_; }
+  /// Number of frames, counting those that will be skipped (e.g. a left without its right).
+  std::size_t size() const { return entries_.size(); }
+  /// Frames returned so far (Ok or Skipped).
+  std::size_t position() const { return next_; }
+
+  /// Loads the next pair. A frame whose pair is incomplete (left without right or the reverse),
+  /// whose PNG is unreadable or truncated, whose left and right sizes differ or differ from the
+  /// rig, or which has no row in an existing poses.csv is Skipped with *why naming the file.
+  ReadStatus next(SequenceFrame* out, std::string* why);
+
+  /// One frame of the listing (filled by open(); no image is read before next()).
+  struct Entry {
+    int index = 0;
+    double timestamp_s = 0.0;
+    std::optional<std::int64_t> timestamp_ns;
+    std::string left, right;  ///< paths relative to dir(); "" when that side is missing
+  };
+  /// The listing, sorted by index.
+  const std::vector<Entry>& entries() const { return entries_; }
+  /// The poses.csv row of a frame; std::nullopt when there is none (or no poses.csv).
+  std::optional<Pose2> poseOf(int index) const;
+  /// Problems open() worked around, each naming the file: a file in left/ or right/ that is not a
+  /// frame (skipped), a last CSV row cut short (dropped).
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
+ private:
+  SequenceReader() = default;
+  std::string dir_;
+  RigFile rig_;
+  RigReadInfo rig_info_;
+  SequenceLayout layout_ = SequenceLayout::Design;
+  std::optional<std::vector<std::pair<int, Vec2>>> targets_;
+  bool has_poses_ = false;
+  std::vector<Entry> entries_;
+  std::vector<std::pair<int, Pose2>> poses_;  // sorted by frame
+  std::vector<std::string> warnings_;
+  std::size_t next_ = 0;
+};
+
+/// Reads a PNG strictly: the file must exist, start with the PNG signature and end with an IEND
+/// chunk (so a file cut short by a killed writer is reported as truncated, not half-decoded),
+/// and its header (IHDR) must declare at most kMaxImageSide pixels per side (so a small file
+/// cannot make the decoder allocate gigabytes).
+/// std::nullopt with *why = "<path>: <problem>" otherwise. Flags as for cv::imdecode.
+std::optional<cv::Mat> readPng(const std::string& path, std::string* why,
+                               int flags = -1 /* cv::IMREAD_UNCHANGED */);
+
+/// The 8-bit single-channel image the detector needs: 8-bit grey is returned as is (*note
+/// empty); 16-bit is scaled by 255/65535 (rounded), colour (BGR, BGRA) converted to grey and
+/// grey+alpha reduced to its grey channel, with *note saying what was done (e.g. "16-bit colour
+/// converted to 8-bit grey"). std::nullopt with *note naming the type for other pixel types.
+std::optional<cv::Mat> toGray8(const cv::Mat& image, std::string* note);
+
+/// poses.csv (frame,x,y,theta; header optional) and targets.csv (id,x,y; header optional).
+/// Strict: every value finite, no duplicate frame / id; errors name file:line and column.
+/// A UTF-8 byte-order mark is ignored; a last row cut short (no line end) is dropped and reported
+/// in *warnings (when not null).
+std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings = nullptr);
+std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings = nullptr);
+/// times.csv (frame,timestamp_ns; header optional): strict as poses.csv.
+std::optional<std::map<int, std::int64_t>> readTimesCsv(
+    const std::string& path, std::string* why, std::vector<std::string>* warnings = nullptr);
+bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,
+                     std::string* why);
+
+/// Writes a sequence in nbv's own layout, frame by frame.
+class SequenceWriter {
+ public:
+  /// Creates `dir` (and left/, right/) if needed, writes rig.yaml, targets.csv (when `targets`
+  /// is not null) and the header of poses.csv. nullptr with *why on failure.
+  static std::unique_ptr<SequenceWriter> create(const std::string& dir, const RigFile& rig,
+                                                const std::vector<std::pair<int, Vec2>>* targets,
+                                                std::string* why);
+  ~SequenceWriter();
+  SequenceWriter(const SequenceWriter&) = delete;
+  SequenceWriter& operator=(const SequenceWriter&) = delete;
+
+  /// Writes left/NNNNNN.png, right/NNNNNN.png (lossless PNG; each written to a temporary name and
+  /// renamed, so a killed run never leaves a half-written image under a frame's name) and appends
+  /// the pose to poses.csv, flushed. Frames must be >= 0, strictly increasing, at most 999999,
+  /// and both images must have the rig's size. False with *why otherwise.
+  bool write(int frame, const cv::Mat& left, const cv::Mat& right, const Pose2& pose,
+             std::string* why);
+
+  const std::string& dir() const { return dir_; }
+  int framesWritten() const { return written_; }
+
+ private:
+  SequenceWriter() = default;
+  std::string dir_;
+  StereoRig rig_;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int last_frame_ = -1;
+  int written_ = 0;
+};
+
+/// Six-digit frame file name of nbv's own layout: 42 -> "000042.png".
+std::string frameFileName(int frame);
+
+/// Options of writeAslCopy.
+struct AslCopyOptions {
+  std::int64_t start_ns = 1403636579763555584;  ///< first timestamp (a EuRoC-like clock)
+  std::int64_t period_ns = 50000000;            ///< 20 Hz
+};
+
+/// Converts a nbv-layout sequence into the ASL layout under `asl_dir`: the images are copied
+/// byte for byte to mav0/cam{0,1}/data/<t>.png with data.csv files, where frame k of the sorted
+/// union of left and right frame numbers gets t = start_ns + k * period_ns (so a left without its
+/// right stays unmatched). rig.yaml and targets.csv are copied; poses.csv is rewritten keyed by
+/// the ASL frame index k. Reading the copy therefore yields the same frames, poses and rig; for a
+/// sequence numbered 0, 1, 2, ... also the same indices.
+bool writeAslCopy(const std::string& seq_dir, const std::string& asl_dir, std::string* why,
+                  const AslCopyOptions& options = {});
+
+}  // namespace nbv

@@ -1,0 +1,46 @@
+// The closed loop on rendered scenes (`nbv run`): render -> detect -> triangulate -> fuse -> next
+// best view -> move -> render. Each eye is rendered and detected on its own thread.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "nbv/io/scene.hpp"
+#include "nbv/pipeline/session.hpp"
+
+namespace nbv {
+
+struct RunOptions {
+  Scene scene;
+  SessionOptions session;  ///< rig, truth and known ids are taken from the scene
+  int steps = 1500;        ///< observations (frames), the first from the scene's start pose
+  std::string record_dir;  ///< when set, the raw pairs are saved as a sequence (nbv layout,
+                           ///< lib/CONVENTIONS.md)
+};
+
+struct RunProgress {
+  int frame = 0, frames = 0;
+  double distance_m = 0, mean_trace = 0, fps = 0, mean_error_m = 0;
+};
+
+struct RunStats {
+  int frames = 0;
+  double wall_s = 0;        ///< the whole loop
+  double sense_wall_s = 0;  ///< rendering and detecting both eyes (wall clock, in parallel)
+  double render_cpu_s = 0;  ///< sum over eyes
+  double detect_cpu_s = 0;  ///< sum over eyes
+  bool stopped = false;     ///< interrupted by *stop
+  /// Frames where either eye detected a tag.
+  int frames_with_detections = 0;
+  double fps() const { return wall_s > 0 ? frames / wall_s : 0; }
+};
+
+/// Runs the loop, writing the session's outputs (and the recording) as it goes; summary.json at
+/// the end, also when stopped early through *stop. False with *why when rendering or writing fails
+/// (what was computed up to then is written).
+bool runClosedLoop(const RunOptions& options,
+                   const std::function<void(const RunProgress&)>& progress,
+                   const std::atomic<bool>* stop, RunStats* stats, std::string* why);
+
+}  // namespace nbv

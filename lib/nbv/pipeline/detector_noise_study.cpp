@@ -1,0 +1,418 @@
+#include "nbv/pipeline/detector_noise_study.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <opencv2/core.hpp>
+#include <random>
+#include <sstream>
+
+#include "nbv/detect/stereo_association.hpp"
+#include "nbv/filter/subpixel_fusion.hpp"
+#include "nbv/io/rectify.hpp"
+#include "nbv/io/sequence.hpp"
+#include "nbv/render/camera_renderer.hpp"
+
+namespace nbv {
+
+bool DetectorNoiseStudyOptions::isValid(std::string* why) const {
+  std::ostringstream msg;
+  if (frames < 3)
+    msg << "frames must be >= 3, got " << frames;
+  else if (paths < 1)
+    msg << "paths must be >= 1, got " << paths;
+  else if (random_poses < 0)
+    msg << "random poses must be >= 0, got " << random_poses;
+  else if (!(step_m > 0.0) || !std::isfinite(step_m))
+    msg << "step must be positive, got " << step_m;
+  else if (!(start_spread_m >= 0.0) || !(heading_spread_rad >= 0.0) || !(margin_px >= 0.0))
+    msg << "spreads and margin must be >= 0";
+  else if (!(outlier_px > 0.0))
+    msg << "outlier threshold must be > 0, got " << outlier_px;
+  else if (!detector.isValid(why))
+    return false;
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
+namespace {
+
+// The residuals of one stereo frame: per known tag id, detected minus projected column per eye.
+// Tags in view that were not measured count as missed. With sizes (a rendered scene), a tag that
+// another, nearer tag may hide in either image (their column spans f s / z around the centres,
+// widened by 5 px, overlap) is left out: its centre measures the occlusion, not the detector.
+struct FrameResiduals {
+  std::map<int, std::array<double, 2>> r;
+  int missed = 0, occluded = 0, outliers = 0;
+};
+
+bool occluded(const StereoRig& rig, const Pose2& pose,
+              const std::vector<std::pair<int, Vec2>>& truth, const std::vector<double>& sizes,
+              std::size_t i) {
+  if (sizes.empty()) return false;
+  const Vec2 pi = pose.toCamera(truth[i].second);
+  auto ui = projectGlobal(rig, pose, truth[i].second);
+  if (!ui) return false;
+  for (std::size_t j = 0; j < truth.size(); ++j) {
+    if (j == i) continue;
+    const Vec2 pj = pose.toCamera(truth[j].second);
+    auto uj = projectGlobal(rig, pose, truth[j].second);
+    if (!uj || !(pj.y() < pi.y())) continue;
+    const double reach = 0.5 * rig.focal_px * (sizes[i] / pi.y() + sizes[j] / pj.y()) + 5.0;
+    if (std::abs(ui->x() - uj->x()) < reach || std::abs(ui->y() - uj->y()) < reach) return true;
+  }
+  return false;
+}
+
+FrameResiduals measureFrame(const std::vector<TagDetection>& dl,
+                            const std::vector<TagDetection>& dr, const StereoRig& rig,
+                            const Pose2& pose, const std::vector<std::pair<int, Vec2>>& truth,
+                            const std::vector<double>& sizes, double min_margin,
+                            double view_margin_px, double outlier_px) {
+  std::vector<int> ids;
+  for (const auto& [id, x] : truth) ids.push_back(id);
+  const StereoFrameResult res = associate(dl, dr, rig, PixelNoise{}, pose, &ids, min_margin);
+  FrameResiduals out;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const auto& [id, x] = truth[i];
+    if (!inCommonView(rig, pose.toCamera(x), view_margin_px)) continue;
+    if (occluded(rig, pose, truth, sizes, i)) {
+      ++out.occluded;
+      continue;
+    }
+    const TagMeasurement* m = nullptr;
+    for (const auto& mm : res.measurements)
+      if (mm.id == id) m = &mm;
+    auto u = projectGlobal(rig, pose, x);
+    if (!m || !u) {
+      ++out.missed;
+      continue;
+    }
+    const std::array<double, 2> r = {m->left.centre.x - u->x(), m->right.centre.x - u->y()};
+    if (std::abs(r[0]) > outlier_px || std::abs(r[1]) > outlier_px) {
+      ++out.outliers;
+      continue;
+    }
+    out.r[id] = r;
+  }
+  return out;
+}
+
+// Series per tag over consecutive frames; a frame without the tag closes its series.
+class SeriesBuilder {
+ public:
+  void add(const FrameResiduals& f) {
+    for (auto it = open_.begin(); it != open_.end();) {
+      if (!f.r.count(it->first)) {
+        done_.push_back(std::move(it->second));
+        it = open_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    for (const auto& [id, r] : f.r) {
+      open_[id].left.push_back(r[0]);
+      open_[id].right.push_back(r[1]);
+    }
+  }
+  void close() {
+    for (auto& [id, s] : open_) done_.push_back(std::move(s));
+    open_.clear();
+  }
+  std::vector<ResidualSeries>& series() { return done_; }
+
+ private:
+  std::map<int, ResidualSeries> open_;
+  std::vector<ResidualSeries> done_;
+};
+
+bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSeries>& random,
+               DetectorNoiseReport* rep, std::string* why) {
+  rep->moving = residualStats(moving);
+  rep->random = residualStats(random);
+  // mu from every sample; the correlation and bias from the moving series.
+  for (const auto& s : random) moving.push_back(s);
+  if (!fitDetectorNoise(moving, &rep->model, why)) {
+    if (why) *why = "cannot fit the detector noise model: " + *why;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+std::optional<DetectorNoiseReport> studyDetectorNoise(
+    const Scene& scene, const DetectorNoiseStudyOptions& opt,
+    const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
+    std::string* why) {
+  if (!opt.isValid(why)) return std::nullopt;
+  if (scene.tags.empty()) {
+    if (why) *why = "the scene has no tags";
+    return std::nullopt;
+  }
+  auto renderer = StereoRenderer::create(scene, why);
+  if (!renderer) return std::nullopt;
+  auto detector = AprilTagDetector::create(opt.detector, why);
+  if (!detector) return std::nullopt;
+  const StereoRig& rig = scene.rig;
+  std::vector<std::pair<int, Vec2>> truth;
+  std::vector<double> sizes;
+  Vec2 centroid = Vec2::Zero();
+  for (const auto& t : scene.tags) {
+    truth.emplace_back(t.id, t.position);
+    sizes.push_back(t.size_m);
+    centroid += t.position;
+  }
+  centroid /= static_cast<double>(scene.tags.size());
+  auto allInView = [&](const Pose2& p) {
+    for (const auto& [id, x] : truth)
+      if (!inCommonView(rig, p.toCamera(x), opt.margin_px)) return false;
+    return true;
+  };
+  auto lookAt = [&](const Vec2& r) {
+    const Vec2 d = centroid - r;
+    return std::atan2(d.y(), d.x());
+  };
+  std::mt19937_64 rng(opt.seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  auto randomPose = [&](Pose2* out) {
+    for (int tries = 0; tries < 1000; ++tries) {
+      Pose2 p;
+      p.r = scene.start.r + opt.start_spread_m * Vec2(uni(rng), uni(rng));
+      p.theta = wrapAngle(lookAt(p.r) + opt.heading_spread_rad * uni(rng));
+      if (allInView(p)) {
+        *out = p;
+        return true;
+      }
+    }
+    return false;
+  };
+  DetectorNoiseReport rep;
+  rep.source = scene.name;
+  auto count = [&rep](const FrameResiduals& f) {
+    rep.missed += f.missed;
+    rep.occluded += f.occluded;
+    rep.outliers += f.outliers;
+  };
+  const int total = opt.random_poses + opt.paths * opt.frames;
+  NoiseStudyProgress prog{0, total};
+  cv::Mat left, right;
+  auto stopped = [&] { return stop && stop->load(); };
+
+  std::vector<ResidualSeries> random;
+  for (int i = 0; i < opt.random_poses && !stopped(); ++i) {
+    Pose2 p;
+    if (!randomPose(&p)) {
+      if (why)
+        *why = "no pose near the start sees every tag " + std::to_string(opt.margin_px) +
+               " px inside both images";
+      return std::nullopt;
+    }
+    if (!renderer->render(p, &left, &right, why)) return std::nullopt;
+    const FrameResiduals f =
+        measureFrame(detector->detect(left), detector->detect(right), rig, p, truth, sizes,
+                     opt.detector.min_decision_margin, opt.margin_px, opt.outlier_px);
+    ++rep.frames;
+    count(f);
+    for (const auto& [id, r] : f.r) {
+      random.push_back(ResidualSeries{{r[0]}, {r[1]}});
+      ++rep.detections;
+    }
+    ++prog.done;
+    if (progress) progress(prog);
+  }
+
+  SeriesBuilder moving;
+  for (int path = 0; path < opt.paths && !stopped(); ++path) {
+    Pose2 p = scene.start;
+    p.theta = lookAt(p.r);
+    if ((path > 0 || !allInView(p)) && !randomPose(&p)) {
+      if (why) *why = "no pose near the start sees every tag";
+      return std::nullopt;
+    }
+    double direction = p.theta + 0.8 * uni(rng);
+    TagTracker track_left(*detector, opt.tracker), track_right(*detector, opt.tracker);
+    for (int k = 0; k < opt.frames && !stopped(); ++k) {
+      if (k > 0) {
+        direction += 0.02 * gauss(rng);
+        p.r += opt.step_m * Vec2(std::cos(direction), std::sin(direction));
+        p.theta = lookAt(p.r);
+        if (!allInView(p)) break;
+      }
+      if (!renderer->render(p, &left, &right, why)) return std::nullopt;
+      const FrameResiduals f =
+          measureFrame(track_left.detect(left), track_right.detect(right), rig, p, truth, sizes,
+                       opt.detector.min_decision_margin, opt.margin_px, opt.outlier_px);
+      ++rep.frames;
+      count(f);
+      rep.detections += static_cast<int>(f.r.size());
+      moving.add(f);
+      ++prog.done;
+      if (progress) progress(prog);
+    }
+    moving.close();
+  }
+  if (!fitReport(moving.series(), random, &rep, why)) return std::nullopt;
+  return rep;
+}
+
+std::optional<DetectorNoiseReport> studySequenceNoise(
+    const std::string& dir, const std::string& rig_path, const DetectorOptions& detector_options,
+    double outlier_px, const std::function<void(const NoiseStudyProgress&)>& progress,
+    const std::atomic<bool>* stop, std::string* why) {
+  auto reader = SequenceReader::open(dir, rig_path, why);
+  if (!reader) return std::nullopt;
+  if (!reader->hasPoses() || !reader->targets()) {
+    if (why) *why = dir + ": the detector-noise study needs poses.csv and targets.csv";
+    return std::nullopt;
+  }
+  StereoRig rig = reader->rig().rig;
+  std::optional<Rectifier> rectifier;
+  if (reader->rig().model && reader->rig().model->canRectify()) {
+    rectifier =
+        Rectifier::create(*reader->rig().model, cv::Size(rig.image_width, rig.image_height), why);
+    if (!rectifier) return std::nullopt;
+    rig = rectifier->rectifiedRig();
+  }
+  auto detector = AprilTagDetector::create(detector_options, why);
+  if (!detector) return std::nullopt;
+  const auto& truth = *reader->targets();
+  DetectorNoiseReport rep;
+  rep.source = dir;
+  SeriesBuilder series;
+  NoiseStudyProgress prog{0, static_cast<int>(reader->size())};
+  SequenceFrame frame;
+  cv::Mat left, right;
+  int last_index = -2;
+  for (;;) {
+    if (stop && stop->load()) break;
+    std::string frame_why;
+    const ReadStatus status = reader->next(&frame, &frame_why);
+    if (status == ReadStatus::End) break;
+    ++prog.done;
+    if (progress) progress(prog);
+    if (status == ReadStatus::Skipped) continue;
+    if (frame.index != last_index + 1) series.close();  // a gap ends every series
+    last_index = frame.index;
+    if (rectifier) {
+      rectifier->rectify(frame.left, frame.right, &left, &right);
+    } else {
+      left = frame.left;
+      right = frame.right;
+    }
+    const FrameResiduals f =
+        measureFrame(detector->detect(left), detector->detect(right), rig, *frame.pose, truth, {},
+                     detector_options.min_decision_margin, 0.0, outlier_px);
+    ++rep.frames;
+    rep.missed += f.missed;
+    rep.outliers += f.outliers;
+    rep.detections += static_cast<int>(f.r.size());
+    series.add(f);
+  }
+  series.close();
+  if (!fitReport(series.series(), {}, &rep, why)) {
+    if (why) *why = dir + ": " + *why;
+    return std::nullopt;
+  }
+  return rep;
+}
+
+namespace {
+
+void writeStats(cv::FileStorage& fs, const char* key, const ResidualStats& st) {
+  fs << key << "{";
+  const EyeResidualStats* e[2] = {&st.left, &st.right};
+  const char* names[2] = {"left", "right"};
+  for (int i = 0; i < 2; ++i) {
+    fs << names[i] << "{"
+       << "samples" << static_cast<int>(e[i]->samples) << "bias_px" << e[i]->mean_px << "sd_px"
+       << e[i]->sd_px;
+    if (std::isfinite(e[i]->lag1_correlation)) fs << "lag1_correlation" << e[i]->lag1_correlation;
+    fs << "}";
+  }
+  if (std::isfinite(st.eye_correlation)) fs << "eye_correlation" << st.eye_correlation;
+  fs << "}";
+}
+
+}  // namespace
+
+bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
+                       const DetectorNoiseReport* report, std::string* why) {
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+    if (!fs.isOpened()) {
+      if (why) *why = path + ": cannot be written";
+      return false;
+    }
+    fs.writeComment(
+        "Detector noise model: u = pi(x) + mean_px + beta_k + c_k + w_k per eye; beta shared by "
+        "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
+        "(sigma_white_px). Pixels, per frame.");
+    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias;
+    const char* names[2] = {"left", "right"};
+    for (int e = 0; e < 2; ++e) {
+      const EyeNoise& n = m.eye(e);
+      fs << names[e] << "{"
+         << "mean_px" << n.mean_px << "sigma_ar_px" << n.sigma_ar_px << "phi" << n.phi
+         << "sigma_white_px" << n.sigma_white_px << "}";
+    }
+    if (report) {
+      fs << "report"
+         << "{"
+         << "source" << report->source << "frames" << report->frames << "detections"
+         << report->detections << "missed" << report->missed;
+      if (report->random.left.samples > 0) writeStats(fs, "random_poses", report->random);
+      if (report->moving.left.samples > 0) writeStats(fs, "moving_poses", report->moving);
+      fs << "}";
+    }
+    fs.release();
+  } catch (const cv::Exception& e) {
+    if (why) *why = path + ": " + e.what();
+    return false;
+  }
+  return true;
+}
+
+std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::string* why) {
+  auto fail = [&](const std::string& m) -> std::optional<DetectorNoise> {
+    if (why) *why = path + ": " + m;
+    return std::nullopt;
+  };
+  if (!std::ifstream(path).good()) return fail("cannot be read");
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
+    if (!fs.isOpened()) return fail("not a readable OpenCV YAML file");
+    auto number = [](const cv::FileNode& n, double* out) {
+      if (n.empty() || (!n.isReal() && !n.isInt())) return false;
+      *out = static_cast<double>(n);
+      return true;
+    };
+    DetectorNoise m;
+    if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
+      return fail("missing or non-numeric key sigma_bias_px");
+    if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
+    const char* names[2] = {"left", "right"};
+    for (int e = 0; e < 2; ++e) {
+      const cv::FileNode node = fs[names[e]];
+      if (node.empty() || !node.isMap()) return fail(std::string("missing map ") + names[e]);
+      EyeNoise& n = m.eye(e);
+      const std::pair<const char*, double*> keys[] = {{"mean_px", &n.mean_px},
+                                                      {"sigma_ar_px", &n.sigma_ar_px},
+                                                      {"phi", &n.phi},
+                                                      {"sigma_white_px", &n.sigma_white_px}};
+      for (const auto& [key, out] : keys)
+        if (!number(node[key], out))
+          return fail(std::string("missing or non-numeric key ") + names[e] + "." + key);
+    }
+    std::string bad;
+    if (!m.isValid(&bad)) return fail(bad);
+    return m;
+  } catch (const cv::Exception& e) {
+    return fail(std::string("not a valid noise file: ") + e.what());
+  }
+}
+
+}  // namespace nbv

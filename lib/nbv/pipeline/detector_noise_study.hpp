@@ -1,0 +1,87 @@
+// The detector-noise study behind `nbv detector-noise`: the AprilTag centre columns detected on
+// rendered (or recorded) frames against the columns of the projected truth, summarized per eye
+// (bias, sd, frame-to-frame correlation) and fitted to the model of stereo/detector_noise.hpp.
+// Also the noise file (OpenCV FileStorage YAML) that holds the fitted model.
+//
+// Noise file (written by saveDetectorNoise, read by loadDetectorNoise):
+//   %YAML:1.0
+//   sigma_bias_px: s_b                     the drifting error shared by both eyes, px
+//   phi_bias: phi_b                        its AR(1) coefficient per frame (1: a constant bias)
+//   left: { mean_px: mu_L, sigma_ar_px: s_c,L, phi: phi_L, sigma_white_px: s_w,L }
+//   right: { ... the same for the right eye }
+//   report: { ... }                         optional: what the study measured (ignored on load)
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/io/scene.hpp"
+#include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/stereo/detector_noise.hpp"
+
+namespace nbv {
+
+struct DetectorNoiseStudyOptions {
+  int frames = 1500;       ///< frames per slowly moving path (>= 3), as many as a run's steps
+  int paths = 4;           ///< slowly moving paths (>= 1); the first starts at the scene start
+  int random_poses = 200;  ///< independent random poses (>= 0)
+  double step_m = 1e-4;    ///< travel per frame along a path (the run's 0.1 mm)
+  /// Random poses and path starts: within this of the start (a run travels 0.15 m).
+  double start_spread_m = 0.15;
+  double heading_spread_rad = 0.1;  ///< ... looking at the tags' centroid within this angle
+  double margin_px = 20.0;  ///< every tag at least this far inside both images, else redrawn
+  /// A residual beyond this (either eye) is an outlier (a wrong detection, not noise): counted,
+  /// left out of the statistics.
+  double outlier_px = 1.0;
+  std::uint64_t seed = 1;
+  DetectorOptions detector;
+  TrackerOptions tracker;  ///< paths detect in windows as `nbv run` does
+  bool isValid(std::string* why) const;
+};
+
+/// Residual statistics of one set of frames and the model fitted to the moving paths.
+struct DetectorNoiseReport {
+  std::string source;    ///< the scene or sequence
+  int frames = 0;        ///< stereo frames used
+  int detections = 0;    ///< tag observations in both eyes
+  int missed = 0;        ///< tags in view not measured (not detected or rejected)
+  int occluded = 0;      ///< tags in view left out: a nearer tag may hide them
+  int outliers = 0;      ///< residuals beyond outlier_px, left out
+  ResidualStats random;  ///< random poses (each observation its own series)
+  ResidualStats moving;  ///< slowly moving poses (one series per tag and path)
+  DetectorNoise model;   ///< fitted to the moving series (and random samples for mu)
+};
+
+struct NoiseStudyProgress {
+  int done = 0, total = 0;
+};
+
+/// Renders `scene` from random and from slowly moving poses, detects, and fits the noise model.
+/// std::nullopt with *why when the options or scene are unusable, rendering fails, or too little
+/// was detected to fit. A set *stop ends early (what was measured is still fitted).
+std::optional<DetectorNoiseReport> studyDetectorNoise(
+    const Scene& scene, const DetectorNoiseStudyOptions& options,
+    const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
+    std::string* why);
+
+/// The same on a recorded sequence (layouts of io/sequence.hpp, rectified first when the rig file
+/// holds the full model), which must have poses.csv and targets.csv. Series follow consecutive
+/// frame numbers; there are no random poses.
+std::optional<DetectorNoiseReport> studySequenceNoise(
+    const std::string& sequence_dir, const std::string& rig_path, const DetectorOptions& detector,
+    double outlier_px, const std::function<void(const NoiseStudyProgress&)>& progress,
+    const std::atomic<bool>* stop, std::string* why);
+
+/// Writes the model (and, when given, the report under `report`). False with *why naming the file.
+bool saveDetectorNoise(const std::string& path, const DetectorNoise& model,
+                       const DetectorNoiseReport* report, std::string* why);
+/// Reads a noise file; std::nullopt with *why naming the file and the key when a key is missing,
+/// not a number, or the model is invalid (DetectorNoise::isValid).
+std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::string* why);
+
+}  // namespace nbv

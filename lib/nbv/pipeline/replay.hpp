@@ -1,0 +1,41 @@
+// `nbv replay`: the estimator on a recorded stereo sequence (nbv's own or EuRoC/ASL layout), with
+// the controller's recommendation of where to move next at every frame.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "nbv/pipeline/session.hpp"
+
+namespace nbv {
+
+struct ReplayOptions {
+  std::string sequence_dir;
+  std::string rig_path;    ///< "" = SEQ/rig.yaml
+  SessionOptions session;  ///< rig, truth and known ids come from the sequence
+};
+
+struct ReplayProgress {
+  std::size_t frame = 0, frames = 0;
+  double mean_trace = 0, mean_error_m = 0, fps = 0;
+  std::string skipped;  ///< non-empty when this frame was skipped: why
+  std::string warning;  ///< non-empty for a problem of the sequence worked around (file named)
+};
+
+struct ReplayStats {
+  int frames = 0, skipped = 0;
+  int frames_with_detections = 0;  ///< frames where either eye detected a tag
+  std::string conversion;          ///< how stored images were converted (toGray8), "" if not
+  bool rectified = false, stopped = false;
+  double wall_s = 0;
+};
+
+/// Streams the sequence through the session (one pair in memory at a time). Frames that cannot
+/// be used are reported through progress and counted; the sequence as a whole failing to open
+/// returns false with *why naming the file (and line).
+bool replaySequence(const ReplayOptions& options,
+                    const std::function<void(const ReplayProgress&)>& progress,
+                    const std::atomic<bool>* stop, ReplayStats* stats, std::string* why);
+
+}  // namespace nbv

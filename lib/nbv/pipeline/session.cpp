@@ -1,0 +1,396 @@
+#include "nbv/pipeline/session.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "nbv/io/atomic_file.hpp"
+#include "nbv/io/csv.hpp"
+#include "nbv/io/observation_log.hpp"
+#include "nbv/viz/frame.hpp"
+#include "nbv/viz/map.hpp"
+#include "nbv/viz/png.hpp"
+
+namespace nbv {
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+}  // namespace
+
+struct Session::Files {
+  std::unique_ptr<ObservationLogWriter> observations;
+  std::unique_ptr<csv::Writer> trajectory;
+  std::optional<viz::Bounds> map_bounds;
+};
+
+bool SessionOptions::isValid(std::string* why) const {
+  if (!rig.isValid(why) || !detector.isValid(why)) return false;
+  if (!cells.isValid(why)) return false;
+  if (dump_every < 0) {
+    *why = "--dump-frames must be >= 0, got " + std::to_string(dump_every);
+    return false;
+  }
+  PlannerOptions p = planner;
+  p.rig = rig;
+  p.noise = noise;
+  return p.isValid(why);
+}
+
+Session::~Session() = default;
+
+std::unique_ptr<Session> Session::create(const SessionOptions& options, std::string* why) {
+  if (!options.isValid(why)) return nullptr;
+  std::unique_ptr<Session> s(new Session);
+  s->opt_ = options;
+  s->opt_.planner.rig = options.rig;
+  s->opt_.planner.noise = options.noise;
+  s->det_left_ = AprilTagDetector::create(options.detector, why);
+  s->det_right_ = AprilTagDetector::create(options.detector, why);
+  if (!s->det_left_ || !s->det_right_) return nullptr;
+  s->track_left_ = std::make_unique<TagTracker>(*s->det_left_, options.tracker);
+  s->track_right_ = std::make_unique<TagTracker>(*s->det_right_, options.tracker);
+  s->planner_ = makePlanner(options.method, s->opt_.planner);
+  for (Fusion f : {Fusion::Kalman, Fusion::Cells}) {
+    if (f == options.fusion) s->active_ = s->fusions_.size();
+    s->fusions_.push_back(makeFusion(f, options.rig, options.cells));
+  }
+  std::error_code ec;
+  fs::create_directories(options.out_dir, ec);
+  if (ec) {
+    *why = options.out_dir + ": cannot create the output folder (" + ec.message() + ")";
+    return nullptr;
+  }
+  if (options.dump_every > 0) fs::create_directories(fs::path(options.out_dir) / "frames", ec);
+  s->files_ = std::make_unique<Files>();
+  s->files_->observations = ObservationLogWriter::create(
+      (fs::path(options.out_dir) / "observations.csv").string(), why, options.timestamp_column);
+  s->files_->trajectory =
+      csv::Writer::create((fs::path(options.out_dir) / "trajectory.csv").string(), false, why);
+  if (!s->files_->observations || !s->files_->trajectory) return nullptr;
+  std::vector<std::string> header{"frame", "x", "y", "theta", "p_x", "p_z", "objective"};
+  if (options.recommend_columns)
+    for (const char* c : {"nbv_x", "nbv_y", "nbv_theta"}) header.push_back(c);
+  if (options.timestamp_column) header.push_back("timestamp_ns");
+  s->files_->trajectory->row(header);
+  return s;
+}
+
+void Session::detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
+                         std::vector<TagDetection>* dr) {
+  const auto t0 = Clock::now();
+  std::thread worker([&] { *dr = detectEye(1, right); });
+  *dl = detectEye(0, left);
+  worker.join();
+  times_.detect += since(t0);
+}
+
+std::vector<TagDetection> Session::detectEye(int eye, const cv::Mat& image) {
+  return (eye == 0 ? track_left_ : track_right_)->detect(image);
+}
+
+const FusionMap* Session::fusion(Fusion f) const {
+  for (const auto& m : fusions_)
+    if (m->kind() == f) return m.get();
+  return nullptr;
+}
+
+std::vector<TargetEstimate> Session::estimateList() const {
+  std::vector<TargetEstimate> out;
+  out.reserve(estimates().size());
+  for (const auto& [id, e] : estimates()) out.push_back(e);
+  return out;
+}
+
+double Session::meanError() const {
+  double sum = 0;
+  int n = 0;
+  for (const auto& [id, e] : estimates()) {
+    const auto t = opt_.truth.find(id);
+    if (t == opt_.truth.end()) continue;
+    sum += (e.mean - t->second).norm();
+    ++n;
+  }
+  return n ? sum / n : std::nan("");
+}
+
+double Session::worstTrace() const {
+  double w = std::nan("");
+  for (const auto& [id, e] : estimates())
+    w = std::isnan(w) ? e.cov.trace() : std::max(w, e.cov.trace());
+  return w;
+}
+
+double Session::meanTrace() const {
+  double sum = 0;
+  for (const auto& [id, e] : estimates()) sum += e.cov.trace();
+  return estimates().empty() ? std::nan("") : sum / static_cast<double>(estimates().size());
+}
+
+bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                           const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                           FrameReport* report, std::string* why) {
+  auto t0 = Clock::now();
+  FrameReport rep;
+  const std::vector<int>* known = opt_.known_ids ? &*opt_.known_ids : nullptr;
+  rep.result =
+      associate(dl, dr, opt_.rig, opt_.noise, pose, known, opt_.detector.min_decision_margin);
+  for (const Rejection& r : rep.result.rejections) ++rejected_[toString(r.reason)];
+  if (rep.result.measurements.empty()) ++frames_without_detections_;
+  if (last_pose_) distance_ += (pose.r - last_pose_->r).norm();
+  last_pose_ = pose;
+  path_.push_back(pose);
+  ++frames_;
+  for (const TagMeasurement& m : rep.result.measurements) {
+    const Observation obs{pose, m.m};
+    for (std::size_t f = 0; f < fusions_.size(); ++f)
+      if (f != active_) fusions_[f]->update(m.id, obs);
+    const TargetEstimate& e = fusions_[active_]->update(m.id, obs);
+    const auto t = opt_.truth.find(m.id);
+    const std::optional<Vec2> truth =
+        t == opt_.truth.end() ? std::nullopt : std::optional<Vec2>(t->second);
+    ObservationRow row = makeObservationRow(frame, pose, m.id, m.m, e, truth);
+    row.timestamp_ns = timestamp_ns_;
+    if (!files_->observations->append(row, why)) return false;
+  }
+  if (!files_->observations->endFrame(why)) return false;
+  // The barrier's quantity over the true targets (or the estimates without truth).
+  {
+    const Mat2 R = pose.R_CtoG();
+    auto consider = [&](const Vec2& x) {
+      const double g = fovConstraint(opt_.rig, pose.r, R, x);
+      min_g_ = std::min(min_g_, inCommonView(opt_.rig, pose.toCamera(x)) ? g : -std::abs(g));
+    };
+    if (!opt_.truth.empty())
+      for (const auto& [id, x] : opt_.truth) consider(x);
+    else
+      for (const auto& [id, e] : estimates()) consider(e.mean);
+  }
+  times_.estimate += since(t0);
+
+  t0 = Clock::now();
+  if (!estimates().empty()) {
+    rep.plan = planner_->plan(pose, estimateList());
+    rep.planned = true;
+  } else {
+    rep.plan.pose = pose;
+  }
+  times_.plan += since(t0);
+
+  t0 = Clock::now();
+  csv::Writer& tr = *files_->trajectory;
+  tr.field(frame).field(pose.r.x()).field(pose.r.y()).field(pose.theta);
+  if (rep.planned)
+    tr.field(rep.plan.p_nbv.x()).field(rep.plan.p_nbv.y()).field(rep.plan.predicted_trace);
+  else
+    tr.empty().empty().empty();
+  if (opt_.recommend_columns) {
+    if (rep.planned)
+      tr.field(rep.plan.pose.r.x()).field(rep.plan.pose.r.y()).field(rep.plan.pose.theta);
+    else
+      tr.empty().empty().empty();
+  }
+  if (opt_.timestamp_column) {
+    if (timestamp_ns_)
+      tr.field(*timestamp_ns_);
+    else
+      tr.empty();
+  }
+  tr.endRow();
+  if (!tr.flush(why)) return false;
+
+  const bool dump = opt_.dump_every > 0 && frame % opt_.dump_every == 0;
+  const bool sink = opt_.frame_sink && frame % std::max(1, opt_.frame_sink_every) == 0;
+  if (dump || sink) {
+    auto annotations = [&](const std::vector<TagDetection>& dets, bool is_left) {
+      std::vector<viz::TagAnnotation> out;
+      for (const TagDetection& d : dets) {
+        viz::TagAnnotation a;
+        a.id = d.id;
+        a.corners = d.corners;
+        a.centre = d.centre;
+        a.x_quantized = quantize(d.centre.x) - opt_.rig.cx;
+        a.accepted = false;
+        for (const TagMeasurement& m : rep.result.measurements)
+          if (m.id == d.id) a.accepted = true;
+        for (const Rejection& r : rep.result.rejections)
+          if (r.id == d.id) a.note = toString(r.reason);
+        (void)is_left;
+        out.push_back(a);
+      }
+      return out;
+    };
+    if (!files_->map_bounds) {
+      std::vector<Vec2> pts{pose.r};
+      for (const auto& [id, x] : opt_.truth) pts.push_back(x);
+      for (const auto& [id, e] : estimates()) pts.push_back(e.mean);
+      files_->map_bounds = viz::boundsOf(pts, 0.4);
+    }
+    viz::TopDownMap map(*files_->map_bounds, 700, 700);
+    map.drawGrid();
+    map.drawPath(path_, viz::colors::kBlue);
+    map.drawCamera(pose, opt_.rig, 0.4, viz::colors::kGray);
+    for (const auto& [id, x] : opt_.truth) map.drawTrueTarget(x, viz::colors::kBlack);
+    // Each target's set (the cells, dashed) beside the 3-sigma ellipse of the fusion in use;
+    // those too small for the map's scale again in zoomed insets.
+    const FusionMap* cells = fusion(Fusion::Cells);
+    std::vector<viz::TargetInset> insets;
+    for (const auto& [id, e] : estimates()) {
+      viz::TargetInset in{"tag " + std::to_string(id), {}, e.mean, e.cov, std::nullopt};
+      if (const auto set = cells->setOf(id)) {
+        in.set = set->polygon;
+        map.drawPolygon(set->polygon, viz::colors::kPurple, true, 1);
+      }
+      const auto t = opt_.truth.find(id);
+      if (t != opt_.truth.end()) in.truth = t->second;
+      insets.push_back(std::move(in));
+    }
+    map.drawEstimates(estimates(), 3.0, viz::colors::kRed, true);
+    viz::drawZoomInsets(map, insets, 3.0, viz::colors::kPurple, viz::colors::kRed);
+    if (rep.planned)
+      map.drawPoint(pose.toGlobal(rep.plan.p_nbv), viz::colors::kGreen, viz::Marker::Diamond, 10);
+    map.drawTitle("frame " + std::to_string(frame));
+    map.drawLegend({{"trajectory", viz::colors::kBlue},
+                    {"true target", viz::colors::kBlack, false, false, viz::Marker::Cross},
+                    {std::string("estimate, 3 sigma (") + toString(opt_.fusion) + ")",
+                     viz::colors::kRed, false, false, viz::Marker::Plus},
+                    {"set (cells)", viz::colors::kPurple, true, true},
+                    {"next best view", viz::colors::kGreen, false, false, viz::Marker::Diamond}});
+    map.drawScaleBar();
+    char caption[256];
+    std::snprintf(caption, sizeof caption,
+                  "frame %d  pose (%.4f, %.4f, %.4f)  tags %zu  rejected %zu  distance %.4f m",
+                  frame, pose.r.x(), pose.r.y(), pose.theta, rep.result.measurements.size(),
+                  rep.result.rejections.size(), distance_);
+    const cv::Mat img = viz::composeFrame(viz::annotateImage(left, annotations(dl, true)),
+                                          viz::annotateImage(right, annotations(dr, false)),
+                                          map.image(), caption, 2400);
+    char name[64];
+    if (opt_.timestamp_column && timestamp_ns_)
+      std::snprintf(name, sizeof name, "%06d_%lld.png", frame,
+                    static_cast<long long>(*timestamp_ns_));
+    else
+      std::snprintf(name, sizeof name, "%06d.png", frame);
+    if (dump && !viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why))
+      return false;
+    if (sink && !opt_.frame_sink(frame, img, why)) return false;
+  }
+  times_.frame_io += since(t0);
+  if (report) *report = std::move(rep);
+  return true;
+}
+
+void Session::skipFrame(int frame, const std::string& why) {
+  skipped_.emplace_back(frame, why);
+}
+
+bool Session::finish(const std::string& extra_json, std::string* why) {
+  using nlohmann::json;
+  json s;
+  s["frames"] = frames_;
+  s["method"] = toString(opt_.method);
+  s["distance_m"] = distance_;
+  const double err = meanError();
+  s["mean_error_m"] = std::isnan(err) ? json(nullptr) : json(err);
+  s["min_fov_constraint"] = frames_ ? json(min_g_) : json(nullptr);
+  s["fusion"] = toString(opt_.fusion);
+  // Per target: the fusion in use at the top level, every fusion under "fusions".
+  json targets = json::object();
+  for (const auto& [id, e] : estimates()) {
+    json t{{"estimate", {e.mean.x(), e.mean.y()}},
+           {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
+           {"trace", e.cov.trace()},
+           {"updates", e.updates}};
+    const auto tr = opt_.truth.find(id);
+    if (tr != opt_.truth.end()) {
+      t["truth"] = {tr->second.x(), tr->second.y()};
+      t["error_m"] = (e.mean - tr->second).norm();
+    }
+    targets[std::to_string(id)] = t;
+  }
+  // Per fusion and target: estimate, covariance, error, NEES and (sets) area, vertices,
+  // contains_truth, empty-set recoveries; and the means over targets with truth.
+  json fusion_means = json::object();
+  for (const auto& fm : fusions_) {
+    const std::string name = toString(fm->kind());
+    double err_sum = 0, q = 0, area = 0, above = 0, sqrt_trace = 0;
+    int n = 0, nq = 0, nsets = 0, inside = 0, recoveries = 0;
+    for (const auto& [id, e] : fm->estimates()) {
+      json t{{"estimate", {e.mean.x(), e.mean.y()}},
+             {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
+             {"sqrt_trace_m", std::sqrt(std::max(e.cov.trace(), 0.0))}};
+      const auto tr = opt_.truth.find(id);
+      const auto set = fm->setOf(id);
+      if (set) {
+        t["area_m2"] = set->area_m2;
+        t["vertices"] = set->polygon.size();
+        t["empty_set_recoveries"] = set->empty_recoveries;
+        t["far_bounded_observations"] = set->far_bounded;
+        t["margin_px"] = set->margin_px;
+        recoveries += set->empty_recoveries;
+      }
+      if (tr != opt_.truth.end()) {
+        const Vec2 d = e.mean - tr->second;
+        const double v = nees(d, e.cov);
+        t["error_m"] = d.norm();
+        t["nees"] = std::isnan(v) ? json(nullptr) : json(v);
+        err_sum += d.norm();
+        sqrt_trace += std::sqrt(std::max(e.cov.trace(), 0.0));
+        ++n;
+        if (!std::isnan(v)) {
+          q += v;
+          above += v > kNeesBound ? 1 : 0;
+          ++nq;
+        }
+        if (set) {
+          const bool in = set->contains(tr->second);
+          t["contains_truth"] = in;
+          inside += in ? 1 : 0;
+          area += set->area_m2;
+          ++nsets;
+        }
+      }
+      targets[std::to_string(id)]["fusions"][name] = t;
+    }
+    json m{{"targets_with_truth", n},
+           {"mean_error_m", n ? json(err_sum / n) : json(nullptr)},
+           {"mean_sqrt_trace_m", n ? json(sqrt_trace / n) : json(nullptr)},
+           {"mean_nees", nq ? json(q / nq) : json(nullptr)},
+           {"frac_nees_above_7.38", nq ? json(above / nq) : json(nullptr)}};
+    if (fm->kind() != Fusion::Kalman) {
+      m["frac_contains_truth"] = nsets ? json(static_cast<double>(inside) / nsets) : json(nullptr);
+      m["mean_area_m2"] = nsets ? json(area / nsets) : json(nullptr);
+      m["empty_set_recoveries"] = recoveries;
+      m["margin_px"] = opt_.cells.margin_px;
+    }
+    fusion_means[name] = m;
+  }
+  s["fusion_means"] = fusion_means;
+  s["targets"] = targets;
+  json rej = json::object();
+  for (const auto& [reason, n] : rejected_) rej[reason] = n;
+  s["rejected_detections"] = rej;
+  s["frames_without_detections"] = frames_without_detections_;
+  json skipped = json::array();
+  for (const auto& [f, w] : skipped_) skipped.push_back({{"frame", f}, {"reason", w}});
+  s["skipped_frames"] = skipped;
+  const double total =
+      times_.render + times_.detect + times_.estimate + times_.plan + times_.frame_io;
+  s["detections"] = {{"full_image", fullDetections()}, {"windows", windowDetections()}};
+  s["seconds"] = {{"render", times_.render},
+                  {"detect", times_.detect},
+                  {"estimate", times_.estimate},
+                  {"plan", times_.plan},
+                  {"output", times_.frame_io}};
+  if (!extra_json.empty()) s.update(json::parse(extra_json));
+  if (!s.contains("frames_per_second")) s["frames_per_second"] = total > 0 ? frames_ / total : 0.0;
+  return writeFileAtomic((fs::path(opt_.out_dir) / "summary.json").string(), s.dump(2) + "\n", why);
+}
+
+}  // namespace nbv

@@ -1,0 +1,137 @@
+// One localization session over stereo frames, shared by `nbv run` (rendered, closed loop) and
+// `nbv replay` (recorded): AprilTag detections -> stereo association -> triangulation and
+// covariance (eq. 1, 7) -> per-target Kalman fusion (eq. 3-6) -> next best view (Algorithm 1),
+// with every output file written as frames come (a stopped run keeps what it computed).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/stereo_association.hpp"
+#include "nbv/filter/fusion.hpp"
+#include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/planning/planner.hpp"
+
+namespace nbv {
+
+/// Default cell margin for detected columns, px (see README, "Cell fusion").
+constexpr double kDetectedCellMarginPx = 0.35;
+
+struct SessionOptions {
+  StereoRig rig;
+  PixelNoise noise;
+  DetectorOptions detector;
+  Method method = Method::Supremum;
+  /// The fusion that drives the planner and fills observations.csv's est_/cov_ columns; every
+  /// fusion is computed side by side on the same observations and reported in summary.json.
+  Fusion fusion = Fusion::Cells;
+  /// Cells of detected (rendered or recorded) columns: the margin covers the detector's error
+  /// (measured on renders: about 0.07 px sd, -0.05 px bias, strongly correlated across frames).
+  CellOptions cells{kDetectedCellMarginPx};
+  PlannerOptions planner;                     ///< rig and noise are overwritten with the above
+  std::optional<std::vector<int>> known_ids;  ///< tag ids of the scene, when known
+  std::map<int, Vec2> truth;                  ///< ground truth per tag id (may be empty)
+  std::string out_dir;
+  int dump_every = 0;              ///< annotated frames every N frames (0: none)
+  bool recommend_columns = false;  ///< trajectory.csv gets nbv_x,nbv_y,nbv_theta (replay)
+  /// observations.csv and trajectory.csv end with timestamp_ns, and annotated frames are named
+  /// NNNNNN_<timestamp_ns>.png, from setFrameTimestamp (replay of a recorded sequence).
+  bool timestamp_column = false;
+  TrackerOptions tracker;  ///< detection around the previous frame's tags
+  /// When set, gets the annotated frame (as written by dump_every) every frame_sink_every frames,
+  /// e.g. a video; returning false (with *why) stops the session like a failed write.
+  std::function<bool(int frame, const cv::Mat& image, std::string* why)> frame_sink;
+  int frame_sink_every = 1;
+  bool isValid(std::string* why) const;
+};
+
+/// Wall time spent per stage, seconds (render is filled in by the closed loop).
+struct StageTimes {
+  double render = 0, detect = 0, estimate = 0, plan = 0, frame_io = 0;
+};
+
+struct FrameReport {
+  StereoFrameResult result;  ///< measurements and rejections of this frame
+  bool planned = false;      ///< false while no target has been seen
+  PlanResult plan;           ///< the controller's decision after this frame
+};
+
+class Session {
+ public:
+  /// Creates out_dir, observations.csv and trajectory.csv. nullptr with *why on failure.
+  static std::unique_ptr<Session> create(const SessionOptions& options, std::string* why);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  /// Detects the tags of one eye (0 left, 1 right) with that eye's tracker. The two eyes may be
+  /// detected concurrently from two threads.
+  std::vector<TagDetection> detectEye(int eye, const cv::Mat& image);
+  /// Detects tags in both images, the right on a second thread.
+  void detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
+                  std::vector<TagDetection>* dr);
+  /// Associates, fuses, logs and plans one frame observed from `pose`. False with *why only when
+  /// an output file cannot be written; a frame without detections is logged, not an error.
+  bool processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                    const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                    FrameReport* report, std::string* why);
+  /// The recorded clock of the frames processed next (timestamp_column); std::nullopt: none.
+  void setFrameTimestamp(std::optional<std::int64_t> ns) { timestamp_ns_ = ns; }
+  /// Counts a frame that could not be used at all (replay: unreadable image, ...).
+  void skipFrame(int frame, const std::string& why);
+  /// Writes summary.json (with `extra` members merged in at the top level, as JSON text).
+  bool finish(const std::string& extra_json, std::string* why);
+
+  /// The estimates of the fusion in use (SessionOptions::fusion).
+  const std::map<int, TargetEstimate>& estimates() const { return fusion().estimates(); }
+  /// The fusion in use, or any fusion computed side by side.
+  const FusionMap& fusion() const { return *fusions_[active_]; }
+  const FusionMap* fusion(Fusion f) const;
+  std::vector<TargetEstimate> estimateList() const;
+  StageTimes& times() { return times_; }
+  int frames() const { return frames_; }
+  double distance() const { return distance_; }
+  /// Mean over estimated targets with known truth of |x_hat - x| (NaN when none).
+  double meanError() const;
+  /// Largest trace among the estimates (NaN when none).
+  double worstTrace() const;
+  double meanTrace() const;
+  /// min_i g_i (eq. 12) of the true targets (or the estimates, without truth) at every frame so
+  /// far.
+  double minFovConstraint() const { return min_g_; }
+  const AprilTagDetector& detector(int eye) const { return eye == 0 ? *det_left_ : *det_right_; }
+  /// Full-image and window detections so far, both eyes.
+  int fullDetections() const {
+    return track_left_->fullDetections() + track_right_->fullDetections();
+  }
+  int windowDetections() const {
+    return track_left_->windowDetections() + track_right_->windowDetections();
+  }
+
+ private:
+  Session() = default;
+  struct Files;
+  SessionOptions opt_;
+  std::unique_ptr<AprilTagDetector> det_left_, det_right_;
+  std::unique_ptr<TagTracker> track_left_, track_right_;
+  std::unique_ptr<Planner> planner_;
+  std::unique_ptr<Files> files_;
+  std::vector<std::unique_ptr<FusionMap>> fusions_;  // every fusion, side by side
+  std::size_t active_ = 0;                           // the one in use
+  StageTimes times_;
+  int frames_ = 0, frames_without_detections_ = 0;
+  std::vector<std::pair<int, std::string>> skipped_;
+  std::map<std::string, int> rejected_;
+  double distance_ = 0;
+  std::optional<Pose2> last_pose_;
+  std::vector<Pose2> path_;
+  double min_g_ = 1e300;
+  std::optional<std::int64_t> timestamp_ns_;
+};
+
+}  // namespace nbv

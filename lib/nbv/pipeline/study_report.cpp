@@ -1,0 +1,699 @@
+#include "nbv/pipeline/study_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "nbv/io/atomic_file.hpp"
+#include "nbv/io/csv.hpp"
+#include "nbv/viz/map.hpp"
+#include "nbv/viz/plot.hpp"
+#include "nbv/viz/png.hpp"
+
+namespace nbv {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const double kReportDistances[] = {0.025, 0.05, 0.10, 0.15};
+
+cv::Scalar methodColor(Method m) {
+  switch (m) {
+    case Method::Supremum:
+      return viz::colors::kBlue;
+    case Method::Centroid:
+      return viz::colors::kGreen;
+    case Method::Circle:
+      return viz::colors::kOrange;
+    case Method::Straight:
+      return viz::colors::kRed;
+    case Method::Oracle:
+      return viz::colors::kPurple;
+  }
+  return viz::colors::kBlack;
+}
+
+json parametersJson(const StudyOptions& o) {
+  json methods = json::array();
+  for (Method m : o.methods) methods.push_back(toString(m));
+  json fusions = json::array(), rho = json::object();
+  for (Fusion f : o.fusions) {
+    fusions.push_back(toString(f));
+    rho[toString(f)] = o.rhoFor(f);
+  }
+  const StereoRig& rig = o.planner.rig;
+  return {{"trials", o.trials},
+          {"first_trial", o.first_trial},
+          {"iterations", o.iterations},
+          {"targets", o.targets},
+          {"seed", o.seed},
+          {"methods", methods},
+          {"fusions", fusions},
+          {"rho_by_fusion", rho},
+          {"cell_margin_px", o.cells.margin_px},
+          {"cell_max_range_m", o.cells.max_range_m},
+          {"cell_max_vertices", o.cells.max_vertices},
+          {"cell_history", o.cells.history},
+          {"cell_recovery_widen_px", o.cells.recovery_widen_px},
+          {"step_m", o.planner.step_m},
+          {"sigma_left_px", o.planner.noise.sigma_left},
+          {"sigma_right_px", o.planner.noise.sigma_right},
+          {"rho", o.planner.flow.rho},
+          {"image_width", rig.image_width},
+          {"image_height", rig.image_height},
+          {"focal_px", rig.focal_px},
+          {"cx", rig.cx},
+          {"cy", rig.cy},
+          {"baseline_m", rig.baseline_m},
+          {"start_distance_m", o.start_distance_m},
+          {"cluster_radius_m", o.cluster_radius_m},
+          {"grid_m", o.grid_m},
+          {"snapshot_every", o.snapshot_every},
+          {"oracle_objective", toString(o.planner.oracle_objective)}};
+}
+
+bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
+  try {
+    o->trials = p.at("trials");
+    o->first_trial = p.at("first_trial");
+    o->iterations = p.at("iterations");
+    o->targets = p.at("targets");
+    o->seed = p.at("seed");
+    o->methods.clear();
+    for (const auto& m : p.at("methods")) o->methods.push_back(parseMethod(m).value());
+    o->fusions.clear();
+    for (const auto& f : p.at("fusions")) o->fusions.push_back(parseFusion(f).value());
+    o->rho_by_fusion.clear();
+    for (const auto& [name, v] : p.at("rho_by_fusion").items())
+      o->rho_by_fusion[parseFusion(name).value()] = v.get<double>();
+    o->cells.margin_px = p.at("cell_margin_px");
+    o->cells.max_range_m = p.at("cell_max_range_m");
+    o->cells.max_vertices = p.at("cell_max_vertices");
+    o->cells.history = p.at("cell_history");
+    o->cells.recovery_widen_px = p.at("cell_recovery_widen_px");
+    o->planner.step_m = p.at("step_m");
+    o->planner.noise.sigma_left = p.at("sigma_left_px");
+    o->planner.noise.sigma_right = p.at("sigma_right_px");
+    o->planner.flow.rho = p.at("rho");
+    o->planner.rig.image_width = p.at("image_width");
+    o->planner.rig.image_height = p.at("image_height");
+    o->planner.rig.focal_px = p.at("focal_px");
+    o->planner.rig.cx = p.at("cx");
+    o->planner.rig.cy = p.at("cy");
+    o->planner.rig.baseline_m = p.at("baseline_m");
+    o->start_distance_m = p.at("start_distance_m");
+    o->cluster_radius_m = p.at("cluster_radius_m");
+    o->grid_m = p.at("grid_m");
+    o->snapshot_every = p.at("snapshot_every");
+    o->planner.oracle_objective =
+        p.at("oracle_objective") == "centroid" ? Objective::Centroid : Objective::Supremum;
+    return true;
+  } catch (const std::exception& e) {
+    if (why) *why = std::string("bad study parameters: ") + e.what();
+    return false;
+  }
+}
+
+struct Files {
+  std::string dir;
+  std::string* why;
+  std::unique_ptr<csv::Writer> open(const std::string& name,
+                                    const std::vector<std::string>& header) {
+    auto w = csv::Writer::createAtomic((fs::path(dir) / name).string(), why);
+    if (w) w->row(header);
+    return w;
+  }
+};
+
+std::string curveName(const MethodCurve& c, bool with_fusion) {
+  return with_fusion ? std::string(toString(c.method)) + " (" + toString(c.fusion) + ")"
+                     : std::string(toString(c.method));
+}
+
+/// Fig. 5 of one fusion: 3-sigma ellipses (and, for set fusions, the sets) of one target every
+/// snapshot_every observations (first method, the target worst localized at the start), the
+/// final one in red.
+bool writeFig5(const std::string& path, const StudyOptions& o, const TrialResult& t0,
+               const MethodTrial& m0, std::string* why) {
+  if (m0.snapshots.size() < 2) return true;
+  const bool sets = m0.snapshot_sets.size() == m0.snapshots.size();
+  const auto& initial = m0.snapshots.front().second;
+  std::size_t target = 0;
+  for (std::size_t i = 1; i < initial.size(); ++i)
+    if (initial[i].cov.trace() > initial[target].cov.trace()) target = i;
+  viz::Bounds zoom = viz::ellipseBounds(t0.targets[target], Mat2::Zero(), 0.0);
+  for (std::size_t s = 1; s < m0.snapshots.size(); ++s) {
+    const TargetEstimate& e = m0.snapshots[s].second[target];
+    const viz::Bounds b = viz::ellipseBounds(e.mean, e.cov, 3.0);
+    zoom.include(Vec2(b.x_min, b.y_min));
+    zoom.include(Vec2(b.x_max, b.y_max));
+    if (sets)
+      for (const Vec2& v : m0.snapshot_sets[s][target]) zoom.include(v);
+  }
+  viz::TopDownMap z(zoom.padded(0.1), 800, 800);
+  z.drawGrid();
+  for (std::size_t s = 1; s < m0.snapshots.size(); ++s) {
+    const bool last = s + 1 == m0.snapshots.size();
+    const TargetEstimate& e = m0.snapshots[s].second[target];
+    const cv::Scalar color = last ? viz::colors::kRed : viz::colors::kBlack;
+    if (sets) z.drawPolygon(m0.snapshot_sets[s][target], color, true, last ? 2 : 1);
+    z.drawEstimate(e.mean, e.cov, 3.0, color,
+                   last ? viz::Marker::FilledTriangle : viz::Marker::Plus, 10, last ? 2 : 1);
+  }
+  z.drawTrueTarget(t0.targets[target], viz::colors::kBlue, 18);
+  std::vector<viz::LegendEntry> legend{
+      {"3-sigma every " + std::to_string(o.snapshot_every) + " obs.", viz::colors::kBlack}};
+  if (sets) legend.push_back({"set (cell intersection)", viz::colors::kBlack, true, true});
+  legend.push_back({"final estimate", viz::colors::kRed});
+  legend.push_back({"ground truth", viz::colors::kBlue, false, false, viz::Marker::Cross});
+  z.drawTitle(std::string(toString(m0.method)) + ", " + toString(m0.fusion) + ": target " +
+              std::to_string(target) + " of trial 0");
+  z.drawLegend(legend);
+  z.drawScaleBar();
+  return viz::writePng(path, z.image(), why);
+}
+
+bool writeFigures(const std::string& dir, const StudyOptions& o,
+                  const std::vector<TrialResult>& results, const std::vector<MethodCurve>& curves,
+                  std::string* why) {
+  // Fig. 4: mean error against distance over the first 15 cm; solid = the first fusion (the
+  // paper's filter by default), dashed = the others.
+  const bool several = o.fusions.size() > 1;
+  std::vector<viz::Series> series;
+  for (const MethodCurve& c : curves) {
+    viz::Series s{curveName(c, several), {}, {}, methodColor(c.method)};
+    s.dashed = c.fusion != o.fusions.front();
+    for (std::size_t j = 0;
+         j < c.mean_error.size() && static_cast<double>(j) * o.grid_m <= 0.15 + 1e-12; ++j) {
+      s.x.push_back(static_cast<double>(j) * o.grid_m);
+      s.y.push_back(c.mean_error[j]);
+    }
+    series.push_back(std::move(s));
+  }
+  viz::PlotOptions po;
+  po.title =
+      "Mean target error vs distance traveled (" + std::to_string(results.size()) + " trials)";
+  po.x_label = "distance traveled [cm]";
+  po.y_label = "mean error per target [mm]";
+  po.x_scale = 100.0;
+  po.y_scale = 1000.0;
+  po.x_min = 0.0;
+  po.x_max = 15.0;
+  po.y_min = 0.0;
+  if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(),
+                     viz::linePlot(series, po), why))
+    return false;
+
+  const auto first = std::find_if(results.begin(), results.end(),
+                                  [](const TrialResult& t) { return t.trial == 0; });
+  if (first == results.end() || first->methods.empty() || first->methods[0].trajectory.empty())
+    return true;
+  const TrialResult& t0 = *first;
+  // Fig. 3: the camera trajectories of the first trial and the true targets.
+  std::vector<Vec2> pts(t0.targets);
+  for (const MethodTrial& m : t0.methods)
+    for (const Pose2& p : m.trajectory) pts.push_back(p.r);
+  viz::TopDownMap map(viz::boundsOf(pts, 0.25), 900, 700);
+  map.drawGrid();
+  std::vector<viz::LegendEntry> legend;
+  for (const MethodTrial& m : t0.methods) {
+    const bool dashed = m.fusion != o.fusions.front();
+    map.drawPath(m.trajectory, methodColor(m.method), dashed);
+    legend.push_back({several ? std::string(toString(m.method)) + " (" + toString(m.fusion) + ")"
+                              : std::string(toString(m.method)),
+                      methodColor(m.method), true, dashed});
+  }
+  for (const Vec2& x : t0.targets) map.drawTrueTarget(x, viz::colors::kBlack);
+  map.drawCamera(t0.methods[0].trajectory.front(), o.planner.rig, 0.3, viz::colors::kGray);
+  legend.push_back({"true target", viz::colors::kBlack, false, false, viz::Marker::Cross});
+  map.drawTitle("Camera trajectories, trial 0");
+  map.drawLegend(legend);
+  map.drawScaleBar();
+  if (!viz::writePng((fs::path(dir) / "fig3_trajectories.png").string(), map.image(), why))
+    return false;
+  // Fig. 5 per fusion: fig5_ellipses.png for the first, fig5_<fusion>.png for the others.
+  const std::size_t nm = o.methods.size();
+  for (std::size_t f = 0; f < o.fusions.size() && f * nm < t0.methods.size(); ++f) {
+    const std::string name =
+        f == 0 ? "fig5_ellipses.png" : std::string("fig5_") + toString(o.fusions[f]) + ".png";
+    if (!writeFig5((fs::path(dir) / name).string(), o, t0, t0.methods[f * nm], why)) return false;
+  }
+  return true;
+}
+
+json optionalNumber(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+json methodJson(const MethodCurve& c, const StudyOptions& o, std::size_t trials_run) {
+  json m;
+  json at = json::object();
+  for (double d : kReportDistances) {
+    const double e = c.errorAt(d, o.grid_m);
+    at[csv::formatDouble(d * 100) + "cm"] = optionalNumber(e);
+  }
+  m["mean_error_m_at"] = at;
+  m["final_error_m"] = c.mean_final_error_m;
+  m["distance_m"] = c.mean_distance_m;
+  m["out_of_view_observations"] = c.out_of_view;
+  m["min_fov_constraint"] = c.min_g;
+  m["max_step_m"] = c.max_step_m;
+  m["seconds"] = c.seconds;
+  m["seconds_per_iteration"] =
+      c.seconds / (static_cast<double>(o.iterations) *
+                   static_cast<double>(std::max<std::size_t>(trials_run, 1)));
+  return m;
+}
+
+json consistencyJson(const MethodCurve& c) {
+  json out = json::object();
+  for (const CheckpointStats& cs : c.checkpoints) {
+    json k{{"targets", cs.targets},
+           {"mean_error_m", cs.targets ? json(cs.mean_error_m) : json(nullptr)},
+           {"mean_sqrt_trace_m", cs.targets ? json(cs.mean_sqrt_trace_m) : json(nullptr)},
+           {"mean_nees", cs.targets > cs.nees_undefined ? json(cs.mean_nees) : json(nullptr)},
+           {"frac_nees_above_7.38",
+            cs.targets > cs.nees_undefined ? json(cs.frac_nees_above) : json(nullptr)},
+           {"nees_undefined", cs.nees_undefined},
+           {"frac_contains_truth", cs.frac_contains >= 0 ? json(cs.frac_contains) : json(nullptr)},
+           {"mean_area_m2", cs.mean_area_m2 >= 0 ? json(cs.mean_area_m2) : json(nullptr)}};
+    out[cs.label] = k;
+  }
+  return out;
+}
+
+/// Everything but the raw files: curves, summary and figures from sorted results.
+bool writeReports(const std::string& dir, const StudyOptions& o,
+                  const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                  bool stopped_early = false) {
+  const std::vector<MethodCurve> curves = aggregate(results, o);
+  Files files{dir, why};
+  {
+    auto w = files.open("error_vs_distance.csv",
+                        {"method", "fusion", "distance_m", "mean_error_m", "trials"});
+    if (!w) return false;
+    for (const MethodCurve& c : curves)
+      for (std::size_t j = 0; j < c.mean_error.size(); ++j)
+        w->field(toString(c.method))
+            .field(toString(c.fusion))
+            .field(static_cast<double>(j) * o.grid_m)
+            .field(c.mean_error[j])
+            .field(c.trials[j])
+            .endRow();
+    if (!w->commit(why)) return false;
+  }
+  json summary;
+  summary["parameters"] = parametersJson(o);
+  summary["trials_run"] = results.size();
+  summary["stopped_early"] = stopped_early;
+  summary["wall_seconds"] = wall_seconds;
+  // "methods": the first fusion's (the paper's filter by default), as before fusions existed;
+  // "fusions": every fusion's, with the consistency report per checkpoint.
+  json methods = json::object(), fusions = json::object();
+  for (const MethodCurve& c : curves) {
+    json m = methodJson(c, o, results.size());
+    if (c.fusion == o.fusions.front()) methods[toString(c.method)] = m;
+    m["consistency"] = consistencyJson(c);
+    m["empty_set_recoveries"] = c.empty_recoveries;
+    fusions[toString(c.fusion)][toString(c.method)] = m;
+  }
+  summary["methods"] = methods;
+  summary["methods_fusion"] = toString(o.fusions.front());
+  summary["fusions"] = fusions;
+  if (!writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump(2) + "\n", why))
+    return false;
+  return writeFigures(dir, o, results, curves, why);
+}
+
+}  // namespace
+
+bool writeStudy(const std::string& dir, const StudyOptions& o,
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early) {
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "trials", ec);
+  if (ec) {
+    if (why) *why = dir + ": cannot create the output folder (" + ec.message() + ")";
+    return false;
+  }
+  Files files{dir, why};
+  auto tm = files.open("trials/methods.csv",
+                       {"trial", "method", "fusion", "distance_m", "final_error_m", "out_of_view",
+                        "min_g", "max_step_m", "seconds", "empty_set_recoveries"});
+  auto te = files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
+  auto tt = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
+  auto tr = files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
+  auto ts = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
+                                         "est_y", "cov_xx", "cov_xy", "cov_yy"});
+  auto tv = files.open("snapshot_sets.csv",
+                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
+  auto tc = files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
+                                         "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
+                                         "cov_xy", "cov_yy", "area_m2", "contains_truth"});
+  if (!tm || !te || !tt || !tr || !ts || !tv || !tc) return false;
+  for (const TrialResult& t : results) {
+    for (std::size_t i = 0; i < t.targets.size(); ++i)
+      tt->field(t.trial)
+          .field(static_cast<int>(i))
+          .field(t.targets[i].x())
+          .field(t.targets[i].y())
+          .endRow();
+    for (const MethodTrial& m : t.methods) {
+      const char* name = toString(m.method);
+      const char* fusion = toString(m.fusion);
+      tm->field(t.trial)
+          .field(name)
+          .field(fusion)
+          .field(m.distance_m)
+          .field(m.final_error_m)
+          .field(static_cast<std::int64_t>(m.out_of_view))
+          .field(m.min_g)
+          .field(m.max_step_m)
+          .field(m.seconds)
+          .field(m.empty_recoveries)
+          .endRow();
+      for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
+        te->field(t.trial)
+            .field(name)
+            .field(fusion)
+            .field(static_cast<int>(j))
+            .field(m.error_on_grid[j])
+            .endRow();
+      for (std::size_t k = 0; k < m.trajectory.size(); ++k)
+        tr->field(t.trial)
+            .field(name)
+            .field(fusion)
+            .field(static_cast<int>(k))
+            .field(m.trajectory[k].r.x())
+            .field(m.trajectory[k].r.y())
+            .field(m.trajectory[k].theta)
+            .endRow();
+      for (std::size_t s = 0; s < m.snapshots.size(); ++s) {
+        const auto& [k, est] = m.snapshots[s];
+        for (std::size_t i = 0; i < est.size(); ++i)
+          ts->field(t.trial)
+              .field(name)
+              .field(fusion)
+              .field(k)
+              .field(static_cast<int>(i))
+              .field(est[i].mean.x())
+              .field(est[i].mean.y())
+              .field(est[i].cov(0, 0))
+              .field(est[i].cov(0, 1))
+              .field(est[i].cov(1, 1))
+              .endRow();
+        if (s < m.snapshot_sets.size())
+          for (std::size_t i = 0; i < m.snapshot_sets[s].size(); ++i)
+            for (std::size_t v = 0; v < m.snapshot_sets[s][i].size(); ++v)
+              tv->field(t.trial)
+                  .field(name)
+                  .field(fusion)
+                  .field(k)
+                  .field(static_cast<int>(i))
+                  .field(static_cast<int>(v))
+                  .field(m.snapshot_sets[s][i][v].x())
+                  .field(m.snapshot_sets[s][i][v].y())
+                  .endRow();
+      }
+      for (const CheckpointEstimates& c : m.checkpoints)
+        for (std::size_t i = 0; i < c.targets.size() && i < t.targets.size(); ++i) {
+          const TargetEstimate& e = c.targets[i];
+          tc->field(t.trial)
+              .field(name)
+              .field(fusion)
+              .field(c.label)
+              .field(c.distance_m)
+              .field(static_cast<int>(i))
+              .field(t.targets[i].x())
+              .field(t.targets[i].y())
+              .field(e.mean.x())
+              .field(e.mean.y())
+              .field(e.cov(0, 0))
+              .field(e.cov(0, 1))
+              .field(e.cov(1, 1));
+          if (c.contains_truth[i] >= 0)
+            tc->field(c.area_m2[i]).field(c.contains_truth[i]);
+          else
+            tc->empty().empty();
+          tc->endRow();
+        }
+    }
+  }
+  for (auto* w : {tm.get(), te.get(), tt.get(), tr.get(), ts.get(), tv.get(), tc.get()})
+    if (!w->commit(why)) return false;
+  {
+    json params = parametersJson(o);
+    params["wall_seconds"] = wall_seconds;
+    if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2) + "\n",
+                         why))
+      return false;
+  }
+  return writeReports(dir, o, results, wall_seconds, why, stopped_early);
+}
+
+namespace {
+
+/// Reads one CSV of a slice, calling row(fields, reader, csvrow) for each data row.
+template <typename F>
+bool readRows(const std::string& path, std::size_t columns, std::string* why, F&& on_row) {
+  auto r = csv::Reader::open(path, why);
+  if (!r) return false;
+  csv::Row row;
+  if (!r->next(&row)) return true;  // header only or empty
+  while (r->next(&row)) {
+    if (row.fields.size() != columns) {
+      if (why)
+        *why = path + ":" + std::to_string(row.line) + ": expected " + std::to_string(columns) +
+               " fields, got " + std::to_string(row.fields.size());
+      return false;
+    }
+    if (!on_row(*r, row)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
+                  std::string* why) {
+  if (dirs.empty()) {
+    if (why) *why = "--merge needs at least one study folder";
+    return false;
+  }
+  StudyOptions merged;
+  json reference;
+  double wall = 0.0;
+  std::map<int, TrialResult> trials;
+  for (const std::string& dir : dirs) {
+    const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
+    std::ifstream in(meta);
+    if (!in) {
+      if (why) *why = meta + ": cannot open (is " + dir + " the --out of nbv simulate?)";
+      return false;
+    }
+    json p;
+    try {
+      in >> p;
+    } catch (const std::exception& e) {
+      if (why) *why = meta + ": corrupt JSON: " + e.what();
+      return false;
+    }
+    wall += p.value("wall_seconds", 0.0);
+    json key = p;
+    for (const char* k : {"trials", "first_trial", "wall_seconds"}) key.erase(k);
+    if (reference.is_null()) {
+      reference = key;
+      if (!optionsFromJson(p, &merged, why)) {
+        if (why) *why = meta + ": " + *why;
+        return false;
+      }
+    } else if (key != reference) {
+      if (why) *why = meta + ": parameters differ from those of " + dirs.front();
+      return false;
+    }
+    std::map<int, TrialResult> local;
+    const std::vector<Method>& methods = merged.methods;
+    const std::vector<Fusion>& fusions = merged.fusions;
+    const std::size_t nm = methods.size();
+    // The (fusion, method) row of TrialResult::methods named by columns 1 and 2.
+    auto methodIndex = [&](const csv::Reader& r, const csv::Row& row) -> int {
+      for (std::size_t f = 0; f < fusions.size(); ++f)
+        if (row.fields[2] == toString(fusions[f]))
+          for (std::size_t i = 0; i < nm; ++i)
+            if (row.fields[1] == toString(methods[i])) return static_cast<int>(f * nm + i);
+      if (why)
+        *why = r.at(row, 1).str() + ": unknown method/fusion '" + row.fields[1] + "/" +
+               row.fields[2] + "'";
+      return -1;
+    };
+    auto trialOf = [&](int t) -> TrialResult& {
+      TrialResult& r = local[t];
+      r.trial = t;
+      r.methods.resize(fusions.size() * nm);
+      for (std::size_t i = 0; i < r.methods.size(); ++i) {
+        r.methods[i].method = methods[i % nm];
+        r.methods[i].fusion = fusions[i / nm];
+      }
+      return r;
+    };
+    auto num = [&](const csv::Reader& r, const csv::Row& row, std::size_t c, double* v) {
+      return csv::parseDouble(row.fields[c], r.at(row, c), v, why);
+    };
+    auto integer = [&](const csv::Reader& r, const csv::Row& row, std::size_t c, int* v) {
+      return csv::parseInt(row.fields[c], r.at(row, c), v, why);
+    };
+    // Rows of one (trial, method, fusion): columns 0..2.
+    auto rowOf = [&](const csv::Reader& r, const csv::Row& row) -> MethodTrial* {
+      int t;
+      if (!integer(r, row, 0, &t)) return nullptr;
+      const int m = methodIndex(r, row);
+      return m < 0 ? nullptr : &trialOf(t).methods[m];
+    };
+    const fs::path tdir = fs::path(dir) / "trials";
+    bool ok = readRows((tdir / "targets.csv").string(), 4, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         int t, i;
+                         double x, y;
+                         if (!integer(r, row, 0, &t) || !integer(r, row, 1, &i) ||
+                             !num(r, row, 2, &x) || !num(r, row, 3, &y))
+                           return false;
+                         auto& tg = trialOf(t).targets;
+                         if (static_cast<int>(tg.size()) <= i) tg.resize(i + 1);
+                         tg[i] = Vec2(x, y);
+                         return true;
+                       }) &&
+              readRows((tdir / "methods.csv").string(), 10, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         MethodTrial* mt = rowOf(r, row);
+                         std::int64_t oov;
+                         return mt && num(r, row, 3, &mt->distance_m) &&
+                                num(r, row, 4, &mt->final_error_m) &&
+                                csv::parseInt64(row.fields[5], r.at(row, 5), &oov, why) &&
+                                (mt->out_of_view = static_cast<long>(oov), true) &&
+                                num(r, row, 6, &mt->min_g) && num(r, row, 7, &mt->max_step_m) &&
+                                num(r, row, 8, &mt->seconds) &&
+                                integer(r, row, 9, &mt->empty_recoveries);
+                       }) &&
+              readRows((tdir / "errors.csv").string(), 5, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         MethodTrial* mt = rowOf(r, row);
+                         int j;
+                         double e;
+                         if (!mt || !integer(r, row, 3, &j) || !num(r, row, 4, &e)) return false;
+                         if (static_cast<int>(mt->error_on_grid.size()) != j) {
+                           if (why) *why = r.at(row, 3).str() + ": grid index out of order";
+                           return false;
+                         }
+                         mt->error_on_grid.push_back(e);
+                         return true;
+                       }) &&
+              readRows((fs::path(dir) / "trajectories.csv").string(), 7, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         MethodTrial* mt = rowOf(r, row);
+                         int k;
+                         Pose2 pose;
+                         if (!mt || !integer(r, row, 3, &k) || !num(r, row, 4, &pose.r.x()) ||
+                             !num(r, row, 5, &pose.r.y()) || !num(r, row, 6, &pose.theta))
+                           return false;
+                         mt->trajectory.push_back(pose);
+                         return true;
+                       }) &&
+              readRows((fs::path(dir) / "snapshots.csv").string(), 10, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         MethodTrial* mt = rowOf(r, row);
+                         int k, i;
+                         TargetEstimate e;
+                         double xy;
+                         if (!mt || !integer(r, row, 3, &k) || !integer(r, row, 4, &i) ||
+                             !num(r, row, 5, &e.mean.x()) || !num(r, row, 6, &e.mean.y()) ||
+                             !num(r, row, 7, &e.cov(0, 0)) || !num(r, row, 8, &xy) ||
+                             !num(r, row, 9, &e.cov(1, 1)))
+                           return false;
+                         e.cov(0, 1) = e.cov(1, 0) = xy;
+                         auto& snaps = mt->snapshots;
+                         if (snaps.empty() || snaps.back().first != k)
+                           snaps.emplace_back(k, std::vector<TargetEstimate>{});
+                         auto& est = snaps.back().second;
+                         if (static_cast<int>(est.size()) <= i) est.resize(i + 1);
+                         est[i] = e;
+                         return true;
+                       }) &&
+              readRows((fs::path(dir) / "snapshot_sets.csv").string(), 8, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         MethodTrial* mt = rowOf(r, row);
+                         int k, i, v;
+                         Vec2 x;
+                         if (!mt || !integer(r, row, 3, &k) || !integer(r, row, 4, &i) ||
+                             !integer(r, row, 5, &v) || !num(r, row, 6, &x.x()) ||
+                             !num(r, row, 7, &x.y()))
+                           return false;
+                         // Snapshot s is the one whose k this is (snapshots.csv was read first).
+                         std::size_t s = 0;
+                         while (s < mt->snapshots.size() && mt->snapshots[s].first != k) ++s;
+                         if (s == mt->snapshots.size() || i < 0 || v < 0) {
+                           if (why) *why = r.at(row, 3).str() + ": no such snapshot or target";
+                           return false;
+                         }
+                         auto& sets = mt->snapshot_sets;
+                         if (sets.size() < mt->snapshots.size()) sets.resize(mt->snapshots.size());
+                         if (static_cast<int>(sets[s].size()) <= i) sets[s].resize(i + 1);
+                         sets[s][i].push_back(x);
+                         return true;
+                       }) &&
+              readRows((fs::path(dir) / "estimates.csv").string(), 15, why,
+                       [&](const csv::Reader& r, const csv::Row& row) {
+                         MethodTrial* mt = rowOf(r, row);
+                         double d, xy, area = std::numeric_limits<double>::quiet_NaN();
+                         int i, contains = -1;
+                         TargetEstimate e;
+                         if (!mt || !num(r, row, 4, &d) || !integer(r, row, 5, &i) ||
+                             !num(r, row, 8, &e.mean.x()) || !num(r, row, 9, &e.mean.y()) ||
+                             !num(r, row, 10, &e.cov(0, 0)) || !num(r, row, 11, &xy) ||
+                             !num(r, row, 12, &e.cov(1, 1)))
+                           return false;
+                         if (!row.fields[13].empty() &&
+                             (!num(r, row, 13, &area) || !integer(r, row, 14, &contains)))
+                           return false;
+                         e.cov(0, 1) = e.cov(1, 0) = xy;
+                         auto& cps = mt->checkpoints;
+                         if (cps.empty() || cps.back().label != row.fields[3]) {
+                           cps.emplace_back();
+                           cps.back().label = row.fields[3];
+                           cps.back().distance_m = d;
+                         }
+                         CheckpointEstimates& c = cps.back();
+                         if (i < 0) return false;
+                         const auto n = static_cast<std::size_t>(i) + 1;
+                         if (c.targets.size() < n) {
+                           c.targets.resize(n);
+                           c.area_m2.resize(n, std::numeric_limits<double>::quiet_NaN());
+                           c.contains_truth.resize(n, -1);
+                         }
+                         c.targets[i] = e;
+                         c.area_m2[i] = area;
+                         c.contains_truth[i] = contains;
+                         return true;
+                       });
+    if (!ok) return false;
+    for (auto& [t, r] : local) {
+      if (trials.count(t)) {
+        if (why) *why = dir + ": trial " + std::to_string(t) + " is also in another folder";
+        return false;
+      }
+      trials.emplace(t, std::move(r));
+    }
+  }
+  std::vector<TrialResult> sorted;
+  for (auto& [t, r] : trials) sorted.push_back(std::move(r));
+  merged.trials = static_cast<int>(sorted.size());
+  merged.first_trial = sorted.empty() ? 0 : sorted.front().trial;
+  return writeStudy(out_dir, merged, sorted, wall, why);
+}
+
+}  // namespace nbv

@@ -1,0 +1,40 @@
+// Files of `nbv simulate`: the per-trial raw results (so that slices of a study run on many
+// machines merge into exactly what one run writes), the aggregated curves and summary, and the
+// paper's figures (Fig. 3, 4, 5).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nbv/sim/study.hpp"
+
+namespace nbv {
+
+/// Writes every output of a study to `dir` (created if missing):
+///   error_vs_distance.csv  method,fusion,distance_m,mean_error_m,trials (1 mm grid)
+///   summary.json           "fusions": per fusion and method: error at 2.5/5/10/15 cm, final
+///                          error, distance, time, and per checkpoint (0.01, 0.05, 0.15 m, end)
+///                          mean NEES, fraction with NEES > 7.38, fraction of sets containing
+///                          the truth; "methods": the first fusion's entries without the
+///                          checkpoints (as before fusions existed); the parameters and the seed
+///   estimates.csv          every target's estimate at every checkpoint (all trials)
+///   trajectories.csv       trial,method,fusion,k,x,y,theta of the first trial (when in the run)
+///   snapshots.csv          the first trial's estimates every snapshot_every observations
+///   snapshot_sets.csv      the first trial's sets (set fusions) at the same observations
+///   trials/*.csv           the raw per-trial results that `merge` reads
+///   fig3_trajectories.png, fig4_error_vs_distance.png (dashed: fusions after the first),
+///   fig5_ellipses.png (first fusion), fig5_<fusion>.png (the others, with their sets)
+/// `results` are sorted by trial. On failure false, *why naming the file.
+/// stopped_early (an interrupted run: `results` hold fewer trials than asked) is recorded in
+/// summary.json; options.trials must then be results.size().
+bool writeStudy(const std::string& dir, const StudyOptions& options,
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early = false);
+
+/// Reads the raw results of study runs (slices), checks they belong to one study (same
+/// parameters and seed, no trial twice) and writes the outputs one run of all their trials would
+/// have written. On failure false, *why naming the folder or file at fault.
+bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
+                  std::string* why);
+
+}  // namespace nbv

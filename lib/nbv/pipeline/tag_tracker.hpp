@@ -1,0 +1,42 @@
+// Detection in the neighbourhood of the tags seen in the previous frame. Between two observations
+// the camera moves at most a step (0.1 mm by default), so every tag stays within a few pixels of
+// where it was: the detector runs on small windows around the previous detections instead of the
+// whole image, with a full-image detection every few frames (to find new tags) and whenever a
+// tracked tag is not found again.
+#pragma once
+
+#include <map>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "nbv/detect/apriltag_detector.hpp"
+
+namespace nbv {
+
+struct TrackerOptions {
+  bool enabled = true;  ///< false: always detect on the whole image
+  int full_every = 30;  ///< a full-image detection at least every this many frames
+  double grow = 0.25;   ///< a window is the tag's bounding box grown by this fraction per side
+  int margin_px = 12;   ///< ... plus this many pixels
+};
+
+class TagTracker {
+ public:
+  TagTracker(const AprilTagDetector& detector, const TrackerOptions& options)
+      : detector_(detector), opt_(options) {}
+
+  /// Detections in the contract's pixel convention, as AprilTagDetector::detect() gives them.
+  std::vector<TagDetection> detect(const cv::Mat& image);
+  int fullDetections() const { return full_; }
+  int windowDetections() const { return windows_; }
+
+ private:
+  std::vector<TagDetection> detectFull(const cv::Mat& image);
+  const AprilTagDetector& detector_;
+  TrackerOptions opt_;
+  std::vector<TagDetection> last_;
+  int since_full_ = 0;
+  int full_ = 0, windows_ = 0;
+};
+
+}  // namespace nbv

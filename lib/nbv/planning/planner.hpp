@@ -1,0 +1,78 @@
+// Motion planners behind one interface: the paper's hybrid controller (Algorithm 1) for the
+// supremum and centroid objectives, the circle and straight baselines of Sec. V, and a greedy
+// one-step oracle used as a yardstick.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "nbv/filter/fusion.hpp"
+#include "nbv/planning/nbv.hpp"
+#include "nbv/planning/potential.hpp"
+
+namespace nbv {
+
+enum class Method { Supremum, Centroid, Circle, Straight, Oracle };
+
+const char* toString(Method m);
+std::optional<Method> parseMethod(const std::string& name);
+/// Parses "supremum,centroid,..."; on an unknown name std::nullopt and *why names it.
+std::optional<std::vector<Method>> parseMethods(const std::string& list, std::string* why);
+
+/// The paper's barrier weight (Sec. V), rho of eq. (13).
+constexpr double kPaperRho = 1e-5;
+/// The default barrier weight when `fusion` drives the planner, chosen by a sweep (README,
+/// "Barrier weight"): the paper's value lets the barrier dominate psi (units m^2 against 1/m).
+double defaultRho(Fusion fusion);
+
+struct PlannerOptions {
+  StereoRig rig;
+  PixelNoise noise;
+  double step_m = 1e-4;  ///< the most the camera travels between observations (0.1 mm)
+  FlowOptions flow;      ///< eq. (14) integration; its max_travel_m is set to step_m
+  /// Distance the baselines move per observation (Sec. V: they travel as far in total as the
+  /// farther gradient method); at most step_m... unless set larger by the caller.
+  double baseline_step_m = 1e-4;
+  Objective oracle_objective = Objective::Supremum;
+  int oracle_rings = 3;        ///< candidate positions: rings at step * j / rings, j = 1..rings
+  int oracle_directions = 16;  ///< directions on each ring (plus staying put)
+  int oracle_headings = 9;     ///< headings in theta +- 2 step / |p_c| (the centroid's range)
+  /// The oracle has no barrier: it keeps every estimate's 3-sigma ellipse this far inside both
+  /// images.
+  double oracle_margin_px = 20.0;
+  bool isValid(std::string* why = nullptr) const;
+};
+
+/// What a planner decided at one observation.
+struct PlanResult {
+  Pose2 pose;                  ///< the pose to observe from next
+  Vec2 p_nbv = Vec2::Zero();   ///< gradient methods: the next best view p_o,k+1 (camera frame)
+  double predicted_trace = 0;  ///< the objective's predicted fused trace at the decision (m^2)
+  double travel_m = 0;         ///< |r_next - r|, <= step
+  double min_g = 0;            ///< min_i g_i (eq. 12) at the new pose over the estimated targets
+};
+
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  /// Decides the next pose from the current one and the current estimates (non-empty).
+  virtual PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) = 0;
+};
+
+std::unique_ptr<Planner> makePlanner(Method method, const PlannerOptions& options);
+
+/// The predicted fused trace of an objective if the next observation were taken from `pose`,
+/// without quantization: supremum, of the worst target; centroid, of the average fused covariance.
+/// std::nullopt when some estimated target would be out of the common field of view (or closer
+/// than margin_px to an image border).
+std::optional<double> predictedFusedTrace(Objective objective, const StereoRig& rig,
+                                          const PixelNoise& noise, const Pose2& pose,
+                                          const std::vector<TargetEstimate>& estimates,
+                                          double margin_px = 0.0);
+
+/// The estimated centroid of the targets (the baselines aim at it).
+Vec2 estimatedCentroid(const std::vector<TargetEstimate>& estimates);
+
+}  // namespace nbv

@@ -1,0 +1,363 @@
+#include "nbv/render/camera_renderer.hpp"
+
+#include <GL/osmesa.h>
+#include <apriltag/apriltag.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h10.h>
+#include <apriltag/tag36h11.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <future>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <random>
+#include <vector>
+
+namespace nbv {
+
+std::optional<cv::Point2d> projectTagCentre(const StereoRig& rig, const Pose2& rig_pose,
+                                            const Vec2& p_G, Eye eye) {
+  const Vec2 p_cam = rig_pose.toCamera(p_G);
+  if (!(p_cam.y() > 0.0)) return std::nullopt;
+  const StereoColumns c = project(rig, p_cam);
+  return cv::Point2d(eye == Eye::Left ? c.u_left : c.u_right, rig.cy);
+}
+
+namespace {
+
+// OSMesa context creation and destruction touch process-wide state of Mesa: serialize them.
+std::mutex& contextMutex() {
+  static std::mutex m;
+  return m;
+}
+
+/// The classic square families whose bitmaps have a one-bit white border around a black one.
+apriltag_family_t* createFamily(const std::string& name, void (**destroy)(apriltag_family_t*)) {
+  if (name == "tag36h11") return *destroy = tag36h11_destroy, tag36h11_create();
+  if (name == "tag36h10") return *destroy = tag36h10_destroy, tag36h10_create();
+  if (name == "tag25h9") return *destroy = tag25h9_destroy, tag25h9_create();
+  if (name == "tag16h5") return *destroy = tag16h5_destroy, tag16h5_create();
+  return nullptr;
+}
+
+/// A mip chain built on the CPU (box filter, cv::INTER_AREA) so that nothing depends on
+/// glGenerateMipmap being exported: level k has size max(1, floor(n / 2^k)).
+std::vector<cv::Mat> mipChain(const cv::Mat& base) {
+  std::vector<cv::Mat> levels{base};
+  while (levels.back().cols > 1 || levels.back().rows > 1) {
+    const cv::Mat& prev = levels.back();
+    cv::Mat next;
+    cv::resize(prev, next, cv::Size(std::max(1, prev.cols / 2), std::max(1, prev.rows / 2)), 0, 0,
+               cv::INTER_AREA);
+    levels.push_back(next);
+  }
+  return levels;
+}
+
+/// min_filter: GL_LINEAR_MIPMAP_LINEAR (trilinear) for the tags, whose edges the detector fits;
+/// GL_LINEAR_MIPMAP_NEAREST for the ground, measured ~1 ms per 1024x768 image cheaper on
+/// llvmpipe and still free of minification aliasing (a mip level per pixel quad).
+GLuint uploadTexture(const cv::Mat& base, bool repeat, GLint min_filter) {
+  GLuint tex = 0;
+  glGenTextures(1, &tex);
+  glBindTexture(GL_TEXTURE_2D, tex);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  const std::vector<cv::Mat> levels = mipChain(base);
+  for (std::size_t k = 0; k < levels.size(); ++k) {
+    const cv::Mat lvl = levels[k].isContinuous() ? levels[k] : levels[k].clone();
+    glTexImage2D(GL_TEXTURE_2D, static_cast<GLint>(k), GL_LUMINANCE, lvl.cols, lvl.rows, 0,
+                 GL_LUMINANCE, GL_UNSIGNED_BYTE, lvl.data);
+  }
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, static_cast<GLint>(levels.size() - 1));
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, min_filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  const GLint wrap = repeat ? GL_REPEAT : GL_CLAMP_TO_EDGE;
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, wrap);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, wrap);
+  return tex;
+}
+
+/// Procedural ground texture, periodic so that it tiles: two octaves of uniform noise from a
+/// 64-bit Mersenne twister seeded with ground_seed (raw engine output, so it is the same on every
+/// standard library), blurred with wrap-around borders, mapped to gray levels 60..200.
+cv::Mat groundTexture(int seed, int n = 256) {
+  std::mt19937_64 gen(static_cast<std::uint64_t>(seed));
+  cv::Mat acc = cv::Mat::zeros(n, n, CV_32F);
+  const double sigmas[] = {12.0, 3.0};
+  const float weights[] = {0.7f, 0.3f};
+  for (int o = 0; o < 2; ++o) {
+    cv::Mat noise(n, n, CV_32F);
+    for (int i = 0; i < n * n; ++i)
+      noise.at<float>(i) = static_cast<float>(static_cast<double>(gen() >> 11) * 0x1.0p-53);
+    cv::Mat big, blurred;
+    const int pad = static_cast<int>(4 * sigmas[o]) + 1;
+    cv::copyMakeBorder(noise, big, pad, pad, pad, pad, cv::BORDER_WRAP);
+    cv::GaussianBlur(big, blurred, cv::Size(0, 0), sigmas[o]);
+    cv::Mat core = blurred(cv::Rect(pad, pad, n, n));
+    cv::normalize(core, core, 0.0, 1.0, cv::NORM_MINMAX);
+    acc += weights[o] * core;
+  }
+  cv::Mat out;
+  acc.convertTo(out, CV_8U, 140.0, 60.0);
+  return out;
+}
+
+/// Texels per tag bit: the bitmap (10 x 10 for tag36h11) becomes 640 x 640 texels.
+constexpr int kTexelsPerBit = 64;
+
+}  // namespace
+
+struct CameraRenderer::Impl {
+  OSMesaContext ctx = nullptr;
+  std::vector<std::uint8_t> buffer;  // RGBA, rows top-down (OSMESA_Y_UP = 0)
+  int width = 0, height = 0;
+  GLuint ground_tex = 0;
+  std::vector<GLuint> tag_tex;  // parallel to scene.tags
+
+  ~Impl() {
+    std::lock_guard<std::mutex> lock(contextMutex());
+    if (ctx) {
+      // Textures die with the context.
+      OSMesaDestroyContext(ctx);
+    }
+  }
+  bool makeCurrent() {
+    return OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, width, height) == GL_TRUE;
+  }
+  /// Unbinds the context from the calling thread. A context must never be current on two threads
+  /// at once: without this, the thread that created a renderer kept it current while another
+  /// thread rendered with it (seen as a blank first frame of the right eye in `nbv run`).
+  static void release() { OSMesaMakeCurrent(nullptr, nullptr, 0, 0, 0); }
+};
+
+CameraRenderer::CameraRenderer(std::unique_ptr<Impl> impl, const Scene& scene)
+    : impl_(std::move(impl)), scene_(scene) {}
+
+CameraRenderer::~CameraRenderer() = default;
+
+std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::string* why) {
+  auto fail = [&](const std::string& what) -> std::unique_ptr<CameraRenderer> {
+    if (why) *why = "renderer: " + what;
+    return nullptr;
+  };
+  std::string bad;
+  if (!scene.rig.isValid(&bad)) return fail("invalid rig: " + bad);
+  if (!(scene.camera_height_m > 0.0)) return fail("camera_height_m must be > 0");
+
+  // Tag bitmaps first (no GL needed): unknown family or id is a clear error.
+  void (*destroy_family)(apriltag_family_t*) = nullptr;
+  apriltag_family_t* fam = createFamily(scene.family, &destroy_family);
+  if (!fam)
+    return fail("unknown tag family '" + scene.family +
+                "' (supported: tag36h11, tag36h10, tag25h9, tag16h5)");
+  std::vector<cv::Mat> bitmaps;
+  for (const SceneTag& t : scene.tags) {
+    if (t.id < 0 || static_cast<std::uint32_t>(t.id) >= fam->ncodes) {
+      const std::string n = std::to_string(fam->ncodes);
+      destroy_family(fam);
+      return fail("tag id " + std::to_string(t.id) + " is outside family " + scene.family +
+                  " (0.." + n + ")");
+    }
+    image_u8_t* im = apriltag_to_image(fam, t.id);
+    const cv::Mat view(im->height, im->width, CV_8UC1, im->buf, static_cast<size_t>(im->stride));
+    cv::Mat big;
+    cv::resize(view, big, cv::Size(), kTexelsPerBit, kTexelsPerBit, cv::INTER_NEAREST);
+    bitmaps.push_back(big);
+    // image_u8_destroy() (the documented release) lives in libapriltag-utils, which the
+    // apriltag pkg-config module does not link; its whole body is these two calls.
+    std::free(im->buf);
+    std::free(im);
+  }
+  destroy_family(fam);
+
+  auto impl = std::make_unique<Impl>();
+  impl->width = scene.rig.image_width;
+  impl->height = scene.rig.image_height;
+  {
+    std::lock_guard<std::mutex> lock(contextMutex());
+    impl->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
+  }
+  if (!impl->ctx) return fail("OSMesaCreateContextExt failed (no OSMesa/llvmpipe available?)");
+  // Ask for the limit through a tiny buffer first, so an oversized rig gets a clear message.
+  {
+    std::vector<std::uint8_t> probe(4 * 4 * 4);
+    if (!OSMesaMakeCurrent(impl->ctx, probe.data(), GL_UNSIGNED_BYTE, 4, 4))
+      return fail("OSMesaMakeCurrent failed on a 4x4 buffer");
+    GLint max_w = 0, max_h = 0;
+    OSMesaGetIntegerv(OSMESA_MAX_WIDTH, &max_w);
+    OSMesaGetIntegerv(OSMESA_MAX_HEIGHT, &max_h);
+    if ((max_w > 0 && impl->width > max_w) || (max_h > 0 && impl->height > max_h))
+      return fail("image size " + std::to_string(impl->width) + "x" + std::to_string(impl->height) +
+                  " exceeds the OSMesa limit " + std::to_string(max_w) + "x" +
+                  std::to_string(max_h));
+  }
+  impl->buffer.assign(static_cast<std::size_t>(impl->width) * impl->height * 4, 0);
+  if (!impl->makeCurrent())
+    return fail("OSMesaMakeCurrent failed for " + std::to_string(impl->width) + "x" +
+                std::to_string(impl->height));
+  OSMesaPixelStore(OSMESA_Y_UP, 0);  // row 0 of the buffer is the top of the image
+
+  impl->ground_tex =
+      uploadTexture(groundTexture(scene.ground_seed), true, GL_LINEAR_MIPMAP_NEAREST);
+  for (const cv::Mat& b : bitmaps)
+    impl->tag_tex.push_back(uploadTexture(b, false, GL_LINEAR_MIPMAP_LINEAR));
+  const bool uploaded = glGetError() == GL_NO_ERROR;
+  Impl::release();
+  if (!uploaded) return fail("OpenGL error while uploading textures");
+  return std::unique_ptr<CameraRenderer>(new CameraRenderer(std::move(impl), scene));
+}
+
+bool CameraRenderer::render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::string* why) {
+  Impl& m = *impl_;
+  if (!m.makeCurrent()) {
+    if (why) *why = "renderer: OSMesaMakeCurrent failed";
+    return false;
+  }
+  OSMesaPixelStore(OSMESA_Y_UP, 0);
+  const StereoRig& rig = scene_.rig;
+  const double W = m.width, H = m.height, f = rig.focal_px;
+  const double h = scene_.camera_height_m;
+
+  // Projection. Eye coordinates (x_e right, y_e up, -z_e forward), depth Z = -z_e:
+  //   u = f x_e / Z + cx,  v = cy - f y_e / Z  (v down, pixel i covers [i, i+1)).
+  // GL window coordinates put pixel i's centre at i + 0.5 with x_w = (x_ndc + 1) W / 2 and
+  // y_w = (y_ndc + 1) H / 2 measured from the bottom, so u = x_w and v = H - y_w:
+  //   x_clip = (2f/W) x_e + (1 - 2cx/W) z_e,  y_clip = (2f/H) y_e + (2cy/H - 1) z_e,
+  //   w_clip = -z_e; z_clip is the usual perspective depth between near and far.
+  const double n = 0.01, fa = 200.0;
+  const double P[16] = {2 * f / W,
+                        0,
+                        0,
+                        0,  // column 0
+                        0,
+                        2 * f / H,
+                        0,
+                        0,  // column 1
+                        1 - 2 * rig.cx / W,
+                        2 * rig.cy / H - 1,
+                        -(fa + n) / (fa - n),
+                        -1,
+                        0,
+                        0,
+                        -2 * fa * n / (fa - n),
+                        0};
+  // View: eye position r + R (+-b/2, 0) at height h; axes in world (x east, y north, z up):
+  //   x_e = camera x = (sin th, -cos th, 0), y_e = up, z_e = -(cos th, sin th, 0).
+  const double th = rig_pose.theta, s = std::sin(th), c = std::cos(th);
+  const Vec2 eye_G = rig_pose.toGlobal(Vec2(eyeOffset(rig, eye), 0.0));
+  const double ex = eye_G.x(), ey = eye_G.y(), ez = h;
+  const double xr[3] = {s, -c, 0}, yu[3] = {0, 0, 1}, zb[3] = {-c, -s, 0};
+  auto dot = [&](const double* a) { return a[0] * ex + a[1] * ey + a[2] * ez; };
+  const double V[16] = {xr[0], yu[0], zb[0], 0, xr[1],    yu[1],    zb[1],    0,
+                        xr[2], yu[2], zb[2], 0, -dot(xr), -dot(yu), -dot(zb), 1};
+
+  glViewport(0, 0, m.width, m.height);
+  const auto bg = static_cast<GLclampf>(scene_.background_gray);
+  glClearColor(bg, bg, bg, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  glDisable(GL_LIGHTING);
+  glMatrixMode(GL_PROJECTION);
+  glLoadMatrixd(P);
+  glMatrixMode(GL_MODELVIEW);
+  glLoadMatrixd(V);
+  glEnable(GL_TEXTURE_2D);
+  glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_REPLACE);
+
+  // Ground plane z = 0, 60 m square around the eye, texture period 2 m.
+  glDisable(GL_CULL_FACE);
+  glBindTexture(GL_TEXTURE_2D, m.ground_tex);
+  const double half = 30.0, period = 2.0;
+  const double gx0 = ex - half, gx1 = ex + half, gy0 = ey - half, gy1 = ey + half;
+  glBegin(GL_QUADS);
+  glTexCoord2d(gx0 / period, gy0 / period);
+  glVertex3d(gx0, gy0, 0);
+  glTexCoord2d(gx1 / period, gy0 / period);
+  glVertex3d(gx1, gy0, 0);
+  glTexCoord2d(gx1 / period, gy1 / period);
+  glVertex3d(gx1, gy1, 0);
+  glTexCoord2d(gx0 / period, gy1 / period);
+  glVertex3d(gx0, gy1, 0);
+  glEnd();
+
+  // Tags: vertical squares centred at camera height. Seen from the front (outward normal
+  // n = (cos yaw, sin yaw)), the bitmap's columns run to the viewer's right,
+  // right = (-sin yaw, cos yaw, 0), and its rows run down. Front faces are counter-clockwise;
+  // the back face is a plain gray square 1 mm behind, so a tag seen from behind shows no code.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  for (std::size_t i = 0; i < scene_.tags.size(); ++i) {
+    const SceneTag& t = scene_.tags[i];
+    const double hs = 0.5 * t.size_m;
+    const double rx = -std::sin(t.yaw) * hs, ry = std::cos(t.yaw) * hs;
+    const double px = t.position.x(), py = t.position.y();
+    glEnable(GL_TEXTURE_2D);
+    glBindTexture(GL_TEXTURE_2D, m.tag_tex[i]);
+    glBegin(GL_QUADS);
+    glTexCoord2d(0, 0);
+    glVertex3d(px - rx, py - ry, h + hs);  // top left
+    glTexCoord2d(0, 1);
+    glVertex3d(px - rx, py - ry, h - hs);  // bottom left
+    glTexCoord2d(1, 1);
+    glVertex3d(px + rx, py + ry, h - hs);  // bottom right
+    glTexCoord2d(1, 0);
+    glVertex3d(px + rx, py + ry, h + hs);  // top right
+    glEnd();
+    glDisable(GL_TEXTURE_2D);
+    const double bx = px - 0.001 * std::cos(t.yaw), by = py - 0.001 * std::sin(t.yaw);
+    glColor3d(0.4, 0.4, 0.4);
+    glBegin(GL_QUADS);  // reversed order: counter-clockwise seen from behind
+    glVertex3d(bx + rx, by + ry, h + hs);
+    glVertex3d(bx + rx, by + ry, h - hs);
+    glVertex3d(bx - rx, by - ry, h - hs);
+    glVertex3d(bx - rx, by - ry, h + hs);
+    glEnd();
+    glColor3d(1, 1, 1);
+  }
+  glFinish();
+  const bool rendered = glGetError() == GL_NO_ERROR;
+  Impl::release();
+  if (!rendered) {
+    if (why) *why = "renderer: OpenGL error while rendering";
+    return false;
+  }
+  // The scene is gray, so the red channel is the intensity.
+  const cv::Mat rgba(m.height, m.width, CV_8UC4, m.buffer.data());
+  gray->create(m.height, m.width, CV_8UC1);
+  cv::extractChannel(rgba, *gray, 0);
+  return true;
+}
+
+std::unique_ptr<StereoRenderer> StereoRenderer::create(const Scene& scene, bool parallel,
+                                                       std::string* why) {
+  std::unique_ptr<StereoRenderer> out(new StereoRenderer());
+  out->left_ = CameraRenderer::create(scene, why);
+  if (!out->left_) return nullptr;
+  out->right_ = CameraRenderer::create(scene, why);
+  if (!out->right_) return nullptr;
+  out->parallel_ = parallel;
+  return out;
+}
+
+bool StereoRenderer::render(const Pose2& rig_pose, cv::Mat* left, cv::Mat* right,
+                            std::string* why) {
+  if (!parallel_) {
+    return left_->render(rig_pose, Eye::Left, left, why) &&
+           right_->render(rig_pose, Eye::Right, right, why);
+  }
+  std::string why_right;
+  auto fut = std::async(std::launch::async,
+                        [&] { return right_->render(rig_pose, Eye::Right, right, &why_right); });
+  const bool ok_left = left_->render(rig_pose, Eye::Left, left, why);
+  const bool ok_right = fut.get();
+  if (ok_left && !ok_right && why) *why = why_right;
+  return ok_left && ok_right;
+}
+
+bool defaultParallelEyes() {
+  return false;
+}
+
+}  // namespace nbv

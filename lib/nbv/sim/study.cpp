@@ -1,0 +1,325 @@
+#include "nbv/sim/study.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+namespace nbv {
+namespace {
+
+bool isGradient(Method m) {
+  return m == Method::Supremum || m == Method::Centroid;
+}
+
+double minTrueConstraint(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& xs) {
+  const Mat2 R = pose.R_CtoG();
+  double gmin = std::numeric_limits<double>::infinity();
+  for (const Vec2& x : xs) {
+    const double g = fovConstraint(rig, pose.r, R, x);
+    gmin = std::min(gmin, inCommonView(rig, pose.toCamera(x)) ? g : -std::abs(g));
+  }
+  return gmin;
+}
+
+CheckpointEstimates checkpoint(const std::string& label, double s, const PointWorld& world,
+                               const FusionMap& fusion, const std::vector<TargetEstimate>& est) {
+  CheckpointEstimates c;
+  c.label = label;
+  c.distance_m = s;
+  c.targets = est;
+  c.area_m2.assign(est.size(), std::numeric_limits<double>::quiet_NaN());
+  c.contains_truth.assign(est.size(), -1);
+  for (std::size_t i = 0; i < est.size(); ++i)
+    if (const auto set = fusion.setOf(static_cast<int>(i))) {
+      c.area_m2[i] = set->area_m2;
+      c.contains_truth[i] = set->contains(world.targets[i]) ? 1 : 0;
+    }
+  return c;
+}
+
+void recordSets(const FusionMap& fusion, std::size_t n, MethodTrial* out) {
+  if (fusion.kind() == Fusion::Kalman) return;
+  std::vector<std::vector<Vec2>> sets(n);
+  for (std::size_t i = 0; i < n; ++i)
+    if (const auto set = fusion.setOf(static_cast<int>(i))) sets[i] = set->polygon;
+  out->snapshot_sets.push_back(std::move(sets));
+}
+
+MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Pose2& start,
+                      Method method, Fusion fusion_kind, double baseline_step, bool details) {
+  const auto t0 = std::chrono::steady_clock::now();
+  PlannerOptions popt = opt.planner;
+  popt.baseline_step_m = baseline_step;
+  popt.flow.rho = opt.rhoFor(fusion_kind);
+  const auto planner = makePlanner(method, popt);
+  const auto fusion = makeFusion(fusion_kind, world.rig, opt.cells);
+  MethodTrial out;
+  out.method = method;
+  out.fusion = fusion_kind;
+  const std::size_t n = world.targets.size();
+  std::vector<TargetEstimate> est(n);
+  Pose2 pose = start;
+  const auto& checkpoints = studyCheckpoints();
+  std::size_t next_checkpoint = 0;
+  out.out_of_view += world.observeAndFuse(pose, fusion.get(), &est);
+  out.min_g = minTrueConstraint(world.rig, pose, world.targets);
+  double s = 0.0;
+  out.error_on_grid.reserve(256);
+  out.error_on_grid.push_back(world.meanError(est));
+  if (details) {
+    out.trajectory.reserve(opt.iterations + 1);
+    out.trajectory.push_back(pose);
+    out.snapshots.emplace_back(0, est);
+    recordSets(*fusion, n, &out);
+  }
+  for (int k = 1; k <= opt.iterations; ++k) {
+    const PlanResult plan = planner->plan(pose, est);
+    const double travel = (plan.pose.r - pose.r).norm();
+    out.max_step_m = std::max(out.max_step_m, travel);
+    pose = plan.pose;
+    s += travel;
+    out.out_of_view += world.observeAndFuse(pose, fusion.get(), &est);
+    for (; next_checkpoint + 1 < checkpoints.size() && s >= checkpoints[next_checkpoint].distance_m;
+         ++next_checkpoint)
+      out.checkpoints.push_back(
+          checkpoint(checkpoints[next_checkpoint].label, s, world, *fusion, est));
+    out.min_g = std::min(out.min_g, minTrueConstraint(world.rig, pose, world.targets));
+    const double err = world.meanError(est);
+    while (static_cast<double>(out.error_on_grid.size()) * opt.grid_m <= s)
+      out.error_on_grid.push_back(err);
+    if (details) {
+      out.trajectory.push_back(pose);
+      if (k % opt.snapshot_every == 0 || k == opt.iterations) {
+        out.snapshots.emplace_back(k, est);
+        recordSets(*fusion, n, &out);
+      }
+    }
+  }
+  out.distance_m = s;
+  out.final_error_m = world.meanError(est);
+  out.checkpoints.push_back(checkpoint(checkpoints.back().label, s, world, *fusion, est));
+  for (std::size_t i = 0; i < n; ++i)
+    if (const auto set = fusion->setOf(static_cast<int>(i)))
+      out.empty_recoveries += set->empty_recoveries;
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace
+
+const std::vector<Checkpoint>& studyCheckpoints() {
+  static const std::vector<Checkpoint> c{{"0.01", 0.01},
+                                         {"0.05", 0.05},
+                                         {"0.15", 0.15},
+                                         {"end", std::numeric_limits<double>::infinity()}};
+  return c;
+}
+
+bool StudyOptions::isValid(std::string* why) const {
+  std::ostringstream msg;
+  std::string sub;
+  if (trials < 1)
+    msg << "--trials must be >= 1, got " << trials;
+  else if (first_trial < 0)
+    msg << "--first-trial must be >= 0, got " << first_trial;
+  else if (first_trial > std::numeric_limits<int>::max() - trials)
+    msg << "--first-trial + --trials must stay below " << std::numeric_limits<int>::max()
+        << ", got " << first_trial << " + " << trials;
+  else if (targets > kMaxStudyTargets)
+    msg << "--targets must be at most " << kMaxStudyTargets << " (every target must be visible "
+        << "from the start; more rarely fit in the field of view), got " << targets;
+  else if (planner.step_m > start_distance_m + cluster_radius_m)
+    msg << "--step-mm " << 1e3 * planner.step_m << " is larger than the scene ("
+        << 1e3 * (start_distance_m + cluster_radius_m) << " mm from the start to the farthest "
+        << "target)";
+  else if (planner.step_m * iterations / grid_m > kMaxGridPoints)
+    msg << "--step-mm x --iterations (" << planner.step_m * iterations
+        << " m of travel) would record more than " << kMaxGridPoints
+        << " errors per trial and method (1 mm grid); lower one of them";
+  else if (iterations < 1)
+    msg << "--iterations must be >= 1, got " << iterations;
+  else if (targets < 1)
+    msg << "--targets must be >= 1, got " << targets;
+  else if (methods.empty())
+    msg << "no method given";
+  else if (fusions.empty())
+    msg << "no fusion given";
+  else if (!cells.isValid(&sub))
+    msg << sub;
+  else if (const auto bad = std::find_if(
+               rho_by_fusion.begin(), rho_by_fusion.end(),
+               [](const auto& r) { return !(r.second >= 0.0) || !std::isfinite(r.second); });
+           bad != rho_by_fusion.end())
+    msg << "rho must be finite and >= 0, got " << bad->second << " (" << toString(bad->first)
+        << " fusion)";
+  else if (threads < 0)
+    msg << "--threads must be >= 0, got " << threads;
+  else if (!(start_distance_m > 0.0))
+    msg << "start distance must be positive";
+  else if (!(cluster_radius_m > 0.0))
+    msg << "cluster radius must be positive";
+  else if (!(grid_m > 0.0))
+    msg << "grid must be positive";
+  else if (snapshot_every < 1)
+    msg << "snapshot interval must be >= 1";
+  else if (!planner.isValid(&sub))
+    msg << sub;
+  else if (start_distance_m - cluster_radius_m <= planner.rig.fovApexDepth())
+    msg << "the cluster must lie in front of the rig at the start";
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
+TrialResult runTrial(const StudyOptions& opt, int trial, bool details) {
+  TrialResult out;
+  out.trial = trial;
+  SplitMix64 rng(trialSeed(opt.seed, trial));
+  const Vec2 centre = Vec2::Zero();
+  const Pose2 start{centre - Vec2(opt.start_distance_m, 0.0), 0.0};
+  PointWorld world{opt.planner.rig, opt.planner.noise, {}};
+  world.targets = drawTargets(rng, opt.targets, centre, opt.cluster_radius_m, world.rig, start);
+  out.targets = world.targets;
+  const std::size_t nm = opt.methods.size();
+  out.methods.resize(opt.fusions.size() * nm);
+  for (std::size_t f = 0; f < opt.fusions.size(); ++f) {
+    MethodTrial* row = &out.methods[f * nm];
+    // Gradient methods first: the baselines travel as far as the farther of them.
+    double farthest = -1.0;
+    for (std::size_t i = 0; i < nm; ++i)
+      if (isGradient(opt.methods[i])) {
+        row[i] = runMethod(opt, world, start, opt.methods[i], opt.fusions[f], 0.0, details);
+        farthest = std::max(farthest, row[i].distance_m);
+      }
+    const double baseline_step = farthest >= 0.0 ? farthest / opt.iterations : opt.planner.step_m;
+    for (std::size_t i = 0; i < nm; ++i)
+      if (!isGradient(opt.methods[i]))
+        row[i] =
+            runMethod(opt, world, start, opt.methods[i], opt.fusions[f], baseline_step, details);
+  }
+  return out;
+}
+
+std::vector<TrialResult> runStudy(const StudyOptions& opt,
+                                  const std::function<void(int, int)>& progress,
+                                  const std::atomic<bool>* stop) {
+  std::vector<TrialResult> results(opt.trials);
+  std::atomic<int> next{0};
+  std::mutex progress_mutex;
+  int done = 0;
+  auto worker = [&] {
+    for (int i; !(stop && stop->load()) && (i = next.fetch_add(1)) < opt.trials;) {
+      const int trial = opt.first_trial + i;
+      results[i] = runTrial(opt, trial, trial == 0);
+      if (progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        progress(++done, opt.trials);
+      }
+    }
+  };
+  unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+  const int threads = std::min(opt.trials, opt.threads > 0 ? opt.threads : static_cast<int>(hw));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  // Every trial index handed out ran to the end: the finished ones are a prefix.
+  results.resize(static_cast<std::size_t>(std::min(next.load(), opt.trials)));
+  return results;
+}
+
+double MethodCurve::errorAt(double distance_m, double grid_m) const {
+  const auto j = static_cast<std::size_t>(std::floor(distance_m / grid_m + 1e-9));
+  if (j >= mean_error.size()) return std::numeric_limits<double>::quiet_NaN();
+  return mean_error[j];
+}
+
+std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
+                                   const StudyOptions& opt) {
+  const std::size_t nm = opt.methods.size();
+  std::vector<MethodCurve> curves(opt.fusions.size() * nm);
+  for (std::size_t m = 0; m < curves.size(); ++m) {
+    MethodCurve& c = curves[m];
+    c.method = opt.methods[m % nm];
+    c.fusion = opt.fusions[m / nm];
+    const auto& labels = studyCheckpoints();
+    c.checkpoints.resize(labels.size());
+    std::vector<int> with_sets(labels.size(), 0), contained(labels.size(), 0);
+    std::vector<double> area(labels.size(), 0.0);
+    for (std::size_t k = 0; k < labels.size(); ++k) c.checkpoints[k].label = labels[k].label;
+    c.min_g = std::numeric_limits<double>::infinity();
+    std::vector<double> sum;
+    for (const TrialResult& t : trials) {
+      const MethodTrial& r = t.methods.at(m);
+      if (r.error_on_grid.size() > sum.size()) {
+        sum.resize(r.error_on_grid.size(), 0.0);
+        c.trials.resize(r.error_on_grid.size(), 0);
+      }
+      for (std::size_t j = 0; j < r.error_on_grid.size(); ++j) {
+        sum[j] += r.error_on_grid[j];
+        ++c.trials[j];
+      }
+      c.mean_distance_m += r.distance_m;
+      c.mean_final_error_m += r.final_error_m;
+      c.out_of_view += r.out_of_view;
+      c.min_g = std::min(c.min_g, r.min_g);
+      c.max_step_m = std::max(c.max_step_m, r.max_step_m);
+      c.seconds += r.seconds;
+      c.empty_recoveries += r.empty_recoveries;
+      for (const CheckpointEstimates& ce : r.checkpoints) {
+        std::size_t k = 0;
+        while (k < labels.size() && labels[k].label != ce.label) ++k;
+        if (k == labels.size()) continue;
+        CheckpointStats& cs = c.checkpoints[k];
+        for (std::size_t i = 0; i < ce.targets.size() && i < t.targets.size(); ++i) {
+          const Vec2 e = ce.targets[i].mean - t.targets[i];
+          const double q = nees(e, ce.targets[i].cov);
+          ++cs.targets;
+          cs.mean_error_m += e.norm();
+          cs.mean_sqrt_trace_m += std::sqrt(std::max(ce.targets[i].cov.trace(), 0.0));
+          if (std::isnan(q)) {
+            ++cs.nees_undefined;
+          } else {
+            cs.mean_nees += q;
+            if (q > kNeesBound) cs.frac_nees_above += 1.0;
+          }
+          if (i < ce.contains_truth.size() && ce.contains_truth[i] >= 0) {
+            ++with_sets[k];
+            contained[k] += ce.contains_truth[i];
+            area[k] += ce.area_m2[i];
+          }
+        }
+      }
+    }
+    for (std::size_t k = 0; k < labels.size(); ++k) {
+      CheckpointStats& cs = c.checkpoints[k];
+      const int defined = cs.targets - cs.nees_undefined;
+      if (cs.targets > 0) {
+        cs.mean_error_m /= cs.targets;
+        cs.mean_sqrt_trace_m /= cs.targets;
+      }
+      if (defined > 0) {
+        cs.mean_nees /= defined;
+        cs.frac_nees_above /= defined;
+      }
+      if (with_sets[k] > 0) {
+        cs.frac_contains = static_cast<double>(contained[k]) / with_sets[k];
+        cs.mean_area_m2 = area[k] / with_sets[k];
+      }
+    }
+    c.mean_error.resize(sum.size());
+    for (std::size_t j = 0; j < sum.size(); ++j) c.mean_error[j] = sum[j] / c.trials[j];
+    const double n = static_cast<double>(std::max<std::size_t>(trials.size(), 1));
+    c.mean_distance_m /= n;
+    c.mean_final_error_m /= n;
+  }
+  return curves;
+}
+
+}  // namespace nbv
