@@ -113,15 +113,24 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
-  // A single file passes the strict YAML guard first, whatever its format: no hostile file
-  // reaches a YAML parser (yaml_guard.hpp).
-  std::error_code ec;
-  if (std::filesystem::is_regular_file(path, ec)) {
-    cv::FileStorage probe;
-    if (!openYamlFile(path, &probe, why)) return std::nullopt;
+  // Other formats, pairs "A,B" and folders: recognised by their content (foreign_rig.hpp). A
+  // single file that matches no format and that the strict YAML guard refuses (yaml_guard.hpp:
+  // several documents, an empty key, an oversized or binary file) is reported as the guard sees
+  // it, with its line.
+  if (!isNbvRigFile(path)) {
+    std::string foreign_why;
+    auto rig = readRig(path, RigReadOptions{}, nullptr, &foreign_why);
+    std::error_code ec;
+    if (!rig && std::filesystem::is_regular_file(path, ec) &&
+        (foreign_why.find("supported") != std::string::npos ||
+         foreign_why.find("corrupt YAML") != std::string::npos ||
+         foreign_why.find("too large") != std::string::npos)) {
+      cv::FileStorage probe;
+      openYamlFile(path, &probe, &foreign_why);
+    }
+    if (!rig && why) *why = foreign_why;
+    return rig;
   }
-  // Other formats, pairs "A,B" and folders: recognised by their content (foreign_rig.hpp).
-  if (!isNbvRigFile(path)) return readRig(path, RigReadOptions{}, nullptr, why);
   if (!std::ifstream(path).good()) return fail("cannot open rig file");
   try {
     cv::FileStorage fs;
