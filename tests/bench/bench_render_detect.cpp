@@ -1,7 +1,7 @@
 // Render and front-end cost at 1024x768 (the paper's rig) on the default scene.
 //   bench_render_detect                     llvmpipe with its default thread count
 //   LP_NUM_THREADS=1 bench_render_detect    one rasterizer thread per context
-// Targets (issue 3): rendering under 5 ms per image; the wrapper's detection within 10 % of
+// Targets: rendering under 5 ms per image; the wrapper's detection within 10 % of
 // calling the AprilTag C library directly on the same image.
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>

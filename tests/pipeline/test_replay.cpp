@@ -1,4 +1,4 @@
-// Tests of `nbv replay` (issue 5), end to end through the built binary: a sequence recorded by
+// Tests of `nbv replay`, end to end through the built binary: a sequence recorded by
 // `nbv run --record` replays to the live run's estimates and recommendations, its EuRoC/ASL copy
 // to the same, a sequence warped through a known unrectified stereo model is rectified back and
 // localizes the targets within 3 sigma, and every bad input gets its own clear error (or, for a
