@@ -40,6 +40,14 @@ int runSimulate(SimulateArgs a) {
   a.study.methods = *methods;
   const auto fusions = parseFusions(a.fusions, &why);
   if (!fusions) return fail("simulate", "--fusions: " + why, 2);
+  // The point simulator's columns are exact projections (no detector error): a continuous-column
+  // fusion would see no error at all, so it is refused rather than reported with zero error.
+  for (Fusion f : *fusions)
+    if (f == Fusion::Subpixel)
+      return fail("simulate",
+                  "--fusions: subpixel needs detected columns (nbv run or replay --pixels "
+                  "subpixel); the point simulator's columns are exact projections",
+                  2);
   a.study.fusions = *fusions;
   a.study.rho_by_fusion.clear();
   for (Fusion f : a.study.fusions)

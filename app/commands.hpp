@@ -91,6 +91,8 @@ struct RigArgs {
 struct SessionArgs {
   std::string objective = "supremum";
   std::string fusion = "cells";
+  std::string pixels = "integer";
+  std::string noise;  ///< --noise FILE: the detector noise model ("" = built-in)
   double cell_margin_px = kDetectedCellMarginPx;
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
   int detector_threads = 1, dump_every = 0;

@@ -13,6 +13,7 @@
 
 #include "commands.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv/pipeline/detector_noise_study.hpp"
 
 namespace nbv::app {
 namespace fs = std::filesystem;
@@ -184,9 +185,18 @@ void SessionArgs::add(CLI::App* sub) {
       ->capture_default_str();
   sub->add_option("--fusion", fusion,
                   "Fusion driving the planner and observations.csv's estimates: cells "
-                  "(quantization-cell intersection) or kalman (the paper's filter); both are "
-                  "computed and reported in summary.json")
+                  "(quantization-cell intersection), kalman (the paper's filter) or subpixel "
+                  "(continuous columns; needs --pixels subpixel); all are computed and reported "
+                  "in summary.json")
       ->capture_default_str();
+  sub->add_option("--pixels", pixels,
+                  "integer: the paper's measurement floor(u) + 0.5 only; subpixel: the "
+                  "continuous detected columns also go to the subpixel fusion, run beside kalman "
+                  "and cells")
+      ->capture_default_str();
+  sub->add_option("--noise", noise,
+                  "Detector noise file of the subpixel fusion, as written by nbv detector-noise "
+                  "(default: the built-in constants; needs --pixels subpixel)");
   sub->add_option("--cell-margin-px", cell_margin_px,
                   "Cells: widen each detected pixel column by this much on both sides [px] (the "
                   "detector's error)")
@@ -231,10 +241,33 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->method = *method;
   const auto f = parseFusion(fusion);
   if (!f) {
-    *why = "--fusion: unknown '" + fusion + "' (known: kalman, cells)";
+    *why = "--fusion: unknown '" + fusion + "' (known: kalman, cells, subpixel)";
     return false;
   }
   s->fusion = *f;
+  const auto px = parsePixels(pixels);
+  if (!px) {
+    *why = "--pixels: unknown '" + pixels + "' (known: integer, subpixel)";
+    return false;
+  }
+  s->pixels = *px;
+  if (*f == Fusion::Subpixel && *px != Pixels::Subpixel) {
+    *why = "--fusion subpixel needs --pixels subpixel (the continuous detected columns)";
+    return false;
+  }
+  if (!noise.empty()) {
+    if (*px != Pixels::Subpixel) {
+      *why = "--noise " + noise + ": used only by the subpixel fusion (give --pixels subpixel)";
+      return false;
+    }
+    const auto model = loadDetectorNoise(noise, why);
+    if (!model) {
+      *why = "--noise " + *why;
+      return false;
+    }
+    s->detector_noise = *model;
+    s->detector_noise_source = noise;
+  }
   s->cells.margin_px = cell_margin_px;
   if (!s->cells.isValid(why)) return false;
   s->noise = PixelNoise{sigma_px, sigma_px};

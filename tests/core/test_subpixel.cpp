@@ -396,3 +396,54 @@ TEST(SubpixelFusion, WhiteModelIsOverconfidentOnCorrelatedNoise) {
   const MonteCarlo mc = runMonteCarlo(m, w, BiasHandling::Estimate, 40, 500, 499, 300);
   EXPECT_GT(mc.mean_nees, 10.0);
 }
+
+// The FusionMap adapter (Fusion::Subpixel from makeFusion) gives SubpixelFusion's estimates from
+// the Observation's frame, pose and continuous columns, and counts what it cannot use without
+// changing the estimate (nor inventing one for an unseen target).
+TEST(SubpixelFusionMap, MatchesSubpixelFusionAndCountsRejections) {
+  const StereoRig rig;
+  DetectorNoise noise;
+  const auto map = makeFusion(Fusion::Subpixel, rig, CellOptions{}, noise);
+  ASSERT_EQ(map->kind(), Fusion::Subpixel);
+  EXPECT_EQ(parseFusion(toString(Fusion::Subpixel)), Fusion::Subpixel);
+  SubpixelFusion direct(rig, noise);
+  std::mt19937_64 rng(7);
+  const auto series = sampleNoiseSeries(noise, 40, rng);
+  for (int k = 0; k < 40; ++k) {
+    const Pose2 pose = pathPose(k);
+    const auto u = projectGlobal(rig, pose, kTargets[0]);
+    ASSERT_TRUE(u);
+    Observation obs;
+    obs.pose = pose;
+    obs.m.u_left = u->x() + series[static_cast<std::size_t>(k)][0];
+    obs.m.u_right = u->y() + series[static_cast<std::size_t>(k)][1];
+    obs.frame = 3 * k;  // gaps of 3 frames
+    const TargetEstimate& e = map->update(2, obs);
+    const TargetEstimate* d = direct.update(2, 3 * k, pose, obs.m.u_left, obs.m.u_right);
+    ASSERT_NE(d, nullptr);
+    EXPECT_EQ(e.mean, d->mean) << k;
+    EXPECT_EQ(e.cov, d->cov) << k;
+    EXPECT_EQ(e.updates, k + 1);
+  }
+  EXPECT_EQ(map->rejected(), 0);
+  // A frame not after the previous one: refused, counted, the estimate unchanged.
+  Observation again;
+  again.pose = pathPose(39);
+  again.m.u_left = 600.0;
+  again.m.u_right = 590.0;
+  again.frame = 3 * 39;
+  const TargetEstimate before = *map->find(2);
+  const TargetEstimate& after = map->update(2, again);
+  EXPECT_EQ(after.mean, before.mean);
+  EXPECT_EQ(after.updates, before.updates);
+  EXPECT_EQ(map->rejected(), 1);
+  EXPECT_NE(map->lastRejection().find("not after"), std::string::npos) << map->lastRejection();
+  // An unseen target with disparity <= 0: no estimate appears.
+  Observation bad;
+  bad.m.u_left = 500.0;
+  bad.m.u_right = 510.0;
+  EXPECT_EQ(map->update(9, bad).updates, 0);
+  EXPECT_EQ(map->find(9), nullptr);
+  EXPECT_EQ(map->size(), 1u);
+  EXPECT_EQ(map->rejected(), 2);
+}

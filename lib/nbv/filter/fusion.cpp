@@ -5,6 +5,7 @@
 
 #include "nbv/filter/cell_fusion.hpp"
 #include "nbv/filter/convex_polygon.hpp"
+#include "nbv/filter/subpixel_fusion.hpp"
 
 namespace nbv {
 
@@ -14,6 +15,8 @@ const char* toString(Fusion f) {
       return "kalman";
     case Fusion::Cells:
       return "cells";
+    case Fusion::Subpixel:
+      return "subpixel";
   }
   return "?";
 }
@@ -21,6 +24,7 @@ const char* toString(Fusion f) {
 std::optional<Fusion> parseFusion(const std::string& name) {
   if (name == "kalman") return Fusion::Kalman;
   if (name == "cells") return Fusion::Cells;
+  if (name == "subpixel") return Fusion::Subpixel;
   return std::nullopt;
 }
 
@@ -31,7 +35,7 @@ std::optional<std::vector<Fusion>> parseFusions(const std::string& list, std::st
   while (std::getline(ss, name, ',')) {
     const auto f = parseFusion(name);
     if (!f) {
-      if (why) *why = "unknown fusion '" + name + "' (kalman, cells)";
+      if (why) *why = "unknown fusion '" + name + "' (kalman, cells, subpixel)";
       return std::nullopt;
     }
     for (Fusion g : out)
@@ -66,8 +70,10 @@ double nees(const Vec2& e, const Mat2& P) {
          det;
 }
 
-std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells) {
+std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells,
+                                      const DetectorNoise& noise) {
   if (f == Fusion::Cells) return std::make_unique<CellFusion>(rig, cells);
+  if (f == Fusion::Subpixel) return std::make_unique<SubpixelFusionMap>(rig, noise);
   return std::make_unique<KalmanFusion>();
 }
 

@@ -1,5 +1,6 @@
-// The fusions behind one interface: the paper's Kalman filter (eq. 3-6) and the quantization-cell
-// intersection (set membership). Each keeps one estimate per target id, updated from one
+// The fusions behind one interface: the paper's Kalman filter (eq. 3-6), the quantization-cell
+// intersection (set membership) and the sub-pixel fusion of the continuous columns
+// (filter/subpixel_fusion.hpp). Each keeps one estimate per target id, updated from one
 // observation at a time; the planner reads their {mean, covariance} (eq. 8-10 unchanged).
 #pragma once
 
@@ -10,23 +11,28 @@
 #include <vector>
 
 #include "nbv/filter/target_estimate.hpp"
+#include "nbv/stereo/detector_noise.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
 
-enum class Fusion { Kalman, Cells };
+enum class Fusion { Kalman, Cells, Subpixel };
 
 const char* toString(Fusion f);
 std::optional<Fusion> parseFusion(const std::string& name);
-/// Parses "kalman,cells"; on an unknown or repeated name std::nullopt and *why names it.
+/// Parses "kalman,cells,subpixel"; on an unknown or repeated name std::nullopt and *why names it.
 std::optional<std::vector<Fusion>> parseFusions(const std::string& list, std::string* why);
 
 /// One stereo observation of one target: everything a fusion may use. The Kalman filter uses
 /// the triangulated measurement (x_G, U_G); the cells use the pose and the quantized columns
-/// floor(u); a continuous-column fusion could use u_left, u_right.
+/// floor(u); the sub-pixel fusion uses the frame, the pose and the continuous columns u_left,
+/// u_right.
 struct Observation {
   Pose2 pose;
   StereoMeasurement m;  ///< m.u_left, m.u_right: the continuous (detected) columns
+  /// Frame number (increasing per target; the sub-pixel fusion's noise decorrelates over the
+  /// gap). -1: one frame after the target's previous observation.
+  int frame = -1;
 };
 
 /// The set of a set-membership fusion, in global coordinates.
@@ -59,7 +65,13 @@ class FusionMap {
   virtual ~FusionMap() = default;
   virtual Fusion kind() const = 0;
   /// Fuses one observation of target `id`; returns its estimate afterwards.
+  /// A fusion that cannot use an observation (sub-pixel: see SubpixelFusion::update) leaves the
+  /// estimate unchanged, counts it in rejected() and returns the estimate as it was (updates = 0
+  /// for a target not yet estimated).
   virtual const TargetEstimate& update(int id, const Observation& obs) = 0;
+  /// Observations this fusion could not use, and why the last one was refused ("" when none).
+  int rejected() const { return rejected_; }
+  const std::string& lastRejection() const { return last_rejection_; }
   const TargetEstimate* find(int id) const {
     const auto it = estimates_.find(id);
     return it == estimates_.end() ? nullptr : &it->second;
@@ -72,6 +84,8 @@ class FusionMap {
 
  protected:
   std::map<int, TargetEstimate> estimates_;
+  int rejected_ = 0;
+  std::string last_rejection_;
 };
 
 /// The paper's filter: eq. (3)-(6) on (x_G, U_G), exactly as fuse().
@@ -87,6 +101,9 @@ double nees(const Vec2& error, const Mat2& P);
 /// NEES above this lies outside the 97.5% chi-square(2) ellipse.
 constexpr double kNeesBound = 7.38;
 
-std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells);
+/// The fusion `f` on `rig`: cells with `cells`, sub-pixel with the detector noise `noise` (the
+/// rig and noise must be valid: check them with isValid first); kalman uses neither.
+std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells,
+                                      const DetectorNoise& noise = DetectorNoise{});
 
 }  // namespace nbv

@@ -191,4 +191,19 @@ const SubpixelFusion::Cov* SubpixelFusion::stateCovariance(int id) const {
   return it == tracks_.end() ? nullptr : &it->second.P;
 }
 
+const TargetEstimate& SubpixelFusionMap::update(int id, const Observation& obs) {
+  std::string why;
+  const TargetEstimate* e =
+      obs.frame < 0 ? fusion_.update(id, obs.pose, obs.m.u_left, obs.m.u_right, &why)
+                    : fusion_.update(id, obs.frame, obs.pose, obs.m.u_left, obs.m.u_right, &why);
+  if (!e) {
+    ++rejected_;
+    last_rejection_ = why;
+    static const TargetEstimate kUnseen{};
+    const auto it = estimates_.find(id);
+    return it == estimates_.end() ? kUnseen : it->second;
+  }
+  return estimates_[id] = *e;
+}
+
 }  // namespace nbv

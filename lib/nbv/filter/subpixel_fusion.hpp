@@ -44,6 +44,7 @@
 
 #include <Eigen/Core>
 
+#include "nbv/filter/fusion.hpp"
 #include "nbv/filter/target_estimate.hpp"
 #include "nbv/geometry/pose2.hpp"
 #include "nbv/stereo/detector_noise.hpp"
@@ -113,6 +114,22 @@ class SubpixelFusion {
   SubpixelOptions opt_;
   std::map<int, Track> tracks_;
   std::map<int, TargetEstimate> estimates_;
+};
+
+/// SubpixelFusion behind the FusionMap interface (Fusion::Subpixel): each Observation's frame
+/// (or the next one when -1), pose and continuous columns m.u_left, m.u_right; the triangulated
+/// measurement is not used. An observation SubpixelFusion refuses is counted in rejected().
+class SubpixelFusionMap final : public FusionMap {
+ public:
+  SubpixelFusionMap(const StereoRig& rig, const DetectorNoise& noise,
+                    const SubpixelOptions& options = {})
+      : fusion_(rig, noise, options) {}
+  Fusion kind() const override { return Fusion::Subpixel; }
+  const TargetEstimate& update(int id, const Observation& obs) override;
+  const SubpixelFusion& fusion() const { return fusion_; }
+
+ private:
+  SubpixelFusion fusion_;
 };
 
 }  // namespace nbv

@@ -30,9 +30,28 @@ struct Session::Files {
   std::optional<viz::Bounds> map_bounds;
 };
 
+const char* toString(Pixels p) {
+  return p == Pixels::Subpixel ? "subpixel" : "integer";
+}
+
+std::optional<Pixels> parsePixels(const std::string& name) {
+  if (name == "integer") return Pixels::Integer;
+  if (name == "subpixel") return Pixels::Subpixel;
+  return std::nullopt;
+}
+
 bool SessionOptions::isValid(std::string* why) const {
   if (!rig.isValid(why) || !detector.isValid(why)) return false;
   if (!cells.isValid(why)) return false;
+  if (fusion == Fusion::Subpixel && pixels != Pixels::Subpixel) {
+    *why = "--fusion subpixel needs --pixels subpixel (the continuous detected columns)";
+    return false;
+  }
+  std::string noise_why;
+  if (!detector_noise.isValid(&noise_why)) {
+    *why = detector_noise_source + ": " + noise_why;
+    return false;
+  }
   if (dump_every < 0) {
     *why = "--dump-frames must be >= 0, got " + std::to_string(dump_every);
     return false;
@@ -57,9 +76,10 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
   s->track_left_ = std::make_unique<TagTracker>(*s->det_left_, options.tracker);
   s->track_right_ = std::make_unique<TagTracker>(*s->det_right_, options.tracker);
   s->planner_ = makePlanner(options.method, s->opt_.planner);
-  for (Fusion f : {Fusion::Kalman, Fusion::Cells}) {
+  for (Fusion f : {Fusion::Kalman, Fusion::Cells, Fusion::Subpixel}) {
+    if (f == Fusion::Subpixel && options.pixels != Pixels::Subpixel) continue;
     if (f == options.fusion) s->active_ = s->fusions_.size();
-    s->fusions_.push_back(makeFusion(f, options.rig, options.cells));
+    s->fusions_.push_back(makeFusion(f, options.rig, options.cells, options.detector_noise));
   }
   std::error_code ec;
   fs::create_directories(options.out_dir, ec);
@@ -148,7 +168,7 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
   path_.push_back(pose);
   ++frames_;
   for (const TagMeasurement& m : rep.result.measurements) {
-    const Observation obs{pose, m.m};
+    const Observation obs{pose, m.m, frame};
     for (std::size_t f = 0; f < fusions_.size(); ++f)
       if (f != active_) fusions_[f]->update(m.id, obs);
     const TargetEstimate& e = fusions_[active_]->update(m.id, obs);
@@ -300,6 +320,21 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
   s["mean_error_m"] = std::isnan(err) ? json(nullptr) : json(err);
   s["min_fov_constraint"] = frames_ ? json(min_g_) : json(nullptr);
   s["fusion"] = toString(opt_.fusion);
+  s["pixels"] = toString(opt_.pixels);
+  if (opt_.pixels == Pixels::Subpixel) {
+    const DetectorNoise& dn = opt_.detector_noise;
+    auto eye = [](const EyeNoise& e) {
+      return json{{"mean_px", e.mean_px},
+                  {"sigma_ar_px", e.sigma_ar_px},
+                  {"phi", e.phi},
+                  {"sigma_white_px", e.sigma_white_px}};
+    };
+    s["detector_noise"] = {{"source", opt_.detector_noise_source},
+                           {"left", eye(dn.left)},
+                           {"right", eye(dn.right)},
+                           {"sigma_bias_px", dn.sigma_bias_px},
+                           {"phi_bias", dn.phi_bias}};
+  }
   // Per target: the fusion in use at the top level, every fusion under "fusions".
   json targets = json::object();
   for (const auto& [id, e] : estimates()) {
@@ -363,7 +398,8 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
            {"mean_sqrt_trace_m", n ? json(sqrt_trace / n) : json(nullptr)},
            {"mean_nees", nq ? json(q / nq) : json(nullptr)},
            {"frac_nees_above_7.38", nq ? json(above / nq) : json(nullptr)}};
-    if (fm->kind() != Fusion::Kalman) {
+    if (fm->kind() == Fusion::Subpixel) m["rejected_observations"] = fm->rejected();
+    if (fm->kind() == Fusion::Cells) {
       m["frac_contains_truth"] = nsets ? json(static_cast<double>(inside) / nsets) : json(nullptr);
       m["mean_area_m2"] = nsets ? json(area / nsets) : json(nullptr);
       m["empty_set_recoveries"] = recoveries;

@@ -16,11 +16,19 @@
 #include "nbv/filter/fusion.hpp"
 #include "nbv/pipeline/tag_tracker.hpp"
 #include "nbv/planning/planner.hpp"
+#include "nbv/stereo/detector_noise.hpp"
 
 namespace nbv {
 
 /// Default cell margin for detected columns, px (see README, "Cell fusion").
 constexpr double kDetectedCellMarginPx = 0.35;
+
+/// The pixel measurement of a session. Integer: the paper's floor(u) + 0.5 only (kalman and
+/// cells). Subpixel: besides, the continuous detected columns go to the sub-pixel fusion, which
+/// then runs beside kalman and cells (those still use floor(u) + 0.5).
+enum class Pixels { Integer, Subpixel };
+const char* toString(Pixels p);
+std::optional<Pixels> parsePixels(const std::string& name);
 
 struct SessionOptions {
   StereoRig rig;
@@ -30,6 +38,11 @@ struct SessionOptions {
   /// The fusion that drives the planner and fills observations.csv's est_/cov_ columns; every
   /// fusion is computed side by side on the same observations and reported in summary.json.
   Fusion fusion = Fusion::Cells;
+  /// Subpixel adds the sub-pixel fusion (required by fusion = Subpixel).
+  Pixels pixels = Pixels::Integer;
+  /// The detector noise model of the sub-pixel fusion and where it came from (summary.json).
+  DetectorNoise detector_noise;
+  std::string detector_noise_source = "built-in";
   /// Cells of detected (rendered or recorded) columns: the margin covers the detector's error
   /// (measured on renders: about 0.07 px sd, -0.05 px bias, strongly correlated across frames).
   CellOptions cells{kDetectedCellMarginPx};

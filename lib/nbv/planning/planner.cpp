@@ -187,8 +187,10 @@ double defaultRho(Fusion fusion) {
   // Sweep of 50 trials x 10,000 iterations over 1e-5 ... 1e-9 (README, "Barrier weight"):
   // kalman: supremum best at 15 cm and ahead of both baselines over 147 of the first 150 mm at
   // 1e-6; cells: supremum best at 1e-5 (lower values let it fall behind the baselines).
+  // subpixel (run/replay only, not swept): as kalman, the other Gaussian filter.
   switch (fusion) {
     case Fusion::Kalman:
+    case Fusion::Subpixel:
       return 1e-6;
     case Fusion::Cells:
       return kPaperRho;
