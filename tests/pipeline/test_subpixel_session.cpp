@@ -8,6 +8,7 @@
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/scene.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/pipeline/session.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;
@@ -212,4 +213,18 @@ TEST(SubpixelRun, IntegerPixelsByDefault) {
   EXPECT_FALSE(s["fusion_means"].contains("subpixel"));
   EXPECT_TRUE(s["fusion_means"].contains("kalman"));
   EXPECT_TRUE(s["fusion_means"].contains("cells"));
+}
+
+// The pipeline accepts a null `why`: invalid options give nullptr, not a crash.
+TEST(SessionNullWhy, CreateWithBadOptionsReturnsNull) {
+  SessionOptions bad;
+  bad.dump_every = -1;
+  EXPECT_EQ(Session::create(bad, nullptr), nullptr);
+  SessionOptions sub;
+  sub.fusion = Fusion::Subpixel;  // without Pixels::Subpixel
+  EXPECT_FALSE(sub.isValid(nullptr));
+  EXPECT_EQ(Session::create(sub, nullptr), nullptr);
+  std::string why;
+  EXPECT_EQ(Session::create(sub, &why), nullptr);
+  EXPECT_NE(why.find("--pixels subpixel"), std::string::npos) << why;
 }

@@ -37,6 +37,8 @@ void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye
 
 bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProgress&)>& progress,
                    const std::atomic<bool>* stop, RunStats* stats, std::string* why) {
+  std::string local_why;
+  if (!why) why = &local_why;
   const auto t_start = Clock::now();
   SessionOptions so = opt.session;
   so.rig = opt.scene.rig;
@@ -119,11 +121,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
         {"render_and_detect", st.sense_wall_s},
         {"overhead_fraction",
          st.sense_wall_s > 0 ? (st.wall_s - st.sense_wall_s) / st.sense_wall_s : 0.0}}}};
-  std::string finish_why;
-  if (!session->finish(extra.dump(), &finish_why) && ok) {
-    *why = finish_why;
-    ok = false;
-  }
+  ok = endSession(*session, extra, ok, why);
   if (stats) *stats = st;
   return ok;
 }

@@ -11,6 +11,8 @@ namespace nbv {
 bool replaySequence(const ReplayOptions& opt,
                     const std::function<void(const ReplayProgress&)>& progress,
                     const std::atomic<bool>* stop, ReplayStats* stats, std::string* why) {
+  std::string local_why;
+  if (!why) why = &local_why;
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -111,11 +113,7 @@ bool replaySequence(const ReplayOptions& opt,
                        {"warnings", reader->warnings()},
                        {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
   if (!st.conversion.empty()) extra["image_conversion"] = st.conversion;
-  std::string finish_why;
-  if (!session->finish(extra.dump(), &finish_why) && ok) {
-    *why = finish_why;
-    ok = false;
-  }
+  ok = endSession(*session, extra, ok, why);
   if (stats) *stats = st;
   return ok;
 }

@@ -10,8 +10,8 @@
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
 #include "nbv/io/observation_log.hpp"
-#include "nbv/viz/frame.hpp"
-#include "nbv/viz/map.hpp"
+#include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/session_frame.hpp"
 #include "nbv/viz/png.hpp"
 
 namespace nbv {
@@ -41,6 +41,8 @@ std::optional<Pixels> parsePixels(const std::string& name) {
 }
 
 bool SessionOptions::isValid(std::string* why) const {
+  std::string local_why;
+  if (!why) why = &local_why;
   if (!rig.isValid(why) || !detector.isValid(why)) return false;
   if (!cells.isValid(why)) return false;
   if (fusion == Fusion::Subpixel && pixels != Pixels::Subpixel) {
@@ -65,6 +67,8 @@ bool SessionOptions::isValid(std::string* why) const {
 Session::~Session() = default;
 
 std::unique_ptr<Session> Session::create(const SessionOptions& options, std::string* why) {
+  std::string local_why;
+  if (!why) why = &local_why;
   if (!options.isValid(why)) return nullptr;
   std::unique_ptr<Session> s(new Session);
   s->opt_ = options;
@@ -156,54 +160,89 @@ double Session::meanTrace() const {
 bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
                            const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
                            FrameReport* report, std::string* why) {
+  std::string local_why;
+  if (!why) why = &local_why;
   auto t0 = Clock::now();
   FrameReport rep;
+  const std::vector<TargetEstimate> fused = fuse(frame, pose, dl, dr, &rep);
+  if (!logObservations(frame, pose, rep, fused, why)) return false;
+  trackFovConstraint(pose);
+  times_.estimate += since(t0);
+
+  t0 = Clock::now();
+  plan(pose, &rep);
+  times_.plan += since(t0);
+
+  t0 = Clock::now();
+  if (!logTrajectory(frame, pose, rep, why)) return false;
+  if (!dumpFrame(frame, pose, left, right, dl, dr, rep, why)) return false;
+  times_.frame_io += since(t0);
+  if (report) *report = std::move(rep);
+  return true;
+}
+
+std::vector<TargetEstimate> Session::fuse(int frame, const Pose2& pose,
+                                          const std::vector<TagDetection>& dl,
+                                          const std::vector<TagDetection>& dr, FrameReport* rep) {
   const std::vector<int>* known = opt_.known_ids ? &*opt_.known_ids : nullptr;
-  rep.result =
+  rep->result =
       associate(dl, dr, opt_.rig, opt_.noise, pose, known, opt_.detector.min_decision_margin);
-  for (const Rejection& r : rep.result.rejections) ++rejected_[toString(r.reason)];
-  if (rep.result.measurements.empty()) ++frames_without_detections_;
+  for (const Rejection& r : rep->result.rejections) ++rejected_[toString(r.reason)];
+  if (rep->result.measurements.empty()) ++frames_without_detections_;
   if (last_pose_) distance_ += (pose.r - last_pose_->r).norm();
   last_pose_ = pose;
   path_.push_back(pose);
   ++frames_;
-  for (const TagMeasurement& m : rep.result.measurements) {
+  // Every fusion on the same observations; the estimate of the one in use after each.
+  std::vector<TargetEstimate> fused;
+  fused.reserve(rep->result.measurements.size());
+  for (const TagMeasurement& m : rep->result.measurements) {
     const Observation obs{pose, m.m, frame};
     for (std::size_t f = 0; f < fusions_.size(); ++f)
       if (f != active_) fusions_[f]->update(m.id, obs);
-    const TargetEstimate& e = fusions_[active_]->update(m.id, obs);
+    fused.push_back(fusions_[active_]->update(m.id, obs));
+  }
+  return fused;
+}
+
+bool Session::logObservations(int frame, const Pose2& pose, const FrameReport& rep,
+                              const std::vector<TargetEstimate>& fused, std::string* why) {
+  for (std::size_t i = 0; i < rep.result.measurements.size(); ++i) {
+    const TagMeasurement& m = rep.result.measurements[i];
     const auto t = opt_.truth.find(m.id);
     const std::optional<Vec2> truth =
         t == opt_.truth.end() ? std::nullopt : std::optional<Vec2>(t->second);
-    ObservationRow row = makeObservationRow(frame, pose, m.id, m.m, e, truth);
+    ObservationRow row = makeObservationRow(frame, pose, m.id, m.m, fused[i], truth);
     row.timestamp_ns = timestamp_ns_;
     if (!files_->observations->append(row, why)) return false;
   }
-  if (!files_->observations->endFrame(why)) return false;
+  return files_->observations->endFrame(why);
+}
+
+void Session::trackFovConstraint(const Pose2& pose) {
   // The barrier's quantity over the true targets (or the estimates without truth).
-  {
-    const Mat2 R = pose.R_CtoG();
-    auto consider = [&](const Vec2& x) {
-      const double g = fovConstraint(opt_.rig, pose.r, R, x);
-      min_g_ = std::min(min_g_, inCommonView(opt_.rig, pose.toCamera(x)) ? g : -std::abs(g));
-    };
-    if (!opt_.truth.empty())
-      for (const auto& [id, x] : opt_.truth) consider(x);
-    else
-      for (const auto& [id, e] : estimates()) consider(e.mean);
-  }
-  times_.estimate += since(t0);
+  const Mat2 R = pose.R_CtoG();
+  auto consider = [&](const Vec2& x) {
+    const double g = fovConstraint(opt_.rig, pose.r, R, x);
+    min_g_ = std::min(min_g_, inCommonView(opt_.rig, pose.toCamera(x)) ? g : -std::abs(g));
+  };
+  if (!opt_.truth.empty())
+    for (const auto& [id, x] : opt_.truth) consider(x);
+  else
+    for (const auto& [id, e] : estimates()) consider(e.mean);
+}
 
-  t0 = Clock::now();
+void Session::plan(const Pose2& pose, FrameReport* rep) {
   if (!estimates().empty()) {
-    rep.plan = planner_->plan(pose, estimateList());
-    rep.planned = true;
+    rep->plan = planner_->plan(pose, estimateList());
+    rep->planned = true;
   } else {
-    rep.plan.pose = pose;
+    rep->plan.pose = pose;
   }
-  times_.plan += since(t0);
+}
 
-  t0 = Clock::now();
+bool Session::logTrajectory(int frame, const Pose2& pose, const FrameReport& rep,
+                            std::string* why) {
   csv::Writer& tr = *files_->trajectory;
   tr.field(frame).field(pose.r.x()).field(pose.r.y()).field(pose.theta);
   if (rep.planned)
@@ -223,94 +262,44 @@ bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, co
       tr.empty();
   }
   tr.endRow();
-  if (!tr.flush(why)) return false;
+  return tr.flush(why);
+}
 
+bool Session::dumpFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                        const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                        const FrameReport& rep, std::string* why) {
   const bool dump = opt_.dump_every > 0 && frame % opt_.dump_every == 0;
   const bool sink = opt_.frame_sink && frame % std::max(1, opt_.frame_sink_every) == 0;
-  if (dump || sink) {
-    auto annotations = [&](const std::vector<TagDetection>& dets, bool is_left) {
-      std::vector<viz::TagAnnotation> out;
-      for (const TagDetection& d : dets) {
-        viz::TagAnnotation a;
-        a.id = d.id;
-        a.corners = d.corners;
-        a.centre = d.centre;
-        a.x_quantized = quantize(d.centre.x) - opt_.rig.cx;
-        a.accepted = false;
-        for (const TagMeasurement& m : rep.result.measurements)
-          if (m.id == d.id) a.accepted = true;
-        for (const Rejection& r : rep.result.rejections)
-          if (r.id == d.id) a.note = toString(r.reason);
-        (void)is_left;
-        out.push_back(a);
-      }
-      return out;
-    };
-    if (!files_->map_bounds) {
-      std::vector<Vec2> pts{pose.r};
-      for (const auto& [id, x] : opt_.truth) pts.push_back(x);
-      for (const auto& [id, e] : estimates()) pts.push_back(e.mean);
-      files_->map_bounds = viz::boundsOf(pts, 0.4);
-    }
-    viz::TopDownMap map(*files_->map_bounds, 700, 700);
-    map.drawGrid();
-    map.drawPath(path_, viz::colors::kBlue);
-    map.drawCamera(pose, opt_.rig, 0.4, viz::colors::kGray);
-    for (const auto& [id, x] : opt_.truth) map.drawTrueTarget(x, viz::colors::kBlack);
-    // Each target's set (the cells, dashed) beside the 3-sigma ellipse of the fusion in use;
-    // those too small for the map's scale again in zoomed insets.
-    const FusionMap* cells = fusion(Fusion::Cells);
-    std::vector<viz::TargetInset> insets;
-    for (const auto& [id, e] : estimates()) {
-      viz::TargetInset in{"tag " + std::to_string(id), {}, e.mean, e.cov, std::nullopt};
-      if (const auto set = cells->setOf(id)) {
-        in.set = set->polygon;
-        map.drawPolygon(set->polygon, viz::colors::kPurple, true, 1);
-      }
-      const auto t = opt_.truth.find(id);
-      if (t != opt_.truth.end()) in.truth = t->second;
-      insets.push_back(std::move(in));
-    }
-    map.drawEstimates(estimates(), 3.0, viz::colors::kRed, true);
-    viz::drawZoomInsets(map, insets, 3.0, viz::colors::kPurple, viz::colors::kRed);
-    if (rep.planned)
-      map.drawPoint(pose.toGlobal(rep.plan.p_nbv), viz::colors::kGreen, viz::Marker::Diamond, 10);
-    map.drawTitle("frame " + std::to_string(frame));
-    map.drawLegend({{"trajectory", viz::colors::kBlue},
-                    {"true target", viz::colors::kBlack, false, false, viz::Marker::Cross},
-                    {std::string("estimate, 3 sigma (") + toString(opt_.fusion) + ")",
-                     viz::colors::kRed, false, false, viz::Marker::Plus},
-                    {"set (cells)", viz::colors::kPurple, true, true},
-                    {"next best view", viz::colors::kGreen, false, false, viz::Marker::Diamond}});
-    map.drawScaleBar();
-    char caption[256];
-    std::snprintf(caption, sizeof caption,
-                  "frame %d  pose (%.4f, %.4f, %.4f)  tags %zu  rejected %zu  distance %.4f m",
-                  frame, pose.r.x(), pose.r.y(), pose.theta, rep.result.measurements.size(),
-                  rep.result.rejections.size(), distance_);
-    const cv::Mat img = viz::composeFrame(viz::annotateImage(left, annotations(dl, true)),
-                                          viz::annotateImage(right, annotations(dr, false)),
-                                          map.image(), caption, 2400);
-    char name[64];
-    if (opt_.timestamp_column && timestamp_ns_)
-      std::snprintf(name, sizeof name, "%06d_%lld.png", frame,
-                    static_cast<long long>(*timestamp_ns_));
-    else
-      std::snprintf(name, sizeof name, "%06d.png", frame);
-    if (dump && !viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why))
-      return false;
-    if (sink && !opt_.frame_sink(frame, img, why)) return false;
-  }
-  times_.frame_io += since(t0);
-  if (report) *report = std::move(rep);
-  return true;
+  if (!dump && !sink) return true;
+  SessionFrameView view;
+  view.frame = frame;
+  view.pose = pose;
+  view.rig = &opt_.rig;
+  view.left = &left;
+  view.right = &right;
+  view.left_detections = &dl;
+  view.right_detections = &dr;
+  view.result = &rep.result;
+  view.plan = rep.planned ? &rep.plan : nullptr;
+  view.path = &path_;
+  view.truth = &opt_.truth;
+  view.fusion = &fusion();
+  view.cells = fusion(Fusion::Cells);
+  view.distance_m = distance_;
+  const cv::Mat img = composeSessionFrame(view, &files_->map_bounds);
+  std::string name = frameFileName(frame);
+  if (opt_.timestamp_column && timestamp_ns_)
+    name = name.substr(0, name.size() - 4) + "_" + std::to_string(*timestamp_ns_) + ".png";
+  if (dump && !viz::writePng((fs::path(opt_.out_dir) / "frames" / name).string(), img, why))
+    return false;
+  return !sink || opt_.frame_sink(frame, img, why);
 }
 
 void Session::skipFrame(int frame, const std::string& why) {
   skipped_.emplace_back(frame, why);
 }
 
-bool Session::finish(const std::string& extra_json, std::string* why) {
+bool Session::finish(const nlohmann::json& extra, std::string* why) {
   using nlohmann::json;
   json s;
   s["frames"] = frames_;
@@ -424,9 +413,16 @@ bool Session::finish(const std::string& extra_json, std::string* why) {
                   {"estimate", times_.estimate},
                   {"plan", times_.plan},
                   {"output", times_.frame_io}};
-  if (!extra_json.empty()) s.update(json::parse(extra_json));
+  if (extra.is_object()) s.update(extra);
   if (!s.contains("frames_per_second")) s["frames_per_second"] = total > 0 ? frames_ / total : 0.0;
   return writeFileAtomic((fs::path(opt_.out_dir) / "summary.json").string(), s.dump(2) + "\n", why);
+}
+
+bool endSession(Session& session, const nlohmann::json& extra, bool ok, std::string* why) {
+  std::string finish_why;
+  if (session.finish(extra, &finish_why)) return ok;
+  if (ok && why) *why = finish_why;
+  return false;
 }
 
 }  // namespace nbv

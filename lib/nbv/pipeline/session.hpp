@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -97,8 +98,8 @@ class Session {
   void setFrameTimestamp(std::optional<std::int64_t> ns) { timestamp_ns_ = ns; }
   /// Counts a frame that could not be used at all (replay: unreadable image, ...).
   void skipFrame(int frame, const std::string& why);
-  /// Writes summary.json (with `extra` members merged in at the top level, as JSON text).
-  bool finish(const std::string& extra_json, std::string* why);
+  /// Writes summary.json (with the members of the object `extra` merged in at the top level).
+  bool finish(const nlohmann::json& extra, std::string* why);
 
   /// The estimates of the fusion in use (SessionOptions::fusion).
   const std::map<int, TargetEstimate>& estimates() const { return fusion().estimates(); }
@@ -129,6 +130,20 @@ class Session {
  private:
   Session() = default;
   struct Files;
+  // The steps of processFrame: associate and fuse (the estimate of the fusion in use after
+  // each measurement), log observations.csv, the field-of-view margin, plan, log
+  // trajectory.csv, the annotated frame.
+  std::vector<TargetEstimate> fuse(int frame, const Pose2& pose,
+                                   const std::vector<TagDetection>& dl,
+                                   const std::vector<TagDetection>& dr, FrameReport* rep);
+  bool logObservations(int frame, const Pose2& pose, const FrameReport& rep,
+                       const std::vector<TargetEstimate>& fused, std::string* why);
+  void trackFovConstraint(const Pose2& pose);
+  void plan(const Pose2& pose, FrameReport* rep);
+  bool logTrajectory(int frame, const Pose2& pose, const FrameReport& rep, std::string* why);
+  bool dumpFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                 const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                 const FrameReport& rep, std::string* why);
   SessionOptions opt_;
   std::unique_ptr<AprilTagDetector> det_left_, det_right_;
   std::unique_ptr<TagTracker> track_left_, track_right_;
@@ -146,5 +161,10 @@ class Session {
   double min_g_ = 1e300;
   std::optional<std::int64_t> timestamp_ns_;
 };
+
+/// The end of a run or replay: summary.json with `extra` merged in. Returns ok when it is
+/// written; otherwise false, with *why (may be null) set to the write's error unless an earlier
+/// one (ok false) is already there.
+bool endSession(Session& session, const nlohmann::json& extra, bool ok, std::string* why);
 
 }  // namespace nbv
