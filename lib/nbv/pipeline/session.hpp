@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <nlohmann/json_fwd.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,11 +17,19 @@
 #include "nbv/filter/fusion.hpp"
 #include "nbv/pipeline/tag_tracker.hpp"
 #include "nbv/planning/planner.hpp"
+#include "nbv/stereo/detector_noise.hpp"
 
 namespace nbv {
 
 /// Default cell margin for detected columns, px (see README, "Cell fusion").
 constexpr double kDetectedCellMarginPx = 0.35;
+
+/// The pixel measurement of a session. Integer: the paper's floor(u) + 0.5 only (kalman and
+/// cells). Subpixel: besides, the continuous detected columns go to the sub-pixel fusion, which
+/// then runs beside kalman and cells (those still use floor(u) + 0.5).
+enum class Pixels { Integer, Subpixel };
+const char* toString(Pixels p);
+std::optional<Pixels> parsePixels(const std::string& name);
 
 struct SessionOptions {
   StereoRig rig;
@@ -30,6 +39,11 @@ struct SessionOptions {
   /// The fusion that drives the planner and fills observations.csv's est_/cov_ columns; every
   /// fusion is computed side by side on the same observations and reported in summary.json.
   Fusion fusion = Fusion::Cells;
+  /// Subpixel adds the sub-pixel fusion (required by fusion = Subpixel).
+  Pixels pixels = Pixels::Integer;
+  /// The detector noise model of the sub-pixel fusion and where it came from (summary.json).
+  DetectorNoise detector_noise;
+  std::string detector_noise_source = "built-in";
   /// Cells of detected (rendered or recorded) columns: the margin covers the detector's error
   /// (measured on renders: about 0.07 px sd, -0.05 px bias, strongly correlated across frames).
   CellOptions cells{kDetectedCellMarginPx};
@@ -84,8 +98,8 @@ class Session {
   void setFrameTimestamp(std::optional<std::int64_t> ns) { timestamp_ns_ = ns; }
   /// Counts a frame that could not be used at all (replay: unreadable image, ...).
   void skipFrame(int frame, const std::string& why);
-  /// Writes summary.json (with `extra` members merged in at the top level, as JSON text).
-  bool finish(const std::string& extra_json, std::string* why);
+  /// Writes summary.json (with the members of the object `extra` merged in at the top level).
+  bool finish(const nlohmann::json& extra, std::string* why);
 
   /// The estimates of the fusion in use (SessionOptions::fusion).
   const std::map<int, TargetEstimate>& estimates() const { return fusion().estimates(); }
@@ -116,6 +130,20 @@ class Session {
  private:
   Session() = default;
   struct Files;
+  // The steps of processFrame: associate and fuse (the estimate of the fusion in use after
+  // each measurement), log observations.csv, the field-of-view margin, plan, log
+  // trajectory.csv, the annotated frame.
+  std::vector<TargetEstimate> fuse(int frame, const Pose2& pose,
+                                   const std::vector<TagDetection>& dl,
+                                   const std::vector<TagDetection>& dr, FrameReport* rep);
+  bool logObservations(int frame, const Pose2& pose, const FrameReport& rep,
+                       const std::vector<TargetEstimate>& fused, std::string* why);
+  void trackFovConstraint(const Pose2& pose);
+  void plan(const Pose2& pose, FrameReport* rep);
+  bool logTrajectory(int frame, const Pose2& pose, const FrameReport& rep, std::string* why);
+  bool dumpFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
+                 const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
+                 const FrameReport& rep, std::string* why);
   SessionOptions opt_;
   std::unique_ptr<AprilTagDetector> det_left_, det_right_;
   std::unique_ptr<TagTracker> track_left_, track_right_;
@@ -133,5 +161,10 @@ class Session {
   double min_g_ = 1e300;
   std::optional<std::int64_t> timestamp_ns_;
 };
+
+/// The end of a run or replay: summary.json with `extra` merged in. Returns ok when it is
+/// written; otherwise false, with *why (may be null) set to the write's error unless an earlier
+/// one (ok false) is already there.
+bool endSession(Session& session, const nlohmann::json& extra, bool ok, std::string* why);
 
 }  // namespace nbv
