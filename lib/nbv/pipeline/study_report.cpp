@@ -157,6 +157,8 @@ bool writeFig5(const std::string& path, const StudyOptions& o, const TrialResult
       for (const Vec2& v : m0.snapshot_sets[s][target]) zoom.include(v);
   }
   viz::TopDownMap z(zoom.padded(0.1), 800, 800);
+  z.drawTitle(std::string(toString(m0.method)) + ", " + toString(m0.fusion) + ": target " +
+              std::to_string(target) + " of trial 0");
   z.drawGrid();
   for (std::size_t s = 1; s < m0.snapshots.size(); ++s) {
     const bool last = s + 1 == m0.snapshots.size();
@@ -172,40 +174,51 @@ bool writeFig5(const std::string& path, const StudyOptions& o, const TrialResult
   if (sets) legend.push_back({"set (cell intersection)", viz::colors::kBlack, true, true});
   legend.push_back({"final estimate", viz::colors::kRed});
   legend.push_back({"ground truth", viz::colors::kBlue, false, false, viz::Marker::Cross});
-  z.drawTitle(std::string(toString(m0.method)) + ", " + toString(m0.fusion) + ": target " +
-              std::to_string(target) + " of trial 0");
-  z.drawLegend(legend);
+  z.drawLegend(legend, z.emptiestCorner(legend));
   z.drawScaleBar();
   return viz::writePng(path, z.image(), why);
 }
 
-bool writeFigures(const std::string& dir, const StudyOptions& o,
-                  const std::vector<TrialResult>& results, const std::vector<MethodCurve>& curves,
-                  std::string* why) {
-  // Fig. 4: mean error against distance over the first 15 cm; solid = the first fusion (the
-  // paper's filter by default), dashed = the others.
+}  // namespace
+
+std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves, const StudyOptions& o,
+                                    std::size_t trials_run) {
   const bool several = o.fusions.size() > 1;
   std::vector<viz::Series> series;
   for (const MethodCurve& c : curves) {
     viz::Series s{curveName(c, several), {}, {}, methodColor(c.method)};
     s.dashed = c.fusion != o.fusions.front();
-    for (std::size_t j = 0;
-         j < c.mean_error.size() && static_cast<double>(j) * o.grid_m <= 0.15 + 1e-12; ++j) {
+    for (std::size_t j = 0; j < c.mean_error.size() && j < c.trials.size() &&
+                            static_cast<std::size_t>(std::max(0, c.trials[j])) >= trials_run &&
+                            static_cast<double>(j) * o.grid_m <= 0.15 + 1e-12;
+         ++j) {
       s.x.push_back(static_cast<double>(j) * o.grid_m);
       s.y.push_back(c.mean_error[j]);
     }
     series.push_back(std::move(s));
   }
+  return series;
+}
+
+namespace {
+
+bool writeFigures(const std::string& dir, const StudyOptions& o,
+                  const std::vector<TrialResult>& results, const std::vector<MethodCurve>& curves,
+                  std::string* why) {
+  // Fig. 4: mean error against distance over the first 15 cm; solid = the first fusion (the
+  // paper's filter by default), dashed = the others. The fusions' errors differ by orders of
+  // magnitude: a log error axis.
+  const std::vector<viz::Series> series = fig4Series(curves, o, results.size());
   viz::PlotOptions po;
-  po.title =
-      "Mean target error vs distance traveled (" + std::to_string(results.size()) + " trials)";
+  po.title = "Mean target error vs distance (" + std::to_string(results.size()) +
+             " trials; each curve ends where the first trial stops)";
   po.x_label = "distance traveled [cm]";
-  po.y_label = "mean error per target [mm]";
+  po.y_label = "mean error per target [mm], log scale";
   po.x_scale = 100.0;
   po.y_scale = 1000.0;
   po.x_min = 0.0;
   po.x_max = 15.0;
-  po.y_min = 0.0;
+  po.log_y = true;
   if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(),
                      viz::linePlot(series, po), why))
     return false;
@@ -220,7 +233,9 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   for (const MethodTrial& m : t0.methods)
     for (const Pose2& p : m.trajectory) pts.push_back(p.r);
   viz::TopDownMap map(viz::boundsOf(pts, 0.25), 900, 700);
+  map.drawTitle("Camera trajectories, trial 0");
   map.drawGrid();
+  const bool several = o.fusions.size() > 1;
   std::vector<viz::LegendEntry> legend;
   for (const MethodTrial& m : t0.methods) {
     const bool dashed = m.fusion != o.fusions.front();
@@ -232,8 +247,7 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   for (const Vec2& x : t0.targets) map.drawTrueTarget(x, viz::colors::kBlack);
   map.drawCamera(t0.methods[0].trajectory.front(), o.planner.rig, 0.3, viz::colors::kGray);
   legend.push_back({"true target", viz::colors::kBlack, false, false, viz::Marker::Cross});
-  map.drawTitle("Camera trajectories, trial 0");
-  map.drawLegend(legend);
+  map.drawLegend(legend, map.emptiestCorner(legend));
   map.drawScaleBar();
   if (!viz::writePng((fs::path(dir) / "fig3_trajectories.png").string(), map.image(), why))
     return false;

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "nbv/sim/study.hpp"
+#include "nbv/viz/plot.hpp"
 
 namespace nbv {
 
@@ -22,7 +23,8 @@ namespace nbv {
 ///   snapshots.csv          the first trial's estimates every snapshot_every observations
 ///   snapshot_sets.csv      the first trial's sets (set fusions) at the same observations
 ///   trials/*.csv           the raw per-trial results that `merge` reads
-///   fig3_trajectories.png, fig4_error_vs_distance.png (dashed: fusions after the first),
+///   fig3_trajectories.png, fig4_error_vs_distance.png (dashed: fusions after the first; log
+///                          error axis; each curve as far as all trials reached: fig4Series),
 ///   fig5_ellipses.png (first fusion), fig5_<fusion>.png (the others, with their sets)
 /// `results` are sorted by trial. On failure false, *why naming the file.
 /// stopped_early (an interrupted run: `results` hold fewer trials than asked) is recorded in
@@ -30,6 +32,13 @@ namespace nbv {
 bool writeStudy(const std::string& dir, const StudyOptions& options,
                 const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
                 bool stopped_early = false);
+
+/// Fig. 4's curves (one per fusion and method, dashed for fusions after the first): mean error
+/// against distance up to 15 cm, each curve only as far as all `trials_run` trials reached (it
+/// ends at the first grid distance averaged over fewer trials), so no curve steps where a trial
+/// drops out.
+std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves,
+                                    const StudyOptions& options, std::size_t trials_run);
 
 /// Reads the raw results of study runs (slices), checks they belong to one study (same
 /// parameters and seed, no trial twice) and writes the outputs one run of all their trials would

@@ -157,8 +157,89 @@ cv::Size textSize(const std::string& text, double scale, int thickness, int* bas
   return s;
 }
 
+namespace {
+thread_local TextLayout* active_layout = nullptr;
+thread_local int group_depth = 0;
+}  // namespace
+
+TextLayout::TextLayout() : previous_(active_layout) {
+  active_layout = this;
+}
+TextLayout::~TextLayout() {
+  active_layout = previous_;
+}
+
+std::vector<TextBox> TextLayout::on(const cv::Mat& img) const {
+  std::vector<TextBox> out;
+  for (const TextBox& b : boxes_)
+    if (b.image == img.datastart) out.push_back(b);
+  return out;
+}
+
+TextGroup::TextGroup() {
+  ++group_depth;
+}
+TextGroup::~TextGroup() {
+  --group_depth;
+}
+
+void recordText(const cv::Mat& img, const cv::Rect& rect, const std::string& text,
+                bool background) {
+  if (!active_layout || img.empty()) return;
+  cv::Size whole;
+  cv::Point ofs;
+  img.locateROI(whole, ofs);
+  active_layout->boxes().push_back({text, rect + ofs, img.datastart, whole, background, {}});
+}
+
+void coverText(const cv::Mat& img, const cv::Rect& rect) {
+  if (!active_layout || img.empty()) return;
+  cv::Size whole;
+  cv::Point ofs;
+  img.locateROI(whole, ofs);
+  const cv::Rect r = rect + ofs;
+  auto& boxes = active_layout->boxes();
+  boxes.erase(std::remove_if(boxes.begin(), boxes.end(),
+                             [&](const TextBox& b) {
+                               return b.background && b.image == img.datastart &&
+                                      (b.rect & r).area() > 0;
+                             }),
+              boxes.end());
+}
+
+void relocateText(const cv::Mat& from, const cv::Mat& to, cv::Point offset) {
+  if (!active_layout || from.empty() || to.empty()) return;
+  cv::Size whole;
+  cv::Point ofs;
+  to.locateROI(whole, ofs);
+  for (TextBox& b : active_layout->boxes())
+    if (b.image == from.datastart) {
+      b.image = to.datastart;
+      b.image_size = whole;
+      b.rect += offset + ofs;
+    }
+}
+
+void nameText(const cv::Mat& img, const std::string& name) {
+  if (!active_layout || img.empty()) return;
+  for (TextBox& b : active_layout->boxes())
+    if (b.image == img.datastart) {
+      b.image = nullptr;
+      b.file = name;
+    }
+}
+
+cv::Rect textRect(const std::string& text, cv::Point org, double scale, int thickness, int pad_px) {
+  int base = 0;
+  const cv::Size s = textSize(text, scale, thickness, &base);
+  return {org.x - pad_px, org.y - s.height - pad_px, s.width + 2 * pad_px,
+          s.height + base + 2 * pad_px};
+}
+
 void drawText(cv::Mat& img, const std::string& text, cv::Point org, double scale,
               const cv::Scalar& color, int thickness, const cv::Scalar* box, int pad_px) {
+  if (group_depth == 0)
+    recordText(img, textRect(text, org, scale, thickness, box ? pad_px : 0), text);
   if (box) {
     int base = 0;
     const cv::Size s = textSize(text, scale, thickness, &base);

@@ -46,9 +46,66 @@ void drawMarker(cv::Mat& img, cv::Point2d centre, Marker marker, const cv::Scala
                 int size_px = 10, int thickness = 2);
 
 /// Text with its baseline-left corner at org, optionally on a filled box (padding pad_px).
+/// Recorded with the active TextLayout.
 void drawText(cv::Mat& img, const std::string& text, cv::Point org, double scale,
               const cv::Scalar& color, int thickness = 1, const cv::Scalar* box = nullptr,
               int pad_px = 3);
+
+/// A text (or a boxed group of texts, e.g. a legend or an inset) placed on an image: its
+/// rectangle in the pixels of the whole image it was drawn on.
+struct TextBox {
+  std::string text;
+  cv::Rect rect;
+  const void* image = nullptr;  ///< the image's pixel buffer (cv::Mat::datastart)
+  cv::Size image_size;          ///< size of that whole image
+  /// A grid label: an opaque box drawn over it later hides it (coverText), which is no overlap.
+  bool background = false;
+  /// Set by nameText (e.g. writePng: the file the image went to); image is then null.
+  std::string file;
+};
+
+/// Records the rectangle of every text the drawing functions place on this thread while it
+/// lives (layout tests check that no two intersect). Recorders nest: the innermost records.
+class TextLayout {
+ public:
+  TextLayout();
+  ~TextLayout();
+  TextLayout(const TextLayout&) = delete;
+  TextLayout& operator=(const TextLayout&) = delete;
+
+  /// The boxes placed on img (an ROI counts as its whole image), in drawing order.
+  std::vector<TextBox> on(const cv::Mat& img) const;
+  std::vector<TextBox>& boxes() { return boxes_; }
+
+ private:
+  std::vector<TextBox> boxes_;
+  TextLayout* previous_;
+};
+
+/// Records a rectangle (ROI-relative pixels of img) with the active TextLayout; no-op without one.
+void recordText(const cv::Mat& img, const cv::Rect& rect, const std::string& text,
+                bool background = false);
+/// An opaque box now covers rect of img: the background boxes it intersects are hidden (dropped).
+void coverText(const cv::Mat& img, const cv::Rect& rect);
+/// After `from` was copied into `to` at offset: moves from's recorded boxes onto to.
+void relocateText(const cv::Mat& from, const cv::Mat& to, cv::Point offset);
+
+/// The boxes of img now belong to `name` (writePng: the file written) and no longer to its
+/// buffer, which a later image may reuse.
+void nameText(const cv::Mat& img, const std::string& name);
+
+/// While alive, drawText records nothing on this thread: a legend records its frame once
+/// instead of each row.
+class TextGroup {
+ public:
+  TextGroup();
+  ~TextGroup();
+  TextGroup(const TextGroup&) = delete;
+  TextGroup& operator=(const TextGroup&) = delete;
+};
+
+/// The rectangle drawText covers (with its box padding when boxed).
+cv::Rect textRect(const std::string& text, cv::Point org, double scale, int thickness, int pad_px);
 
 /// Size of a text line in pixels (width, height above the baseline) and the baseline below.
 cv::Size textSize(const std::string& text, double scale, int thickness, int* baseline = nullptr);

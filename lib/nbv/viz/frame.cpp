@@ -69,6 +69,46 @@ std::string formatX(double x) {
 
 }  // namespace
 
+namespace {
+
+// Candidate top-left corners of a w x h label block around a tag's bounding box (tl, br):
+// above, below, right, left, then the same farther out (reached by a leader line).
+std::vector<cv::Point> labelCandidates(cv::Point tl, cv::Point br, int w, int h, int pad) {
+  std::vector<cv::Point> out;
+  for (int ring = 0; ring < 3; ++ring) {
+    const int d = pad + ring * (h + pad);
+    out.push_back({tl.x, tl.y - d - h});
+    out.push_back({tl.x, br.y + d});
+    out.push_back({br.x + d + ring * w / 2, (tl.y + br.y - h) / 2});
+    out.push_back({tl.x - d - w - ring * w / 2, (tl.y + br.y - h) / 2});
+  }
+  return out;
+}
+
+// Greedy placement: the first candidate inside the image that meets no placed box, else the one
+// overlapping them least (clamped into the image).
+cv::Rect placeLabel(const std::vector<cv::Point>& candidates, cv::Size block, cv::Size image,
+                    const std::vector<cv::Rect>& placed) {
+  cv::Rect best;
+  long best_overlap = -1;
+  for (const cv::Point& c : candidates) {
+    cv::Rect r(c, block);
+    r.x = std::clamp(r.x, 0, std::max(0, image.width - block.width));
+    r.y = std::clamp(r.y, 0, std::max(0, image.height - block.height));
+    long overlap = 0;
+    for (const cv::Rect& p : placed) overlap += (r & p).area();
+    if (r.x != c.x || r.y != c.y) overlap += 1;  // moved: prefer a candidate that fits as is
+    if (best_overlap < 0 || overlap < best_overlap) {
+      best = r;
+      best_overlap = overlap;
+    }
+    if (overlap == 0) break;
+  }
+  return best;
+}
+
+}  // namespace
+
 cv::Mat annotateImage(const cv::Mat& input, const std::vector<TagAnnotation>& tags) {
   cv::Mat img = toBgr8(input);
   if (img.empty()) return img;
@@ -77,6 +117,7 @@ cv::Mat annotateImage(const cv::Mat& input, const std::vector<TagAnnotation>& ta
   const int th = std::max(1, static_cast<int>(std::lround(2 * k)));
   const int pad = std::max(2, static_cast<int>(std::lround(3 * k)));
   const cv::Scalar box_color(30, 30, 30);
+  // Outlines first, then the labels, so that no outline crosses a label.
   for (const auto& t : tags) {
     const cv::Scalar color = t.accepted ? kAcceptedColor : kRejectedColor;
     std::vector<cv::Point2d> outline(t.corners.begin(), t.corners.end());
@@ -84,7 +125,10 @@ cv::Mat annotateImage(const cv::Mat& input, const std::vector<TagAnnotation>& ta
     drawPolyline(img, outline, color, th, !t.accepted);
     drawMarker(img, t.corners[0], Marker::FilledCircle, color, 3 * th + 2);  // first corner
     drawMarker(img, t.centre, Marker::Plus, color, static_cast<int>(12 * k), th);
-
+  }
+  std::vector<cv::Rect> placed;
+  for (const auto& t : tags) {
+    const cv::Scalar color = t.accepted ? kAcceptedColor : kRejectedColor;
     std::vector<std::string> lines = {"id " + std::to_string(t.id) + "  " + formatX(t.x_quantized)};
     if (!t.accepted) lines.front() += "  rejected";
     if (!t.note.empty()) lines.push_back(t.note);
@@ -95,22 +139,32 @@ cv::Mat annotateImage(const cv::Mat& input, const std::vector<TagAnnotation>& ta
       h = std::max(h, s.height + base);
     }
     const int line_h = h + 2 * pad;
-    double top = t.corners[0].y, bottom = t.corners[0].y, left = t.corners[0].x;
+    double top = t.corners[0].y, bottom = t.corners[0].y, left = t.corners[0].x,
+           right = t.corners[0].x;
     for (const auto& c : t.corners) {
       top = std::min(top, c.y);
       bottom = std::max(bottom, c.y);
       left = std::min(left, c.x);
+      right = std::max(right, c.x);
     }
-    const int block_h = line_h * static_cast<int>(lines.size());
-    int y0 = static_cast<int>(std::floor(top)) - pad - block_h;  // above the tag
-    if (y0 < 0) y0 = static_cast<int>(std::ceil(bottom)) + pad;  // else below it
-    y0 = std::clamp(y0, 0, std::max(0, img.rows - block_h));
-    const int x0 =
-        std::clamp(static_cast<int>(std::lround(left)), pad, std::max(pad, img.cols - w - pad));
+    const cv::Size block(w + 2 * pad, line_h * static_cast<int>(lines.size()));
+    const cv::Point tl(static_cast<int>(std::lround(std::clamp(left, -1e6, 1e6))),
+                       static_cast<int>(std::floor(std::clamp(top, -1e6, 1e6))));
+    const cv::Point br(static_cast<int>(std::lround(std::clamp(right, -1e6, 1e6))),
+                       static_cast<int>(std::ceil(std::clamp(bottom, -1e6, 1e6))));
+    const auto candidates = labelCandidates(tl, br, block.width, block.height, pad);
+    const cv::Rect r = placeLabel(candidates, block, img.size(), placed);
+    placed.push_back(r);
+    if (r.tl() != candidates[0] && r.tl() != candidates[1]) {  // away from the tag: leader line
+      const cv::Point2d box_centre(r.x + 0.5 * r.width, r.y + 0.5 * r.height);
+      const cv::Point2d end(std::clamp(t.centre.x, double(r.x), double(r.x + r.width)),
+                            std::clamp(t.centre.y, double(r.y), double(r.y + r.height)));
+      drawSegment(img, t.centre, end == t.centre ? box_centre : end, color, 1);
+    }
     for (std::size_t i = 0; i < lines.size(); ++i) {
-      const int baseline_y = y0 + static_cast<int>(i) * line_h + pad + (h - base);
-      drawText(img, lines[i], {x0, baseline_y}, fs, i == 0 ? color : cv::Scalar(255, 255, 255), 1,
-               &box_color, pad);
+      const int baseline_y = r.y + static_cast<int>(i) * line_h + pad + (h - base);
+      drawText(img, lines[i], {r.x + pad, baseline_y}, fs,
+               i == 0 ? color : cv::Scalar(255, 255, 255), 1, &box_color, pad);
     }
   }
   return img;

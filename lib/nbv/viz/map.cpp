@@ -133,38 +133,51 @@ void TopDownMap::drawGrid() {
   int base = 0;
   const int th = textSize("0", fs, 1, &base).height;
   const double W = image_.cols - 1, H = image_.rows - 1;
+  const double top = top_reserved_;  // lines stay off a title drawn before
   for (double x : ticksIn(bounds_.x_min, bounds_.x_max, step)) {
     const double u = toPixel({x, 0}).x;
-    drawSegment(image_, {u, 0}, {u, H}, colors::kLightGray, 1);
+    drawSegment(image_, {u, top}, {u, H}, colors::kLightGray, 1);
   }
   for (double y : ticksIn(bounds_.y_min, bounds_.y_max, step)) {
     const double v = toPixel({0, y}).y;
-    drawSegment(image_, {0, v}, {W, v}, colors::kLightGray, 1);
+    if (v >= top) drawSegment(image_, {0, v}, {W, v}, colors::kLightGray, 1);
   }
   // Labels after the lines so no line crosses a label; the origin axes slightly darker.
   if (bounds_.x_min <= 0 && bounds_.x_max >= 0) {
     const double u = toPixel({0, 0}).x;
-    drawSegment(image_, {u, 0}, {u, H}, colors::kGray, 1);
+    drawSegment(image_, {u, top}, {u, H}, colors::kGray, 1);
   }
-  if (bounds_.y_min <= 0 && bounds_.y_max >= 0) {
+  if (bounds_.y_min <= 0 && bounds_.y_max >= 0 && toPixel({0, 0}).y >= top) {
     const double v = toPixel({0, 0}).y;
     drawSegment(image_, {0, v}, {W, v}, colors::kGray, 1);
   }
+  // Axis names with the unit: "x [m]" at the right end of the bottom edge, "y [m]" at the top of
+  // the left edge; the tick labels leave room for them.
+  const TextGroup grid_labels;  // recorded as background labels below
+  const auto label = [&](const std::string& s, cv::Point org) {
+    drawText(image_, s, org, fs, label_color);
+    recordText(image_, textRect(s, org, fs, 1, 0), s, true);
+  };
+  const std::string x_name = "x [m]", y_name = "y [m]";
+  const int x_name_left = image_.cols - 4 - textSize(x_name, fs, 1).width;
+  label(x_name, {x_name_left, image_.rows - 2 - base});
   int last_right = -1000;
   for (double x : ticksIn(bounds_.x_min, bounds_.x_max, step)) {
     const double u = toPixel({x, 0}).x;
     const std::string s = formatTick(x, step);
     const int w = textSize(s, fs, 1).width;
     const int left = static_cast<int>(std::lround(u)) + 3;
-    if (left < last_right + 8 || left + w > image_.cols - 2) continue;
-    drawText(image_, s, {left, image_.rows - 4}, fs, label_color);
+    if (left < last_right + 8 || left + w > x_name_left - 8) continue;
+    label(s, {left, image_.rows - 2 - base});
     last_right = left + w;
   }
+  const int y_name_v = top_reserved_ + 6 + th;
+  label(y_name, {3, y_name_v});
   for (double y : ticksIn(bounds_.y_min, bounds_.y_max, step)) {
     const int v = static_cast<int>(std::lround(toPixel({0, y}).y));
-    // Not under the title, nor in the bottom-left corner kept for the scale bar.
-    if (v - 3 - th < 2 + top_reserved_ || v > image_.rows - 5 * th - 30) continue;
-    drawText(image_, formatTick(y, step), {3, v - 3}, fs, label_color);
+    // Not under the title or the axis name, nor in the bottom-left corner kept for the scale bar.
+    if (v - 3 - th < y_name_v + base + 4 || v > image_.rows - 5 * th - 30) continue;
+    label(formatTick(y, step), {3, v - 3});
   }
 }
 
@@ -297,32 +310,67 @@ void TopDownMap::drawTitle(const std::string& title) {
   const double fs = 1.3 * fontScale();
   int base = 0;
   const cv::Size s = textSize(title, fs, 2, &base);
-  drawText(image_, title, {(image_.cols - s.width) / 2, s.height + 8}, fs, colors::kBlack, 2,
-           &colors::kWhite);
+  const cv::Point org((image_.cols - s.width) / 2, s.height + 8);
+  coverText(image_, textRect(title, org, fs, 2, 3));
+  drawText(image_, title, org, fs, colors::kBlack, 2, &colors::kWhite);
   top_reserved_ = std::max(top_reserved_, s.height + base + 12);
+}
+
+TopDownMap::LegendLayout TopDownMap::legendLayout(const std::vector<LegendEntry>& entries,
+                                                  Corner corner) const {
+  LegendLayout l;
+  l.fs = fontScale();
+  l.pad = std::max(4, static_cast<int>(std::lround(8 * l.fs / 0.5)));
+  l.sample = static_cast<int>(std::lround(44 * l.fs / 0.5));
+  int text_w = 0, base = 0;
+  for (const auto& e : entries) {
+    const cv::Size s = textSize(e.label, l.fs, 1, &base);
+    text_w = std::max(text_w, s.width);
+    l.line_h = std::max(l.line_h, s.height + base);
+  }
+  l.line_h = std::max(l.line_h, 12) + l.pad;
+  const int bw = 3 * l.pad + l.sample + text_w,
+            bh = l.pad + l.line_h * static_cast<int>(entries.size());
+  const int m = 10;
+  const bool right = corner == Corner::TopRight || corner == Corner::BottomRight;
+  const bool bottom = corner == Corner::BottomLeft || corner == Corner::BottomRight;
+  // Top legends go below the title; bottom ones leave the lowest rows to the grid labels and the
+  // scale bar.
+  l.box = cv::Rect(right ? image_.cols - bw - m : m,
+                   bottom ? image_.rows - bh - m - 2 * l.line_h : m + top_reserved_, bw, bh);
+  return l;
+}
+
+Corner TopDownMap::emptiestCorner(const std::vector<LegendEntry>& entries) const {
+  // Ink = pixels darker than the grid lines, counted under each candidate box.
+  cv::Mat gray, ink;
+  cv::cvtColor(image_, gray, cv::COLOR_BGR2GRAY);
+  cv::threshold(gray, ink, 200, 255, cv::THRESH_BINARY_INV);
+  Corner best = Corner::TopRight;
+  int best_hits = -1;
+  for (Corner c : {Corner::TopRight, Corner::TopLeft, Corner::BottomRight, Corner::BottomLeft}) {
+    const cv::Rect r = legendLayout(entries, c).box & cv::Rect(0, 0, image_.cols, image_.rows);
+    const int hits = r.area() > 0 ? cv::countNonZero(ink(r)) : 0;
+    if (best_hits < 0 || hits < best_hits) {
+      best_hits = hits;
+      best = c;
+    }
+  }
+  return best;
 }
 
 void TopDownMap::drawLegend(const std::vector<LegendEntry>& entries, Corner corner) {
   if (entries.empty()) return;
-  const double fs = fontScale();
-  const int pad = std::max(4, static_cast<int>(std::lround(8 * fs / 0.5)));
-  const int sample = static_cast<int>(std::lround(44 * fs / 0.5));
-  int text_w = 0, line_h = 0, base = 0;
-  for (const auto& e : entries) {
-    const cv::Size s = textSize(e.label, fs, 1, &base);
-    text_w = std::max(text_w, s.width);
-    line_h = std::max(line_h, s.height + base);
-  }
-  line_h = std::max(line_h, 12) + pad;
-  const int bw = 3 * pad + sample + text_w, bh = pad + line_h * static_cast<int>(entries.size());
-  const int m = 10;
-  const bool right = corner == Corner::TopRight || corner == Corner::BottomRight;
-  const bool bottom = corner == Corner::BottomLeft || corner == Corner::BottomRight;
-  // Top legends go below the title; bottom ones leave the lowest rows to the grid labels.
-  const cv::Rect box(right ? image_.cols - bw - m : m,
-                     bottom ? image_.rows - bh - m - 2 * line_h : m + top_reserved_, bw, bh);
+  const LegendLayout l = legendLayout(entries, corner);
+  const cv::Rect& box = l.box;
+  const double fs = l.fs;
+  const int pad = l.pad, sample = l.sample, line_h = l.line_h;
+  int base = 0;
   cv::rectangle(image_, box, colors::kWhite, cv::FILLED);
   cv::rectangle(image_, box, colors::kGray, 1);
+  coverText(image_, box);
+  recordText(image_, box, "legend");
+  const TextGroup rows;  // the box above stands for its rows
   for (std::size_t i = 0; i < entries.size(); ++i) {
     const auto& e = entries[i];
     const double y = box.y + pad + static_cast<double>(i) * line_h + (line_h - pad) / 2.0;
@@ -338,6 +386,11 @@ void TopDownMap::drawLegend(const std::vector<LegendEntry>& entries, Corner corn
   }
 }
 
+int TopDownMap::scaleBarTop() const {
+  const cv::Size s = textSize(formatLength(niceStep(bounds_.width() / 5.0, 1)), fontScale(), 1);
+  return image_.rows - 16 - 3 * s.height - 14;
+}
+
 void TopDownMap::drawScaleBar() {
   const double fs = fontScale();
   const double len_m = niceStep(bounds_.width() / 5.0, 1);
@@ -345,10 +398,11 @@ void TopDownMap::drawScaleBar() {
   int base = 0;
   const std::string label = formatLength(len_m);
   const cv::Size s = textSize(label, fs, 1, &base);
-  const double x0 = 16, y = image_.rows - 16.0 - 2.0 * s.height;
+  const double x0 = 16, y = image_.rows - 16.0 - 2.0 * s.height;  // box top: scaleBarTop()
   const cv::Rect box(static_cast<int>(x0) - 6, static_cast<int>(y) - s.height - 14,
                      static_cast<int>(std::max(len_px, double(s.width))) + 12, s.height + 24);
   cv::rectangle(image_, box, colors::kWhite, cv::FILLED);
+  coverText(image_, box);
   drawSegment(image_, {x0, y}, {x0 + len_px, y}, colors::kBlack, 2);
   drawSegment(image_, {x0, y - 5}, {x0, y + 5}, colors::kBlack, 2);
   drawSegment(image_, {x0 + len_px, y - 5}, {x0 + len_px, y + 5}, colors::kBlack, 2);
@@ -377,7 +431,7 @@ void drawZoomInsets(TopDownMap& map, const std::vector<TargetInset>& targets, do
   inset_px = std::max(48, std::min(inset_px, std::min(img.cols, img.rows) / 2));
   const int gap = 8;
   int x = gap;
-  const int y = img.rows - inset_px - gap - 48;  // above the scale bar
+  const int y = map.scaleBarTop() - inset_px - gap;  // above the scale bar
   if (y < 0) return;
   for (const TargetInset& t : targets) {
     Bounds b = ellipseBounds(t.mean, t.cov, n_sigma);
@@ -389,11 +443,17 @@ void drawZoomInsets(TopDownMap& map, const std::vector<TargetInset>& targets, do
     if (!t.set.empty()) inset.drawPolygon(t.set, set_color, true, 1);
     inset.drawEstimate(t.mean, t.cov, n_sigma, ellipse_color, Marker::Plus, 8, 1);
     if (t.truth) inset.drawTrueTarget(*t.truth, colors::kBlack, 10);
-    inset.drawScaleBar();
-    drawText(inset.image(), t.label, {6, 6 + textSize(t.label, 0.45, 1).height}, 0.45,
-             colors::kBlack);
+    {
+      const TextGroup inner;  // the inset is recorded as one box on the map
+      inset.drawScaleBar();
+      drawText(inset.image(), t.label, {6, 6 + textSize(t.label, 0.45, 1).height}, 0.45,
+               colors::kBlack);
+    }
     cv::rectangle(inset.image(), cv::Rect(0, 0, inset_px, inset_px), colors::kGray, 1);
-    inset.image().copyTo(img(cv::Rect(x, y, inset_px, inset_px)));
+    const cv::Rect where(x, y, inset_px, inset_px);
+    inset.image().copyTo(img(where));
+    coverText(img, where);
+    recordText(img, where, "inset " + t.label);
     x += inset_px + gap;
   }
 }

@@ -74,7 +74,8 @@ class TopDownMap {
   /// Inverse of toPixel.
   Vec2 toWorld(const cv::Point2d& px) const;
 
-  /// Light grid lines at a 1-2-5 spacing with coordinate labels (metres) along the edges.
+  /// Light grid lines at a 1-2-5 spacing with coordinate labels (metres) along the edges and the
+  /// axis names "x [m]" (bottom right) and "y [m]" (top left, below a title drawn before).
   void drawGrid();
   /// Ground truth: an x marker.
   void drawTrueTarget(const Vec2& p_G, const cv::Scalar& color, int size_px = 14);
@@ -115,12 +116,23 @@ class TopDownMap {
   void drawTitle(const std::string& title);
   /// A boxed legend in a corner.
   void drawLegend(const std::vector<LegendEntry>& entries, Corner corner = Corner::TopRight);
+  /// The corner where drawLegend(entries, corner) would cover the fewest drawn (darker than the
+  /// grid) pixels: call it after drawing the data, before the legend.
+  Corner emptiestCorner(const std::vector<LegendEntry>& entries) const;
   /// A scale bar of a 1-2-5 length near a fifth of the width, bottom left, labelled in m/cm/mm/um.
   void drawScaleBar();
+  /// The top row of the scale bar's box (things placed above it stay clear of it).
+  int scaleBarTop() const;
   /// A north arrow near the bottom-right corner (above the grid labels).
   void drawNorthArrow();
 
  private:
+  struct LegendLayout {
+    cv::Rect box;
+    double fs = 0.5;
+    int pad = 4, sample = 44, line_h = 0;
+  };
+  LegendLayout legendLayout(const std::vector<LegendEntry>& entries, Corner corner) const;
   double fontScale() const;
 
   Bounds bounds_;

@@ -29,6 +29,11 @@ struct PlotOptions {
   bool legend = true;
   /// Displayed value = data value * scale, e.g. y_scale = 100 shows metres as centimetres.
   double x_scale = 1, y_scale = 1;
+  /// Logarithmic y axis: v = log10(y) maps linearly to the plot height, ticks and labels at the
+  /// decades (unlabelled minor ticks at 2..9 when the axis spans at most 5 decades). Values
+  /// <= 0 break the line like NaN. Limits (if given, > 0) are in displayed units; missing ones
+  /// come from the data, rounded outwards to a decade.
+  bool log_y = false;
 };
 
 /// Where the data land in the plot image. Pixel coordinates follow OpenCV drawing: integer
@@ -38,10 +43,16 @@ struct PlotTransform {
   double x_min = 0, x_max = 1;        ///< displayed axis range
   double y_min = 0, y_max = 1;        ///< displayed axis range
   double x_scale = 1, y_scale = 1;    ///< data -> displayed units
-  double x_step = 0.2, y_step = 0.2;  ///< tick spacing, displayed units
+  double x_step = 0.2, y_step = 0.2;  ///< tick spacing, displayed units (log_y: decades)
+  bool log_y = false;                 ///< y_min, y_max > 0 then
 
-  /// Image position of a data point (unscaled units, as stored in a Series).
+  /// Image position of a data point (unscaled units, as stored in a Series). On a log axis a
+  /// value <= 0 gives a NaN row.
   cv::Point2d toPixel(double x, double y) const;
+  /// The labelled y ticks (displayed units), increasing.
+  std::vector<double> yTicks() const;
+  /// A y tick's label: formatTick, or on a log axis "0.01", "1", "100" (1e-4 ... 1e5) or "1e-6".
+  std::string yTickLabel(double y) const;
 };
 
 /// The axis ranges, ticks and plot area linePlot uses for these series and options.

@@ -1,6 +1,7 @@
 #include "nbv/viz/png.hpp"
 
 #include "nbv/io/atomic_file.hpp"
+#include "nbv/viz/draw.hpp"
 
 #include <cerrno>
 #include <cstring>
@@ -23,6 +24,7 @@ bool writePng(const std::string& path, const cv::Mat& img, std::string* why) {
   } catch (const cv::Exception& e) {
     return fail("cannot encode the image as PNG for " + path + ": " + e.what());
   }
+  nameText(img, path);  // a layout test then finds the image's text boxes under its file name
   return writeFileAtomic(path, std::string(bytes.begin(), bytes.end()), why);
 }
 
