@@ -440,7 +440,7 @@ void drawZoomInsets(TopDownMap& map, const std::vector<TargetInset>& targets, do
     if (std::max(b.width(), b.height()) * map.pixelsPerMetre() >= min_span_px) continue;
     if (x + inset_px > img.cols - gap) break;
     TopDownMap inset(b.padded(0.15), inset_px, inset_px);
-    if (!t.set.empty()) inset.drawPolygon(t.set, set_color, true, 1);
+    if (!t.set.empty()) inset.drawPolygon(t.set, set_color, true, 2);
     inset.drawEstimate(t.mean, t.cov, n_sigma, ellipse_color, Marker::Plus, 8, 1);
     if (t.truth) inset.drawTrueTarget(*t.truth, colors::kBlack, 10);
     {
