@@ -37,7 +37,7 @@ TEST(StudyFigures, EveryFigureHasNonOverlappingTextInsideTheImage) {
   }
 }
 
-TEST(StudyFigures, Fig4CurvesEndWhereTheFirstTrialStops) {
+TEST(StudyFigures, Fig4ShowsEveryDistanceReachedAndTheTrialsEachPointAverages) {
   StudyOptions o;
   o.methods = {Method::Supremum, Method::Straight};
   o.fusions = {Fusion::Kalman, Fusion::Cells};
@@ -50,17 +50,25 @@ TEST(StudyFigures, Fig4CurvesEndWhereTheFirstTrialStops) {
   curves[1].mean_error.assign(140, 2e-5);
   curves[1].trials.assign(140, 3);
   for (std::size_t j = 122; j < 140; ++j) curves[1].trials[j] = j < 131 ? 2 : 1;
-  const auto series = fig4Series(curves, o, 3);
+  const auto series = fig4Series(curves, o, 3, false);
   ASSERT_EQ(series.size(), 2u);
   EXPECT_EQ(series[0].x.size(), 151u);  // 0 .. 150 mm
   EXPECT_NEAR(series[0].x.back(), 0.150, 1e-12);
   EXPECT_FALSE(series[0].dashed);
-  ASSERT_EQ(series[1].x.size(), 122u);  // 0 .. 121 mm: the last distance all 3 reached
-  EXPECT_NEAR(series[1].x.back(), 0.121, 1e-12);
+  ASSERT_EQ(series[1].x.size(), 140u);  // 0 .. 139 mm: as far as the last trial went
+  EXPECT_NEAR(series[1].x.back(), 0.139, 1e-12);
   EXPECT_TRUE(series[1].dashed);
   EXPECT_EQ(series[1].name, "straight (cells)");
+  // The panel below: the share of the trials averaged, stepping where the trials stop.
+  const auto share = fig4Series(curves, o, 3, true);
+  ASSERT_EQ(share.size(), 2u);
+  ASSERT_EQ(share[1].y.size(), 140u);
+  EXPECT_DOUBLE_EQ(share[1].y[121], 100.0);
+  EXPECT_NEAR(share[1].y[122], 200.0 / 3.0, 1e-9);
+  EXPECT_NEAR(share[1].y[131], 100.0 / 3.0, 1e-9);
+  for (double y : share[0].y) EXPECT_DOUBLE_EQ(y, 100.0);
 
-  // Drawn: no pixel of the truncated curve's colour right of its end.
+  // Drawn: no pixel of the curve's colour right of where its last trial stopped.
   viz::Series s = series[1];
   s.color = cv::Scalar(255, 0, 0);
   viz::PlotOptions po;
@@ -71,7 +79,7 @@ TEST(StudyFigures, Fig4CurvesEndWhereTheFirstTrialStops) {
   po.legend = false;
   viz::PlotTransform t;
   const cv::Mat img = viz::linePlot({s}, po, &t);
-  const int end_u = static_cast<int>(std::ceil(t.toPixel(0.121, 2e-5).x)) + s.thickness + 1;
+  const int end_u = static_cast<int>(std::ceil(t.toPixel(0.139, 2e-5).x)) + s.thickness + 1;
   int beyond = 0, before = 0;
   for (int v = t.area.y; v < t.area.y + t.area.height; ++v)
     for (int u = t.area.x; u < t.area.x + t.area.width; ++u) {
@@ -81,20 +89,23 @@ TEST(StudyFigures, Fig4CurvesEndWhereTheFirstTrialStops) {
   EXPECT_GT(before, 100);
   EXPECT_EQ(beyond, 0);
 
-  // A real study: every point of every curve averages all trials.
+  // A real study: every point averages the trials that got there, and the panel says how many.
   StudyOptions small;
   small.trials = 2;
   small.iterations = 300;
   small.threads = 1;
   const auto results = runStudy(small);
   const auto real = aggregate(results, small);
-  const auto rs = fig4Series(real, small, results.size());
+  const auto rs = fig4Series(real, small, results.size(), false);
+  const auto rt = fig4Series(real, small, results.size(), true);
   ASSERT_EQ(rs.size(), real.size());
   for (std::size_t c = 0; c < real.size(); ++c) {
     ASSERT_FALSE(rs[c].x.empty());
-    for (std::size_t j = 0; j < rs[c].x.size(); ++j) EXPECT_EQ(real[c].trials[j], 2);
-    if (rs[c].x.size() < real[c].trials.size() && rs[c].x.back() < 0.15 - 1e-9) {
-      EXPECT_LT(real[c].trials[rs[c].x.size()], 2);  // ends exactly where a trial stopped
+    ASSERT_EQ(rt[c].x.size(), rs[c].x.size());
+    for (std::size_t j = 0; j < rs[c].x.size(); ++j) {
+      EXPECT_GE(real[c].trials[j], 1);
+      EXPECT_DOUBLE_EQ(rs[c].y[j], real[c].mean_error[j]);
+      EXPECT_DOUBLE_EQ(rt[c].y[j], 50.0 * real[c].trials[j]);
     }
   }
 }

@@ -33,8 +33,7 @@ std::vector<Series> twoFusionCurves() {
 
 PlotOptions fig4Options(bool log_y) {
   PlotOptions po;
-  po.title =
-      "Mean target error vs distance (3 trials; each curve ends where the first trial stops)";
+  po.title = "Mean target error vs distance (3 trials)";
   po.x_label = "distance traveled [cm]";
   po.y_label = "mean error per target [mm], log scale";
   po.x_scale = 100;

@@ -182,18 +182,18 @@ bool writeFig5(const std::string& path, const StudyOptions& o, const TrialResult
 }  // namespace
 
 std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves, const StudyOptions& o,
-                                    std::size_t trials_run) {
+                                    std::size_t trials_run, bool trials_panel) {
   const bool several = o.fusions.size() > 1;
   std::vector<viz::Series> series;
   for (const MethodCurve& c : curves) {
     viz::Series s{curveName(c, several), {}, {}, methodColor(c.method)};
     s.dashed = c.fusion != o.fusions.front();
-    for (std::size_t j = 0; j < c.mean_error.size() && j < c.trials.size() &&
-                            static_cast<std::size_t>(std::max(0, c.trials[j])) >= trials_run &&
+    for (std::size_t j = 0; j < c.mean_error.size() && j < c.trials.size() && c.trials[j] > 0 &&
                             static_cast<double>(j) * o.grid_m <= 0.15 + 1e-12;
          ++j) {
       s.x.push_back(static_cast<double>(j) * o.grid_m);
-      s.y.push_back(c.mean_error[j]);
+      s.y.push_back(trials_panel ? 100.0 * c.trials[j] / static_cast<double>(trials_run)
+                                 : c.mean_error[j]);
     }
     series.push_back(std::move(s));
   }
@@ -208,10 +208,9 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   // Fig. 4: mean error against distance over the first 15 cm; solid = the first fusion (the
   // paper's filter by default), dashed = the others. The fusions' errors differ by orders of
   // magnitude: a log error axis.
-  const std::vector<viz::Series> series = fig4Series(curves, o, results.size());
+  const std::vector<viz::Series> series = fig4Series(curves, o, results.size(), false);
   viz::PlotOptions po;
-  po.title = "Mean target error vs distance (" + std::to_string(results.size()) +
-             " trials; each curve ends where the first trial stops)";
+  po.title = "Mean target error vs distance (" + std::to_string(results.size()) + " trials)";
   po.x_label = "distance traveled [cm]";
   po.y_label = "mean error per target [mm], log scale";
   po.x_scale = 100.0;
@@ -219,8 +218,23 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   po.x_min = 0.0;
   po.x_max = 15.0;
   po.log_y = true;
-  if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(),
-                     viz::linePlot(series, po), why))
+  // Below: the share of the trials each point averages (a curve steps where a trial stops).
+  viz::PlotOptions pt = po;
+  pt.title = "Trials averaged at each distance";
+  pt.y_label = "trials [%]";
+  pt.y_scale = 1.0;
+  pt.y_min = 0.0;
+  pt.y_max = 100.0;
+  pt.log_y = false;
+  pt.legend = false;
+  pt.height = 260;
+  const cv::Mat errors = viz::linePlot(series, po);
+  const cv::Mat shares = viz::linePlot(fig4Series(curves, o, results.size(), true), pt);
+  cv::Mat fig4;
+  cv::vconcat(errors, shares, fig4);
+  viz::relocateText(errors, fig4, {0, 0});
+  viz::relocateText(shares, fig4, {0, errors.rows});
+  if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(), fig4, why))
     return false;
 
   const auto first = std::find_if(results.begin(), results.end(),

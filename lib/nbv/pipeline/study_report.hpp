@@ -24,7 +24,8 @@ namespace nbv {
 ///   snapshot_sets.csv      the first trial's sets (set fusions) at the same observations
 ///   trials/*.csv           the raw per-trial results that `merge` reads
 ///   fig3_trajectories.png, fig4_error_vs_distance.png (dashed: fusions after the first; log
-///                          error axis; each curve as far as all trials reached: fig4Series),
+///                          error axis, as far as any trial reached; below it the share of
+///                          the trials each point averages: fig4Series),
 ///   fig5_ellipses.png (first fusion), fig5_<fusion>.png (the others, with their sets)
 /// `results` are sorted by trial. On failure false, *why naming the file.
 /// stopped_early (an interrupted run: `results` hold fewer trials than asked) is recorded in
@@ -33,12 +34,13 @@ bool writeStudy(const std::string& dir, const StudyOptions& options,
                 const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
                 bool stopped_early = false);
 
-/// Fig. 4's curves (one per fusion and method, dashed for fusions after the first): mean error
-/// against distance up to 15 cm, each curve only as far as all `trials_run` trials reached (it
-/// ends at the first grid distance averaged over fewer trials), so no curve steps where a trial
-/// drops out.
+/// Fig. 4's curves (one per fusion and method, dashed for fusions after the first) against
+/// distance up to 15 cm, as far as any trial reached: the mean error over the trials that got
+/// there, or (trials_panel) the percentage of the `trials_run` trials it averages, drawn below
+/// the errors so that a step where a trial drops out can be told from a change of the error.
 std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves,
-                                    const StudyOptions& options, std::size_t trials_run);
+                                    const StudyOptions& options, std::size_t trials_run,
+                                    bool trials_panel);
 
 /// Reads the raw results of study runs (slices), checks they belong to one study (same
 /// parameters and seed, no trial twice) and writes the outputs one run of all their trials would
