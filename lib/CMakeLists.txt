@@ -51,7 +51,7 @@ endif()
 if(NBV_BUILD_RENDER)
   # Off-screen OpenGL rendering of scenes with OSMesa; tag bitmaps from the AprilTag library.
   nbv_module(nbv_render EXPORT render DIRS render PUBLIC nbv_io opencv_core
-             PRIVATE PkgConfig::OSMESA PkgConfig::APRILTAG)
+             PRIVATE nbv_detect PkgConfig::OSMESA)
   # AprilTag detection and stereo association.
   nbv_module(nbv_detect EXPORT detect DIRS detect PUBLIC nbv_core opencv_core opencv_imgproc
              PRIVATE PkgConfig::APRILTAG)

@@ -1,11 +1,11 @@
 #include "nbv/calib/board.hpp"
 
-#include <apriltag/apriltag.h>
-#include <apriltag/tag36h11.h>
+#include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/tag_family.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
+#include <map>
 #include <memory>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -18,73 +18,30 @@ namespace {
 constexpr int kTagTotalCells = 10;
 constexpr int kTagBorderCells = 8;
 
-// RAII over the AprilTag C library: the detector owns nothing of the family, so both are kept
-// and destroyed here (detector first).
-class AprilTagDetector {
- public:
-  explicit AprilTagDetector(float quad_decimate)
-      : family_(tag36h11_create()), detector_(apriltag_detector_create()) {
-    apriltag_detector_add_family(detector_, family_);
-    detector_->quad_decimate = quad_decimate;
-    detector_->nthreads = 1;
-    detector_->refine_edges = true;
-  }
-  ~AprilTagDetector() {
-    apriltag_detector_destroy(detector_);
-    tag36h11_destroy(family_);
-  }
-  AprilTagDetector(const AprilTagDetector&) = delete;
-  AprilTagDetector& operator=(const AprilTagDetector&) = delete;
+// The board's tags are tag36h11 (created once).
+const TagFamily& tag36h11() {
+  static const std::unique_ptr<TagFamily> family = TagFamily::create("tag36h11", nullptr);
+  return *family;
+}
 
-  struct Tag {
-    int id;
-    int hamming;
-    cv::Point2d corners[4];  // library convention: pixel centres at i + 0.5
-  };
-  /// gray: CV_8UC1, continuous or not (the view uses its step as stride).
-  std::vector<Tag> detect(const cv::Mat& gray) const {
-    image_u8_t view{gray.cols, gray.rows, static_cast<int32_t>(gray.step), gray.data};
-    zarray_t* dets = apriltag_detector_detect(detector_, &view);
-    std::vector<Tag> out;
-    for (int i = 0; i < zarray_size(dets); ++i) {
-      apriltag_detection_t* det = nullptr;
-      zarray_get(dets, i, &det);
-      Tag t{det->id, det->hamming, {}};
-      for (int k = 0; k < 4; ++k) t.corners[k] = cv::Point2d(det->p[k][0], det->p[k][1]);
-      out.push_back(t);
-    }
-    apriltag_detections_destroy(dets);
-    return out;
+// The detector for `quad_decimate`, one per thread and value (a detector serializes its calls).
+// The settings are the C library's defaults apart from the decimation and refine_edges: no
+// blur, 2 bits corrected.
+const AprilTagDetector& boardDetector(float quad_decimate) {
+  static thread_local std::map<float, std::unique_ptr<AprilTagDetector>> detectors;
+  std::unique_ptr<AprilTagDetector>& d = detectors[quad_decimate];
+  if (!d) {
+    DetectorOptions o;
+    o.family = "tag36h11";
+    o.decimate = quad_decimate;
+    o.threads = 1;
+    o.refine_edges = true;
+    o.sharpening = 0.25;
+    o.blur_sigma = 0.0;
+    o.max_hamming = 2;
+    d = AprilTagDetector::create(o, nullptr);
   }
-
-  /// The tag's bitmap (kTagTotalCells square, 0 black / 255 white), row-major.
-  std::vector<uint8_t> bitmap(int id) const {
-    image_u8_t* im = apriltag_to_image(family_, id);
-    std::vector<uint8_t> bits(static_cast<size_t>(im->width * im->height));
-    for (int y = 0; y < im->height; ++y)
-      for (int x = 0; x < im->width; ++x)
-        bits[static_cast<size_t>(y * im->width + x)] = im->buf[y * im->stride + x];
-    // image_u8_destroy lives in libapriltag-utils, which the pkg-config target does not link;
-    // it is exactly free(buf) + free(im) of the calloc'ed image.
-    std::free(im->buf);
-    std::free(im);
-    return bits;
-  }
-  void setQuadDecimate(float d) { detector_->quad_decimate = d; }
-
- private:
-  apriltag_family_t* family_;
-  apriltag_detector_t* detector_;
-};
-
-int tag36h11Count() {
-  static const int n = [] {
-    apriltag_family_t* f = tag36h11_create();
-    const int count = static_cast<int>(f->ncodes);
-    tag36h11_destroy(f);
-    return count;
-  }();
-  return n;
+  return *d;
 }
 
 cv::Mat toGray(const cv::Mat& image) {
@@ -153,10 +110,10 @@ bool BoardSpec::isValid(std::string* why) const {
         "tag spacing " + std::to_string(spacing_m) +
         " m is below one bit (tag size / 8 = " + std::to_string(tag_size_m / kTagBorderCells) +
         " m): neighbouring tags would lose their white border");
-  if (first_id < 0 || first_id + cols * rows > tag36h11Count())
+  if (first_id < 0 || first_id + cols * rows > tag36h11().count())
     return fail("tag ids " + std::to_string(first_id) + ".." +
                 std::to_string(first_id + cols * rows - 1) + " exceed tag36h11's " +
-                std::to_string(tag36h11Count()) + " codes");
+                std::to_string(tag36h11().count()) + " codes");
   return true;
 }
 
@@ -212,7 +169,6 @@ void drawBoard(cv::Mat& image, const BoardSpec& board, const BoardToImage& to_im
           fillRect(image, c * s, r * s, (c + 1) * s, (r + 1) * s, to_image, 0);
     return;
   }
-  static const AprilTagDetector family(1.0f);
   const double pitch = board.tag_size_m + board.spacing_m;
   const double bit = board.tag_size_m / kTagBorderCells;
   const int border = (kTagTotalCells - kTagBorderCells) / 2;
@@ -223,10 +179,10 @@ void drawBoard(cv::Mat& image, const BoardSpec& board, const BoardToImage& to_im
     for (int c = 0; c < board.cols; ++c) {
       const double x0 = c * pitch, y0 = r * pitch;
       fillRect(image, x0, y0, x0 + board.tag_size_m, y0 + board.tag_size_m, to_image, 0);
-      const std::vector<uint8_t> bits = family.bitmap(board.first_id + r * board.cols + c);
+      const cv::Mat bits = tag36h11().bitmap(board.first_id + r * board.cols + c);
       for (int by = border; by < kTagTotalCells - border; ++by)
         for (int bx = border; bx < kTagTotalCells - border; ++bx) {
-          if (bits[static_cast<size_t>(by * kTagTotalCells + bx)] < 128) continue;
+          if (bits.at<uint8_t>(by, bx) < 128) continue;
           const double cx0 = x0 + (bx - border) * bit, cy0 = y0 + (by - border) * bit;
           fillRect(image, cx0 - grow, cy0 - grow, cx0 + bit + grow, cy0 + bit + grow, to_image,
                    255);
@@ -259,6 +215,8 @@ std::optional<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec&
   };
   if (image.empty()) return fail("empty image");
   if (image.depth() != CV_8U) return fail("image is not 8-bit");
+  if (board.type != BoardType::Chessboard && !(options.quad_decimate >= 1.0f))
+    return fail("quad decimate must be >= 1");
   const cv::Mat gray = toGray(image);
   BoardDetection out;
   if (board.type == BoardType::Chessboard) {
@@ -283,12 +241,9 @@ std::optional<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec&
     for (int i = 0; i < board.pointCount(); ++i) out.ids.push_back(i);
     return out;
   }
-  static thread_local std::unique_ptr<AprilTagDetector> detector;
-  if (!detector) detector = std::make_unique<AprilTagDetector>(options.quad_decimate);
-  detector->setQuadDecimate(options.quad_decimate);
   const int ntags = board.cols * board.rows;
   std::vector<bool> seen(static_cast<size_t>(ntags), false);
-  for (const auto& tag : detector->detect(gray)) {
+  for (const auto& tag : boardDetector(options.quad_decimate).detect(gray)) {
     const int index = tag.id - board.first_id;
     if (index < 0 || index >= ntags || seen[static_cast<size_t>(index)]) continue;
     seen[static_cast<size_t>(index)] = true;

@@ -1,10 +1,8 @@
 #include "nbv/detect/apriltag_detector.hpp"
 
 #include <apriltag/apriltag.h>
-#include <apriltag/tag16h5.h>
-#include <apriltag/tag25h9.h>
-#include <apriltag/tag36h10.h>
-#include <apriltag/tag36h11.h>
+
+#include "nbv/detect/tag_family.hpp"
 
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -35,13 +33,11 @@ bool DetectorOptions::isValid(std::string* why) const {
 }
 
 struct AprilTagDetector::Impl {
-  apriltag_family_t* family = nullptr;
-  void (*destroy_family)(apriltag_family_t*) = nullptr;
+  std::unique_ptr<TagFamily> family;  // declared first: destroyed after the detector
   apriltag_detector_t* td = nullptr;
   cv::Mat scratch;  // reused copy of the input when the library would write to it
   ~Impl() {
     if (td) apriltag_detector_destroy(td);  // does not free the family
-    if (family) destroy_family(family);
   }
 };
 
@@ -58,25 +54,13 @@ std::unique_ptr<AprilTagDetector> AprilTagDetector::create(const DetectorOptions
     return nullptr;
   }
   auto impl = std::make_unique<Impl>();
-  if (o.family == "tag36h11") {
-    impl->family = tag36h11_create();
-    impl->destroy_family = tag36h11_destroy;
-  } else if (o.family == "tag36h10") {
-    impl->family = tag36h10_create();
-    impl->destroy_family = tag36h10_destroy;
-  } else if (o.family == "tag25h9") {
-    impl->family = tag25h9_create();
-    impl->destroy_family = tag25h9_destroy;
-  } else {
-    impl->family = tag16h5_create();
-    impl->destroy_family = tag16h5_destroy;
-  }
+  impl->family = TagFamily::create(o.family, nullptr);
   impl->td = apriltag_detector_create();
   if (!impl->family || !impl->td) {
     if (why) *why = "apriltag: cannot create the detector or family " + o.family;
     return nullptr;
   }
-  apriltag_detector_add_family_bits(impl->td, impl->family, o.max_hamming);
+  apriltag_detector_add_family_bits(impl->td, impl->family->get(), o.max_hamming);
   impl->td->quad_decimate = static_cast<float>(o.decimate);
   impl->td->quad_sigma = static_cast<float>(o.blur_sigma);
   impl->td->nthreads = o.threads;

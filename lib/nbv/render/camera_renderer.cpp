@@ -1,11 +1,8 @@
 #include "nbv/render/camera_renderer.hpp"
 
+#include "nbv/detect/tag_family.hpp"
+
 #include <GL/osmesa.h>
-#include <apriltag/apriltag.h>
-#include <apriltag/tag16h5.h>
-#include <apriltag/tag25h9.h>
-#include <apriltag/tag36h10.h>
-#include <apriltag/tag36h11.h>
 
 #include <cstdint>
 #include <cstdlib>
@@ -31,15 +28,6 @@ namespace {
 std::mutex& contextMutex() {
   static std::mutex m;
   return m;
-}
-
-/// The classic square families whose bitmaps have a one-bit white border around a black one.
-apriltag_family_t* createFamily(const std::string& name, void (**destroy)(apriltag_family_t*)) {
-  if (name == "tag36h11") return *destroy = tag36h11_destroy, tag36h11_create();
-  if (name == "tag36h10") return *destroy = tag36h10_destroy, tag36h10_create();
-  if (name == "tag25h9") return *destroy = tag25h9_destroy, tag25h9_create();
-  if (name == "tag16h5") return *destroy = tag16h5_destroy, tag16h5_create();
-  return nullptr;
 }
 
 /// A mip chain built on the CPU (box filter, cv::INTER_AREA) so that nothing depends on
@@ -147,30 +135,18 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
   if (!(scene.camera_height_m > 0.0)) return fail("camera_height_m must be > 0");
 
   // Tag bitmaps first (no GL needed): unknown family or id is a clear error.
-  void (*destroy_family)(apriltag_family_t*) = nullptr;
-  apriltag_family_t* fam = createFamily(scene.family, &destroy_family);
-  if (!fam)
-    return fail("unknown tag family '" + scene.family +
-                "' (supported: tag36h11, tag36h10, tag25h9, tag16h5)");
+  std::string family_why;
+  const std::unique_ptr<TagFamily> fam = TagFamily::create(scene.family, &family_why);
+  if (!fam) return fail(family_why);
   std::vector<cv::Mat> bitmaps;
   for (const SceneTag& t : scene.tags) {
-    if (t.id < 0 || static_cast<std::uint32_t>(t.id) >= fam->ncodes) {
-      const std::string n = std::to_string(fam->ncodes);
-      destroy_family(fam);
+    if (t.id < 0 || t.id >= fam->count())
       return fail("tag id " + std::to_string(t.id) + " is outside family " + scene.family +
-                  " (0.." + n + ")");
-    }
-    image_u8_t* im = apriltag_to_image(fam, t.id);
-    const cv::Mat view(im->height, im->width, CV_8UC1, im->buf, static_cast<size_t>(im->stride));
+                  " (0.." + std::to_string(fam->count()) + ")");
     cv::Mat big;
-    cv::resize(view, big, cv::Size(), kTexelsPerBit, kTexelsPerBit, cv::INTER_NEAREST);
+    cv::resize(fam->bitmap(t.id), big, cv::Size(), kTexelsPerBit, kTexelsPerBit, cv::INTER_NEAREST);
     bitmaps.push_back(big);
-    // image_u8_destroy() (the documented release) lives in libapriltag-utils, which the
-    // apriltag pkg-config module does not link; its whole body is these two calls.
-    std::free(im->buf);
-    std::free(im);
   }
-  destroy_family(fam);
 
   auto impl = std::make_unique<Impl>();
   impl->width = scene.rig.image_width;

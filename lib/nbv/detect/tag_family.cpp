@@ -1,0 +1,64 @@
+#include "nbv/detect/tag_family.hpp"
+
+#include <apriltag/apriltag.h>
+#include <apriltag/tag16h5.h>
+#include <apriltag/tag25h9.h>
+#include <apriltag/tag36h10.h>
+#include <apriltag/tag36h11.h>
+
+#include <cstdlib>
+#include <utility>
+
+namespace nbv {
+
+std::unique_ptr<TagFamily> TagFamily::create(const std::string& name, std::string* why) {
+  apriltag_family_t* (*make)() = nullptr;
+  void (*destroy)(apriltag_family_t*) = nullptr;
+  if (name == "tag36h11") {
+    make = tag36h11_create;
+    destroy = tag36h11_destroy;
+  } else if (name == "tag36h10") {
+    make = tag36h10_create;
+    destroy = tag36h10_destroy;
+  } else if (name == "tag25h9") {
+    make = tag25h9_create;
+    destroy = tag25h9_destroy;
+  } else if (name == "tag16h5") {
+    make = tag16h5_create;
+    destroy = tag16h5_destroy;
+  } else {
+    if (why)
+      *why = "unknown tag family '" + name + "' (supported: tag36h11, tag36h10, tag25h9, tag16h5)";
+    return nullptr;
+  }
+  apriltag_family_t* family = make();
+  if (!family) {
+    if (why) *why = "apriltag: cannot create the family " + name;
+    return nullptr;
+  }
+  return std::unique_ptr<TagFamily>(new TagFamily(name, family, destroy));
+}
+
+TagFamily::TagFamily(std::string name, apriltag_family* family, void (*destroy)(apriltag_family*))
+    : name_(std::move(name)), family_(family), destroy_(destroy) {}
+
+TagFamily::~TagFamily() {
+  destroy_(family_);
+}
+
+int TagFamily::count() const {
+  return static_cast<int>(family_->ncodes);
+}
+
+cv::Mat TagFamily::bitmap(int id) const {
+  image_u8_t* im = apriltag_to_image(family_, id);
+  const cv::Mat view(im->height, im->width, CV_8UC1, im->buf, static_cast<size_t>(im->stride));
+  cv::Mat bits = view.clone();
+  // image_u8_destroy() (the documented release) lives in libapriltag-utils, which the apriltag
+  // pkg-config module does not link; its whole body is these two calls.
+  std::free(im->buf);
+  std::free(im);
+  return bits;
+}
+
+}  // namespace nbv
