@@ -1,5 +1,7 @@
 #include "nbv/calib/stereo_calibration.hpp"
 
+#include "nbv/io/rectify.hpp"
+
 #include <glob.h>
 
 #include <algorithm>
@@ -333,12 +335,7 @@ std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>
     return fail("the left camera is to the right of the right camera (T_x = " +
                 fixed(T.at<double>(0), 4) + " > 0): swap the --left and --right images");
   RigFile& rf = result.rig;
-  rf.rig.image_width = size.width;
-  rf.rig.image_height = size.height;
-  rf.rig.focal_px = m.P1.at<double>(0, 0);
-  rf.rig.cx = m.P1.at<double>(0, 2) + 0.5;
-  rf.rig.cy = m.P1.at<double>(1, 2) + 0.5;
-  rf.rig.baseline_m = std::abs(m.P2.at<double>(0, 3) / m.P2.at<double>(0, 0));
+  rf.rig = rigFromProjections(m.P1, m.P2, size);
   rf.model = m;
   rf.rms_px = rms;
   if (!rf.rig.isValid(&bad)) return fail("calibrated rig is not valid: " + bad);

@@ -176,16 +176,20 @@ void Rectifier::undistort(int i, const std::vector<Point>& raw, std::vector<Poin
     cv::undistortPoints(raw, *rect, K_[i], D_[i], R_[i], P_[i], kUndistortCriteria);
 }
 
-StereoRig Rectifier::rectifiedRig() const {
+StereoRig rigFromProjections(const cv::Mat& P1, const cv::Mat& P2, cv::Size image_size) {
   StereoRig rig;
-  rig.image_width = size_.width;
-  rig.image_height = size_.height;
-  const cv::Mat& P1 = P_[0];
+  rig.image_width = image_size.width;
+  rig.image_height = image_size.height;
   rig.focal_px = P1.at<double>(0, 0);
   rig.cx = P1.at<double>(0, 2) + 0.5;  // OpenCV pixel centres at i, nbv's at i + 0.5
   rig.cy = P1.at<double>(1, 2) + 0.5;
-  rig.baseline_m = -P_[1].at<double>(0, 3) / P_[1].at<double>(0, 0);
+  rig.baseline_m = std::abs(P2.at<double>(0, 3) / P2.at<double>(0, 0));
   return rig;
+}
+
+// create() refused P2(0,3) / f >= 0, so |P2(0,3) / f| is -P2(0,3) / f.
+StereoRig Rectifier::rectifiedRig() const {
+  return rigFromProjections(P_[0], P_[1], size_);
 }
 
 cv::Point2d Rectifier::rawToRectified(int camera, cv::Point2d raw_px) const {

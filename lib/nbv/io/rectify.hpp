@@ -85,6 +85,12 @@ class Rectifier {
 bool unrectifyPair(const StereoModel& model, const cv::Mat& rect_left, const cv::Mat& rect_right,
                    cv::Mat* raw_left, cv::Mat* raw_right, std::string* why);
 
+/// nbv's rectified rig from OpenCV's rectified projections P1, P2 (CV_64F, 3x4; stereoRectify's
+/// layout): f = P1(0,0); cx = P1(0,2) + 0.5 and cy = P1(1,2) + 0.5 (OpenCV puts pixel centres at
+/// i, nbv at i + 0.5); P2(0,3) = f T'_x with T'_x = -b, so the baseline b = |P2(0,3) / P2(0,0)|
+/// (in the units of T; nbv expects metres); image size as given. Checks nothing.
+StereoRig rigFromProjections(const cv::Mat& P1, const cv::Mat& P2, cv::Size image_size);
+
 /// A plausible unrectified model for tests, built around a nominal rectified rig: both cameras
 /// with f and principal point near the nominal ones (a few pixels off), radial/tangential
 /// distortion (k1 = `k1`, small k2, p1, p2), and the right camera rotated by `rotation_deg` about

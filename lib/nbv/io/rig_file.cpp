@@ -9,6 +9,7 @@
 #include <fstream>
 
 #include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/rectify.hpp"
 
 namespace nbv {
 namespace {
@@ -77,11 +78,8 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     m.P2.convertTo(P2, CV_64F);
     RigFile out;
     StereoRig& rig = out.rig;
-    rig.focal_px = P1.at<double>(0, 0);
-    rig.cx = P1.at<double>(0, 2) + 0.5;
-    rig.cy = P1.at<double>(1, 2) + 0.5;
+    rig = rigFromProjections(P1, P2, cv::Size(rig.image_width, rig.image_height));
     if (!(rig.focal_px > 0.0)) return fail(extrinsics_path, "P1(0,0) (focal length) must be > 0");
-    rig.baseline_m = std::abs(P2.at<double>(0, 3) / P2.at<double>(0, 0));
     if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3)))
       return fail(extrinsics_path,
                   "vertical stereo (P2(1,3) dominates); nbv needs a horizontal rig");
