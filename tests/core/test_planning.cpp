@@ -307,3 +307,29 @@ TEST(Study, OptionsValidation) {
   EXPECT_FALSE(opt.isValid(&why));
   EXPECT_NE(why.find("step"), std::string::npos);
 }
+
+// g_i keeps its value in the common field of view and turns negative elsewhere, also behind the
+// rig, where eq. (12) alone is positive (the mirrored branch of the cone).
+TEST(FovConstraint, SignedValueIsNegativeOutsideTheCommonView) {
+  const StereoRig rig;
+  const Pose2 pose{Vec2(0.5, -0.25), 0.3};
+  for (const double depth : {-5.0, 5.0}) {
+    const Vec2 x = pose.toGlobal(Vec2(0.0, depth));
+    const double g = fovConstraint(rig, pose.r, pose.R_CtoG(), x);
+    EXPECT_GT(g, 0.0) << depth;
+    const double s = signedFovConstraint(rig, pose, x);
+    if (inCommonView(rig, pose.toCamera(x)))
+      EXPECT_EQ(s, g);
+    else
+      EXPECT_EQ(s, -g);
+    EXPECT_EQ(s > 0.0, depth > 0.0);
+  }
+}
+
+TEST(NbvObjective, MostUncertainIsTheFirstLargestTrace) {
+  std::vector<TargetEstimate> est(4);
+  for (int i = 0; i < 4; ++i)
+    est[i] = {Vec2(i, 0), Mat2::Identity() * (i == 1 || i == 3 ? 2 : 1), 1};
+  EXPECT_EQ(mostUncertain(est), 1);
+  EXPECT_EQ(mostUncertain({}), 0);
+}

@@ -9,14 +9,19 @@ const char* toString(Objective o) {
   return o == Objective::Supremum ? "supremum" : "centroid";
 }
 
+int mostUncertain(const std::vector<TargetEstimate>& estimates) {
+  int worst = 0;
+  for (int i = 1; i < static_cast<int>(estimates.size()); ++i)
+    if (estimates[i].cov.trace() > estimates[worst].cov.trace()) worst = i;
+  return worst;
+}
+
 ObjectiveTarget selectObjectiveTarget(Objective o, const Pose2& pose,
                                       const std::vector<TargetEstimate>& estimates) {
   assert(!estimates.empty() && "an objective needs at least one estimated target");
   ObjectiveTarget t;
   if (o == Objective::Supremum) {
-    int worst = 0;
-    for (int i = 1; i < static_cast<int>(estimates.size()); ++i)
-      if (estimates[i].cov.trace() > estimates[worst].cov.trace()) worst = i;
+    const int worst = mostUncertain(estimates);
     t.index = worst;
     t.x_G = estimates[worst].mean;
     t.prior_G = estimates[worst].cov;

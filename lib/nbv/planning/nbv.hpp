@@ -25,6 +25,10 @@ struct ObjectiveTarget {
   int index = -1;  ///< the worst target's index (supremum), -1 for the centroid
 };
 
+/// argmax_j tr U_j: the index of the worst-localized estimate (the first on ties; 0 when there
+/// is none).
+int mostUncertain(const std::vector<TargetEstimate>& estimates);
+
 /// Supremum: i = argmax_j tr U_j (the worst-localized target). Centroid: the virtual target at
 /// p_c = (1/N) sum_i p_i with covariance U_c = (1/N) sum_i U_i (Sec. II). Requires estimates.
 ObjectiveTarget selectObjectiveTarget(Objective o, const Pose2& pose,

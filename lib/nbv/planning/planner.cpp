@@ -15,12 +15,8 @@ double headingTowards(const Vec2& from, const Vec2& to) {
 
 double minConstraint(const StereoRig& rig, const Pose2& pose,
                      const std::vector<TargetEstimate>& estimates) {
-  const Mat2 R = pose.R_CtoG();
   double gmin = std::numeric_limits<double>::infinity();
-  for (const auto& e : estimates) {
-    const double g = fovConstraint(rig, pose.r, R, e.mean);
-    gmin = std::min(gmin, inCommonView(rig, pose.toCamera(e.mean)) ? g : -std::abs(g));
-  }
+  for (const auto& e : estimates) gmin = std::min(gmin, signedFovConstraint(rig, pose, e.mean));
   return gmin;
 }
 
@@ -287,9 +283,7 @@ std::optional<double> predictedFusedTrace(Objective objective, const StereoRig& 
                                           const std::vector<TargetEstimate>& estimates,
                                           double margin_px) {
   const Mat2 R = pose.R_CtoG();
-  int worst = 0;
-  for (int i = 1; i < static_cast<int>(estimates.size()); ++i)
-    if (estimates[i].cov.trace() > estimates[worst].cov.trace()) worst = i;
+  const int worst = mostUncertain(estimates);
   double sum = 0.0;
   for (int i = 0; i < static_cast<int>(estimates.size()); ++i) {
     const Vec2 p = pose.toCamera(estimates[i].mean);

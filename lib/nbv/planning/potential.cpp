@@ -1,5 +1,6 @@
 #include "nbv/planning/potential.hpp"
 
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -19,6 +20,11 @@ double fovConstraint(const StereoRig& rig, const Vec2& r, const Mat2& R, const V
                  q.x() * (e1 * q.transpose() - q * e1.transpose());
   }
   return a2 * depth * depth - q.x() * q.x();
+}
+
+double signedFovConstraint(const StereoRig& rig, const Pose2& pose, const Vec2& x_i) {
+  const double g = fovConstraint(rig, pose.r, pose.R_CtoG(), x_i);
+  return inCommonView(rig, pose.toCamera(x_i)) ? g : -std::abs(g);
 }
 
 double viewPotential(const StereoRig& rig, const ViewGoal& goal, double rho, const Vec2& r,

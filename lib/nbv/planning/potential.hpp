@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "nbv/geometry/pose2.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -17,6 +18,11 @@ namespace nbv {
 ///   alpha^2 (e2^T R^T d - c)(e2 d^T R - R^T d e2^T) - (e1^T R^T d)(e1 d^T R - R^T d e1^T).
 double fovConstraint(const StereoRig& rig, const Vec2& r, const Mat2& R, const Vec2& x_i,
                      Vec2* grad_r = nullptr, Mat2* negGrad_R = nullptr);
+
+/// g_i of eq. (12) at `pose` where x_i is in the common field of view (inCommonView), -|g_i|
+/// elsewhere: on the branch behind the apex g_i is positive too, so its sign alone would call
+/// a target behind the rig seen. The minimum over targets is the FOV barrier's margin.
+double signedFovConstraint(const StereoRig& rig, const Pose2& pose, const Vec2& x_i);
 
 /// The next best view to realize and the targets that must stay in view.
 struct ViewGoal {

@@ -17,12 +17,8 @@ bool isGradient(Method m) {
 }
 
 double minTrueConstraint(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& xs) {
-  const Mat2 R = pose.R_CtoG();
   double gmin = std::numeric_limits<double>::infinity();
-  for (const Vec2& x : xs) {
-    const double g = fovConstraint(rig, pose.r, R, x);
-    gmin = std::min(gmin, inCommonView(rig, pose.toCamera(x)) ? g : -std::abs(g));
-  }
+  for (const Vec2& x : xs) gmin = std::min(gmin, signedFovConstraint(rig, pose, x));
   return gmin;
 }
 
