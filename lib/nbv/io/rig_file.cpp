@@ -10,6 +10,7 @@
 
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rectify.hpp"
+#include "nbv/io/rig_keys.hpp"
 
 namespace nbv {
 namespace {
@@ -126,18 +127,8 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     if (!openYamlFile(path, &fs, why)) return std::nullopt;
     RigFile out;
     StereoRig& rig = out.rig;
-    const char* keys[] = {"image_width", "image_height", "focal_px", "cx", "cy", "baseline_m"};
-    for (const char* key : keys)
-      if (fs[key].empty() || (!fs[key].isReal() && !fs[key].isInt()))
-        return fail(std::string("missing or non-numeric key '") + key + "'");
-    if (!readSize(fs["image_width"], &rig.image_width) ||
-        !readSize(fs["image_height"], &rig.image_height))
-      return fail("image_width and image_height must be integers in 1.." +
-                  std::to_string(kMaxImageSide));
-    rig.focal_px = static_cast<double>(fs["focal_px"]);
-    rig.cx = static_cast<double>(fs["cx"]);
-    rig.cy = static_cast<double>(fs["cy"]);
-    rig.baseline_m = static_cast<double>(fs["baseline_m"]);
+    std::string keys_why;
+    if (!readRigKeys(fs.root(), "", &rig, &keys_why)) return fail(keys_why);
     std::string bad;
     if (!rig.isValid(&bad)) return fail(bad);
     StereoModel m;
@@ -175,9 +166,7 @@ bool saveRigFile(const std::string& path, const RigFile& in, std::string* why) {
     cv::FileStorage fs(
         ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     const StereoRig& rig = in.rig;
-    fs << "image_width" << rig.image_width << "image_height" << rig.image_height;
-    fs << "focal_px" << rig.focal_px << "cx" << rig.cx << "cy" << rig.cy;
-    fs << "baseline_m" << rig.baseline_m;
+    writeRigKeys(fs, rig);
     if (in.model) {
       const StereoModel& m = *in.model;
       const std::pair<const char*, const cv::Mat*> mats[] = {

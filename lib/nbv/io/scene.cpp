@@ -1,5 +1,7 @@
 #include "nbv/io/scene.hpp"
 
+#include "nbv/io/rig_keys.hpp"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -43,19 +45,7 @@ bool readOptional(const cv::FileNode& node, const char* key, const std::string& 
 }
 
 bool readRigInline(const cv::FileNode& n, StereoRig* rig, std::string* err) {
-  double w = 0, h = 0;
-  if (!readNumber(n, "image_width", "rig.", &w, err) ||
-      !readNumber(n, "image_height", "rig.", &h, err) ||
-      !readNumber(n, "focal_px", "rig.", &rig->focal_px, err) ||
-      !readNumber(n, "cx", "rig.", &rig->cx, err) || !readNumber(n, "cy", "rig.", &rig->cy, err) ||
-      !readNumber(n, "baseline_m", "rig.", &rig->baseline_m, err))
-    return false;
-  if (!toIntChecked(w, 1, kMaxImageSide, &rig->image_width) ||
-      !toIntChecked(h, 1, kMaxImageSide, &rig->image_height)) {
-    *err = "rig.image_width and rig.image_height must be integers in 1.." +
-           std::to_string(kMaxImageSide);
-    return false;
-  }
+  if (!readRigKeys(n, "rig.", rig, err)) return false;
   std::string bad;
   if (!rig->isValid(&bad)) {
     *err = "rig: " + bad;
@@ -172,9 +162,9 @@ bool saveScene(const std::string& path, const Scene& s, std::string* why) {
        << "x" << s.start.r.x() << "y" << s.start.r.y() << "theta" << s.start.theta << "}";
     const StereoRig& r = s.rig;
     fs << "rig"
-       << "{"
-       << "image_width" << r.image_width << "image_height" << r.image_height << "focal_px"
-       << r.focal_px << "cx" << r.cx << "cy" << r.cy << "baseline_m" << r.baseline_m << "}";
+       << "{";
+    writeRigKeys(fs, r);
+    fs << "}";
     fs << "tags"
        << "[";
     for (const SceneTag& t : s.tags)
