@@ -1,5 +1,7 @@
 #include "nbv/calib/board_render.hpp"
 
+#include "nbv/sim/split_mix64.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -141,8 +143,7 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
 
 std::vector<BoardPose> sampleBoardPoses(const StereoRig& rig, const BoardSpec& board, int count,
                                         unsigned seed, const PoseSamplerOptions& options) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  SplitMix64 rng(seed);  // platform-stable, unlike std::uniform_real_distribution
   const cv::Rect2d area = board.printedArea();
   const cv::Point3d centre(area.x + 0.5 * area.width, area.y + 0.5 * area.height, 0.0);
   const double w = rig.image_width, h = rig.image_height;
@@ -154,20 +155,20 @@ std::vector<BoardPose> sampleBoardPoses(const StereoRig& rig, const BoardSpec& b
   for (int i = 0; i < count; ++i) {
     BoardPose best;
     for (int attempt = 0; attempt < 2000; ++attempt) {
-      const double fill = options.fill_min + (options.fill_max - options.fill_min) * unit(rng);
+      const double fill = options.fill_min + (options.fill_max - options.fill_min) * rng.uniform();
       const double z = rig.focal_px * area.width / (fill * w);
       // Alternate the dominant tilt axis and its sign so the set spans both directions.
-      const double big = options.max_tilt_deg * kDeg * (0.5 + 0.5 * unit(rng));
-      const double small = options.max_tilt_deg * kDeg * (unit(rng) - 0.5) * 0.6;
+      const double big = options.max_tilt_deg * kDeg * (0.5 + 0.5 * rng.uniform());
+      const double small = options.max_tilt_deg * kDeg * (rng.uniform() - 0.5) * 0.6;
       const double sign = (i / 2) % 2 == 0 ? 1.0 : -1.0;
       const double ax = (i % 2 == 0) ? sign * big : small;
       const double ay = (i % 2 == 0) ? small : sign * big;
-      const double roll = options.max_roll_deg * kDeg * (2.0 * unit(rng) - 1.0);
+      const double roll = options.max_roll_deg * kDeg * (2.0 * rng.uniform() - 1.0);
       BoardPose pose;
       pose.R_BtoRig = rotZ(roll) * rotX(ax) * rotY(ay);
       const double half_x = 0.5 * w * z / rig.focal_px, half_y = 0.5 * h * z / rig.focal_px;
-      const cv::Vec3d target((2.0 * unit(rng) - 1.0) * 0.4 * half_x,
-                             (2.0 * unit(rng) - 1.0) * 0.4 * half_y, z);
+      const cv::Vec3d target((2.0 * rng.uniform() - 1.0) * 0.4 * half_x,
+                             (2.0 * rng.uniform() - 1.0) * 0.4 * half_y, z);
       pose.p_BinRig = target - pose.R_BtoRig * cv::Vec3d(centre.x, centre.y, centre.z);
       // Visibility: the printed corners (whole board) or enough board points in both eyes.
       bool ok = true;

@@ -5,7 +5,6 @@
 
 #include <opencv2/core.hpp>
 #include <optional>
-#include <random>
 #include <string>
 #include <vector>
 

@@ -5,26 +5,10 @@
 #include <vector>
 
 #include "nbv/filter/fusion.hpp"
+#include "nbv/sim/split_mix64.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
-
-/// Deterministic random numbers, identical on every platform (std::*_distribution is not).
-class SplitMix64 {
- public:
-  explicit SplitMix64(std::uint64_t seed) : state_(seed) {}
-  std::uint64_t next() {
-    std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  /// Uniform in [0, 1).
-  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
-
- private:
-  std::uint64_t state_;
-};
 
 /// The seed of trial `trial` of a study seeded with `seed`: independent of how trials are split
 /// over threads or slices.
