@@ -13,13 +13,6 @@
 
 namespace nbv {
 
-enum class Eye { Left, Right };
-
-/// Camera-frame x of an eye's optical centre: -b/2 (left) or +b/2 (right).
-inline double eyeOffset(const StereoRig& rig, Eye eye) {
-  return eye == Eye::Left ? -0.5 * rig.baseline_m : 0.5 * rig.baseline_m;
-}
-
 /// Ground truth: the continuous pixel (u, v) at which the centre of a tag at global position
 /// p_G appears in one eye when the rig is at `rig_pose` (u from nbv::project(), pixel i covering
 /// [i, i+1)). Tags stand at camera height, so v = cy. std::nullopt when the point is not in

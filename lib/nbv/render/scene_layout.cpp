@@ -5,8 +5,6 @@
 #include <sstream>
 #include <vector>
 
-#include "nbv/render/camera_renderer.hpp"
-
 namespace nbv {
 
 bool checkLayout(const Scene& scene, const Pose2& pose, std::string* why, double margin_rad) {

@@ -90,4 +90,12 @@ std::optional<StereoMeasurement> measureColumns(const StereoRig& rig, const Pixe
                                                 const Pose2& pose, double u_left, double u_right,
                                                 std::string* why = nullptr);
 
+/// One camera of the rig.
+enum class Eye { Left, Right };
+
+/// Camera-frame x of an eye's optical centre: -b/2 (left) or +b/2 (right).
+inline double eyeOffset(const StereoRig& rig, Eye eye) {
+  return eye == Eye::Left ? -0.5 * rig.baseline_m : 0.5 * rig.baseline_m;
+}
+
 }  // namespace nbv
