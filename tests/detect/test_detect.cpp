@@ -218,6 +218,38 @@ TEST(Association, EveryRejectionHasItsReason) {
   EXPECT_TRUE(neg.measurements.empty());
 }
 
+// A square detection of half-size h about (u, 384).
+TagDetection squareDet(int id, double u, double h) {
+  TagDetection d = det(id, u);
+  d.corners = {cv::Point2d(u - h, 384 - h), cv::Point2d(u + h, 384 - h),
+               cv::Point2d(u + h, 384 + h), cv::Point2d(u - h, 384 + h)};
+  return d;
+}
+
+TEST(Association, TagCutByTheImageEdgeIsRejectedAtImageBorder) {
+  const StereoRig rig;  // 1024 x 768
+  const PixelNoise noise;
+  const Pose2 pose;
+  // The left detection's right corners 1 px from the right edge (a tag the edge cuts).
+  const auto cut = associate({squareDet(5, 1000.0, 23.0)}, {squareDet(5, 980.0, 23.0)}, rig, noise,
+                             pose, nullptr, 30.0, 2.0);
+  ASSERT_EQ(cut.rejections.size(), 1u);
+  EXPECT_EQ(cut.rejections[0].reason, RejectReason::AtImageBorder);
+  EXPECT_STREQ(toString(cut.rejections[0].reason), "at_image_border");
+  EXPECT_NE(cut.rejections[0].detail.find("left 1 px"), std::string::npos)
+      << cut.rejections[0].detail;
+  EXPECT_TRUE(cut.measurements.empty());
+  // Clear of the edge, or with the check off (0 px), the same pair is measured.
+  EXPECT_EQ(associate({squareDet(5, 990.0, 23.0)}, {squareDet(5, 970.0, 23.0)}, rig, noise, pose,
+                      nullptr, 30.0, 2.0)
+                .measurements.size(),
+            1u);
+  EXPECT_EQ(associate({squareDet(5, 1000.0, 23.0)}, {squareDet(5, 980.0, 23.0)}, rig, noise, pose,
+                      nullptr, 30.0, 0.0)
+                .measurements.size(),
+            1u);
+}
+
 TEST(Association, DetectedPairEndsInTheSameMeasurement) {
   // Two synthetic images with the same tag shifted by 12 px: detect + associate gives the
   // measurement of measureColumns on the detected centres.

@@ -26,6 +26,8 @@ bool DetectorOptions::isValid(std::string* why) const {
     msg << "max_hamming must be 0, 1 or 2, got " << max_hamming;
   else if (!(min_decision_margin >= 0.0) || !std::isfinite(min_decision_margin))
     msg << "min_decision_margin must be >= 0, got " << min_decision_margin;
+  else if (!(min_border_px >= 0.0) || !std::isfinite(min_border_px))
+    msg << "min_border_px must be >= 0, got " << min_border_px;
   else
     return true;
   if (why) *why = msg.str();

@@ -24,6 +24,9 @@ struct DetectorOptions {
   /// Detections below this decision margin are rejected by associate() (reason low_margin).
   /// Clean rendered tags score well above 100; 30 still accepts real, slightly blurred tags.
   double min_decision_margin = 30.0;
+  /// Detections with a corner closer than this to the image's edge are rejected by associate()
+  /// (reason at_image_border): a tag cut by the edge is fitted to it and its centre freezes.
+  double min_border_px = 2.0;
 
   /// True when every value is in range; otherwise *why names the offending option.
   bool isValid(std::string* why = nullptr) const;

@@ -1,6 +1,7 @@
 #include "nbv/detect/stereo_association.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -16,6 +17,8 @@ const char* toString(RejectReason reason) {
       return "duplicate_id";
     case RejectReason::UnknownId:
       return "unknown_id";
+    case RejectReason::AtImageBorder:
+      return "at_image_border";
     case RejectReason::LowMargin:
       return "low_margin";
   }
@@ -25,7 +28,15 @@ const char* toString(RejectReason reason) {
 StereoFrameResult associate(const std::vector<TagDetection>& left,
                             const std::vector<TagDetection>& right, const StereoRig& rig,
                             const PixelNoise& noise, const Pose2& pose,
-                            const std::vector<int>* known_ids, double min_decision_margin) {
+                            const std::vector<int>* known_ids, double min_decision_margin,
+                            double min_border_px) {
+  // Distance of a detection's nearest corner to the image's edge (pixel i covers [i, i+1)).
+  auto border = [&](const TagDetection& d) {
+    double b = std::numeric_limits<double>::infinity();
+    for (const cv::Point2d& c : d.corners)
+      b = std::min({b, c.x, c.y, rig.image_width - c.x, rig.image_height - c.y});
+    return b;
+  };
   std::map<int, std::vector<const TagDetection*>> by_id_left, by_id_right;
   std::map<int, bool> ids;
   for (const auto& d : left) by_id_left[d.id].push_back(&d), ids[d.id] = true;
@@ -62,6 +73,12 @@ StereoFrameResult associate(const std::vector<TagDetection>& left,
       msg << "tag " << id << " decision margin " << dl.decision_margin << " (left), "
           << dr.decision_margin << " (right) below " << min_decision_margin;
       reject(id, RejectReason::LowMargin, msg.str());
+      continue;
+    }
+    if (min_border_px > 0.0 && (border(dl) < min_border_px || border(dr) < min_border_px)) {
+      msg << "tag " << id << " within " << min_border_px << " px of the image edge (left "
+          << border(dl) << " px, right " << border(dr) << " px)";
+      reject(id, RejectReason::AtImageBorder, msg.str());
       continue;
     }
     std::string why;

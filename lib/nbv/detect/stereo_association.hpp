@@ -11,10 +11,17 @@
 
 namespace nbv {
 
-enum class RejectReason { OneImageOnly, NonPositiveDisparity, DuplicateId, UnknownId, LowMargin };
+enum class RejectReason {
+  OneImageOnly,
+  NonPositiveDisparity,
+  DuplicateId,
+  UnknownId,
+  LowMargin,
+  AtImageBorder
+};
 
 /// snake_case name, used as a key in summary.json: one_image_only, non_positive_disparity,
-/// duplicate_id, unknown_id, low_margin.
+/// duplicate_id, unknown_id, low_margin, at_image_border.
 const char* toString(RejectReason reason);
 
 struct TagMeasurement {
@@ -40,6 +47,9 @@ struct StereoFrameResult {
 ///   unknown_id       known_ids is given (a scene is known) and does not contain the id;
 ///   one_image_only   the id is seen in one image only;
 ///   low_margin       a detection's decision margin is below min_decision_margin;
+///   at_image_border  a corner of either detection lies within min_border_px of the image's
+///                    edge (rig.image_width x rig.image_height): a tag cut by the edge is fitted
+///                    to the edge and its centre freezes there, an outlier for every fusion;
 ///   non_positive_disparity  d = x_L - x_R <= 0 after quantization (never triangulated).
 /// Otherwise the measurement is measureColumns(rig, noise, pose, u_L, u_R) with u the detected
 /// centre columns: x = quantize(u) - cx, eq. (1), eq. (2), eq. (7).
@@ -47,7 +57,7 @@ StereoFrameResult associate(const std::vector<TagDetection>& left,
                             const std::vector<TagDetection>& right, const StereoRig& rig,
                             const PixelNoise& noise, const Pose2& pose,
                             const std::vector<int>* known_ids /*nullptr = any*/,
-                            double min_decision_margin);
+                            double min_decision_margin, double min_border_px = 0.0);
 
 /// Convenience for a pair of images: detect in both, then associate() with the detector's
 /// min_decision_margin.

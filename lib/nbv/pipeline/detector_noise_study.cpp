@@ -73,7 +73,8 @@ FrameResiduals measureFrame(const std::vector<TagDetection>& dl,
                             double view_margin_px, double outlier_px) {
   std::vector<int> ids;
   for (const auto& [id, x] : truth) ids.push_back(id);
-  const StereoFrameResult res = associate(dl, dr, rig, PixelNoise{}, pose, &ids, min_margin);
+  const StereoFrameResult res =
+      associate(dl, dr, rig, PixelNoise{}, pose, &ids, min_margin, DetectorOptions{}.min_border_px);
   FrameResiduals out;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const auto& [id, x] = truth[i];

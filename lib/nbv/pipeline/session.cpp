@@ -185,8 +185,8 @@ std::vector<TargetEstimate> Session::fuse(int frame, const Pose2& pose,
                                           const std::vector<TagDetection>& dl,
                                           const std::vector<TagDetection>& dr, FrameReport* rep) {
   const std::vector<int>* known = opt_.known_ids ? &*opt_.known_ids : nullptr;
-  rep->result =
-      associate(dl, dr, opt_.rig, opt_.noise, pose, known, opt_.detector.min_decision_margin);
+  rep->result = associate(dl, dr, opt_.rig, opt_.noise, pose, known,
+                          opt_.detector.min_decision_margin, opt_.detector.min_border_px);
   for (const Rejection& r : rep->result.rejections) ++rejected_[toString(r.reason)];
   if (rep->result.measurements.empty()) ++frames_without_detections_;
   if (last_pose_) distance_ += (pose.r - last_pose_->r).norm();
@@ -221,10 +221,8 @@ bool Session::logObservations(int frame, const Pose2& pose, const FrameReport& r
 
 void Session::trackFovConstraint(const Pose2& pose) {
   // The barrier's quantity over the true targets (or the estimates without truth).
-  const Mat2 R = pose.R_CtoG();
   auto consider = [&](const Vec2& x) {
-    const double g = fovConstraint(opt_.rig, pose.r, R, x);
-    min_g_ = std::min(min_g_, inCommonView(opt_.rig, pose.toCamera(x)) ? g : -std::abs(g));
+    min_g_ = std::min(min_g_, signedFovConstraint(opt_.rig, pose, x));
   };
   if (!opt_.truth.empty())
     for (const auto& [id, x] : opt_.truth) consider(x);
