@@ -230,21 +230,22 @@ TEST(Association, TagCutByTheImageEdgeIsRejectedAtImageBorder) {
   const StereoRig rig;  // 1024 x 768
   const PixelNoise noise;
   const Pose2 pose;
-  // The left detection's right corners 1 px from the right edge (a tag the edge cuts).
-  const auto cut = associate({squareDet(5, 1000.0, 23.0)}, {squareDet(5, 980.0, 23.0)}, rig, noise,
+  // The left detection's right corners 7 px from the right edge: its white border (46 / 8 =
+  // 5.75 px) ends 1.25 px from the edge.
+  const auto cut = associate({squareDet(5, 994.0, 23.0)}, {squareDet(5, 974.0, 23.0)}, rig, noise,
                              pose, nullptr, 30.0, 2.0);
   ASSERT_EQ(cut.rejections.size(), 1u);
   EXPECT_EQ(cut.rejections[0].reason, RejectReason::AtImageBorder);
   EXPECT_STREQ(toString(cut.rejections[0].reason), "at_image_border");
-  EXPECT_NE(cut.rejections[0].detail.find("left 1 px"), std::string::npos)
+  EXPECT_NE(cut.rejections[0].detail.find("left 1.25 px"), std::string::npos)
       << cut.rejections[0].detail;
   EXPECT_TRUE(cut.measurements.empty());
   // Clear of the edge, or with the check off (0 px), the same pair is measured.
-  EXPECT_EQ(associate({squareDet(5, 990.0, 23.0)}, {squareDet(5, 970.0, 23.0)}, rig, noise, pose,
+  EXPECT_EQ(associate({squareDet(5, 990.0, 23.0)}, {squareDet(5, 960.0, 23.0)}, rig, noise, pose,
                       nullptr, 30.0, 2.0)
                 .measurements.size(),
             1u);
-  EXPECT_EQ(associate({squareDet(5, 1000.0, 23.0)}, {squareDet(5, 980.0, 23.0)}, rig, noise, pose,
+  EXPECT_EQ(associate({squareDet(5, 994.0, 23.0)}, {squareDet(5, 974.0, 23.0)}, rig, noise, pose,
                       nullptr, 30.0, 0.0)
                 .measurements.size(),
             1u);

@@ -30,13 +30,19 @@ StereoFrameResult associate(const std::vector<TagDetection>& left,
                             const PixelNoise& noise, const Pose2& pose,
                             const std::vector<int>* known_ids, double min_decision_margin,
                             double min_border_px) {
-  // Distance of a detection's nearest corner to the image's edge (pixel i covers [i, i+1)).
+  // How far a detection's nearest corner is inside its margin: the corners' distance to the
+  // image's edge (pixel i covers [i, i+1)) less the tag's white border (one bit, an eighth of the
+  // black square's side for tag36h11), which the detector needs to see whole.
   auto border = [&](const TagDetection& d) {
-    double b = std::numeric_limits<double>::infinity();
-    for (const cv::Point2d& c : d.corners)
+    double b = std::numeric_limits<double>::infinity(), side = 0.0;
+    for (std::size_t k = 0; k < d.corners.size(); ++k) {
+      const cv::Point2d& c = d.corners[k];
       b = std::min({b, c.x, c.y, rig.image_width - c.x, rig.image_height - c.y});
-    return b;
+      side += cv::norm(d.corners[(k + 1) % d.corners.size()] - c) / 4.0;
+    }
+    return b - side / 8.0;
   };
+
   std::map<int, std::vector<const TagDetection*>> by_id_left, by_id_right;
   std::map<int, bool> ids;
   for (const auto& d : left) by_id_left[d.id].push_back(&d), ids[d.id] = true;
@@ -76,8 +82,8 @@ StereoFrameResult associate(const std::vector<TagDetection>& left,
       continue;
     }
     if (min_border_px > 0.0 && (border(dl) < min_border_px || border(dr) < min_border_px)) {
-      msg << "tag " << id << " within " << min_border_px << " px of the image edge (left "
-          << border(dl) << " px, right " << border(dr) << " px)";
+      msg << "tag " << id << "'s white border within " << min_border_px
+          << " px of the image edge (left " << border(dl) << " px, right " << border(dr) << " px)";
       reject(id, RejectReason::AtImageBorder, msg.str());
       continue;
     }

@@ -47,9 +47,10 @@ struct StereoFrameResult {
 ///   unknown_id       known_ids is given (a scene is known) and does not contain the id;
 ///   one_image_only   the id is seen in one image only;
 ///   low_margin       a detection's decision margin is below min_decision_margin;
-///   at_image_border  a corner of either detection lies within min_border_px of the image's
-///                    edge (rig.image_width x rig.image_height): a tag cut by the edge is fitted
-///                    to the edge and its centre freezes there, an outlier for every fusion;
+///   at_image_border  the white border of either detection (an eighth of the black square's
+///                    side beyond its corners) comes within min_border_px of the image's edge
+///                    (rig.image_width x rig.image_height): a tag whose border the edge cuts is
+///                    detected with its centre frozen near the edge, an outlier for every fusion;
 ///   non_positive_disparity  d = x_L - x_R <= 0 after quantization (never triangulated).
 /// Otherwise the measurement is measureColumns(rig, noise, pose, u_L, u_R) with u the detected
 /// centre columns: x = quantize(u) - cx, eq. (1), eq. (2), eq. (7).
