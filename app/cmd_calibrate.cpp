@@ -39,7 +39,12 @@ int runCalibrate(const CalibrateArgs& a) {
   }
   calib::ProgressFn progress;
   if (!a.quiet) progress = [](const std::string& msg) { std::cerr << "  " << msg << "\n"; };
-  auto result = calib::calibrateStereo(*views, board, a.options, &why, progress);
+  InterruptGuard interrupt;
+  auto result = calib::calibrateStereo(*views, board, a.options, &why, progress, &interrupt.flag());
+  if (!result && interrupt.flag()) {
+    std::cerr << "nbv calibrate: " << why << "; no rig file written\n";
+    return kExitInterrupted;
+  }
   if (!result) {
     std::cerr << "nbv calibrate: error: " << why << "\n";
     return 1;

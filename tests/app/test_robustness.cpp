@@ -128,6 +128,34 @@ TEST(Interrupt, SigtermStopsReplayWithSummaryStoppedEarly) {
   EXPECT_EQ(summary["stopped_early"], true);
 }
 
+TEST(Interrupt, SigtermStopsCalibrateWithoutARigFile) {
+  TempDir tmp;
+  const std::string set = tmp / "set", rig = tmp / "rig.yaml";
+  const auto boards = runNbv("render-board --views 3 --seed 4 --out " + set, tmp);
+  ASSERT_EQ(boards.exit_code, 0) << boards.err;
+  // 300 pairs (copies of the three), so that the board detection is still running when the
+  // signal comes.
+  std::vector<std::string> lefts;
+  for (const auto& e : fs::directory_iterator(set))
+    if (e.path().filename().string().rfind("left_", 0) == 0) lefts.push_back(e.path().string());
+  ASSERT_EQ(lefts.size(), 3u);
+  for (int k = 0; k < 300; ++k) {
+    const std::string l = lefts[k % 3], r = set + "/right_" + l.substr(l.rfind("left_") + 5);
+    fs::copy_file(l, set + "/left_c" + std::to_string(1000 + k) + ".png");
+    fs::copy_file(r, set + "/right_c" + std::to_string(1000 + k) + ".png");
+  }
+  const pid_t pid = spawnNbv(
+      {"calibrate", "--left", set + "/left_*.png", "--right", set + "/right_*.png", "--out", rig},
+      tmp);
+  const int code = terminateWhen(
+      pid, [&] { return slurp(tmp / "bg_stderr.txt").find("pair 3/") != std::string::npos; });
+  const std::string err = slurp(tmp / "bg_stderr.txt");
+  EXPECT_EQ(code, kInterrupted) << err;
+  EXPECT_NE(err.find("interrupted after detecting the board in"), std::string::npos) << err;
+  EXPECT_NE(err.find("no rig file written"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(rig));
+}
+
 TEST(Interrupt, SigtermStopsSimulateWithTrialsThatMergeWithTheRest) {
   TempDir tmp;
   const std::string a = tmp / "a", b = tmp / "b", merged = tmp / "m";

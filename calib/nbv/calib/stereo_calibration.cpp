@@ -143,7 +143,9 @@ bool CalibrationOptions::isValid(std::string* why) const {
 std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>& views,
                                                  const BoardSpec& board,
                                                  const CalibrationOptions& options,
-                                                 std::string* why, const ProgressFn& progress) {
+                                                 std::string* why, const ProgressFn& progress,
+                                                 const std::atomic<bool>* stop) {
+  auto stopped = [&] { return stop && stop->load(); };
   auto fail = [&](const std::string& what) -> std::optional<CalibrationResult> {
     if (why) *why = what;
     return std::nullopt;
@@ -182,6 +184,9 @@ std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>
     ViewReport rep;
     rep.left_name = views[i].left_name;
     rep.right_name = views[i].right_name;
+    if (stopped())
+      return fail("interrupted after detecting the board in " + std::to_string(i) + " of " +
+                  std::to_string(views.size()) + " pairs");
     std::string wl, wr;
     auto dl = detectBoard(views[i].left, board, options.detect, &wl);
     auto dr = detectBoard(views[i].right, board, options.detect, &wr);
@@ -235,6 +240,7 @@ std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>
   cv::Mat K[2], D[2], R, T, E, F, per_view;
   double rms = 0.0;
   for (int pass = 0; pass < 2; ++pass) {
+    if (stopped()) return fail("interrupted during the calibration");
     std::vector<std::vector<cv::Point3f>> obj;
     std::vector<std::vector<cv::Point2f>> img[2];
     for (const auto& p : pairs) {

@@ -2,6 +2,8 @@
 // stereo extrinsics, rectification, and the rectified rig (f, cx, cy, b) the pipeline uses.
 #pragma once
 
+#include <atomic>
+
 #include <functional>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -78,11 +80,14 @@ using ProgressFn = std::function<void(const std::string&)>;
 ///   focal_px = P1(0,0), cx = P1(0,2) + 0.5, cy = P1(1,2) + 0.5, baseline_m = |P2(0,3) / P2(0,0)|
 /// (+0.5: OpenCV puts pixel centres at integers, nbv at i + 0.5), b in the board's unit.
 /// Failures (std::nullopt, *why): no board in any pair, fewer usable views than min_views,
-/// image sizes that differ, a vertical or left/right-swapped rig.
+/// image sizes that differ, a vertical or left/right-swapped rig. When *stop becomes true the
+/// board detection (between pairs) and the calibration (between its passes) stop, with *why
+/// saying how far it got: an interrupted calibration gives no rig.
 std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>& views,
                                                  const BoardSpec& board,
                                                  const CalibrationOptions& options,
-                                                 std::string* why, const ProgressFn& progress = {});
+                                                 std::string* why, const ProgressFn& progress = {},
+                                                 const std::atomic<bool>* stop = nullptr);
 
 /// Human-readable report of a calibration (views used and rejected with reasons, RMS overall
 /// and per view, epipolar error, f and b).
