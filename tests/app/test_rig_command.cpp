@@ -3,8 +3,6 @@
 // the problem with a non-zero exit.
 #include <gtest/gtest.h>
 
-#include <regex>
-
 #include "app/cli_fixture.hpp"
 #include "io/rig_fixtures.hpp"
 #include "nbv/io/foreign_rig.hpp"
@@ -15,10 +13,12 @@ namespace {
 
 // A number printed after `label` ("baseline: 0.110078 m").
 double printed(const std::string& out, const std::string& label) {
-  std::smatch m;
-  const std::regex re(label + ": ([-0-9.eE+]+)");
-  if (!std::regex_search(out, m, re)) return std::nan("");
-  return std::stod(m[1]);
+  const size_t at = out.find(label + ": ");
+  if (at == std::string::npos) return std::nan("");
+  const char* start = out.c_str() + at + label.size() + 2;
+  char* end = nullptr;
+  const double v = std::strtod(start, &end);
+  return end == start ? std::nan("") : v;
 }
 
 struct Case {
