@@ -17,6 +17,7 @@ struct NoiseArgs {
   DetectorNoiseStudyOptions study;
   int threads = 1;
   double step_mm = 0.1;
+  std::string path_kind = "planned";
 };
 
 void printStats(const char* what, const ResidualStats& st) {
@@ -43,6 +44,7 @@ int runDetectorNoise(const NoiseArgs& a) {
   DetectorNoiseStudyOptions opt = a.study;
   opt.detector.threads = a.threads;
   opt.step_m = 1e-3 * a.step_mm;
+  opt.path_kind = a.path_kind == "walk" ? NoisePaths::Walk : NoisePaths::Planned;
   if (!opt.isValid(&why)) return fail("detector-noise", why, 2);
   std::string out = a.out;
   if (out.empty())
@@ -105,6 +107,11 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--frames", a->study.frames, "Frames per slowly moving path (>= 3)")
       ->capture_default_str();
   sub->add_option("--paths", a->study.paths, "Slowly moving paths")->capture_default_str();
+  sub->add_option("--path-kind", a->path_kind,
+                  "How the paths move: planned (as nbv run moves: the next-best-view planner on "
+                  "the path's own detections) or walk (a random walk looking at the tags)")
+      ->check(CLI::IsMember({"planned", "walk"}))
+      ->capture_default_str();
   sub->add_option("--random-poses", a->study.random_poses, "Independent random poses")
       ->capture_default_str();
   sub->add_option("--step-mm", a->step_mm, "Travel per frame along a path, mm (the run's step)")

@@ -1,8 +1,10 @@
 // `nbv detector-noise` and the noise file: the study on rendered frames and on a recorded
 // sequence, the file round trip, bad input.
 #include <fstream>
+#include <sstream>
 
 #include "app/cli_fixture.hpp"
+#include "nbv/io/scene.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 
 using namespace nbv;
@@ -32,12 +34,14 @@ TEST(NoiseFile, RoundTrip) {
   m.right = EyeNoise{-0.03, 0.04, 0.8, 0.02};
   m.sigma_bias_px = 0.05;
   m.phi_bias = 0.99;
+  m.sigma_target_px = 0.025;
   std::string why;
   ASSERT_TRUE(saveDetectorNoise(tmp / "n.yaml", m, nullptr, &why)) << why;
   auto back = loadDetectorNoise(tmp / "n.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->sigma_bias_px, m.sigma_bias_px);
   EXPECT_EQ(back->phi_bias, m.phi_bias);
+  EXPECT_EQ(back->sigma_target_px, m.sigma_target_px);
   for (int e = 0; e < 2; ++e) {
     EXPECT_EQ(back->eye(e).mean_px, m.eye(e).mean_px);
     EXPECT_EQ(back->eye(e).sigma_ar_px, m.eye(e).sigma_ar_px);
@@ -49,6 +53,14 @@ TEST(NoiseFile, RoundTrip) {
   back = loadDetectorNoise(tmp / "hand.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->right.phi, 0.8);
+  EXPECT_EQ(back->sigma_target_px, 0.0);  // optional: files without the constant part read
+  // A non-numeric or negative constant part is refused, naming the key.
+  writeFile(tmp / "st.yaml", std::string(kNoiseFile) + "sigma_target_px: abc\n");
+  EXPECT_FALSE(loadDetectorNoise(tmp / "st.yaml", &why));
+  EXPECT_NE(why.find("sigma_target_px"), std::string::npos) << why;
+  writeFile(tmp / "st.yaml", std::string(kNoiseFile) + "sigma_target_px: -0.1\n");
+  EXPECT_FALSE(loadDetectorNoise(tmp / "st.yaml", &why));
+  EXPECT_NE(why.find("sigma_target_px"), std::string::npos) << why;
 }
 
 TEST(NoiseFile, BadFilesNameTheProblem) {
@@ -96,6 +108,51 @@ TEST(DetectorNoiseCommand, DefaultSceneWritesAFileThatLoadsBack) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("lag1_correlation"), std::string::npos);
   EXPECT_NE(text.find("random_poses"), std::string::npos);
+}
+
+// Planned paths move as `nbv run` moves with its defaults: the first starts at the scene's start
+// and follows the run's trajectory pose for pose; a walk does not.
+TEST(DetectorNoiseStudy, PlannedPathsFollowTheRunsTrajectory) {
+  TempDir tmp;
+  const int frames = 100;
+  const auto r = runNbv("run --steps 100 --quiet --out " + tmp / "run", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // trajectory.csv: frame,cam_x,cam_y,cam_theta,...
+  std::vector<Pose2> run_path;
+  std::ifstream in(tmp / "run/trajectory.csv");
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::stringstream cells(line);
+    std::string c[4];
+    for (auto& x : c) std::getline(cells, x, ',');
+    run_path.push_back(Pose2{Vec2(std::stod(c[1]), std::stod(c[2])), std::stod(c[3])});
+  }
+  ASSERT_EQ(run_path.size(), static_cast<std::size_t>(frames));
+  std::string why;
+  auto scene = loadScene(std::string(NBV_DATA_DIR) + "/scenes/default.yaml", &why);
+  ASSERT_TRUE(scene) << why;
+  DetectorNoiseStudyOptions opt;
+  opt.frames = frames;
+  opt.paths = 1;
+  opt.random_poses = 0;
+  for (NoisePaths kind : {NoisePaths::Planned, NoisePaths::Walk}) {
+    opt.path_kind = kind;
+    auto rep = studyDetectorNoise(*scene, opt, nullptr, nullptr, &why);
+    ASSERT_TRUE(rep) << why;
+    ASSERT_EQ(rep->paths.size(), 1u);
+    ASSERT_EQ(rep->paths[0].size(), run_path.size());
+    double worst = 0.0;
+    for (std::size_t k = 0; k < run_path.size(); ++k) {
+      const Pose2& p = rep->paths[0][k];
+      worst =
+          std::max({worst, (p.r - run_path[k].r).norm(), std::abs(p.theta - run_path[k].theta)});
+    }
+    if (kind == NoisePaths::Planned)
+      EXPECT_LT(worst, 1e-9);  // the CSV's 17 significant digits
+    else
+      EXPECT_GT(worst, 1e-4);
+  }
 }
 
 // The same report on a recorded sequence with poses.csv and targets.csv.

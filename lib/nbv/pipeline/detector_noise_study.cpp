@@ -11,6 +11,7 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/session.hpp"
 #include "nbv/render/camera_renderer.hpp"
 
 namespace nbv {
@@ -66,15 +67,18 @@ bool occluded(const StereoRig& rig, const Pose2& pose,
   return false;
 }
 
+// `associated` (optional) receives the association's measurements, for a planned path's fusion.
 FrameResiduals measureFrame(const std::vector<TagDetection>& dl,
                             const std::vector<TagDetection>& dr, const StereoRig& rig,
                             const Pose2& pose, const std::vector<std::pair<int, Vec2>>& truth,
                             const std::vector<double>& sizes, double min_margin,
-                            double view_margin_px, double outlier_px) {
+                            double view_margin_px, double outlier_px,
+                            StereoFrameResult* associated = nullptr) {
   std::vector<int> ids;
   for (const auto& [id, x] : truth) ids.push_back(id);
   const StereoFrameResult res =
       associate(dl, dr, rig, PixelNoise{}, pose, &ids, min_margin, DetectorOptions{}.min_border_px);
+  if (associated) *associated = res;
   FrameResiduals out;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const auto& [id, x] = truth[i];
@@ -226,27 +230,48 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
     if (progress) progress(prog);
   }
 
+  // A planned path moves as `nbv run` does with its defaults (cells fusion, supremum planner).
+  const bool planned = opt.path_kind == NoisePaths::Planned;
+  const SessionOptions run;
+  PlannerOptions planner_options = run.planner;
+  planner_options.rig = rig;
+  planner_options.noise = run.noise;
+  planner_options.step_m = planner_options.baseline_step_m = opt.step_m;
+  planner_options.flow.rho = defaultRho(run.fusion);
+
   SeriesBuilder moving;
   for (int path = 0; path < opt.paths && !stopped(); ++path) {
     Pose2 p = scene.start;
-    p.theta = lookAt(p.r);
+    if (!planned) p.theta = lookAt(p.r);
     if ((path > 0 || !allInView(p)) && !randomPose(&p)) {
       if (why) *why = "no pose near the start sees every tag";
       return std::nullopt;
     }
     double direction = p.theta + 0.8 * uni(rng);
     TagTracker track_left(*detector, opt.tracker), track_right(*detector, opt.tracker);
+    const auto fusion = makeFusion(run.fusion, rig, run.cells, run.detector_noise);
+    const auto planner = makePlanner(run.method, planner_options);
+    StereoFrameResult associated;
+    rep.paths.emplace_back();
     for (int k = 0; k < opt.frames && !stopped(); ++k) {
-      if (k > 0) {
+      if (k > 0 && !planned) {
         direction += 0.02 * gauss(rng);
         p.r += opt.step_m * Vec2(std::cos(direction), std::sin(direction));
         p.theta = lookAt(p.r);
         if (!allInView(p)) break;
       }
       if (!renderer->render(p, &left, &right, why)) return std::nullopt;
-      const FrameResiduals f =
-          measureFrame(track_left.detect(left), track_right.detect(right), rig, p, truth, sizes,
-                       opt.detector.min_decision_margin, opt.margin_px, opt.outlier_px);
+      rep.paths.back().push_back(p);
+      const FrameResiduals f = measureFrame(track_left.detect(left), track_right.detect(right), rig,
+                                            p, truth, sizes, opt.detector.min_decision_margin,
+                                            opt.margin_px, opt.outlier_px, &associated);
+      if (planned) {
+        for (const TagMeasurement& m : associated.measurements)
+          fusion->update(m.id, Observation{p, m.m, k});
+        std::vector<TargetEstimate> estimates;
+        for (const auto& [id, e] : fusion->estimates()) estimates.push_back(e);
+        if (!estimates.empty()) p = planner->plan(p, estimates).pose;
+      }
       ++rep.frames;
       count(f);
       rep.detections += static_cast<int>(f.r.size());

@@ -28,8 +28,16 @@
 
 namespace nbv {
 
+/// How the study's moving paths move. Planned: as `nbv run` moves with its defaults (the
+/// supremum next-best-view planner on a cells fusion of the path's own detections), so the
+/// constants describe the detector's error along a run's paths, where the camera often heads for
+/// the tags and their images barely move. Walk: a random walk at the run's step that keeps looking
+/// at the tags' centroid.
+enum class NoisePaths { Planned, Walk };
+
 struct DetectorNoiseStudyOptions {
-  int frames = 1500;       ///< frames per slowly moving path (>= 3), as many as a run's steps
+  int frames = 1500;  ///< frames per slowly moving path (>= 3), as many as a run's steps
+  NoisePaths path_kind = NoisePaths::Planned;
   int paths = 4;           ///< slowly moving paths (>= 1); the first starts at the scene start
   int random_poses = 200;  ///< independent random poses (>= 0)
   double step_m = 1e-4;    ///< travel per frame along a path (the run's 0.1 mm)
@@ -57,6 +65,7 @@ struct DetectorNoiseReport {
   ResidualStats random;  ///< random poses (each observation its own series)
   ResidualStats moving;  ///< slowly moving poses (one series per tag and path)
   DetectorNoise model;   ///< fitted to the moving series (and random samples for mu)
+  std::vector<std::vector<Pose2>> paths;  ///< the rig poses of each moving path, frame by frame
 };
 
 struct NoiseStudyProgress {
