@@ -79,8 +79,7 @@ int runDetectorNoise(const NoiseArgs& a) {
   printStats("random poses", rep->random);
   printStats("slowly moving poses", rep->moving);
   const DetectorNoise& m = rep->model;
-  std::printf("model (u = pi(x) + mean + t + beta + c + w):\n");
-  std::printf("  shared constant t: sd %.4f px\n", m.sigma_target_px);
+  std::printf("model (u = pi(x) + mean + beta + c + w):\n");
   std::printf("  shared drift beta: sd %.4f px, phi_b %.4f per frame\n", m.sigma_bias_px,
               m.phi_bias);
   for (int e = 0; e < 2; ++e)

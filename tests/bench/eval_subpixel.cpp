@@ -5,11 +5,7 @@
 // 100, 500 and 1500 frames (beside the log's own Kalman estimate on integer pixels), and the
 // estimate time per observation.
 //
-//   eval_subpixel [--noise FILE | --fit] [--bias estimate|consider] [--rig FILE]
-//                 [--set NAME=VALUE ...] RUN_DIR...
-//
-// --set overrides one constant of the model after loading or fitting: sigma_target_px,
-// sigma_bias_px or phi_bias (for what-if studies of the model).
+//   eval_subpixel [--noise FILE | --fit] [--bias estimate|consider] [--rig FILE] RUN_DIR...
 //
 // RUN_DIR holds observations.csv. --fit fits the noise model to the logs' own residuals against
 // the truth first (a check of the study's constants on closed-loop data; not a fair estimate of
@@ -19,7 +15,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <string>
@@ -53,21 +48,12 @@ int main(int argc, char** argv) {
   SubpixelOptions opt;
   std::vector<std::string> runs;
   bool fit = false;
-  std::vector<std::pair<std::string, double>> sets;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--noise" && i + 1 < argc) {
       noise_file = argv[++i];
     } else if (a == "--fit") {
       fit = true;
-    } else if (a == "--set" && i + 1 < argc) {
-      const std::string kv = argv[++i];
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) {
-        std::fprintf(stderr, "--set needs NAME=VALUE, got %s\n", kv.c_str());
-        return 2;
-      }
-      sets.emplace_back(kv.substr(0, eq), std::atof(kv.c_str() + eq + 1));
     } else if (a == "--rig" && i + 1 < argc) {
       rig_file = argv[++i];
     } else if (a == "--bias" && i + 1 < argc) {
@@ -138,27 +124,12 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  for (const auto& [name, value] : sets) {
-    double* field = name == "sigma_target_px" ? &noise.sigma_target_px
-                    : name == "sigma_bias_px" ? &noise.sigma_bias_px
-                    : name == "phi_bias"      ? &noise.phi_bias
-                                              : nullptr;
-    if (!field) {
-      std::fprintf(stderr, "--set: unknown constant %s\n", name.c_str());
-      return 2;
-    }
-    *field = value;
-  }
-  if (!noise.isValid(&why)) {
-    std::fprintf(stderr, "%s\n", why.c_str());
-    return 2;
-  }
   std::printf(
-      "noise: mu %.4f/%.4f  s_t %.4f  s_b %.4f phi_b %.4f  s_c %.4f/%.4f  phi %.3f/%.3f  s_w "
-      "%.4f/%.4f px; bias %s\n",
-      noise.left.mean_px, noise.right.mean_px, noise.sigma_target_px, noise.sigma_bias_px,
-      noise.phi_bias, noise.left.sigma_ar_px, noise.right.sigma_ar_px, noise.left.phi,
-      noise.right.phi, noise.left.sigma_white_px, noise.right.sigma_white_px,
+      "noise: mu %.4f/%.4f  s_b %.4f phi_b %.4f  s_c %.4f/%.4f  phi %.3f/%.3f  s_w %.4f/%.4f px; "
+      "bias %s\n",
+      noise.left.mean_px, noise.right.mean_px, noise.sigma_bias_px, noise.phi_bias,
+      noise.left.sigma_ar_px, noise.right.sigma_ar_px, noise.left.phi, noise.right.phi,
+      noise.left.sigma_white_px, noise.right.sigma_white_px,
       opt.bias == BiasHandling::Estimate ? "estimate" : "consider");
   std::vector<TagResult> all;
   double seconds = 0.0;

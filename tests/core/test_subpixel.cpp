@@ -82,7 +82,6 @@ DetectorNoise correlatedModel() {
   m.right = EyeNoise{-0.04, 0.05, 0.85, 0.035};
   m.sigma_bias_px = 0.04;
   m.phi_bias = 0.99;
-  m.sigma_target_px = 0.03;
   return m;
 }
 
@@ -187,13 +186,13 @@ TEST(DetectorNoise, SampledSeriesHaveTheModelsStatistics) {
   EXPECT_NEAR(st.left.lag1_correlation, m.left.lag1Correlation(), 0.03);
   EXPECT_NEAR(st.right.lag1_correlation, m.right.lag1Correlation(), 0.03);
   EXPECT_NEAR(st.eye_correlation, 0.0, 0.03);
-  // The series means spread as the two constant shared parts (t and a beta with phi_b = 1) do.
+  // The series means spread as the bias does.
   double b2 = 0;
   for (double b : st.series_bias_px)
     b2 += (b - 0.5 * (st.left.mean_px + st.right.mean_px)) *
           (b - 0.5 * (st.left.mean_px + st.right.mean_px));
-  const double shared = std::hypot(m.sigma_bias_px, m.sigma_target_px);
-  EXPECT_NEAR(std::sqrt(b2 / static_cast<double>(st.series_bias_px.size())), shared, 0.2 * shared);
+  EXPECT_NEAR(std::sqrt(b2 / static_cast<double>(st.series_bias_px.size())), m.sigma_bias_px,
+              0.2 * m.sigma_bias_px);
   // The model's own lag-1 correlation counts the bias in.
   EXPECT_GT(m.lag1Correlation(0), m.left.lag1Correlation());
   EXPECT_LT(m.lag1Correlation(0), 1.0);
@@ -225,8 +224,6 @@ TEST(DetectorNoise, FitRecoversInjectedConstants) {
   // 200 series of 10 correlation times of the shared part each.
   EXPECT_NEAR(fit.sigma_bias_px, m.sigma_bias_px, 0.2 * m.sigma_bias_px);
   EXPECT_NEAR(fit.phi_bias, m.phi_bias, 0.004);
-  // The constant part from the spread of 200 series means (N6): SE about 0.002 px.
-  EXPECT_NEAR(fit.sigma_target_px, m.sigma_target_px, 0.2 * m.sigma_target_px);
 
   // White noise only: no correlation, no bias found.
   series.clear();
@@ -245,7 +242,6 @@ TEST(DetectorNoise, FitRecoversInjectedConstants) {
     EXPECT_LT(fit.eye(e).lag1Correlation(), 0.03);
   }
   EXPECT_LT(fit.sigma_bias_px, 0.01);
-  EXPECT_LT(fit.sigma_target_px, 0.01);
 }
 
 TEST(DetectorNoise, FitRejectsTooLittleOrBadData) {
@@ -307,8 +303,8 @@ TEST(SubpixelFusion, CovarianceSymmetricPositiveDefiniteAndShrinking) {
 }
 
 // A static rig cannot tell the shared bias from the bearing: the variance along the direction a
-// bias moves the triangulated point (A 1, eq. S3) must stay at least (s_b^2 + s_t^2) |A 1|^2
-// however many frames are fused (both are constant here), while with white noise it falls as 1/N.
+// bias moves the triangulated point (A 1, eq. S3) must stay at least s_b^2 |A 1|^2 however many
+// frames are fused, while with white noise it falls as 1/N.
 TEST(SubpixelFusion, BiasKeepsTheCovarianceFromShrinkingAsOneOverN) {
   const StereoRig rig;
   const Pose2 pose = pathPose(0);
@@ -325,9 +321,7 @@ TEST(SubpixelFusion, BiasKeepsTheCovarianceFromShrinkingAsOneOverN) {
     const DetectorNoise m = constantBiasModel();
     SubpixelFusion fusion(rig, m, opt);
     SubpixelFusion white(rig, DetectorNoise::white(0.05), opt);
-    const double floor =
-        (m.sigma_bias_px * m.sigma_bias_px + m.sigma_target_px * m.sigma_target_px) *
-        a.squaredNorm();
+    const double floor = m.sigma_bias_px * m.sigma_bias_px * a.squaredNorm();
     double white_100 = 0;
     for (int k = 0; k < 2000; ++k) {
       const TargetEstimate* e = fusion.update(0, k, pose, u->x(), u->y());

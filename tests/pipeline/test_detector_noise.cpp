@@ -34,14 +34,12 @@ TEST(NoiseFile, RoundTrip) {
   m.right = EyeNoise{-0.03, 0.04, 0.8, 0.02};
   m.sigma_bias_px = 0.05;
   m.phi_bias = 0.99;
-  m.sigma_target_px = 0.025;
   std::string why;
   ASSERT_TRUE(saveDetectorNoise(tmp / "n.yaml", m, nullptr, &why)) << why;
   auto back = loadDetectorNoise(tmp / "n.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->sigma_bias_px, m.sigma_bias_px);
   EXPECT_EQ(back->phi_bias, m.phi_bias);
-  EXPECT_EQ(back->sigma_target_px, m.sigma_target_px);
   for (int e = 0; e < 2; ++e) {
     EXPECT_EQ(back->eye(e).mean_px, m.eye(e).mean_px);
     EXPECT_EQ(back->eye(e).sigma_ar_px, m.eye(e).sigma_ar_px);
@@ -53,14 +51,6 @@ TEST(NoiseFile, RoundTrip) {
   back = loadDetectorNoise(tmp / "hand.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->right.phi, 0.8);
-  EXPECT_EQ(back->sigma_target_px, 0.0);  // optional: files without the constant part read
-  // A non-numeric or negative constant part is refused, naming the key.
-  writeFile(tmp / "st.yaml", std::string(kNoiseFile) + "sigma_target_px: abc\n");
-  EXPECT_FALSE(loadDetectorNoise(tmp / "st.yaml", &why));
-  EXPECT_NE(why.find("sigma_target_px"), std::string::npos) << why;
-  writeFile(tmp / "st.yaml", std::string(kNoiseFile) + "sigma_target_px: -0.1\n");
-  EXPECT_FALSE(loadDetectorNoise(tmp / "st.yaml", &why));
-  EXPECT_NE(why.find("sigma_target_px"), std::string::npos) << why;
 }
 
 TEST(NoiseFile, BadFilesNameTheProblem) {

@@ -56,7 +56,6 @@ bool SubpixelFusion::initialize(Track* t, const Pose2& pose, const Vec2& z,
   auto p = triangulate(rig_, z.x() - rig_.cx, z.y() - rig_.cx, &J_p_x, why);
   if (!p) return false;
   const Mat2 A = pose.R_CtoG() * J_p_x;  // dx_G / d(u_L, u_R)
-  const double st2 = noise_.sigma_target_px * noise_.sigma_target_px;
   const double sb2 = noise_.sigma_bias_px * noise_.sigma_bias_px;
   const Vec2 sc2(noise_.left.sigma_ar_px * noise_.left.sigma_ar_px,
                  noise_.right.sigma_ar_px * noise_.right.sigma_ar_px);
@@ -66,25 +65,23 @@ bool SubpixelFusion::initialize(Track* t, const Pose2& pose, const Vec2& z,
   t->s.setZero();
   t->s.head<2>() = pose.toGlobal(*p);
   t->P.setZero();
-  const Mat2 N = (st2 + sb2) * Mat2::Ones() + Mat2((sc2 + sw2).asDiagonal());
+  const Mat2 N = sb2 * Mat2::Ones() + Mat2((sc2 + sw2).asDiagonal());
   t->P.topLeftCorner<2, 2>() = A * N * A.transpose();
-  t->P.block<2, 1>(0, 2) = -A * Vec2::Ones() * st2;
-  t->P.block<2, 1>(0, 3) = -A * Vec2::Ones() * sb2;
-  t->P.block<2, 2>(0, 4) = -A * Mat2(sc2.asDiagonal());
-  t->P(2, 2) = st2;
-  t->P(3, 3) = sb2;
-  t->P.block<2, 2>(4, 4) = sc2.asDiagonal();
-  t->P.block<4, 2>(2, 0) = t->P.block<2, 4>(0, 2).transpose();
+  t->P.block<2, 1>(0, 2) = -A * Vec2::Ones() * sb2;
+  t->P.block<2, 2>(0, 3) = -A * Mat2(sc2.asDiagonal());
+  t->P(2, 2) = sb2;
+  t->P.block<2, 2>(3, 3) = sc2.asDiagonal();
+  t->P.block<3, 2>(2, 0) = t->P.block<2, 3>(0, 2).transpose();
   return true;
 }
 
 void SubpixelFusion::predict(Track* t, int gap) const {
-  // F and Qd of the header: state i decays by phi^g and gains s^2 (1 - phi^(2 g)); t is static.
+  // F and Qd of the header: state i decays by phi^g and gains s^2 (1 - phi^(2 g)).
   const double phi[3] = {noise_.phi_bias, noise_.left.phi, noise_.right.phi};
   const double sd[3] = {noise_.sigma_bias_px, noise_.left.sigma_ar_px, noise_.right.sigma_ar_px};
   for (int j = 0; j < 3; ++j) {
     const double a = std::pow(phi[j], gap);
-    const int i = 3 + j;
+    const int i = 2 + j;
     t->s(i) *= a;
     t->P.row(i) *= a;
     t->P.col(i) *= a;
@@ -93,16 +90,16 @@ void SubpixelFusion::predict(Track* t, int gap) const {
 }
 
 bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const {
-  using Mat26 = Eigen::Matrix<double, 2, 6>;
-  using Mat62 = Eigen::Matrix<double, 6, 2>;
+  using Mat25 = Eigen::Matrix<double, 2, 5>;
+  using Mat52 = Eigen::Matrix<double, 5, 2>;
   const State s_prior = t->s;
   const Cov& P = t->P;
   const Mat2 W = Vec2(noise_.left.sigma_white_px * noise_.left.sigma_white_px,
                       noise_.right.sigma_white_px * noise_.right.sigma_white_px)
                      .asDiagonal();
   State s = s_prior;
-  Mat26 H = Mat26::Zero();
-  Mat62 K = Mat62::Zero();
+  Mat25 H = Mat25::Zero();
+  Mat52 K = Mat52::Zero();
   for (int it = 0; it < opt_.max_iterations; ++it) {
     Mat2 J;
     auto u = projectGlobal(rig_, pose, s.head<2>(), &J);
@@ -114,12 +111,11 @@ bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::st
     H.setZero();
     H.block<2, 2>(0, 0) = J;
     H.col(2).setOnes();
-    H.col(3).setOnes();
-    H.block<2, 2>(0, 4).setIdentity();
-    const Vec2 h = *u + Vec2::Constant(s(2) + s(3)) + s.segment<2>(4);
+    H.block<2, 2>(0, 3).setIdentity();
+    const Vec2 h = *u + Vec2::Constant(s(2)) + s.segment<2>(3);
     const Mat2 S = H * P * H.transpose() + W;
     K = P * H.transpose() * S.inverse();
-    if (opt_.bias == BiasHandling::Consider) K.middleRows<2>(2).setZero();
+    if (opt_.bias == BiasHandling::Consider) K.row(2).setZero();
     // (S2)
     const State next = s_prior + K * (z - h - H * (s_prior - s));
     const double step = (next.head<2>() - s.head<2>()).norm();

@@ -5,39 +5,37 @@
 // State of target i after its k-th observation (an iterated extended Kalman filter, which is
 // Gauss-Newton on the accumulated information, relinearized at every iterate):
 //
-//   s = [x, y, t, beta, c_L, c_R]^T   x, y: global position (m); t: the constant error shared
-//                                     by both eyes (px); beta: the slowly drifting shared error
-//                                     (px); c_e: the fast AR(1) noise of eye e (px), all at the
-//                                     current observation.
+//   s = [x, y, beta, c_L, c_R]^T   x, y: global position (m); beta: the slowly drifting error
+//                                  shared by both eyes (px); c_e: the fast AR(1) noise of eye e
+//                                  (px), all at the current frame.
 //
-// Prediction over a gap of g frames (x, y and t are static; (N2) for beta and c_e):
-//   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, 1, phi_b^g, phi_L^g, phi_R^g),
-//   Qd = diag(0, 0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
+// Prediction over a gap of g frames (x, y are static; (N2) for beta and c_e):
+//   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, phi_b^g, phi_L^g, phi_R^g),
+//   Qd = diag(0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
 //
 // Measurement (N1) with the known offsets removed, z = (u_L - mu_L, u_R - mu_R):
-//   z = h(s) + w,  h(s) = pi(x; pose) + (t + beta) 1 + c,  w ~ N(0, diag(s_w,L^2, s_w,R^2)),
+//   z = h(s) + w,  h(s) = pi(x; pose) + beta 1 + c,  w ~ N(0, diag(s_w,L^2, s_w,R^2)),
 //   pi(x; pose) = (f (p_x + b/2) / p_z + cx,  f (p_x - b/2) / p_z + cx),  p = R^T (x - r),
-//   H = [J_u_x, 1, 1, I_2],  J_u_x = [[f / p_z, -f (p_x + b/2) / p_z^2],
-//                                     [f / p_z, -f (p_x - b/2) / p_z^2]] R^T           (S1)
+//   H = [J_u_x, 1, I_2],  J_u_x = [[f / p_z, -f (p_x + b/2) / p_z^2],
+//                                  [f / p_z, -f (p_x - b/2) / p_z^2]] R^T              (S1)
 //
 // Update (iterated: relinearize H and h at each iterate s_j, starting at the prediction s-):
 //   K_j = P- H_j^T (H_j P- H_j^T + W)^-1,
 //   s_{j+1} = s- + K_j (z - h(s_j) - H_j (s- - s_j)),                                     (S2)
 //   P = (I - K H) P- (I - K H)^T + K W K^T   (Joseph form, valid for any K).
-// With BiasHandling::Consider the shared errors t and beta are Schmidt consider parameters: their
-// rows of K are zeroed, so they are never estimated, but their variance stays in P and in the
-// cross terms, and the position covariance stops shrinking as 1/N where they dominate. With
-// Estimate, they are nuisance states that a change of view slowly makes observable.
+// With BiasHandling::Consider the shared error is a Schmidt consider parameter: the row of K for
+// beta is zeroed, so beta is never estimated, but its variance stays in P and in the cross
+// terms, and the position covariance stops shrinking as 1/N where beta dominates (it then
+// shrinks only as beta decorrelates, over 1 / (1 - phi_b) frames, and as the views change). With
+// Estimate, beta is a nuisance state that the motion of the rig slowly makes observable.
 //
 // Initialization at the first observation (flat prior on x): the noise states keep their prior
-// (t ~ N(0, s_t^2), beta ~ N(0, s_b^2), c_e ~ N(0, s_c,e^2)) and x = T(z - (t + beta) 1 - c - w)
-// with T the triangulation of eq. (1) taken to the global frame (eq. 2), linearized with
-// A = R J_p_x:
-//   x0 = T(z),  P_xx = A ((s_t^2 + s_b^2) 1 1^T + diag(s_c^2 + s_w^2)) A^T,
-//   P_x,t = -A 1 s_t^2,  P_x,beta = -A 1 s_b^2,  P_x,c = -A diag(s_c^2),
-//   P_t = s_t^2,  P_beta = s_b^2,  P_c = diag(s_c^2).                                      (S3)
+// (beta ~ N(0, s_b^2), c_e ~ N(0, s_c,e^2)) and x = T(z - beta 1 - c - w) with T the
+// triangulation of eq. (1) taken to the global frame (eq. 2), linearized with A = R J_p_x:
+//   x0 = T(z),  P_xx = A (s_b^2 1 1^T + diag(s_c^2 + s_w^2)) A^T,
+//   P_x,beta = -A 1 s_b^2,  P_x,c = -A diag(s_c^2),  P_beta = s_b^2,  P_c = diag(s_c^2).      (S3)
 //
-// Cost: fixed-size 6x6 algebra, a few iterations per observation: O(1), no growing batch.
+// Cost: fixed-size 5x5 algebra, a few iterations per observation: O(1), no growing batch.
 #pragma once
 
 #include <map>
@@ -73,8 +71,8 @@ struct SubpixelOptions {
 
 class SubpixelFusion {
  public:
-  using State = Eigen::Matrix<double, 6, 1>;
-  using Cov = Eigen::Matrix<double, 6, 6>;
+  using State = Eigen::Matrix<double, 5, 1>;
+  using Cov = Eigen::Matrix<double, 5, 5>;
 
   /// The rig and noise must be valid (asserted: check them with isValid first).
   SubpixelFusion(const StereoRig& rig, const DetectorNoise& noise,

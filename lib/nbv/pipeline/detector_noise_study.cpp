@@ -374,12 +374,10 @@ bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
       return false;
     }
     fs.writeComment(
-        "Detector noise model: u = pi(x) + mean_px + t + beta_k + c_k + w_k per eye; t constant "
-        "per target, shared by both eyes (sigma_target_px); beta shared by both eyes, AR(1) "
-        "(phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
+        "Detector noise model: u = pi(x) + mean_px + beta_k + c_k + w_k per eye; beta shared by "
+        "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
         "(sigma_white_px). Pixels, per frame.");
-    fs << "sigma_target_px" << m.sigma_target_px << "sigma_bias_px" << m.sigma_bias_px << "phi_bias"
-       << m.phi_bias;
+    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias;
     const char* names[2] = {"left", "right"};
     for (int e = 0; e < 2; ++e) {
       const EyeNoise& n = m.eye(e);
@@ -422,10 +420,6 @@ std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::str
     if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
       return fail("missing or non-numeric key sigma_bias_px");
     if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
-    // Optional (files written before the constant part): 0.
-    m.sigma_target_px = 0.0;
-    if (!fs["sigma_target_px"].empty() && !number(fs["sigma_target_px"], &m.sigma_target_px))
-      return fail("non-numeric key sigma_target_px");
     const char* names[2] = {"left", "right"};
     for (int e = 0; e < 2; ++e) {
       const cv::FileNode node = fs[names[e]];

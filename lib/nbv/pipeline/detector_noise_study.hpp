@@ -5,8 +5,6 @@
 //
 // Noise file (written by saveDetectorNoise, read by loadDetectorNoise):
 //   %YAML:1.0
-//   sigma_target_px: s_t                   the error constant per target, shared by both eyes, px
-//                                          (optional, 0 when absent)
 //   sigma_bias_px: s_b                     the drifting error shared by both eyes, px
 //   phi_bias: phi_b                        its AR(1) coefficient per frame (1: a constant bias)
 //   left: { mean_px: mu_L, sigma_ar_px: s_c,L, phi: phi_L, sigma_white_px: s_w,L }

@@ -319,7 +319,6 @@ bool Session::finish(const nlohmann::json& extra, std::string* why) {
     s["detector_noise"] = {{"source", opt_.detector_noise_source},
                            {"left", eye(dn.left)},
                            {"right", eye(dn.right)},
-                           {"sigma_target_px", dn.sigma_target_px},
                            {"sigma_bias_px", dn.sigma_bias_px},
                            {"phi_bias", dn.phi_bias}};
   }

@@ -26,16 +26,15 @@ DetectorNoise DetectorNoise::white(double sigma_px) {
 
 double DetectorNoise::sigmaTotal(int e) const {
   const EyeNoise& n = eye(e);
-  return std::sqrt(sigma_target_px * sigma_target_px + sigma_bias_px * sigma_bias_px +
-                   n.sigma_ar_px * n.sigma_ar_px + n.sigma_white_px * n.sigma_white_px);
+  return std::sqrt(sigma_bias_px * sigma_bias_px + n.sigma_ar_px * n.sigma_ar_px +
+                   n.sigma_white_px * n.sigma_white_px);
 }
 
 double DetectorNoise::lag1Correlation(int e) const {
   const EyeNoise& n = eye(e);
-  const double st2 = sigma_target_px * sigma_target_px;
   const double sb2 = sigma_bias_px * sigma_bias_px, sc2 = n.sigma_ar_px * n.sigma_ar_px;
-  const double v = st2 + sb2 + sc2 + n.sigma_white_px * n.sigma_white_px;
-  return v > 0.0 ? (st2 + sb2 * phi_bias + sc2 * n.phi) / v : 0.0;
+  const double v = sb2 + sc2 + n.sigma_white_px * n.sigma_white_px;
+  return v > 0.0 ? (sb2 * phi_bias + sc2 * n.phi) / v : 0.0;
 }
 
 bool DetectorNoise::isValid(std::string* why) const {
@@ -59,8 +58,6 @@ bool DetectorNoise::isValid(std::string* why) const {
     msg << "sigma_bias_px must be finite and >= 0, got " << sigma_bias_px;
   if (msg.str().empty() && !(phi_bias >= 0.0 && phi_bias <= 1.0))
     msg << "phi_bias must be in [0, 1], got " << phi_bias;
-  if (msg.str().empty() && (!std::isfinite(sigma_target_px) || sigma_target_px < 0.0))
-    msg << "sigma_target_px must be finite and >= 0, got " << sigma_target_px;
   if (msg.str().empty()) return true;
   if (why) *why = msg.str();
   return false;
@@ -69,7 +66,6 @@ bool DetectorNoise::isValid(std::string* why) const {
 std::vector<std::array<double, 2>> sampleNoiseSeries(const DetectorNoise& model, int n,
                                                      std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 1.0);
-  const double t = model.sigma_target_px * g(rng);
   double beta = model.sigma_bias_px * g(rng);
   const double pb = model.phi_bias;
   std::vector<std::array<double, 2>> out(static_cast<std::size_t>(std::max(n, 0)));
@@ -81,7 +77,7 @@ std::vector<std::array<double, 2>> sampleNoiseSeries(const DetectorNoise& model,
       const EyeNoise& m = model.eye(e);
       // (N2) with g = 1.
       if (k > 0) c[e] = m.phi * c[e] + m.sigma_ar_px * std::sqrt(1.0 - m.phi * m.phi) * g(rng);
-      out[k][static_cast<std::size_t>(e)] = m.mean_px + t + beta + c[e] + m.sigma_white_px * g(rng);
+      out[k][static_cast<std::size_t>(e)] = m.mean_px + beta + c[e] + m.sigma_white_px * g(rng);
     }
   }
   return out;
@@ -93,20 +89,6 @@ double mean(const std::vector<double>& v) {
   double s = 0.0;
   for (double x : v) s += x;
   return v.empty() ? 0.0 : s / static_cast<double>(v.size());
-}
-
-// V(s, phi, n) of (N6): the variance of the mean of n consecutive steps of an AR(1) with
-// stationary sd s and coefficient phi.
-double meanVariance(double s, double phi, std::size_t n) {
-  if (n == 0) return 0.0;
-  const double nn = static_cast<double>(n);
-  double sum = nn, a = 1.0;
-  for (std::size_t j = 1; j < n; ++j) {
-    a *= phi;
-    if (a < 1e-12) break;
-    sum += 2.0 * (nn - static_cast<double>(j)) * a;
-  }
-  return s * s * sum / (nn * nn);
 }
 
 // Pooled autocovariances gamma_0..2 of one eye over series of length >= 3.
@@ -196,7 +178,6 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
     return fail(msg.str());
   }
   DetectorNoise m;
-  m.sigma_target_px = 0.0;
   const double mu[2] = {sum[0] / n, sum[1] / n};
   // Pooled autocovariances about mu: per eye at lags 0..2, common mode at j1 and j2.
   Autocov ac[2];
@@ -220,8 +201,8 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
       }
   }
   const double Gm[2] = {gm[0] / nm[0], gm[1] / nm[1]};
-  double sb2 = 0.0, pb = 0.0, st2 = 0.0;
-  for (int iter = 0; iter < 6; ++iter) {
+  double sb2 = 0.0, pb = 0.0;
+  for (int iter = 0; iter < 3; ++iter) {
     // (N4): the slow shared part from the long lags, the fast remainder removed.
     auto fastCommon = [&](double j) {
       double f = 0.0;
@@ -229,8 +210,8 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
         f += 0.25 * m.eye(e).sigma_ar_px * m.eye(e).sigma_ar_px * std::pow(m.eye(e).phi, j);
       return f;
     };
-    const double G1 = Gm[0] - st2 - fastCommon(static_cast<double>(j1));
-    const double G2 = Gm[1] - st2 - fastCommon(static_cast<double>(j2));
+    const double G1 = Gm[0] - fastCommon(static_cast<double>(j1));
+    const double G2 = Gm[1] - fastCommon(static_cast<double>(j2));
     if (G1 > 0.0 && G2 > 0.0) {
       pb = std::min(std::pow(G2 / G1, 1.0 / static_cast<double>(j2 - j1)), 1.0);
       sb2 = G1 / std::pow(pb, static_cast<double>(j1));
@@ -242,9 +223,9 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
     for (int e = 0; e < 2; ++e) {
       EyeNoise& en = m.eye(e);
       en.mean_px = mu[e];
-      const double g0 = ac[e].value(0) - st2 - sb2;
-      const double g1 = ac[e].value(1) - st2 - sb2 * pb;
-      const double g2 = ac[e].value(2) - st2 - sb2 * pb * pb;
+      const double g0 = ac[e].value(0) - sb2;
+      const double g1 = ac[e].value(1) - sb2 * pb;
+      const double g2 = ac[e].value(2) - sb2 * pb * pb;
       double phi = g1 > 0.0 ? std::clamp(g2 / g1, 0.0, 0.999) : 0.0;
       double var_c = phi > 0.0 ? std::min(std::max(g0, 0.0), g1 / phi) : 0.0;
       if (!(var_c > 0.0)) {
@@ -257,25 +238,7 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
     }
     // The slow part cannot hold more than the whole variance.
     sb2 = std::min(sb2, 0.5 * (ac[0].value(0) + ac[1].value(0)));
-    // (N6): the constant part from the spread of the long series' means.
-    double spread = 0.0;
-    int means = 0;
-    for (const auto& s : series) {
-      if (s.size() <= j2) continue;
-      const std::size_t len = s.size();
-      const double d = 0.5 * (mean(s.left) - mu[0] + mean(s.right) - mu[1]);
-      double rest = meanVariance(std::sqrt(sb2), pb, len);
-      for (int e = 0; e < 2; ++e) {
-        const EyeNoise& en = m.eye(e);
-        rest += 0.25 * (meanVariance(en.sigma_ar_px, en.phi, len) +
-                        en.sigma_white_px * en.sigma_white_px / static_cast<double>(len));
-      }
-      spread += d * d - rest;
-      ++means;
-    }
-    st2 = std::clamp(spread / means, 0.0, 0.5 * (ac[0].value(0) + ac[1].value(0)) - sb2);
   }
-  m.sigma_target_px = std::sqrt(std::max(st2, 0.0));
   m.sigma_bias_px = std::sqrt(sb2);
   m.phi_bias = pb;
   *model = m;

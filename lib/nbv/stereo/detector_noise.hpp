@@ -1,41 +1,36 @@
 // A model of the AprilTag detector's error on the continuous centre columns, and the estimation of
 // its constants from residual series (detected minus projected truth). Pure math: Eigen only.
 //
-// The model. Target i seen at step k by eye e in {L, R} at continuous column
+// The model. Target i seen at frame k by eye e in {L, R} at continuous column
 //
-//   u_{e,k} = pi_e(x_i; pose_k) + mu_e + t_i + beta_{i,k} + c_{e,k} + w_{e,k}                (N1)
+//   u_{e,k} = pi_e(x_i; pose_k) + mu_e + beta_{i,k} + c_{e,k} + w_{e,k}                      (N1)
 //
 //   pi_e      the projection of eq. (1) inverted: pi_L = f (p_x + b/2) / p_z + cx,
 //             pi_R = f (p_x - b/2) / p_z + cx, p = R(theta)^T (x_i - r) (camera frame);
 //   mu_e      a known systematic offset of the eye (the mean error over all tags), pixels;
-//   t_i       an error shared by both eyes that is constant per target, t_i ~ N(0, s_t^2): it
-//             never averages out; it shifts the bearing of the target (both columns alike);
-//   beta_i,k  an error shared by both eyes that drifts slowly: AR(1) with coefficient phi_b
-//             close to 1 and stationary variance s_b^2;
-//   c_{e,k}   fast correlated noise, AR(1) per eye, independent between the eyes;
+//   beta_i,k  an error shared by both eyes that drifts slowly (over hundreds of frames): AR(1)
+//             with coefficient phi_b close to 1 and stationary variance s_b^2 (phi_b = 1: a
+//             constant bias per target). It does not average out over a short run: it shifts the
+//             bearing of the target (both columns alike), not its depth;
+//   c_{e,k}   fast frame-to-frame correlated noise, AR(1) per eye, independent between the eyes;
 //   w_{e,k}   white noise, w ~ N(0, s_w,e^2), independent of everything else.
 // For a gap of g frames since the target's previous observation the AR(1) parts evolve as
 //   a_k = phi^g a_{k-g} + eta,  eta ~ N(0, s^2 (1 - phi^(2 g)))                            (N2)
-// with (phi, s) = (phi_b, s_b) for beta and (phi_e, s_c,e) for c_e; t_i does not change.
+// with (phi, s) = (phi_b, s_b) for beta and (phi_e, s_c,e) for c_e.
 //
 // Implied statistics of one eye's residual r = u - pi (what the detector-noise study reports):
-//   mean       mu_e;  variance  s_t^2 + s_b^2 + s_c,e^2 + s_w,e^2;
+//   mean       mu_e;  variance  s_b^2 + s_c,e^2 + s_w,e^2;
 //   lag-j autocovariance about mu, per eye and of the common mode m = (r_L + r_R) / 2:
-//     gamma_e(j) = s_t^2 + s_b^2 phi_b^j + s_c,e^2 phi_e^j + s_w,e^2 [j = 0]                (N3)
-//     gamma_m(j) = s_t^2 + s_b^2 phi_b^j + (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4 + ... [j = 0]
+//     gamma_e(j) = s_b^2 phi_b^j + s_c,e^2 phi_e^j + s_w,e^2 [j = 0]                        (N3)
+//     gamma_m(j) = s_b^2 phi_b^j + (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4 + ... [j = 0]
 //   so the frame-to-frame correlation is rho_1 = gamma_e(1) / gamma_e(0).
 //
 // Fitting (fitDetectorNoise) on series of consecutive frames, about the pooled means mu_e:
-//   the constant part from the spread of the series' common-mode means m_i (n_i frames) about
-//   mu_m = (mu_L + mu_R) / 2, less what the varying parts leave in a mean of n_i frames:
-//     s_t^2 = mean_i [ (m_i - mu_m)^2 - V(s_b, phi_b, n_i) - sum_e V(s_c,e, phi_e, n_i) / 4
-//                      - sum_e s_w,e^2 / (4 n_i) ],
-//     V(s, phi, n) = s^2 (n + 2 sum_{j=1}^{n-1} (n - j) phi^j) / n^2;                       (N6)
 //   slow part from two long lags j1 < j2 of the common mode, where the fast part has died out
-//   (its remainder and s_t^2, from the previous iterate, are subtracted; six iterations):
+//   (its remainder, from the previous iterate, is subtracted; three iterations):
 //     phi_b = (G(j2) / G(j1))^(1 / (j2 - j1)),  s_b^2 = G(j1) / phi_b^j1,
-//     G(j) = gamma_m(j) - s_t^2 - (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4;                  (N4)
-//   fast part per eye from g(j) = gamma_e(j) - s_t^2 - s_b^2 phi_b^j at lags 0, 1, 2:
+//     G(j) = gamma_m(j) - (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4;                         (N4)
+//   fast part per eye from g(j) = gamma_e(j) - s_b^2 phi_b^j at lags 0, 1, 2:
 //     phi_e = g(2) / g(1),  s_c,e^2 = g(1) / phi_e,  s_w,e^2 = g(0) - s_c,e^2               (N5)
 //   each clamped to its valid range.
 #pragma once
@@ -68,14 +63,12 @@ struct DetectorNoise {
   EyeNoise right{-0.0384, 0.0563, 0.948, 0.0050};
   double sigma_bias_px = 0.0529;  ///< s_b: stationary sd of the error beta shared by both eyes
   double phi_bias = 0.9907;       ///< phi_b: its AR(1) coefficient per frame, in [0, 1]
-  /// s_t: sd of the error shared by both eyes that is constant per target (0: none).
-  double sigma_target_px = 0.0;
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
   const EyeNoise& eye(int e) const { return e == 0 ? left : right; }
   EyeNoise& eye(int e) { return e == 0 ? left : right; }
-  /// Total sd of one eye's residual about mu_e: sqrt(s_t^2 + s_b^2 + s_c^2 + s_w^2).
+  /// Total sd of one eye's residual about mu_e: sqrt(s_b^2 + s_c^2 + s_w^2).
   double sigmaTotal(int e) const;
   /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
   double lag1Correlation(int e) const;
@@ -84,9 +77,8 @@ struct DetectorNoise {
   bool isValid(std::string* why = nullptr) const;
 };
 
-/// Draws the noise mu_e + t + beta_k + c_{e,k} + w_{e,k} of (N1) for one target over n
-/// consecutive frames (t, beta and c drawn from their stationary distributions). [k][e], e = 0
-/// left.
+/// Draws the noise mu_e + beta_k + c_{e,k} + w_{e,k} of (N1) for one target over n consecutive
+/// frames (beta and c started from their stationary distributions). [k][e], e = 0 left.
 std::vector<std::array<double, 2>> sampleNoiseSeries(const DetectorNoise& model, int n,
                                                      std::mt19937_64& rng);
 
