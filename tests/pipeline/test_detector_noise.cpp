@@ -175,6 +175,9 @@ TEST(DetectorNoiseCommand, BadInputGetsAClearError) {
   r = runNbv("detector-noise --random-poses -1 --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("random poses"), std::string::npos) << r.err;
+  r = runNbv("detector-noise --path-kind circle --out " + tmp / "n.yaml", tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--path-kind"), std::string::npos) << r.err;
   r = runNbv("detector-noise --scene a.yaml --sequence b --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("not both"), std::string::npos) << r.err;
