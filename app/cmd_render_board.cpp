@@ -67,12 +67,12 @@ int runRenderBoard(const RenderBoardArgs& a) {
                             : (board.type == calib::BoardType::Chessboard ? 1.0 : 0.5);
   const auto poses = calib::sampleBoardPoses(rig, board, a.views, a.seed, sampler);
   for (size_t i = 0; i < poses.size(); ++i) {
-    for (int eye : {-1, 1}) {
+    for (Eye eye : kEyes) {
       calib::RenderOptions ro = a.render;
       ro.noise_seed = a.seed * 1000u + static_cast<unsigned>(i);
       const cv::Mat img = calib::renderBoardEye(rig, board, poses[i], eye, ro);
       std::ostringstream name;
-      name << (eye < 0 ? "left_" : "right_") << std::setw(2) << std::setfill('0') << i << ".png";
+      name << toString(eye) << "_" << std::setw(2) << std::setfill('0') << i << ".png";
       const std::string path = (std::filesystem::path(a.out) / name.str()).string();
       std::string write_why;
       if (!viz::writePng(path, img, &write_why)) {

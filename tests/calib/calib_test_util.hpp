@@ -49,8 +49,8 @@ inline std::vector<StereoImages> renderSet(const StereoRig& rig, const BoardSpec
     StereoImages v;
     v.left_name = "left_" + std::to_string(i);
     v.right_name = "right_" + std::to_string(i);
-    v.left = renderBoardEye(rig, board, poses[i], -1, render);
-    v.right = renderBoardEye(rig, board, poses[i], 1, render);
+    v.left = renderBoardEye(rig, board, poses[i], Eye::Left, render);
+    v.right = renderBoardEye(rig, board, poses[i], Eye::Right, render);
     views.push_back(std::move(v));
   }
   return views;

@@ -85,7 +85,7 @@ void expectDetectionMatchesTruth(const BoardSpec& board, double max_rms_px, doub
   const StereoRig rig;
   const auto poses = sampleBoardPoses(rig, board, 4, 11);
   for (size_t i = 0; i < poses.size(); ++i)
-    for (int eye : {-1, 1}) {
+    for (Eye eye : kEyes) {
       const cv::Mat img = renderBoardEye(rig, board, poses[i], eye);
       std::string why;
       auto det = detectBoard(img, board, {}, &why);
@@ -101,9 +101,9 @@ void expectDetectionMatchesTruth(const BoardSpec& board, double max_rms_px, doub
         bias += e;
       }
       const double n = static_cast<double>(det->ids.size());
-      EXPECT_LT(std::sqrt(sum2 / n), max_rms_px) << "view " << i << " eye " << eye;
-      EXPECT_LT(std::abs(bias.x / n), max_bias_px) << "view " << i << " eye " << eye;
-      EXPECT_LT(std::abs(bias.y / n), max_bias_px) << "view " << i << " eye " << eye;
+      EXPECT_LT(std::sqrt(sum2 / n), max_rms_px) << "view " << i << " eye " << toString(eye);
+      EXPECT_LT(std::abs(bias.x / n), max_bias_px) << "view " << i << " eye " << toString(eye);
+      EXPECT_LT(std::abs(bias.y / n), max_bias_px) << "view " << i << " eye " << toString(eye);
     }
 }
 
@@ -123,7 +123,7 @@ TEST(BoardDetection, AprilGridPartialViewStillCounts) {
   // Board centre near the right image edge: only part of the grid is inside the image.
   const cv::Rect2d a = board.printedArea();
   pose.p_BinRig = cv::Vec3d(0.23 - (a.x + 0.5 * a.width), -(a.y + 0.5 * a.height), 0.5);
-  const cv::Mat img = renderBoardEye(rig, board, pose, -1);
+  const cv::Mat img = renderBoardEye(rig, board, pose, Eye::Left);
   std::string why;
   auto det = detectBoard(img, board, {}, &why);
   ASSERT_TRUE(det) << why;
@@ -148,14 +148,14 @@ TEST(BoardRender, DistortionMovesPointsRadiallyAsModelled) {
   const auto pose = sampleBoardPoses(rig, board, 1, 5).front();
   RenderOptions ro;
   ro.k1 = 0.05;
-  const cv::Mat img = renderBoardEye(rig, board, pose, -1, ro);
+  const cv::Mat img = renderBoardEye(rig, board, pose, Eye::Left, ro);
   auto det = detectBoard(img, board);
   ASSERT_TRUE(det);
   const cv::Matx33d K = cameraMatrixCv(rig);
   double sum2 = 0.0;
   for (size_t k = 0; k < det->ids.size(); ++k) {
     cv::Point2d ideal;
-    ASSERT_TRUE(projectBoardPoint(rig, pose, -1, board.point(det->ids[k]), &ideal));
+    ASSERT_TRUE(projectBoardPoint(rig, pose, Eye::Left, board.point(det->ids[k]), &ideal));
     const double x = (ideal.x - K(0, 2)) / K(0, 0), y = (ideal.y - K(1, 2)) / K(1, 1);
     const double g = 1.0 + ro.k1 * (x * x + y * y);
     const cv::Point2d expected(K(0, 0) * x * g + K(0, 2), K(1, 1) * y * g + K(1, 2));

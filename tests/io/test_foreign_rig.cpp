@@ -61,8 +61,8 @@ void expectTriangulatesTruth(const RigFile& rf, const test::EurocCv& truth, bool
   }
   for (size_t i = 0; i < pts.size(); ++i) {
     // OpenCV pixel convention to nbv's (+0.5).
-    const cv::Point2d l = rect->rawToRectified(0, raw0[i] + cv::Point2d(0.5, 0.5));
-    const cv::Point2d r = rect->rawToRectified(1, raw1[i] + cv::Point2d(0.5, 0.5));
+    const cv::Point2d l = rect->rawToRectified(Eye::Left, raw0[i] + cv::Point2d(0.5, 0.5));
+    const cv::Point2d r = rect->rawToRectified(Eye::Right, raw1[i] + cv::Point2d(0.5, 0.5));
     EXPECT_NEAR(l.y, r.y, 0.02) << "rows differ after rectification, point " << i;
     const double d = l.x - r.x;
     ASSERT_GT(d, 0.0);
@@ -170,7 +170,7 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
     cv::Point peak;
     cv::minMaxLoc(out_l, nullptr, nullptr, nullptr, &peak);
     const cv::Point2d expected = rect->rawToRectified(
-        0, cv::Point2d(cvRound(raw[0].x), cvRound(raw[0].y)) + cv::Point2d(0.5, 0.5));
+        Eye::Left, cv::Point2d(cvRound(raw[0].x), cvRound(raw[0].y)) + cv::Point2d(0.5, 0.5));
     EXPECT_NEAR(peak.x + 0.5, expected.x, 1.0);
     EXPECT_NEAR(peak.y + 0.5, expected.y, 1.0);
   }

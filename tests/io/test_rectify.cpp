@@ -110,8 +110,8 @@ TEST(Rectifier, RectifiedPointsAreRowAlignedAndTriangulate) {
     cv::Mat rvec;
     cv::Rodrigues(model.R, rvec);
     cv::projectPoints(std::vector<cv::Point3d>{X}, rvec, model.T, model.K2, model.D2, pr);
-    const cv::Point2d ql = rect->rawToRectified(0, pl[0] + cv::Point2d(0.5, 0.5));
-    const cv::Point2d qr = rect->rawToRectified(1, pr[0] + cv::Point2d(0.5, 0.5));
+    const cv::Point2d ql = rect->rawToRectified(Eye::Left, pl[0] + cv::Point2d(0.5, 0.5));
+    const cv::Point2d qr = rect->rawToRectified(Eye::Right, pr[0] + cv::Point2d(0.5, 0.5));
     if (ql.x < 0 || ql.x > 640 || qr.x < 0 || qr.x > 640 || ql.y < 0 || ql.y > 480) continue;
     ++used;
     EXPECT_NEAR(ql.y, qr.y, 1e-6);
@@ -130,13 +130,13 @@ TEST(Rectifier, PointMapsInvertEachOther) {
   const auto rect =
       Rectifier::create(syntheticStereoModel(smallRig()), cv::Size(640, 480), nullptr);
   ASSERT_TRUE(rect);
-  for (int cam = 0; cam < 2; ++cam)
+  for (Eye cam : kEyes)
     for (double v = 0.5; v < 480; v += 59.5)
       for (double u = 0.5; u < 640; u += 79.25) {
         const cv::Point2d raw = rect->rectifiedToRaw(cam, {u, v});
         const cv::Point2d back = rect->rawToRectified(cam, raw);
-        EXPECT_NEAR(back.x, u, 1e-5) << cam << " " << u << "," << v;
-        EXPECT_NEAR(back.y, v, 1e-5) << cam << " " << u << "," << v;
+        EXPECT_NEAR(back.x, u, 1e-5) << toString(cam) << " " << u << "," << v;
+        EXPECT_NEAR(back.y, v, 1e-5) << toString(cam) << " " << u << "," << v;
       }
 }
 
@@ -157,11 +157,11 @@ TEST(Rectifier, WarpedImagesAreRectifiedBackToTheirFeatures) {
   rect->rectify(raw_l, raw_r, &back_l, &back_r);
   double worst_raw = 0, worst_back = 0;
   for (const auto& c : centres)
-    for (int cam = 0; cam < 2; ++cam) {
+    for (Eye cam : kEyes) {
       const cv::Point2d expect_raw = rect->rectifiedToRaw(cam, c);
-      const cv::Point2d got_raw = centroid(cam == 0 ? raw_l : raw_r, expect_raw);
+      const cv::Point2d got_raw = centroid(cam == Eye::Left ? raw_l : raw_r, expect_raw);
       worst_raw = std::max(worst_raw, cv::norm(got_raw - expect_raw));
-      const cv::Point2d got_back = centroid(cam == 0 ? back_l : back_r, c);
+      const cv::Point2d got_back = centroid(cam == Eye::Left ? back_l : back_r, c);
       worst_back = std::max(worst_back, cv::norm(got_back - c));
     }
   // The warp magnifies or shrinks blobs a little, which moves centroids by a small fraction of

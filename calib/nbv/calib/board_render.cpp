@@ -24,10 +24,10 @@ cv::Matx33d rotZ(double a) {
   return {c, -s, 0, s, c, 0, 0, 0, 1};
 }
 
-// Point in the eye's camera frame: X_eye = R X_board + p - c_eye, c_eye = (eye b / 2, 0, 0).
-cv::Vec3d toEye(const StereoRig& rig, const BoardPose& pose, int eye, const cv::Point3d& X) {
+// Point in the eye's camera frame: X_eye = R X_board + p - c_eye, c_eye = (eyeOffset, 0, 0).
+cv::Vec3d toEye(const StereoRig& rig, const BoardPose& pose, Eye eye, const cv::Point3d& X) {
   cv::Vec3d p = pose.R_BtoRig * cv::Vec3d(X.x, X.y, X.z) + pose.p_BinRig;
-  p[0] -= 0.5 * eye * rig.baseline_m;
+  p[0] -= eyeOffset(rig, eye);
   return p;
 }
 
@@ -51,7 +51,7 @@ cv::Matx33d cameraMatrixCv(const StereoRig& rig) {
   return {rig.focal_px, 0, rig.cx - 0.5, 0, rig.focal_px, rig.cy - 0.5, 0, 0, 1};
 }
 
-bool projectBoardPoint(const StereoRig& rig, const BoardPose& pose, int eye,
+bool projectBoardPoint(const StereoRig& rig, const BoardPose& pose, Eye eye,
                        const cv::Point3d& X_board, cv::Point2d* px) {
   const cv::Vec3d p = toEye(rig, pose, eye, X_board);
   if (!(p[2] > 1e-6)) return false;
@@ -60,7 +60,7 @@ bool projectBoardPoint(const StereoRig& rig, const BoardPose& pose, int eye,
   return true;
 }
 
-cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const BoardPose& pose, int eye,
+cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const BoardPose& pose, Eye eye,
                        const RenderOptions& options) {
   const int S = std::max(1, options.supersample);
   const cv::Size size(rig.image_width, rig.image_height);
@@ -132,7 +132,7 @@ cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const Board
   }
   if (options.noise_sigma > 0.0) {
     cv::Mat noise(size, CV_32FC1), f32;
-    cv::RNG rng(options.noise_seed * 2u + (eye > 0 ? 1u : 0u));
+    cv::RNG rng(options.noise_seed * 2u + static_cast<unsigned>(eyeIndex(eye)));
     rng.fill(noise, cv::RNG::NORMAL, 0.0, options.noise_sigma);
     out.convertTo(f32, CV_32FC1);
     f32 += noise;
@@ -177,7 +177,7 @@ std::vector<BoardPose> sampleBoardPoses(const StereoRig& rig, const BoardSpec& b
                                         {area.x + area.width, area.y, 0},
                                         {area.x + area.width, area.y + area.height, 0},
                                         {area.x, area.y + area.height, 0}};
-        for (int eye : {-1, 1})
+        for (Eye eye : kEyes)
           for (const auto& c : corners) {
             cv::Point2d px;
             ok = ok && projectBoardPoint(rig, pose, eye, c, &px) && inside(px);
@@ -186,8 +186,8 @@ std::vector<BoardPose> sampleBoardPoses(const StereoRig& rig, const BoardSpec& b
         int seen = 0;
         for (int k = 0; k < board.pointCount(); ++k) {
           cv::Point2d pl, pr;
-          if (projectBoardPoint(rig, pose, -1, board.point(k), &pl) && inside(pl) &&
-              projectBoardPoint(rig, pose, 1, board.point(k), &pr) && inside(pr))
+          if (projectBoardPoint(rig, pose, Eye::Left, board.point(k), &pl) && inside(pl) &&
+              projectBoardPoint(rig, pose, Eye::Right, board.point(k), &pr) && inside(pr))
             ++seen;
         }
         ok = seen >= options.min_visible * board.pointCount();

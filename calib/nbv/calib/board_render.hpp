@@ -35,16 +35,16 @@ struct RenderOptions {
 /// where the rig's cx, cy follow nbv's convention (pixel i covers [i, i+1)).
 cv::Matx33d cameraMatrixCv(const StereoRig& rig);
 
-/// Renders one eye (`eye` = -1 left at rig x = -b/2, +1 right at +b/2; parallel axes), 8-bit gray
-/// of the rig's image size. With k1 = k2 = 0 the image of board point X is exactly
-///   u ~ K (R_BtoRig X + p_BinRig - c_eye),  c_eye = (eye b / 2, 0, 0);
+/// Renders one eye (left at rig x = -b/2, right at +b/2; parallel axes), 8-bit gray of the rig's
+/// image size. With k1 = k2 = 0 the image of board point X is exactly
+///   u ~ K (R_BtoRig X + p_BinRig - c_eye),  c_eye = (eyeOffset(rig, eye), 0, 0);
 /// with distortion, the normalized point (x, y) is first scaled by 1 + k1 r^2 + k2 r^4.
-cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const BoardPose& pose, int eye,
+cv::Mat renderBoardEye(const StereoRig& rig, const BoardSpec& board, const BoardPose& pose, Eye eye,
                        const RenderOptions& options = {});
 
 /// Ideal (distortion-free) projection of board point X into an eye, OpenCV pixel convention.
 /// False when behind the camera.
-bool projectBoardPoint(const StereoRig& rig, const BoardPose& pose, int eye,
+bool projectBoardPoint(const StereoRig& rig, const BoardPose& pose, Eye eye,
                        const cv::Point3d& X_board, cv::Point2d* px);
 
 struct PoseSamplerOptions {

@@ -108,8 +108,8 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
     StereoImages v;
     v.left_name = left[i];
     v.right_name = right[i];
-    for (int k = 0; k < 2; ++k) {
-      const std::string& name = k == 0 ? left[i] : right[i];
+    for (Eye eye : kEyes) {
+      const std::string& name = eye == Eye::Left ? left[i] : right[i];
       cv::Mat img;
       try {
         img = cv::imread(name, cv::IMREAD_GRAYSCALE);
@@ -118,7 +118,7 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
       }
       if (img.empty())
         return fail(name + ": cannot read image (missing, unreadable or not an image)");
-      (k == 0 ? v.left : v.right) = img;
+      (eye == Eye::Left ? v.left : v.right) = img;
     }
     out.push_back(std::move(v));
   }

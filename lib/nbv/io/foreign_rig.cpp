@@ -291,7 +291,8 @@ std::optional<Pair> readKalibr(const Yaml& y, std::string* why) {
   StereoModel& m = p.model;
   cv::Size sizes[2];
   DistortionModel models[2]{};
-  for (int i = 0; i < 2; ++i) {
+  for (Eye eye : kEyes) {
+    const int i = eyeIndex(eye);  // Kalibr's cam0 is the left camera
     const std::string cam = "cam" + std::to_string(i);
     const YAML::Node c = r.root()[cam];
     if (!c.IsMap()) {
@@ -310,9 +311,9 @@ std::optional<Pair> readKalibr(const Yaml& y, std::string* why) {
         !r.matrix(c, "distortion_coeffs", 0, 0, &D, cam + ".distortion_coeffs") ||
         !r.matrix(c, "resolution", 1, 2, &res, cam + ".resolution"))
       return std::nullopt;
-    (i == 0 ? m.K1 : m.K2) = cameraMatrix(intr.at<double>(0), intr.at<double>(1),
-                                          intr.at<double>(2), intr.at<double>(3));
-    (i == 0 ? m.D1 : m.D2) = D;
+    (eye == Eye::Left ? m.K1 : m.K2) = cameraMatrix(intr.at<double>(0), intr.at<double>(1),
+                                                    intr.at<double>(2), intr.at<double>(3));
+    (eye == Eye::Left ? m.D1 : m.D2) = D;
     const double w = res.at<double>(0), h = res.at<double>(1);
     if (!(w >= 1 && h >= 1 && w <= 1e6 && h <= 1e6)) {
       r.fail(cam + ".resolution must be two positive numbers of pixels");
@@ -451,9 +452,9 @@ std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
   p.size = cv::Size(w, h);
   StereoModel& m = p.model;
   m.distortion = t == "kannalabrandt8" ? DistortionModel::Equidistant : DistortionModel::RadTan;
-  const int cameras = t == "rectified" ? 1 : 2;
-  for (int i = 1; i <= cameras; ++i) {
-    const std::string c = "Camera" + std::to_string(i) + ".";
+  for (Eye eye : kEyes) {
+    if (t == "rectified" && eye == Eye::Right) break;  // one camera: Camera1 (left) only
+    const std::string c = "Camera" + std::to_string(eyeIndex(eye) + 1) + ".";
     double fx = 0, fy = 0, cx = 0, cy = 0;
     if (!r.number(r.root(), c + "fx", &fx) || !r.number(r.root(), c + "fy", &fy) ||
         !r.number(r.root(), c + "cx", &cx) || !r.number(r.root(), c + "cy", &cy))
@@ -471,8 +472,8 @@ std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
       d.push_back(v);
     }
     cv::Mat D = d.empty() ? cv::Mat::zeros(1, 5, CV_64F) : cv::Mat(d, true).reshape(1, 1);
-    (i == 1 ? m.K1 : m.K2) = cameraMatrix(fx, fy, cx, cy);
-    (i == 1 ? m.D1 : m.D2) = D;
+    (eye == Eye::Left ? m.K1 : m.K2) = cameraMatrix(fx, fy, cx, cy);
+    (eye == Eye::Left ? m.D1 : m.D2) = D;
   }
   if (t == "rectified") {
     double b = 0;

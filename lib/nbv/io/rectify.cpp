@@ -192,15 +192,15 @@ StereoRig Rectifier::rectifiedRig() const {
   return rigFromProjections(P_[0], P_[1], size_);
 }
 
-cv::Point2d Rectifier::rawToRectified(int camera, cv::Point2d raw_px) const {
-  const int i = camera == 0 ? 0 : 1;
+cv::Point2d Rectifier::rawToRectified(Eye eye, cv::Point2d raw_px) const {
+  const int i = eyeIndex(eye);
   std::vector<cv::Point2d> src{raw_px - cv::Point2d(0.5, 0.5)}, dst;
   undistort(i, src, &dst);
   return dst[0] + cv::Point2d(0.5, 0.5);
 }
 
-cv::Point2d Rectifier::rectifiedToRaw(int camera, cv::Point2d rect_px) const {
-  const int i = camera == 0 ? 0 : 1;
+cv::Point2d Rectifier::rectifiedToRaw(Eye eye, cv::Point2d rect_px) const {
+  const int i = eyeIndex(eye);
   const cv::Matx33d P(P_[i](cv::Rect(0, 0, 3, 3)));
   const cv::Matx33d R(R_[i]);
   const cv::Vec3d ray = R.t() * (P.inv() * cv::Vec3d(rect_px.x - 0.5, rect_px.y - 0.5, 1.0));

@@ -51,11 +51,11 @@ class Rectifier {
   ///   b = -P2(0,3) / P2(0,0)   (in the units of T; nbv expects metres).
   StereoRig rectifiedRig() const;
 
-  /// Maps a raw pixel of camera 0 (left) or 1 (right) to the rectified image (nbv pixel
-  /// convention both sides): q_rect = P_i[:, 0:3] R_i undistort(K_i, D_i, q_raw).
-  cv::Point2d rawToRectified(int camera, cv::Point2d raw_px) const;
+  /// Maps a raw pixel of one eye (i = eyeIndex(eye): camera 0 left, 1 right) to the rectified
+  /// image (nbv pixel convention both sides): q_rect = P_i[:, 0:3] R_i undistort(K_i, D_i, q_raw).
+  cv::Point2d rawToRectified(Eye eye, cv::Point2d raw_px) const;
   /// The inverse: the rectified pixel's ray R_i^T P_i[:, 0:3]^-1 (u, v, 1) projected with K_i, D_i.
-  cv::Point2d rectifiedToRaw(int camera, cv::Point2d rect_px) const;
+  cv::Point2d rectifiedToRaw(Eye eye, cv::Point2d rect_px) const;
 
   cv::Size imageSize() const { return size_; }
   /// True for the equidistant (fisheye) model: cv::fisheye functions throughout.

@@ -30,7 +30,7 @@ void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye
   out->render_s = since(t0);
   if (!out->ok) return;
   t0 = Clock::now();
-  out->detections = session.detectEye(eye == Eye::Left ? 0 : 1, out->image);
+  out->detections = session.detectEye(eye, out->image);
   out->detect_s = since(t0);
 }
 }  // namespace

@@ -109,14 +109,14 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
 void Session::detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
                          std::vector<TagDetection>* dr) {
   const auto t0 = Clock::now();
-  std::thread worker([&] { *dr = detectEye(1, right); });
-  *dl = detectEye(0, left);
+  std::thread worker([&] { *dr = detectEye(Eye::Right, right); });
+  *dl = detectEye(Eye::Left, left);
   worker.join();
   times_.detect += since(t0);
 }
 
-std::vector<TagDetection> Session::detectEye(int eye, const cv::Mat& image) {
-  return (eye == 0 ? track_left_ : track_right_)->detect(image);
+std::vector<TagDetection> Session::detectEye(Eye eye, const cv::Mat& image) {
+  return (eye == Eye::Left ? track_left_ : track_right_)->detect(image);
 }
 
 const FusionMap* Session::fusion(Fusion f) const {

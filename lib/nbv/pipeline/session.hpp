@@ -83,9 +83,9 @@ class Session {
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
 
-  /// Detects the tags of one eye (0 left, 1 right) with that eye's tracker. The two eyes may be
+  /// Detects the tags of one eye with that eye's tracker. The two eyes may be
   /// detected concurrently from two threads.
-  std::vector<TagDetection> detectEye(int eye, const cv::Mat& image);
+  std::vector<TagDetection> detectEye(Eye eye, const cv::Mat& image);
   /// Detects tags in both images, the right on a second thread.
   void detectPair(const cv::Mat& left, const cv::Mat& right, std::vector<TagDetection>* dl,
                   std::vector<TagDetection>* dr);
@@ -118,7 +118,9 @@ class Session {
   /// min_i g_i (eq. 12) of the true targets (or the estimates, without truth) at every frame so
   /// far.
   double minFovConstraint() const { return min_g_; }
-  const AprilTagDetector& detector(int eye) const { return eye == 0 ? *det_left_ : *det_right_; }
+  const AprilTagDetector& detector(Eye eye) const {
+    return eye == Eye::Left ? *det_left_ : *det_right_;
+  }
   /// Full-image and window detections so far, both eyes.
   int fullDetections() const {
     return track_left_->fullDetections() + track_right_->fullDetections();

@@ -90,12 +90,31 @@ std::optional<StereoMeasurement> measureColumns(const StereoRig& rig, const Pixe
                                                 const Pose2& pose, double u_left, double u_right,
                                                 std::string* why = nullptr);
 
-/// One camera of the rig.
+/// One camera of the rig. The one encoding of an eye in nbv's interfaces; where an array index
+/// or a sign is needed, derive it with eyeIndex() or baselineSign().
 enum class Eye { Left, Right };
 
-/// Camera-frame x of an eye's optical centre: -b/2 (left) or +b/2 (right).
+/// Both eyes, left first (the order of eyeIndex).
+constexpr Eye kEyes[] = {Eye::Left, Eye::Right};
+
+/// Array index of an eye: 0 left, 1 right (also OpenCV's camera 0/1, the left-first order).
+constexpr int eyeIndex(Eye eye) {
+  return eye == Eye::Left ? 0 : 1;
+}
+
+/// Side of the rig's centre an eye sits on along camera-frame x: -1 left, +1 right.
+constexpr double baselineSign(Eye eye) {
+  return eye == Eye::Left ? -1.0 : 1.0;
+}
+
+/// Lower-case name of an eye: "left" or "right".
+constexpr const char* toString(Eye eye) {
+  return eye == Eye::Left ? "left" : "right";
+}
+
+/// Camera-frame x of an eye's optical centre: baselineSign(eye) b/2, i.e. -b/2 (left) or +b/2.
 inline double eyeOffset(const StereoRig& rig, Eye eye) {
-  return eye == Eye::Left ? -0.5 * rig.baseline_m : 0.5 * rig.baseline_m;
+  return baselineSign(eye) * 0.5 * rig.baseline_m;
 }
 
 }  // namespace nbv

@@ -249,8 +249,8 @@ void TopDownMap::drawCamera(const Pose2& pose, const StereoRig& rig, double fov_
   drawSegment(image_, apex, right, color, 1);
   // Body: the baseline between the two optical centres, a dot and a heading tick.
   const cv::Point2d body = toPixel(pose.r);
-  drawSegment(image_, toPixel(pose.toGlobal({-0.5 * rig.baseline_m, 0.0})),
-              toPixel(pose.toGlobal({0.5 * rig.baseline_m, 0.0})), color, 3);
+  drawSegment(image_, toPixel(pose.toGlobal({eyeOffset(rig, Eye::Left), 0.0})),
+              toPixel(pose.toGlobal({eyeOffset(rig, Eye::Right), 0.0})), color, 3);
   const double tick = 16.0 * std::max(1.0, fontScale() / 0.5);
   drawSegment(image_, body, body + tick * cv::Point2d(std::cos(pose.theta), -std::sin(pose.theta)),
               color, 2);
