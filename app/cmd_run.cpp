@@ -55,7 +55,7 @@ int runRun(const RunArgs& a) {
     std::cerr << "nbv run: warning: " << scene_path
               << ": no tag is in both cameras' field of view from the start pose\n";
   if (!a.session.quiet)
-    std::cerr << "nbv run: " << scene_path << ", " << a.session.objective << ", " << a.steps
+    std::cerr << "nbv run: " << scene_path << ", " << a.session.method << ", " << a.steps
               << " frames -> " << s.out_dir << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("run", why, c);

@@ -57,12 +57,12 @@ int runSimulate(SimulateArgs a) {
   a.study.planner.rig = *rig;
   a.study.planner.step_m = a.step_mm * 1e-3;
   a.study.planner.noise = PixelNoise{a.sigma_px, a.sigma_px};
-  if (a.oracle_objective != "supremum" && a.oracle_objective != "centroid")
+  const auto oracle_objective = parseObjective(a.oracle_objective);
+  if (!oracle_objective)
     return fail("simulate",
                 "--oracle-objective must be supremum or centroid, got '" + a.oracle_objective + "'",
                 2);
-  a.study.planner.oracle_objective =
-      a.oracle_objective == "centroid" ? Objective::Centroid : Objective::Supremum;
+  a.study.planner.oracle_objective = *oracle_objective;
   if (!a.study.isValid(&why)) return fail("simulate", why, 2);
   if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);

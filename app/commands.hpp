@@ -87,9 +87,10 @@ struct RigArgs {
   std::optional<StereoRig> resolve(std::string* why) const;
 };
 
-/// Options shared by run and replay: the objective, estimator and detector settings, the outputs.
+/// Options shared by run and replay: the planning method, estimator and detector settings, the
+/// outputs.
 struct SessionArgs {
-  std::string objective = "supremum";
+  std::string method = "supremum";  ///< --method (alias --objective): a planning Method
   std::string fusion = "cells";
   std::string pixels = "integer";
   std::string noise;  ///< --noise FILE: the detector noise model ("" = built-in)

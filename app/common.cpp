@@ -181,7 +181,9 @@ void ProgressLine::finish() {
 }
 
 void SessionArgs::add(CLI::App* sub) {
-  sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
+  sub->add_option("--method,--objective", method,
+                  "How the camera is driven: supremum or centroid (the next best view of that "
+                  "objective), circle or straight (the baselines) or oracle")
       ->capture_default_str();
   sub->add_option("--fusion", fusion,
                   "Fusion driving the planner and observations.csv's estimates: cells "
@@ -232,13 +234,13 @@ void SessionArgs::add(CLI::App* sub) {
 }
 
 bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::string* why) const {
-  const auto method = parseMethod(objective);
-  if (!method) {
-    *why = "--objective: unknown '" + objective +
-           "' (known: supremum, centroid, circle, straight, oracle)";
+  const auto m = parseMethod(method);
+  if (!m) {
+    *why =
+        "--method: unknown '" + method + "' (known: supremum, centroid, circle, straight, oracle)";
     return false;
   }
-  s->method = *method;
+  s->method = *m;
   const auto f = parseFusion(fusion);
   if (!f) {
     *why = "--fusion: unknown '" + fusion + "' (known: kalman, cells, subpixel)";

@@ -59,7 +59,7 @@ TEST(Cli, UsageErrorsExit2NamingWhatWasWrong) {
       {"run --steps abc", "nbv run", {"--steps", "abc"}},
       {"run --steps", "nbv run", {"--steps"}},
       {"run --steps 0", "nbv run", {"--steps", "0"}},
-      {"run --objective nope", "nbv run", {"--objective", "nope"}},
+      {"run --method nope", "nbv run", {"--method", "nope"}},
       {"run --threads 2", "nbv run", {"unknown option '--threads'"}},  // now --detector-threads
       {"replay", "nbv replay", {"SEQ"}},
       {"replay --detector-threads x " + tmp.path().string(),

@@ -217,6 +217,24 @@ TEST(Planners, ParseMethodsRejectsUnknownNames) {
   EXPECT_FALSE(parseMethods("", &why).has_value());
 }
 
+TEST(Planners, ObjectivesAndMethodsRoundTripTheirNames) {
+  for (Objective o : {Objective::Supremum, Objective::Centroid})
+    EXPECT_EQ(parseObjective(toString(o)), o);
+  EXPECT_FALSE(parseObjective("circle").has_value());
+  // Only the two gradient methods follow an objective's next best view, the one of their name.
+  for (Method m :
+       {Method::Supremum, Method::Centroid, Method::Circle, Method::Straight, Method::Oracle}) {
+    EXPECT_EQ(parseMethod(toString(m)), m);
+    const auto o = objectiveOf(m);
+    if (m == Method::Supremum || m == Method::Centroid) {
+      ASSERT_TRUE(o.has_value()) << toString(m);
+      EXPECT_STREQ(toString(*o), toString(m));
+    } else {
+      EXPECT_FALSE(o.has_value()) << toString(m);
+    }
+  }
+}
+
 // Full simulated trials: the barrier keeps every true target in view at every observation for
 // the gradient methods and the oracle; every method respects the step; baselines' losses are
 // counted, not hidden.

@@ -111,8 +111,7 @@ bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
     o->cluster_radius_m = p.at("cluster_radius_m");
     o->grid_m = p.at("grid_m");
     o->snapshot_every = p.at("snapshot_every");
-    o->planner.oracle_objective =
-        p.at("oracle_objective") == "centroid" ? Objective::Centroid : Objective::Supremum;
+    o->planner.oracle_objective = parseObjective(p.at("oracle_objective")).value();
     return true;
   } catch (const std::exception& e) {
     if (why) *why = std::string("bad study parameters: ") + e.what();

@@ -9,6 +9,12 @@ const char* toString(Objective o) {
   return o == Objective::Supremum ? "supremum" : "centroid";
 }
 
+std::optional<Objective> parseObjective(const std::string& name) {
+  for (Objective o : {Objective::Supremum, Objective::Centroid})
+    if (name == toString(o)) return o;
+  return std::nullopt;
+}
+
 int mostUncertain(const std::vector<TargetEstimate>& estimates) {
   int worst = 0;
   for (int i = 1; i < static_cast<int>(estimates.size()); ++i)

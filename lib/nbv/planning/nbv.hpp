@@ -1,6 +1,8 @@
 // The next best view in the camera (relative) frame: Sec. III, eq. (8)-(10).
 #pragma once
 
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "nbv/filter/target_estimate.hpp"
@@ -8,13 +10,18 @@
 
 namespace nbv {
 
-/// Which fused uncertainty the controller minimizes (Problem 1).
+/// What the next best view minimizes (Problem 1): which fused uncertainty. How the camera is
+/// driven (by the NBV of an objective, a baseline or the oracle) is a planning Method
+/// (planner.hpp).
 enum class Objective {
   Supremum,  ///< tr of the worst-localized target's fused covariance
   Centroid,  ///< tr of the average fused covariance, through a virtual target at the centroid
 };
 
+/// "supremum" or "centroid".
 const char* toString(Objective o);
+/// The objective named by toString(); std::nullopt for any other name.
+std::optional<Objective> parseObjective(const std::string& name);
 
 /// The target "o" of an objective at observation k: its relative position, its predicted
 /// (prior) covariance U_{o,k+1|k} in the global frame and its estimated global position x_hat_o.

@@ -59,8 +59,21 @@ class GradientPlanner final : public Planner {
   ViewGoal goal_;  // reused between calls: no allocation per observation
 };
 
+/// What the baselines report beside their chosen pose (out.pose): the travel, the min g at the
+/// new pose, the centroid in the camera frame and the supremum's predicted fused trace.
+PlanResult finishBaseline(const PlannerOptions& opt, const Pose2& pose,
+                          const std::vector<TargetEstimate>& estimates, PlanResult out) {
+  out.travel_m = (out.pose.r - pose.r).norm();
+  out.min_g = minConstraint(opt.rig, out.pose, estimates);
+  out.p_nbv = out.pose.toCamera(estimatedCentroid(estimates));
+  out.predicted_trace =
+      predictedFusedTrace(Objective::Supremum, opt.rig, opt.noise, out.pose, estimates)
+          .value_or(std::numeric_limits<double>::quiet_NaN());
+  return out;
+}
+
 /// Sec. V: a circle about the estimated centroid, always facing it.
-class CircleBaseline : public Planner {
+class CircleBaseline final : public Planner {
  public:
   explicit CircleBaseline(const PlannerOptions& options) : opt_(options) {}
   PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) override {
@@ -75,28 +88,18 @@ class CircleBaseline : public Planner {
       out.pose.r = c + radius * Vec2(std::cos(phi), std::sin(phi));
     }
     out.pose.theta = headingTowards(out.pose.r, c);
-    return finish(pose, estimates, out);
+    return finishBaseline(opt_, pose, estimates, out);
   }
 
- protected:
-  PlanResult finish(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
-                    PlanResult out) const {
-    out.travel_m = (out.pose.r - pose.r).norm();
-    out.min_g = minConstraint(opt_.rig, out.pose, estimates);
-    out.p_nbv = out.pose.toCamera(estimatedCentroid(estimates));
-    out.predicted_trace =
-        predictedFusedTrace(Objective::Supremum, opt_.rig, opt_.noise, out.pose, estimates)
-            .value_or(std::numeric_limits<double>::quiet_NaN());
-    return out;
-  }
+ private:
   PlannerOptions opt_;
 };
 
 /// Sec. V: straight at the estimated centroid until one more step would put a target out of view;
 /// then it stops for good and keeps observing, always facing the centroid.
-class StraightBaseline final : public CircleBaseline {
+class StraightBaseline final : public Planner {
  public:
-  using CircleBaseline::CircleBaseline;
+  explicit StraightBaseline(const PlannerOptions& options) : opt_(options) {}
   PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) override {
     const Vec2 c = estimatedCentroid(estimates);
     PlanResult out;
@@ -111,10 +114,11 @@ class StraightBaseline final : public CircleBaseline {
         stopped_ = true;
     }
     out.pose.theta = headingTowards(out.pose.r, c);
-    return finish(pose, estimates, out);
+    return finishBaseline(opt_, pose, estimates, out);
   }
 
  private:
+  PlannerOptions opt_;
   bool stopped_ = false;
 };
 
@@ -194,6 +198,20 @@ double defaultRho(Fusion fusion) {
   return kPaperRho;
 }
 
+std::optional<Objective> objectiveOf(Method m) {
+  switch (m) {
+    case Method::Supremum:
+      return Objective::Supremum;
+    case Method::Centroid:
+      return Objective::Centroid;
+    case Method::Circle:
+    case Method::Straight:
+    case Method::Oracle:
+      return std::nullopt;
+  }
+  return std::nullopt;
+}
+
 const char* toString(Method m) {
   switch (m) {
     case Method::Supremum:
@@ -267,9 +285,8 @@ bool PlannerOptions::isValid(std::string* why) const {
 std::unique_ptr<Planner> makePlanner(Method method, const PlannerOptions& options) {
   switch (method) {
     case Method::Supremum:
-      return std::make_unique<GradientPlanner>(Objective::Supremum, options);
     case Method::Centroid:
-      return std::make_unique<GradientPlanner>(Objective::Centroid, options);
+      return std::make_unique<GradientPlanner>(*objectiveOf(method), options);
     case Method::Circle:
       return std::make_unique<CircleBaseline>(options);
     case Method::Straight:

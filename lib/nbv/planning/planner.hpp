@@ -14,9 +14,19 @@
 
 namespace nbv {
 
+/// How the camera is driven: a planning method. Supremum and Centroid are the paper's hybrid
+/// controller following the next best view of that Objective; Circle and Straight are the
+/// baselines of Sec. V; Oracle is the greedy one-step search (it minimizes
+/// PlannerOptions::oracle_objective).
 enum class Method { Supremum, Centroid, Circle, Straight, Oracle };
 
+/// The Objective whose next best view a gradient method follows; std::nullopt for the baselines
+/// and the oracle.
+std::optional<Objective> objectiveOf(Method m);
+
+/// "supremum", "centroid", "circle", "straight" or "oracle".
 const char* toString(Method m);
+/// The method named by toString(); std::nullopt for any other name.
 std::optional<Method> parseMethod(const std::string& name);
 /// Parses "supremum,centroid,..."; on an unknown name std::nullopt and *why names it.
 std::optional<std::vector<Method>> parseMethods(const std::string& list, std::string* why);

@@ -13,7 +13,7 @@ namespace nbv {
 namespace {
 
 bool isGradient(Method m) {
-  return m == Method::Supremum || m == Method::Centroid;
+  return objectiveOf(m).has_value();
 }
 
 double minTrueConstraint(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& xs) {
