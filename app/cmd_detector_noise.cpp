@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 
 namespace nbv::app {

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/viz/png.hpp"
 

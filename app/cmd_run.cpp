@@ -6,7 +6,7 @@
 
 #include "commands.hpp"
 #include "nbv/io/rig_file.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 
 namespace nbv::app {

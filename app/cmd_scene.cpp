@@ -4,8 +4,8 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "nbv/io/scene.hpp"
-#include "nbv/render/scene_layout.hpp"
+#include "nbv/io/scene_file.hpp"
+#include "nbv/scene/scene_layout.hpp"
 
 namespace nbv::app {
 namespace {

@@ -36,8 +36,9 @@ function(nbv_module name)
   set_property(GLOBAL APPEND PROPERTY NBV_COMPONENTS ${M_EXPORT})
 endfunction()
 
-# Estimator, controller, planners and the point-target simulator: Eigen only.
-nbv_module(nbv_core EXPORT core DIRS geometry stereo filter planning sim
+# Estimator, controller, planners, the point-target simulator and the scene (its data and layout
+# checks): Eigen only.
+nbv_module(nbv_core EXPORT core DIRS geometry stereo filter planning sim scene
            PUBLIC Eigen3::Eigen Threads::Threads)
 if(NBV_BUILD_IO)
   # Files: rig YAML (OpenCV FileStorage; yaml-cpp for other tools' calibration files), scenes,
@@ -50,7 +51,7 @@ if(NBV_BUILD_IO)
 endif()
 if(NBV_BUILD_RENDER)
   # Off-screen OpenGL rendering of scenes with OSMesa; tag bitmaps from the AprilTag library.
-  nbv_module(nbv_render EXPORT render DIRS render PUBLIC nbv_io opencv_core
+  nbv_module(nbv_render EXPORT render DIRS render PUBLIC nbv_core opencv_core
              PRIVATE nbv_detect PkgConfig::OSMESA)
   # AprilTag detection and stereo association.
   nbv_module(nbv_detect EXPORT detect DIRS detect PUBLIC nbv_core opencv_core opencv_imgproc

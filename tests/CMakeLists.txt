@@ -4,7 +4,7 @@ include(GoogleTest)
 set(NBV_TEST_LIBS_core nbv_core)
 set(NBV_TEST_LIBS_io nbv_io)
 set(NBV_TEST_LIBS_viz nbv_viz)
-set(NBV_TEST_LIBS_render nbv_render nbv_detect PkgConfig::APRILTAG)
+set(NBV_TEST_LIBS_render nbv_render nbv_detect nbv_io PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_detect nbv_detect nbv_render PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_calib nbv_calib nbv_detect PkgConfig::APRILTAG)
 

@@ -11,7 +11,7 @@
 
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/stereo_association.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/render/camera_renderer.hpp"
 
 using namespace nbv;

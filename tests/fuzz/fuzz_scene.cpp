@@ -1,6 +1,6 @@
 // libFuzzer harness: scene files (loadScene).
 #include "fuzz_util.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   std::string why;

@@ -15,7 +15,7 @@
 #include "nbv/io/csv.hpp"
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/rig_file.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/io/yaml_guard.hpp"
 

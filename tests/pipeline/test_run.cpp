@@ -8,7 +8,7 @@
 #include "nbv/filter/target_estimate.hpp"
 #include "nbv/io/csv.hpp"
 #include "nbv/io/observation_log.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/session.hpp"
 #include "nbv/pipeline/tag_tracker.hpp"

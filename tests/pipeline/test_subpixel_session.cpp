@@ -6,7 +6,7 @@
 #include "app/cli_fixture.hpp"
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/observation_log.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/pipeline/session.hpp"
 

@@ -12,9 +12,9 @@
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/stereo_association.hpp"
 #include "nbv/io/rig_file.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/render/camera_renderer.hpp"
-#include "nbv/render/scene_layout.hpp"
+#include "nbv/scene/scene_layout.hpp"
 
 using namespace nbv;
 

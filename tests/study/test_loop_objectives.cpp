@@ -9,7 +9,7 @@
 #include <map>
 
 #include "nbv/io/observation_log.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 
 using namespace nbv;

@@ -6,8 +6,8 @@
 #include <functional>
 #include <string>
 
-#include "nbv/io/scene.hpp"
 #include "nbv/pipeline/session.hpp"
+#include "nbv/scene/scene.hpp"
 
 namespace nbv {
 

@@ -20,8 +20,8 @@
 #include <vector>
 
 #include "nbv/detect/apriltag_detector.hpp"
-#include "nbv/io/scene.hpp"
 #include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/scene/scene.hpp"
 #include "nbv/stereo/detector_noise.hpp"
 
 namespace nbv {

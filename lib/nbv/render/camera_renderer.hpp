@@ -8,7 +8,7 @@
 #include <string>
 
 #include "nbv/geometry/pose2.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/scene/scene.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {

@@ -1,8 +1,9 @@
-// Scene files (data/scenes/*.yaml): AprilTag targets standing on a textured ground plane, the
-// camera's start pose and the rig. Read and written with OpenCV FileStorage.
+// A scene: AprilTag targets standing on a textured ground plane, the camera's start pose and the
+// rig. Plain data and pure helpers (no files, images or OpenGL): the renderer draws it, the
+// layout checks (scene_layout.hpp) test it, nbv/io/scene_file.hpp reads and writes it.
 #pragma once
 
-#include <optional>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -17,7 +18,7 @@ struct SceneTag {
   Vec2 position = Vec2::Zero();  ///< centre, global frame, metres
   double size_m = 0.2;           ///< printed size including the white border, metres
   /// Direction the tag's face looks at (its outward normal), radians CCW from east. A file that
-  /// leaves it out gets the direction from the tag towards the camera's start position.
+  /// leaves it out gets facingYaw(position, start.r): the tag faces the camera's start position.
   double yaw = 0.0;
 };
 
@@ -38,9 +39,10 @@ struct Scene {
   }
 };
 
-/// Reads a scene. On failure std::nullopt, *why naming the file and the key or value at fault.
-std::optional<Scene> loadScene(const std::string& path, std::string* why);
-/// Writes a scene (rig inline). False with *why on failure.
-bool saveScene(const std::string& path, const Scene& scene, std::string* why);
+/// The yaw of a tag at `tag_position` whose face looks at `target`: atan2 of target - position.
+inline double facingYaw(const Vec2& tag_position, const Vec2& target) {
+  const Vec2 to = target - tag_position;
+  return std::atan2(to.y(), to.x());
+}
 
 }  // namespace nbv

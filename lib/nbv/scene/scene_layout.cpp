@@ -1,4 +1,4 @@
-#include "nbv/render/scene_layout.hpp"
+#include "nbv/scene/scene_layout.hpp"
 
 #include <cmath>
 #include <random>
@@ -87,8 +87,7 @@ std::optional<Scene> randomScene(const RandomSceneOptions& o, const Scene& base,
       t.id = i;
       t.size_m = o.tag_size_m;
       t.position = Vec2(r * std::cos(phi), r * std::sin(phi));
-      const Vec2 to_cam = s.start.r - t.position;
-      t.yaw = std::atan2(to_cam.y(), to_cam.x());
+      t.yaw = facingYaw(t.position, s.start.r);
       s.tags.push_back(t);
     }
     if (checkLayout(s, s.start, nullptr)) {

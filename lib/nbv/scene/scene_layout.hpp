@@ -6,7 +6,7 @@
 #include <optional>
 #include <string>
 
-#include "nbv/io/scene.hpp"
+#include "nbv/scene/scene.hpp"
 
 namespace nbv {
 

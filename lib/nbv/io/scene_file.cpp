@@ -1,0 +1,222 @@
+#include "nbv/io/scene_file.hpp"
+
+#include "nbv/io/rig_keys.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <opencv2/core.hpp>
+#include <set>
+#include <sstream>
+
+#include "nbv/io/atomic_file.hpp"
+#include "nbv/io/rig_file.hpp"
+#include "nbv/io/yaml_guard.hpp"
+
+namespace nbv {
+namespace {
+
+bool isNumber(const cv::FileNode& n) {
+  return !n.empty() && (n.isReal() || n.isInt());
+}
+
+/// Reads a required numeric key of `node`; false with *err naming `where`.`key` otherwise.
+bool readNumber(const cv::FileNode& node, const char* key, const std::string& where, double* out,
+                std::string* err) {
+  const cv::FileNode n = node[key];
+  if (!isNumber(n)) {
+    *err = "missing or non-numeric key '" + where + key + "'";
+    return false;
+  }
+  *out = static_cast<double>(n);
+  if (!std::isfinite(*out)) {
+    *err = "key '" + where + key + "' is not finite";
+    return false;
+  }
+  return true;
+}
+
+/// Optional numeric key: keeps *out when absent, fails when present but not a number.
+bool readOptional(const cv::FileNode& node, const char* key, const std::string& where, double* out,
+                  std::string* err) {
+  if (node[key].empty()) return true;
+  return readNumber(node, key, where, out, err);
+}
+
+bool readRigInline(const cv::FileNode& n, StereoRig* rig, std::string* err) {
+  if (!readRigKeys(n, "rig.", rig, err)) return false;
+  std::string bad;
+  if (!rig->isValid(&bad)) {
+    *err = "rig: " + bad;
+    return false;
+  }
+  return true;
+}
+
+// name, family, camera height, ground seed and background: the scene's scalars.
+bool readSceneSettings(const cv::FileNode& root, Scene* s, std::string* err) {
+  auto fail = [&](const std::string& what) {
+    *err = what;
+    return false;
+  };
+  if (!root["name"].empty()) {
+    if (!root["name"].isString()) return fail("key 'name' must be a string");
+    s->name = static_cast<std::string>(root["name"]);
+  }
+  if (!root["family"].empty()) {
+    if (!root["family"].isString()) return fail("key 'family' must be a string");
+    s->family = static_cast<std::string>(root["family"]);
+  }
+  double seed = s->ground_seed;
+  if (!readOptional(root, "camera_height_m", "", &s->camera_height_m, err) ||
+      !readOptional(root, "ground_seed", "", &seed, err) ||
+      !readOptional(root, "background_gray", "", &s->background_gray, err))
+    return false;
+  if (!toIntChecked(seed, std::numeric_limits<int>::min(), std::numeric_limits<int>::max(),
+                    &s->ground_seed))
+    return fail("ground_seed must be an integer in the range of int");
+  if (!(s->camera_height_m > 0.0)) return fail("camera_height_m must be > 0");
+  if (!(s->background_gray >= 0.0 && s->background_gray <= 1.0))
+    return fail("background_gray must lie in [0, 1]");
+  return true;
+}
+
+// Rig: inline map `rig:` or `rig_file:` relative to the scene file; the default rig otherwise.
+bool readSceneRig(const cv::FileNode& root, const std::string& path, StereoRig* rig,
+                  std::string* err) {
+  auto fail = [&](const std::string& what) {
+    *err = what;
+    return false;
+  };
+  if (!root["rig"].empty() && !root["rig_file"].empty())
+    return fail("give either 'rig' or 'rig_file', not both");
+  if (!root["rig"].empty()) {
+    if (!root["rig"].isMap()) return fail("key 'rig' must be a map");
+    return readRigInline(root["rig"], rig, err);
+  }
+  if (!root["rig_file"].empty()) {
+    if (!root["rig_file"].isString()) return fail("key 'rig_file' must be a string");
+    std::filesystem::path rp = static_cast<std::string>(root["rig_file"]);
+    if (rp.is_relative()) rp = std::filesystem::path(path).parent_path() / rp;
+    std::string rig_why;
+    auto rf = loadRigFile(rp.string(), &rig_why);
+    if (!rf) return fail("rig_file: " + rig_why);
+    *rig = rf->rig;
+  }
+  return true;
+}
+
+bool readSceneStart(const cv::FileNode& root, Pose2* pose, std::string* err) {
+  const cv::FileNode start = root["start"];
+  if (start.empty() || !start.isMap()) {
+    *err = "missing map 'start' (x, y, theta)";
+    return false;
+  }
+  double sx = 0, sy = 0, sth = 0;
+  if (!readNumber(start, "x", "start.", &sx, err) || !readNumber(start, "y", "start.", &sy, err) ||
+      !readNumber(start, "theta", "start.", &sth, err))
+    return false;
+  pose->r = Vec2(sx, sy);
+  pose->theta = wrapAngle(sth);
+  return true;
+}
+
+// tags[k] of the file; `where` is "tags[k].", `ids` the ids seen so far (this one is added) and
+// a missing yaw faces the camera's start.
+bool readSceneTag(const cv::FileNode& t, const std::string& where, double default_size,
+                  const Pose2& start, std::set<int>* ids, SceneTag* tag, std::string* err) {
+  auto fail = [&](const std::string& what) {
+    *err = what;
+    return false;
+  };
+  if (!t.isMap()) return fail("'" + where.substr(0, where.size() - 1) + "' must be a map");
+  double id = 0, x = 0, y = 0;
+  tag->size_m = default_size;
+  if (!readNumber(t, "id", where, &id, err) || !readNumber(t, "x", where, &x, err) ||
+      !readNumber(t, "y", where, &y, err) || !readOptional(t, "size_m", where, &tag->size_m, err))
+    return false;
+  if (!toIntChecked(id, 0, std::numeric_limits<int>::max(), &tag->id))
+    return fail("key '" + where + "id' must be an integer >= 0");
+  if (!ids->insert(tag->id).second)
+    return fail("tag id " + std::to_string(tag->id) + " appears twice (" + where + "id)");
+  if (!(tag->size_m > 0.0)) return fail("key '" + where + "size_m' must be > 0");
+  tag->position = Vec2(x, y);
+  tag->yaw = facingYaw(tag->position, start.r);
+  if (!readOptional(t, "yaw", where, &tag->yaw, err)) return false;
+  tag->yaw = wrapAngle(tag->yaw);
+  return true;
+}
+
+bool readSceneTags(const cv::FileNode& root, Scene* s, std::string* err) {
+  double default_size = SceneTag{}.size_m;
+  if (!readOptional(root, "tag_size_m", "", &default_size, err)) return false;
+  const cv::FileNode tags = root["tags"];
+  if (tags.empty() || !tags.isSeq()) {
+    *err = "missing sequence 'tags'";
+    return false;
+  }
+  std::set<int> ids;
+  int k = 0;
+  for (auto it = tags.begin(); it != tags.end(); ++it, ++k) {
+    const std::string where = "tags[" + std::to_string(k) + "].";
+    SceneTag tag;
+    if (!readSceneTag(*it, where, default_size, s->start, &ids, &tag, err)) return false;
+    s->tags.push_back(tag);
+  }
+  return true;
+}
+
+}  // namespace
+
+std::optional<Scene> loadScene(const std::string& path, std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<Scene> {
+    if (why) *why = path + ": " + what;
+    return std::nullopt;
+  };
+  if (!std::ifstream(path).good()) return fail("cannot open scene file");
+  try {
+    cv::FileStorage fs;
+    if (!openYamlFile(path, &fs, why)) return std::nullopt;
+    Scene s;
+    const cv::FileNode root = fs.root();
+    std::string err;
+    if (!readSceneSettings(root, &s, &err) || !readSceneRig(root, path, &s.rig, &err) ||
+        !readSceneStart(root, &s.start, &err) || !readSceneTags(root, &s, &err))
+      return fail(err);
+    return s;
+  } catch (const std::exception& e) {
+    return fail(std::string("corrupt YAML: ") + e.what());
+  }
+}
+
+bool saveScene(const std::string& path, const Scene& s, std::string* why) {
+  try {
+    cv::FileStorage fs(
+        ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    fs << "name" << s.name << "family" << s.family;
+    fs << "camera_height_m" << s.camera_height_m << "ground_seed" << s.ground_seed;
+    fs << "background_gray" << s.background_gray;
+    fs << "start"
+       << "{"
+       << "x" << s.start.r.x() << "y" << s.start.r.y() << "theta" << s.start.theta << "}";
+    const StereoRig& r = s.rig;
+    fs << "rig"
+       << "{";
+    writeRigKeys(fs, r);
+    fs << "}";
+    fs << "tags"
+       << "[";
+    for (const SceneTag& t : s.tags)
+      fs << "{:"
+         << "id" << t.id << "x" << t.position.x() << "y" << t.position.y() << "size_m" << t.size_m
+         << "yaw" << t.yaw << "}";
+    fs << "]";
+    return writeFileAtomic(path, fs.releaseAndGetString(), why);
+  } catch (const cv::Exception& e) {
+    if (why) *why = path + ": cannot write: " + e.what();
+    return false;
+  }
+}
+
+}  // namespace nbv
