@@ -9,6 +9,7 @@
 
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/stereo_association.hpp"
+#include "nbv/detect/tag_tracker.hpp"
 
 using namespace nbv;
 
@@ -147,6 +148,40 @@ TEST(Detector, RepeatedDetectionIsIdenticalAndLeavesTheImageUntouched) {
     EXPECT_EQ(again[0].centre, first[0].centre);
   }
   EXPECT_EQ(cv::norm(img, before, cv::NORM_INF), 0.0);
+}
+
+// The tracker finds a tag that moved a few pixels in its window around the last detection, where
+// the whole-image detector finds it; a vanished tag sends it back to the whole
+// image, and so does the full_every-th frame.
+TEST(TagTracker, WindowDetectionMatchesTheWholeImageAndFallsBackWhenLost) {
+  const auto detector = makeDetector();
+  TrackerOptions o;
+  o.full_every = 4;
+  TagTracker tracker(*detector, o);
+  const cv::Size size(320, 240);
+  const std::vector<TagDetection> first = tracker.detect(syntheticTag(3, 4, 100, 80, size));
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(tracker.fullDetections(), 1);
+  for (int shift : {2, 5}) {
+    const cv::Mat moved = syntheticTag(3, 4, 100 + shift, 80 + shift, size);
+    const std::vector<TagDetection> tracked = tracker.detect(moved), full = detector->detect(moved);
+    ASSERT_EQ(tracked.size(), 1u);
+    ASSERT_EQ(full.size(), 1u);
+    EXPECT_EQ(tracked[0].id, 3);
+    // Not bit-identical (the window changes the detector's quad fit a little), but within
+    // a tenth of a pixel.
+    EXPECT_LT(cv::norm(tracked[0].centre - full[0].centre), 0.1) << "shift " << shift;
+  }
+  EXPECT_EQ(tracker.fullDetections(), 1);
+  EXPECT_EQ(tracker.windowDetections(), 2);
+  EXPECT_TRUE(tracker.detect(cv::Mat(size, CV_8UC1, cv::Scalar(140))).empty());  // lost
+  EXPECT_EQ(tracker.fullDetections(), 2);
+  tracker.detect(syntheticTag(3, 4, 100, 80, size));  // nothing to track: the whole image
+  EXPECT_EQ(tracker.fullDetections(), 3);
+  for (int k = 1; k < o.full_every; ++k) tracker.detect(syntheticTag(3, 4, 100, 80, size));
+  EXPECT_EQ(tracker.fullDetections(), 3);  // windows in between
+  tracker.detect(syntheticTag(3, 4, 100, 80, size));
+  EXPECT_EQ(tracker.fullDetections(), 4);  // the full_every-th frame after the last full one
 }
 
 TEST(Association, GoodPairUsesMeasureColumns) {

@@ -11,7 +11,7 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/session.hpp"
-#include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/detect/tag_tracker.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;

@@ -20,7 +20,7 @@
 #include <vector>
 
 #include "nbv/detect/apriltag_detector.hpp"
-#include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/detect/tag_tracker.hpp"
 #include "nbv/scene/scene.hpp"
 #include "nbv/stereo/detector_noise.hpp"
 

@@ -15,7 +15,7 @@
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/stereo_association.hpp"
 #include "nbv/filter/fusion.hpp"
-#include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/detect/tag_tracker.hpp"
 #include "nbv/planning/planner.hpp"
 #include "nbv/stereo/detector_noise.hpp"
 

@@ -1,4 +1,4 @@
-#include "nbv/pipeline/tag_tracker.hpp"
+#include "nbv/detect/tag_tracker.hpp"
 
 #include <algorithm>
 #include <cmath>
