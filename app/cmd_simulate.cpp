@@ -63,7 +63,16 @@ int runSimulate(SimulateArgs a) {
                 "--oracle-objective must be supremum or centroid, got '" + a.oracle_objective + "'",
                 2);
   a.study.planner.oracle_objective = *oracle_objective;
-  if (!a.study.isValid(&why)) return fail("simulate", why, 2);
+  if (!a.study.isValid(&why))
+    return fail("simulate",
+                nameOptions(why, {{kStudyTrials, "--trials"},
+                                  {kStudyFirstTrial, "--first-trial"},
+                                  {kStudyTargets, "--targets"},
+                                  {kStudyIterations, "--iterations"},
+                                  {kStudyStep, "--step-mm"},
+                                  {kStudyThreads, "--threads"},
+                                  {kCellMargin, "--cell-margin-px"}}),
+                2);
   if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
 

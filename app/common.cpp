@@ -45,6 +45,15 @@ const std::atomic<bool>& InterruptGuard::flag() const {
   return g_interrupted;
 }
 
+std::string nameOptions(std::string why,
+                        const std::vector<std::pair<std::string, std::string>>& phrase_options) {
+  for (const auto& [phrase, option] : phrase_options) {
+    const auto at = why.find(phrase);
+    if (at != std::string::npos) why.insert(at + phrase.size(), " (" + option + ")");
+  }
+  return why;
+}
+
 int fail(const std::string& command, const std::string& message, int code) {
   std::cerr << "nbv " << command << ": error: " << message << "\n";
   return code;
@@ -271,7 +280,10 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
     s->detector_noise_source = noise;
   }
   s->cells.margin_px = cell_margin_px;
-  if (!s->cells.isValid(why)) return false;
+  if (!s->cells.isValid(why)) {
+    *why = nameOptions(*why, {{kCellMargin, "--cell-margin-px"}});
+    return false;
+  }
   s->noise = PixelNoise{sigma_px, sigma_px};
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;

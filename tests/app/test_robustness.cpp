@@ -248,13 +248,15 @@ TEST(Bounds, SimulateRefusesTrialIndexOverflowTooManyTargetsAndHugeSteps) {
   TempDir tmp;
   auto r = runNbv("simulate --trials 2 --first-trial 2147483647 --out " + (tmp / "a"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "--first-trial + --trials")) << r.err;
+  EXPECT_TRUE(contains(r.err, "first trial (--first-trial) + the number of trials (--trials)"))
+      << r.err;
   r = runNbv("simulate --trials 1 --targets 1000 --out " + (tmp / "b"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "--targets must be at most")) << r.err;
+  EXPECT_TRUE(contains(r.err, "targets (--targets) must be at most")) << r.err;
   r = runNbv("simulate --trials 1 --step-mm 1e6 --out " + (tmp / "c"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "larger than the scene")) << r.err;
+  EXPECT_TRUE(contains(r.err, "the step (--step-mm)")) << r.err;
+  EXPECT_TRUE(contains(r.err, "is larger than the scene")) << r.err;
   r = runNbv("simulate --trials 1 --rho inf --out " + (tmp / "d"), tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(contains(r.err, "rho must be finite")) << r.err;

@@ -271,5 +271,6 @@ TEST(Fusion, KalmanIsThePapersFilterAndNamesParse) {
   CellOptions bad;
   bad.margin_px = -1;
   EXPECT_FALSE(bad.isValid(&why));
-  EXPECT_NE(why.find("--cell-margin-px"), std::string::npos);
+  EXPECT_NE(why.find(std::string(kCellMargin) + " must be >= 0, got -1"), std::string::npos) << why;
+  EXPECT_EQ(why.find("--"), std::string::npos) << why;  // the library names values, not options
 }

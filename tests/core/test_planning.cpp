@@ -319,7 +319,9 @@ TEST(Study, OptionsValidation) {
   EXPECT_TRUE(opt.isValid(&why));
   opt.trials = -1;
   EXPECT_FALSE(opt.isValid(&why));
-  EXPECT_NE(why.find("--trials"), std::string::npos);
+  EXPECT_NE(why.find(std::string(kStudyTrials) + " must be >= 1, got -1"), std::string::npos)
+      << why;
+  EXPECT_EQ(why.find("--"), std::string::npos) << why;  // the library names values, not options
   opt.trials = 1;
   opt.planner.step_m = -1;
   EXPECT_FALSE(opt.isValid(&why));

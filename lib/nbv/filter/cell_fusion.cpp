@@ -19,7 +19,7 @@ HalfPlane toGlobal(const Pose2& pose, const Mat2& R, const Vec2& n_cam, double k
 bool CellOptions::isValid(std::string* why) const {
   std::ostringstream msg;
   if (!(margin_px >= 0.0) || !std::isfinite(margin_px))
-    msg << "--cell-margin-px must be >= 0, got " << margin_px;
+    msg << kCellMargin << " must be >= 0, got " << margin_px << " px";
   else if (!(max_range_m > 0.0) || !std::isfinite(max_range_m))
     msg << "cell max range must be positive, got " << max_range_m;
   else if (max_vertices < 5)

@@ -47,6 +47,10 @@ struct TargetSet {
 };
 
 /// Options of the cell fusion.
+/// How CellOptions::isValid names the cell margin (margin_px) in its messages: the phrase an
+/// application can follow with the option that sets it.
+constexpr const char* kCellMargin = "the cell margin";
+
 struct CellOptions {
   /// The cell of column i is [i - m, i + 1 + m): m = 0 for exact quantization (point
   /// simulator); rendered/recorded frames need the detector's error.

@@ -120,27 +120,28 @@ bool StudyOptions::isValid(std::string* why) const {
   std::ostringstream msg;
   std::string sub;
   if (trials < 1)
-    msg << "--trials must be >= 1, got " << trials;
+    msg << kStudyTrials << " must be >= 1, got " << trials;
   else if (first_trial < 0)
-    msg << "--first-trial must be >= 0, got " << first_trial;
+    msg << kStudyFirstTrial << " must be >= 0, got " << first_trial;
   else if (first_trial > std::numeric_limits<int>::max() - trials)
-    msg << "--first-trial + --trials must stay below " << std::numeric_limits<int>::max()
-        << ", got " << first_trial << " + " << trials;
+    msg << kStudyFirstTrial << " + " << kStudyTrials << " must stay below "
+        << std::numeric_limits<int>::max() << ", got " << first_trial << " + " << trials;
   else if (targets > kMaxStudyTargets)
-    msg << "--targets must be at most " << kMaxStudyTargets << " (every target must be visible "
-        << "from the start; more rarely fit in the field of view), got " << targets;
+    msg << kStudyTargets << " must be at most " << kMaxStudyTargets
+        << " (every target must be visible from the start; more rarely fit in the field of "
+        << "view), got " << targets;
   else if (planner.step_m > start_distance_m + cluster_radius_m)
-    msg << "--step-mm " << 1e3 * planner.step_m << " is larger than the scene ("
+    msg << kStudyStep << ", " << 1e3 * planner.step_m << " mm, is larger than the scene ("
         << 1e3 * (start_distance_m + cluster_radius_m) << " mm from the start to the farthest "
         << "target)";
   else if (planner.step_m * iterations / grid_m > kMaxGridPoints)
-    msg << "--step-mm x --iterations (" << planner.step_m * iterations
+    msg << kStudyStep << " times " << kStudyIterations << " (" << planner.step_m * iterations
         << " m of travel) would record more than " << kMaxGridPoints
         << " errors per trial and method (1 mm grid); lower one of them";
   else if (iterations < 1)
-    msg << "--iterations must be >= 1, got " << iterations;
+    msg << kStudyIterations << " must be >= 1, got " << iterations;
   else if (targets < 1)
-    msg << "--targets must be >= 1, got " << targets;
+    msg << kStudyTargets << " must be >= 1, got " << targets;
   else if (methods.empty())
     msg << "no method given";
   else if (fusions.empty())
@@ -154,7 +155,7 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "rho must be finite and >= 0, got " << bad->second << " (" << toString(bad->first)
         << " fusion)";
   else if (threads < 0)
-    msg << "--threads must be >= 0, got " << threads;
+    msg << kStudyThreads << " must be >= 0, got " << threads;
   else if (!(start_distance_m > 0.0))
     msg << "start distance must be positive";
   else if (!(cluster_radius_m > 0.0))

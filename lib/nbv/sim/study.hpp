@@ -20,6 +20,15 @@ constexpr int kMaxStudyTargets = 200;
 /// Most grid points (error_on_grid entries) a trial's method may record: bounds trials/errors.csv.
 constexpr double kMaxGridPoints = 1e5;
 
+/// How StudyOptions::isValid names its values in messages ("the number of trials must be >= 1,
+/// got 0"): phrases an application can follow with the option that sets each value.
+constexpr const char* kStudyTrials = "the number of trials";
+constexpr const char* kStudyFirstTrial = "the first trial";
+constexpr const char* kStudyTargets = "the number of targets";
+constexpr const char* kStudyIterations = "the number of iterations";
+constexpr const char* kStudyStep = "the step";
+constexpr const char* kStudyThreads = "the number of threads";
+
 struct StudyOptions {
   int trials = 100;        ///< trials in this run
   int first_trial = 0;     ///< index of the first (slices of a study share per-trial seeds)
