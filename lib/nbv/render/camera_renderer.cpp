@@ -4,6 +4,7 @@
 
 #include <GL/osmesa.h>
 
+#include <array>
 #include <cstdint>
 #include <cstdlib>
 #include <future>
@@ -94,6 +95,98 @@ cv::Mat groundTexture(int seed, int n = 256) {
 
 /// Texels per tag bit: the bitmap (10 x 10 for tag36h11) becomes 640 x 640 texels.
 constexpr int kTexelsPerBit = 64;
+
+// Projection. Eye coordinates (x_e right, y_e up, -z_e forward), depth Z = -z_e:
+//   u = f x_e / Z + cx,  v = cy - f y_e / Z  (v down, pixel i covers [i, i+1)).
+// GL window coordinates put pixel i's centre at i + 0.5 with x_w = (x_ndc + 1) W / 2 and
+// y_w = (y_ndc + 1) H / 2 measured from the bottom, so u = x_w and v = H - y_w:
+//   x_clip = (2f/W) x_e + (1 - 2cx/W) z_e,  y_clip = (2f/H) y_e + (2cy/H - 1) z_e,
+//   w_clip = -z_e; z_clip is the usual perspective depth between near and far.
+// Column-major, as glLoadMatrixd takes it.
+std::array<double, 16> projectionMatrix(const StereoRig& rig, double W, double H) {
+  const double f = rig.focal_px;
+  const double n = 0.01, fa = 200.0;
+  return {2 * f / W,
+          0,
+          0,
+          0,  // column 0
+          0,
+          2 * f / H,
+          0,
+          0,  // column 1
+          1 - 2 * rig.cx / W,
+          2 * rig.cy / H - 1,
+          -(fa + n) / (fa - n),
+          -1,
+          0,
+          0,
+          -2 * fa * n / (fa - n),
+          0};
+}
+
+// View: eye position r + R (+-b/2, 0) at height h; axes in world (x east, y north, z up):
+//   x_e = camera x = (sin th, -cos th, 0), y_e = up, z_e = -(cos th, sin th, 0).
+// Column-major; eye_G receives the eye's ground position.
+std::array<double, 16> viewMatrix(const StereoRig& rig, const Pose2& rig_pose, Eye eye, double h,
+                                  Vec2* eye_G) {
+  const double th = rig_pose.theta, s = std::sin(th), c = std::cos(th);
+  *eye_G = rig_pose.toGlobal(Vec2(eyeOffset(rig, eye), 0.0));
+  const double ex = eye_G->x(), ey = eye_G->y(), ez = h;
+  const double xr[3] = {s, -c, 0}, yu[3] = {0, 0, 1}, zb[3] = {-c, -s, 0};
+  auto dot = [&](const double* a) { return a[0] * ex + a[1] * ey + a[2] * ez; };
+  return {xr[0], yu[0], zb[0], 0, xr[1],    yu[1],    zb[1],    0,
+          xr[2], yu[2], zb[2], 0, -dot(xr), -dot(yu), -dot(zb), 1};
+}
+
+// Ground plane z = 0, 60 m square around the eye at (ex, ey), texture period 2 m.
+void drawGround(GLuint texture, double ex, double ey) {
+  glDisable(GL_CULL_FACE);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  const double half = 30.0, period = 2.0;
+  const double gx0 = ex - half, gx1 = ex + half, gy0 = ey - half, gy1 = ey + half;
+  glBegin(GL_QUADS);
+  glTexCoord2d(gx0 / period, gy0 / period);
+  glVertex3d(gx0, gy0, 0);
+  glTexCoord2d(gx1 / period, gy0 / period);
+  glVertex3d(gx1, gy0, 0);
+  glTexCoord2d(gx1 / period, gy1 / period);
+  glVertex3d(gx1, gy1, 0);
+  glTexCoord2d(gx0 / period, gy1 / period);
+  glVertex3d(gx0, gy1, 0);
+  glEnd();
+}
+
+// A tag: a vertical square centred at height h. Seen from the front (outward normal
+// n = (cos yaw, sin yaw)), the bitmap's columns run to the viewer's right,
+// right = (-sin yaw, cos yaw, 0), and its rows run down. Front faces are counter-clockwise;
+// the back face is a plain gray square 1 mm behind, so a tag seen from behind shows no code.
+void drawTag(const SceneTag& t, GLuint texture, double h) {
+  const double hs = 0.5 * t.size_m;
+  const double rx = -std::sin(t.yaw) * hs, ry = std::cos(t.yaw) * hs;
+  const double px = t.position.x(), py = t.position.y();
+  glEnable(GL_TEXTURE_2D);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glBegin(GL_QUADS);
+  glTexCoord2d(0, 0);
+  glVertex3d(px - rx, py - ry, h + hs);  // top left
+  glTexCoord2d(0, 1);
+  glVertex3d(px - rx, py - ry, h - hs);  // bottom left
+  glTexCoord2d(1, 1);
+  glVertex3d(px + rx, py + ry, h - hs);  // bottom right
+  glTexCoord2d(1, 0);
+  glVertex3d(px + rx, py + ry, h + hs);  // top right
+  glEnd();
+  glDisable(GL_TEXTURE_2D);
+  const double bx = px - 0.001 * std::cos(t.yaw), by = py - 0.001 * std::sin(t.yaw);
+  glColor3d(0.4, 0.4, 0.4);
+  glBegin(GL_QUADS);  // reversed order: counter-clockwise seen from behind
+  glVertex3d(bx + rx, by + ry, h + hs);
+  glVertex3d(bx + rx, by + ry, h - hs);
+  glVertex3d(bx - rx, by - ry, h - hs);
+  glVertex3d(bx - rx, by - ry, h + hs);
+  glEnd();
+  glColor3d(1, 1, 1);
+}
 
 }  // namespace
 
@@ -192,42 +285,10 @@ bool CameraRenderer::render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::
     return false;
   }
   OSMesaPixelStore(OSMESA_Y_UP, 0);
-  const StereoRig& rig = scene_.rig;
-  const double W = m.width, H = m.height, f = rig.focal_px;
   const double h = scene_.camera_height_m;
-
-  // Projection. Eye coordinates (x_e right, y_e up, -z_e forward), depth Z = -z_e:
-  //   u = f x_e / Z + cx,  v = cy - f y_e / Z  (v down, pixel i covers [i, i+1)).
-  // GL window coordinates put pixel i's centre at i + 0.5 with x_w = (x_ndc + 1) W / 2 and
-  // y_w = (y_ndc + 1) H / 2 measured from the bottom, so u = x_w and v = H - y_w:
-  //   x_clip = (2f/W) x_e + (1 - 2cx/W) z_e,  y_clip = (2f/H) y_e + (2cy/H - 1) z_e,
-  //   w_clip = -z_e; z_clip is the usual perspective depth between near and far.
-  const double n = 0.01, fa = 200.0;
-  const double P[16] = {2 * f / W,
-                        0,
-                        0,
-                        0,  // column 0
-                        0,
-                        2 * f / H,
-                        0,
-                        0,  // column 1
-                        1 - 2 * rig.cx / W,
-                        2 * rig.cy / H - 1,
-                        -(fa + n) / (fa - n),
-                        -1,
-                        0,
-                        0,
-                        -2 * fa * n / (fa - n),
-                        0};
-  // View: eye position r + R (+-b/2, 0) at height h; axes in world (x east, y north, z up):
-  //   x_e = camera x = (sin th, -cos th, 0), y_e = up, z_e = -(cos th, sin th, 0).
-  const double th = rig_pose.theta, s = std::sin(th), c = std::cos(th);
-  const Vec2 eye_G = rig_pose.toGlobal(Vec2(eyeOffset(rig, eye), 0.0));
-  const double ex = eye_G.x(), ey = eye_G.y(), ez = h;
-  const double xr[3] = {s, -c, 0}, yu[3] = {0, 0, 1}, zb[3] = {-c, -s, 0};
-  auto dot = [&](const double* a) { return a[0] * ex + a[1] * ey + a[2] * ez; };
-  const double V[16] = {xr[0], yu[0], zb[0], 0, xr[1],    yu[1],    zb[1],    0,
-                        xr[2], yu[2], zb[2], 0, -dot(xr), -dot(yu), -dot(zb), 1};
+  const std::array<double, 16> P = projectionMatrix(scene_.rig, m.width, m.height);
+  Vec2 eye_G;
+  const std::array<double, 16> V = viewMatrix(scene_.rig, rig_pose, eye, h, &eye_G);
 
   glViewport(0, 0, m.width, m.height);
   const auto bg = static_cast<GLclampf>(scene_.background_gray);
@@ -236,62 +297,15 @@ bool CameraRenderer::render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_LIGHTING);
   glMatrixMode(GL_PROJECTION);
-  glLoadMatrixd(P);
+  glLoadMatrixd(P.data());
   glMatrixMode(GL_MODELVIEW);
-  glLoadMatrixd(V);
+  glLoadMatrixd(V.data());
   glEnable(GL_TEXTURE_2D);
   glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_REPLACE);
-
-  // Ground plane z = 0, 60 m square around the eye, texture period 2 m.
-  glDisable(GL_CULL_FACE);
-  glBindTexture(GL_TEXTURE_2D, m.ground_tex);
-  const double half = 30.0, period = 2.0;
-  const double gx0 = ex - half, gx1 = ex + half, gy0 = ey - half, gy1 = ey + half;
-  glBegin(GL_QUADS);
-  glTexCoord2d(gx0 / period, gy0 / period);
-  glVertex3d(gx0, gy0, 0);
-  glTexCoord2d(gx1 / period, gy0 / period);
-  glVertex3d(gx1, gy0, 0);
-  glTexCoord2d(gx1 / period, gy1 / period);
-  glVertex3d(gx1, gy1, 0);
-  glTexCoord2d(gx0 / period, gy1 / period);
-  glVertex3d(gx0, gy1, 0);
-  glEnd();
-
-  // Tags: vertical squares centred at camera height. Seen from the front (outward normal
-  // n = (cos yaw, sin yaw)), the bitmap's columns run to the viewer's right,
-  // right = (-sin yaw, cos yaw, 0), and its rows run down. Front faces are counter-clockwise;
-  // the back face is a plain gray square 1 mm behind, so a tag seen from behind shows no code.
+  drawGround(m.ground_tex, eye_G.x(), eye_G.y());
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
-  for (std::size_t i = 0; i < scene_.tags.size(); ++i) {
-    const SceneTag& t = scene_.tags[i];
-    const double hs = 0.5 * t.size_m;
-    const double rx = -std::sin(t.yaw) * hs, ry = std::cos(t.yaw) * hs;
-    const double px = t.position.x(), py = t.position.y();
-    glEnable(GL_TEXTURE_2D);
-    glBindTexture(GL_TEXTURE_2D, m.tag_tex[i]);
-    glBegin(GL_QUADS);
-    glTexCoord2d(0, 0);
-    glVertex3d(px - rx, py - ry, h + hs);  // top left
-    glTexCoord2d(0, 1);
-    glVertex3d(px - rx, py - ry, h - hs);  // bottom left
-    glTexCoord2d(1, 1);
-    glVertex3d(px + rx, py + ry, h - hs);  // bottom right
-    glTexCoord2d(1, 0);
-    glVertex3d(px + rx, py + ry, h + hs);  // top right
-    glEnd();
-    glDisable(GL_TEXTURE_2D);
-    const double bx = px - 0.001 * std::cos(t.yaw), by = py - 0.001 * std::sin(t.yaw);
-    glColor3d(0.4, 0.4, 0.4);
-    glBegin(GL_QUADS);  // reversed order: counter-clockwise seen from behind
-    glVertex3d(bx + rx, by + ry, h + hs);
-    glVertex3d(bx + rx, by + ry, h - hs);
-    glVertex3d(bx - rx, by - ry, h - hs);
-    glVertex3d(bx - rx, by - ry, h + hs);
-    glEnd();
-    glColor3d(1, 1, 1);
-  }
+  for (std::size_t i = 0; i < scene_.tags.size(); ++i) drawTag(scene_.tags[i], m.tag_tex[i], h);
   glFinish();
   const bool rendered = glGetError() == GL_NO_ERROR;
   Impl::release();

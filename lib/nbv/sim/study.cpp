@@ -237,6 +237,67 @@ double MethodCurve::errorAt(double distance_m, double grid_m) const {
   return mean_error[j];
 }
 
+namespace {
+
+// The closed-set counts of one curve's checkpoints (cells only), studyCheckpoints() order.
+struct CheckpointSets {
+  std::vector<int> with_sets, contained;
+  std::vector<double> area;
+  explicit CheckpointSets(std::size_t n) : with_sets(n, 0), contained(n, 0), area(n, 0.0) {}
+};
+
+// Adds one trial's checkpoint estimates (errors, NEES, set containment) against its truth.
+void addCheckpoints(const MethodTrial& r, const std::vector<Vec2>& truth, MethodCurve* c,
+                    CheckpointSets* sets) {
+  const auto& labels = studyCheckpoints();
+  for (const CheckpointEstimates& ce : r.checkpoints) {
+    std::size_t k = 0;
+    while (k < labels.size() && labels[k].label != ce.label) ++k;
+    if (k == labels.size()) continue;
+    CheckpointStats& cs = c->checkpoints[k];
+    for (std::size_t i = 0; i < ce.targets.size() && i < truth.size(); ++i) {
+      const Vec2 e = ce.targets[i].mean - truth[i];
+      const double q = nees(e, ce.targets[i].cov);
+      ++cs.targets;
+      cs.mean_error_m += e.norm();
+      cs.mean_sqrt_trace_m += std::sqrt(std::max(ce.targets[i].cov.trace(), 0.0));
+      if (std::isnan(q)) {
+        ++cs.nees_undefined;
+      } else {
+        cs.mean_nees += q;
+        if (q > kNeesBound) cs.frac_nees_above += 1.0;
+      }
+      if (i < ce.contains_truth.size() && ce.contains_truth[i] >= 0) {
+        ++sets->with_sets[k];
+        sets->contained[k] += ce.contains_truth[i];
+        sets->area[k] += ce.area_m2[i];
+      }
+    }
+  }
+}
+
+// Sums to means: per target, per defined NEES and per closed set.
+void finishCheckpoints(const CheckpointSets& sets, MethodCurve* c) {
+  for (std::size_t k = 0; k < c->checkpoints.size(); ++k) {
+    CheckpointStats& cs = c->checkpoints[k];
+    const int defined = cs.targets - cs.nees_undefined;
+    if (cs.targets > 0) {
+      cs.mean_error_m /= cs.targets;
+      cs.mean_sqrt_trace_m /= cs.targets;
+    }
+    if (defined > 0) {
+      cs.mean_nees /= defined;
+      cs.frac_nees_above /= defined;
+    }
+    if (sets.with_sets[k] > 0) {
+      cs.frac_contains = static_cast<double>(sets.contained[k]) / sets.with_sets[k];
+      cs.mean_area_m2 = sets.area[k] / sets.with_sets[k];
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
                                    const StudyOptions& opt) {
   const std::size_t nm = opt.methods.size();
@@ -247,8 +308,7 @@ std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
     c.fusion = opt.fusions[m / nm];
     const auto& labels = studyCheckpoints();
     c.checkpoints.resize(labels.size());
-    std::vector<int> with_sets(labels.size(), 0), contained(labels.size(), 0);
-    std::vector<double> area(labels.size(), 0.0);
+    CheckpointSets sets(labels.size());
     for (std::size_t k = 0; k < labels.size(); ++k) c.checkpoints[k].label = labels[k].label;
     c.min_g = std::numeric_limits<double>::infinity();
     std::vector<double> sum;
@@ -269,47 +329,9 @@ std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
       c.max_step_m = std::max(c.max_step_m, r.max_step_m);
       c.seconds += r.seconds;
       c.empty_recoveries += r.empty_recoveries;
-      for (const CheckpointEstimates& ce : r.checkpoints) {
-        std::size_t k = 0;
-        while (k < labels.size() && labels[k].label != ce.label) ++k;
-        if (k == labels.size()) continue;
-        CheckpointStats& cs = c.checkpoints[k];
-        for (std::size_t i = 0; i < ce.targets.size() && i < t.targets.size(); ++i) {
-          const Vec2 e = ce.targets[i].mean - t.targets[i];
-          const double q = nees(e, ce.targets[i].cov);
-          ++cs.targets;
-          cs.mean_error_m += e.norm();
-          cs.mean_sqrt_trace_m += std::sqrt(std::max(ce.targets[i].cov.trace(), 0.0));
-          if (std::isnan(q)) {
-            ++cs.nees_undefined;
-          } else {
-            cs.mean_nees += q;
-            if (q > kNeesBound) cs.frac_nees_above += 1.0;
-          }
-          if (i < ce.contains_truth.size() && ce.contains_truth[i] >= 0) {
-            ++with_sets[k];
-            contained[k] += ce.contains_truth[i];
-            area[k] += ce.area_m2[i];
-          }
-        }
-      }
+      addCheckpoints(r, t.targets, &c, &sets);
     }
-    for (std::size_t k = 0; k < labels.size(); ++k) {
-      CheckpointStats& cs = c.checkpoints[k];
-      const int defined = cs.targets - cs.nees_undefined;
-      if (cs.targets > 0) {
-        cs.mean_error_m /= cs.targets;
-        cs.mean_sqrt_trace_m /= cs.targets;
-      }
-      if (defined > 0) {
-        cs.mean_nees /= defined;
-        cs.frac_nees_above /= defined;
-      }
-      if (with_sets[k] > 0) {
-        cs.frac_contains = static_cast<double>(contained[k]) / with_sets[k];
-        cs.mean_area_m2 = area[k] / with_sets[k];
-      }
-    }
+    finishCheckpoints(sets, &c);
     c.mean_error.resize(sum.size());
     for (std::size_t j = 0; j < sum.size(); ++j) c.mean_error[j] = sum[j] / c.trials[j];
     const double n = static_cast<double>(std::max<std::size_t>(trials.size(), 1));
