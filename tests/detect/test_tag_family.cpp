@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/tag_family.hpp"
 
 namespace nbv {
@@ -31,6 +32,23 @@ TEST(TagFamily, BitmapHasAWhiteRingAroundABlackBorder) {
     }
   }
   EXPECT_EQ(TagFamily::create("tag36h11", nullptr)->bitmap(0).rows, 10);
+}
+
+// The detector's options and the family module accept the same names: the one list.
+TEST(TagFamily, TheListIsWhatCreateAndTheDetectorAccept) {
+  for (const std::string name :
+       {"tag36h11", "tag36h10", "tag25h9", "tag16h5", "tagStandard41h12"}) {
+    const bool listed = tagFamilyList().find(name) != std::string::npos;
+    EXPECT_EQ(isTagFamily(name), listed) << name;
+    EXPECT_EQ(TagFamily::create(name, nullptr) != nullptr, listed) << name;
+    DetectorOptions o;
+    o.family = name;
+    std::string why;
+    EXPECT_EQ(o.isValid(&why), listed) << name << ": " << why;
+    if (!listed) {
+      EXPECT_NE(why.find(tagFamilyList()), std::string::npos) << why;
+    }
+  }
 }
 
 }  // namespace

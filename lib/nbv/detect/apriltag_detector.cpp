@@ -12,8 +12,8 @@ namespace nbv {
 
 bool DetectorOptions::isValid(std::string* why) const {
   std::ostringstream msg;
-  if (family != "tag36h11" && family != "tag36h10" && family != "tag25h9" && family != "tag16h5")
-    msg << "family '" << family << "' is not supported (tag36h11, tag36h10, tag25h9, tag16h5)";
+  if (!isTagFamily(family))
+    msg << "family '" << family << "' is not supported (" << tagFamilyList() << ")";
   else if (!(decimate >= 1.0) || !std::isfinite(decimate))
     msg << "decimate must be >= 1, got " << decimate;
   else if (threads < 1)

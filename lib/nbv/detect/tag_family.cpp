@@ -11,27 +11,45 @@
 
 namespace nbv {
 
+namespace {
+
+// The supported families, in the order tagFamilyList() names them.
+struct FamilyEntry {
+  const char* name;
+  apriltag_family_t* (*make)();
+  void (*destroy)(apriltag_family_t*);
+};
+constexpr FamilyEntry kFamilies[] = {{"tag36h11", tag36h11_create, tag36h11_destroy},
+                                     {"tag36h10", tag36h10_create, tag36h10_destroy},
+                                     {"tag25h9", tag25h9_create, tag25h9_destroy},
+                                     {"tag16h5", tag16h5_create, tag16h5_destroy}};
+
+const FamilyEntry* findFamily(const std::string& name) {
+  for (const FamilyEntry& e : kFamilies)
+    if (name == e.name) return &e;
+  return nullptr;
+}
+
+}  // namespace
+
+bool isTagFamily(const std::string& name) {
+  return findFamily(name) != nullptr;
+}
+
+std::string tagFamilyList() {
+  std::string out;
+  for (const FamilyEntry& e : kFamilies) out += (out.empty() ? "" : ", ") + std::string(e.name);
+  return out;
+}
+
 std::unique_ptr<TagFamily> TagFamily::create(const std::string& name, std::string* why) {
-  apriltag_family_t* (*make)() = nullptr;
-  void (*destroy)(apriltag_family_t*) = nullptr;
-  if (name == "tag36h11") {
-    make = tag36h11_create;
-    destroy = tag36h11_destroy;
-  } else if (name == "tag36h10") {
-    make = tag36h10_create;
-    destroy = tag36h10_destroy;
-  } else if (name == "tag25h9") {
-    make = tag25h9_create;
-    destroy = tag25h9_destroy;
-  } else if (name == "tag16h5") {
-    make = tag16h5_create;
-    destroy = tag16h5_destroy;
-  } else {
-    if (why)
-      *why = "unknown tag family '" + name + "' (supported: tag36h11, tag36h10, tag25h9, tag16h5)";
+  const FamilyEntry* entry = findFamily(name);
+  if (!entry) {
+    if (why) *why = "unknown tag family '" + name + "' (supported: " + tagFamilyList() + ")";
     return nullptr;
   }
-  apriltag_family_t* family = make();
+  void (*destroy)(apriltag_family_t*) = entry->destroy;
+  apriltag_family_t* family = entry->make();
   if (!family) {
     if (why) *why = "apriltag: cannot create the family " + name;
     return nullptr;

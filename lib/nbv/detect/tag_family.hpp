@@ -10,6 +10,11 @@ struct apriltag_family;
 
 namespace nbv {
 
+/// True for a family TagFamily::create() knows: tag36h11, tag36h10, tag25h9 or tag16h5.
+bool isTagFamily(const std::string& name);
+/// The known families, comma-separated: "tag36h11, tag36h10, tag25h9, tag16h5".
+std::string tagFamilyList();
+
 /// One of the classic square families (tag36h11, tag36h10, tag25h9, tag16h5), whose bitmaps have
 /// a one-bit white border around a one-bit black one. Owns the C family and destroys it.
 class TagFamily {
