@@ -4,6 +4,7 @@
 
 #include "app/cli_fixture.hpp"
 #include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/tag_tracker.hpp"
 #include "nbv/filter/cell_fusion.hpp"
 #include "nbv/filter/target_estimate.hpp"
 #include "nbv/io/csv.hpp"
@@ -11,7 +12,6 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/session.hpp"
-#include "nbv/detect/tag_tracker.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;

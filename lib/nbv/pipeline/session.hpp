@@ -14,8 +14,8 @@
 
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/stereo_association.hpp"
-#include "nbv/filter/fusion.hpp"
 #include "nbv/detect/tag_tracker.hpp"
+#include "nbv/filter/fusion.hpp"
 #include "nbv/planning/planner.hpp"
 #include "nbv/stereo/detector_noise.hpp"
 
