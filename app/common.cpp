@@ -45,6 +45,15 @@ const std::atomic<bool>& InterruptGuard::flag() const {
   return g_interrupted;
 }
 
+std::string nameOptions(std::string why,
+                        const std::vector<std::pair<std::string, std::string>>& phrase_options) {
+  for (const auto& [phrase, option] : phrase_options) {
+    const auto at = why.find(phrase);
+    if (at != std::string::npos) why.insert(at + phrase.size(), " (" + option + ")");
+  }
+  return why;
+}
+
 int fail(const std::string& command, const std::string& message, int code) {
   std::cerr << "nbv " << command << ": error: " << message << "\n";
   return code;
@@ -181,7 +190,9 @@ void ProgressLine::finish() {
 }
 
 void SessionArgs::add(CLI::App* sub) {
-  sub->add_option("--objective", objective, "supremum, centroid, circle, straight or oracle")
+  sub->add_option("--method,--objective", method,
+                  "How the camera is driven: supremum or centroid (the next best view of that "
+                  "objective), circle or straight (the baselines) or oracle")
       ->capture_default_str();
   sub->add_option("--fusion", fusion,
                   "Fusion driving the planner and observations.csv's estimates: cells "
@@ -232,13 +243,13 @@ void SessionArgs::add(CLI::App* sub) {
 }
 
 bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::string* why) const {
-  const auto method = parseMethod(objective);
-  if (!method) {
-    *why = "--objective: unknown '" + objective +
-           "' (known: supremum, centroid, circle, straight, oracle)";
+  const auto m = parseMethod(method);
+  if (!m) {
+    *why =
+        "--method: unknown '" + method + "' (known: supremum, centroid, circle, straight, oracle)";
     return false;
   }
-  s->method = *method;
+  s->method = *m;
   const auto f = parseFusion(fusion);
   if (!f) {
     *why = "--fusion: unknown '" + fusion + "' (known: kalman, cells, subpixel)";
@@ -269,7 +280,10 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
     s->detector_noise_source = noise;
   }
   s->cells.margin_px = cell_margin_px;
-  if (!s->cells.isValid(why)) return false;
+  if (!s->cells.isValid(why)) {
+    *why = nameOptions(*why, {{kCellMargin, "--cell-margin-px"}});
+    return false;
+  }
   s->noise = PixelNoise{sigma_px, sigma_px};
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;

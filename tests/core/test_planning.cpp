@@ -217,6 +217,24 @@ TEST(Planners, ParseMethodsRejectsUnknownNames) {
   EXPECT_FALSE(parseMethods("", &why).has_value());
 }
 
+TEST(Planners, ObjectivesAndMethodsRoundTripTheirNames) {
+  for (Objective o : {Objective::Supremum, Objective::Centroid})
+    EXPECT_EQ(parseObjective(toString(o)), o);
+  EXPECT_FALSE(parseObjective("circle").has_value());
+  // Only the two gradient methods follow an objective's next best view, the one of their name.
+  for (Method m :
+       {Method::Supremum, Method::Centroid, Method::Circle, Method::Straight, Method::Oracle}) {
+    EXPECT_EQ(parseMethod(toString(m)), m);
+    const auto o = objectiveOf(m);
+    if (m == Method::Supremum || m == Method::Centroid) {
+      ASSERT_TRUE(o.has_value()) << toString(m);
+      EXPECT_STREQ(toString(*o), toString(m));
+    } else {
+      EXPECT_FALSE(o.has_value()) << toString(m);
+    }
+  }
+}
+
 // Full simulated trials: the barrier keeps every true target in view at every observation for
 // the gradient methods and the oracle; every method respects the step; baselines' losses are
 // counted, not hidden.
@@ -301,7 +319,9 @@ TEST(Study, OptionsValidation) {
   EXPECT_TRUE(opt.isValid(&why));
   opt.trials = -1;
   EXPECT_FALSE(opt.isValid(&why));
-  EXPECT_NE(why.find("--trials"), std::string::npos);
+  EXPECT_NE(why.find(std::string(kStudyTrials) + " must be >= 1, got -1"), std::string::npos)
+      << why;
+  EXPECT_EQ(why.find("--"), std::string::npos) << why;  // the library names values, not options
   opt.trials = 1;
   opt.planner.step_m = -1;
   EXPECT_FALSE(opt.isValid(&why));

@@ -13,7 +13,7 @@ namespace nbv {
 namespace {
 
 bool isGradient(Method m) {
-  return m == Method::Supremum || m == Method::Centroid;
+  return objectiveOf(m).has_value();
 }
 
 double minTrueConstraint(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& xs) {
@@ -120,27 +120,28 @@ bool StudyOptions::isValid(std::string* why) const {
   std::ostringstream msg;
   std::string sub;
   if (trials < 1)
-    msg << "--trials must be >= 1, got " << trials;
+    msg << kStudyTrials << " must be >= 1, got " << trials;
   else if (first_trial < 0)
-    msg << "--first-trial must be >= 0, got " << first_trial;
+    msg << kStudyFirstTrial << " must be >= 0, got " << first_trial;
   else if (first_trial > std::numeric_limits<int>::max() - trials)
-    msg << "--first-trial + --trials must stay below " << std::numeric_limits<int>::max()
-        << ", got " << first_trial << " + " << trials;
+    msg << kStudyFirstTrial << " + " << kStudyTrials << " must stay below "
+        << std::numeric_limits<int>::max() << ", got " << first_trial << " + " << trials;
   else if (targets > kMaxStudyTargets)
-    msg << "--targets must be at most " << kMaxStudyTargets << " (every target must be visible "
-        << "from the start; more rarely fit in the field of view), got " << targets;
+    msg << kStudyTargets << " must be at most " << kMaxStudyTargets
+        << " (every target must be visible from the start; more rarely fit in the field of "
+        << "view), got " << targets;
   else if (planner.step_m > start_distance_m + cluster_radius_m)
-    msg << "--step-mm " << 1e3 * planner.step_m << " is larger than the scene ("
+    msg << kStudyStep << ", " << 1e3 * planner.step_m << " mm, is larger than the scene ("
         << 1e3 * (start_distance_m + cluster_radius_m) << " mm from the start to the farthest "
         << "target)";
   else if (planner.step_m * iterations / grid_m > kMaxGridPoints)
-    msg << "--step-mm x --iterations (" << planner.step_m * iterations
+    msg << kStudyStep << " times " << kStudyIterations << " (" << planner.step_m * iterations
         << " m of travel) would record more than " << kMaxGridPoints
         << " errors per trial and method (1 mm grid); lower one of them";
   else if (iterations < 1)
-    msg << "--iterations must be >= 1, got " << iterations;
+    msg << kStudyIterations << " must be >= 1, got " << iterations;
   else if (targets < 1)
-    msg << "--targets must be >= 1, got " << targets;
+    msg << kStudyTargets << " must be >= 1, got " << targets;
   else if (methods.empty())
     msg << "no method given";
   else if (fusions.empty())
@@ -154,7 +155,7 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "rho must be finite and >= 0, got " << bad->second << " (" << toString(bad->first)
         << " fusion)";
   else if (threads < 0)
-    msg << "--threads must be >= 0, got " << threads;
+    msg << kStudyThreads << " must be >= 0, got " << threads;
   else if (!(start_distance_m > 0.0))
     msg << "start distance must be positive";
   else if (!(cluster_radius_m > 0.0))
@@ -236,6 +237,67 @@ double MethodCurve::errorAt(double distance_m, double grid_m) const {
   return mean_error[j];
 }
 
+namespace {
+
+// The closed-set counts of one curve's checkpoints (cells only), studyCheckpoints() order.
+struct CheckpointSets {
+  std::vector<int> with_sets, contained;
+  std::vector<double> area;
+  explicit CheckpointSets(std::size_t n) : with_sets(n, 0), contained(n, 0), area(n, 0.0) {}
+};
+
+// Adds one trial's checkpoint estimates (errors, NEES, set containment) against its truth.
+void addCheckpoints(const MethodTrial& r, const std::vector<Vec2>& truth, MethodCurve* c,
+                    CheckpointSets* sets) {
+  const auto& labels = studyCheckpoints();
+  for (const CheckpointEstimates& ce : r.checkpoints) {
+    std::size_t k = 0;
+    while (k < labels.size() && labels[k].label != ce.label) ++k;
+    if (k == labels.size()) continue;
+    CheckpointStats& cs = c->checkpoints[k];
+    for (std::size_t i = 0; i < ce.targets.size() && i < truth.size(); ++i) {
+      const Vec2 e = ce.targets[i].mean - truth[i];
+      const double q = nees(e, ce.targets[i].cov);
+      ++cs.targets;
+      cs.mean_error_m += e.norm();
+      cs.mean_sqrt_trace_m += std::sqrt(std::max(ce.targets[i].cov.trace(), 0.0));
+      if (std::isnan(q)) {
+        ++cs.nees_undefined;
+      } else {
+        cs.mean_nees += q;
+        if (q > kNeesBound) cs.frac_nees_above += 1.0;
+      }
+      if (i < ce.contains_truth.size() && ce.contains_truth[i] >= 0) {
+        ++sets->with_sets[k];
+        sets->contained[k] += ce.contains_truth[i];
+        sets->area[k] += ce.area_m2[i];
+      }
+    }
+  }
+}
+
+// Sums to means: per target, per defined NEES and per closed set.
+void finishCheckpoints(const CheckpointSets& sets, MethodCurve* c) {
+  for (std::size_t k = 0; k < c->checkpoints.size(); ++k) {
+    CheckpointStats& cs = c->checkpoints[k];
+    const int defined = cs.targets - cs.nees_undefined;
+    if (cs.targets > 0) {
+      cs.mean_error_m /= cs.targets;
+      cs.mean_sqrt_trace_m /= cs.targets;
+    }
+    if (defined > 0) {
+      cs.mean_nees /= defined;
+      cs.frac_nees_above /= defined;
+    }
+    if (sets.with_sets[k] > 0) {
+      cs.frac_contains = static_cast<double>(sets.contained[k]) / sets.with_sets[k];
+      cs.mean_area_m2 = sets.area[k] / sets.with_sets[k];
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
                                    const StudyOptions& opt) {
   const std::size_t nm = opt.methods.size();
@@ -246,8 +308,7 @@ std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
     c.fusion = opt.fusions[m / nm];
     const auto& labels = studyCheckpoints();
     c.checkpoints.resize(labels.size());
-    std::vector<int> with_sets(labels.size(), 0), contained(labels.size(), 0);
-    std::vector<double> area(labels.size(), 0.0);
+    CheckpointSets sets(labels.size());
     for (std::size_t k = 0; k < labels.size(); ++k) c.checkpoints[k].label = labels[k].label;
     c.min_g = std::numeric_limits<double>::infinity();
     std::vector<double> sum;
@@ -268,47 +329,9 @@ std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
       c.max_step_m = std::max(c.max_step_m, r.max_step_m);
       c.seconds += r.seconds;
       c.empty_recoveries += r.empty_recoveries;
-      for (const CheckpointEstimates& ce : r.checkpoints) {
-        std::size_t k = 0;
-        while (k < labels.size() && labels[k].label != ce.label) ++k;
-        if (k == labels.size()) continue;
-        CheckpointStats& cs = c.checkpoints[k];
-        for (std::size_t i = 0; i < ce.targets.size() && i < t.targets.size(); ++i) {
-          const Vec2 e = ce.targets[i].mean - t.targets[i];
-          const double q = nees(e, ce.targets[i].cov);
-          ++cs.targets;
-          cs.mean_error_m += e.norm();
-          cs.mean_sqrt_trace_m += std::sqrt(std::max(ce.targets[i].cov.trace(), 0.0));
-          if (std::isnan(q)) {
-            ++cs.nees_undefined;
-          } else {
-            cs.mean_nees += q;
-            if (q > kNeesBound) cs.frac_nees_above += 1.0;
-          }
-          if (i < ce.contains_truth.size() && ce.contains_truth[i] >= 0) {
-            ++with_sets[k];
-            contained[k] += ce.contains_truth[i];
-            area[k] += ce.area_m2[i];
-          }
-        }
-      }
+      addCheckpoints(r, t.targets, &c, &sets);
     }
-    for (std::size_t k = 0; k < labels.size(); ++k) {
-      CheckpointStats& cs = c.checkpoints[k];
-      const int defined = cs.targets - cs.nees_undefined;
-      if (cs.targets > 0) {
-        cs.mean_error_m /= cs.targets;
-        cs.mean_sqrt_trace_m /= cs.targets;
-      }
-      if (defined > 0) {
-        cs.mean_nees /= defined;
-        cs.frac_nees_above /= defined;
-      }
-      if (with_sets[k] > 0) {
-        cs.frac_contains = static_cast<double>(contained[k]) / with_sets[k];
-        cs.mean_area_m2 = area[k] / with_sets[k];
-      }
-    }
+    finishCheckpoints(sets, &c);
     c.mean_error.resize(sum.size());
     for (std::size_t j = 0; j < sum.size(); ++j) c.mean_error[j] = sum[j] / c.trials[j];
     const double n = static_cast<double>(std::max<std::size_t>(trials.size(), 1));
