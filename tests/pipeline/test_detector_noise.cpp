@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "app/cli_fixture.hpp"
-#include "nbv/io/scene.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 
 using namespace nbv;
