@@ -82,10 +82,10 @@ int runDetectorNoise(const NoiseArgs& a) {
   std::printf("model (u = pi(x) + mean + beta + c + w):\n");
   std::printf("  shared drift beta: sd %.4f px, phi_b %.4f per frame\n", m.sigma_bias_px,
               m.phi_bias);
-  for (int e = 0; e < 2; ++e)
+  for (Eye e : kEyes)
     std::printf("  %s: mean %+.4f px, AR(1) sd %.4f px phi %.3f, white sd %.4f px\n",
-                e == 0 ? "left " : "right", m.eye(e).mean_px, m.eye(e).sigma_ar_px, m.eye(e).phi,
-                m.eye(e).sigma_white_px);
+                e == Eye::Left ? "left " : "right", m.eye(e).mean_px, m.eye(e).sigma_ar_px,
+                m.eye(e).phi, m.eye(e).sigma_white_px);
   if (!saveDetectorNoise(out, m, &*rep, &why)) return fail("detector-noise", why);
   std::printf("wrote %s\n", out.c_str());
   return interrupt.flag().load() ? 130 : 0;

@@ -180,8 +180,8 @@ TEST(DetectorNoise, SampledSeriesHaveTheModelsStatistics) {
   const ResidualStats st = residualStats(series);
   EXPECT_NEAR(st.left.mean_px, m.left.mean_px, 0.01);
   EXPECT_NEAR(st.right.mean_px, m.right.mean_px, 0.01);
-  EXPECT_NEAR(st.left.sd_px, m.sigmaTotal(0), 0.1 * m.sigmaTotal(0));
-  EXPECT_NEAR(st.right.sd_px, m.sigmaTotal(1), 0.1 * m.sigmaTotal(1));
+  EXPECT_NEAR(st.left.sd_px, m.sigmaTotal(Eye::Left), 0.1 * m.sigmaTotal(Eye::Left));
+  EXPECT_NEAR(st.right.sd_px, m.sigmaTotal(Eye::Right), 0.1 * m.sigmaTotal(Eye::Right));
   // Mean removal over 300 samples lowers the lag-1 correlation slightly.
   EXPECT_NEAR(st.left.lag1_correlation, m.left.lag1Correlation(), 0.03);
   EXPECT_NEAR(st.right.lag1_correlation, m.right.lag1Correlation(), 0.03);
@@ -194,8 +194,8 @@ TEST(DetectorNoise, SampledSeriesHaveTheModelsStatistics) {
   EXPECT_NEAR(std::sqrt(b2 / static_cast<double>(st.series_bias_px.size())), m.sigma_bias_px,
               0.2 * m.sigma_bias_px);
   // The model's own lag-1 correlation counts the bias in.
-  EXPECT_GT(m.lag1Correlation(0), m.left.lag1Correlation());
-  EXPECT_LT(m.lag1Correlation(0), 1.0);
+  EXPECT_GT(m.lag1Correlation(Eye::Left), m.left.lag1Correlation());
+  EXPECT_LT(m.lag1Correlation(Eye::Left), 1.0);
 }
 
 TEST(DetectorNoise, FitRecoversInjectedConstants) {
@@ -213,13 +213,14 @@ TEST(DetectorNoise, FitRecoversInjectedConstants) {
   DetectorNoise fit;
   std::string why;
   ASSERT_TRUE(fitDetectorNoise(series, &fit, &why)) << why;
-  for (int e = 0; e < 2; ++e) {
+  for (Eye e : kEyes) {
     // The mean carries the spread of 200 biases: SE s_b / sqrt(200) = 0.003 px.
-    EXPECT_NEAR(fit.eye(e).mean_px, m.eye(e).mean_px, 0.012) << e;
-    EXPECT_NEAR(fit.eye(e).phi, m.eye(e).phi, 0.03) << e;
-    EXPECT_NEAR(fit.eye(e).sigma_ar_px, m.eye(e).sigma_ar_px, 0.1 * m.eye(e).sigma_ar_px) << e;
+    EXPECT_NEAR(fit.eye(e).mean_px, m.eye(e).mean_px, 0.012) << toString(e);
+    EXPECT_NEAR(fit.eye(e).phi, m.eye(e).phi, 0.03) << toString(e);
+    EXPECT_NEAR(fit.eye(e).sigma_ar_px, m.eye(e).sigma_ar_px, 0.1 * m.eye(e).sigma_ar_px)
+        << toString(e);
     EXPECT_NEAR(fit.eye(e).sigma_white_px, m.eye(e).sigma_white_px, 0.15 * m.eye(e).sigma_white_px)
-        << e;
+        << toString(e);
   }
   // 200 series of 10 correlation times of the shared part each.
   EXPECT_NEAR(fit.sigma_bias_px, m.sigma_bias_px, 0.2 * m.sigma_bias_px);
@@ -237,7 +238,7 @@ TEST(DetectorNoise, FitRecoversInjectedConstants) {
     series.push_back(r);
   }
   ASSERT_TRUE(fitDetectorNoise(series, &fit, &why)) << why;
-  for (int e = 0; e < 2; ++e) {
+  for (Eye e : kEyes) {
     EXPECT_NEAR(fit.eye(e).sigmaVarying(), 0.07, 0.005);
     EXPECT_LT(fit.eye(e).lag1Correlation(), 0.03);
   }
@@ -392,7 +393,7 @@ TEST(SubpixelFusion, CorrelatedNoiseMonteCarloNeesInBand) {
 // the model is for.
 TEST(SubpixelFusion, WhiteModelIsOverconfidentOnCorrelatedNoise) {
   const DetectorNoise m = correlatedModel();
-  const DetectorNoise w = DetectorNoise::white(m.sigmaTotal(0));
+  const DetectorNoise w = DetectorNoise::white(m.sigmaTotal(Eye::Left));
   const MonteCarlo mc = runMonteCarlo(m, w, BiasHandling::Estimate, 40, 500, 499, 300);
   EXPECT_GT(mc.mean_nees, 10.0);
 }

@@ -40,7 +40,7 @@ TEST(NoiseFile, RoundTrip) {
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->sigma_bias_px, m.sigma_bias_px);
   EXPECT_EQ(back->phi_bias, m.phi_bias);
-  for (int e = 0; e < 2; ++e) {
+  for (Eye e : kEyes) {
     EXPECT_EQ(back->eye(e).mean_px, m.eye(e).mean_px);
     EXPECT_EQ(back->eye(e).sigma_ar_px, m.eye(e).sigma_ar_px);
     EXPECT_EQ(back->eye(e).phi, m.eye(e).phi);
@@ -88,10 +88,11 @@ TEST(DetectorNoiseCommand, DefaultSceneWritesAFileThatLoadsBack) {
   std::string why;
   auto m = loadDetectorNoise(tmp / "noise.yaml", &why);
   ASSERT_TRUE(m) << why;
-  for (int e = 0; e < 2; ++e) {
-    EXPECT_LT(std::abs(m->eye(e).mean_px), 0.2) << e;
-    EXPECT_LT(m->sigmaTotal(e), 0.25) << e;
-    EXPECT_GT(m->lag1Correlation(e), 0.5) << e;  // slowly moving poses: strongly correlated
+  for (Eye e : kEyes) {
+    EXPECT_LT(std::abs(m->eye(e).mean_px), 0.2) << toString(e);
+    EXPECT_LT(m->sigmaTotal(e), 0.25) << toString(e);
+    EXPECT_GT(m->lag1Correlation(e), 0.5)
+        << toString(e);  // slowly moving poses: strongly correlated
   }
   // The report is in the file too.
   std::ifstream in(tmp / "noise.yaml");
@@ -156,7 +157,7 @@ TEST(DetectorNoiseCommand, RecordedSequence) {
   std::string why;
   auto m = loadDetectorNoise(tmp / "seq.yaml", &why);
   ASSERT_TRUE(m) << why;
-  EXPECT_LT(m->sigmaTotal(0), 0.25);
+  EXPECT_LT(m->sigmaTotal(Eye::Left), 0.25);
   // Without poses and targets there is no truth to measure against.
   std::filesystem::remove(tmp / "seq/targets.csv");
   r = runNbv("detector-noise --sequence " + tmp / "seq" + " --out " + tmp / "x.yaml", tmp);

@@ -378,10 +378,9 @@ bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
         "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
         "(sigma_white_px). Pixels, per frame.");
     fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias;
-    const char* names[2] = {"left", "right"};
-    for (int e = 0; e < 2; ++e) {
+    for (Eye e : kEyes) {
       const EyeNoise& n = m.eye(e);
-      fs << names[e] << "{"
+      fs << toString(e) << "{"
          << "mean_px" << n.mean_px << "sigma_ar_px" << n.sigma_ar_px << "phi" << n.phi
          << "sigma_white_px" << n.sigma_white_px << "}";
     }
@@ -420,18 +419,17 @@ std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::str
     if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
       return fail("missing or non-numeric key sigma_bias_px");
     if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
-    const char* names[2] = {"left", "right"};
-    for (int e = 0; e < 2; ++e) {
-      const cv::FileNode node = fs[names[e]];
-      if (node.empty() || !node.isMap()) return fail(std::string("missing map ") + names[e]);
+    for (Eye e : kEyes) {
+      const std::string name = toString(e);
+      const cv::FileNode node = fs[name];
+      if (node.empty() || !node.isMap()) return fail("missing map " + name);
       EyeNoise& n = m.eye(e);
       const std::pair<const char*, double*> keys[] = {{"mean_px", &n.mean_px},
                                                       {"sigma_ar_px", &n.sigma_ar_px},
                                                       {"phi", &n.phi},
                                                       {"sigma_white_px", &n.sigma_white_px}};
       for (const auto& [key, out] : keys)
-        if (!number(node[key], out))
-          return fail(std::string("missing or non-numeric key ") + names[e] + "." + key);
+        if (!number(node[key], out)) return fail("missing or non-numeric key " + name + "." + key);
     }
     std::string bad;
     if (!m.isValid(&bad)) return fail(bad);

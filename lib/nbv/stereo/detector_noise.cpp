@@ -24,13 +24,13 @@ DetectorNoise DetectorNoise::white(double sigma_px) {
   return m;
 }
 
-double DetectorNoise::sigmaTotal(int e) const {
+double DetectorNoise::sigmaTotal(Eye e) const {
   const EyeNoise& n = eye(e);
   return std::sqrt(sigma_bias_px * sigma_bias_px + n.sigma_ar_px * n.sigma_ar_px +
                    n.sigma_white_px * n.sigma_white_px);
 }
 
-double DetectorNoise::lag1Correlation(int e) const {
+double DetectorNoise::lag1Correlation(Eye e) const {
   const EyeNoise& n = eye(e);
   const double sb2 = sigma_bias_px * sigma_bias_px, sc2 = n.sigma_ar_px * n.sigma_ar_px;
   const double v = sb2 + sc2 + n.sigma_white_px * n.sigma_white_px;
@@ -39,9 +39,10 @@ double DetectorNoise::lag1Correlation(int e) const {
 
 bool DetectorNoise::isValid(std::string* why) const {
   std::ostringstream msg;
-  for (int e = 0; e < 2 && msg.str().empty(); ++e) {
+  for (Eye e : kEyes) {
+    if (!msg.str().empty()) break;
     const EyeNoise& n = eye(e);
-    const char* name = e == 0 ? "left" : "right";
+    const char* name = toString(e);
     if (!std::isfinite(n.mean_px) || !std::isfinite(n.sigma_ar_px) || !std::isfinite(n.phi) ||
         !std::isfinite(n.sigma_white_px))
       msg << name << " eye: every constant must be finite";
@@ -73,8 +74,9 @@ std::vector<std::array<double, 2>> sampleNoiseSeries(const DetectorNoise& model,
   for (std::size_t k = 0; k < out.size(); ++k) {
     // (N2) with g = 1.
     if (k > 0) beta = pb * beta + model.sigma_bias_px * std::sqrt(1.0 - pb * pb) * g(rng);
-    for (int e = 0; e < 2; ++e) {
-      const EyeNoise& m = model.eye(e);
+    for (Eye eye : kEyes) {
+      const EyeNoise& m = model.eye(eye);
+      const int e = eyeIndex(eye);
       // (N2) with g = 1.
       if (k > 0) c[e] = m.phi * c[e] + m.sigma_ar_px * std::sqrt(1.0 - m.phi * m.phi) * g(rng);
       out[k][static_cast<std::size_t>(e)] = m.mean_px + beta + c[e] + m.sigma_white_px * g(rng);
@@ -206,7 +208,7 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
     // (N4): the slow shared part from the long lags, the fast remainder removed.
     auto fastCommon = [&](double j) {
       double f = 0.0;
-      for (int e = 0; e < 2; ++e)
+      for (Eye e : kEyes)
         f += 0.25 * m.eye(e).sigma_ar_px * m.eye(e).sigma_ar_px * std::pow(m.eye(e).phi, j);
       return f;
     };
@@ -220,8 +222,9 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
       sb2 = 0.0;
     }
     // (N5): the fast part of each eye.
-    for (int e = 0; e < 2; ++e) {
-      EyeNoise& en = m.eye(e);
+    for (Eye eye : kEyes) {
+      EyeNoise& en = m.eye(eye);
+      const int e = eyeIndex(eye);
       en.mean_px = mu[e];
       const double g0 = ac[e].value(0) - sb2;
       const double g1 = ac[e].value(1) - sb2 * pb;

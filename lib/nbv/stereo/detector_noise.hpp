@@ -40,6 +40,8 @@
 #include <string>
 #include <vector>
 
+#include "nbv/stereo/stereo_rig.hpp"
+
 namespace nbv {
 
 /// The constants of one eye in (N1)-(N2). Pixels.
@@ -66,12 +68,12 @@ struct DetectorNoise {
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
-  const EyeNoise& eye(int e) const { return e == 0 ? left : right; }
-  EyeNoise& eye(int e) { return e == 0 ? left : right; }
+  const EyeNoise& eye(Eye e) const { return e == Eye::Left ? left : right; }
+  EyeNoise& eye(Eye e) { return e == Eye::Left ? left : right; }
   /// Total sd of one eye's residual about mu_e: sqrt(s_b^2 + s_c^2 + s_w^2).
-  double sigmaTotal(int e) const;
+  double sigmaTotal(Eye e) const;
   /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
-  double lag1Correlation(int e) const;
+  double lag1Correlation(Eye e) const;
   /// Every value finite, sds >= 0, phi_e in [0, 1), phi_b in [0, 1], s_w > 0 in each eye.
   /// Otherwise false with *why naming the value.
   bool isValid(std::string* why = nullptr) const;
