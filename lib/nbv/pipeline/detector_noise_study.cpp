@@ -4,7 +4,6 @@
 #include <fstream>
 #include <map>
 #include <opencv2/core.hpp>
-#include <random>
 #include <sstream>
 
 #include "nbv/detect/stereo_association.hpp"
@@ -13,6 +12,7 @@
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/session.hpp"
 #include "nbv/render/camera_renderer.hpp"
+#include "nbv/sim/split_mix64.hpp"
 
 namespace nbv {
 
@@ -148,6 +148,157 @@ bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSer
 
 }  // namespace
 
+namespace {
+
+// The study of a rendered scene: its truth, the random poses near the start, and the moving
+// paths, each frame rendered, detected and measured against the projected truth.
+class SceneStudy {
+ public:
+  SceneStudy(const Scene& scene, const DetectorNoiseStudyOptions& opt, StereoRenderer* renderer,
+             AprilTagDetector* detector, DetectorNoiseReport* rep,
+             const std::function<void(const NoiseStudyProgress&)>& progress,
+             const std::atomic<bool>* stop)
+      : scene_(scene),
+        opt_(opt),
+        renderer_(*renderer),
+        detector_(*detector),
+        rep_(*rep),
+        progress_(progress),
+        stop_(stop),
+        rng_(opt.seed),
+        prog_{0, opt.random_poses + opt.paths * opt.frames} {
+    for (const auto& t : scene.tags) {
+      truth_.emplace_back(t.id, t.position);
+      sizes_.push_back(t.size_m);
+      centroid_ += t.position;
+    }
+    centroid_ /= static_cast<double>(scene.tags.size());
+  }
+  bool stopped() const { return stop_ && stop_->load(); }
+
+  // Independent random poses: each residual its own series.
+  bool randomPoses(std::vector<ResidualSeries>* random, std::string* why) {
+    for (int i = 0; i < opt_.random_poses && !stopped(); ++i) {
+      Pose2 p;
+      if (!randomPose(&p)) {
+        if (why)
+          *why = "no pose near the start sees every tag " + std::to_string(opt_.margin_px) +
+                 " px inside both images";
+        return false;
+      }
+      FrameResiduals f;
+      if (!measure(p, nullptr, nullptr, &f, nullptr, why)) return false;
+      for (const auto& [id, r] : f.r) random->push_back(ResidualSeries{{r[0]}, {r[1]}});
+    }
+    return true;
+  }
+
+  // One moving path of opt.frames frames (a walk ends early when a tag leaves the view). A planned
+  // path moves as `nbv run` does with its defaults: a cells fusion of the path's own detections
+  // and the supremum planner.
+  bool path(int index, SeriesBuilder* moving, std::string* why) {
+    const bool planned = opt_.path_kind == NoisePaths::Planned;
+    Pose2 p = scene_.start;
+    if (!planned) p.theta = lookAt(p.r);
+    if ((index > 0 || !allInView(p)) && !randomPose(&p)) {
+      if (why) *why = "no pose near the start sees every tag";
+      return false;
+    }
+    double direction = p.theta + 0.8 * rng_.symmetric();
+    TagTracker track_left(detector_, opt_.tracker), track_right(detector_, opt_.tracker);
+    const SessionOptions run;
+    const auto fusion = makeFusion(run.fusion, scene_.rig, run.cells, run.detector_noise);
+    const auto planner = makePlanner(run.method, runPlannerOptions(run));
+    StereoFrameResult associated;
+    rep_.paths.emplace_back();
+    for (int k = 0; k < opt_.frames && !stopped(); ++k) {
+      if (k > 0 && !planned) {
+        direction += 0.02 * rng_.normal();
+        p.r += opt_.step_m * Vec2(std::cos(direction), std::sin(direction));
+        p.theta = lookAt(p.r);
+        if (!allInView(p)) break;
+      }
+      rep_.paths.back().push_back(p);
+      FrameResiduals f;
+      if (!measure(p, &track_left, &track_right, &f, &associated, why)) return false;
+      moving->add(f);
+      if (!planned) continue;
+      for (const TagMeasurement& m : associated.measurements)
+        fusion->update(m.id, Observation{p, m.m, k});
+      std::vector<TargetEstimate> estimates;
+      for (const auto& [id, e] : fusion->estimates()) estimates.push_back(e);
+      if (!estimates.empty()) p = planner->plan(p, estimates).pose;
+    }
+    moving->close();
+    return true;
+  }
+
+ private:
+  bool allInView(const Pose2& p) const {
+    for (const auto& [id, x] : truth_)
+      if (!inCommonView(scene_.rig, p.toCamera(x), opt_.margin_px)) return false;
+    return true;
+  }
+  double lookAt(const Vec2& r) const {
+    const Vec2 d = centroid_ - r;
+    return std::atan2(d.y(), d.x());
+  }
+  bool randomPose(Pose2* out) {
+    for (int tries = 0; tries < 1000; ++tries) {
+      Pose2 p;
+      p.r.x() = scene_.start.r.x() + opt_.start_spread_m * rng_.symmetric();
+      p.r.y() = scene_.start.r.y() + opt_.start_spread_m * rng_.symmetric();
+      p.theta = wrapAngle(lookAt(p.r) + opt_.heading_spread_rad * rng_.symmetric());
+      if (allInView(p)) {
+        *out = p;
+        return true;
+      }
+    }
+    return false;
+  }
+  PlannerOptions runPlannerOptions(const SessionOptions& run) const {
+    PlannerOptions o = run.planner;
+    o.rig = scene_.rig;
+    o.noise = run.noise;
+    o.step_m = o.baseline_step_m = opt_.step_m;
+    o.flow.rho = defaultRho(run.fusion);
+    return o;
+  }
+  // Renders and measures one frame (whole images without trackers), counting it in the report.
+  bool measure(const Pose2& p, TagTracker* track_left, TagTracker* track_right, FrameResiduals* f,
+               StereoFrameResult* associated, std::string* why) {
+    if (!renderer_.render(p, &left_, &right_, why)) return false;
+    *f = measureFrame(track_left ? track_left->detect(left_) : detector_.detect(left_),
+                      track_right ? track_right->detect(right_) : detector_.detect(right_),
+                      scene_.rig, p, truth_, sizes_, opt_.detector.min_decision_margin,
+                      opt_.margin_px, opt_.outlier_px, associated);
+    ++rep_.frames;
+    rep_.missed += f->missed;
+    rep_.occluded += f->occluded;
+    rep_.outliers += f->outliers;
+    rep_.detections += static_cast<int>(f->r.size());
+    ++prog_.done;
+    if (progress_) progress_(prog_);
+    return true;
+  }
+
+  const Scene& scene_;
+  const DetectorNoiseStudyOptions& opt_;
+  StereoRenderer& renderer_;
+  AprilTagDetector& detector_;
+  DetectorNoiseReport& rep_;
+  const std::function<void(const NoiseStudyProgress&)>& progress_;
+  const std::atomic<bool>* stop_;
+  SplitMix64 rng_;  // platform-stable draws: the built-in constants come from this study
+  NoiseStudyProgress prog_;
+  std::vector<std::pair<int, Vec2>> truth_;
+  std::vector<double> sizes_;
+  Vec2 centroid_ = Vec2::Zero();
+  cv::Mat left_, right_;
+};
+
+}  // namespace
+
 std::optional<DetectorNoiseReport> studyDetectorNoise(
     const Scene& scene, const DetectorNoiseStudyOptions& opt,
     const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
@@ -161,126 +312,14 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
   if (!renderer) return std::nullopt;
   auto detector = AprilTagDetector::create(opt.detector, why);
   if (!detector) return std::nullopt;
-  const StereoRig& rig = scene.rig;
-  std::vector<std::pair<int, Vec2>> truth;
-  std::vector<double> sizes;
-  Vec2 centroid = Vec2::Zero();
-  for (const auto& t : scene.tags) {
-    truth.emplace_back(t.id, t.position);
-    sizes.push_back(t.size_m);
-    centroid += t.position;
-  }
-  centroid /= static_cast<double>(scene.tags.size());
-  auto allInView = [&](const Pose2& p) {
-    for (const auto& [id, x] : truth)
-      if (!inCommonView(rig, p.toCamera(x), opt.margin_px)) return false;
-    return true;
-  };
-  auto lookAt = [&](const Vec2& r) {
-    const Vec2 d = centroid - r;
-    return std::atan2(d.y(), d.x());
-  };
-  std::mt19937_64 rng(opt.seed);
-  std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  std::normal_distribution<double> gauss(0.0, 1.0);
-  auto randomPose = [&](Pose2* out) {
-    for (int tries = 0; tries < 1000; ++tries) {
-      Pose2 p;
-      p.r = scene.start.r + opt.start_spread_m * Vec2(uni(rng), uni(rng));
-      p.theta = wrapAngle(lookAt(p.r) + opt.heading_spread_rad * uni(rng));
-      if (allInView(p)) {
-        *out = p;
-        return true;
-      }
-    }
-    return false;
-  };
   DetectorNoiseReport rep;
   rep.source = scene.name;
-  auto count = [&rep](const FrameResiduals& f) {
-    rep.missed += f.missed;
-    rep.occluded += f.occluded;
-    rep.outliers += f.outliers;
-  };
-  const int total = opt.random_poses + opt.paths * opt.frames;
-  NoiseStudyProgress prog{0, total};
-  cv::Mat left, right;
-  auto stopped = [&] { return stop && stop->load(); };
-
+  SceneStudy study(scene, opt, renderer.get(), detector.get(), &rep, progress, stop);
   std::vector<ResidualSeries> random;
-  for (int i = 0; i < opt.random_poses && !stopped(); ++i) {
-    Pose2 p;
-    if (!randomPose(&p)) {
-      if (why)
-        *why = "no pose near the start sees every tag " + std::to_string(opt.margin_px) +
-               " px inside both images";
-      return std::nullopt;
-    }
-    if (!renderer->render(p, &left, &right, why)) return std::nullopt;
-    const FrameResiduals f =
-        measureFrame(detector->detect(left), detector->detect(right), rig, p, truth, sizes,
-                     opt.detector.min_decision_margin, opt.margin_px, opt.outlier_px);
-    ++rep.frames;
-    count(f);
-    for (const auto& [id, r] : f.r) {
-      random.push_back(ResidualSeries{{r[0]}, {r[1]}});
-      ++rep.detections;
-    }
-    ++prog.done;
-    if (progress) progress(prog);
-  }
-
-  // A planned path moves as `nbv run` does with its defaults (cells fusion, supremum planner).
-  const bool planned = opt.path_kind == NoisePaths::Planned;
-  const SessionOptions run;
-  PlannerOptions planner_options = run.planner;
-  planner_options.rig = rig;
-  planner_options.noise = run.noise;
-  planner_options.step_m = planner_options.baseline_step_m = opt.step_m;
-  planner_options.flow.rho = defaultRho(run.fusion);
-
+  if (!study.randomPoses(&random, why)) return std::nullopt;
   SeriesBuilder moving;
-  for (int path = 0; path < opt.paths && !stopped(); ++path) {
-    Pose2 p = scene.start;
-    if (!planned) p.theta = lookAt(p.r);
-    if ((path > 0 || !allInView(p)) && !randomPose(&p)) {
-      if (why) *why = "no pose near the start sees every tag";
-      return std::nullopt;
-    }
-    double direction = p.theta + 0.8 * uni(rng);
-    TagTracker track_left(*detector, opt.tracker), track_right(*detector, opt.tracker);
-    const auto fusion = makeFusion(run.fusion, rig, run.cells, run.detector_noise);
-    const auto planner = makePlanner(run.method, planner_options);
-    StereoFrameResult associated;
-    rep.paths.emplace_back();
-    for (int k = 0; k < opt.frames && !stopped(); ++k) {
-      if (k > 0 && !planned) {
-        direction += 0.02 * gauss(rng);
-        p.r += opt.step_m * Vec2(std::cos(direction), std::sin(direction));
-        p.theta = lookAt(p.r);
-        if (!allInView(p)) break;
-      }
-      if (!renderer->render(p, &left, &right, why)) return std::nullopt;
-      rep.paths.back().push_back(p);
-      const FrameResiduals f = measureFrame(track_left.detect(left), track_right.detect(right), rig,
-                                            p, truth, sizes, opt.detector.min_decision_margin,
-                                            opt.margin_px, opt.outlier_px, &associated);
-      if (planned) {
-        for (const TagMeasurement& m : associated.measurements)
-          fusion->update(m.id, Observation{p, m.m, k});
-        std::vector<TargetEstimate> estimates;
-        for (const auto& [id, e] : fusion->estimates()) estimates.push_back(e);
-        if (!estimates.empty()) p = planner->plan(p, estimates).pose;
-      }
-      ++rep.frames;
-      count(f);
-      rep.detections += static_cast<int>(f.r.size());
-      moving.add(f);
-      ++prog.done;
-      if (progress) progress(prog);
-    }
-    moving.close();
-  }
+  for (int path = 0; path < opt.paths && !study.stopped(); ++path)
+    if (!study.path(path, &moving, why)) return std::nullopt;
   if (!fitReport(moving.series(), random, &rep, why)) return std::nullopt;
   return rep;
 }

@@ -100,6 +100,32 @@ struct Autocov {
   double value(int j) const { return n[j] > 0 ? g[j] / n[j] : 0.0; }
 };
 
+// Pooled autocovariances about mu of series of length >= 3: per eye at lags 0..2 (ac), and of
+// the common mode (r_L + r_R) / 2 at lags j1 and j2 (Gm).
+void pooledAutocovariances(const std::vector<ResidualSeries>& series, const double mu[2],
+                           std::size_t j1, std::size_t j2, Autocov ac[2], double Gm[2]) {
+  double gm[2] = {0, 0}, nm[2] = {0, 0};
+  for (const auto& s : series) {
+    if (s.size() < 3) continue;
+    const std::vector<double>* r[2] = {&s.left, &s.right};
+    for (int e = 0; e < 2; ++e)
+      for (std::size_t j = 0; j < 3; ++j)
+        for (std::size_t k = 0; k + j < s.size(); ++k) {
+          ac[e].g[j] += ((*r[e])[k] - mu[e]) * ((*r[e])[k + j] - mu[e]);
+          ac[e].n[j] += 1;
+        }
+    const std::size_t lags[2] = {j1, j2};
+    for (int l = 0; l < 2; ++l)
+      for (std::size_t k = 0; k + lags[l] < s.size(); ++k) {
+        const std::size_t q = k + lags[l];
+        gm[l] += 0.25 * (s.left[k] - mu[0] + s.right[k] - mu[1]) *
+                 (s.left[q] - mu[0] + s.right[q] - mu[1]);
+        nm[l] += 1;
+      }
+  }
+  for (int l = 0; l < 2; ++l) Gm[l] = gm[l] / nm[l];
+}
+
 }  // namespace
 
 ResidualStats residualStats(const std::vector<ResidualSeries>& series) {
@@ -181,28 +207,9 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
   }
   DetectorNoise m;
   const double mu[2] = {sum[0] / n, sum[1] / n};
-  // Pooled autocovariances about mu: per eye at lags 0..2, common mode at j1 and j2.
   Autocov ac[2];
-  double gm[2] = {0, 0}, nm[2] = {0, 0};
-  for (const auto& s : series) {
-    if (s.size() < 3) continue;
-    const std::vector<double>* r[2] = {&s.left, &s.right};
-    for (int e = 0; e < 2; ++e)
-      for (std::size_t j = 0; j < 3; ++j)
-        for (std::size_t k = 0; k + j < s.size(); ++k) {
-          ac[e].g[j] += ((*r[e])[k] - mu[e]) * ((*r[e])[k + j] - mu[e]);
-          ac[e].n[j] += 1;
-        }
-    const std::size_t lags[2] = {j1, j2};
-    for (int l = 0; l < 2; ++l)
-      for (std::size_t k = 0; k + lags[l] < s.size(); ++k) {
-        const std::size_t q = k + lags[l];
-        gm[l] += 0.25 * (s.left[k] - mu[0] + s.right[k] - mu[1]) *
-                 (s.left[q] - mu[0] + s.right[q] - mu[1]);
-        nm[l] += 1;
-      }
-  }
-  const double Gm[2] = {gm[0] / nm[0], gm[1] / nm[1]};
+  double Gm[2];
+  pooledAutocovariances(series, mu, j1, j2, ac, Gm);
   double sb2 = 0.0, pb = 0.0;
   for (int iter = 0; iter < 3; ++iter) {
     // (N4): the slow shared part from the long lags, the fast remainder removed.
