@@ -359,45 +359,24 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
   return writeFigures(dir, o, results, curves, why);
 }
 
-}  // namespace
-
-bool writeStudy(const std::string& dir, const StudyOptions& o,
-                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
-                bool stopped_early) {
-  std::error_code ec;
-  fs::create_directories(fs::path(dir) / "trials", ec);
-  if (ec) {
-    if (why) *why = dir + ": cannot create the output folder (" + ec.message() + ")";
-    return false;
-  }
-  Files files{dir, why};
-  auto tm = files.open("trials/methods.csv",
-                       {"trial", "method", "fusion", "distance_m", "final_error_m", "out_of_view",
-                        "min_g", "max_step_m", "seconds", "empty_set_recoveries"});
-  auto te = files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
-  auto tt = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
-  auto tr = files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
-  auto ts = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
-                                         "est_y", "cov_xx", "cov_xy", "cov_yy"});
-  auto tv = files.open("snapshot_sets.csv",
-                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
-  auto tc = files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
-                                         "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
-                                         "cov_xy", "cov_yy", "area_m2", "contains_truth"});
-  if (!tm || !te || !tt || !tr || !ts || !tv || !tc) return false;
-  for (const TrialResult& t : results) {
+/// trials/targets.csv: trial,target,x,y.
+void writeTargetRows(const std::vector<TrialResult>& results, csv::Writer* w) {
+  for (const TrialResult& t : results)
     for (std::size_t i = 0; i < t.targets.size(); ++i)
-      tt->field(t.trial)
+      w->field(t.trial)
           .field(static_cast<int>(i))
           .field(t.targets[i].x())
           .field(t.targets[i].y())
           .endRow();
-    for (const MethodTrial& m : t.methods) {
-      const char* name = toString(m.method);
-      const char* fusion = toString(m.fusion);
-      tm->field(t.trial)
-          .field(name)
-          .field(fusion)
+}
+
+/// trials/methods.csv: one row per trial, method and fusion.
+void writeMethodRows(const std::vector<TrialResult>& results, csv::Writer* w) {
+  for (const TrialResult& t : results)
+    for (const MethodTrial& m : t.methods)
+      w->field(t.trial)
+          .field(toString(m.method))
+          .field(toString(m.fusion))
           .field(m.distance_m)
           .field(m.final_error_m)
           .field(static_cast<std::int64_t>(m.out_of_view))
@@ -406,23 +385,44 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
           .field(m.seconds)
           .field(m.empty_recoveries)
           .endRow();
+}
+
+/// trials/errors.csv: the error on the distance grid.
+void writeErrorRows(const std::vector<TrialResult>& results, csv::Writer* w) {
+  for (const TrialResult& t : results)
+    for (const MethodTrial& m : t.methods)
       for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
-        te->field(t.trial)
-            .field(name)
-            .field(fusion)
+        w->field(t.trial)
+            .field(toString(m.method))
+            .field(toString(m.fusion))
             .field(static_cast<int>(j))
             .field(m.error_on_grid[j])
             .endRow();
+}
+
+/// trajectories.csv: trial,method,fusion,k,x,y,theta.
+void writeTrajectoryRows(const std::vector<TrialResult>& results, csv::Writer* w) {
+  for (const TrialResult& t : results)
+    for (const MethodTrial& m : t.methods)
       for (std::size_t k = 0; k < m.trajectory.size(); ++k)
-        tr->field(t.trial)
-            .field(name)
-            .field(fusion)
+        w->field(t.trial)
+            .field(toString(m.method))
+            .field(toString(m.fusion))
             .field(static_cast<int>(k))
             .field(m.trajectory[k].r.x())
             .field(m.trajectory[k].r.y())
             .field(m.trajectory[k].theta)
             .endRow();
+}
+
+/// snapshots.csv (the estimates every snapshot_every observations) and snapshot_sets.csv (the
+/// sets' vertices at the same observations).
+void writeSnapshotRows(const std::vector<TrialResult>& results, csv::Writer* ts, csv::Writer* tv) {
+  for (const TrialResult& t : results)
+    for (const MethodTrial& m : t.methods)
       for (std::size_t s = 0; s < m.snapshots.size(); ++s) {
+        const char* name = toString(m.method);
+        const char* fusion = toString(m.fusion);
         const auto& [k, est] = m.snapshots[s];
         for (std::size_t i = 0; i < est.size(); ++i)
           ts->field(t.trial)
@@ -449,12 +449,18 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
                   .field(m.snapshot_sets[s][i][v].y())
                   .endRow();
       }
+}
+
+/// estimates.csv: every target's estimate at every checkpoint, with its truth.
+void writeEstimateRows(const std::vector<TrialResult>& results, csv::Writer* w) {
+  for (const TrialResult& t : results)
+    for (const MethodTrial& m : t.methods)
       for (const CheckpointEstimates& c : m.checkpoints)
         for (std::size_t i = 0; i < c.targets.size() && i < t.targets.size(); ++i) {
           const TargetEstimate& e = c.targets[i];
-          tc->field(t.trial)
-              .field(name)
-              .field(fusion)
+          w->field(t.trial)
+              .field(toString(m.method))
+              .field(toString(m.fusion))
               .field(c.label)
               .field(c.distance_m)
               .field(static_cast<int>(i))
@@ -466,22 +472,59 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
               .field(e.cov(0, 1))
               .field(e.cov(1, 1));
           if (c.contains_truth[i] >= 0)
-            tc->field(c.area_m2[i]).field(c.contains_truth[i]);
+            w->field(c.area_m2[i]).field(c.contains_truth[i]);
           else
-            tc->empty().empty();
-          tc->endRow();
+            w->empty().empty();
+          w->endRow();
         }
-    }
-  }
+}
+
+/// The raw per-trial files (all opened before any is written, all committed at the end).
+bool writeRawFiles(const std::string& dir, const std::vector<TrialResult>& results,
+                   std::string* why) {
+  Files files{dir, why};
+  auto tm = files.open("trials/methods.csv",
+                       {"trial", "method", "fusion", "distance_m", "final_error_m", "out_of_view",
+                        "min_g", "max_step_m", "seconds", "empty_set_recoveries"});
+  auto te = files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
+  auto tt = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
+  auto tr = files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
+  auto ts = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
+                                         "est_y", "cov_xx", "cov_xy", "cov_yy"});
+  auto tv = files.open("snapshot_sets.csv",
+                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
+  auto tc = files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
+                                         "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
+                                         "cov_xy", "cov_yy", "area_m2", "contains_truth"});
+  if (!tm || !te || !tt || !tr || !ts || !tv || !tc) return false;
+  writeTargetRows(results, tt.get());
+  writeMethodRows(results, tm.get());
+  writeErrorRows(results, te.get());
+  writeTrajectoryRows(results, tr.get());
+  writeSnapshotRows(results, ts.get(), tv.get());
+  writeEstimateRows(results, tc.get());
   for (auto* w : {tm.get(), te.get(), tt.get(), tr.get(), ts.get(), tv.get(), tc.get()})
     if (!w->commit(why)) return false;
-  {
-    json params = parametersJson(o);
-    params["wall_seconds"] = wall_seconds;
-    if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2) + "\n",
-                         why))
-      return false;
+  return true;
+}
+
+}  // namespace
+
+bool writeStudy(const std::string& dir, const StudyOptions& o,
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early) {
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "trials", ec);
+  if (ec) {
+    if (why) *why = dir + ": cannot create the output folder (" + ec.message() + ")";
+    return false;
   }
+  if (!writeRawFiles(dir, results, why)) return false;
+  json params = parametersJson(o);
+  params["wall_seconds"] = wall_seconds;
+  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2) + "\n",
+                       why))
+    return false;
   return writeReports(dir, o, results, wall_seconds, why, stopped_early);
 }
 
@@ -506,6 +549,234 @@ bool readRows(const std::string& path, std::size_t columns, std::string* why, F&
   return true;
 }
 
+/// The trials of one slice, read back from its CSV files (the columns writeRawFiles writes).
+class SliceReader {
+ public:
+  SliceReader(const StudyOptions& o, std::string* why)
+      : methods_(o.methods), fusions_(o.fusions), why_(why) {}
+
+  /// Reads every raw file of the slice in `dir`; false with *why naming the file and line.
+  bool read(const std::string& dir) {
+    const fs::path tdir = fs::path(dir) / "trials";
+    const fs::path top(dir);
+    return rows(tdir / "targets.csv", 4, &SliceReader::targetRow) &&
+           rows(tdir / "methods.csv", 10, &SliceReader::methodRow) &&
+           rows(tdir / "errors.csv", 5, &SliceReader::errorRow) &&
+           rows(top / "trajectories.csv", 7, &SliceReader::trajectoryRow) &&
+           rows(top / "snapshots.csv", 10, &SliceReader::snapshotRow) &&
+           rows(top / "snapshot_sets.csv", 8, &SliceReader::snapshotSetRow) &&
+           rows(top / "estimates.csv", 15, &SliceReader::estimateRow);
+  }
+
+  std::map<int, TrialResult>& trials() { return trials_; }
+
+ private:
+  using RowFn = bool (SliceReader::*)(const csv::Reader&, const csv::Row&);
+
+  bool rows(const fs::path& path, std::size_t columns, RowFn on_row) {
+    return readRows(path.string(), columns, why_, [&](const csv::Reader& r, const csv::Row& row) {
+      return (this->*on_row)(r, row);
+    });
+  }
+
+  bool num(const csv::Reader& r, const csv::Row& row, std::size_t c, double* v) {
+    return csv::parseDouble(row.fields[c], r.at(row, c), v, why_);
+  }
+  bool integer(const csv::Reader& r, const csv::Row& row, std::size_t c, int* v) {
+    return csv::parseInt(row.fields[c], r.at(row, c), v, why_);
+  }
+  bool fail(const std::string& what) {
+    if (why_) *why_ = what;
+    return false;
+  }
+
+  /// The (fusion, method) row of TrialResult::methods named by columns 1 and 2.
+  int methodIndex(const csv::Reader& r, const csv::Row& row) {
+    const std::size_t nm = methods_.size();
+    for (std::size_t f = 0; f < fusions_.size(); ++f)
+      if (row.fields[2] == toString(fusions_[f]))
+        for (std::size_t i = 0; i < nm; ++i)
+          if (row.fields[1] == toString(methods_[i])) return static_cast<int>(f * nm + i);
+    fail(r.at(row, 1).str() + ": unknown method/fusion '" + row.fields[1] + "/" + row.fields[2] +
+         "'");
+    return -1;
+  }
+
+  TrialResult& trialOf(int t) {
+    const std::size_t nm = methods_.size();
+    TrialResult& r = trials_[t];
+    r.trial = t;
+    r.methods.resize(fusions_.size() * nm);
+    for (std::size_t i = 0; i < r.methods.size(); ++i) {
+      r.methods[i].method = methods_[i % nm];
+      r.methods[i].fusion = fusions_[i / nm];
+    }
+    return r;
+  }
+
+  /// The (trial, method, fusion) of columns 0..2.
+  MethodTrial* rowOf(const csv::Reader& r, const csv::Row& row) {
+    int t;
+    if (!integer(r, row, 0, &t)) return nullptr;
+    const int m = methodIndex(r, row);
+    return m < 0 ? nullptr : &trialOf(t).methods[m];
+  }
+
+  bool targetRow(const csv::Reader& r, const csv::Row& row) {
+    int t, i;
+    double x, y;
+    if (!integer(r, row, 0, &t) || !integer(r, row, 1, &i) || !num(r, row, 2, &x) ||
+        !num(r, row, 3, &y))
+      return false;
+    auto& tg = trialOf(t).targets;
+    if (static_cast<int>(tg.size()) <= i) tg.resize(i + 1);
+    tg[i] = Vec2(x, y);
+    return true;
+  }
+
+  bool methodRow(const csv::Reader& r, const csv::Row& row) {
+    MethodTrial* mt = rowOf(r, row);
+    std::int64_t oov;
+    if (!mt || !num(r, row, 3, &mt->distance_m) || !num(r, row, 4, &mt->final_error_m) ||
+        !csv::parseInt64(row.fields[5], r.at(row, 5), &oov, why_))
+      return false;
+    mt->out_of_view = static_cast<long>(oov);
+    return num(r, row, 6, &mt->min_g) && num(r, row, 7, &mt->max_step_m) &&
+           num(r, row, 8, &mt->seconds) && integer(r, row, 9, &mt->empty_recoveries);
+  }
+
+  bool errorRow(const csv::Reader& r, const csv::Row& row) {
+    MethodTrial* mt = rowOf(r, row);
+    int j;
+    double e;
+    if (!mt || !integer(r, row, 3, &j) || !num(r, row, 4, &e)) return false;
+    if (static_cast<int>(mt->error_on_grid.size()) != j)
+      return fail(r.at(row, 3).str() + ": grid index out of order");
+    mt->error_on_grid.push_back(e);
+    return true;
+  }
+
+  bool trajectoryRow(const csv::Reader& r, const csv::Row& row) {
+    MethodTrial* mt = rowOf(r, row);
+    int k;
+    Pose2 pose;
+    if (!mt || !integer(r, row, 3, &k) || !num(r, row, 4, &pose.r.x()) ||
+        !num(r, row, 5, &pose.r.y()) || !num(r, row, 6, &pose.theta))
+      return false;
+    mt->trajectory.push_back(pose);
+    return true;
+  }
+
+  bool snapshotRow(const csv::Reader& r, const csv::Row& row) {
+    MethodTrial* mt = rowOf(r, row);
+    int k, i;
+    TargetEstimate e;
+    double xy;
+    if (!mt || !integer(r, row, 3, &k) || !integer(r, row, 4, &i) || !num(r, row, 5, &e.mean.x()) ||
+        !num(r, row, 6, &e.mean.y()) || !num(r, row, 7, &e.cov(0, 0)) || !num(r, row, 8, &xy) ||
+        !num(r, row, 9, &e.cov(1, 1)))
+      return false;
+    e.cov(0, 1) = e.cov(1, 0) = xy;
+    auto& snaps = mt->snapshots;
+    if (snaps.empty() || snaps.back().first != k)
+      snaps.emplace_back(k, std::vector<TargetEstimate>{});
+    auto& est = snaps.back().second;
+    if (static_cast<int>(est.size()) <= i) est.resize(i + 1);
+    est[i] = e;
+    return true;
+  }
+
+  bool snapshotSetRow(const csv::Reader& r, const csv::Row& row) {
+    MethodTrial* mt = rowOf(r, row);
+    int k, i, v;
+    Vec2 x;
+    if (!mt || !integer(r, row, 3, &k) || !integer(r, row, 4, &i) || !integer(r, row, 5, &v) ||
+        !num(r, row, 6, &x.x()) || !num(r, row, 7, &x.y()))
+      return false;
+    // Snapshot s is the one whose k this is (snapshots.csv was read first).
+    std::size_t s = 0;
+    while (s < mt->snapshots.size() && mt->snapshots[s].first != k) ++s;
+    if (s == mt->snapshots.size() || i < 0 || v < 0)
+      return fail(r.at(row, 3).str() + ": no such snapshot or target");
+    auto& sets = mt->snapshot_sets;
+    if (sets.size() < mt->snapshots.size()) sets.resize(mt->snapshots.size());
+    if (static_cast<int>(sets[s].size()) <= i) sets[s].resize(i + 1);
+    sets[s][i].push_back(x);
+    return true;
+  }
+
+  bool estimateRow(const csv::Reader& r, const csv::Row& row) {
+    MethodTrial* mt = rowOf(r, row);
+    double d, xy, area = std::numeric_limits<double>::quiet_NaN();
+    int i, contains = -1;
+    TargetEstimate e;
+    if (!mt || !num(r, row, 4, &d) || !integer(r, row, 5, &i) || !num(r, row, 8, &e.mean.x()) ||
+        !num(r, row, 9, &e.mean.y()) || !num(r, row, 10, &e.cov(0, 0)) || !num(r, row, 11, &xy) ||
+        !num(r, row, 12, &e.cov(1, 1)))
+      return false;
+    if (!row.fields[13].empty() && (!num(r, row, 13, &area) || !integer(r, row, 14, &contains)))
+      return false;
+    e.cov(0, 1) = e.cov(1, 0) = xy;
+    auto& cps = mt->checkpoints;
+    if (cps.empty() || cps.back().label != row.fields[3]) {
+      cps.emplace_back();
+      cps.back().label = row.fields[3];
+      cps.back().distance_m = d;
+    }
+    CheckpointEstimates& c = cps.back();
+    if (i < 0) return fail(r.at(row, 5).str() + ": negative target index");
+    const auto n = static_cast<std::size_t>(i) + 1;
+    if (c.targets.size() < n) {
+      c.targets.resize(n);
+      c.area_m2.resize(n, std::numeric_limits<double>::quiet_NaN());
+      c.contains_truth.resize(n, -1);
+    }
+    c.targets[i] = e;
+    c.area_m2[i] = area;
+    c.contains_truth[i] = contains;
+    return true;
+  }
+
+  const std::vector<Method> methods_;
+  const std::vector<Fusion> fusions_;
+  std::string* why_;
+  std::map<int, TrialResult> trials_;
+};
+
+/// Reads the parameters of the slice in `dir` (trials/study.json): the first slice's become
+/// *merged and *reference (the parameters a slice's own trial range aside); a later slice's must
+/// equal *reference. Adds the slice's wall time to *wall.
+bool readSliceParameters(const std::string& dir, const std::string& first_dir, json* reference,
+                         StudyOptions* merged, double* wall, std::string* why) {
+  const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
+  std::ifstream in(meta);
+  if (!in) {
+    if (why) *why = meta + ": cannot open (is " + dir + " the --out of nbv simulate?)";
+    return false;
+  }
+  json p;
+  try {
+    in >> p;
+  } catch (const std::exception& e) {
+    if (why) *why = meta + ": corrupt JSON: " + e.what();
+    return false;
+  }
+  *wall += p.value("wall_seconds", 0.0);
+  json key = p;
+  for (const char* k : {"trials", "first_trial", "wall_seconds"}) key.erase(k);
+  if (reference->is_null()) {
+    *reference = key;
+    if (!optionsFromJson(p, merged, why)) {
+      if (why) *why = meta + ": " + *why;
+      return false;
+    }
+  } else if (key != *reference) {
+    if (why) *why = meta + ": parameters differ from those of " + first_dir;
+    return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
@@ -519,197 +790,10 @@ bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
   double wall = 0.0;
   std::map<int, TrialResult> trials;
   for (const std::string& dir : dirs) {
-    const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
-    std::ifstream in(meta);
-    if (!in) {
-      if (why) *why = meta + ": cannot open (is " + dir + " the --out of nbv simulate?)";
-      return false;
-    }
-    json p;
-    try {
-      in >> p;
-    } catch (const std::exception& e) {
-      if (why) *why = meta + ": corrupt JSON: " + e.what();
-      return false;
-    }
-    wall += p.value("wall_seconds", 0.0);
-    json key = p;
-    for (const char* k : {"trials", "first_trial", "wall_seconds"}) key.erase(k);
-    if (reference.is_null()) {
-      reference = key;
-      if (!optionsFromJson(p, &merged, why)) {
-        if (why) *why = meta + ": " + *why;
-        return false;
-      }
-    } else if (key != reference) {
-      if (why) *why = meta + ": parameters differ from those of " + dirs.front();
-      return false;
-    }
-    std::map<int, TrialResult> local;
-    const std::vector<Method>& methods = merged.methods;
-    const std::vector<Fusion>& fusions = merged.fusions;
-    const std::size_t nm = methods.size();
-    // The (fusion, method) row of TrialResult::methods named by columns 1 and 2.
-    auto methodIndex = [&](const csv::Reader& r, const csv::Row& row) -> int {
-      for (std::size_t f = 0; f < fusions.size(); ++f)
-        if (row.fields[2] == toString(fusions[f]))
-          for (std::size_t i = 0; i < nm; ++i)
-            if (row.fields[1] == toString(methods[i])) return static_cast<int>(f * nm + i);
-      if (why)
-        *why = r.at(row, 1).str() + ": unknown method/fusion '" + row.fields[1] + "/" +
-               row.fields[2] + "'";
-      return -1;
-    };
-    auto trialOf = [&](int t) -> TrialResult& {
-      TrialResult& r = local[t];
-      r.trial = t;
-      r.methods.resize(fusions.size() * nm);
-      for (std::size_t i = 0; i < r.methods.size(); ++i) {
-        r.methods[i].method = methods[i % nm];
-        r.methods[i].fusion = fusions[i / nm];
-      }
-      return r;
-    };
-    auto num = [&](const csv::Reader& r, const csv::Row& row, std::size_t c, double* v) {
-      return csv::parseDouble(row.fields[c], r.at(row, c), v, why);
-    };
-    auto integer = [&](const csv::Reader& r, const csv::Row& row, std::size_t c, int* v) {
-      return csv::parseInt(row.fields[c], r.at(row, c), v, why);
-    };
-    // Rows of one (trial, method, fusion): columns 0..2.
-    auto rowOf = [&](const csv::Reader& r, const csv::Row& row) -> MethodTrial* {
-      int t;
-      if (!integer(r, row, 0, &t)) return nullptr;
-      const int m = methodIndex(r, row);
-      return m < 0 ? nullptr : &trialOf(t).methods[m];
-    };
-    const fs::path tdir = fs::path(dir) / "trials";
-    bool ok = readRows((tdir / "targets.csv").string(), 4, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         int t, i;
-                         double x, y;
-                         if (!integer(r, row, 0, &t) || !integer(r, row, 1, &i) ||
-                             !num(r, row, 2, &x) || !num(r, row, 3, &y))
-                           return false;
-                         auto& tg = trialOf(t).targets;
-                         if (static_cast<int>(tg.size()) <= i) tg.resize(i + 1);
-                         tg[i] = Vec2(x, y);
-                         return true;
-                       }) &&
-              readRows((tdir / "methods.csv").string(), 10, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         MethodTrial* mt = rowOf(r, row);
-                         std::int64_t oov;
-                         return mt && num(r, row, 3, &mt->distance_m) &&
-                                num(r, row, 4, &mt->final_error_m) &&
-                                csv::parseInt64(row.fields[5], r.at(row, 5), &oov, why) &&
-                                (mt->out_of_view = static_cast<long>(oov), true) &&
-                                num(r, row, 6, &mt->min_g) && num(r, row, 7, &mt->max_step_m) &&
-                                num(r, row, 8, &mt->seconds) &&
-                                integer(r, row, 9, &mt->empty_recoveries);
-                       }) &&
-              readRows((tdir / "errors.csv").string(), 5, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         MethodTrial* mt = rowOf(r, row);
-                         int j;
-                         double e;
-                         if (!mt || !integer(r, row, 3, &j) || !num(r, row, 4, &e)) return false;
-                         if (static_cast<int>(mt->error_on_grid.size()) != j) {
-                           if (why) *why = r.at(row, 3).str() + ": grid index out of order";
-                           return false;
-                         }
-                         mt->error_on_grid.push_back(e);
-                         return true;
-                       }) &&
-              readRows((fs::path(dir) / "trajectories.csv").string(), 7, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         MethodTrial* mt = rowOf(r, row);
-                         int k;
-                         Pose2 pose;
-                         if (!mt || !integer(r, row, 3, &k) || !num(r, row, 4, &pose.r.x()) ||
-                             !num(r, row, 5, &pose.r.y()) || !num(r, row, 6, &pose.theta))
-                           return false;
-                         mt->trajectory.push_back(pose);
-                         return true;
-                       }) &&
-              readRows((fs::path(dir) / "snapshots.csv").string(), 10, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         MethodTrial* mt = rowOf(r, row);
-                         int k, i;
-                         TargetEstimate e;
-                         double xy;
-                         if (!mt || !integer(r, row, 3, &k) || !integer(r, row, 4, &i) ||
-                             !num(r, row, 5, &e.mean.x()) || !num(r, row, 6, &e.mean.y()) ||
-                             !num(r, row, 7, &e.cov(0, 0)) || !num(r, row, 8, &xy) ||
-                             !num(r, row, 9, &e.cov(1, 1)))
-                           return false;
-                         e.cov(0, 1) = e.cov(1, 0) = xy;
-                         auto& snaps = mt->snapshots;
-                         if (snaps.empty() || snaps.back().first != k)
-                           snaps.emplace_back(k, std::vector<TargetEstimate>{});
-                         auto& est = snaps.back().second;
-                         if (static_cast<int>(est.size()) <= i) est.resize(i + 1);
-                         est[i] = e;
-                         return true;
-                       }) &&
-              readRows((fs::path(dir) / "snapshot_sets.csv").string(), 8, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         MethodTrial* mt = rowOf(r, row);
-                         int k, i, v;
-                         Vec2 x;
-                         if (!mt || !integer(r, row, 3, &k) || !integer(r, row, 4, &i) ||
-                             !integer(r, row, 5, &v) || !num(r, row, 6, &x.x()) ||
-                             !num(r, row, 7, &x.y()))
-                           return false;
-                         // Snapshot s is the one whose k this is (snapshots.csv was read first).
-                         std::size_t s = 0;
-                         while (s < mt->snapshots.size() && mt->snapshots[s].first != k) ++s;
-                         if (s == mt->snapshots.size() || i < 0 || v < 0) {
-                           if (why) *why = r.at(row, 3).str() + ": no such snapshot or target";
-                           return false;
-                         }
-                         auto& sets = mt->snapshot_sets;
-                         if (sets.size() < mt->snapshots.size()) sets.resize(mt->snapshots.size());
-                         if (static_cast<int>(sets[s].size()) <= i) sets[s].resize(i + 1);
-                         sets[s][i].push_back(x);
-                         return true;
-                       }) &&
-              readRows((fs::path(dir) / "estimates.csv").string(), 15, why,
-                       [&](const csv::Reader& r, const csv::Row& row) {
-                         MethodTrial* mt = rowOf(r, row);
-                         double d, xy, area = std::numeric_limits<double>::quiet_NaN();
-                         int i, contains = -1;
-                         TargetEstimate e;
-                         if (!mt || !num(r, row, 4, &d) || !integer(r, row, 5, &i) ||
-                             !num(r, row, 8, &e.mean.x()) || !num(r, row, 9, &e.mean.y()) ||
-                             !num(r, row, 10, &e.cov(0, 0)) || !num(r, row, 11, &xy) ||
-                             !num(r, row, 12, &e.cov(1, 1)))
-                           return false;
-                         if (!row.fields[13].empty() &&
-                             (!num(r, row, 13, &area) || !integer(r, row, 14, &contains)))
-                           return false;
-                         e.cov(0, 1) = e.cov(1, 0) = xy;
-                         auto& cps = mt->checkpoints;
-                         if (cps.empty() || cps.back().label != row.fields[3]) {
-                           cps.emplace_back();
-                           cps.back().label = row.fields[3];
-                           cps.back().distance_m = d;
-                         }
-                         CheckpointEstimates& c = cps.back();
-                         if (i < 0) return false;
-                         const auto n = static_cast<std::size_t>(i) + 1;
-                         if (c.targets.size() < n) {
-                           c.targets.resize(n);
-                           c.area_m2.resize(n, std::numeric_limits<double>::quiet_NaN());
-                           c.contains_truth.resize(n, -1);
-                         }
-                         c.targets[i] = e;
-                         c.area_m2[i] = area;
-                         c.contains_truth[i] = contains;
-                         return true;
-                       });
-    if (!ok) return false;
-    for (auto& [t, r] : local) {
+    if (!readSliceParameters(dir, dirs.front(), &reference, &merged, &wall, why)) return false;
+    SliceReader slice(merged, why);
+    if (!slice.read(dir)) return false;
+    for (auto& [t, r] : slice.trials()) {
       if (trials.count(t)) {
         if (why) *why = dir + ": trial " + std::to_string(t) + " is also in another folder";
         return false;
