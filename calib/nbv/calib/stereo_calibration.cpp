@@ -140,175 +140,202 @@ bool CalibrationOptions::isValid(std::string* why) const {
   return true;
 }
 
-std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>& views,
-                                                 const BoardSpec& board,
-                                                 const CalibrationOptions& options,
-                                                 std::string* why, const ProgressFn& progress,
-                                                 const std::atomic<bool>* stop) {
-  auto stopped = [&] { return stop && stop->load(); };
-  auto fail = [&](const std::string& what) -> std::optional<CalibrationResult> {
-    if (why) *why = what;
-    return std::nullopt;
-  };
-  auto say = [&](const std::string& msg) {
-    if (progress) progress(msg);
-  };
-  std::string bad;
-  if (!board.isValid(&bad)) return fail("board: " + bad);
-  if (!options.isValid(&bad)) return fail("options: " + bad);
-  if (views.empty()) return fail("no stereo pairs given");
+namespace {
 
-  CalibrationResult result;
-  // 1. Image sizes: every image must have the size of the first.
+bool failWith(std::string* why, const std::string& what) {
+  if (why) *why = what;
+  return false;
+}
+
+void say(const ProgressFn& progress, const std::string& msg) {
+  if (progress) progress(msg);
+}
+
+bool stopRequested(const std::atomic<bool>* stop) {
+  return stop && stop->load();
+}
+
+// 1. Image sizes: every image must have the size of the first.
+bool checkImageSizes(const std::vector<StereoImages>& views, std::string* why) {
   const cv::Size size = views.front().left.size();
+  auto sameSize = [&](const cv::Mat& img, const std::string& name) {
+    if (img.size() == size) return true;
+    return failWith(why, name + ": image size " + sizeText(img.size()) +
+                             " differs from the first image's " + sizeText(size) + " (" +
+                             views.front().left_name + ")");
+  };
   for (const auto& v : views) {
-    if (v.left.empty()) return fail(v.left_name + ": empty image");
-    if (v.right.empty()) return fail(v.right_name + ": empty image");
-    if (v.left.size() != size)
-      return fail(v.left_name + ": image size " + sizeText(v.left.size()) +
-                  " differs from the first image's " + sizeText(size) + " (" +
-                  views.front().left_name + ")");
-    if (v.right.size() != size)
-      return fail(v.right_name + ": image size " + sizeText(v.right.size()) +
-                  " differs from the first image's " + sizeText(size) + " (" +
-                  views.front().left_name + ")");
+    if (v.left.empty()) return failWith(why, v.left_name + ": empty image");
+    if (v.right.empty()) return failWith(why, v.right_name + ": empty image");
+    if (!sameSize(v.left, v.left_name) || !sameSize(v.right, v.right_name)) return false;
   }
-  result.image_size = size;
+  return true;
+}
 
-  // 2. Detection in every image; a pair counts with enough points seen in both.
+// The board points of the pairs in use, and each camera's own views (also those the other
+// camera missed) for its mono calibration.
+struct Detections {
   std::vector<PairPoints> pairs;  // used pairs
   std::vector<size_t> pair_view;  // index into views of each used pair
   std::vector<std::vector<cv::Point3f>> mono_obj[2];
   std::vector<std::vector<cv::Point2f>> mono_img[2];
-  for (size_t i = 0; i < views.size(); ++i) {
-    ViewReport rep;
-    rep.left_name = views[i].left_name;
-    rep.right_name = views[i].right_name;
-    if (stopped())
-      return fail("interrupted after detecting the board in " + std::to_string(i) + " of " +
-                  std::to_string(views.size()) + " pairs");
-    std::string wl, wr;
-    auto dl = detectBoard(views[i].left, board, options.detect, &wl);
-    auto dr = detectBoard(views[i].right, board, options.detect, &wr);
-    // Each camera's own calibration also uses views the other camera missed.
-    for (int k = 0; k < 2; ++k) {
-      const auto& d = k == 0 ? dl : dr;
-      if (!d || static_cast<int>(d->ids.size()) < options.min_common_points) continue;
-      std::vector<cv::Point3f> obj;
-      for (int id : d->ids) obj.push_back(board.point(id));
-      mono_obj[k].push_back(obj);
-      mono_img[k].push_back(d->image_points);
-    }
-    if (!dl || !dr) {
-      rep.reason = !dl && !dr ? "board not found in either image (" + wl + ")"
-                   : !dl      ? "board not found in the left image (" + wl + ")"
-                              : "board not found in the right image (" + wr + ")";
-    } else {
-      if (board.type == BoardType::Chessboard) alignChessboardOrder(&*dl, &*dr);
-      PairPoints pp = commonPoints(board, *dl, *dr);
-      rep.points = static_cast<int>(pp.object.size());
-      if (rep.points < options.min_common_points) {
-        rep.reason = "only " + std::to_string(rep.points) +
-                     " board points seen in both images (need " +
-                     std::to_string(options.min_common_points) + ")";
-      } else {
-        rep.used = true;
-        pairs.push_back(std::move(pp));
-        pair_view.push_back(i);
-      }
-    }
-    say("pair " + std::to_string(i + 1) + "/" + std::to_string(views.size()) + ": " +
-        (rep.used ? std::to_string(rep.points) + " points" : "rejected, " + rep.reason));
-    result.views.push_back(rep);
-  }
-  if (pairs.empty()) {
-    std::string reasons;
-    for (const auto& r : result.views) reasons += "\n  " + r.left_name + ": " + r.reason;
-    return fail("no board found in any of the " + std::to_string(views.size()) + " pair(s) (" +
-                board.describe() + ")" + reasons);
-  }
-  auto tooFew = [&](size_t n) {
-    return fail("only " + std::to_string(n) + " usable stereo view(s), need at least " +
-                std::to_string(options.min_views) + " (" + std::to_string(views.size()) +
-                " pair(s) given; see the rejected views' reasons)");
-  };
-  if (static_cast<int>(pairs.size()) < options.min_views) return tooFew(pairs.size());
+};
 
-  // 3. Calibration: mono intrinsics, then joint stereo refinement; one outlier pass.
+// 2. Detection in both images of view i; the pair counts with enough points seen in both.
+ViewReport detectView(const StereoImages& view, size_t i, const BoardSpec& board,
+                      const CalibrationOptions& options, Detections* det) {
+  ViewReport rep;
+  rep.left_name = view.left_name;
+  rep.right_name = view.right_name;
+  std::string wl, wr;
+  auto dl = detectBoard(view.left, board, options.detect, &wl);
+  auto dr = detectBoard(view.right, board, options.detect, &wr);
+  for (int k = 0; k < 2; ++k) {
+    const auto& d = k == 0 ? dl : dr;
+    if (!d || static_cast<int>(d->ids.size()) < options.min_common_points) continue;
+    std::vector<cv::Point3f> obj;
+    for (int id : d->ids) obj.push_back(board.point(id));
+    det->mono_obj[k].push_back(obj);
+    det->mono_img[k].push_back(d->image_points);
+  }
+  if (!dl || !dr) {
+    rep.reason = !dl && !dr ? "board not found in either image (" + wl + ")"
+                 : !dl      ? "board not found in the left image (" + wl + ")"
+                            : "board not found in the right image (" + wr + ")";
+    return rep;
+  }
+  if (board.type == BoardType::Chessboard) alignChessboardOrder(&*dl, &*dr);
+  PairPoints pp = commonPoints(board, *dl, *dr);
+  rep.points = static_cast<int>(pp.object.size());
+  if (rep.points < options.min_common_points) {
+    rep.reason = "only " + std::to_string(rep.points) + " board points seen in both images (need " +
+                 std::to_string(options.min_common_points) + ")";
+    return rep;
+  }
+  rep.used = true;
+  det->pairs.push_back(std::move(pp));
+  det->pair_view.push_back(i);
+  return rep;
+}
+
+std::string tooFewViews(size_t n, size_t given, const CalibrationOptions& options) {
+  return "only " + std::to_string(n) + " usable stereo view(s), need at least " +
+         std::to_string(options.min_views) + " (" + std::to_string(given) +
+         " pair(s) given; see the rejected views' reasons)";
+}
+
+// 2. Every view, reported in input order; false when interrupted or too few pairs are usable.
+bool detectViews(const std::vector<StereoImages>& views, const BoardSpec& board,
+                 const CalibrationOptions& options, const ProgressFn& progress,
+                 const std::atomic<bool>* stop, std::vector<ViewReport>* reports, Detections* det,
+                 std::string* why) {
+  for (size_t i = 0; i < views.size(); ++i) {
+    if (stopRequested(stop))
+      return failWith(why, "interrupted after detecting the board in " + std::to_string(i) +
+                               " of " + std::to_string(views.size()) + " pairs");
+    const ViewReport rep = detectView(views[i], i, board, options, det);
+    say(progress,
+        "pair " + std::to_string(i + 1) + "/" + std::to_string(views.size()) + ": " +
+            (rep.used ? std::to_string(rep.points) + " points" : "rejected, " + rep.reason));
+    reports->push_back(rep);
+  }
+  if (det->pairs.empty()) {
+    std::string reasons;
+    for (const auto& r : *reports) reasons += "\n  " + r.left_name + ": " + r.reason;
+    return failWith(why, "no board found in any of the " + std::to_string(views.size()) +
+                             " pair(s) (" + board.describe() + ")" + reasons);
+  }
+  if (static_cast<int>(det->pairs.size()) < options.min_views)
+    return failWith(why, tooFewViews(det->pairs.size(), views.size(), options));
+  return true;
+}
+
+// Both cameras' intrinsics and their relative pose.
+struct Calibration {
+  cv::Mat K[2], D[2], R, T, E, F;
+  double rms = 0.0;
+  std::vector<double> view_rms;  // per used pair
+};
+
+// 3. One calibration of the pairs in use: mono intrinsics, then the joint stereo refinement.
+bool calibrateOnce(const Detections& det, cv::Size size, const CalibrationOptions& options,
+                   Calibration* c, CalibrationResult* result, std::string* why) {
   const int flags = modelFlags(options);
   const cv::TermCriteria crit(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7);
-  cv::Mat K[2], D[2], R, T, E, F, per_view;
-  double rms = 0.0;
-  for (int pass = 0; pass < 2; ++pass) {
-    if (stopped()) return fail("interrupted during the calibration");
-    std::vector<std::vector<cv::Point3f>> obj;
-    std::vector<std::vector<cv::Point2f>> img[2];
-    for (const auto& p : pairs) {
-      obj.push_back(p.object);
-      img[0].push_back(p.left);
-      img[1].push_back(p.right);
-    }
-    try {
-      for (int k = 0; k < 2; ++k) {
-        std::vector<cv::Mat> rv, tv;
-        K[k] = cv::Mat();
-        D[k] = cv::Mat();
-        const double mono =
-            cv::calibrateCamera(mono_obj[k], mono_img[k], size, K[k], D[k], rv, tv, flags, crit);
-        (k == 0 ? result.rms_left_px : result.rms_right_px) = mono;
-      }
-      R = cv::Mat();
-      T = cv::Mat();
-      rms = cv::stereoCalibrate(obj, img[0], img[1], K[0], D[0], K[1], D[1], size, R, T, E, F,
-                                per_view, flags | cv::CALIB_USE_INTRINSIC_GUESS, crit);
-    } catch (const cv::Exception& e) {
-      return fail(std::string("OpenCV calibration failed: ") + e.what());
-    }
-    if (!std::isfinite(rms)) return fail("calibration diverged (non-finite RMS)");
-    std::vector<double> view_rms(pairs.size());
-    for (size_t i = 0; i < pairs.size(); ++i) {
-      const double a = per_view.at<double>(static_cast<int>(i), 0);
-      const double b = per_view.at<double>(static_cast<int>(i), 1);
-      view_rms[i] = std::sqrt(0.5 * (a * a + b * b));
-      result.views[pair_view[i]].rms_px = view_rms[i];
-    }
-    if (pass == 1 || options.outlier_factor <= 0.0) break;
-    std::vector<double> sorted = view_rms;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double limit =
-        std::max(options.outlier_factor * sorted[sorted.size() / 2], options.outlier_floor_px);
-    std::vector<PairPoints> kept;
-    std::vector<size_t> kept_view;
-    for (size_t i = 0; i < pairs.size(); ++i) {
-      if (view_rms[i] <= limit) {
-        kept.push_back(pairs[i]);
-        kept_view.push_back(pair_view[i]);
-        continue;
-      }
-      ViewReport& rep = result.views[pair_view[i]];
-      rep.used = false;
-      rep.reason = "outlier: reprojection RMS " + fixed(view_rms[i], 2) + " px above the limit " +
-                   fixed(limit, 2) + " px";
-      say("pair " + std::to_string(pair_view[i] + 1) + " rejected, " + rep.reason);
-    }
-    if (kept.size() == pairs.size()) break;
-    if (static_cast<int>(kept.size()) < options.min_views) return tooFew(kept.size());
-    pairs = std::move(kept);
-    pair_view = std::move(kept_view);
+  std::vector<std::vector<cv::Point3f>> obj;
+  std::vector<std::vector<cv::Point2f>> img[2];
+  for (const auto& p : det.pairs) {
+    obj.push_back(p.object);
+    img[0].push_back(p.left);
+    img[1].push_back(p.right);
   }
-  result.views_used = static_cast<int>(pairs.size());
-  result.rms_px = rms;
+  cv::Mat per_view;
+  try {
+    for (int k = 0; k < 2; ++k) {
+      std::vector<cv::Mat> rv, tv;
+      c->K[k] = cv::Mat();
+      c->D[k] = cv::Mat();
+      const double mono = cv::calibrateCamera(det.mono_obj[k], det.mono_img[k], size, c->K[k],
+                                              c->D[k], rv, tv, flags, crit);
+      (k == 0 ? result->rms_left_px : result->rms_right_px) = mono;
+    }
+    c->R = cv::Mat();
+    c->T = cv::Mat();
+    c->rms = cv::stereoCalibrate(obj, img[0], img[1], c->K[0], c->D[0], c->K[1], c->D[1], size,
+                                 c->R, c->T, c->E, c->F, per_view,
+                                 flags | cv::CALIB_USE_INTRINSIC_GUESS, crit);
+  } catch (const cv::Exception& e) {
+    return failWith(why, std::string("OpenCV calibration failed: ") + e.what());
+  }
+  if (!std::isfinite(c->rms)) return failWith(why, "calibration diverged (non-finite RMS)");
+  c->view_rms.assign(det.pairs.size(), 0.0);
+  for (size_t i = 0; i < det.pairs.size(); ++i) {
+    const double a = per_view.at<double>(static_cast<int>(i), 0);
+    const double b = per_view.at<double>(static_cast<int>(i), 1);
+    c->view_rms[i] = std::sqrt(0.5 * (a * a + b * b));
+    result->views[det.pair_view[i]].rms_px = c->view_rms[i];
+  }
+  return true;
+}
 
-  // 4. Epipolar check (as OpenCV's stereo_calib): undistorted points against F's epipolar lines.
+// 3. The outlier pass: drops the pairs whose RMS exceeds outlier_factor times the median (and
+// outlier_floor_px), marking their reports.
+void dropOutliers(const std::vector<double>& view_rms, const CalibrationOptions& options,
+                  const ProgressFn& progress, Detections* det, CalibrationResult* result) {
+  std::vector<double> sorted = view_rms;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double limit =
+      std::max(options.outlier_factor * sorted[sorted.size() / 2], options.outlier_floor_px);
+  std::vector<PairPoints> kept;
+  std::vector<size_t> kept_view;
+  for (size_t i = 0; i < det->pairs.size(); ++i) {
+    if (view_rms[i] <= limit) {
+      kept.push_back(det->pairs[i]);
+      kept_view.push_back(det->pair_view[i]);
+      continue;
+    }
+    ViewReport& rep = result->views[det->pair_view[i]];
+    rep.used = false;
+    rep.reason = "outlier: reprojection RMS " + fixed(view_rms[i], 2) + " px above the limit " +
+                 fixed(limit, 2) + " px";
+    say(progress, "pair " + std::to_string(det->pair_view[i] + 1) + " rejected, " + rep.reason);
+  }
+  det->pairs = std::move(kept);
+  det->pair_view = std::move(kept_view);
+}
+
+// 4. Epipolar check (as OpenCV's stereo_calib): the mean distance of the undistorted points to
+// F's epipolar lines of their partners.
+double epipolarError(const std::vector<PairPoints>& pairs, const Calibration& c) {
   double err = 0.0;
   size_t npoints = 0;
   for (const auto& p : pairs) {
     std::vector<cv::Point2f> und[2];
     std::vector<cv::Vec3f> lines[2];
-    cv::undistortPoints(p.left, und[0], K[0], D[0], cv::noArray(), K[0]);
-    cv::undistortPoints(p.right, und[1], K[1], D[1], cv::noArray(), K[1]);
-    cv::computeCorrespondEpilines(und[0], 1, F, lines[0]);
-    cv::computeCorrespondEpilines(und[1], 2, F, lines[1]);
+    cv::undistortPoints(p.left, und[0], c.K[0], c.D[0], cv::noArray(), c.K[0]);
+    cv::undistortPoints(p.right, und[1], c.K[1], c.D[1], cv::noArray(), c.K[1]);
+    cv::computeCorrespondEpilines(und[0], 1, c.F, lines[0]);
+    cv::computeCorrespondEpilines(und[1], 2, c.F, lines[1]);
     for (size_t j = 0; j < p.left.size(); ++j) {
       err +=
           std::abs(und[0][j].x * lines[1][j][0] + und[0][j].y * lines[1][j][1] + lines[1][j][2]) +
@@ -316,36 +343,83 @@ std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>
     }
     npoints += p.left.size();
   }
-  result.epipolar_px = npoints ? err / static_cast<double>(npoints) : 0.0;
+  return npoints ? err / static_cast<double>(npoints) : 0.0;
+}
 
-  // 5. Rectification and the rectified rig.
-  StereoModel m;
-  m.K1 = K[0];
-  m.D1 = D[0];
-  m.K2 = K[1];
-  m.D2 = D[1];
-  m.R = R;
-  m.T = T;
-  m.image_size = size;
+// 5. Rectification: the full model with R1 R2 P1 P2 Q; false for a vertical or swapped rig.
+bool rectifiedModel(const Calibration& c, cv::Size size, double alpha, StereoModel* m,
+                    std::string* why) {
+  m->K1 = c.K[0];
+  m->D1 = c.D[0];
+  m->K2 = c.K[1];
+  m->D2 = c.D[1];
+  m->R = c.R;
+  m->T = c.T;
+  m->image_size = size;
   try {
-    cv::stereoRectify(K[0], D[0], K[1], D[1], size, R, T, m.R1, m.R2, m.P1, m.P2, m.Q,
-                      cv::CALIB_ZERO_DISPARITY, options.rectify_alpha, size);
+    cv::stereoRectify(c.K[0], c.D[0], c.K[1], c.D[1], size, c.R, c.T, m->R1, m->R2, m->P1, m->P2,
+                      m->Q, cv::CALIB_ZERO_DISPARITY, alpha, size);
   } catch (const cv::Exception& e) {
-    return fail(std::string("OpenCV stereoRectify failed: ") + e.what());
+    return failWith(why, std::string("OpenCV stereoRectify failed: ") + e.what());
   }
-  if (std::abs(m.P2.at<double>(1, 3)) > std::abs(m.P2.at<double>(0, 3)))
-    return fail("the cameras are stacked vertically (T = " + fixed(T.at<double>(0), 4) + ", " +
-                fixed(T.at<double>(1), 4) + ", " + fixed(T.at<double>(2), 4) +
-                "); nbv needs a horizontal rig");
+  const cv::Mat& T = c.T;
+  if (std::abs(m->P2.at<double>(1, 3)) > std::abs(m->P2.at<double>(0, 3)))
+    return failWith(why, "the cameras are stacked vertically (T = " + fixed(T.at<double>(0), 4) +
+                             ", " + fixed(T.at<double>(1), 4) + ", " + fixed(T.at<double>(2), 4) +
+                             "); nbv needs a horizontal rig");
   if (T.at<double>(0) > 0.0)
-    return fail("the left camera is to the right of the right camera (T_x = " +
-                fixed(T.at<double>(0), 4) + " > 0): swap the --left and --right images");
+    return failWith(why, "the left camera is to the right of the right camera (T_x = " +
+                             fixed(T.at<double>(0), 4) +
+                             " > 0): swap the --left and --right images");
+  return true;
+}
+
+}  // namespace
+
+std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>& views,
+                                                 const BoardSpec& board,
+                                                 const CalibrationOptions& options,
+                                                 std::string* why, const ProgressFn& progress,
+                                                 const std::atomic<bool>* stop) {
+  auto fail = [&](const std::string& what) -> std::optional<CalibrationResult> {
+    failWith(why, what);
+    return std::nullopt;
+  };
+  std::string bad;
+  if (!board.isValid(&bad)) return fail("board: " + bad);
+  if (!options.isValid(&bad)) return fail("options: " + bad);
+  if (views.empty()) return fail("no stereo pairs given");
+  if (!checkImageSizes(views, why)) return std::nullopt;
+  CalibrationResult result;
+  const cv::Size size = views.front().left.size();
+  result.image_size = size;
+  Detections det;
+  if (!detectViews(views, board, options, progress, stop, &result.views, &det, why))
+    return std::nullopt;
+  // 3. Calibration, then one outlier pass and a calibration without the outliers.
+  Calibration cal;
+  for (int pass = 0; pass < 2; ++pass) {
+    if (stopRequested(stop)) return fail("interrupted during the calibration");
+    if (!calibrateOnce(det, size, options, &cal, &result, why)) return std::nullopt;
+    if (pass == 1 || options.outlier_factor <= 0.0) break;
+    const size_t before = det.pairs.size();
+    dropOutliers(cal.view_rms, options, progress, &det, &result);
+    if (det.pairs.size() == before) break;
+    if (static_cast<int>(det.pairs.size()) < options.min_views)
+      return fail(tooFewViews(det.pairs.size(), views.size(), options));
+  }
+  result.views_used = static_cast<int>(det.pairs.size());
+  result.rms_px = cal.rms;
+  result.epipolar_px = epipolarError(det.pairs, cal);
+  StereoModel m;
+  if (!rectifiedModel(cal, size, options.rectify_alpha, &m, why)) return std::nullopt;
   RigFile& rf = result.rig;
   rf.rig = rigFromProjections(m.P1, m.P2, size);
   rf.model = m;
-  rf.rms_px = rms;
+  rf.rms_px = cal.rms;
   if (!rf.rig.isValid(&bad)) return fail("calibrated rig is not valid: " + bad);
-  say("calibrated " + std::to_string(result.views_used) + " views, RMS " + fixed(rms, 3) + " px");
+  say(progress, "calibrated " + std::to_string(result.views_used) + " views, RMS " +
+                    fixed(cal.rms, 3) + " px");
   return result;
 }
 
