@@ -338,6 +338,110 @@ std::string frameFileName(int frame) {
 
 SequenceReader::~SequenceReader() = default;
 
+bool SequenceReader::listDesign(std::string* why) {
+  layout_ = SequenceLayout::Design;
+  std::map<int, std::string> left, right;
+  if (!listDesignFolder(dir_, "left", &left, &warnings_, why) ||
+      !listDesignFolder(dir_, "right", &right, &warnings_, why))
+    return false;
+  std::map<int, Entry> entries;
+  for (const auto& [i, rel] : left) entries[i].left = rel;
+  for (const auto& [i, rel] : right) entries[i].right = rel;
+  // Optional times.csv (frame,timestamp_ns): the frames' clock.
+  std::map<int, std::int64_t> times;
+  const std::string times_path = join(dir_, "times.csv");
+  std::error_code ec;
+  if (fs::exists(times_path, ec)) {
+    auto t = readTimesCsv(times_path, why, &warnings_);
+    if (!t) return false;
+    times = std::move(*t);
+  }
+  for (auto& [i, e] : entries) {
+    e.index = i;
+    e.timestamp_s = i;
+    const auto t = times.find(i);
+    if (t != times.end()) {
+      e.timestamp_ns = t->second;
+      e.timestamp_s = static_cast<double>(t->second) * 1e-9;
+    }
+    entries_.push_back(e);
+  }
+  if (entries_.empty() && why)
+    *why = dir_ + ": empty sequence (left/ and right/ hold no NNNNNN.png frames)";
+  return !entries_.empty();
+}
+
+bool SequenceReader::listAsl(std::string* why) {
+  layout_ = SequenceLayout::Asl;
+  std::map<std::int64_t, std::string> left, right;
+  if (!readAslDataCsv(dir_, "cam0", &left, &warnings_, why) ||
+      !readAslDataCsv(dir_, "cam1", &right, &warnings_, why))
+    return false;
+  std::map<std::int64_t, Entry> entries;
+  for (const auto& [t, rel] : left) entries[t].left = rel;
+  for (const auto& [t, rel] : right) entries[t].right = rel;
+  int k = 0;
+  for (auto& [t, e] : entries) {
+    e.index = k++;
+    e.timestamp_s = static_cast<double>(t) * 1e-9;
+    e.timestamp_ns = t;
+    entries_.push_back(e);
+  }
+  if (entries_.empty() && why)
+    *why = dir_ + ": empty sequence (mav0/cam0/data.csv and mav0/cam1/data.csv list no images)";
+  return !entries_.empty();
+}
+
+bool SequenceReader::readSequenceRig(const std::string& rig_path, std::string* why) {
+  // The rig: the given file (or pair, or folder); else SEQ/rig.yaml; else, for the ASL layout,
+  // EuRoC's mav0/cam0/sensor.yaml and mav0/cam1/sensor.yaml. A format without an image size
+  // (stereo_calib) takes the first image's.
+  std::error_code ec;
+  std::string rig_file = rig_path;
+  if (rig_file.empty()) {
+    rig_file = join(dir_, "rig.yaml");
+    if (!fs::exists(rig_file, ec) && layout_ == SequenceLayout::Asl &&
+        fs::exists(fs::path(dir_) / "mav0" / "cam0" / "sensor.yaml", ec) &&
+        fs::exists(fs::path(dir_) / "mav0" / "cam1" / "sensor.yaml", ec))
+      rig_file = join(dir_, "mav0");
+  }
+  RigReadOptions rig_options;
+  rig_options.image_size = [this]() -> std::optional<cv::Size> {
+    for (const Entry& e : entries_) {
+      if (e.left.empty()) continue;
+      auto img = readPng(join(dir_, e.left), nullptr);
+      if (img) return img->size();
+    }
+    return std::nullopt;
+  };
+  auto rig = readRig(rig_file, rig_options, &rig_info_, why);
+  if (!rig) {
+    if (why && rig_path.empty() && layout_ == SequenceLayout::Asl && !fs::exists(rig_file, ec))
+      *why += " (nor mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml)";
+    return false;
+  }
+  rig_ = *rig;
+  return true;
+}
+
+bool SequenceReader::readGroundTruth(std::string* why) {
+  std::error_code ec;
+  const std::string poses_path = join(dir_, "poses.csv");
+  if (fs::exists(poses_path, ec)) {
+    auto poses = readPosesCsv(poses_path, why, &warnings_);
+    if (!poses) return false;
+    poses_ = std::move(*poses);
+    has_poses_ = true;
+  }
+  const std::string targets_path = join(dir_, "targets.csv");
+  if (fs::exists(targets_path, ec)) {
+    auto targets = readTargetsCsv(targets_path, why, &warnings_);
+    if (!targets) return false;
+    targets_ = std::move(*targets);
+  }
+  return true;
+}
+
 std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
                                                      const std::string& rig_path,
                                                      std::string* why) {
@@ -350,107 +454,15 @@ std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
   if (!fs::is_directory(dir, ec)) return fail(dir + ": not a folder");
   std::unique_ptr<SequenceReader> seq(new SequenceReader());
   seq->dir_ = dir;
-
   const bool design =
       fs::exists(fs::path(dir) / "left", ec) || fs::exists(fs::path(dir) / "right", ec);
   const bool asl = fs::is_directory(fs::path(dir) / "mav0", ec);
-  if (design) {
-    seq->layout_ = SequenceLayout::Design;
-    std::map<int, std::string> left, right;
-    if (!listDesignFolder(dir, "left", &left, &seq->warnings_, why) ||
-        !listDesignFolder(dir, "right", &right, &seq->warnings_, why))
-      return nullptr;
-    std::map<int, Entry> entries;
-    for (const auto& [i, rel] : left) entries[i].left = rel;
-    for (const auto& [i, rel] : right) entries[i].right = rel;
-    // Optional times.csv (frame,timestamp_ns): the frames' clock.
-    std::map<int, std::int64_t> times;
-    const std::string times_path = join(dir, "times.csv");
-    if (fs::exists(times_path, ec)) {
-      auto t = readTimesCsv(times_path, why, &seq->warnings_);
-      if (!t) return nullptr;
-      times = std::move(*t);
-    }
-    for (auto& [i, e] : entries) {
-      e.index = i;
-      e.timestamp_s = i;
-      const auto t = times.find(i);
-      if (t != times.end()) {
-        e.timestamp_ns = t->second;
-        e.timestamp_s = static_cast<double>(t->second) * 1e-9;
-      }
-      seq->entries_.push_back(e);
-    }
-    if (seq->entries_.empty())
-      return fail(dir + ": empty sequence (left/ and right/ hold no NNNNNN.png frames)");
-  } else if (asl) {
-    seq->layout_ = SequenceLayout::Asl;
-    std::map<std::int64_t, std::string> left, right;
-    if (!readAslDataCsv(dir, "cam0", &left, &seq->warnings_, why) ||
-        !readAslDataCsv(dir, "cam1", &right, &seq->warnings_, why))
-      return nullptr;
-    std::map<std::int64_t, Entry> entries;
-    for (const auto& [t, rel] : left) entries[t].left = rel;
-    for (const auto& [t, rel] : right) entries[t].right = rel;
-    int k = 0;
-    for (auto& [t, e] : entries) {
-      e.index = k++;
-      e.timestamp_s = static_cast<double>(t) * 1e-9;
-      e.timestamp_ns = t;
-      seq->entries_.push_back(e);
-    }
-    if (seq->entries_.empty())
-      return fail(dir +
-                  ": empty sequence (mav0/cam0/data.csv and mav0/cam1/data.csv list no "
-                  "images)");
-  } else {
+  if (!design && !asl)
     return fail(dir +
                 ": empty or unknown sequence folder (neither left/ and right/ nor "
                 "mav0/cam0 and mav0/cam1)");
-  }
-
-  // The rig: the given file (or pair, or folder); else SEQ/rig.yaml; else, for the ASL layout,
-  // EuRoC's mav0/cam0/sensor.yaml and mav0/cam1/sensor.yaml. A format without an image size
-  // (stereo_calib) takes the first image's.
-  std::string rig_file = rig_path;
-  if (rig_file.empty()) {
-    rig_file = join(dir, "rig.yaml");
-    if (!fs::exists(rig_file, ec) && seq->layout_ == SequenceLayout::Asl &&
-        fs::exists(fs::path(dir) / "mav0" / "cam0" / "sensor.yaml", ec) &&
-        fs::exists(fs::path(dir) / "mav0" / "cam1" / "sensor.yaml", ec))
-      rig_file = join(dir, "mav0");
-  }
-  RigReadOptions rig_options;
-  const SequenceReader* self = seq.get();
-  rig_options.image_size = [self]() -> std::optional<cv::Size> {
-    for (const Entry& e : self->entries_) {
-      if (e.left.empty()) continue;
-      auto img = readPng(join(self->dir_, e.left), nullptr);
-      if (img) return img->size();
-    }
-    return std::nullopt;
-  };
-  auto rig = readRig(rig_file, rig_options, &seq->rig_info_, why);
-  if (!rig) {
-    if (why && rig_path.empty() && seq->layout_ == SequenceLayout::Asl && !fs::exists(rig_file, ec))
-      *why += " (nor mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml)";
-    return nullptr;
-  }
-  seq->rig_ = *rig;
-
-  const std::string poses_path = join(dir, "poses.csv");
-  if (fs::exists(poses_path, ec)) {
-    auto poses = readPosesCsv(poses_path, why, &seq->warnings_);
-    if (!poses) return nullptr;
-    seq->poses_ = std::move(*poses);
-    seq->has_poses_ = true;
-  }
-  const std::string targets_path = join(dir, "targets.csv");
-  if (fs::exists(targets_path, ec)) {
-    auto targets = readTargetsCsv(targets_path, why, &seq->warnings_);
-    if (!targets) return nullptr;
-    seq->targets_ = std::move(*targets);
-  }
+  if (!(design ? seq->listDesign(why) : seq->listAsl(why))) return nullptr;
+  if (!seq->readSequenceRig(rig_path, why) || !seq->readGroundTruth(why)) return nullptr;
   return seq;
 }
 

@@ -112,6 +112,11 @@ class SequenceReader {
 
  private:
   SequenceReader() = default;
+  // The steps of open(): the frames of one layout, the rig, poses.csv and targets.csv.
+  bool listDesign(std::string* why);
+  bool listAsl(std::string* why);
+  bool readSequenceRig(const std::string& rig_path, std::string* why);
+  bool readGroundTruth(std::string* why);
   std::string dir_;
   RigFile rig_;
   RigReadInfo rig_info_;

@@ -33,6 +33,79 @@ void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye
   out->detections = session.detectEye(eye == Eye::Left ? 0 : 1, out->image);
   out->detect_s = since(t0);
 }
+/// The session's options for a scene: its rig, and its tags as the truth and the known ids.
+SessionOptions sceneSessionOptions(const RunOptions& opt) {
+  SessionOptions so = opt.session;
+  so.rig = opt.scene.rig;
+  so.truth.clear();
+  std::vector<int> ids;
+  for (const SceneTag& t : opt.scene.tags) {
+    so.truth[t.id] = t.position;
+    ids.push_back(t.id);
+  }
+  so.known_ids = ids;
+  return so;
+}
+
+/// Each eye's renderer, and the recorder when the pairs are saved.
+struct LoopIo {
+  std::unique_ptr<CameraRenderer> left, right;
+  std::unique_ptr<SequenceWriter> recorder;
+};
+
+bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
+  io->left = CameraRenderer::create(opt.scene, why);
+  if (!io->left) return false;
+  io->right = CameraRenderer::create(opt.scene, why);
+  if (!io->right) return false;
+  if (opt.record_dir.empty()) return true;
+  std::vector<std::pair<int, Vec2>> targets;
+  for (const SceneTag& t : opt.scene.tags) targets.emplace_back(t.id, t.position);
+  RigFile rf;
+  rf.rig = opt.scene.rig;
+  io->recorder = SequenceWriter::create(opt.record_dir, rf, &targets, why);
+  return io->recorder != nullptr;
+}
+
+/// One frame at *pose: both eyes rendered and detected in parallel, recorded, fused and
+/// planned; *pose becomes the next best view.
+bool loopFrame(int frame, LoopIo& io, Session& session, Pose2* pose, RunStats* st,
+               std::string* why) {
+  const auto t_sense = Clock::now();
+  EyeResult left, right;
+  std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, &right); });
+  senseEye(*io.left, session, *pose, Eye::Left, &left);
+  worker.join();
+  st->sense_wall_s += since(t_sense);
+  st->render_cpu_s += left.render_s + right.render_s;
+  st->detect_cpu_s += left.detect_s + right.detect_s;
+  if (!left.ok || !right.ok) {
+    if (why)
+      *why = "rendering frame " + std::to_string(frame) + ": " + (left.ok ? right.why : left.why);
+    return false;
+  }
+  if (io.recorder && !io.recorder->write(frame, left.image, right.image, *pose, why)) return false;
+  if (!left.detections.empty() || !right.detections.empty()) ++st->frames_with_detections;
+  FrameReport rep;
+  if (!session.processFrame(frame, *pose, left.image, right.image, left.detections,
+                            right.detections, &rep, why))
+    return false;
+  *pose = rep.plan.pose;
+  ++st->frames;
+  return true;
+}
+
+/// run's fields of summary.json: the loop's speed and whether it was stopped.
+nlohmann::json loopSummary(const RunStats& st) {
+  return {{"frames_per_second", st.fps()},
+          {"stopped_early", st.stopped},
+          {"wall_seconds",
+           {{"loop", st.wall_s},
+            {"render_and_detect", st.sense_wall_s},
+            {"overhead_fraction",
+             st.sense_wall_s > 0 ? (st.wall_s - st.sense_wall_s) / st.sense_wall_s : 0.0}}}};
+}
+
 }  // namespace
 
 bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProgress&)>& progress,
@@ -40,71 +113,26 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   std::string local_why;
   if (!why) why = &local_why;
   const auto t_start = Clock::now();
-  SessionOptions so = opt.session;
-  so.rig = opt.scene.rig;
-  so.truth.clear();
-  std::vector<int> ids;
-  std::vector<std::pair<int, Vec2>> targets;
-  for (const SceneTag& t : opt.scene.tags) {
-    so.truth[t.id] = t.position;
-    ids.push_back(t.id);
-    targets.emplace_back(t.id, t.position);
-  }
-  so.known_ids = ids;
   if (opt.steps < 1) {
     *why = "--steps must be >= 1, got " + std::to_string(opt.steps);
     return false;
   }
-  auto session = Session::create(so, why);
+  auto session = Session::create(sceneSessionOptions(opt), why);
   if (!session) return false;
-  auto left_renderer = CameraRenderer::create(opt.scene, why);
-  if (!left_renderer) return false;
-  auto right_renderer = CameraRenderer::create(opt.scene, why);
-  if (!right_renderer) return false;
-  std::unique_ptr<SequenceWriter> recorder;
-  if (!opt.record_dir.empty()) {
-    RigFile rf;
-    rf.rig = opt.scene.rig;
-    recorder = SequenceWriter::create(opt.record_dir, rf, &targets, why);
-    if (!recorder) return false;
-  }
+  LoopIo io;
+  if (!openLoopIo(opt, &io, why)) return false;
   RunStats st;
   Pose2 pose = opt.scene.start;
   bool ok = true;
   double last_progress = -1;
-  for (int frame = 0; frame < opt.steps; ++frame) {
+  for (int frame = 0; frame < opt.steps && ok; ++frame) {
     if (stop && stop->load()) {
       st.stopped = true;
       break;
     }
-    const auto t_sense = Clock::now();
-    EyeResult left, right;
-    std::thread worker([&] { senseEye(*right_renderer, *session, pose, Eye::Right, &right); });
-    senseEye(*left_renderer, *session, pose, Eye::Left, &left);
-    worker.join();
-    st.sense_wall_s += since(t_sense);
-    st.render_cpu_s += left.render_s + right.render_s;
-    st.detect_cpu_s += left.detect_s + right.detect_s;
-    if (!left.ok || !right.ok) {
-      *why = "rendering frame " + std::to_string(frame) + ": " + (left.ok ? right.why : left.why);
-      ok = false;
-      break;
-    }
-    if (recorder && !recorder->write(frame, left.image, right.image, pose, why)) {
-      ok = false;
-      break;
-    }
-    if (!left.detections.empty() || !right.detections.empty()) ++st.frames_with_detections;
-    FrameReport rep;
-    if (!session->processFrame(frame, pose, left.image, right.image, left.detections,
-                               right.detections, &rep, why)) {
-      ok = false;
-      break;
-    }
-    pose = rep.plan.pose;
-    ++st.frames;
+    ok = loopFrame(frame, io, *session, &pose, &st, why);
     const double elapsed = since(t_start);
-    if (progress && (elapsed - last_progress >= 0.5 || frame + 1 == opt.steps)) {
+    if (ok && progress && (elapsed - last_progress >= 0.5 || frame + 1 == opt.steps)) {
       last_progress = elapsed;
       progress({frame, opt.steps, session->distance(), session->meanTrace(),
                 st.frames / std::max(elapsed, 1e-9), session->meanError()});
@@ -113,15 +141,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   st.wall_s = since(t_start);
   session->times().render = st.render_cpu_s;
   session->times().detect = st.detect_cpu_s;
-  nlohmann::json extra{
-      {"frames_per_second", st.fps()},
-      {"stopped_early", st.stopped},
-      {"wall_seconds",
-       {{"loop", st.wall_s},
-        {"render_and_detect", st.sense_wall_s},
-        {"overhead_fraction",
-         st.sense_wall_s > 0 ? (st.wall_s - st.sense_wall_s) / st.sense_wall_s : 0.0}}}};
-  ok = endSession(*session, extra, ok, why);
+  ok = endSession(*session, loopSummary(st), ok, why);
   if (stats) *stats = st;
   return ok;
 }

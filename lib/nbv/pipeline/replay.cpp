@@ -8,36 +8,126 @@
 
 namespace nbv {
 
-bool replaySequence(const ReplayOptions& opt,
-                    const std::function<void(const ReplayProgress&)>& progress,
+namespace {
+using Clock = std::chrono::steady_clock;
+using ProgressFn = std::function<void(const ReplayProgress&)>;
+
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+/// The sequence's rig as the session sees it: rectified when the rig file has the full model
+/// (the frames are then rectified by *rectifier), else as written.
+bool replayRig(const SequenceReader& reader, StereoRig* rig, std::optional<Rectifier>* rectifier,
+               std::string* why) {
+  *rig = reader.rig().rig;
+  if (!reader.rig().model || !reader.rig().model->canRectify()) return true;
+  *rectifier =
+      Rectifier::create(*reader.rig().model, cv::Size(rig->image_width, rig->image_height), why);
+  if (!*rectifier) return false;
+  *rig = (*rectifier)->rectifiedRig();
+  return true;
+}
+
+/// The sequence's targets.csv as the session's truth and known ids (none without the file).
+void replayTruth(const SequenceReader& reader, SessionOptions* so) {
+  so->truth.clear();
+  so->known_ids.reset();
+  if (!reader.targets()) return;
+  std::vector<int> ids;
+  for (const auto& [id, x] : *reader.targets()) {
+    so->truth[id] = x;
+    ids.push_back(id);
+  }
+  so->known_ids = ids;
+}
+
+/// Streams the frames through the session until the end, a stop (st->stopped) or an error
+/// (false).
+bool replayFrames(SequenceReader& reader, const std::optional<Rectifier>& rectifier,
+                  Session& session, const ProgressFn& progress, const std::atomic<bool>* stop,
+                  Clock::time_point t0, ReplayStats* st, std::string* why) {
+  SequenceFrame frame;
+  cv::Mat left, right;
+  std::vector<TagDetection> dl, dr;
+  double last_progress = -1;
+  for (;;) {
+    if (stop && stop->load()) {
+      st->stopped = true;
+      return true;
+    }
+    std::string frame_why;
+    const ReadStatus status = reader.next(&frame, &frame_why);
+    if (status == ReadStatus::End) return true;
+    ReplayProgress p{reader.position(), reader.size(), 0, 0, 0, {}, {}};
+    if (status == ReadStatus::Skipped) {
+      ++st->skipped;
+      session.skipFrame(frame.index, frame_why);
+      p.skipped = frame_why;
+      if (progress) progress(p);
+      continue;
+    }
+    if (rectifier) {
+      rectifier->rectify(frame.left, frame.right, &left, &right);
+    } else {
+      left = frame.left;
+      right = frame.right;
+    }
+    if (st->conversion.empty()) st->conversion = frame.conversion;
+    session.detectPair(left, right, &dl, &dr);
+    session.setFrameTimestamp(frame.timestamp_ns);
+    if (!dl.empty() || !dr.empty()) ++st->frames_with_detections;
+    if (!session.processFrame(frame.index, *frame.pose, left, right, dl, dr, nullptr, why))
+      return false;
+    ++st->frames;
+    const double s = since(t0);
+    if (progress && (s - last_progress >= 0.5 || reader.position() == reader.size())) {
+      last_progress = s;
+      p.mean_trace = session.meanTrace();
+      p.mean_error_m = session.meanError();
+      p.fps = st->frames / std::max(s, 1e-9);
+      progress(p);
+    }
+  }
+}
+
+/// replay's fields of summary.json: the sequence, its rig and how its frames went.
+nlohmann::json replaySummary(const ReplayOptions& opt, const SequenceReader& reader,
+                             const StereoRig& rig, const ReplayStats& st) {
+  nlohmann::json extra{{"sequence", opt.sequence_dir},
+                       {"layout", reader.layout() == SequenceLayout::Asl ? "asl" : "design"},
+                       {"frames_in_sequence", reader.size()},
+                       {"frames_skipped", st.skipped},
+                       {"rectified", st.rectified},
+                       {"rig",
+                        {{"focal_px", rig.focal_px},
+                         {"cx", rig.cx},
+                         {"cy", rig.cy},
+                         {"baseline_m", rig.baseline_m},
+                         {"format", reader.rigInfo().format},
+                         {"files", reader.rigInfo().files},
+                         {"warnings", reader.rigInfo().warnings}}},
+                       {"stopped_early", st.stopped},
+                       {"frames_with_detections", st.frames_with_detections},
+                       {"warnings", reader.warnings()},
+                       {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
+  if (!st.conversion.empty()) extra["image_conversion"] = st.conversion;
+  return extra;
+}
+
+}  // namespace
+
+bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
                     const std::atomic<bool>* stop, ReplayStats* stats, std::string* why) {
   std::string local_why;
   if (!why) why = &local_why;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto elapsed = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
+  const auto t0 = Clock::now();
   auto reader = SequenceReader::open(opt.sequence_dir, opt.rig_path, why);
   if (!reader) return false;
   SessionOptions so = opt.session;
-  so.rig = reader->rig().rig;
   std::optional<Rectifier> rectifier;
-  if (reader->rig().model && reader->rig().model->canRectify()) {
-    rectifier = Rectifier::create(*reader->rig().model,
-                                  cv::Size(so.rig.image_width, so.rig.image_height), why);
-    if (!rectifier) return false;
-    so.rig = rectifier->rectifiedRig();
-  }
-  so.truth.clear();
-  so.known_ids.reset();
-  if (reader->targets()) {
-    std::vector<int> ids;
-    for (const auto& [id, x] : *reader->targets()) {
-      so.truth[id] = x;
-      ids.push_back(id);
-    }
-    so.known_ids = ids;
-  }
+  if (!replayRig(*reader, &so.rig, &rectifier, why)) return false;
+  replayTruth(*reader, &so);
   so.recommend_columns = true;
   so.timestamp_column = true;
   auto session = Session::create(so, why);
@@ -49,71 +139,9 @@ bool replaySequence(const ReplayOptions& opt,
     p.warning = w;
     if (progress) progress(p);
   }
-  SequenceFrame frame;
-  cv::Mat left, right;
-  std::vector<TagDetection> dl, dr;
-  bool ok = true;
-  double last_progress = -1;
-  for (;;) {
-    if (stop && stop->load()) {
-      st.stopped = true;
-      break;
-    }
-    std::string frame_why;
-    const ReadStatus status = reader->next(&frame, &frame_why);
-    if (status == ReadStatus::End) break;
-    ReplayProgress p{reader->position(), reader->size(), 0, 0, 0, {}, {}};
-    if (status == ReadStatus::Skipped) {
-      ++st.skipped;
-      session->skipFrame(frame.index, frame_why);
-      p.skipped = frame_why;
-      if (progress) progress(p);
-      continue;
-    }
-    if (rectifier) {
-      rectifier->rectify(frame.left, frame.right, &left, &right);
-    } else {
-      left = frame.left;
-      right = frame.right;
-    }
-    if (st.conversion.empty()) st.conversion = frame.conversion;
-    session->detectPair(left, right, &dl, &dr);
-    session->setFrameTimestamp(frame.timestamp_ns);
-    if (!dl.empty() || !dr.empty()) ++st.frames_with_detections;
-    if (!session->processFrame(frame.index, *frame.pose, left, right, dl, dr, nullptr, why)) {
-      ok = false;
-      break;
-    }
-    ++st.frames;
-    const double s = elapsed();
-    if (progress && (s - last_progress >= 0.5 || reader->position() == reader->size())) {
-      last_progress = s;
-      p.mean_trace = session->meanTrace();
-      p.mean_error_m = session->meanError();
-      p.fps = st.frames / std::max(s, 1e-9);
-      progress(p);
-    }
-  }
-  st.wall_s = elapsed();
-  nlohmann::json extra{{"sequence", opt.sequence_dir},
-                       {"layout", reader->layout() == SequenceLayout::Asl ? "asl" : "design"},
-                       {"frames_in_sequence", reader->size()},
-                       {"frames_skipped", st.skipped},
-                       {"rectified", st.rectified},
-                       {"rig",
-                        {{"focal_px", so.rig.focal_px},
-                         {"cx", so.rig.cx},
-                         {"cy", so.rig.cy},
-                         {"baseline_m", so.rig.baseline_m},
-                         {"format", reader->rigInfo().format},
-                         {"files", reader->rigInfo().files},
-                         {"warnings", reader->rigInfo().warnings}}},
-                       {"stopped_early", st.stopped},
-                       {"frames_with_detections", st.frames_with_detections},
-                       {"warnings", reader->warnings()},
-                       {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
-  if (!st.conversion.empty()) extra["image_conversion"] = st.conversion;
-  ok = endSession(*session, extra, ok, why);
+  bool ok = replayFrames(*reader, rectifier, *session, progress, stop, t0, &st, why);
+  st.wall_s = since(t0);
+  ok = endSession(*session, replaySummary(opt, *reader, so.rig, st), ok, why);
   if (stats) *stats = st;
   return ok;
 }

@@ -297,8 +297,110 @@ void Session::skipFrame(int frame, const std::string& why) {
   skipped_.emplace_back(frame, why);
 }
 
+namespace {
+using nlohmann::json;
+
+json covarianceJson(const Mat2& P) {
+  return {{P(0, 0), P(0, 1)}, {P(1, 0), P(1, 1)}};
+}
+
+json detectorNoiseJson(const SessionOptions& o) {
+  const DetectorNoise& dn = o.detector_noise;
+  auto eye = [](const EyeNoise& e) {
+    return json{{"mean_px", e.mean_px},
+                {"sigma_ar_px", e.sigma_ar_px},
+                {"phi", e.phi},
+                {"sigma_white_px", e.sigma_white_px}};
+  };
+  return {{"source", o.detector_noise_source},
+          {"left", eye(dn.left)},
+          {"right", eye(dn.right)},
+          {"sigma_bias_px", dn.sigma_bias_px},
+          {"phi_bias", dn.phi_bias}};
+}
+
+/// Per target, the fusion in use: estimate, covariance, trace, updates and (with truth) the
+/// error.
+json targetsJson(const std::map<int, TargetEstimate>& estimates, const std::map<int, Vec2>& truth) {
+  json targets = json::object();
+  for (const auto& [id, e] : estimates) {
+    json t{{"estimate", {e.mean.x(), e.mean.y()}},
+           {"covariance", covarianceJson(e.cov)},
+           {"trace", e.cov.trace()},
+           {"updates", e.updates}};
+    const auto tr = truth.find(id);
+    if (tr != truth.end()) {
+      t["truth"] = {tr->second.x(), tr->second.y()};
+      t["error_m"] = (e.mean - tr->second).norm();
+    }
+    targets[std::to_string(id)] = t;
+  }
+  return targets;
+}
+
+/// The sums over one fusion's targets with truth behind its means in summary.json.
+struct FusionTally {
+  double err_sum = 0, q = 0, area = 0, above = 0, sqrt_trace = 0;
+  int n = 0, nq = 0, nsets = 0, inside = 0, recoveries = 0;
+
+  /// One target of the fusion: estimate, covariance, error, NEES and (sets) area, vertices,
+  /// contains_truth, empty-set recoveries; truth may be null.
+  json target(const TargetEstimate& e, const std::optional<TargetSet>& set, const Vec2* truth) {
+    json t{{"estimate", {e.mean.x(), e.mean.y()}},
+           {"covariance", covarianceJson(e.cov)},
+           {"sqrt_trace_m", std::sqrt(std::max(e.cov.trace(), 0.0))}};
+    if (set) {
+      t["area_m2"] = set->area_m2;
+      t["vertices"] = set->polygon.size();
+      t["empty_set_recoveries"] = set->empty_recoveries;
+      t["far_bounded_observations"] = set->far_bounded;
+      t["margin_px"] = set->margin_px;
+      recoveries += set->empty_recoveries;
+    }
+    if (!truth) return t;
+    const Vec2 d = e.mean - *truth;
+    const double v = nees(d, e.cov);
+    t["error_m"] = d.norm();
+    t["nees"] = std::isnan(v) ? json(nullptr) : json(v);
+    err_sum += d.norm();
+    sqrt_trace += std::sqrt(std::max(e.cov.trace(), 0.0));
+    ++n;
+    if (!std::isnan(v)) {
+      q += v;
+      above += v > kNeesBound ? 1 : 0;
+      ++nq;
+    }
+    if (set) {
+      const bool in = set->contains(*truth);
+      t["contains_truth"] = in;
+      inside += in ? 1 : 0;
+      area += set->area_m2;
+      ++nsets;
+    }
+    return t;
+  }
+
+  /// The means over the targets with truth (NaN-free: null where there is none).
+  json means(Fusion kind, int rejected, double margin_px) const {
+    json m{{"targets_with_truth", n},
+           {"mean_error_m", n ? json(err_sum / n) : json(nullptr)},
+           {"mean_sqrt_trace_m", n ? json(sqrt_trace / n) : json(nullptr)},
+           {"mean_nees", nq ? json(q / nq) : json(nullptr)},
+           {"frac_nees_above_7.38", nq ? json(above / nq) : json(nullptr)}};
+    if (kind == Fusion::Subpixel) m["rejected_observations"] = rejected;
+    if (kind == Fusion::Cells) {
+      m["frac_contains_truth"] = nsets ? json(static_cast<double>(inside) / nsets) : json(nullptr);
+      m["mean_area_m2"] = nsets ? json(area / nsets) : json(nullptr);
+      m["empty_set_recoveries"] = recoveries;
+      m["margin_px"] = margin_px;
+    }
+    return m;
+  }
+};
+
+}  // namespace
+
 bool Session::finish(const nlohmann::json& extra, std::string* why) {
-  using nlohmann::json;
   json s;
   s["frames"] = frames_;
   s["method"] = toString(opt_.method);
@@ -308,91 +410,19 @@ bool Session::finish(const nlohmann::json& extra, std::string* why) {
   s["min_fov_constraint"] = frames_ ? json(min_g_) : json(nullptr);
   s["fusion"] = toString(opt_.fusion);
   s["pixels"] = toString(opt_.pixels);
-  if (opt_.pixels == Pixels::Subpixel) {
-    const DetectorNoise& dn = opt_.detector_noise;
-    auto eye = [](const EyeNoise& e) {
-      return json{{"mean_px", e.mean_px},
-                  {"sigma_ar_px", e.sigma_ar_px},
-                  {"phi", e.phi},
-                  {"sigma_white_px", e.sigma_white_px}};
-    };
-    s["detector_noise"] = {{"source", opt_.detector_noise_source},
-                           {"left", eye(dn.left)},
-                           {"right", eye(dn.right)},
-                           {"sigma_bias_px", dn.sigma_bias_px},
-                           {"phi_bias", dn.phi_bias}};
-  }
+  if (opt_.pixels == Pixels::Subpixel) s["detector_noise"] = detectorNoiseJson(opt_);
   // Per target: the fusion in use at the top level, every fusion under "fusions".
-  json targets = json::object();
-  for (const auto& [id, e] : estimates()) {
-    json t{{"estimate", {e.mean.x(), e.mean.y()}},
-           {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
-           {"trace", e.cov.trace()},
-           {"updates", e.updates}};
-    const auto tr = opt_.truth.find(id);
-    if (tr != opt_.truth.end()) {
-      t["truth"] = {tr->second.x(), tr->second.y()};
-      t["error_m"] = (e.mean - tr->second).norm();
-    }
-    targets[std::to_string(id)] = t;
-  }
-  // Per fusion and target: estimate, covariance, error, NEES and (sets) area, vertices,
-  // contains_truth, empty-set recoveries; and the means over targets with truth.
+  json targets = targetsJson(estimates(), opt_.truth);
   json fusion_means = json::object();
   for (const auto& fm : fusions_) {
     const std::string name = toString(fm->kind());
-    double err_sum = 0, q = 0, area = 0, above = 0, sqrt_trace = 0;
-    int n = 0, nq = 0, nsets = 0, inside = 0, recoveries = 0;
+    FusionTally tally;
     for (const auto& [id, e] : fm->estimates()) {
-      json t{{"estimate", {e.mean.x(), e.mean.y()}},
-             {"covariance", {{e.cov(0, 0), e.cov(0, 1)}, {e.cov(1, 0), e.cov(1, 1)}}},
-             {"sqrt_trace_m", std::sqrt(std::max(e.cov.trace(), 0.0))}};
       const auto tr = opt_.truth.find(id);
-      const auto set = fm->setOf(id);
-      if (set) {
-        t["area_m2"] = set->area_m2;
-        t["vertices"] = set->polygon.size();
-        t["empty_set_recoveries"] = set->empty_recoveries;
-        t["far_bounded_observations"] = set->far_bounded;
-        t["margin_px"] = set->margin_px;
-        recoveries += set->empty_recoveries;
-      }
-      if (tr != opt_.truth.end()) {
-        const Vec2 d = e.mean - tr->second;
-        const double v = nees(d, e.cov);
-        t["error_m"] = d.norm();
-        t["nees"] = std::isnan(v) ? json(nullptr) : json(v);
-        err_sum += d.norm();
-        sqrt_trace += std::sqrt(std::max(e.cov.trace(), 0.0));
-        ++n;
-        if (!std::isnan(v)) {
-          q += v;
-          above += v > kNeesBound ? 1 : 0;
-          ++nq;
-        }
-        if (set) {
-          const bool in = set->contains(tr->second);
-          t["contains_truth"] = in;
-          inside += in ? 1 : 0;
-          area += set->area_m2;
-          ++nsets;
-        }
-      }
-      targets[std::to_string(id)]["fusions"][name] = t;
+      targets[std::to_string(id)]["fusions"][name] =
+          tally.target(e, fm->setOf(id), tr != opt_.truth.end() ? &tr->second : nullptr);
     }
-    json m{{"targets_with_truth", n},
-           {"mean_error_m", n ? json(err_sum / n) : json(nullptr)},
-           {"mean_sqrt_trace_m", n ? json(sqrt_trace / n) : json(nullptr)},
-           {"mean_nees", nq ? json(q / nq) : json(nullptr)},
-           {"frac_nees_above_7.38", nq ? json(above / nq) : json(nullptr)}};
-    if (fm->kind() == Fusion::Subpixel) m["rejected_observations"] = fm->rejected();
-    if (fm->kind() == Fusion::Cells) {
-      m["frac_contains_truth"] = nsets ? json(static_cast<double>(inside) / nsets) : json(nullptr);
-      m["mean_area_m2"] = nsets ? json(area / nsets) : json(nullptr);
-      m["empty_set_recoveries"] = recoveries;
-      m["margin_px"] = opt_.cells.margin_px;
-    }
-    fusion_means[name] = m;
+    fusion_means[name] = tally.means(fm->kind(), fm->rejected(), opt_.cells.margin_px);
   }
   s["fusion_means"] = fusion_means;
   s["targets"] = targets;
