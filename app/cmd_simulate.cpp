@@ -24,21 +24,24 @@ struct SimulateArgs {
   bool rho_given = false;  ///< --rho: one barrier weight for every fusion
 };
 
-int runSimulate(SimulateArgs a) {
+/// --merge: the slices' trials written as one study.
+int mergeSlices(const SimulateArgs& a, const std::string& out) {
   std::string why;
-  const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
-  if (!a.merge.empty()) {
-    if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
-      return fail("simulate", why, c);
-    if (!mergeStudies(a.merge, out, &why)) return fail("simulate", why);
-    std::cerr << "nbv simulate: merged " << a.merge.size() << " slices into " << out << "\n";
-    std::cout << out << "\n";
-    return 0;
-  }
-  const auto methods = parseMethods(a.methods, &why);
+  if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
+    return fail("simulate", why, c);
+  if (!mergeStudies(a.merge, out, &why)) return fail("simulate", why);
+  std::cerr << "nbv simulate: merged " << a.merge.size() << " slices into " << out << "\n";
+  std::cout << out << "\n";
+  return 0;
+}
+
+/// The options into a->study; 0, or the exit code after the message naming the option.
+int configureStudy(SimulateArgs* a) {
+  std::string why;
+  const auto methods = parseMethods(a->methods, &why);
   if (!methods) return fail("simulate", "--methods: " + why, 2);
-  a.study.methods = *methods;
-  const auto fusions = parseFusions(a.fusions, &why);
+  a->study.methods = *methods;
+  const auto fusions = parseFusions(a->fusions, &why);
   if (!fusions) return fail("simulate", "--fusions: " + why, 2);
   // The point simulator's columns are exact projections (no detector error): a continuous-column
   // fusion would see no error at all, so it is refused rather than reported with zero error.
@@ -48,32 +51,34 @@ int runSimulate(SimulateArgs a) {
                   "--fusions: subpixel needs detected columns (nbv run or replay --pixels "
                   "subpixel); the point simulator's columns are exact projections",
                   2);
-  a.study.fusions = *fusions;
-  a.study.rho_by_fusion.clear();
-  for (Fusion f : a.study.fusions)
-    a.study.rho_by_fusion[f] = a.rho_given ? a.study.planner.flow.rho : defaultRho(f);
-  const auto rig = a.rig.resolve(&why);
+  a->study.fusions = *fusions;
+  a->study.rho_by_fusion.clear();
+  for (Fusion f : a->study.fusions)
+    a->study.rho_by_fusion[f] = a->rho_given ? a->study.planner.flow.rho : defaultRho(f);
+  const auto rig = a->rig.resolve(&why);
   if (!rig) return fail("simulate", why, 2);
-  a.study.planner.rig = *rig;
-  a.study.planner.step_m = a.step_mm * 1e-3;
-  a.study.planner.noise = PixelNoise{a.sigma_px, a.sigma_px};
-  if (a.oracle_objective != "supremum" && a.oracle_objective != "centroid")
-    return fail("simulate",
-                "--oracle-objective must be supremum or centroid, got '" + a.oracle_objective + "'",
-                2);
-  a.study.planner.oracle_objective =
-      a.oracle_objective == "centroid" ? Objective::Centroid : Objective::Supremum;
-  if (!a.study.isValid(&why)) return fail("simulate", why, 2);
-  if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
-    return fail("simulate", why, c);
+  a->study.planner.rig = *rig;
+  a->study.planner.step_m = a->step_mm * 1e-3;
+  a->study.planner.noise = PixelNoise{a->sigma_px, a->sigma_px};
+  if (a->oracle_objective != "supremum" && a->oracle_objective != "centroid")
+    return fail(
+        "simulate",
+        "--oracle-objective must be supremum or centroid, got '" + a->oracle_objective + "'", 2);
+  a->study.planner.oracle_objective =
+      a->oracle_objective == "centroid" ? Objective::Centroid : Objective::Supremum;
+  if (!a->study.isValid(&why)) return fail("simulate", why, 2);
+  return 0;
+}
 
+/// The trials, with a progress line; fewer than asked when *stop is raised. *wall: their time.
+std::vector<TrialResult> runTrials(const SimulateArgs& a, const std::atomic<bool>* stop,
+                                   double* wall) {
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   ProgressLine progress(a.quiet);
-  InterruptGuard interrupt;
-  const auto results = runStudy(
+  auto results = runStudy(
       a.study,
       [&](int done, int total) {
         const double s = elapsed();
@@ -82,9 +87,42 @@ int runSimulate(SimulateArgs a) {
                       done, total, s, s / done * (total - done));
         progress.update(line);
       },
-      &interrupt.flag());
+      stop);
   progress.finish();
-  const double wall = elapsed();
+  *wall = elapsed();
+  return results;
+}
+
+/// The table of the curves on stderr: errors at 2.5, 5, 15 cm and at the end, NEES, sets.
+void printCurves(const std::vector<MethodCurve>& curves, double grid_m) {
+  std::fprintf(stderr, "%-9s %-6s %10s %10s %10s %10s %8s %8s %8s %8s\n", "method", "fusion",
+               "@2.5cm[mm]", "@5cm[mm]", "@15cm[mm]", "final[mm]", "dist[m]", "NEES@15", "NEESend",
+               "inside");
+  for (const MethodCurve& c : curves) {
+    const CheckpointStats& c15 = c.checkpoints[2];
+    const CheckpointStats& end = c.checkpoints.back();
+    std::fprintf(stderr, "%-9s %-6s %10.4f %10.4f %10.4f %10.4f %8.3f %8.2f %8.2f",
+                 toString(c.method), toString(c.fusion), 1e3 * c.errorAt(0.025, grid_m),
+                 1e3 * c.errorAt(0.05, grid_m), 1e3 * c.errorAt(0.15, grid_m),
+                 1e3 * c.mean_final_error_m, c.mean_distance_m,
+                 c15.targets ? c15.mean_nees : std::nan(""), end.mean_nees);
+    if (end.frac_contains >= 0)
+      std::fprintf(stderr, " %7.1f%%\n", 100.0 * end.frac_contains);
+    else
+      std::fprintf(stderr, " %8s\n", "-");
+  }
+}
+
+int runSimulate(SimulateArgs a) {
+  std::string why;
+  const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
+  if (!a.merge.empty()) return mergeSlices(a, out);
+  if (const int c = configureStudy(&a)) return c;
+  if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
+    return fail("simulate", why, c);
+  InterruptGuard interrupt;  // also over the writing: a signal then does not cut it short
+  double wall = 0.0;
+  const auto results = runTrials(a, &interrupt.flag(), &wall);
   const bool stopped = static_cast<int>(results.size()) < a.study.trials;
   if (stopped) {
     std::fprintf(stderr, "\nnbv simulate: interrupted after %zu of %d trials; writing them\n",
@@ -96,23 +134,7 @@ int runSimulate(SimulateArgs a) {
     a.study.trials = static_cast<int>(results.size());  // the slice actually run
   }
   if (!writeStudy(out, a.study, results, wall, &why, stopped)) return fail("simulate", why);
-  const auto curves = aggregate(results, a.study);
-  std::fprintf(stderr, "%-9s %-6s %10s %10s %10s %10s %8s %8s %8s %8s\n", "method", "fusion",
-               "@2.5cm[mm]", "@5cm[mm]", "@15cm[mm]", "final[mm]", "dist[m]", "NEES@15", "NEESend",
-               "inside");
-  for (const MethodCurve& c : curves) {
-    const CheckpointStats& c15 = c.checkpoints[2];
-    const CheckpointStats& end = c.checkpoints.back();
-    std::fprintf(stderr, "%-9s %-6s %10.4f %10.4f %10.4f %10.4f %8.3f %8.2f %8.2f",
-                 toString(c.method), toString(c.fusion), 1e3 * c.errorAt(0.025, a.study.grid_m),
-                 1e3 * c.errorAt(0.05, a.study.grid_m), 1e3 * c.errorAt(0.15, a.study.grid_m),
-                 1e3 * c.mean_final_error_m, c.mean_distance_m,
-                 c15.targets ? c15.mean_nees : std::nan(""), end.mean_nees);
-    if (end.frac_contains >= 0)
-      std::fprintf(stderr, " %7.1f%%\n", 100.0 * end.frac_contains);
-    else
-      std::fprintf(stderr, " %8s\n", "-");
-  }
+  printCurves(aggregate(results, a.study), a.study.grid_m);
   std::fprintf(stderr, "nbv simulate: %d trials in %.2f s, results in %s\n", a.study.trials, wall,
                out.c_str());
   if (stopped)

@@ -48,7 +48,75 @@ bool distortion(const cv::Mat& in, DistortionModel model, const char* name, cv::
   return toDouble(in.reshape(1, 1), 1, n, name, out, why);
 }
 
+// R (3x3, or a Rodrigues vector) and T of the model as 3x3 and 3x1 doubles.
+bool relativePose(const StereoModel& model, cv::Mat* R, cv::Mat* T, std::string* why) {
+  if (model.R.total() == 3) {  // a Rodrigues vector
+    cv::Mat rvec;
+    if (!toDouble(model.R.reshape(1, 3), 3, 1, "R", &rvec, why)) return false;
+    cv::Rodrigues(rvec, *R);
+  } else if (!toDouble(model.R, 3, 3, "R", R, why)) {
+    return false;
+  }
+  if (model.T.total() * model.T.channels() != 3) {
+    if (why) *why = "stereo model: T must have 3 elements";
+    return false;
+  }
+  return toDouble(model.T.reshape(1, 3), 3, 1, "T", T, why);
+}
+
+// The rectified projections must describe nbv's rig: one focal length (square pixels), the
+// cameras side by side with one cx, the right camera to the right of the left.
+bool checkRectifiedProjections(const cv::Mat& P1, const cv::Mat& P2, std::string* why) {
+  auto fail = [&](const std::string& what) {
+    if (why) *why = "stereo model: " + what;
+    return false;
+  };
+  const double f = P1.at<double>(0, 0);
+  if (!(f > 0.0)) return fail("rectified focal length P1(0,0) is not positive");
+  if (std::abs(P1.at<double>(1, 1) - f) > 1e-6 * f || std::abs(P2.at<double>(0, 0) - f) > 1e-6 * f)
+    return fail("P1 and P2 must share one focal length (square pixels)");
+  if (std::abs(P2.at<double>(1, 3)) > 1e-9 * std::max(1.0, std::abs(P2.at<double>(0, 3))))
+    return fail("P2(1,3) != 0: the rig is vertical, nbv needs a horizontal rig");
+  if (std::abs(P1.at<double>(0, 2) - P2.at<double>(0, 2)) > 1e-6)
+    return fail("P1 and P2 have different cx (not CALIB_ZERO_DISPARITY)");
+  if (!(-P2.at<double>(0, 3) / f > 0.0))
+    return fail(
+        "P2(0,3) >= 0: the right camera is not to the right of the left one (T_x must be "
+        "negative)");
+  return true;
+}
+
 }  // namespace
+
+bool Rectifier::computeRectification(const StereoModel& model, const cv::Mat& R, const cv::Mat& T,
+                                     std::string* why) {
+  const bool given =
+      !model.R1.empty() && !model.R2.empty() && !model.P1.empty() && !model.P2.empty();
+  if (given)
+    return toDouble(model.R1, 3, 3, "R1", &R_[0], why) &&
+           toDouble(model.R2, 3, 3, "R2", &R_[1], why) &&
+           toDouble(model.P1, 3, 4, "P1", &P_[0], why) &&
+           toDouble(model.P2, 3, 4, "P2", &P_[1], why);
+  cv::Mat Q;
+  if (fisheye_)
+    cv::fisheye::stereoRectify(K_[0], D_[0], K_[1], D_[1], size_, R, T, R_[0], R_[1], P_[0], P_[1],
+                               Q, cv::CALIB_ZERO_DISPARITY, size_, 0.0, 1.0);
+  else
+    cv::stereoRectify(K_[0], D_[0], K_[1], D_[1], size_, R, T, R_[0], R_[1], P_[0], P_[1], Q,
+                      cv::CALIB_ZERO_DISPARITY, 0.0, size_);
+  return true;
+}
+
+void Rectifier::computeMaps() {
+  for (int i = 0; i < 2; ++i) {
+    if (fisheye_)
+      cv::fisheye::initUndistortRectifyMap(K_[i], D_[i], R_[i], P_[i], size_, CV_32FC1, map_x_[i],
+                                           map_y_[i]);
+    else
+      cv::initUndistortRectifyMap(K_[i], D_[i], R_[i], P_[i], size_, CV_32FC1, map_x_[i],
+                                  map_y_[i]);
+  }
+}
 
 std::optional<Rectifier> Rectifier::create(const StereoModel& model, cv::Size image_size,
                                            std::string* why) {
@@ -70,60 +138,12 @@ std::optional<Rectifier> Rectifier::create(const StereoModel& model, cv::Size im
     return std::nullopt;
   out.fisheye_ = model.distortion == DistortionModel::Equidistant;
   cv::Mat R, T;
-  if (model.R.total() == 3) {  // a Rodrigues vector
-    cv::Mat rvec;
-    if (!toDouble(model.R.reshape(1, 3), 3, 1, "R", &rvec, why)) return std::nullopt;
-    cv::Rodrigues(rvec, R);
-  } else if (!toDouble(model.R, 3, 3, "R", &R, why)) {
-    return std::nullopt;
-  }
-  if (model.T.total() * model.T.channels() != 3)
-    return fail("stereo model: T must have 3 elements");
-  if (!toDouble(model.T.reshape(1, 3), 3, 1, "T", &T, why)) return std::nullopt;
-
-  const bool given =
-      !model.R1.empty() && !model.R2.empty() && !model.P1.empty() && !model.P2.empty();
+  if (!relativePose(model, &R, &T, why)) return std::nullopt;
   try {
-    if (given) {
-      if (!toDouble(model.R1, 3, 3, "R1", &out.R_[0], why) ||
-          !toDouble(model.R2, 3, 3, "R2", &out.R_[1], why) ||
-          !toDouble(model.P1, 3, 4, "P1", &out.P_[0], why) ||
-          !toDouble(model.P2, 3, 4, "P2", &out.P_[1], why))
-        return std::nullopt;
-    } else if (out.fisheye_) {
-      cv::Mat Q;
-      cv::fisheye::stereoRectify(out.K_[0], out.D_[0], out.K_[1], out.D_[1], image_size, R, T,
-                                 out.R_[0], out.R_[1], out.P_[0], out.P_[1], Q,
-                                 cv::CALIB_ZERO_DISPARITY, image_size, 0.0, 1.0);
-    } else {
-      cv::Mat Q;
-      cv::stereoRectify(out.K_[0], out.D_[0], out.K_[1], out.D_[1], image_size, R, T, out.R_[0],
-                        out.R_[1], out.P_[0], out.P_[1], Q, cv::CALIB_ZERO_DISPARITY, 0.0,
-                        image_size);
-    }
-    const cv::Mat& P1 = out.P_[0];
-    const cv::Mat& P2 = out.P_[1];
-    const double f = P1.at<double>(0, 0);
-    if (!(f > 0.0)) return fail("stereo model: rectified focal length P1(0,0) is not positive");
-    if (std::abs(P1.at<double>(1, 1) - f) > 1e-6 * f ||
-        std::abs(P2.at<double>(0, 0) - f) > 1e-6 * f)
-      return fail("stereo model: P1 and P2 must share one focal length (square pixels)");
-    if (std::abs(P2.at<double>(1, 3)) > 1e-9 * std::max(1.0, std::abs(P2.at<double>(0, 3))))
-      return fail("stereo model: P2(1,3) != 0: the rig is vertical, nbv needs a horizontal rig");
-    if (std::abs(P1.at<double>(0, 2) - P2.at<double>(0, 2)) > 1e-6)
-      return fail("stereo model: P1 and P2 have different cx (not CALIB_ZERO_DISPARITY)");
-    if (!(-P2.at<double>(0, 3) / f > 0.0))
-      return fail(
-          "stereo model: P2(0,3) >= 0: the right camera is not to the right of the "
-          "left one (T_x must be negative)");
-    for (int i = 0; i < 2; ++i) {
-      if (out.fisheye_)
-        cv::fisheye::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size,
-                                             CV_32FC1, out.map_x_[i], out.map_y_[i]);
-      else
-        cv::initUndistortRectifyMap(out.K_[i], out.D_[i], out.R_[i], out.P_[i], image_size,
-                                    CV_32FC1, out.map_x_[i], out.map_y_[i]);
-    }
+    if (!out.computeRectification(model, R, T, why) ||
+        !checkRectifiedProjections(out.P_[0], out.P_[1], why))
+      return std::nullopt;
+    out.computeMaps();
   } catch (const cv::Exception& e) {
     return fail(std::string("stereo model: OpenCV rejected it: ") + e.what());
   }

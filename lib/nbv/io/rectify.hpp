@@ -67,6 +67,10 @@ class Rectifier {
 
  private:
   Rectifier() = default;
+  // The steps of create(): R_, P_ (the model's own, else stereoRectify's) and the remap tables.
+  bool computeRectification(const StereoModel& model, const cv::Mat& R, const cv::Mat& T,
+                            std::string* why);
+  void computeMaps();
   // Raw pixels (OpenCV convention) to rectified ones of camera i: cv::undistortPoints or
   // cv::fisheye::undistortPoints with R_i, P_i.
   template <typename Point>

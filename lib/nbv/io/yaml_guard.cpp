@@ -494,12 +494,73 @@ void emitBlock(const Node& n, std::size_t indent, std::string* out) {
   }
 }
 
+// Removes a comment ('#' at the start or after a space, outside quotes) and trailing blanks;
+// false (and *bad) on a control character.
+bool stripComment(std::string* raw, std::string* bad) {
+  std::string& s = *raw;
+  char quote = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c < 0x20 && c != '\t') {
+      *bad = "control character in the file (not a text file?)";
+      return false;
+    }
+    if (quote) {
+      if (s[i] == quote) quote = 0;
+    } else if ((s[i] == '"' || s[i] == '\'') &&
+               (i == 0 || std::string(" [{,:").find(s[i - 1]) != std::string::npos)) {
+      quote = s[i];
+    } else if (s[i] == '#' && (i == 0 || s[i - 1] == ' ' || s[i - 1] == '\t')) {
+      s.resize(i);
+      break;
+    }
+  }
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.pop_back();
+  return true;
+}
+
+// Where the reader is in the file's one document.
+struct DocumentState {
+  bool in_doc = false, header_seen = false, ended = false;
+};
+
+// A %YAML directive, '---' or '...' line (non-empty, comment stripped): true when `raw` is one
+// (consumed, *doc updated), with *bad set when it is out of place. `content` says whether a
+// content line came before.
+bool documentMarker(const std::string& raw, bool content, DocumentState* doc, std::string* bad) {
+  if (raw[0] == '%') {
+    if (doc->in_doc || doc->header_seen || raw.compare(0, 5, "%YAML") != 0)
+      *bad = "unexpected YAML directive '" + raw.substr(0, 20) + "'";
+    doc->header_seen = true;
+    return true;
+  }
+  if (raw.compare(0, 3, "---") == 0 && (raw.size() == 3 || raw[3] == ' ')) {
+    if (doc->in_doc || content)
+      *bad = "a second YAML document ('---'); nbv reads files with one document";
+    else if (trim(raw.substr(3)).size() > 0)
+      *bad = "content on the '---' line";
+    doc->in_doc = true;
+    return true;
+  }
+  if (raw == "...") {
+    doc->ended = true;
+    return true;
+  }
+  return false;
+}
+
 std::vector<Line> splitLines(const std::string& text, std::string* why_text, int* why_line) {
   std::vector<Line> lines;
   std::size_t b = 0;
   if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) b = 3;  // UTF-8 byte-order mark
   int no = 0;
-  bool in_doc = false, header_seen = false, ended = false;
+  DocumentState doc;
+  std::string bad;
+  auto fail = [&](const std::string& what) {
+    *why_line = no;
+    *why_text = what;
+    return std::vector<Line>{};
+  };
   while (b <= text.size()) {
     std::size_t e = text.find('\n', b);
     if (e == std::string::npos) e = text.size();
@@ -507,67 +568,17 @@ std::vector<Line> splitLines(const std::string& text, std::string* why_text, int
     b = e + 1;
     ++no;
     if (!raw.empty() && raw.back() == '\r') raw.pop_back();
-    // Remove a comment: '#' at the start or after a space, outside quotes.
-    char quote = 0;
-    for (std::size_t i = 0; i < raw.size(); ++i) {
-      const unsigned char c = static_cast<unsigned char>(raw[i]);
-      if (c < 0x20 && c != '\t') {
-        *why_line = no;
-        *why_text = "control character in the file (not a text file?)";
-        return {};
-      }
-      if (quote) {
-        if (raw[i] == quote) quote = 0;
-      } else if ((raw[i] == '"' || raw[i] == '\'') &&
-                 (i == 0 || std::string(" [{,:").find(raw[i - 1]) != std::string::npos)) {
-        quote = raw[i];
-      } else if (raw[i] == '#' && (i == 0 || raw[i - 1] == ' ' || raw[i - 1] == '\t')) {
-        raw.resize(i);
-        break;
-      }
-    }
-    while (!raw.empty() && (raw.back() == ' ' || raw.back() == '\t')) raw.pop_back();
+    if (!stripComment(&raw, &bad)) return fail(bad);
     if (raw.empty()) continue;
-    if (ended) {
-      *why_line = no;
-      *why_text = "content after the end of the YAML document ('...')";
-      return {};
-    }
-    if (raw[0] == '%') {
-      if (in_doc || header_seen || raw.compare(0, 5, "%YAML") != 0) {
-        *why_line = no;
-        *why_text = "unexpected YAML directive '" + raw.substr(0, 20) + "'";
-        return {};
-      }
-      header_seen = true;
-      continue;
-    }
-    if (raw.compare(0, 3, "---") == 0 && (raw.size() == 3 || raw[3] == ' ')) {
-      if (in_doc || !lines.empty()) {
-        *why_line = no;
-        *why_text = "a second YAML document ('---'); nbv reads files with one document";
-        return {};
-      }
-      if (trim(raw.substr(3)).size() > 0) {
-        *why_line = no;
-        *why_text = "content on the '---' line";
-        return {};
-      }
-      in_doc = true;
-      continue;
-    }
-    if (raw == "...") {
-      ended = true;
+    if (doc.ended) return fail("content after the end of the YAML document ('...')");
+    if (documentMarker(raw, !lines.empty(), &doc, &bad)) {
+      if (!bad.empty()) return fail(bad);
       continue;
     }
     Line l;
     l.no = no;
     while (l.indent < raw.size() && raw[l.indent] == ' ') ++l.indent;
-    if (raw[l.indent] == '\t') {
-      *why_line = no;
-      *why_text = "tab in the indentation (YAML indents with spaces)";
-      return {};
-    }
+    if (raw[l.indent] == '\t') return fail("tab in the indentation (YAML indents with spaces)");
     for (char& c : raw)
       if (c == '\t') c = ' ';
     l.text = raw;
