@@ -46,7 +46,8 @@ int runCalibrate(const CalibrateArgs& a) {
     return kExitInterrupted;
   }
   if (!result) {
-    std::cerr << "nbv calibrate: error: " << why << "\n";
+    std::cerr << "nbv calibrate: error: "
+              << nameOptions(why, {{calib::kSwapLeftRight, "--left and --right"}}) << "\n";
     return 1;
   }
   std::cerr << calib::formatReport(*result);

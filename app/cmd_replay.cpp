@@ -48,7 +48,7 @@ int runReplay(const ReplayArgs& a) {
       },
       &interrupt.flag(), &stats, &why);
   progress.finish();
-  if (!ok) return fail("replay", why);
+  if (!ok) return fail("replay", nameRigOptions(why));
   if (!video.finish(&why)) return fail("replay", why);
   if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,

@@ -44,7 +44,11 @@ int runRig(const RigCmdArgs& a) {
   std::string why;
   RigReadInfo info;
   const auto rf = readRig(spec, o, &info, &why);
-  if (!rf) return fail("rig", why);
+  if (!rf)
+    return fail("rig", nameOptions(why, {{kRigNeedsSquareSize, "--square"},
+                                         {kRigNeedsUnit, "--baseline-units"},
+                                         {kRigNeedsImageSize, "--size WxH"},
+                                         {kRigNeedsBothFiles, "nbv rig FILE1 FILE2"}}));
   const StereoRig& r = rf->rig;
   std::printf("format: %s\n", info.format.c_str());
   for (const auto& f : info.files) std::printf("file: %s\n", f.c_str());

@@ -40,7 +40,7 @@ int runRun(const RunArgs& a) {
   opt.record_dir = a.record;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
-  if (a.steps < 1) return fail("run", "--steps must be >= 1, got " + std::to_string(a.steps), 2);
+  if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);
   s.rig = scene->rig;
   if (!s.isValid(&why)) return fail("run", why, 2);
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))

@@ -29,7 +29,10 @@ int mergeSlices(const SimulateArgs& a, const std::string& out) {
   std::string why;
   if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
-  if (!mergeStudies(a.merge, out, &why)) return fail("simulate", why);
+  if (!mergeStudies(a.merge, out, &why))
+    return fail("simulate", nameOptions(why, {{kNotAStudyFolder,
+                                               "--merge takes the --out folders of nbv "
+                                               "simulate"}}));
   std::cerr << "nbv simulate: merged " << a.merge.size() << " slices into " << out << "\n";
   std::cout << out << "\n";
   return 0;

@@ -34,6 +34,14 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code);
 
 /// Prints "nbv <command>: error: <message>" to stderr and returns code.
 int fail(const std::string& command, const std::string& message, int code = 1);
+/// The library's messages speak of values ("give the board's square size in metres"); this adds
+/// " (option)" after each of the given library phrases found in `why`, naming the app's option
+/// that gives that value.
+std::string nameOptions(std::string why,
+                        const std::vector<std::pair<std::string, std::string>>& phrase_options);
+/// nameOptions for readRig's remedies, as given to a command reading a sequence's rig (--rig;
+/// the file conversions are nbv rig's options).
+std::string nameRigOptions(const std::string& why);
 /// A new folder name under out/ (out/<prefix>-YYYYmmdd-HHMMSS), not yet existing.
 std::string newOutputDir(const std::string& prefix);
 /// Creates dir if needed and checks it can be written; false with *why naming it otherwise.

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 
@@ -48,6 +49,22 @@ const std::atomic<bool>& InterruptGuard::flag() const {
 int fail(const std::string& command, const std::string& message, int code) {
   std::cerr << "nbv " << command << ": error: " << message << "\n";
   return code;
+}
+
+std::string nameOptions(std::string why,
+                        const std::vector<std::pair<std::string, std::string>>& phrase_options) {
+  for (const auto& [phrase, option] : phrase_options) {
+    const auto at = why.find(phrase);
+    if (at != std::string::npos) why.insert(at + phrase.size(), " (" + option + ")");
+  }
+  return why;
+}
+
+std::string nameRigOptions(const std::string& why) {
+  return nameOptions(why, {{kRigNeedsSquareSize, "convert the rig with nbv rig --square"},
+                           {kRigNeedsUnit, "convert the rig with nbv rig --baseline-units"},
+                           {kRigNeedsImageSize, "convert the rig with nbv rig --size WxH"},
+                           {kRigNeedsBothFiles, "as --rig A,B"}});
 }
 
 std::string newOutputDir(const std::string& prefix) {
@@ -251,8 +268,9 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
     return false;
   }
   s->pixels = *px;
-  if (*f == Fusion::Subpixel && *px != Pixels::Subpixel) {
-    *why = "--fusion subpixel needs --pixels subpixel (the continuous detected columns)";
+  if (!checkFusionPixels(*f, *px, why)) {
+    *why = "--fusion " + fusion + " with --pixels " + pixels + ": " + *why +
+           " (give --pixels subpixel)";
     return false;
   }
   if (!noise.empty()) {
@@ -277,6 +295,10 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
   s->tracker.enabled = !full_frame;
+  if (!checkDumpEvery(dump_every, why)) {
+    *why = "--dump-frames: " + *why;
+    return false;
+  }
   s->dump_every = dump_every;
   s->out_dir = out.empty() ? newOutputDir(command) : out;
   return true;

@@ -99,9 +99,11 @@ TEST(RigCommand, RefusalsNameTheProblem) {
   r = runNbv("rig " + d + "/stereo_calib --square 0.025", tmp);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("hold no image size"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("give the image size (--size WxH)"), std::string::npos) << r.err;
   r = runNbv("rig " + d + "/stereo_calib --size 752x480", tmp);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("outside 1 mm .. 2 m"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("square size in metres (--square)"), std::string::npos) << r.err;
   r = runNbv("rig " + d + "/stereo_calib --size 752by480", tmp);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("--size: expected WxH"), std::string::npos) << r.err;

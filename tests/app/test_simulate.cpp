@@ -127,6 +127,7 @@ TEST(Simulate, MergeRejectsOverlappingOrForeignSlices) {
   r = runNbv("simulate --merge " + tmp / "nothing-here" + " --out " + tmp / "m", tmp);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("nothing-here"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--merge takes the --out folders"), std::string::npos) << r.err;
 }
 
 TEST(Simulate, BadOptionsExitNonZeroWithAClearMessage) {

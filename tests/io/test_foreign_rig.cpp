@@ -284,7 +284,9 @@ TEST(ForeignRig, StereoCalibNeedsAnImageSizeAndTheSquareSize) {
   // The size given, but T in squares: 4.4 is outside 1 mm .. 2 m.
   EXPECT_FALSE(readRig(dir.str(), o, nullptr, &why));
   EXPECT_NE(why.find("outside 1 mm .. 2 m"), std::string::npos) << why;
-  EXPECT_NE(why.find("--square"), std::string::npos) << why;
+  // The remedy in terms of the value: the app names its option (test_rig_command).
+  EXPECT_NE(why.find(kRigNeedsSquareSize), std::string::npos) << why;
+  EXPECT_EQ(why.find("--"), std::string::npos) << why;
   o.square_m = square_m;
   for (const std::string& spec : {dir.str(), dir / "intrinsics.yml", dir / "extrinsics.yml",
                                   dir / "extrinsics.yml" + "," + dir / "intrinsics.yml"}) {
@@ -307,7 +309,8 @@ TEST(ForeignRig, BaselineUnitsScaleAFileInMillimetres) {
   EXPECT_FALSE(readRig(dir.str(), {}, nullptr, &why));
   EXPECT_NE(why.find("baseline 110.078"), std::string::npos) << why;
   EXPECT_NE(why.find("is outside 1 mm .. 2 m"), std::string::npos) << why;
-  EXPECT_NE(why.find("--baseline-units"), std::string::npos) << why;
+  EXPECT_NE(why.find(kRigNeedsUnit), std::string::npos) << why;
+  EXPECT_EQ(why.find("--"), std::string::npos) << why;
   RigReadOptions o;
   o.baseline_units_m = 1e-3;
   const auto rf = readRig(dir.str(), o, nullptr, &why);
@@ -412,7 +415,8 @@ TEST(ForeignRig, MissingKeysAndPartnersAreNamed) {
   EXPECT_NE(why.find("describes one camera"), std::string::npos) << why;
   test::write(dir / "ros/left.yaml", test::rosCameraInfo(0, test::eurocCv()));
   EXPECT_FALSE(readRig(dir / "ros/left.yaml", {}, nullptr, &why));
-  EXPECT_NE(why.find("--rig left.yaml,right.yaml"), std::string::npos) << why;
+  EXPECT_NE(why.find(std::string(kRigNeedsBothFiles) + ": left.yaml,right.yaml"), std::string::npos)
+      << why;
   test::write(dir / "a.yaml", test::eurocSensorYaml(0));
   EXPECT_FALSE(readRig(dir / "a.yaml" + "," + dir / "b.yaml", {}, nullptr, &why));
   EXPECT_NE(why.find("b.yaml: cannot open rig file"), std::string::npos) << why;

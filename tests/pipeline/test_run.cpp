@@ -222,7 +222,8 @@ TEST(Run, BadInputIsAClearError) {
   } cases[] = {
       {"--scene " + tmp / "missing.yaml", "missing.yaml"},
       {"--objective bogus", "bogus"},
-      {"--steps 0", "--steps"},
+      {"--steps 0", "--steps: the number of frames must be >= 1, got 0"},
+      {"--dump-frames -1", "--dump-frames: the frame dump interval must be >= 0"},
       {"--rig " + tmp / "norig.yaml", "norig.yaml"},
       {"--step-mm -1", "step"},
   };

@@ -369,8 +369,7 @@ bool rectifiedModel(const Calibration& c, cv::Size size, double alpha, StereoMod
                              "); nbv needs a horizontal rig");
   if (T.at<double>(0) > 0.0)
     return failWith(why, "the left camera is to the right of the right camera (T_x = " +
-                             fixed(T.at<double>(0), 4) +
-                             " > 0): swap the --left and --right images");
+                             fixed(T.at<double>(0), 4) + " > 0): " + std::string(kSwapLeftRight));
   return true;
 }
 

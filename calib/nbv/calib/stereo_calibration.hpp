@@ -73,6 +73,10 @@ struct CalibrationResult {
 /// Progress messages (one line each) for the app to print; may be empty.
 using ProgressFn = std::function<void(const std::string&)>;
 
+/// The remedy calibrateStereo's message ends with for a left/right-swapped rig (the app adds the
+/// options that give the two image lists).
+inline constexpr char kSwapLeftRight[] = "swap the left and right images";
+
 /// Calibrates the rig. Model (OpenCV calib3d): each camera projects a board point X_b seen in
 /// view i as x = K dist(R_i X_b + t_i) (calibrateCamera); the right camera relates to the left by
 /// X_R = R X_L + T (stereoCalibrate, refining both intrinsics); stereoRectify gives the rectified

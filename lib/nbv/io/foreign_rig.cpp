@@ -540,10 +540,8 @@ bool plausibleBaseline(double b, const std::string& files, bool stereo_calib, bo
            " is outside 1 mm .. 2 m";
     if (!scaled)
       *why += stereo_calib
-                  ? "; stereo_calib's T is in board squares: give the square size in metres "
-                    "(nbv rig --square)"
-                  : "; if the file is not in metres give its unit (nbv rig --baseline-units, "
-                    "metres per unit)";
+                  ? std::string("; stereo_calib's T is in board squares: ") + kRigNeedsSquareSize
+                  : std::string("; if the file is not in metres, ") + kRigNeedsUnit;
   }
   return false;
 }
@@ -625,9 +623,9 @@ std::optional<RigFile> readStereoCalib(const std::string& intr, const std::strin
     std::optional<cv::Size> s;
     if (o.image_size) s = o.image_size();
     if (!s)
-      return fail(intr + " + " + extr +
-                      ": OpenCV stereo_calib files hold no image size; give it (nbv rig --size "
-                      "WxH) or read them with a sequence, whose first image gives it",
+      return fail(intr + " + " + extr + ": OpenCV stereo_calib files hold no image size; " +
+                      kRigNeedsImageSize +
+                      " or read them with a sequence, whose first image gives it",
                   why);
     size = *s;
   }
@@ -689,8 +687,8 @@ std::optional<RigFile> readWithPartner(const std::string& path, const char* a, c
     first = false;
   }
   if (other.empty() || !isFile(other))
-    return fail(path + ": " + what + (other.empty() ? "" : " (" + other + ": cannot open)") +
-                    "; give both as --rig " + usage,
+    return fail(path + ": " + what + (other.empty() ? "" : " (" + other + ": cannot open)") + "; " +
+                    kRigNeedsBothFiles + ": " + usage,
                 why);
   return first ? readPair(path, other, o, info, why) : readPair(other, path, o, info, why);
 }

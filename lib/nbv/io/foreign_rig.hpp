@@ -56,6 +56,14 @@ struct RigReadInfo {
   std::vector<std::string> warnings;
 };
 
+/// The remedies readRig's messages name, in terms of RigReadOptions (the app adds the options of
+/// its own that give them): the square size of a stereo_calib file, the unit of a file not in
+/// metres, the image size of a stereo_calib file, both files of a pair.
+inline constexpr char kRigNeedsSquareSize[] = "give the board's square size in metres";
+inline constexpr char kRigNeedsUnit[] = "give the file's unit in metres per unit";
+inline constexpr char kRigNeedsImageSize[] = "give the image size";
+inline constexpr char kRigNeedsBothFiles[] = "give both files";
+
 constexpr double kMinBaselineM = 1e-3;
 constexpr double kMaxBaselineM = 2.0;
 

@@ -108,15 +108,18 @@ nlohmann::json loopSummary(const RunStats& st) {
 
 }  // namespace
 
+bool checkSteps(int steps, std::string* why) {
+  if (steps >= 1) return true;
+  if (why) *why = "the number of frames must be >= 1, got " + std::to_string(steps);
+  return false;
+}
+
 bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProgress&)>& progress,
                    const std::atomic<bool>* stop, RunStats* stats, std::string* why) {
   std::string local_why;
   if (!why) why = &local_why;
   const auto t_start = Clock::now();
-  if (opt.steps < 1) {
-    *why = "--steps must be >= 1, got " + std::to_string(opt.steps);
-    return false;
-  }
+  if (!checkSteps(opt.steps, why)) return false;
   auto session = Session::create(sceneSessionOptions(opt), why);
   if (!session) return false;
   LoopIo io;

@@ -36,6 +36,9 @@ struct RunStats {
   double fps() const { return wall_s > 0 ? frames / wall_s : 0; }
 };
 
+/// The loop's frame count must be >= 1: false with *why (in terms of the value) otherwise.
+bool checkSteps(int steps, std::string* why);
+
 /// Runs the loop, writing the session's outputs (and the recording) as it goes; summary.json at
 /// the end, also when stopped early through *stop. False with *why when rendering or writing fails
 /// (what was computed up to then is written).

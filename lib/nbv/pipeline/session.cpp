@@ -40,24 +40,34 @@ std::optional<Pixels> parsePixels(const std::string& name) {
   return std::nullopt;
 }
 
+bool checkFusionPixels(Fusion fusion, Pixels pixels, std::string* why) {
+  if (fusion != Fusion::Subpixel || pixels == Pixels::Subpixel) return true;
+  if (why)
+    *why = std::string(
+               "the subpixel fusion needs subpixel pixels (the continuous detected "
+               "columns), got ") +
+           toString(pixels);
+  return false;
+}
+
+bool checkDumpEvery(int every, std::string* why) {
+  if (every >= 0) return true;
+  if (why) *why = "the frame dump interval must be >= 0 (0: none), got " + std::to_string(every);
+  return false;
+}
+
 bool SessionOptions::isValid(std::string* why) const {
   std::string local_why;
   if (!why) why = &local_why;
   if (!rig.isValid(why) || !detector.isValid(why)) return false;
   if (!cells.isValid(why)) return false;
-  if (fusion == Fusion::Subpixel && pixels != Pixels::Subpixel) {
-    *why = "--fusion subpixel needs --pixels subpixel (the continuous detected columns)";
-    return false;
-  }
+  if (!checkFusionPixels(fusion, pixels, why)) return false;
   std::string noise_why;
   if (!detector_noise.isValid(&noise_why)) {
     *why = detector_noise_source + ": " + noise_why;
     return false;
   }
-  if (dump_every < 0) {
-    *why = "--dump-frames must be >= 0, got " + std::to_string(dump_every);
-    return false;
-  }
+  if (!checkDumpEvery(dump_every, why)) return false;
   PlannerOptions p = planner;
   p.rig = rig;
   p.noise = noise;

@@ -64,6 +64,12 @@ struct SessionOptions {
   bool isValid(std::string* why) const;
 };
 
+/// The rules of SessionOptions::isValid the app also checks where it reads the options (it adds
+/// its option names to *why, which speaks of the values): the subpixel fusion reads the
+/// continuous detected columns (Pixels::Subpixel); frames are dumped every N >= 0 frames.
+bool checkFusionPixels(Fusion fusion, Pixels pixels, std::string* why);
+bool checkDumpEvery(int every, std::string* why);
+
 /// Wall time spent per stage, seconds (render is filled in by the closed loop).
 struct StageTimes {
   double render = 0, detect = 0, estimate = 0, plan = 0, frame_io = 0;

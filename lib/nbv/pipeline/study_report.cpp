@@ -751,7 +751,7 @@ bool readSliceParameters(const std::string& dir, const std::string& first_dir, j
   const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
   std::ifstream in(meta);
   if (!in) {
-    if (why) *why = meta + ": cannot open (is " + dir + " the --out of nbv simulate?)";
+    if (why) *why = meta + ": cannot open; " + kNotAStudyFolder;
     return false;
   }
   json p;
@@ -782,7 +782,7 @@ bool readSliceParameters(const std::string& dir, const std::string& first_dir, j
 bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
                   std::string* why) {
   if (dirs.empty()) {
-    if (why) *why = "--merge needs at least one study folder";
+    if (why) *why = "no study folder to merge";
     return false;
   }
   StudyOptions merged;

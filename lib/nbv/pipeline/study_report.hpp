@@ -48,4 +48,8 @@ std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves,
 bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
                   std::string* why);
 
+/// The hint of mergeStudies' message for a folder without trials/study.json (the app adds which
+/// of its options writes such a folder).
+inline constexpr char kNotAStudyFolder[] = "not the output folder of a study?";
+
 }  // namespace nbv
