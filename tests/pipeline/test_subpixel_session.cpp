@@ -226,5 +226,5 @@ TEST(SessionNullWhy, CreateWithBadOptionsReturnsNull) {
   EXPECT_EQ(Session::create(sub, nullptr), nullptr);
   std::string why;
   EXPECT_EQ(Session::create(sub, &why), nullptr);
-  EXPECT_NE(why.find("--pixels subpixel"), std::string::npos) << why;
+  EXPECT_NE(why.find("needs subpixel pixels"), std::string::npos) << why;
 }
