@@ -8,14 +8,19 @@ set(NBV_TEST_LIBS_render nbv_render nbv_detect PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_detect nbv_detect nbv_render PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_calib nbv_calib nbv_detect PkgConfig::APRILTAG)
 
+if(NBV_BUILD_IO)
+  add_subdirectory(support)
+endif()
+
 # One test program per folder of tests/ (core, render, detect, pipeline, calib, app).
 file(GLOB test_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
 foreach(dir ${test_dirs})
   if(IS_DIRECTORY ${dir})
     get_filename_component(group ${dir} NAME)
-    # consumer/ is a separate project built against the installed package (.ci/consumer); a
+    # consumer/ is a separate project built against the installed package (.ci/consumer),
+    # support/ the nbv_test_support library the groups link (above); a
     # group whose modules are not built (NBV_BUILD_IO/RENDER/APP OFF) is left out.
-    if(group STREQUAL "consumer" OR (NOT group STREQUAL "core" AND NOT NBV_BUILD_IO)
+    if(group MATCHES "^(consumer|support)$" OR (NOT group STREQUAL "core" AND NOT NBV_BUILD_IO)
        OR (NOT group MATCHES "^(core|io|viz)$" AND NOT NBV_BUILD_APP))
       continue()
     endif()
@@ -42,6 +47,9 @@ foreach(dir ${test_dirs})
       add_executable(test_${group} ${group_srcs})
       target_include_directories(test_${group} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
       target_link_libraries(test_${group} PRIVATE nbv_options ${libs} GTest::gtest GTest::gtest_main)
+      if(NOT group STREQUAL "core")
+        target_link_libraries(test_${group} PRIVATE nbv_test_support)
+      endif()
       target_compile_definitions(test_${group} PRIVATE NBV_DATA_DIR="${NBV_DATA_DIR}")
       if(group STREQUAL "app" OR group STREQUAL "pipeline" OR group STREQUAL "calib")
         # End-to-end tests run the built executable.

@@ -9,8 +9,8 @@
 #include "app/cli_fixture.hpp"
 
 using nbv::testing::CommandResult;
+using nbv::testing::readText;
 using nbv::testing::runNbv;
-using nbv::testing::slurp;
 using nbv::testing::TempDir;
 namespace fs = std::filesystem;
 
@@ -117,8 +117,8 @@ TEST(Cli, ExistingOutRefusedUnlessForce) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(out + "/frames/000001.png"));
   EXPECT_FALSE(fs::exists(out + "/frames/000002.png")) << "the old run's frame is gone";
-  EXPECT_EQ(slurp(out + "/notes.txt"), "mine\n") << "a file nbv does not write is kept";
-  EXPECT_NE(slurp(out + "/summary.json").find("\"frames\": 2"), std::string::npos);
+  EXPECT_EQ(readText(out + "/notes.txt"), "mine\n") << "a file nbv does not write is kept";
+  EXPECT_NE(readText(out + "/summary.json").find("\"frames\": 2"), std::string::npos);
 
   // An empty existing folder is fine without --force; simulate refuses like run.
   fs::create_directories(tmp / "empty");
@@ -157,7 +157,7 @@ TEST(Cli, ProgressRedrawsOnATerminal) {
   const std::string log = tmp / "tty.txt";
   const std::string cmd = "script -qec \"'" + std::string(NBV_BINARY) + "' run --steps 4 --out '" +
                           tmp / "t" + "'\" '" + log + "' >/dev/null 2>&1 </dev/null";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(log);
-  const std::string text = slurp(log);
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << readText(log);
+  const std::string text = readText(log);
   EXPECT_NE(text.find("\rnbv run: frame"), std::string::npos) << text;
 }

@@ -4,9 +4,11 @@
 // final name, absurd options are refused, and runs that see nothing say so with exit code 3.
 #include <fcntl.h>
 #include <gtest/gtest.h>
+
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <fstream>
 
 #include <chrono>
 #include <nlohmann/json.hpp>
@@ -22,34 +24,15 @@
 namespace nbv {
 namespace {
 namespace fs = std::filesystem;
+using nbv::testing::readText;
 using nbv::testing::runNbv;
-using nbv::testing::slurp;
+using nbv::testing::spawnNbv;
 using nbv::testing::TempDir;
 
 constexpr int kInterrupted = 130, kNoDetection = 3;
 
 bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
-}
-
-/// Starts `nbv args...` in the background (stdout/stderr to files in tmp); returns its pid.
-pid_t spawnNbv(const std::vector<std::string>& args, const TempDir& tmp) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int out = ::open((tmp / "bg_stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    const int err = ::open((tmp / "bg_stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(out, 1);
-    dup2(err, 2);
-    std::vector<char*> argv;
-    std::string bin = NBV_BINARY;
-    argv.push_back(bin.data());
-    std::vector<std::string> copy = args;
-    for (auto& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(bin.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
 }
 
 /// Waits until `ready()` or 60 s, then sends SIGTERM and returns the exit code (-1 if killed).
@@ -65,12 +48,12 @@ int terminateWhen(pid_t pid, F ready) {
 }
 
 std::size_t lineCount(const std::string& path) {
-  const std::string text = slurp(path);
+  const std::string text = readText(path);
   return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
 }
 
 nlohmann::json readJson(const std::string& path) {
-  return nlohmann::json::parse(slurp(path), nullptr, false);
+  return nlohmann::json::parse(readText(path), nullptr, false);
 }
 
 /// A 320x240 rig (70 deg field of view): small frames keep the end-to-end runs short.
@@ -93,9 +76,9 @@ TEST(Interrupt, SigtermStopsRunWithSummaryStoppedEarly) {
   const pid_t pid =
       spawnNbv({"run", "--rig", writeSmallRig(tmp), "--steps", "100000", "--out", out}, tmp);
   const int code = terminateWhen(pid, [&] { return lineCount(out + "/trajectory.csv") > 5; });
-  EXPECT_EQ(code, kInterrupted) << slurp(tmp / "bg_stderr.txt");
+  EXPECT_EQ(code, kInterrupted) << readText(tmp / "bg_stderr.txt");
   const auto summary = readJson(out + "/summary.json");
-  ASSERT_FALSE(summary.is_discarded()) << slurp(out + "/summary.json");
+  ASSERT_FALSE(summary.is_discarded()) << readText(out + "/summary.json");
   EXPECT_EQ(summary["stopped_early"], true);
   EXPECT_GT(summary["frames"].get<int>(), 0);
 }
@@ -112,7 +95,7 @@ TEST(Interrupt, SigtermStopsReplayWithSummaryStoppedEarly) {
     for (const char* eye : {"left", "right"})
       fs::copy_file(seq + "/" + eye + "/000000.png", seq + "/" + eye + "/" + frameFileName(k));
   // Every frame at the pose of frame 0 (the second line of poses.csv, without its frame number).
-  std::istringstream lines(slurp(seq + "/poses.csv"));
+  std::istringstream lines(readText(seq + "/poses.csv"));
   std::string header, row0;
   std::getline(lines, header);
   std::getline(lines, row0);
@@ -122,9 +105,9 @@ TEST(Interrupt, SigtermStopsReplayWithSummaryStoppedEarly) {
   const std::string out = tmp / "replay";
   const pid_t pid = spawnNbv({"replay", seq, "--out", out}, tmp);
   const int code = terminateWhen(pid, [&] { return lineCount(out + "/trajectory.csv") > 5; });
-  EXPECT_EQ(code, kInterrupted) << slurp(tmp / "bg_stderr.txt");
+  EXPECT_EQ(code, kInterrupted) << readText(tmp / "bg_stderr.txt");
   const auto summary = readJson(out + "/summary.json");
-  ASSERT_FALSE(summary.is_discarded()) << slurp(out + "/summary.json");
+  ASSERT_FALSE(summary.is_discarded()) << readText(out + "/summary.json");
   EXPECT_EQ(summary["stopped_early"], true);
 }
 
@@ -148,8 +131,8 @@ TEST(Interrupt, SigtermStopsCalibrateWithoutARigFile) {
       {"calibrate", "--left", set + "/left_*.png", "--right", set + "/right_*.png", "--out", rig},
       tmp);
   const int code = terminateWhen(
-      pid, [&] { return slurp(tmp / "bg_stderr.txt").find("pair 3/") != std::string::npos; });
-  const std::string err = slurp(tmp / "bg_stderr.txt");
+      pid, [&] { return readText(tmp / "bg_stderr.txt").find("pair 3/") != std::string::npos; });
+  const std::string err = readText(tmp / "bg_stderr.txt");
   EXPECT_EQ(code, kInterrupted) << err;
   EXPECT_NE(err.find("interrupted after detecting the board in"), std::string::npos) << err;
   EXPECT_NE(err.find("no rig file written"), std::string::npos) << err;
@@ -163,10 +146,10 @@ TEST(Interrupt, SigtermStopsSimulateWithTrialsThatMergeWithTheRest) {
                               "1", "--seed", "5", "--out", a},
                              tmp);
   const int code = terminateWhen(
-      pid, [&] { return slurp(tmp / "bg_stderr.txt").find("trials,") != std::string::npos; });
-  EXPECT_EQ(code, kInterrupted) << slurp(tmp / "bg_stderr.txt");
+      pid, [&] { return readText(tmp / "bg_stderr.txt").find("trials,") != std::string::npos; });
+  EXPECT_EQ(code, kInterrupted) << readText(tmp / "bg_stderr.txt");
   const auto summary = readJson(a + "/summary.json");
-  ASSERT_FALSE(summary.is_discarded()) << slurp(tmp / "bg_stderr.txt");
+  ASSERT_FALSE(summary.is_discarded()) << readText(tmp / "bg_stderr.txt");
   EXPECT_EQ(summary["stopped_early"], true);
   const int done = summary["trials_run"].get<int>();
   ASSERT_GT(done, 0);
@@ -193,8 +176,8 @@ nbv::testing::CommandResult runLimited(int blocks, const std::string& args, cons
   const int status = std::system(cmd.c_str());
   nbv::testing::CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(tmp / "stdout.txt");
-  r.err = slurp(tmp / "stderr.txt");
+  r.out = readText(tmp / "stdout.txt");
+  r.err = readText(tmp / "stderr.txt");
   return r;
 }
 
@@ -218,7 +201,7 @@ TEST(FullDisk, RunFailsAndLeavesNoHalfFileUnderAFinalName) {
     if (!e.is_regular_file()) continue;
     const std::string name = e.path().string();
     EXPECT_FALSE(contains(name, ".part")) << name;
-    const std::string text = slurp(name);
+    const std::string text = readText(name);
     EXPECT_FALSE(text.empty()) << name;
     if (e.path().extension() == ".csv") {
       EXPECT_EQ(text.back(), '\n') << name;
@@ -238,7 +221,7 @@ TEST(FullDisk, SimulateFailsNamingTheFileAndLeavesNoHalfFile) {
   for (const auto& e : fs::recursive_directory_iterator(out)) {
     if (!e.is_regular_file()) continue;
     EXPECT_FALSE(contains(e.path().string(), ".part")) << e.path();
-    EXPECT_FALSE(slurp(e.path().string()).empty()) << e.path();
+    EXPECT_FALSE(readText(e.path().string()).empty()) << e.path();
   }
 }
 
@@ -308,7 +291,7 @@ TEST(NoDetection, ReplayOfASequenceWithoutTagsWarnsWithExitCode3) {
 
 TEST(NoDetection, RunOnASceneWithNoVisibleTagWarns) {
   TempDir tmp;
-  std::string scene = slurp(std::string(NBV_DATA_DIR) + "/scenes/default.yaml");
+  std::string scene = readText(std::string(NBV_DATA_DIR) + "/scenes/default.yaml");
   // Put every tag behind the camera (the start is at x = -1.5 facing east).
   for (const char* x : {"x: -0.45", "x: 0.20", "x: 0.60", "x: -0.10"}) {
     const std::size_t at = scene.find(x);

@@ -3,16 +3,16 @@
 
 #include "app/cli_fixture.hpp"
 
+using nbv::testing::readText;
 using nbv::testing::runNbv;
-using nbv::testing::slurp;
 using nbv::testing::TempDir;
 
 namespace {
 nlohmann::json readJson(const std::string& path) {
-  return nlohmann::json::parse(slurp(path));
+  return nlohmann::json::parse(readText(path));
 }
 bool isPng(const std::string& path) {
-  return slurp(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0;
+  return readText(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0;
 }
 }  // namespace
 
@@ -20,12 +20,12 @@ TEST(Simulate, WritesEveryOutput) {
   TempDir tmp;
   const auto r = runNbv("simulate --trials 2 --iterations 800 --seed 3 --out " + tmp / "s", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const std::string curve = slurp(tmp / "s/error_vs_distance.csv");
+  const std::string curve = readText(tmp / "s/error_vs_distance.csv");
   EXPECT_EQ(curve.rfind("method,fusion,distance_m,mean_error_m,trials\n", 0), 0u);
   for (const char* m : {"supremum,", "centroid,", "circle,", "straight,"})
     for (const char* f : {"kalman,", "cells,"})
       EXPECT_NE(curve.find(std::string("\n") + m + f), std::string::npos) << m << f;
-  EXPECT_EQ(slurp(tmp / "s/trajectories.csv").rfind("trial,method,fusion,k,x,y,theta\n", 0), 0u);
+  EXPECT_EQ(readText(tmp / "s/trajectories.csv").rfind("trial,method,fusion,k,x,y,theta\n", 0), 0u);
   for (const char* f : {"fig3_trajectories.png", "fig4_error_vs_distance.png", "fig5_ellipses.png",
                         "fig5_cells.png"})
     EXPECT_TRUE(isPng(tmp / (std::string("s/") + f))) << f;
@@ -61,7 +61,7 @@ TEST(Simulate, WritesEveryOutput) {
       }
     }
   // estimates.csv: one row per trial, method, fusion, checkpoint reached and target.
-  const std::string est = slurp(tmp / "s/estimates.csv");
+  const std::string est = readText(tmp / "s/estimates.csv");
   EXPECT_EQ(est.rfind("trial,method,fusion,checkpoint,distance_m,target,true_x,true_y,est_x,est_y,"
                       "cov_xx,cov_xy,cov_yy,area_m2,contains_truth\n",
                       0),
@@ -78,7 +78,7 @@ TEST(Simulate, OneFusionAndItsNameChecked) {
   const auto j = readJson(tmp / "k/summary.json");
   EXPECT_FALSE(j["fusions"].contains("cells"));
   EXPECT_TRUE(j["fusions"].contains("kalman"));
-  EXPECT_EQ(slurp(tmp / "k/estimates.csv").find(",cells,"), std::string::npos);
+  EXPECT_EQ(readText(tmp / "k/estimates.csv").find(",cells,"), std::string::npos);
   r = runNbv("simulate --trials 1 --iterations 10 --fusions kalman,particles --out " + tmp / "x",
              tmp);
   EXPECT_EQ(r.exit_code, 2);
@@ -99,7 +99,8 @@ TEST(Simulate, SlicesMergedEqualTheSingleRun) {
   for (const char* f :
        {"error_vs_distance.csv", "trajectories.csv", "snapshots.csv", "snapshot_sets.csv",
         "estimates.csv", "trials/errors.csv", "trials/targets.csv"})
-    EXPECT_EQ(slurp(tmp / (std::string("whole/") + f)), slurp(tmp / (std::string("merged/") + f)))
+    EXPECT_EQ(readText(tmp / (std::string("whole/") + f)),
+              readText(tmp / (std::string("merged/") + f)))
         << f;
   const auto a = readJson(tmp / "whole/summary.json"), b = readJson(tmp / "merged/summary.json");
   for (const auto& [method, v] : a["methods"].items()) {

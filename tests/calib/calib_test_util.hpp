@@ -8,24 +8,11 @@
 
 #include "nbv/calib/board_render.hpp"
 #include "nbv/calib/stereo_calibration.hpp"
+#include "nbv_test/temp_dir.hpp"
 
 namespace nbv::calib::test {
 
-/// A fresh, empty temporary folder (removed by the caller's TempDir destructor).
-struct TempDir {
-  std::filesystem::path path;
-  explicit TempDir(const std::string& tag) {
-    std::random_device rd;
-    path = std::filesystem::temp_directory_path() /
-           ("nbv_calib_" + tag + "_" + std::to_string(rd()) + std::to_string(rd()));
-    std::filesystem::create_directories(path);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    std::filesystem::remove_all(path, ec);
-  }
-  std::string file(const std::string& name) const { return (path / name).string(); }
-};
+using nbv::test::TempDir;
 
 inline BoardSpec aprilGrid() {
   BoardSpec b;

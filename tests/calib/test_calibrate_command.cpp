@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include "calib_test_util.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv_test/run_nbv.hpp"
 
 namespace nbv::calib {
 namespace {
@@ -18,23 +19,15 @@ struct CmdResult {
   int code = -1;
   std::string output;
 };
-// Runs the nbv binary with `args` (a shell fragment), capturing stdout and stderr.
+// Runs the nbv binary with `args` (words as a shell splits them), stdout and stderr together.
 CmdResult nbv(const std::string& args, const TempDir& dir) {
-  const std::string log = dir.file("log.txt");
-  const std::string cmd = std::string("\"") + NBV_BINARY + "\" " + args + " > \"" + log + "\" 2>&1";
-  CmdResult r;
-  const int status = std::system(cmd.c_str());
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(log);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.output = ss.str();
-  return r;
+  const nbv::test::CommandResult r = nbv::test::runNbv(args, dir);
+  return {r.exit_code, r.out + r.err};
 }
 
 void roundTrip(const std::string& board_args) {
   TempDir dir("cmd");
-  const std::string set = dir.file("set"), rig = dir.file("rig.yaml");
+  const std::string set = dir / "set", rig = dir / "rig.yaml";
   CmdResult r = nbv(
       "render-board --rig defaults " + board_args + " --views 10 --seed 4 --out \"" + set + "\"",
       dir);
@@ -71,7 +64,7 @@ TEST(CalibrateCommand, RenderedAprilGridsRoundTrip) {
 
 TEST(CalibrateCommand, RunAndReplayReadTheWrittenRigWithTheSameFocalAndBaseline) {
   TempDir dir("cmd_run");
-  const std::string set = dir.file("set"), rig = dir.file("rig.yaml"), seq = dir.file("seq");
+  const std::string set = dir / "set", rig = dir / "rig.yaml", seq = dir / "seq";
   CmdResult r = nbv("render-board --views 8 --seed 6 --out '" + set + "'", dir);
   ASSERT_EQ(r.code, 0) << r.output;
   r = nbv("calibrate --left '" + set + "/left_*.png' --right '" + set + "/right_*.png' --out '" +
@@ -82,18 +75,17 @@ TEST(CalibrateCommand, RunAndReplayReadTheWrittenRigWithTheSameFocalAndBaseline)
   auto calibrated = loadRigFile(rig, &why);
   ASSERT_TRUE(calibrated) << why;
   // run renders with the calibrated rig and records it as SEQ/rig.yaml.
-  r = nbv(
-      "run --rig '" + rig + "' --steps 2 --record '" + seq + "' --out '" + dir.file("run") + "'",
-      dir);
+  r = nbv("run --rig '" + rig + "' --steps 2 --record '" + seq + "' --out '" + dir / "run" + "'",
+          dir);
   ASSERT_EQ(r.code, 0) << r.output;
   auto recorded = loadRigFile(seq + "/rig.yaml", &why);
   ASSERT_TRUE(recorded) << why;
   EXPECT_DOUBLE_EQ(recorded->rig.focal_px, calibrated->rig.focal_px);
   EXPECT_DOUBLE_EQ(recorded->rig.baseline_m, calibrated->rig.baseline_m);
   // replay reads the calibrated file and reports the rig it used.
-  r = nbv("replay '" + seq + "' --rig '" + rig + "' --out '" + dir.file("replay") + "'", dir);
+  r = nbv("replay '" + seq + "' --rig '" + rig + "' --out '" + dir / "replay" + "'", dir);
   ASSERT_EQ(r.code, 0) << r.output;
-  std::ifstream in(dir.file("replay") + "/summary.json");
+  std::ifstream in(dir / "replay" + "/summary.json");
   ASSERT_TRUE(in.good()) << "replay wrote no summary.json\n" << r.output;
   const auto summary = nlohmann::json::parse(in, nullptr, false);
   ASSERT_FALSE(summary.is_discarded());
@@ -105,7 +97,7 @@ TEST(CalibrateCommand, RunAndReplayReadTheWrittenRigWithTheSameFocalAndBaseline)
 
 TEST(CalibrateCommand, BadInputGivesAClearErrorAndNonZeroExit) {
   TempDir dir("cmd_bad");
-  CmdResult r = nbv("calibrate --left '" + dir.file("nope*.png") + "' --right x.png", dir);
+  CmdResult r = nbv("calibrate --left '" + dir / "nope*.png" + "' --right x.png", dir);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("no file matches"), std::string::npos) << r.output;
   r = nbv("calibrate --left a.png b.png --right c.png", dir);
@@ -117,14 +109,14 @@ TEST(CalibrateCommand, BadInputGivesAClearErrorAndNonZeroExit) {
   r = nbv("calibrate --left a.png --right c.png --board circles", dir);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("unknown board 'circles'"), std::string::npos) << r.output;
-  r = nbv("render-board --views 2 --out '" + dir.file("two") + "'", dir);
+  r = nbv("render-board --views 2 --out '" + dir / "two" + "'", dir);
   ASSERT_EQ(r.code, 0) << r.output;
-  r = nbv("calibrate --left '" + dir.file("two/left_*.png") + "' --right '" +
-              dir.file("two/right_*.png") + "' --out '" + dir.file("rig.yaml") + "'",
+  r = nbv("calibrate --left '" + dir / "two/left_*.png" + "' --right '" + dir / "two/right_*.png" +
+              "' --out '" + dir / "rig.yaml" + "'",
           dir);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("need at least 3"), std::string::npos) << r.output;
-  EXPECT_FALSE(std::ifstream(dir.file("rig.yaml")).good());
+  EXPECT_FALSE(std::ifstream(dir / "rig.yaml").good());
 }
 
 }  // namespace

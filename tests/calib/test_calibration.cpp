@@ -126,28 +126,28 @@ TEST(StereoCalibrationErrors, UnmatchedLeftAndRightLists) {
 
 TEST(StereoCalibrationErrors, UnreadableImageIsNamed) {
   TempDir dir("unreadable");
-  const std::string good = dir.file("good.png"), bad = dir.file("bad.png");
+  const std::string good = dir / "good.png", bad = dir / "bad.png";
   ASSERT_TRUE(cv::imwrite(good, cv::Mat(48, 64, CV_8UC1, cv::Scalar(7))));
   std::ofstream(bad) << "this is not a png";
   std::string why;
   EXPECT_FALSE(loadStereoPairs({good}, {bad}, &why));
   EXPECT_NE(why.find(bad + ": cannot read image"), std::string::npos) << why;
-  EXPECT_FALSE(loadStereoPairs({dir.file("missing.png")}, {good}, &why));
+  EXPECT_FALSE(loadStereoPairs({dir / "missing.png"}, {good}, &why));
   EXPECT_NE(why.find("missing.png: cannot read image"), std::string::npos) << why;
 }
 
 TEST(StereoCalibrationErrors, GlobWithoutMatchesIsNamed) {
   TempDir dir("glob");
   std::string why;
-  EXPECT_FALSE(expandImageList({dir.file("left*.png")}, &why));
+  EXPECT_FALSE(expandImageList({dir / "left*.png"}, &why));
   EXPECT_NE(why.find("no file matches"), std::string::npos) << why;
   for (const char* n : {"left_01.png", "left_00.png", "left_10.png"})
-    std::ofstream(dir.file(n)) << "x";
-  auto list = expandImageList({dir.file("left_*.png"), "other.png"}, &why);
+    std::ofstream((dir / n)) << "x";
+  auto list = expandImageList({dir / "left_*.png", "other.png"}, &why);
   ASSERT_TRUE(list) << why;
   ASSERT_EQ(list->size(), 4u);
-  EXPECT_EQ((*list)[0], dir.file("left_00.png"));
-  EXPECT_EQ((*list)[2], dir.file("left_10.png"));
+  EXPECT_EQ((*list)[0], dir / "left_00.png");
+  EXPECT_EQ((*list)[2], dir / "left_10.png");
   EXPECT_EQ((*list)[3], "other.png");
 }
 
@@ -245,7 +245,7 @@ TEST(StereoCalibrationOpenCvDoc, ConsistentWithOpenCvsStereoCalibSample) {
   auto result = calibrateStereo(*views, board, CalibrationOptions{}, &why);
   ASSERT_TRUE(result) << why;
   TempDir dir("stereo_calib_sample");
-  const SampleResult sample = runStereoCalibSample(left, right, dir.path.string());
+  const SampleResult sample = runStereoCalibSample(left, right, dir.path().string());
   ASSERT_GE(sample.pairs, 10);
   std::cerr << "opencv-doc: ours RMS " << result->rms_px << " px, b " << result->rig.rig.baseline_m
             << " squares (" << result->views_used << " views); stereo_calib sample RMS "
@@ -262,7 +262,7 @@ TEST(StereoCalibrationOpenCvDoc, ConsistentWithOpenCvsStereoCalibSample) {
   RigReadOptions o;
   o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
   o.square_m = 0.025;
-  auto sample_rig = readRig(dir.file("extrinsics.yml"), o, nullptr, &why);
+  auto sample_rig = readRig(dir / "extrinsics.yml", o, nullptr, &why);
   ASSERT_TRUE(sample_rig) << why;
   EXPECT_NEAR(sample_rig->rig.baseline_m, sample.baseline * o.square_m, 1e-9);
   EXPECT_NEAR(sample_rig->rig.baseline_m / (o.square_m * result->rig.rig.baseline_m), 1.0, 0.01);

@@ -34,14 +34,14 @@ void writeStereoCalibFiles(const SampleFiles& s, const std::string& intr, const 
 TEST(RigFiles, StereoCalibPairIsReadFromEitherFileOrTheFolder) {
   TempDir dir("stereo_calib");
   const SampleFiles s;
-  writeStereoCalibFiles(s, dir.file("intrinsics.yml"), dir.file("extrinsics.yml"));
+  writeStereoCalibFiles(s, dir / "intrinsics.yml", dir / "extrinsics.yml");
   // The image size: given (e.g. by a sequence's first image), never guessed from cx. T is in
   // squares of 3 cm.
   RigReadOptions o;
   o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
   o.square_m = 0.03;
   for (const std::string& path :
-       {dir.file("intrinsics.yml"), dir.file("extrinsics.yml"), dir.path.string()}) {
+       {dir / "intrinsics.yml", dir / "extrinsics.yml", dir.path().string()}) {
     std::string why;
     auto rf = readRig(path, o, nullptr, &why);
     ASSERT_TRUE(rf) << path << ": " << why;
@@ -61,31 +61,30 @@ TEST(RigFiles, StereoCalibPairIsReadFromEitherFileOrTheFolder) {
 
 TEST(RigFiles, StereoCalibPairKeepsAPrefix) {
   TempDir dir("stereo_calib_prefix");
-  writeStereoCalibFiles(SampleFiles{}, dir.file("cam_intrinsics.yml"),
-                        dir.file("cam_extrinsics.yml"));
+  writeStereoCalibFiles(SampleFiles{}, dir / "cam_intrinsics.yml", dir / "cam_extrinsics.yml");
   std::string why;
   RigReadOptions o;
   o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
   o.square_m = 0.03;
-  EXPECT_TRUE(readRig(dir.file("cam_extrinsics.yml"), o, nullptr, &why)) << why;
+  EXPECT_TRUE(readRig(dir / "cam_extrinsics.yml", o, nullptr, &why)) << why;
 }
 
 TEST(RigFiles, StereoCalibMissingPartnerOrMatrixIsNamed) {
   TempDir dir("stereo_calib_bad");
-  writeStereoCalibFiles(SampleFiles{}, dir.file("intrinsics.yml"), dir.file("other.yml"));
+  writeStereoCalibFiles(SampleFiles{}, dir / "intrinsics.yml", dir / "other.yml");
   std::string why;
-  EXPECT_FALSE(loadRigFile(dir.file("intrinsics.yml"), &why));
+  EXPECT_FALSE(loadRigFile(dir / "intrinsics.yml", &why));
   EXPECT_NE(why.find("extrinsics.yml: cannot open"), std::string::npos) << why;
   RigReadOptions o;
   o.image_size = [] { return std::optional<cv::Size>(cv::Size(640, 480)); };
   {
-    cv::FileStorage fs(dir.file("extrinsics.yml"), cv::FileStorage::WRITE);
+    cv::FileStorage fs(dir / "extrinsics.yml", cv::FileStorage::WRITE);
     fs << "R" << cv::Mat::eye(3, 3, CV_64F) << "P1" << cv::Mat::eye(3, 4, CV_64F) << "P2"
        << cv::Mat::eye(3, 4, CV_64F);
   }
-  EXPECT_FALSE(readRig(dir.file("intrinsics.yml"), o, nullptr, &why));
+  EXPECT_FALSE(readRig(dir / "intrinsics.yml", o, nullptr, &why));
   EXPECT_NE(why.find("missing matrix 'T'"), std::string::npos) << why;
-  EXPECT_FALSE(loadRigFile(dir.file("nothing_here"), &why));
+  EXPECT_FALSE(loadRigFile(dir / "nothing_here", &why));
 }
 
 TEST(RigFiles, CalibratedRigIsReadBackWithTheSameFocalAndBaseline) {
@@ -96,8 +95,8 @@ TEST(RigFiles, CalibratedRigIsReadBackWithTheSameFocalAndBaseline) {
   auto result = calibrateStereo(views, BoardSpec{}, CalibrationOptions{}, &why);
   ASSERT_TRUE(result) << why;
   TempDir dir("readback");
-  ASSERT_TRUE(saveRigFile(dir.file("rig.yaml"), result->rig, &why)) << why;
-  auto back = loadRigFile(dir.file("rig.yaml"), &why);
+  ASSERT_TRUE(saveRigFile(dir / "rig.yaml", result->rig, &why)) << why;
+  auto back = loadRigFile(dir / "rig.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_DOUBLE_EQ(back->rig.focal_px, result->rig.rig.focal_px);
   EXPECT_DOUBLE_EQ(back->rig.baseline_m, result->rig.rig.baseline_m);

@@ -9,7 +9,7 @@
 #include "nbv/io/csv.hpp"
 
 using namespace nbv;
-using nbv::test::ScratchDir;
+using nbv::test::TempDir;
 
 TEST(CsvSplit, FieldsAreTrimmedAndEmptyFieldsKept) {
   EXPECT_EQ(csv::splitRow("a,b,c"), (std::vector<std::string>{"a", "b", "c"}));
@@ -90,7 +90,7 @@ TEST(CsvFormat, DoublesRoundTripBitForBit) {
 }
 
 TEST(CsvFile, WriterAndReaderRoundTripWithLineNumbers) {
-  ScratchDir dir;
+  TempDir dir;
   const std::string path = dir / "a.csv";
   std::string why;
   {

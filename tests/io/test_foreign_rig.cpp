@@ -15,7 +15,7 @@
 namespace nbv {
 namespace {
 
-using test::ScratchDir;
+using test::TempDir;
 
 // Kannala-Brandt (equidistant) coefficients k1..k4 for the EuRoC cameras' intrinsics: a
 // synthetic fisheye rig (EuRoC has none).
@@ -88,7 +88,7 @@ void expectEuroc(const RigFile& rf, const std::string& what) {
 }
 
 TEST(ForeignRig, EurocSensorYamlPairWithAndWithoutHeader) {
-  ScratchDir dir;
+  TempDir dir;
   const auto truth = test::eurocCv();
   for (bool header : {true, false}) {
     test::write(dir / "mav0/cam0/sensor.yaml", test::eurocSensorYaml(0, header));
@@ -126,7 +126,7 @@ TEST(ForeignRig, EurocSensorYamlPairWithAndWithoutHeader) {
 }
 
 TEST(ForeignRig, KalibrCamchainRadtan) {
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "camchain.yaml", test::kalibrCamchain());
   std::string why;
   RigReadInfo info;
@@ -143,7 +143,7 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
   // An equidistant calibration: EuRoC's intrinsics and extrinsics, kEquidistant coefficients.
   const double* k0 = kEquidistant0;
   const double* k1 = kEquidistant1;
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "camchain.yaml", test::kalibrCamchain("equidistant", k0, k1));
   std::string why;
   const auto rf = readRig(dir / "camchain.yaml", {}, nullptr, &why);
@@ -184,7 +184,7 @@ TEST(ForeignRig, KalibrCamchainEquidistantUsesTheFisheyeModel) {
 }
 
 TEST(ForeignRig, OrbSlam3KannalaBrandt8UsesTheFisheyeModel) {
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "orb3.yaml",
               test::orbSlam3Settings("KannalaBrandt8", kEquidistant0, kEquidistant1));
   std::string why;
@@ -200,7 +200,7 @@ TEST(ForeignRig, OrbSlam3KannalaBrandt8UsesTheFisheyeModel) {
 }
 
 TEST(ForeignRig, RosCameraInfoPair) {
-  ScratchDir dir;
+  TempDir dir;
   const auto e = test::eurocCv();
   test::write(dir / "left.yaml", test::rosCameraInfo(0, e));
   test::write(dir / "right.yaml", test::rosCameraInfo(1, e));
@@ -229,7 +229,7 @@ TEST(ForeignRig, RosCameraInfoPair) {
 }
 
 TEST(ForeignRig, OrbSlam2Settings) {
-  ScratchDir dir;
+  TempDir dir;
   const auto e = test::eurocCv();
   test::write(dir / "EuRoC.yaml", test::orbSlam2Settings(e));
   std::string why;
@@ -245,7 +245,7 @@ TEST(ForeignRig, OrbSlam2Settings) {
 
 TEST(ForeignRig, OrbSlam2RectifiedOnlySettings) {
   // Settings for already rectified images (no LEFT./RIGHT.): f = Camera.fx, b = Camera.bf / fx.
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "KITTI.yaml",
               "%YAML:1.0\nCamera.fx: 718.856\nCamera.fy: 718.856\nCamera.cx: 607.1928\n"
               "Camera.cy: 185.2157\nCamera.width: 1241\nCamera.height: 376\nCamera.bf: 386.1448\n");
@@ -259,7 +259,7 @@ TEST(ForeignRig, OrbSlam2RectifiedOnlySettings) {
 }
 
 TEST(ForeignRig, OrbSlam3Settings) {
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "EuRoC.yaml", test::orbSlam3Settings());
   std::string why;
   RigReadInfo info;
@@ -271,7 +271,7 @@ TEST(ForeignRig, OrbSlam3Settings) {
 }
 
 TEST(ForeignRig, StereoCalibNeedsAnImageSizeAndTheSquareSize) {
-  ScratchDir dir;
+  TempDir dir;
   const auto e = test::eurocCv();
   const double square_m = 0.025;  // T in squares: b = 4.4 squares
   test::writeStereoCalib(dir.str(), e, square_m);
@@ -302,7 +302,7 @@ TEST(ForeignRig, StereoCalibNeedsAnImageSizeAndTheSquareSize) {
 }
 
 TEST(ForeignRig, BaselineUnitsScaleAFileInMillimetres) {
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "cam0/sensor.yaml", test::eurocSensorYaml(0, true, 1000.0));
   test::write(dir / "cam1/sensor.yaml", test::eurocSensorYaml(1, true, 1000.0));
   std::string why;
@@ -319,7 +319,7 @@ TEST(ForeignRig, BaselineUnitsScaleAFileInMillimetres) {
 }
 
 TEST(ForeignRig, RectifiedFocalFarFromTheInputIsReported) {
-  ScratchDir dir;
+  TempDir dir;
   auto e = test::eurocCv();
   e.P1(cv::Rect(0, 0, 3, 2)) *= 1.5;  // f' = 1.5 f (a projection zoomed in)
   e.P2(cv::Rect(0, 0, 3, 2)) *= 1.5;
@@ -336,7 +336,7 @@ TEST(ForeignRig, RectifiedFocalFarFromTheInputIsReported) {
 }
 
 TEST(ForeignRig, UnknownFormatIsRefusedListingTheSupportedOnes) {
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "calib.yaml", "camera:\n  focal: 500\n");
   std::string why;
   EXPECT_FALSE(readRig(dir / "calib.yaml", {}, nullptr, &why));
@@ -369,7 +369,7 @@ TEST(ForeignRig, UnknownFormatIsRefusedListingTheSupportedOnes) {
 }
 
 TEST(ForeignRig, UnknownDistortionModelIsRefusedByName) {
-  ScratchDir dir;
+  TempDir dir;
   test::write(dir / "camchain.yaml", test::kalibrCamchain("fov"));
   std::string why;
   EXPECT_FALSE(readRig(dir / "camchain.yaml", {}, nullptr, &why));
@@ -403,7 +403,7 @@ TEST(ForeignRig, UnknownDistortionModelIsRefusedByName) {
 }
 
 TEST(ForeignRig, MissingKeysAndPartnersAreNamed) {
-  ScratchDir dir;
+  TempDir dir;
   std::string chain = test::kalibrCamchain();
   chain.replace(chain.find("  intrinsics:"), 13, "  intrinsicz:");
   test::write(dir / "camchain.yaml", chain);

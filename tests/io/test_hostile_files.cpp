@@ -23,7 +23,7 @@ namespace nbv {
 namespace {
 namespace fs = std::filesystem;
 using test::readText;
-using test::ScratchDir;
+using test::TempDir;
 using test::writeText;
 
 bool contains(const std::string& s, const std::string& part) {
@@ -61,7 +61,7 @@ void withinTwoSeconds(F f) {
 // --- 1. YAML that hangs or crashes OpenCV 4.6's FileStorage ----------------------------------
 
 TEST(HostileYaml, TwoDocumentFileThatHangsFileStorageFailsFastNamingFileAndLine) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "r.yaml", "%YAML:1.0\n---\n  - a\n---\n  - b\n");
   withinTwoSeconds([&] {
     std::string why;
@@ -73,7 +73,7 @@ TEST(HostileYaml, TwoDocumentFileThatHangsFileStorageFailsFastNamingFileAndLine)
 }
 
 TEST(HostileYaml, EmptyKeyThatThrowsLengthErrorIsAnErrorNamingFileAndLine) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "r.yaml", "%YAML:1.0\n---\na:\n  b: 1\n  :\n");
   std::string why;
   EXPECT_FALSE(loadRigFile(dir / "r.yaml", &why));
@@ -83,7 +83,7 @@ TEST(HostileYaml, EmptyKeyThatThrowsLengthErrorIsAnErrorNamingFileAndLine) {
 }
 
 TEST(HostileYaml, SceneImageWidth1e20IsRefusedNotCast) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "s.yaml",
             replaced(readText(kDefaultScene), "image_width: 1024", "image_width: 1e20"));
   std::string why;
@@ -93,7 +93,7 @@ TEST(HostileYaml, SceneImageWidth1e20IsRefusedNotCast) {
 }
 
 TEST(HostileYaml, SceneGroundSeed1e30IsRefusedNotCast) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "s.yaml",
             replaced(readText(kDefaultScene), "ground_seed: 1", "ground_seed: 1e30"));
   std::string why;
@@ -102,7 +102,7 @@ TEST(HostileYaml, SceneGroundSeed1e30IsRefusedNotCast) {
 }
 
 TEST(HostileYaml, SceneTagId1e20IsRefusedNotCast) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "s.yaml", replaced(readText(kDefaultScene), "{ id: 0,", "{ id: 1e20,"));
   std::string why;
   EXPECT_FALSE(loadScene(dir / "s.yaml", &why));
@@ -110,7 +110,7 @@ TEST(HostileYaml, SceneTagId1e20IsRefusedNotCast) {
 }
 
 TEST(HostileYaml, NonIntegerImageWidthIsRefusedNotRounded) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "s.yaml",
             replaced(readText(kDefaultScene), "image_width: 1024", "image_width: 1024.7"));
   std::string why;
@@ -124,7 +124,7 @@ TEST(HostileYaml, NonIntegerImageWidthIsRefusedNotRounded) {
 }
 
 TEST(HostileYaml, IntegerBeyondIntIsRefusedNotWrapped) {
-  ScratchDir dir;
+  TempDir dir;
   // 4294968320 = 2^32 + 1024 would read as 1024 if FileStorage narrowed it.
   writeText(dir / "r.yaml",
             "image_width: 4294968320\nimage_height: 768\nfocal_px: 700\ncx: 512\ncy: 384\n"
@@ -135,7 +135,7 @@ TEST(HostileYaml, IntegerBeyondIntIsRefusedNotWrapped) {
 }
 
 TEST(HostileYaml, HugeMatrixIsRefusedBeforeFileStorageAllocatesIt) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "r.yaml",
             "image_width: 64\nimage_height: 48\nfocal_px: 50\ncx: 32\ncy: 24\nbaseline_m: 0.05\n"
             "K1: !!opencv-matrix\n   rows: 100000\n   cols: 100000\n   dt: d\n   data: [ 1. ]\n");
@@ -148,7 +148,7 @@ TEST(HostileYaml, HugeMatrixIsRefusedBeforeFileStorageAllocatesIt) {
 }
 
 TEST(HostileYaml, OversizedAndBinaryFilesAreRefused) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "big.yaml", "a: " + std::string(kMaxYamlBytes, '1') + "\n");
   std::string why;
   EXPECT_FALSE(loadRigFile(dir / "big.yaml", &why));
@@ -164,7 +164,7 @@ TEST(HostileYaml, FilesNbvAndOpenCvWriteStillRead) {
     std::string why;
     EXPECT_TRUE(loadScene(e.path().string(), &why)) << why;
   }
-  ScratchDir dir;
+  TempDir dir;
   // A rig with the full stereo model, as saveRigFile (FileStorage) writes it.
   RigFile rf = smallRig();
   StereoModel m;
@@ -203,7 +203,7 @@ TEST(HostileYaml, FilesNbvAndOpenCvWriteStillRead) {
 // --- 2. ASL data.csv naming "." or a folder --------------------------------------------------
 
 TEST(HostileSequence, AslDataCsvNamingDotOrAFolderIsReportedNotThrown) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   ASSERT_TRUE(saveRigFile(dir / "rig.yaml", smallRig(), &why)) << why;
   const cv::Mat img(6, 8, CV_8UC1, cv::Scalar(100));
@@ -229,7 +229,7 @@ TEST(HostileSequence, AslDataCsvNamingDotOrAFolderIsReportedNotThrown) {
 // --- 6. Images, CSV details ------------------------------------------------------------------
 
 TEST(HostileSequence, PngDeclaringAHugeSizeIsRefusedBeforeDecoding) {
-  ScratchDir dir;
+  TempDir dir;
   std::vector<uchar> png;
   cv::imencode(".png", cv::Mat(6, 8, CV_8UC1, cv::Scalar(7)), png);
   // IHDR width at bytes 16..19 (big endian): 100000.
@@ -265,7 +265,7 @@ TEST(HostileSequence, SixteenBitAndColourPngsConvertToEightBitGrey) {
 }
 
 TEST(HostileCsv, ByteOrderMarkInPosesCsvIsAccepted) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "poses.csv",
             "\xEF\xBB\xBF"
             "frame,x,y,theta\n0,0.5,0.25,0.125\n");
@@ -277,7 +277,7 @@ TEST(HostileCsv, ByteOrderMarkInPosesCsvIsAccepted) {
 }
 
 TEST(HostileCsv, TruncatedLastPosesRowIsReportedAndDropped) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "poses.csv", "frame,x,y,theta\n0,0.5,0.25,0.125\n1,0.5,0.25,0.12");
   std::string why;
   std::vector<std::string> warnings;
@@ -290,7 +290,7 @@ TEST(HostileCsv, TruncatedLastPosesRowIsReportedAndDropped) {
 }
 
 TEST(HostileCsv, TruncatedLastObservationRowIsReportedAndDropped) {
-  ScratchDir dir;
+  TempDir dir;
   const std::string row = "0,-1.5,0,0,3,512.25,498.5,0.5,-13.5,-0.1,-0.15,1e-05,2e-07,3e-05,,\n";
   writeText(dir / "o.csv", std::string(kObservationLogHeader) + "\n" + row + row.substr(0, 30));
   std::string why;
@@ -303,7 +303,7 @@ TEST(HostileCsv, TruncatedLastObservationRowIsReportedAndDropped) {
 }
 
 TEST(HostileCsv, CsvNamedFolderIsAnErrorNotAnException) {
-  ScratchDir dir;
+  TempDir dir;
   fs::create_directories(dir / "poses.csv");
   std::string why;
   EXPECT_FALSE(readPosesCsv(dir / "poses.csv", &why));
@@ -336,7 +336,7 @@ class FileSizeLimit {
 };
 
 TEST(FullDisk, AtomicWriteFailsNamingTheFileAndLeavesNothingUnderTheFinalName) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   {
     FileSizeLimit limit(1000);
@@ -356,7 +356,7 @@ TEST(FullDisk, AtomicWriteFailsNamingTheFileAndLeavesNothingUnderTheFinalName) {
 }
 
 TEST(FullDisk, RigAndSceneSavesFailInsteadOfLeavingEmptyFiles) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   const auto scene = loadScene(kDefaultScene, &why);
   ASSERT_TRUE(scene) << why;
@@ -376,7 +376,7 @@ TEST(FullDisk, RigAndSceneSavesFailInsteadOfLeavingEmptyFiles) {
 }
 
 TEST(FullDisk, RowByRowLogStaysValidToItsLastFullRow) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   auto w = csv::Writer::create(dir / "log.csv", false, &why);
   ASSERT_TRUE(w) << why;
@@ -411,7 +411,7 @@ TEST(FullDisk, RowByRowLogStaysValidToItsLastFullRow) {
 }
 
 TEST(FullDisk, AtomicTableIsOnlyRenamedWhenComplete) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   {
     auto w = csv::Writer::createAtomic(dir / "t.csv", &why);

@@ -8,7 +8,7 @@
 
 using namespace nbv;
 using nbv::test::readText;
-using nbv::test::ScratchDir;
+using nbv::test::TempDir;
 using nbv::test::writeText;
 
 namespace {
@@ -52,7 +52,7 @@ struct SimulatedRun {
 }  // namespace
 
 TEST(ObservationLog, HeaderIsTheDesignContract) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   auto w = ObservationLogWriter::create(dir / "observations.csv", &why);
   ASSERT_TRUE(w) << why;
@@ -66,7 +66,7 @@ TEST(ObservationLog, HeaderIsTheDesignContract) {
 }
 
 TEST(ObservationLog, TimestampColumnIsAppendedLast) {
-  ScratchDir dir;
+  TempDir dir;
   const SimulatedRun run(5);
   ASSERT_GE(run.rows.size(), 2u);
   std::vector<ObservationRow> rows(run.rows.begin(), run.rows.begin() + 2);
@@ -103,7 +103,7 @@ TEST(ObservationLog, TimestampColumnIsAppendedLast) {
 }
 
 TEST(ObservationLog, RowsRoundTripBitForBit) {
-  ScratchDir dir;
+  TempDir dir;
   const SimulatedRun run(40);
   ASSERT_GT(run.rows.size(), 60u);
   std::vector<ObservationRow> rows = run.rows;
@@ -146,7 +146,7 @@ TEST(ObservationLog, RowsRoundTripBitForBit) {
 TEST(ObservationLog, RefusingTheLoggedPixelsReproducesTheEstimates) {
   // Only x_left, x_right and the camera pose are needed to redo eq. (1), (2), (7) and (3)-(6):
   // the fused estimates in the file must follow.
-  ScratchDir dir;
+  TempDir dir;
   const SimulatedRun run(60);
   std::string why;
   {
@@ -175,7 +175,7 @@ TEST(ObservationLog, RefusingTheLoggedPixelsReproducesTheEstimates) {
 }
 
 TEST(ObservationLog, EachFrameIsOnDiskWhenEndFrameReturns) {
-  ScratchDir dir;
+  TempDir dir;
   const SimulatedRun run(3);
   std::string why;
   auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
@@ -191,7 +191,7 @@ TEST(ObservationLog, EachFrameIsOnDiskWhenEndFrameReturns) {
 }
 
 TEST(ObservationLog, WriterRefusesNonFiniteValues) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
   ASSERT_TRUE(w) << why;
@@ -205,7 +205,7 @@ TEST(ObservationLog, WriterRefusesNonFiniteValues) {
 }
 
 TEST(ObservationLogBadInput, WrongHeader) {
-  ScratchDir dir;
+  TempDir dir;
   writeText(dir / "obs.csv", "frame,cam_x\n1,2\n");
   std::string why;
   EXPECT_FALSE(readObservationLog(dir / "obs.csv", &why));
@@ -219,7 +219,7 @@ TEST(ObservationLogBadInput, WrongHeader) {
 }
 
 TEST(ObservationLogBadInput, RowsWithWrongFieldsNameLineAndColumn) {
-  ScratchDir dir;
+  TempDir dir;
   const std::string header = std::string(kObservationLogHeader) + "\n";
   const std::string good = "0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,1e-6,0,2e-6,,\n";
   std::string why;

@@ -7,6 +7,7 @@
 #include "io_test_util.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv_test/rectify_support.hpp"
 
 using namespace nbv;
 
@@ -91,7 +92,7 @@ TEST(Rectifier, RectifiedPointsAreRowAlignedAndTriangulate) {
   // Random points seen by a distorted, rotated rig: after rawToRectified the rows agree and eq. (1)
   // with rectifiedRig() gives back the point in the rectified rig frame.
   const StereoRig nominal = smallRig();
-  const StereoModel model = syntheticStereoModel(nominal);
+  const StereoModel model = test::syntheticStereoModel(nominal);
   std::string why;
   const auto rect = Rectifier::create(model, cv::Size(640, 480), &why);
   ASSERT_TRUE(rect) << why;
@@ -128,7 +129,7 @@ TEST(Rectifier, RectifiedPointsAreRowAlignedAndTriangulate) {
 
 TEST(Rectifier, PointMapsInvertEachOther) {
   const auto rect =
-      Rectifier::create(syntheticStereoModel(smallRig()), cv::Size(640, 480), nullptr);
+      Rectifier::create(test::syntheticStereoModel(smallRig()), cv::Size(640, 480), nullptr);
   ASSERT_TRUE(rect);
   for (int cam = 0; cam < 2; ++cam)
     for (double v = 0.5; v < 480; v += 59.5)
@@ -143,7 +144,7 @@ TEST(Rectifier, PointMapsInvertEachOther) {
 TEST(Rectifier, WarpedImagesAreRectifiedBackToTheirFeatures) {
   // Blobs at known rectified positions; unrectify() warps them into what the distorted cameras
   // would see (checked against the point model), rectify() brings them back.
-  const StereoModel model = syntheticStereoModel(smallRig(), -0.2, 2.0);
+  const StereoModel model = test::syntheticStereoModel(smallRig(), -0.2, 2.0);
   std::string why;
   const auto rect = Rectifier::create(model, cv::Size(640, 480), &why);
   ASSERT_TRUE(rect) << why;
@@ -152,7 +153,7 @@ TEST(Rectifier, WarpedImagesAreRectifiedBackToTheirFeatures) {
     for (double u = 35.7; u < 610; u += 71.9) centres.emplace_back(u, v);
   const cv::Mat ideal = blobImage(cv::Size(640, 480), centres);
   cv::Mat raw_l, raw_r;
-  ASSERT_TRUE(unrectifyPair(model, ideal, ideal, &raw_l, &raw_r, &why)) << why;
+  ASSERT_TRUE(test::unrectifyPair(model, ideal, ideal, &raw_l, &raw_r, &why)) << why;
   cv::Mat back_l, back_r;
   rect->rectify(raw_l, raw_r, &back_l, &back_r);
   double worst_raw = 0, worst_back = 0;
@@ -171,7 +172,7 @@ TEST(Rectifier, WarpedImagesAreRectifiedBackToTheirFeatures) {
 }
 
 TEST(Rectifier, UsesGivenRectificationMatrices) {
-  StereoModel m = syntheticStereoModel(smallRig());
+  StereoModel m = test::syntheticStereoModel(smallRig());
   m.R1 = cv::Mat::eye(3, 3, CV_64F);
   m.R2 = cv::Mat::eye(3, 3, CV_64F);
   m.P1 = (cv::Mat_<double>(3, 4) << 500, 0, 300, 0, 0, 500, 200, 0, 0, 0, 1, 0);
@@ -187,10 +188,10 @@ TEST(Rectifier, UsesGivenRectificationMatrices) {
 }
 
 TEST(Rectifier, RigFileWithFullModelRoundTripsAndRectifies) {
-  nbv::test::ScratchDir dir;
+  nbv::test::TempDir dir;
   RigFile rf;
   rf.rig = smallRig();
-  rf.model = syntheticStereoModel(rf.rig);
+  rf.model = test::syntheticStereoModel(rf.rig);
   std::string why;
   ASSERT_TRUE(saveRigFile(dir / "rig.yaml", rf, &why)) << why;
   const auto back = loadRigFile(dir / "rig.yaml", &why);

@@ -8,10 +8,12 @@
 #include "io_test_util.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv_test/asl_copy.hpp"
+#include "nbv_test/rectify_support.hpp"
 
 using namespace nbv;
 using nbv::test::readText;
-using nbv::test::ScratchDir;
+using nbv::test::TempDir;
 using nbv::test::writeText;
 namespace fs = std::filesystem;
 
@@ -84,7 +86,7 @@ bool contains(const std::string& s, const std::string& part) {
 // --- writing and reading ---------------------------------------------------------------------
 
 TEST(Sequence, WriterOutputReadsBackExactly) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 5);
   EXPECT_TRUE(fs::exists(dir / "left/000004.png"));
   EXPECT_TRUE(fs::exists(dir / "right/000000.png"));
@@ -119,7 +121,7 @@ TEST(Sequence, WriterOutputReadsBackExactly) {
 }
 
 TEST(Sequence, ColourAndSixteenBitImagesAreConvertedToEightBitGreyWithANote) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   auto w = SequenceWriter::create(dir.str(), smallRigFile(), nullptr, &why);
   ASSERT_TRUE(w) << why;
@@ -140,7 +142,7 @@ TEST(Sequence, ColourAndSixteenBitImagesAreConvertedToEightBitGreyWithANote) {
 }
 
 TEST(Sequence, WithoutPosesTheRigIsAtTheOrigin) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   fs::remove(dir / "poses.csv");
   std::string why;
@@ -158,7 +160,7 @@ TEST(Sequence, WithoutPosesTheRigIsAtTheOrigin) {
 
 TEST(Sequence, PosesFileIsFlushedPerFrameWhileTheWriterRuns) {
   // A run killed after frame 2 leaves frames 0..2 complete: read while the writer is still open.
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   auto w = SequenceWriter::create(dir.str(), smallRigFile(), nullptr, &why);
   ASSERT_TRUE(w) << why;
@@ -176,7 +178,7 @@ TEST(Sequence, PosesFileIsFlushedPerFrameWhileTheWriterRuns) {
 }
 
 TEST(Sequence, WriterRejectsBadFramesWithAReason) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   auto w = SequenceWriter::create(dir.str(), smallRigFile(), nullptr, &why);
   ASSERT_TRUE(w) << why;
@@ -199,11 +201,11 @@ TEST(Sequence, WriterRejectsBadFramesWithAReason) {
 // --- ASL / EuRoC layout ----------------------------------------------------------------------
 
 TEST(SequenceAsl, CopyReadsAsTheSameFrames) {
-  ScratchDir dir;
+  TempDir dir;
   const std::string seq_dir = dir / "seq", asl_dir = dir / "asl";
   writeSequence(seq_dir, 4);
   std::string why;
-  ASSERT_TRUE(writeAslCopy(seq_dir, asl_dir, &why)) << why;
+  ASSERT_TRUE(test::writeAslCopy(seq_dir, asl_dir, &why)) << why;
   EXPECT_TRUE(fs::exists(asl_dir + "/mav0/cam0/data/1403636579763555584.png"));
   EXPECT_EQ(readText(asl_dir + "/mav0/cam1/data.csv").substr(0, 26), "#timestamp [ns],filename\n1");
   auto a = SequenceReader::open(seq_dir, "", &why);
@@ -228,10 +230,10 @@ TEST(SequenceAsl, CopyReadsAsTheSameFrames) {
 }
 
 TEST(SequenceAsl, RigComesFromTheGivenPath) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir / "seq", 2);
   std::string why;
-  ASSERT_TRUE(writeAslCopy(dir / "seq", dir / "asl", &why)) << why;
+  ASSERT_TRUE(test::writeAslCopy(dir / "seq", dir / "asl", &why)) << why;
   fs::rename(dir / "asl/rig.yaml", dir / "elsewhere.yaml");
   EXPECT_FALSE(SequenceReader::open(dir / "asl", "", &why));
   EXPECT_TRUE(contains(why, dir / "asl/rig.yaml")) << why;
@@ -241,7 +243,7 @@ TEST(SequenceAsl, RigComesFromTheGivenPath) {
 }
 
 TEST(SequenceAsl, UnmatchedTimestampsAreSkippedAndReported) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   ASSERT_TRUE(saveRigFile(dir / "rig.yaml", smallRigFile(), &why)) << why;
   for (const char* cam : {"cam0", "cam1"})
@@ -272,10 +274,10 @@ TEST(SequenceAsl, UnmatchedTimestampsAreSkippedAndReported) {
 }
 
 TEST(SequenceAsl, MalformedDataCsvNamesFileAndLine) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   writeSequence(dir / "seq", 2);
-  ASSERT_TRUE(writeAslCopy(dir / "seq", dir / "asl", &why)) << why;
+  ASSERT_TRUE(test::writeAslCopy(dir / "seq", dir / "asl", &why)) << why;
   writeText(dir / "asl/mav0/cam1/data.csv", "#timestamp [ns],filename\n12x,a.png\n");
   EXPECT_FALSE(SequenceReader::open(dir / "asl", "", &why));
   EXPECT_EQ(why, dir / "asl/mav0/cam1/data.csv" + ":2: column 1: '12x' is not an integer");
@@ -287,7 +289,7 @@ TEST(SequenceAsl, MalformedDataCsvNamesFileAndLine) {
 // --- bad input: the whole sequence is unusable --------------------------------------------------
 
 TEST(SequenceBadInput, MissingRigFile) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 2);
   fs::remove(dir / "rig.yaml");
   std::string why;
@@ -296,14 +298,14 @@ TEST(SequenceBadInput, MissingRigFile) {
 }
 
 TEST(SequenceBadInput, NoSuchFolder) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   EXPECT_FALSE(SequenceReader::open(dir / "nope", "", &why));
   EXPECT_EQ(why, dir / "nope" + ": no such sequence folder");
 }
 
 TEST(SequenceBadInput, EmptyFolder) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   ASSERT_TRUE(saveRigFile(dir / "rig.yaml", smallRigFile(), &why)) << why;
   EXPECT_FALSE(SequenceReader::open(dir.str(), "", &why));
@@ -315,7 +317,7 @@ TEST(SequenceBadInput, EmptyFolder) {
 }
 
 TEST(SequenceBadInput, MissingRightFolder) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 2);
   fs::remove_all(dir / "right");
   std::string why;
@@ -324,7 +326,7 @@ TEST(SequenceBadInput, MissingRightFolder) {
 }
 
 TEST(SequenceBadInput, StrayFileInLeftIsSkippedWithAWarning) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 2);
   fs::copy_file(dir / "left/000000.png", dir / "left/abc.png");
   std::string why;
@@ -339,7 +341,7 @@ TEST(SequenceBadInput, StrayFileInLeftIsSkippedWithAWarning) {
 }
 
 TEST(SequenceBadInput, PosesMalformedRow) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   writeText(dir / "poses.csv", "frame,x,y,theta\n0,0,0,0\n1,0.5,0\n2,0,0,0\n");
   std::string why;
@@ -348,7 +350,7 @@ TEST(SequenceBadInput, PosesMalformedRow) {
 }
 
 TEST(SequenceBadInput, PosesNaN) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   writeText(dir / "poses.csv", "frame,x,y,theta\n0,0,0,0\n\n1,nan,0,0\n");
   std::string why;
@@ -357,7 +359,7 @@ TEST(SequenceBadInput, PosesNaN) {
 }
 
 TEST(SequenceBadInput, PosesNonNumericFrameAndBadHeader) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   writeText(dir / "poses.csv", "frame,x,y,theta\nfirst,0,0,0\n");
   std::string why;
@@ -369,7 +371,7 @@ TEST(SequenceBadInput, PosesNonNumericFrameAndBadHeader) {
 }
 
 TEST(SequenceBadInput, PosesDuplicateFrame) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   writeText(dir / "poses.csv", "0,0,0,0\n1,0,0,0\n0,1,1,1\n");  // header is optional
   std::string why;
@@ -378,7 +380,7 @@ TEST(SequenceBadInput, PosesDuplicateFrame) {
 }
 
 TEST(SequenceBadInput, TargetsMalformed) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 2);
   writeText(dir / "targets.csv", "id,x,y\n3,1.0,inf\n");
   std::string why;
@@ -389,7 +391,7 @@ TEST(SequenceBadInput, TargetsMalformed) {
 // --- bad input: one frame is skipped, the others are kept ---------------------------------------
 
 TEST(SequenceBadFrame, LeftWithoutRight) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 4);
   fs::remove(dir / "right/000002.png");
   std::string why;
@@ -403,7 +405,7 @@ TEST(SequenceBadFrame, LeftWithoutRight) {
 }
 
 TEST(SequenceBadFrame, RightWithoutLeft) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   fs::remove(dir / "left/000000.png");
   std::string why;
@@ -419,7 +421,7 @@ TEST(SequenceBadFrame, RightWithoutLeft) {
 }
 
 TEST(SequenceBadFrame, LeftAndRightSizesDiffer) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   cv::imwrite(dir / "right/000001.png", noiseImage(9, CV_8UC1, {32, 24}));
   std::string why;
@@ -433,7 +435,7 @@ TEST(SequenceBadFrame, LeftAndRightSizesDiffer) {
 }
 
 TEST(SequenceBadFrame, SizeDiffersFromTheRig) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 2);
   cv::imwrite(dir / "left/000001.png", noiseImage(9, CV_8UC1, {80, 60}));
   cv::imwrite(dir / "right/000001.png", noiseImage(8, CV_8UC1, {80, 60}));
@@ -447,7 +449,7 @@ TEST(SequenceBadFrame, SizeDiffersFromTheRig) {
 }
 
 TEST(SequenceBadFrame, TruncatedPng) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   const std::string victim = dir / "right/000001.png";
   nbv::test::truncateFile(victim, fs::file_size(victim) / 2);
@@ -461,7 +463,7 @@ TEST(SequenceBadFrame, TruncatedPng) {
 }
 
 TEST(SequenceBadFrame, UnreadablePng) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 2);
   writeText(dir / "left/000000.png", "this is not an image");
   writeText(dir / "left/000001.png", "");
@@ -476,7 +478,7 @@ TEST(SequenceBadFrame, UnreadablePng) {
 }
 
 TEST(SequenceBadFrame, CorruptPngDataWithIntactEnd) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 1);
   const std::string victim = dir / "left/000000.png";
   std::string bytes = readText(victim);
@@ -492,7 +494,7 @@ TEST(SequenceBadFrame, CorruptPngDataWithIntactEnd) {
 }
 
 TEST(SequenceBadFrame, FrameMissingFromPosesFile) {
-  ScratchDir dir;
+  TempDir dir;
   writeSequence(dir.str(), 3);
   writeText(dir / "poses.csv", "frame,x,y,theta\n0,1,2,0.5\n2,0,0,0\n");
   std::string why;
@@ -507,7 +509,7 @@ TEST(SequenceBadFrame, FrameMissingFromPosesFile) {
 }
 
 TEST(SequencePng, ReadPngChecksItsInput) {
-  ScratchDir dir;
+  TempDir dir;
   std::string why;
   EXPECT_FALSE(readPng(dir / "missing.png", &why));
   EXPECT_EQ(why, dir / "missing.png" + ": cannot open image");
@@ -522,14 +524,14 @@ TEST(Sequence, UnrectifiedRecordingIsRectifiedWithTheRigFilesModel) {
   // A recording of distorted cameras: rig.yaml carries the full model, the images are the warped
   // views of a rectified scene (bright squares). Reading and rectifying returns the squares to
   // their rectified positions.
-  ScratchDir dir;
+  TempDir dir;
   RigFile rf;
   rf.rig.image_width = 320;
   rf.rig.image_height = 240;
   rf.rig.focal_px = 160.0 / std::tan(35.0 * kPi / 180.0);
   rf.rig.cx = 160.0;
   rf.rig.cy = 120.0;
-  rf.model = syntheticStereoModel(rf.rig);
+  rf.model = test::syntheticStereoModel(rf.rig);
   std::string why;
   const auto rect = Rectifier::create(*rf.model, cv::Size(320, 240), &why);
   ASSERT_TRUE(rect) << why;
@@ -539,7 +541,7 @@ TEST(Sequence, UnrectifiedRecordingIsRectifiedWithTheRigFilesModel) {
   for (const auto& c : centres)
     cv::rectangle(ideal, cv::Rect(int(c.x) - 5, int(c.y) - 5, 11, 11), cv::Scalar(230), cv::FILLED);
   cv::Mat raw_l, raw_r;
-  rect->unrectify(ideal, ideal, &raw_l, &raw_r);
+  test::Unrectifier(*rect).apply(ideal, ideal, &raw_l, &raw_r);
   {
     auto w = SequenceWriter::create(dir.str(), rf, nullptr, &why);
     ASSERT_TRUE(w) << why;

@@ -8,12 +8,13 @@
 #include "io/rig_fixtures.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv_test/asl_copy.hpp"
 
 namespace nbv {
 namespace {
 
 namespace fs = std::filesystem;
-using test::ScratchDir;
+using test::TempDir;
 
 // A nbv-layout sequence of n EuRoC-sized (752x480) gray frames with a placeholder rig.
 void writeEurocSizedSequence(const std::string& dir, int n) {
@@ -34,11 +35,11 @@ void writeEurocSizedSequence(const std::string& dir, int n) {
 }
 
 TEST(SequenceRig, AslSequenceWithoutRigFileUsesItsSensorYamlPair) {
-  ScratchDir dir;
+  TempDir dir;
   writeEurocSizedSequence(dir / "seq", 3);
   std::string why;
-  AslCopyOptions times;
-  ASSERT_TRUE(writeAslCopy(dir / "seq", dir / "asl", &why, times)) << why;
+  test::AslCopyOptions times;
+  ASSERT_TRUE(test::writeAslCopy(dir / "seq", dir / "asl", &why, times)) << why;
   fs::remove(dir / "asl/rig.yaml");
   // Without sensor.yaml: the missing rig is named.
   EXPECT_FALSE(SequenceReader::open(dir / "asl", "", &why));
@@ -72,7 +73,7 @@ TEST(SequenceRig, AslSequenceWithoutRigFileUsesItsSensorYamlPair) {
 }
 
 TEST(SequenceRig, StereoCalibRigTakesTheFirstImageSize) {
-  ScratchDir dir;
+  TempDir dir;
   writeEurocSizedSequence(dir / "seq", 2);
   test::writeStereoCalib(dir / "calib", test::eurocCv(), 0.11);  // a 0.11 m square: b = 1.0 squares
   std::string why;
@@ -89,7 +90,7 @@ TEST(SequenceRig, StereoCalibRigTakesTheFirstImageSize) {
 }
 
 TEST(SequenceRig, TimesCsvGivesTheDesignLayoutAClock) {
-  ScratchDir dir;
+  TempDir dir;
   writeEurocSizedSequence(dir / "seq", 3);
   std::string why;
   auto seq = SequenceReader::open(dir / "seq", "", &why);

@@ -15,6 +15,8 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/replay.hpp"
+#include "nbv_test/asl_copy.hpp"
+#include "nbv_test/rectify_support.hpp"
 #include "pipeline/replay_fixture.hpp"
 
 namespace nbv::replay_test {
@@ -126,7 +128,7 @@ void expectSameSummaryEstimates(const std::string& live_dir, const std::string& 
 
 class Replay : public ::testing::Test {
  protected:
-  ScratchDir scratch_;
+  TempDir scratch_;
   std::string out(const std::string& name = "out") const { return scratch_ / name; }
   CommandResult replay(const std::string& seq, const std::string& out_dir,
                        std::vector<std::string> extra = {}) const {
@@ -336,7 +338,7 @@ TEST_F(Replay, AslCopyOfTheRecordingGivesTheSameResult) {
   ASSERT_TRUE(r.error.empty()) << r.error;
   const fs::path asl = scratch_.path() / "asl";
   std::string why;
-  ASSERT_TRUE(writeAslCopy(r.rec.string(), asl.string(), &why)) << why;
+  ASSERT_TRUE(test::writeAslCopy(r.rec.string(), asl.string(), &why)) << why;
   // The ASL layout has no rig file of its own: the rig comes from --rig.
   fs::remove(asl / "rig.yaml");
   // Pairs are matched by timestamp, not by line: list cam1's images in reverse order.
@@ -363,7 +365,7 @@ TEST_F(Replay, AslWithoutRigOptionNamesTheMissingRigFile) {
   ASSERT_TRUE(r.error.empty()) << r.error;
   const fs::path asl = scratch_.path() / "asl";
   std::string why;
-  ASSERT_TRUE(writeAslCopy(r.rec.string(), asl.string(), &why)) << why;
+  ASSERT_TRUE(test::writeAslCopy(r.rec.string(), asl.string(), &why)) << why;
   fs::remove(asl / "rig.yaml");
   const CommandResult c = replay(asl.string(), out());
   EXPECT_NE(c.exit_code, 0);
@@ -376,7 +378,7 @@ TEST_F(Replay, AslImageWithoutPartnerTimestampIsSkippedAndCounted) {
   ASSERT_TRUE(r.error.empty()) << r.error;
   const fs::path asl = scratch_.path() / "asl";
   std::string why;
-  ASSERT_TRUE(writeAslCopy(r.rec.string(), asl.string(), &why)) << why;
+  ASSERT_TRUE(test::writeAslCopy(r.rec.string(), asl.string(), &why)) << why;
   // Drop frame 1's right image from cam1's list: its left image has no partner.
   const Table cam1 = readTable((asl / "mav0/cam1/data.csv").string());
   ASSERT_EQ(cam1.rows.size(), static_cast<std::size_t>(kShortFrames));
@@ -407,7 +409,7 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
   // images are then warped into what the model's distorted, rotated cameras would see, and the
   // rig file gets the full model: replay must rectify them back.
   const StereoRig nominal;
-  const StereoModel model = syntheticStereoModel(nominal);
+  const StereoModel model = test::syntheticStereoModel(nominal);
   std::string why;
   const auto rectifier =
       Rectifier::create(model, cv::Size(nominal.image_width, nominal.image_height), &why);
@@ -427,13 +429,14 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
                                    scratch_.path());
   ASSERT_EQ(run.exit_code, 0) << run.command << "\n" << run.err;
 
+  const test::Unrectifier unrectifier(*rectifier);
   for (const auto& e : fs::directory_iterator(seq / "left")) {
     const std::string name = e.path().filename().string();
     const cv::Mat l = cv::imread((seq / "left" / name).string(), cv::IMREAD_UNCHANGED);
     const cv::Mat r = cv::imread((seq / "right" / name).string(), cv::IMREAD_UNCHANGED);
     ASSERT_FALSE(l.empty() || r.empty()) << name;
     cv::Mat raw_l, raw_r;
-    rectifier->unrectify(l, r, &raw_l, &raw_r);
+    unrectifier.apply(l, r, &raw_l, &raw_r);
     // The warp really changes the images (distortion and the right camera's rotation).
     ASSERT_GT(cv::norm(l, raw_l, cv::NORM_L1) / static_cast<double>(l.total()), 1.0) << name;
     ASSERT_TRUE(cv::imwrite((seq / "left" / name).string(), raw_l));
@@ -709,7 +712,7 @@ TEST_F(Replay, MemoryStaysFlatInTheSequenceLength) {
 
 TEST(ReplayLibrary, ReportsSkippedFramesThroughProgressAndStats) {
   ASSERT_TRUE(shortRecording().error.empty()) << shortRecording().error;
-  ScratchDir scratch;
+  TempDir scratch;
   const fs::path seq = scratch.path() / "seq";
   copySequence(shortRecording().rec, seq);
   fs::resize_file(seq / "left" / frameFileName(1), 100);
@@ -747,7 +750,7 @@ TEST(ReplayLibrary, ReportsSkippedFramesThroughProgressAndStats) {
 
 TEST(ReplayLibrary, StopFlagEndsTheReplayWithTheOutputsWritten) {
   ASSERT_TRUE(shortRecording().error.empty()) << shortRecording().error;
-  ScratchDir scratch;
+  TempDir scratch;
   ReplayOptions opt;
   opt.sequence_dir = shortRecording().rec.string();
   opt.session.out_dir = scratch / "out";
@@ -779,7 +782,7 @@ TEST(ReplayLibrary, StopFlagEndsTheReplayWithTheOutputsWritten) {
 }
 
 TEST(ReplayLibrary, OpeningFailureNamesTheFile) {
-  ScratchDir scratch;
+  TempDir scratch;
   ReplayOptions opt;
   opt.sequence_dir = scratch / "missing";
   opt.session.out_dir = scratch / "out";

@@ -4,6 +4,7 @@
 
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv_test/asl_copy.hpp"
 #include "pipeline/replay_fixture.hpp"
 
 namespace nbv::replay_test {
@@ -33,7 +34,7 @@ std::string sensorYaml(const StereoRig& rig, int cam) {
 }
 
 TEST(ReplayFormats, AslSequenceWithSensorYamlReplaysWithoutRigAndLogsTheClock) {
-  ScratchDir scratch;
+  TempDir scratch;
   const fs::path rec = scratch.path() / "rec", live = scratch.path() / "live";
   const std::string scene = (fs::path(NBV_DATA_DIR) / "scenes" / "default.yaml").string();
   CommandResult c = runNbv({"run", "--scene", scene, "--steps", std::to_string(kFrames),
@@ -42,8 +43,8 @@ TEST(ReplayFormats, AslSequenceWithSensorYamlReplaysWithoutRigAndLogsTheClock) {
   ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
   const fs::path asl = scratch.path() / "asl";
   std::string why;
-  AslCopyOptions clock;
-  ASSERT_TRUE(writeAslCopy(rec.string(), asl.string(), &why, clock)) << why;
+  test::AslCopyOptions clock;
+  ASSERT_TRUE(test::writeAslCopy(rec.string(), asl.string(), &why, clock)) << why;
   const auto recorded = loadRigFile((rec / "rig.yaml").string(), &why);
   ASSERT_TRUE(recorded) << why;
   fs::remove(asl / "rig.yaml");

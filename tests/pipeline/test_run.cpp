@@ -14,8 +14,8 @@
 #include "nbv/pipeline/tag_tracker.hpp"
 
 using namespace nbv;
+using nbv::testing::readText;
 using nbv::testing::runNbv;
-using nbv::testing::slurp;
 using nbv::testing::TempDir;
 
 namespace {
@@ -69,7 +69,7 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
   EXPECT_LT(frames.at(299).mean_error, 0.5 * frames.at(0).mean_error);
   EXPECT_LT(frames.at(299).worst_trace, 0.05 * frames.at(0).worst_trace);
 
-  const auto summary = nlohmann::json::parse(slurp(tmp / "run/summary.json"));
+  const auto summary = nlohmann::json::parse(readText(tmp / "run/summary.json"));
   EXPECT_EQ(summary["frames"], 300);
   EXPECT_GT(summary["min_fov_constraint"].get<double>(), 0.0);
   EXPECT_EQ(summary["targets"].size(), 4u);
@@ -78,7 +78,7 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
   EXPECT_GT(summary["frames_per_second"].get<double>(), 0.0);
   EXPECT_NEAR(summary["mean_error_m"].get<double>(), frames.at(299).mean_error, 1e-12);
 
-  const std::string traj = slurp(tmp / "run/trajectory.csv");
+  const std::string traj = readText(tmp / "run/trajectory.csv");
   EXPECT_EQ(traj.rfind("frame,x,y,theta,p_x,p_z,objective\n", 0), 0u);
   EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), 301);
 
@@ -124,7 +124,7 @@ TEST(Run, CellsDriveByDefaultAndSummaryReportsBothFusions) {
     EXPECT_LT((e.cov - o.covariance).norm(), 1e-9 * o.covariance.norm()) << "frame " << o.frame;
     ASSERT_TRUE(cells.setOf(o.tag_id)->contains(*o.truth, 1e-9)) << "frame " << o.frame;
   }
-  const auto s = nlohmann::json::parse(slurp(tmp / "run/summary.json"));
+  const auto s = nlohmann::json::parse(readText(tmp / "run/summary.json"));
   EXPECT_EQ(s["fusion"], "cells");
   ASSERT_EQ(s["targets"].size(), 4u);
   for (const auto& [id, t] : s["targets"].items()) {
@@ -249,10 +249,10 @@ TEST(Run, InterruptStopsCleanlyWithOutputsWritten) {
                           "/trajectory.csv') -gt 5 ] && break; sleep 0.1; done; " +
                           "kill -INT $pid; wait $pid; echo $? > '" + (tmp / "rc.txt") + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
-  EXPECT_EQ(slurp(tmp / "rc.txt"), "130\n") << slurp(tmp / "err.txt");
-  const auto summary = nlohmann::json::parse(slurp(out + "/summary.json"));
+  EXPECT_EQ(readText(tmp / "rc.txt"), "130\n") << readText(tmp / "err.txt");
+  const auto summary = nlohmann::json::parse(readText(out + "/summary.json"));
   EXPECT_TRUE(summary["stopped_early"].get<bool>());
   EXPECT_GT(summary["frames"].get<int>(), 5);
-  const std::string traj = slurp(out + "/trajectory.csv");
+  const std::string traj = readText(out + "/trajectory.csv");
   EXPECT_EQ(std::count(traj.begin(), traj.end(), '\n'), summary["frames"].get<int>() + 1);
 }

@@ -11,8 +11,8 @@
 #include "nbv/pipeline/session.hpp"
 
 using namespace nbv;
+using nbv::testing::readText;
 using nbv::testing::runNbv;
-using nbv::testing::slurp;
 using nbv::testing::TempDir;
 
 namespace {
@@ -22,7 +22,7 @@ std::string defaultScene() {
 }
 
 nlohmann::json summaryOf(const std::string& dir) {
-  return nlohmann::json::parse(slurp(dir + "/summary.json"));
+  return nlohmann::json::parse(readText(dir + "/summary.json"));
 }
 
 Mat2 covarianceOf(const nlohmann::json& t) {

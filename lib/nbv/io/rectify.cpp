@@ -158,36 +158,6 @@ void Rectifier::rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left
   cv::remap(right, *right_out, map_x_[1], map_y_[1], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
 }
 
-void Rectifier::unrectify(const cv::Mat& rect_left, const cv::Mat& rect_right, cv::Mat* raw_left,
-                          cv::Mat* raw_right) const {
-  if (inv_x_[0].empty()) {
-    // For every raw pixel (OpenCV coordinates: centre of pixel i at i), where it lands in the
-    // rectified image: undistortPoints with R_i and P_i.
-    std::vector<cv::Point2f> grid;
-    grid.reserve(static_cast<std::size_t>(size_.area()));
-    for (int v = 0; v < size_.height; ++v)
-      for (int u = 0; u < size_.width; ++u)
-        grid.emplace_back(static_cast<float>(u), static_cast<float>(v));
-    for (int i = 0; i < 2; ++i) {
-      std::vector<cv::Point2f> rect;
-      undistort(i, grid, &rect);
-      inv_x_[i].create(size_, CV_32FC1);
-      inv_y_[i].create(size_, CV_32FC1);
-      std::size_t k = 0;
-      for (int v = 0; v < size_.height; ++v) {
-        float* px = inv_x_[i].ptr<float>(v);
-        float* py = inv_y_[i].ptr<float>(v);
-        for (int u = 0; u < size_.width; ++u, ++k) {
-          px[u] = rect[k].x;
-          py[u] = rect[k].y;
-        }
-      }
-    }
-  }
-  cv::remap(rect_left, *raw_left, inv_x_[0], inv_y_[0], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-  cv::remap(rect_right, *raw_right, inv_x_[1], inv_y_[1], cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-}
-
 template <typename Point>
 void Rectifier::undistort(int i, const std::vector<Point>& raw, std::vector<Point>* rect) const {
   if (fisheye_)
@@ -219,6 +189,11 @@ cv::Point2d Rectifier::rawToRectified(int camera, cv::Point2d raw_px) const {
   return dst[0] + cv::Point2d(0.5, 0.5);
 }
 
+void Rectifier::rawToRectifiedCv(int camera, const std::vector<cv::Point2f>& raw,
+                                 std::vector<cv::Point2f>* rect) const {
+  undistort(camera == 0 ? 0 : 1, raw, rect);
+}
+
 cv::Point2d Rectifier::rectifiedToRaw(int camera, cv::Point2d rect_px) const {
   const int i = camera == 0 ? 0 : 1;
   const cv::Matx33d P(P_[i](cv::Rect(0, 0, 3, 3)));
@@ -231,35 +206,6 @@ cv::Point2d Rectifier::rectifiedToRaw(int camera, cv::Point2d rect_px) const {
   else
     cv::projectPoints(obj, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), K_[i], D_[i], img);
   return img[0] + cv::Point2d(0.5, 0.5);
-}
-
-bool unrectifyPair(const StereoModel& model, const cv::Mat& rect_left, const cv::Mat& rect_right,
-                   cv::Mat* raw_left, cv::Mat* raw_right, std::string* why) {
-  if (rect_left.size() != rect_right.size()) {
-    if (why) *why = "unrectifyPair: left and right images differ in size";
-    return false;
-  }
-  const auto rectifier = Rectifier::create(model, rect_left.size(), why);
-  if (!rectifier) return false;
-  rectifier->unrectify(rect_left, rect_right, raw_left, raw_right);
-  return true;
-}
-
-StereoModel syntheticStereoModel(const StereoRig& nominal, double k1, double rotation_deg) {
-  StereoModel m;
-  m.image_size = cv::Size(nominal.image_width, nominal.image_height);
-  const double f = nominal.focal_px;
-  const double cx = nominal.cx - 0.5, cy = nominal.cy - 0.5;  // to OpenCV's pixel convention
-  m.K1 = (cv::Mat_<double>(3, 3) << 1.01 * f, 0, cx + 3.2, 0, 1.01 * f, cy - 2.1, 0, 0, 1);
-  m.K2 = (cv::Mat_<double>(3, 3) << 0.995 * f, 0, cx - 1.7, 0, 0.995 * f, cy + 2.4, 0, 0, 1);
-  m.D1 = (cv::Mat_<double>(1, 5) << k1, 0.3 * k1 * k1, 4e-4, -3e-4, 0.0);
-  m.D2 = (cv::Mat_<double>(1, 5) << 0.9 * k1, 0.2 * k1 * k1, -2e-4, 5e-4, 0.0);
-  cv::Vec3d axis(0.3, 1.0, 0.2);
-  axis *= (rotation_deg * kPi / 180.0) / cv::norm(axis);
-  cv::Rodrigues(axis, m.R);
-  const double b = nominal.baseline_m;
-  m.T = (cv::Mat_<double>(3, 1) << -b, 0.01 * b, 0.02 * b);
-  return m;
 }
 
 }  // namespace nbv

@@ -1,6 +1,5 @@
-// Stereo rectification of unrectified recorded images (OpenCV calib3d), the rectified rig it
-// implies, and the inverse warp that turns rectified (e.g. rendered) images into unrectified ones
-// for tests.
+// Stereo rectification of unrectified recorded images (OpenCV calib3d) and the rectified rig it
+// implies.
 //
 // Pixel conventions. OpenCV's camera matrices (K1, K2, P1, P2) put the centre of pixel i at
 // coordinate i; nbv (lib/CONVENTIONS.md) puts it at i + 0.5. rectifiedRig() therefore
@@ -40,12 +39,6 @@ class Rectifier {
   void rectify(const cv::Mat& left, const cv::Mat& right, cv::Mat* left_out,
                cv::Mat* right_out) const;
 
-  /// The inverse warp, for building unrectified test data: raw(q) = rectified(rect(q)) where
-  /// rect(q) maps a raw pixel through the model (undistort with K, D; rotate by R1/R2; project
-  /// with P1/P2). Raw pixels whose ray falls outside the rectified image are black.
-  void unrectify(const cv::Mat& rect_left, const cv::Mat& rect_right, cv::Mat* raw_left,
-                 cv::Mat* raw_right) const;
-
   /// The rectified rig of nbv: image size as given, f = P1(0,0), cx = P1(0,2) + 0.5,
   /// cy = P1(1,2) + 0.5 and, because P2(0,3) = f T'_x with T'_x = -b the rectified baseline,
   ///   b = -P2(0,3) / P2(0,0)   (in the units of T; nbv expects metres).
@@ -54,6 +47,10 @@ class Rectifier {
   /// Maps a raw pixel of camera 0 (left) or 1 (right) to the rectified image (nbv pixel
   /// convention both sides): q_rect = P_i[:, 0:3] R_i undistort(K_i, D_i, q_raw).
   cv::Point2d rawToRectified(int camera, cv::Point2d raw_px) const;
+  /// rawToRectified for many points at once, in OpenCV's convention (pixel i centred at i) on
+  /// both sides: cv::undistortPoints (cv::fisheye's for that model) with R_i and P_i.
+  void rawToRectifiedCv(int camera, const std::vector<cv::Point2f>& raw,
+                        std::vector<cv::Point2f>* rect) const;
   /// The inverse: the rectified pixel's ray R_i^T P_i[:, 0:3]^-1 (u, v, 1) projected with K_i, D_i.
   cv::Point2d rectifiedToRaw(int camera, cv::Point2d rect_px) const;
 
@@ -79,28 +76,12 @@ class Rectifier {
   bool fisheye_ = false;
   cv::Mat K_[2], D_[2], R_[2], P_[2];  // CV_64F
   cv::Mat map_x_[2], map_y_[2];        // rectified pixel -> raw pixel (CV_32FC1)
-  // Raw pixel -> rectified pixel, built on first use by unrectify() (tests only).
-  mutable cv::Mat inv_x_[2], inv_y_[2];
 };
-
-/// Warps a rectified pair into the unrectified images the model's cameras would have seen:
-/// Rectifier::create(model, rectified size) then unrectify(). False with *why when the model is
-/// unusable or the images do not have the given size.
-bool unrectifyPair(const StereoModel& model, const cv::Mat& rect_left, const cv::Mat& rect_right,
-                   cv::Mat* raw_left, cv::Mat* raw_right, std::string* why);
 
 /// nbv's rectified rig from OpenCV's rectified projections P1, P2 (CV_64F, 3x4; stereoRectify's
 /// layout): f = P1(0,0); cx = P1(0,2) + 0.5 and cy = P1(1,2) + 0.5 (OpenCV puts pixel centres at
 /// i, nbv at i + 0.5); P2(0,3) = f T'_x with T'_x = -b, so the baseline b = |P2(0,3) / P2(0,0)|
 /// (in the units of T; nbv expects metres); image size as given. Checks nothing.
 StereoRig rigFromProjections(const cv::Mat& P1, const cv::Mat& P2, cv::Size image_size);
-
-/// A plausible unrectified model for tests, built around a nominal rectified rig: both cameras
-/// with f and principal point near the nominal ones (a few pixels off), radial/tangential
-/// distortion (k1 = `k1`, small k2, p1, p2), and the right camera rotated by `rotation_deg` about
-/// an oblique axis, T = (-b, small, small). The R1 R2 P1 P2 are left empty (stereoRectify fills
-/// them in Rectifier::create).
-StereoModel syntheticStereoModel(const StereoRig& nominal, double k1 = -0.15,
-                                 double rotation_deg = 1.5);
 
 }  // namespace nbv
