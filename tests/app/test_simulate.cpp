@@ -1,4 +1,5 @@
 // End-to-end tests of `nbv simulate`.
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli_fixture.hpp"

@@ -1,4 +1,5 @@
 // End-to-end tests of `nbv run`, the closed loop on the default rendered scene.
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 

@@ -1,6 +1,7 @@
 // `nbv run` and `nbv replay` with --pixels subpixel: the sub-pixel fusion beside kalman and cells,
 // its detector noise file (--noise), and the option errors.
 #include <Eigen/LU>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli_fixture.hpp"
