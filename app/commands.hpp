@@ -39,6 +39,9 @@ int fail(const std::string& command, const std::string& message, int code = 1);
 /// that gives that value.
 std::string nameOptions(std::string why,
                         const std::vector<std::pair<std::string, std::string>>& phrase_options);
+/// nameOptions for readRig's remedies, as given to a command reading a sequence's rig (--rig;
+/// the file conversions are nbv rig's options).
+std::string nameRigOptions(const std::string& why);
 /// A new folder name under out/ (out/<prefix>-YYYYmmdd-HHMMSS), not yet existing.
 std::string newOutputDir(const std::string& prefix);
 /// Creates dir if needed and checks it can be written; false with *why naming it otherwise.

@@ -1,6 +1,7 @@
 // `nbv run` and `nbv replay` with --pixels subpixel: the sub-pixel fusion beside kalman and cells,
 // its detector noise file (--noise), and the option errors.
 #include <Eigen/LU>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "app/cli_fixture.hpp"
@@ -11,8 +12,8 @@
 #include "nbv/pipeline/session.hpp"
 
 using namespace nbv;
+using nbv::testing::readText;
 using nbv::testing::runNbv;
-using nbv::testing::slurp;
 using nbv::testing::TempDir;
 
 namespace {
@@ -22,7 +23,7 @@ std::string defaultScene() {
 }
 
 nlohmann::json summaryOf(const std::string& dir) {
-  return nlohmann::json::parse(slurp(dir + "/summary.json"));
+  return nlohmann::json::parse(readText(dir + "/summary.json"));
 }
 
 Mat2 covarianceOf(const nlohmann::json& t) {
@@ -226,5 +227,5 @@ TEST(SessionNullWhy, CreateWithBadOptionsReturnsNull) {
   EXPECT_EQ(Session::create(sub, nullptr), nullptr);
   std::string why;
   EXPECT_EQ(Session::create(sub, &why), nullptr);
-  EXPECT_NE(why.find("--pixels subpixel"), std::string::npos) << why;
+  EXPECT_NE(why.find("needs subpixel pixels"), std::string::npos) << why;
 }
