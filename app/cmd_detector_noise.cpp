@@ -88,7 +88,7 @@ int runDetectorNoise(const NoiseArgs& a) {
                 m.eye(e).phi, m.eye(e).sigma_white_px);
   if (!saveDetectorNoise(out, m, &*rep, &why)) return fail("detector-noise", why);
   std::printf("wrote %s\n", out.c_str());
-  return interrupt.flag().load() ? 130 : 0;
+  return interrupt.flag().load() ? kExitInterrupted : 0;
 }
 
 }  // namespace

@@ -57,7 +57,7 @@ int runReplay(const ReplayArgs& a) {
   std::cout << s.out_dir << "\n";
   if (!stats.conversion.empty())
     std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
-  if (stats.stopped) return 130;
+  if (stats.stopped) return kExitInterrupted;
   if (stats.frames == 0) return fail("replay", a.sequence + ": no usable frame");
   if (stats.frames_with_detections == 0) {
     std::fprintf(stderr,

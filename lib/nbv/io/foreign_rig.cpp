@@ -697,7 +697,10 @@ std::optional<RigFile> readWithPartner(const std::string& path, const char* a, c
 std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o, RigReadInfo* info,
                                std::string* why) {
   const auto y = loadYaml(path, why);
-  if (!y) return std::nullopt;
+  if (!y) {
+    if (info && isFile(path)) info->unrecognised = true;
+    return std::nullopt;
+  }
   const YAML::Node& r = y->root;
   if (isOwn(r)) return readOwn(path, o, info, why);
   if (isKalibr(r)) {
@@ -726,6 +729,7 @@ std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o,
                            "a ROS camera_info file describes one camera and its partner "
                            "(left/right) is not beside it",
                            "left.yaml,right.yaml", o, info, why);
+  if (info) info->unrecognised = true;
   return fail(
       path + ": not a rig file of any supported format (supported: " + supportedRigFormats() + ")",
       why);

@@ -54,6 +54,9 @@ struct RigReadInfo {
   double input_focal_px = 0.0;     ///< the left camera's fx as the file gives it
   double rotation_deg = 0.0;       ///< angle of the rotation between the two cameras
   std::vector<std::string> warnings;
+  /// Set when reading failed because a single file's content is no rig of any format (not YAML,
+  /// corrupt YAML, too large, not a map, or no format's keys), rather than a rig with a problem.
+  bool unrecognised = false;
 };
 
 /// The remedies readRig's messages name, in terms of RigReadOptions (the app adds the options of

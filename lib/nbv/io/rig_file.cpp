@@ -118,12 +118,9 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
   // it, with its line.
   if (!isNbvRigFile(path)) {
     std::string foreign_why;
-    auto rig = readRig(path, RigReadOptions{}, nullptr, &foreign_why);
-    std::error_code ec;
-    if (!rig && std::filesystem::is_regular_file(path, ec) &&
-        (foreign_why.find("supported") != std::string::npos ||
-         foreign_why.find("corrupt YAML") != std::string::npos ||
-         foreign_why.find("too large") != std::string::npos)) {
+    RigReadInfo info;
+    auto rig = readRig(path, RigReadOptions{}, &info, &foreign_why);
+    if (!rig && info.unrecognised) {
       cv::FileStorage probe;
       openYamlFile(path, &probe, &foreign_why);
     }

@@ -61,10 +61,10 @@ struct EyeNoise {
 /// defaults: 4 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random poses,
 /// seed 1) on data/scenes/default.yaml; per frame at the run's 0.1 mm step (see the README).
 struct DetectorNoise {
-  EyeNoise left{-0.0464, 0.0562, 0.783, 0.0050};
-  EyeNoise right{-0.0473, 0.0573, 0.793, 0.0050};
-  double sigma_bias_px = 0.0559;  ///< s_b: stationary sd of the error beta shared by both eyes
-  double phi_bias = 0.9985;       ///< phi_b: its AR(1) coefficient per frame, in [0, 1]
+  EyeNoise left{-0.0349, 0.0517, 0.801, 0.0050};
+  EyeNoise right{-0.0335, 0.0502, 0.790, 0.0050};
+  double sigma_bias_px = 0.0629;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.9972;       ///< phi_b: its AR(1) coefficient per frame, in [0, 1]
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
