@@ -101,10 +101,12 @@ struct Autocov {
 };
 
 // Pooled autocovariances about mu of series of length >= 3: per eye at lags 0..2 (ac), and of
-// the common mode (r_L + r_R) / 2 at lags j1 and j2 (Gm).
+// the common mode (r_L + r_R) / 2 at every lag j up to jmax (Gm[j]; only j1 and j >= j2 are
+// computed, the others are 0).
 void pooledAutocovariances(const std::vector<ResidualSeries>& series, const double mu[2],
-                           std::size_t j1, std::size_t j2, Autocov ac[2], double Gm[2]) {
-  double gm[2] = {0, 0}, nm[2] = {0, 0};
+                           std::size_t j1, std::size_t j2, std::size_t jmax, Autocov ac[2],
+                           std::vector<double>* Gm) {
+  std::vector<double> gm(jmax + 1, 0.0), nm(jmax + 1, 0.0);
   for (const auto& s : series) {
     if (s.size() < 3) continue;
     const std::vector<double>* r[2] = {&s.left, &s.right};
@@ -114,16 +116,16 @@ void pooledAutocovariances(const std::vector<ResidualSeries>& series, const doub
           ac[e].g[j] += ((*r[e])[k] - mu[e]) * ((*r[e])[k + j] - mu[e]);
           ac[e].n[j] += 1;
         }
-    const std::size_t lags[2] = {j1, j2};
-    for (int l = 0; l < 2; ++l)
-      for (std::size_t k = 0; k + lags[l] < s.size(); ++k) {
-        const std::size_t q = k + lags[l];
-        gm[l] += 0.25 * (s.left[k] - mu[0] + s.right[k] - mu[1]) *
-                 (s.left[q] - mu[0] + s.right[q] - mu[1]);
-        nm[l] += 1;
+    std::vector<double> c(s.size());
+    for (std::size_t k = 0; k < s.size(); ++k) c[k] = 0.5 * (s.left[k] - mu[0] + s.right[k] - mu[1]);
+    for (std::size_t j = j1; j <= jmax; j = j == j1 ? std::max(j2, j1 + 1) : j + 1)
+      for (std::size_t k = 0; k + j < s.size(); ++k) {
+        gm[j] += c[k] * c[k + j];
+        nm[j] += 1;
       }
   }
-  for (int l = 0; l < 2; ++l) Gm[l] = gm[l] / nm[l];
+  Gm->assign(jmax + 1, 0.0);
+  for (std::size_t j = 0; j <= jmax; ++j) (*Gm)[j] = nm[j] > 0 ? gm[j] / nm[j] : 0.0;
 }
 
 }  // namespace
@@ -207,9 +209,14 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
   }
   DetectorNoise m;
   const double mu[2] = {sum[0] / n, sum[1] / n};
+  // The longest lag j2 may grow to: a third of the longest series, at most lag_longest.
+  std::size_t longest = 0;
+  for (const auto& s : series) longest = std::max(longest, s.size());
+  const std::size_t jmax =
+      std::max(j2, std::min(longest / 3, static_cast<std::size_t>(opt.lag_longest)));
   Autocov ac[2];
-  double Gm[2];
-  pooledAutocovariances(series, mu, j1, j2, ac, Gm);
+  std::vector<double> Gm;
+  pooledAutocovariances(series, mu, j1, j2, jmax, ac, &Gm);
   double sb2 = 0.0, pb = 0.0;
   for (int iter = 0; iter < 3; ++iter) {
     // (N4): the slow shared part from the long lags, the fast remainder removed.
@@ -219,10 +226,14 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
         f += 0.25 * m.eye(e).sigma_ar_px * m.eye(e).sigma_ar_px * std::pow(m.eye(e).phi, j);
       return f;
     };
-    const double G1 = Gm[0] - fastCommon(static_cast<double>(j1));
-    const double G2 = Gm[1] - fastCommon(static_cast<double>(j2));
+    const double G1 = Gm[j1] - fastCommon(static_cast<double>(j1));
+    // j2: the first lag from lag_long on where the slow part has fallen to half of G1 (or jmax),
+    // so that the ratio of (N4) is well measured however slowly the shared error drifts.
+    std::size_t jl = j2;
+    while (jl < jmax && Gm[jl] - fastCommon(static_cast<double>(jl)) > 0.5 * G1) ++jl;
+    const double G2 = Gm[jl] - fastCommon(static_cast<double>(jl));
     if (G1 > 0.0 && G2 > 0.0) {
-      pb = std::min(std::pow(G2 / G1, 1.0 / static_cast<double>(j2 - j1)), 1.0);
+      pb = std::min(std::pow(G2 / G1, 1.0 / static_cast<double>(jl - j1)), 1.0);
       sb2 = G1 / std::pow(pb, static_cast<double>(j1));
     } else {
       pb = 0.0;

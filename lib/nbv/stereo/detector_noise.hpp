@@ -27,7 +27,9 @@
 //
 // Fitting (fitDetectorNoise) on series of consecutive frames, about the pooled means mu_e:
 //   slow part from two long lags j1 < j2 of the common mode, where the fast part has died out
-//   (its remainder, from the previous iterate, is subtracted; three iterations):
+//   (its remainder, from the previous iterate, is subtracted; three iterations); j2 is the first
+//   lag from lag_long on where G has fallen to G(j1) / 2, so that the ratio is well measured
+//   however slowly the shared error drifts:
 //     phi_b = (G(j2) / G(j1))^(1 / (j2 - j1)),  s_b^2 = G(j1) / phi_b^j1,
 //     G(j) = gamma_m(j) - (s_c,L^2 phi_L^j + s_c,R^2 phi_R^j) / 4;                         (N4)
 //   fast part per eye from g(j) = gamma_e(j) - s_b^2 phi_b^j at lags 0, 1, 2:
@@ -112,7 +114,10 @@ ResidualStats residualStats(const std::vector<ResidualSeries>& series);
 
 struct NoiseFitOptions {
   int lag_short = 30;           ///< j1 of (N4), frames
-  int lag_long = 90;            ///< j2 of (N4), frames (> j1)
+  int lag_long = 90;            ///< the least j2 of (N4), frames (> j1)
+  /// j2 grows from lag_long until the slow part has fallen to half its value at j1, up to this
+  /// and a third of the longest series.
+  int lag_longest = 600;
   double min_white_px = 0.005;  ///< floor of s_w (the fusion needs some white noise)
 };
 
