@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <string>
@@ -48,12 +49,15 @@ int main(int argc, char** argv) {
   SubpixelOptions opt;
   std::vector<std::string> runs;
   bool fit = false;
+  double travel = -1.0;  // --travel M: override the model's travel_per_step_m
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--noise" && i + 1 < argc) {
       noise_file = argv[++i];
     } else if (a == "--fit") {
       fit = true;
+    } else if (a == "--travel" && i + 1 < argc) {
+      travel = std::atof(argv[++i]);
     } else if (a == "--rig" && i + 1 < argc) {
       rig_file = argv[++i];
     } else if (a == "--bias" && i + 1 < argc) {
@@ -124,6 +128,7 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
+  if (travel >= 0.0) noise.travel_per_step_m = travel;
   std::printf(
       "noise: mu %.4f/%.4f  s_b %.4f phi_b %.4f  s_c %.4f/%.4f  phi %.3f/%.3f  s_w %.4f/%.4f px; "
       "bias %s\n",

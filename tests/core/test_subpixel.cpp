@@ -448,3 +448,40 @@ TEST(SubpixelFusionMap, MatchesSubpixelFusionAndCountsRejections) {
   EXPECT_EQ(map->size(), 1u);
   EXPECT_EQ(map->rejected(), 2);
 }
+
+// The travel clock of (N2): a rig moving exactly travel_per_step_m per frame advances one step
+// per frame, so the fusion is the frame clock's; a rig that stands still sees the same image, so
+// the correlated parts never decorrelate and the covariance stays far above the frame clock's.
+TEST(SubpixelFusion, TravelClockCountsTheRigsMotionNotTheFrames) {
+  const StereoRig rig;
+  DetectorNoise frames_clock = correlatedModel();
+  frames_clock.travel_per_step_m = 0.0;
+  DetectorNoise travel_clock = frames_clock;
+  travel_clock.travel_per_step_m = 0.0007 * std::sqrt(2.0);  // pathPose's travel per frame
+  SubpixelFusion by_frames(rig, frames_clock), by_travel(rig, travel_clock);
+  for (int k = 0; k < 300; ++k) {
+    auto u = projectGlobal(rig, pathPose(k), kTargets[1]);
+    ASSERT_TRUE(u);
+    ASSERT_NE(by_frames.update(0, k, pathPose(k), u->x(), u->y()), nullptr);
+    ASSERT_NE(by_travel.update(0, k, pathPose(k), u->x(), u->y()), nullptr);
+  }
+  const Mat2 Pf = by_frames.find(0)->cov, Pt = by_travel.find(0)->cov;
+  EXPECT_LT((Pf - Pt).norm(), 1e-9 * Pf.norm());
+
+  SubpixelFusion still_frames(rig, frames_clock), still_travel(rig, travel_clock);
+  const Pose2 pose = pathPose(0);
+  auto u = projectGlobal(rig, pose, kTargets[1]);
+  ASSERT_TRUE(u);
+  for (int k = 0; k < 1000; ++k) {
+    ASSERT_NE(still_frames.update(0, k, pose, u->x(), u->y()), nullptr);
+    ASSERT_NE(still_travel.update(0, k, pose, u->x(), u->y()), nullptr);
+  }
+  // 1000 frames are 10 correlation times of the drift on the frame clock, none on the travel
+  // clock: the still rig's covariance stays at what one view's correlated noise allows.
+  EXPECT_GT(still_travel.find(0)->cov.trace(), 5.0 * still_frames.find(0)->cov.trace());
+  Mat2 J_p_x;
+  triangulate(rig, u->x() - rig.cx, u->y() - rig.cx, &J_p_x);
+  const Vec2 a = pose.R_CtoG() * J_p_x * Vec2::Ones();
+  const double floor = travel_clock.sigma_bias_px * travel_clock.sigma_bias_px * a.squaredNorm();
+  EXPECT_GE(a.normalized().dot(still_travel.find(0)->cov * a.normalized()), 0.999 * floor);
+}

@@ -34,12 +34,14 @@ TEST(NoiseFile, RoundTrip) {
   m.right = EyeNoise{-0.03, 0.04, 0.8, 0.02};
   m.sigma_bias_px = 0.05;
   m.phi_bias = 0.99;
+  m.travel_per_step_m = 3.7e-5;
   std::string why;
   ASSERT_TRUE(saveDetectorNoise(tmp / "n.yaml", m, nullptr, &why)) << why;
   auto back = loadDetectorNoise(tmp / "n.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->sigma_bias_px, m.sigma_bias_px);
   EXPECT_EQ(back->phi_bias, m.phi_bias);
+  EXPECT_EQ(back->travel_per_step_m, m.travel_per_step_m);
   for (Eye e : kEyes) {
     EXPECT_EQ(back->eye(e).mean_px, m.eye(e).mean_px);
     EXPECT_EQ(back->eye(e).sigma_ar_px, m.eye(e).sigma_ar_px);
@@ -51,6 +53,10 @@ TEST(NoiseFile, RoundTrip) {
   back = loadDetectorNoise(tmp / "hand.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->right.phi, 0.8);
+  EXPECT_EQ(back->travel_per_step_m, 0.0);  // optional: without it, a clock of frames
+  writeFile(tmp / "travel.yaml", std::string(kNoiseFile) + "travel_per_step_m: -1\n");
+  EXPECT_FALSE(loadDetectorNoise(tmp / "travel.yaml", &why));
+  EXPECT_NE(why.find("travel_per_step_m"), std::string::npos) << why;
 }
 
 TEST(NoiseFile, BadFilesNameTheProblem) {
@@ -143,6 +149,12 @@ TEST(DetectorNoiseStudy, PlannedPathsFollowTheRunsTrajectory) {
       EXPECT_LT(worst, 1e-9);  // the CSV's 17 significant digits
     else
       EXPECT_GT(worst, 1e-4);
+    // The clock: the paths' mean travel per frame.
+    double travel = 0.0;
+    for (std::size_t k = 1; k < rep->paths[0].size(); ++k)
+      travel += (rep->paths[0][k].r - rep->paths[0][k - 1].r).norm();
+    EXPECT_NEAR(rep->model.travel_per_step_m, travel / (frames - 1), 1e-15);
+    EXPECT_GT(rep->model.travel_per_step_m, 0.0);
   }
 }
 

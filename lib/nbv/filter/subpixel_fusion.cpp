@@ -75,12 +75,12 @@ bool SubpixelFusion::initialize(Track* t, const Pose2& pose, const Vec2& z,
   return true;
 }
 
-void SubpixelFusion::predict(Track* t, int gap) const {
+void SubpixelFusion::predict(Track* t, double steps) const {
   // F and Qd of the header: state i decays by phi^g and gains s^2 (1 - phi^(2 g)).
   const double phi[3] = {noise_.phi_bias, noise_.left.phi, noise_.right.phi};
   const double sd[3] = {noise_.sigma_bias_px, noise_.left.sigma_ar_px, noise_.right.sigma_ar_px};
   for (int j = 0; j < 3; ++j) {
-    const double a = std::pow(phi[j], gap);
+    const double a = std::pow(phi[j], steps);
     const int i = 2 + j;
     t->s(i) *= a;
     t->P.row(i) *= a;
@@ -147,6 +147,7 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
     Track t;
     if (!initialize(&t, pose, z, why)) return nullptr;
     t.last_frame = frame;
+    t.last_position = pose.r;
     it = tracks_.emplace(id, t).first;
   } else {
     Track t = it->second;
@@ -157,9 +158,10 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
       setWhy(why, msg.str());
       return nullptr;
     }
-    predict(&t, frame - t.last_frame);
+    predict(&t, noise_.steps((pose.r - t.last_position).norm(), frame - t.last_frame));
     if (!correct(&t, pose, z, why)) return nullptr;
     t.last_frame = frame;
+    t.last_position = pose.r;
     it->second = t;
   }
   TargetEstimate& e = estimates_[id];

@@ -9,7 +9,9 @@
 //                                  shared by both eyes (px); c_e: the fast AR(1) noise of eye e
 //                                  (px), all at the current frame.
 //
-// Prediction over a gap of g frames (x, y are static; (N2) for beta and c_e):
+// Prediction over g steps of the model's clock (N2): g = |r_k - r_prev| / travel_per_step_m, the
+// rig's travel since the target's previous observation, or the number of frames when the model
+// has no travel clock (x, y are static):
 //   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, phi_b^g, phi_L^g, phi_R^g),
 //   Qd = diag(0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
 //
@@ -104,10 +106,11 @@ class SubpixelFusion {
     State s = State::Zero();
     Cov P = Cov::Zero();
     int last_frame = 0;
+    Vec2 last_position = Vec2::Zero();  ///< the rig's position at the previous observation
   };
   bool initialize(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
   bool correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
-  void predict(Track* t, int gap) const;
+  void predict(Track* t, double steps) const;
 
   StereoRig rig_;
   DetectorNoise noise_;

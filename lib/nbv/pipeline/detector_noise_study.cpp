@@ -143,6 +143,15 @@ bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSer
     if (why) *why = "cannot fit the detector noise model: " + *why;
     return false;
   }
+  // The clock of (N2): the coefficients are per frame of these paths, so one step is their mean
+  // travel per frame.
+  double travel = 0.0, moves = 0.0;
+  for (const auto& path : rep->paths)
+    for (std::size_t k = 1; k < path.size(); ++k) {
+      travel += (path[k].r - path[k - 1].r).norm();
+      moves += 1;
+    }
+  rep->model.travel_per_step_m = moves > 0 ? travel / moves : 0.0;
   return true;
 }
 
@@ -360,8 +369,12 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
     ++prog.done;
     if (progress) progress(prog);
     if (status == ReadStatus::Skipped) continue;
-    if (frame.index != last_index + 1) series.close();  // a gap ends every series
+    if (frame.index != last_index + 1) {  // a gap ends every series
+      series.close();
+      rep.paths.emplace_back();
+    }
     last_index = frame.index;
+    rep.paths.back().push_back(*frame.pose);
     if (rectifier) {
       rectifier->rectify(frame.left, frame.right, &left, &right);
     } else {
@@ -415,8 +428,10 @@ bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
     fs.writeComment(
         "Detector noise model: u = pi(x) + mean_px + beta_k + c_k + w_k per eye; beta shared by "
         "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
-        "(sigma_white_px). Pixels, per frame.");
-    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias;
+        "(sigma_white_px). Pixels; one AR(1) step is travel_per_step_m of the rig's travel (0: "
+        "a frame).");
+    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias << "travel_per_step_m"
+       << m.travel_per_step_m;
     for (Eye e : kEyes) {
       const EyeNoise& n = m.eye(e);
       fs << toString(e) << "{"
@@ -458,6 +473,10 @@ std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::str
     if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
       return fail("missing or non-numeric key sigma_bias_px");
     if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
+    // Optional (files written before the travel clock): 0, a clock of frames.
+    m.travel_per_step_m = 0.0;
+    if (!fs["travel_per_step_m"].empty() && !number(fs["travel_per_step_m"], &m.travel_per_step_m))
+      return fail("non-numeric key travel_per_step_m");
     for (Eye e : kEyes) {
       const std::string name = toString(e);
       const cv::FileNode node = fs[name];

@@ -6,7 +6,9 @@
 // Noise file (written by saveDetectorNoise, read by loadDetectorNoise):
 //   %YAML:1.0
 //   sigma_bias_px: s_b                     the drifting error shared by both eyes, px
-//   phi_bias: phi_b                        its AR(1) coefficient per frame (1: a constant bias)
+//   phi_bias: phi_b                        its AR(1) coefficient per step (1: a constant bias)
+//   travel_per_step_m: v                   the clock: the rig's travel per step, m (optional; 0
+//                                          or absent: one step per frame)
 //   left: { mean_px: mu_L, sigma_ar_px: s_c,L, phi: phi_L, sigma_white_px: s_w,L }
 //   right: { ... the same for the right eye }
 //   report: { ... }                         optional: what the study measured (ignored on load)
@@ -63,7 +65,9 @@ struct DetectorNoiseReport {
   ResidualStats random;  ///< random poses (each observation its own series)
   ResidualStats moving;  ///< slowly moving poses (one series per tag and path)
   DetectorNoise model;   ///< fitted to the moving series (and random samples for mu)
-  std::vector<std::vector<Pose2>> paths;  ///< the rig poses of each moving path, frame by frame
+  /// The rig poses of each moving path (a sequence: each run of consecutive frames), frame by
+  /// frame; their mean travel per frame is the model's travel_per_step_m.
+  std::vector<std::vector<Pose2>> paths;
 };
 
 struct NoiseStudyProgress {

@@ -326,7 +326,8 @@ json detectorNoiseJson(const SessionOptions& o) {
           {"left", eye(dn.left)},
           {"right", eye(dn.right)},
           {"sigma_bias_px", dn.sigma_bias_px},
-          {"phi_bias", dn.phi_bias}};
+          {"phi_bias", dn.phi_bias},
+          {"travel_per_step_m", dn.travel_per_step_m}};
 }
 
 /// Per target, the fusion in use: estimate, covariance, trace, updates and (with truth) the

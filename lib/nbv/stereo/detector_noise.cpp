@@ -59,6 +59,8 @@ bool DetectorNoise::isValid(std::string* why) const {
     msg << "sigma_bias_px must be finite and >= 0, got " << sigma_bias_px;
   if (msg.str().empty() && !(phi_bias >= 0.0 && phi_bias <= 1.0))
     msg << "phi_bias must be in [0, 1], got " << phi_bias;
+  if (msg.str().empty() && (!std::isfinite(travel_per_step_m) || travel_per_step_m < 0.0))
+    msg << "travel_per_step_m must be finite and >= 0, got " << travel_per_step_m;
   if (msg.str().empty()) return true;
   if (why) *why = msg.str();
   return false;
@@ -117,7 +119,8 @@ void pooledAutocovariances(const std::vector<ResidualSeries>& series, const doub
           ac[e].n[j] += 1;
         }
     std::vector<double> c(s.size());
-    for (std::size_t k = 0; k < s.size(); ++k) c[k] = 0.5 * (s.left[k] - mu[0] + s.right[k] - mu[1]);
+    for (std::size_t k = 0; k < s.size(); ++k)
+      c[k] = 0.5 * (s.left[k] - mu[0] + s.right[k] - mu[1]);
     for (std::size_t j = j1; j <= jmax; j = j == j1 ? std::max(j2, j1 + 1) : j + 1)
       for (std::size_t k = 0; k + j < s.size(); ++k) {
         gm[j] += c[k] * c[k + j];

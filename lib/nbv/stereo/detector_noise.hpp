@@ -14,7 +14,12 @@
 //             bearing of the target (both columns alike), not its depth;
 //   c_{e,k}   fast frame-to-frame correlated noise, AR(1) per eye, independent between the eyes;
 //   w_{e,k}   white noise, w ~ N(0, s_w,e^2), independent of everything else.
-// For a gap of g frames since the target's previous observation the AR(1) parts evolve as
+// The clock. The detector's error is a function of the image, and a rig that stands still sees
+// the same image: the AR(1) parts decorrelate as the rig moves, not as time passes. One step of
+// the model is travel_per_step_m of the rig's travel (the mean travel per frame of the study's
+// paths, where the coefficients were measured per frame); a target observed again after the rig
+// moved by |r_k - r_prev| advances g = |r_k - r_prev| / travel_per_step_m steps (0: g = the number
+// of frames, a clock of time). Over g steps the AR(1) parts evolve as
 //   a_k = phi^g a_{k-g} + eta,  eta ~ N(0, s^2 (1 - phi^(2 g)))                            (N2)
 // with (phi, s) = (phi_b, s_b) for beta and (phi_e, s_c,e) for c_e.
 //
@@ -66,7 +71,9 @@ struct DetectorNoise {
   EyeNoise left{-0.0349, 0.0517, 0.801, 0.0050};
   EyeNoise right{-0.0335, 0.0502, 0.790, 0.0050};
   double sigma_bias_px = 0.0629;  ///< s_b: stationary sd of the error beta shared by both eyes
-  double phi_bias = 0.9972;       ///< phi_b: its AR(1) coefficient per frame, in [0, 1]
+  double phi_bias = 0.9972;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
+  /// The clock of (N2): the rig's travel per step, metres; 0: one step per frame.
+  double travel_per_step_m = 0.0;
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
@@ -76,7 +83,12 @@ struct DetectorNoise {
   double sigmaTotal(Eye e) const;
   /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
   double lag1Correlation(Eye e) const;
-  /// Every value finite, sds >= 0, phi_e in [0, 1), phi_b in [0, 1], s_w > 0 in each eye.
+  /// Steps of (N2) between two observations `frames` frames and `travel_m` of rig travel apart.
+  double steps(double travel_m, int frames) const {
+    return travel_per_step_m > 0.0 ? travel_m / travel_per_step_m : static_cast<double>(frames);
+  }
+  /// Every value finite, sds >= 0, phi_e in [0, 1), phi_b in [0, 1], s_w > 0 in each eye,
+  /// travel_per_step_m >= 0.
   /// Otherwise false with *why naming the value.
   bool isValid(std::string* why = nullptr) const;
 };
@@ -113,8 +125,8 @@ struct ResidualStats {
 ResidualStats residualStats(const std::vector<ResidualSeries>& series);
 
 struct NoiseFitOptions {
-  int lag_short = 30;           ///< j1 of (N4), frames
-  int lag_long = 90;            ///< the least j2 of (N4), frames (> j1)
+  int lag_short = 30;  ///< j1 of (N4), frames
+  int lag_long = 90;   ///< the least j2 of (N4), frames (> j1)
   /// j2 grows from lag_long until the slow part has fallen to half its value at j1, up to this
   /// and a third of the longest series.
   int lag_longest = 600;
