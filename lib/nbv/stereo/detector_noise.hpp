@@ -66,14 +66,14 @@ struct EyeNoise {
 
 /// The detector noise model (N1)-(N2). The defaults were measured by `nbv detector-noise` (its
 /// defaults: 4 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random poses,
-/// seed 1) on data/scenes/default.yaml; per frame at the run's 0.1 mm step (see the README).
+/// seed 1) on data/scenes/default.yaml (see the README).
 struct DetectorNoise {
-  EyeNoise left{-0.0349, 0.0517, 0.801, 0.0050};
-  EyeNoise right{-0.0335, 0.0502, 0.790, 0.0050};
-  double sigma_bias_px = 0.0629;  ///< s_b: stationary sd of the error beta shared by both eyes
-  double phi_bias = 0.9972;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
+  EyeNoise left{-0.0349, 0.0513, 0.798, 0.0050};
+  EyeNoise right{-0.0335, 0.0498, 0.787, 0.0050};
+  double sigma_bias_px = 0.0631;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.9969;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
   /// The clock of (N2): the rig's travel per step, metres; 0: one step per frame.
-  double travel_per_step_m = 0.0;
+  double travel_per_step_m = 4.50e-5;
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
