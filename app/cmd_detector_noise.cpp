@@ -80,7 +80,8 @@ int runDetectorNoise(const NoiseArgs& a) {
   printStats("slowly moving poses", rep->moving);
   const DetectorNoise& m = rep->model;
   std::printf("model (u = pi(x) + mean + beta + c + w):\n");
-  std::printf("  clock: one step per %.4f mm of the rig's travel\n", 1e3 * m.travel_per_step_m);
+  std::printf("  clock: one step per %.4f px of the tags' image change (half size %.3f m)\n",
+              m.step_image_px, m.clock_half_size_m);
   std::printf("  shared drift beta: sd %.4f px, phi_b %.4f per step\n", m.sigma_bias_px,
               m.phi_bias);
   for (Eye e : kEyes)

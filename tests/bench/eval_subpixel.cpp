@@ -49,15 +49,15 @@ int main(int argc, char** argv) {
   SubpixelOptions opt;
   std::vector<std::string> runs;
   bool fit = false;
-  double travel = -1.0;  // --travel M: override the model's travel_per_step_m
+  double clock_px = -1.0;  // --clock-px V: override the model's step_image_px
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--noise" && i + 1 < argc) {
       noise_file = argv[++i];
     } else if (a == "--fit") {
       fit = true;
-    } else if (a == "--travel" && i + 1 < argc) {
-      travel = std::atof(argv[++i]);
+    } else if (a == "--clock-px" && i + 1 < argc) {
+      clock_px = std::atof(argv[++i]);
     } else if (a == "--rig" && i + 1 < argc) {
       rig_file = argv[++i];
     } else if (a == "--bias" && i + 1 < argc) {
@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
       return 1;
     }
   }
-  if (travel >= 0.0) noise.travel_per_step_m = travel;
+  if (clock_px >= 0.0) noise.step_image_px = clock_px;
   std::printf(
       "noise: mu %.4f/%.4f  s_b %.4f phi_b %.4f  s_c %.4f/%.4f  phi %.3f/%.3f  s_w %.4f/%.4f px; "
       "bias %s\n",

@@ -449,39 +449,64 @@ TEST(SubpixelFusionMap, MatchesSubpixelFusionAndCountsRejections) {
   EXPECT_EQ(map->rejected(), 2);
 }
 
-// The travel clock of (N2): a rig moving exactly travel_per_step_m per frame advances one step
-// per frame, so the fusion is the frame clock's; a rig that stands still sees the same image, so
-// the correlated parts never decorrelate and the covariance stays far above the frame clock's.
-TEST(SubpixelFusion, TravelClockCountsTheRigsMotionNotTheFrames) {
+// (N7): the image change is the centre columns' motion plus the scale's.
+TEST(ImageChange, IsTheCentreAndScaleMotionOfTheTag) {
+  const StereoRig rig;
+  const Pose2 a = pathPose(0);
+  const Vec2 x = kTargets[1];
+  EXPECT_EQ(*imageChangePx(rig, a, a, x, 0.1), 0.0);
+  Pose2 b = a;
+  b.r += 0.01 * (x - a.r).normalized();  // 1 cm straight at the target
+  b.theta += 0.002;
+  const Vec2 ua = *projectGlobal(rig, a, x), ub = *projectGlobal(rig, b, x);
+  const double za = a.toCamera(x).y(), zb = b.toCamera(x).y();
+  const double expected =
+      0.5 * ((ub - ua).cwiseAbs().sum()) + 0.1 * rig.focal_px * std::abs(zb - za) / (zb * zb);
+  EXPECT_NEAR(*imageChangePx(rig, a, b, x, 0.1), expected, 1e-12);
+  EXPECT_GT(*imageChangePx(rig, a, b, x, 0.1), *imageChangePx(rig, a, b, x, 0.0));
+  Pose2 behind = a;
+  behind.theta += 3.14159;
+  EXPECT_FALSE(imageChangePx(rig, a, behind, x, 0.1));
+}
+
+// The image clock of (N2): along a path whose image changes about one unit per frame the
+// covariance is close to the frame clock's; a rig that stands still sees the same image, so the
+// correlated parts never decorrelate and the covariance stays far above the frame clock's.
+TEST(SubpixelFusion, ImageClockCountsTheImagesChangeNotTheFrames) {
   const StereoRig rig;
   DetectorNoise frames_clock = correlatedModel();
-  frames_clock.travel_per_step_m = 0.0;
-  DetectorNoise travel_clock = frames_clock;
-  travel_clock.travel_per_step_m = 0.0007 * std::sqrt(2.0);  // pathPose's travel per frame
-  SubpixelFusion by_frames(rig, frames_clock), by_travel(rig, travel_clock);
+  frames_clock.step_image_px = 0.0;
+  DetectorNoise image_clock = frames_clock;
+  double change = 0.0;
+  for (int k = 1; k < 300; ++k)
+    change += *imageChangePx(rig, pathPose(k - 1), pathPose(k), kTargets[1], 0.1) / 299.0;
+  image_clock.step_image_px = change;
+  image_clock.clock_half_size_m = 0.1;
+  SubpixelFusion by_frames(rig, frames_clock), by_image(rig, image_clock);
   for (int k = 0; k < 300; ++k) {
     auto u = projectGlobal(rig, pathPose(k), kTargets[1]);
     ASSERT_TRUE(u);
     ASSERT_NE(by_frames.update(0, k, pathPose(k), u->x(), u->y()), nullptr);
-    ASSERT_NE(by_travel.update(0, k, pathPose(k), u->x(), u->y()), nullptr);
+    ASSERT_NE(by_image.update(0, k, pathPose(k), u->x(), u->y()), nullptr);
   }
-  const Mat2 Pf = by_frames.find(0)->cov, Pt = by_travel.find(0)->cov;
-  EXPECT_LT((Pf - Pt).norm(), 1e-9 * Pf.norm());
+  const double tf = by_frames.find(0)->cov.trace(), ti = by_image.find(0)->cov.trace();
+  EXPECT_LT(ti, 1.5 * tf);
+  EXPECT_GT(ti, tf / 1.5);
 
-  SubpixelFusion still_frames(rig, frames_clock), still_travel(rig, travel_clock);
+  SubpixelFusion still_frames(rig, frames_clock), still_image(rig, image_clock);
   const Pose2 pose = pathPose(0);
   auto u = projectGlobal(rig, pose, kTargets[1]);
   ASSERT_TRUE(u);
   for (int k = 0; k < 1000; ++k) {
     ASSERT_NE(still_frames.update(0, k, pose, u->x(), u->y()), nullptr);
-    ASSERT_NE(still_travel.update(0, k, pose, u->x(), u->y()), nullptr);
+    ASSERT_NE(still_image.update(0, k, pose, u->x(), u->y()), nullptr);
   }
-  // 1000 frames are 10 correlation times of the drift on the frame clock, none on the travel
+  // 1000 frames are 10 correlation times of the drift on the frame clock, none on the image
   // clock: the still rig's covariance stays at what one view's correlated noise allows.
-  EXPECT_GT(still_travel.find(0)->cov.trace(), 5.0 * still_frames.find(0)->cov.trace());
+  EXPECT_GT(still_image.find(0)->cov.trace(), 5.0 * still_frames.find(0)->cov.trace());
   Mat2 J_p_x;
   triangulate(rig, u->x() - rig.cx, u->y() - rig.cx, &J_p_x);
   const Vec2 a = pose.R_CtoG() * J_p_x * Vec2::Ones();
-  const double floor = travel_clock.sigma_bias_px * travel_clock.sigma_bias_px * a.squaredNorm();
-  EXPECT_GE(a.normalized().dot(still_travel.find(0)->cov * a.normalized()), 0.999 * floor);
+  const double floor = image_clock.sigma_bias_px * image_clock.sigma_bias_px * a.squaredNorm();
+  EXPECT_GE(a.normalized().dot(still_image.find(0)->cov * a.normalized()), 0.999 * floor);
 }

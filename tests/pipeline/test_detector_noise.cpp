@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "app/cli_fixture.hpp"
+#include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 
@@ -34,14 +35,16 @@ TEST(NoiseFile, RoundTrip) {
   m.right = EyeNoise{-0.03, 0.04, 0.8, 0.02};
   m.sigma_bias_px = 0.05;
   m.phi_bias = 0.99;
-  m.travel_per_step_m = 3.7e-5;
+  m.step_image_px = 0.047;
+  m.clock_half_size_m = 0.05;
   std::string why;
   ASSERT_TRUE(saveDetectorNoise(tmp / "n.yaml", m, nullptr, &why)) << why;
   auto back = loadDetectorNoise(tmp / "n.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->sigma_bias_px, m.sigma_bias_px);
   EXPECT_EQ(back->phi_bias, m.phi_bias);
-  EXPECT_EQ(back->travel_per_step_m, m.travel_per_step_m);
+  EXPECT_EQ(back->step_image_px, m.step_image_px);
+  EXPECT_EQ(back->clock_half_size_m, m.clock_half_size_m);
   for (Eye e : kEyes) {
     EXPECT_EQ(back->eye(e).mean_px, m.eye(e).mean_px);
     EXPECT_EQ(back->eye(e).sigma_ar_px, m.eye(e).sigma_ar_px);
@@ -53,10 +56,13 @@ TEST(NoiseFile, RoundTrip) {
   back = loadDetectorNoise(tmp / "hand.yaml", &why);
   ASSERT_TRUE(back) << why;
   EXPECT_EQ(back->right.phi, 0.8);
-  EXPECT_EQ(back->travel_per_step_m, 0.0);  // optional: without it, a clock of frames
-  writeFile(tmp / "travel.yaml", std::string(kNoiseFile) + "travel_per_step_m: -1\n");
-  EXPECT_FALSE(loadDetectorNoise(tmp / "travel.yaml", &why));
-  EXPECT_NE(why.find("travel_per_step_m"), std::string::npos) << why;
+  EXPECT_EQ(back->step_image_px, 0.0);  // optional: without it, a clock of frames
+  writeFile(tmp / "clock.yaml", std::string(kNoiseFile) + "step_image_px: -1\n");
+  EXPECT_FALSE(loadDetectorNoise(tmp / "clock.yaml", &why));
+  EXPECT_NE(why.find("step_image_px"), std::string::npos) << why;
+  writeFile(tmp / "clock.yaml", std::string(kNoiseFile) + "clock_half_size_m: big\n");
+  EXPECT_FALSE(loadDetectorNoise(tmp / "clock.yaml", &why));
+  EXPECT_NE(why.find("clock_half_size_m"), std::string::npos) << why;
 }
 
 TEST(NoiseFile, BadFilesNameTheProblem) {
@@ -149,12 +155,18 @@ TEST(DetectorNoiseStudy, PlannedPathsFollowTheRunsTrajectory) {
       EXPECT_LT(worst, 1e-9);  // the CSV's 17 significant digits
     else
       EXPECT_GT(worst, 1e-4);
-    // The clock: the paths' mean travel per frame.
-    double travel = 0.0;
+    // The clock: the tags' mean image change (N7) per frame along the path, half size 0.1 m.
+    double change = 0.0, n = 0.0;
     for (std::size_t k = 1; k < rep->paths[0].size(); ++k)
-      travel += (rep->paths[0][k].r - rep->paths[0][k - 1].r).norm();
-    EXPECT_NEAR(rep->model.travel_per_step_m, travel / (frames - 1), 1e-15);
-    EXPECT_GT(rep->model.travel_per_step_m, 0.0);
+      for (const auto& t : scene->tags) {
+        if (!inCommonView(scene->rig, rep->paths[0][k].toCamera(t.position), 0.0)) continue;
+        change +=
+            *imageChangePx(scene->rig, rep->paths[0][k - 1], rep->paths[0][k], t.position, 0.1);
+        n += 1;
+      }
+    EXPECT_EQ(rep->model.clock_half_size_m, 0.1);
+    EXPECT_NEAR(rep->model.step_image_px, change / n, 1e-12);
+    EXPECT_GT(rep->model.step_image_px, 0.0);
   }
 }
 

@@ -24,6 +24,16 @@ std::optional<Vec2> projectGlobal(const StereoRig& rig, const Pose2& rig_pose, c
   return u;
 }
 
+std::optional<double> imageChangePx(const StereoRig& rig, const Pose2& a, const Pose2& b,
+                                    const Vec2& x_G, double half_size_m) {
+  const auto ua = projectGlobal(rig, a, x_G), ub = projectGlobal(rig, b, x_G);
+  if (!ua || !ub) return std::nullopt;
+  const double za = a.toCamera(x_G).y(), zb = b.toCamera(x_G).y();
+  // (N7)
+  return 0.5 * (*ub - *ua).cwiseAbs().sum() +
+         half_size_m * rig.focal_px * std::abs(zb - za) / (zb * zb);
+}
+
 bool SubpixelOptions::isValid(std::string* why) const {
   if (max_iterations < 1) {
     if (why) *why = "max_iterations must be >= 1, got " + std::to_string(max_iterations);
@@ -147,7 +157,7 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
     Track t;
     if (!initialize(&t, pose, z, why)) return nullptr;
     t.last_frame = frame;
-    t.last_position = pose.r;
+    t.last_pose = pose;
     it = tracks_.emplace(id, t).first;
   } else {
     Track t = it->second;
@@ -158,10 +168,14 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
       setWhy(why, msg.str());
       return nullptr;
     }
-    predict(&t, noise_.steps((pose.r - t.last_position).norm(), frame - t.last_frame));
+    const int frames = frame - t.last_frame;
+    const auto change =
+        imageChangePx(rig_, t.last_pose, pose, t.s.head<2>(), noise_.clock_half_size_m);
+    // A target behind either pose has no image to compare: count the frames.
+    predict(&t, change ? noise_.steps(*change, frames) : static_cast<double>(frames));
     if (!correct(&t, pose, z, why)) return nullptr;
     t.last_frame = frame;
-    t.last_position = pose.r;
+    t.last_pose = pose;
     it->second = t;
   }
   TargetEstimate& e = estimates_[id];

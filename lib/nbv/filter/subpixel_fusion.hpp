@@ -9,9 +9,9 @@
 //                                  shared by both eyes (px); c_e: the fast AR(1) noise of eye e
 //                                  (px), all at the current frame.
 //
-// Prediction over g steps of the model's clock (N2): g = |r_k - r_prev| / travel_per_step_m, the
-// rig's travel since the target's previous observation, or the number of frames when the model
-// has no travel clock (x, y are static):
+// Prediction over g steps of the model's clock (N2): g = m / step_image_px with m the change of
+// the target's image (N7) since its previous observation, at the current estimate x-, or the
+// number of frames when the model has no image clock (x, y are static):
 //   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, phi_b^g, phi_L^g, phi_R^g),
 //   Qd = diag(0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
 //
@@ -60,6 +60,11 @@ namespace nbv {
 std::optional<Vec2> projectGlobal(const StereoRig& rig, const Pose2& rig_pose, const Vec2& x_G,
                                   Mat2* J_u_x = nullptr);
 
+/// m of (N7): how much the image of a tag of half size h at x_G changes between the rig poses a
+/// and b, px. std::nullopt when x_G is not in front of either pose.
+std::optional<double> imageChangePx(const StereoRig& rig, const Pose2& a, const Pose2& b,
+                                    const Vec2& x_G, double half_size_m);
+
 enum class BiasHandling { Estimate, Consider };
 
 struct SubpixelOptions {
@@ -106,7 +111,7 @@ class SubpixelFusion {
     State s = State::Zero();
     Cov P = Cov::Zero();
     int last_frame = 0;
-    Vec2 last_position = Vec2::Zero();  ///< the rig's position at the previous observation
+    Pose2 last_pose;  ///< the rig's pose at the previous observation
   };
   bool initialize(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
   bool correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;

@@ -133,8 +133,11 @@ class SeriesBuilder {
   std::vector<ResidualSeries> done_;
 };
 
+// `truth` and `half_size_m`: the clock's unit, the mean image change (N7) per frame of the tags
+// along the paths.
 bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSeries>& random,
-               DetectorNoiseReport* rep, std::string* why) {
+               const StereoRig& rig, const std::vector<std::pair<int, Vec2>>& truth,
+               double half_size_m, DetectorNoiseReport* rep, std::string* why) {
   rep->moving = residualStats(moving);
   rep->random = residualStats(random);
   // mu from every sample; the correlation and bias from the moving series.
@@ -143,15 +146,20 @@ bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSer
     if (why) *why = "cannot fit the detector noise model: " + *why;
     return false;
   }
-  // The clock of (N2): the coefficients are per frame of these paths, so one step is their mean
-  // travel per frame.
-  double travel = 0.0, moves = 0.0;
+  // The clock of (N2): the coefficients are per frame of these paths, so one step is the mean
+  // image change (N7) per frame of the tags in view along them.
+  double change = 0.0, moves = 0.0;
   for (const auto& path : rep->paths)
-    for (std::size_t k = 1; k < path.size(); ++k) {
-      travel += (path[k].r - path[k - 1].r).norm();
-      moves += 1;
-    }
-  rep->model.travel_per_step_m = moves > 0 ? travel / moves : 0.0;
+    for (std::size_t k = 1; k < path.size(); ++k)
+      for (const auto& [id, x] : truth) {
+        if (!inCommonView(rig, path[k].toCamera(x), 0.0)) continue;
+        if (const auto m = imageChangePx(rig, path[k - 1], path[k], x, half_size_m)) {
+          change += *m;
+          moves += 1;
+        }
+      }
+  rep->model.clock_half_size_m = half_size_m;
+  rep->model.step_image_px = moves > 0 ? change / moves : 0.0;
   return true;
 }
 
@@ -329,7 +337,14 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
   SeriesBuilder moving;
   for (int path = 0; path < opt.paths && !study.stopped(); ++path)
     if (!study.path(path, &moving, why)) return std::nullopt;
-  if (!fitReport(moving.series(), random, &rep, why)) return std::nullopt;
+  double half_size = 0.0;
+  std::vector<std::pair<int, Vec2>> truth;
+  for (const auto& t : scene.tags) {
+    half_size += 0.5 * t.size_m / static_cast<double>(scene.tags.size());
+    truth.emplace_back(t.id, t.position);
+  }
+  if (!fitReport(moving.series(), random, scene.rig, truth, half_size, &rep, why))
+    return std::nullopt;
   return rep;
 }
 
@@ -391,7 +406,8 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
     series.add(f);
   }
   series.close();
-  if (!fitReport(series.series(), {}, &rep, why)) {
+  // targets.csv has no sizes: the clock assumes the model's default tag.
+  if (!fitReport(series.series(), {}, rig, truth, DetectorNoise{}.clock_half_size_m, &rep, why)) {
     if (why) *why = dir + ": " + *why;
     return std::nullopt;
   }
@@ -428,10 +444,10 @@ bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
     fs.writeComment(
         "Detector noise model: u = pi(x) + mean_px + beta_k + c_k + w_k per eye; beta shared by "
         "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
-        "(sigma_white_px). Pixels; one AR(1) step is travel_per_step_m of the rig's travel (0: "
-        "a frame).");
-    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias << "travel_per_step_m"
-       << m.travel_per_step_m;
+        "(sigma_white_px). Pixels; one AR(1) step is step_image_px of the tag's image change "
+        "(centre and scale of a tag of half size clock_half_size_m; 0: a frame).");
+    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias << "step_image_px"
+       << m.step_image_px << "clock_half_size_m" << m.clock_half_size_m;
     for (Eye e : kEyes) {
       const EyeNoise& n = m.eye(e);
       fs << toString(e) << "{"
@@ -473,10 +489,13 @@ std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::str
     if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
       return fail("missing or non-numeric key sigma_bias_px");
     if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
-    // Optional (files written before the travel clock): 0, a clock of frames.
-    m.travel_per_step_m = 0.0;
-    if (!fs["travel_per_step_m"].empty() && !number(fs["travel_per_step_m"], &m.travel_per_step_m))
-      return fail("non-numeric key travel_per_step_m");
+    // Optional (files written before the image clock): 0, a clock of frames.
+    m.step_image_px = 0.0;
+    for (const auto& [key, out] :
+         {std::pair<const char*, double*>{"step_image_px", &m.step_image_px},
+          {"clock_half_size_m", &m.clock_half_size_m}})
+      if (!fs[key].empty() && !number(fs[key], out))
+        return fail(std::string("non-numeric key ") + key);
     for (Eye e : kEyes) {
       const std::string name = toString(e);
       const cv::FileNode node = fs[name];

@@ -7,8 +7,9 @@
 //   %YAML:1.0
 //   sigma_bias_px: s_b                     the drifting error shared by both eyes, px
 //   phi_bias: phi_b                        its AR(1) coefficient per step (1: a constant bias)
-//   travel_per_step_m: v                   the clock: the rig's travel per step, m (optional; 0
-//                                          or absent: one step per frame)
+//   step_image_px: v                       the clock: the tags' image change per step, px
+//                                          (optional; 0 or absent: one step per frame)
+//   clock_half_size_m: h                   the tag half size of the clock's scale term (optional)
 //   left: { mean_px: mu_L, sigma_ar_px: s_c,L, phi: phi_L, sigma_white_px: s_w,L }
 //   right: { ... the same for the right eye }
 //   report: { ... }                         optional: what the study measured (ignored on load)
@@ -66,7 +67,7 @@ struct DetectorNoiseReport {
   ResidualStats moving;  ///< slowly moving poses (one series per tag and path)
   DetectorNoise model;   ///< fitted to the moving series (and random samples for mu)
   /// The rig poses of each moving path (a sequence: each run of consecutive frames), frame by
-  /// frame; their mean travel per frame is the model's travel_per_step_m.
+  /// frame; the tags' mean image change per frame along them is the model's step_image_px.
   std::vector<std::vector<Pose2>> paths;
 };
 

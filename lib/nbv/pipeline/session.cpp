@@ -327,7 +327,8 @@ json detectorNoiseJson(const SessionOptions& o) {
           {"right", eye(dn.right)},
           {"sigma_bias_px", dn.sigma_bias_px},
           {"phi_bias", dn.phi_bias},
-          {"travel_per_step_m", dn.travel_per_step_m}};
+          {"step_image_px", dn.step_image_px},
+          {"clock_half_size_m", dn.clock_half_size_m}};
 }
 
 /// Per target, the fusion in use: estimate, covariance, trace, updates and (with truth) the

@@ -59,8 +59,10 @@ bool DetectorNoise::isValid(std::string* why) const {
     msg << "sigma_bias_px must be finite and >= 0, got " << sigma_bias_px;
   if (msg.str().empty() && !(phi_bias >= 0.0 && phi_bias <= 1.0))
     msg << "phi_bias must be in [0, 1], got " << phi_bias;
-  if (msg.str().empty() && (!std::isfinite(travel_per_step_m) || travel_per_step_m < 0.0))
-    msg << "travel_per_step_m must be finite and >= 0, got " << travel_per_step_m;
+  if (msg.str().empty() && (!std::isfinite(step_image_px) || step_image_px < 0.0))
+    msg << "step_image_px must be finite and >= 0, got " << step_image_px;
+  if (msg.str().empty() && (!std::isfinite(clock_half_size_m) || clock_half_size_m < 0.0))
+    msg << "clock_half_size_m must be finite and >= 0, got " << clock_half_size_m;
   if (msg.str().empty()) return true;
   if (why) *why = msg.str();
   return false;

@@ -14,12 +14,14 @@
 //             bearing of the target (both columns alike), not its depth;
 //   c_{e,k}   fast frame-to-frame correlated noise, AR(1) per eye, independent between the eyes;
 //   w_{e,k}   white noise, w ~ N(0, s_w,e^2), independent of everything else.
-// The clock. The detector's error is a function of the image, and a rig that stands still sees
-// the same image: the AR(1) parts decorrelate as the rig moves, not as time passes. One step of
-// the model is travel_per_step_m of the rig's travel (the mean travel per frame of the study's
-// paths, where the coefficients were measured per frame); a target observed again after the rig
-// moved by |r_k - r_prev| advances g = |r_k - r_prev| / travel_per_step_m steps (0: g = the number
-// of frames, a clock of time). Over g steps the AR(1) parts evolve as
+// The clock. The detector's error is a function of the tag's image, and the same image gives the
+// same error: the AR(1) parts decorrelate as the tag's image changes, not as time passes. The
+// change between two observations of a target at x (camera depths z_a, z_b) is its corners'
+// motion: the centre column's, plus the scale's for a tag of half size h (clock_half_size_m),
+//   m = (|du_L| + |du_R|) / 2 + h f |z_b - z_a| / z_b^2   (px)                            (N7)
+// and one step of the model is step_image_px of it (the mean change per frame of the study's
+// paths, where the coefficients were measured per frame): g = m / step_image_px (step_image_px
+// = 0: g = the number of frames, a clock of time). Over g steps the AR(1) parts evolve as
 //   a_k = phi^g a_{k-g} + eta,  eta ~ N(0, s^2 (1 - phi^(2 g)))                            (N2)
 // with (phi, s) = (phi_b, s_b) for beta and (phi_e, s_c,e) for c_e.
 //
@@ -72,8 +74,9 @@ struct DetectorNoise {
   EyeNoise right{-0.0335, 0.0498, 0.787, 0.0050};
   double sigma_bias_px = 0.0631;  ///< s_b: stationary sd of the error beta shared by both eyes
   double phi_bias = 0.9969;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
-  /// The clock of (N2): the rig's travel per step, metres; 0: one step per frame.
-  double travel_per_step_m = 4.50e-5;
+  /// The clock of (N2), (N7): the tag's image change per step, px; 0: one step per frame.
+  double step_image_px = 0.0343;
+  double clock_half_size_m = 0.1;  ///< h of (N7): half the tags' size, metres
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
@@ -83,12 +86,12 @@ struct DetectorNoise {
   double sigmaTotal(Eye e) const;
   /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
   double lag1Correlation(Eye e) const;
-  /// Steps of (N2) between two observations `frames` frames and `travel_m` of rig travel apart.
-  double steps(double travel_m, int frames) const {
-    return travel_per_step_m > 0.0 ? travel_m / travel_per_step_m : static_cast<double>(frames);
+  /// Steps of (N2) between two observations `frames` frames and `change_px` of (N7) apart.
+  double steps(double change_px, int frames) const {
+    return step_image_px > 0.0 ? change_px / step_image_px : static_cast<double>(frames);
   }
   /// Every value finite, sds >= 0, phi_e in [0, 1), phi_b in [0, 1], s_w > 0 in each eye,
-  /// travel_per_step_m >= 0.
+  /// step_image_px >= 0, clock_half_size_m >= 0.
   /// Otherwise false with *why naming the value.
   bool isValid(std::string* why = nullptr) const;
 };
