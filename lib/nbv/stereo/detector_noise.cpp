@@ -133,6 +133,25 @@ void pooledAutocovariances(const std::vector<ResidualSeries>& series, const doub
   for (std::size_t j = 0; j <= jmax; ++j) (*Gm)[j] = nm[j] > 0 ? gm[j] / nm[j] : 0.0;
 }
 
+// (N5): the fast part of one eye from its autocovariances at lags 0..2 about its mean mu, the
+// slow shared part (s_b^2, phi_b) removed.
+void fitFastPart(const Autocov& ac, double mu, double sb2, double pb, double min_white_px,
+                 EyeNoise* en) {
+  en->mean_px = mu;
+  const double g0 = ac.value(0) - sb2;
+  const double g1 = ac.value(1) - sb2 * pb;
+  const double g2 = ac.value(2) - sb2 * pb * pb;
+  double phi = g1 > 0.0 ? std::clamp(g2 / g1, 0.0, 0.999) : 0.0;
+  double var_c = phi > 0.0 ? std::min(std::max(g0, 0.0), g1 / phi) : 0.0;
+  if (!(var_c > 0.0)) {
+    phi = 0.0;
+    var_c = 0.0;
+  }
+  en->phi = phi;
+  en->sigma_ar_px = std::sqrt(var_c);
+  en->sigma_white_px = std::max(std::sqrt(std::max(g0 - var_c, 0.0)), min_white_px);
+}
+
 }  // namespace
 
 ResidualStats residualStats(const std::vector<ResidualSeries>& series) {
@@ -245,23 +264,8 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
       sb2 = 0.0;
     }
     // (N5): the fast part of each eye.
-    for (Eye eye : kEyes) {
-      EyeNoise& en = m.eye(eye);
-      const int e = eyeIndex(eye);
-      en.mean_px = mu[e];
-      const double g0 = ac[e].value(0) - sb2;
-      const double g1 = ac[e].value(1) - sb2 * pb;
-      const double g2 = ac[e].value(2) - sb2 * pb * pb;
-      double phi = g1 > 0.0 ? std::clamp(g2 / g1, 0.0, 0.999) : 0.0;
-      double var_c = phi > 0.0 ? std::min(std::max(g0, 0.0), g1 / phi) : 0.0;
-      if (!(var_c > 0.0)) {
-        phi = 0.0;
-        var_c = 0.0;
-      }
-      en.phi = phi;
-      en.sigma_ar_px = std::sqrt(var_c);
-      en.sigma_white_px = std::max(std::sqrt(std::max(g0 - var_c, 0.0)), opt.min_white_px);
-    }
+    for (Eye eye : kEyes)
+      fitFastPart(ac[eyeIndex(eye)], mu[eyeIndex(eye)], sb2, pb, opt.min_white_px, &m.eye(eye));
     // The slow part cannot hold more than the whole variance.
     sb2 = std::min(sb2, 0.5 * (ac[0].value(0) + ac[1].value(0)));
   }
