@@ -232,6 +232,7 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
     return fail(msg.str());
   }
   DetectorNoise m;
+  m.step_image_px = 0.0;  // fitted per frame: a clock of frames (the caller may give another)
   const double mu[2] = {sum[0] / n, sum[1] / n};
   // The longest lag j2 may grow to: a third of the longest series, at most lag_longest.
   std::size_t longest = 0;

@@ -139,7 +139,8 @@ struct NoiseFitOptions {
 /// Fits (N1)-(N2) by (N4)-(N5). Series of length 1 (independent samples, e.g. random poses)
 /// count for mu only. False with *why when a residual is not finite, the eyes' lengths differ, or
 /// there is too little data: fewer than 2 series longer than j2 (the slow shared part needs
-/// them).
+/// them). The coefficients are per frame of the series: the model's clock is left at frames
+/// (step_image_px 0); the study sets it from its paths.
 bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* model,
                       std::string* why, const NoiseFitOptions& options = {});
 
