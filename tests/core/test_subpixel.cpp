@@ -76,8 +76,10 @@ MonteCarlo runMonteCarlo(const DetectorNoise& truth_model, const DetectorNoise& 
   return mc;
 }
 
+// The synthetic noise of sampleNoiseSeries advances one AR(1) step per frame: a frame clock.
 DetectorNoise correlatedModel() {
   DetectorNoise m;
+  m.step_image_px = 0.0;
   m.left = EyeNoise{-0.05, 0.06, 0.9, 0.03};
   m.right = EyeNoise{-0.04, 0.05, 0.85, 0.035};
   m.sigma_bias_px = 0.04;
