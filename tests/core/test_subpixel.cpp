@@ -451,7 +451,7 @@ TEST(SubpixelFusionMap, MatchesSubpixelFusionAndCountsRejections) {
   EXPECT_EQ(map->rejected(), 2);
 }
 
-// (N7): the image change is the centre columns' motion plus the scale's.
+// (N6): the image change is the centre columns' motion plus the scale's.
 TEST(ImageChange, IsTheCentreAndScaleMotionOfTheTag) {
   const StereoRig rig;
   const Pose2 a = pathPose(0);

@@ -155,7 +155,7 @@ TEST(DetectorNoiseStudy, PlannedPathsFollowTheRunsTrajectory) {
       EXPECT_LT(worst, 1e-9);  // the CSV's 17 significant digits
     else
       EXPECT_GT(worst, 1e-4);
-    // The clock: the tags' mean image change (N7) per frame along the path, half size 0.1 m.
+    // The clock: the tags' mean image change (N6) per frame along the path, half size 0.1 m.
     double change = 0.0, n = 0.0;
     for (std::size_t k = 1; k < rep->paths[0].size(); ++k)
       for (const auto& t : scene->tags) {

@@ -29,7 +29,7 @@ std::optional<double> imageChangePx(const StereoRig& rig, const Pose2& a, const 
   const auto ua = projectGlobal(rig, a, x_G), ub = projectGlobal(rig, b, x_G);
   if (!ua || !ub) return std::nullopt;
   const double za = a.toCamera(x_G).y(), zb = b.toCamera(x_G).y();
-  // (N7)
+  // (N6)
   return 0.5 * (*ub - *ua).cwiseAbs().sum() +
          half_size_m * rig.focal_px * std::abs(zb - za) / (zb * zb);
 }

@@ -10,7 +10,7 @@
 //                                  (px), all at the current frame.
 //
 // Prediction over g steps of the model's clock (N2): g = m / step_image_px with m the change of
-// the target's image (N7) since its previous observation, at the current estimate x-, or the
+// the target's image (N6) since its previous observation, at the current estimate x-, or the
 // number of frames when the model has no image clock (x, y are static):
 //   s <- F s,  P <- F P F^T + Qd,  F = diag(1, 1, phi_b^g, phi_L^g, phi_R^g),
 //   Qd = diag(0, 0, s_b^2 (1 - phi_b^(2g)), s_c,L^2 (1 - phi_L^(2g)), s_c,R^2 (1 - phi_R^(2g))).
@@ -60,7 +60,7 @@ namespace nbv {
 std::optional<Vec2> projectGlobal(const StereoRig& rig, const Pose2& rig_pose, const Vec2& x_G,
                                   Mat2* J_u_x = nullptr);
 
-/// m of (N7): how much the image of a tag of half size h at x_G changes between the rig poses a
+/// m of (N6): how much the image of a tag of half size h at x_G changes between the rig poses a
 /// and b, px. std::nullopt when x_G is not in front of either pose.
 std::optional<double> imageChangePx(const StereoRig& rig, const Pose2& a, const Pose2& b,
                                     const Vec2& x_G, double half_size_m);

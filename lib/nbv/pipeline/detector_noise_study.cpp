@@ -133,7 +133,7 @@ class SeriesBuilder {
   std::vector<ResidualSeries> done_;
 };
 
-// `truth` and `half_size_m`: the clock's unit, the mean image change (N7) per frame of the tags
+// `truth` and `half_size_m`: the clock's unit, the mean image change (N6) per frame of the tags
 // along the paths.
 bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSeries>& random,
                const StereoRig& rig, const std::vector<std::pair<int, Vec2>>& truth,
@@ -147,7 +147,7 @@ bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSer
     return false;
   }
   // The clock of (N2): the coefficients are per frame of these paths, so one step is the mean
-  // image change (N7) per frame of the tags in view along them.
+  // image change (N6) per frame of the tags in view along them.
   double change = 0.0, moves = 0.0;
   for (const auto& path : rep->paths)
     for (std::size_t k = 1; k < path.size(); ++k)

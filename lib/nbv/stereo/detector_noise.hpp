@@ -1,7 +1,7 @@
 // A model of the AprilTag detector's error on the continuous centre columns, and the estimation of
 // its constants from residual series (detected minus projected truth). Pure math: Eigen only.
 //
-// The model. Target i seen at frame k by eye e in {L, R} at continuous column
+// The model. Target i seen at its k-th observation by eye e in {L, R} at continuous column
 //
 //   u_{e,k} = pi_e(x_i; pose_k) + mu_e + beta_{i,k} + c_{e,k} + w_{e,k}                      (N1)
 //
@@ -18,7 +18,7 @@
 // same error: the AR(1) parts decorrelate as the tag's image changes, not as time passes. The
 // change between two observations of a target at x (camera depths z_a, z_b) is its corners'
 // motion: the centre column's, plus the scale's for a tag of half size h (clock_half_size_m),
-//   m = (|du_L| + |du_R|) / 2 + h f |z_b - z_a| / z_b^2   (px)                            (N7)
+//   m = (|du_L| + |du_R|) / 2 + h f |z_b - z_a| / z_b^2   (px)                            (N6)
 // and one step of the model is step_image_px of it (the mean change per frame of the study's
 // paths, where the coefficients were measured per frame): g = m / step_image_px (step_image_px
 // = 0: g = the number of frames, a clock of time). Over g steps the AR(1) parts evolve as
@@ -74,9 +74,9 @@ struct DetectorNoise {
   EyeNoise right{-0.0335, 0.0498, 0.787, 0.0050};
   double sigma_bias_px = 0.0631;  ///< s_b: stationary sd of the error beta shared by both eyes
   double phi_bias = 0.9969;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
-  /// The clock of (N2), (N7): the tag's image change per step, px; 0: one step per frame.
+  /// The clock of (N2), (N6): the tag's image change per step, px; 0: one step per frame.
   double step_image_px = 0.0343;
-  double clock_half_size_m = 0.1;  ///< h of (N7): half the tags' size, metres
+  double clock_half_size_m = 0.1;  ///< h of (N6): half the tags' size, metres
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
@@ -86,7 +86,7 @@ struct DetectorNoise {
   double sigmaTotal(Eye e) const;
   /// gamma_e(1) / gamma_e(0) of (N3): the model's frame-to-frame correlation of eye e.
   double lag1Correlation(Eye e) const;
-  /// Steps of (N2) between two observations `frames` frames and `change_px` of (N7) apart.
+  /// Steps of (N2) between two observations `frames` frames and `change_px` of (N6) apart.
   double steps(double change_px, int frames) const {
     return step_image_px > 0.0 ? change_px / step_image_px : static_cast<double>(frames);
   }
