@@ -192,6 +192,13 @@ class SceneStudy {
     centroid_ /= static_cast<double>(scene.tags.size());
   }
   bool stopped() const { return stop_ && stop_->load(); }
+  const std::vector<std::pair<int, Vec2>>& truth() const { return truth_; }
+  /// Half the tags' mean size: h of the clock (N6).
+  double halfSize() const {
+    double sum = 0.0;
+    for (double s : sizes_) sum += s;
+    return 0.5 * sum / static_cast<double>(sizes_.size());
+  }
 
   // Independent random poses: each residual its own series.
   bool randomPoses(std::vector<ResidualSeries>* random, std::string* why) {
@@ -281,7 +288,8 @@ class SceneStudy {
     o.flow.rho = defaultRho(run.fusion);
     return o;
   }
-  // Renders and measures one frame (whole images without trackers), counting it in the report.
+  // Renders and measures one frame (in the trackers' windows when given, else whole images),
+  // counting it in the report.
   bool measure(const Pose2& p, TagTracker* track_left, TagTracker* track_right, FrameResiduals* f,
                StereoFrameResult* associated, std::string* why) {
     if (!renderer_.render(p, &left_, &right_, why)) return false;
@@ -337,13 +345,7 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
   SeriesBuilder moving;
   for (int path = 0; path < opt.paths && !study.stopped(); ++path)
     if (!study.path(path, &moving, why)) return std::nullopt;
-  double half_size = 0.0;
-  std::vector<std::pair<int, Vec2>> truth;
-  for (const auto& t : scene.tags) {
-    half_size += 0.5 * t.size_m / static_cast<double>(scene.tags.size());
-    truth.emplace_back(t.id, t.position);
-  }
-  if (!fitReport(moving.series(), random, scene.rig, truth, half_size, &rep, why))
+  if (!fitReport(moving.series(), random, scene.rig, study.truth(), study.halfSize(), &rep, why))
     return std::nullopt;
   return rep;
 }

@@ -105,10 +105,9 @@ struct Autocov {
 };
 
 // Pooled autocovariances about mu of series of length >= 3: per eye at lags 0..2 (ac), and of
-// the common mode (r_L + r_R) / 2 at every lag j up to jmax (Gm[j]; only j1 and j >= j2 are
-// computed, the others are 0).
+// the common mode (r_L + r_R) / 2 at every lag j from j1 to jmax (Gm[j]; 0 below j1).
 void pooledAutocovariances(const std::vector<ResidualSeries>& series, const double mu[2],
-                           std::size_t j1, std::size_t j2, std::size_t jmax, Autocov ac[2],
+                           std::size_t j1, std::size_t jmax, Autocov ac[2],
                            std::vector<double>* Gm) {
   std::vector<double> gm(jmax + 1, 0.0), nm(jmax + 1, 0.0);
   for (const auto& s : series) {
@@ -123,7 +122,7 @@ void pooledAutocovariances(const std::vector<ResidualSeries>& series, const doub
     std::vector<double> c(s.size());
     for (std::size_t k = 0; k < s.size(); ++k)
       c[k] = 0.5 * (s.left[k] - mu[0] + s.right[k] - mu[1]);
-    for (std::size_t j = j1; j <= jmax; j = j == j1 ? std::max(j2, j1 + 1) : j + 1)
+    for (std::size_t j = j1; j <= jmax; ++j)
       for (std::size_t k = 0; k + j < s.size(); ++k) {
         gm[j] += c[k] * c[k + j];
         nm[j] += 1;
@@ -241,7 +240,7 @@ bool fitDetectorNoise(const std::vector<ResidualSeries>& series, DetectorNoise* 
       std::max(j2, std::min(longest / 3, static_cast<std::size_t>(opt.lag_longest)));
   Autocov ac[2];
   std::vector<double> Gm;
-  pooledAutocovariances(series, mu, j1, j2, jmax, ac, &Gm);
+  pooledAutocovariances(series, mu, j1, jmax, ac, &Gm);
   double sb2 = 0.0, pb = 0.0;
   for (int iter = 0; iter < 3; ++iter) {
     // (N4): the slow shared part from the long lags, the fast remainder removed.
