@@ -20,6 +20,7 @@
 #include "app/cli_fixture.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv_test/data.hpp"
 
 namespace nbv {
 namespace {
@@ -293,7 +294,7 @@ TEST(NoDetection, ReplayOfASequenceWithoutTagsWarnsWithExitCode3) {
 
 TEST(NoDetection, RunOnASceneWithNoVisibleTagWarns) {
   TempDir tmp;
-  std::string scene = readText(std::string(NBV_DATA_DIR) + "/scenes/default.yaml");
+  std::string scene = readText(nbv::test::defaultScenePath());
   // Put every tag behind the camera (the start is at x = -1.5 facing east).
   for (const char* x : {"x: -0.45", "x: 0.20", "x: 0.60", "x: -0.10"}) {
     const std::size_t at = scene.find(x);

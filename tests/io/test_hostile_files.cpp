@@ -18,6 +18,7 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/io/yaml_guard.hpp"
+#include "nbv_test/data.hpp"
 
 namespace nbv {
 namespace {
@@ -30,7 +31,7 @@ bool contains(const std::string& s, const std::string& part) {
   return s.find(part) != std::string::npos;
 }
 
-const std::string kDefaultScene = std::string(NBV_DATA_DIR) + "/scenes/default.yaml";
+const std::string kDefaultScene = nbv::test::defaultScenePath();
 
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
   const std::size_t at = text.find(from);

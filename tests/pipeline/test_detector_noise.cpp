@@ -7,6 +7,7 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv_test/data.hpp"
 
 using namespace nbv;
 using nbv::testing::runNbv;
@@ -133,7 +134,7 @@ TEST(DetectorNoiseStudy, PlannedPathsFollowTheRunsTrajectory) {
   }
   ASSERT_EQ(run_path.size(), static_cast<std::size_t>(frames));
   std::string why;
-  auto scene = loadScene(std::string(NBV_DATA_DIR) + "/scenes/default.yaml", &why);
+  auto scene = loadScene(nbv::test::defaultScenePath(), &why);
   ASSERT_TRUE(scene) << why;
   DetectorNoiseStudyOptions opt;
   opt.frames = frames;

@@ -16,21 +16,20 @@
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/replay.hpp"
 #include "nbv_test/asl_copy.hpp"
+#include "nbv_test/data.hpp"
 #include "nbv_test/rectify_support.hpp"
 #include "pipeline/replay_fixture.hpp"
 
 namespace nbv::replay_test {
 namespace {
 
+using nbv::test::defaultScenePath;
+
 [[maybe_unused]] auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new ReplayCleanup);
 
 const char* const kStepMm = "2";  // travel between recorded frames (run and replay's advice)
 constexpr int kLongFrames = 15;   // round trip, ASL copy, memory
 constexpr int kShortFrames = 4;   // bad-input cases
-
-std::string defaultScene() {
-  return (fs::path(NBV_DATA_DIR) / "scenes" / "default.yaml").string();
-}
 
 /// A live run and its recording (`nbv run --out live --record rec`), made once per process.
 struct Recording {
@@ -45,8 +44,8 @@ Recording record(const std::string& name, int steps, const std::vector<std::stri
   r.live = dir / "live";
   r.rec = dir / "rec";
   std::vector<std::string> args{
-      "run",   "--scene", defaultScene(),  "--steps",  std::to_string(steps), "--step-mm",
-      kStepMm, "--out",   r.live.string(), "--record", r.rec.string()};
+      "run",   "--scene", defaultScenePath(), "--steps",  std::to_string(steps), "--step-mm",
+      kStepMm, "--out",   r.live.string(),    "--record", r.rec.string()};
   args.insert(args.end(), extra.begin(), extra.end());
   const CommandResult c = runNbv(args, dir);
   if (c.exit_code != 0)
@@ -423,7 +422,7 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
   const std::string rect_rig_path = scratch_ / "rectified_rig.yaml";
   ASSERT_TRUE(saveRigFile(rect_rig_path, rect_only, &why)) << why;
   const fs::path live = scratch_.path() / "live", seq = scratch_.path() / "seq";
-  const CommandResult run = runNbv({"run", "--scene", defaultScene(), "--rig", rect_rig_path,
+  const CommandResult run = runNbv({"run", "--scene", defaultScenePath(), "--rig", rect_rig_path,
                                     "--steps", std::to_string(kLongFrames), "--step-mm", kStepMm,
                                     "--out", live.string(), "--record", seq.string()},
                                    scratch_.path());

@@ -5,6 +5,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv_test/asl_copy.hpp"
+#include "nbv_test/data.hpp"
 #include "pipeline/replay_fixture.hpp"
 
 namespace nbv::replay_test {
@@ -36,7 +37,7 @@ std::string sensorYaml(const StereoRig& rig, int cam) {
 TEST(ReplayFormats, AslSequenceWithSensorYamlReplaysWithoutRigAndLogsTheClock) {
   TempDir scratch;
   const fs::path rec = scratch.path() / "rec", live = scratch.path() / "live";
-  const std::string scene = (fs::path(NBV_DATA_DIR) / "scenes" / "default.yaml").string();
+  const std::string scene = nbv::test::defaultScenePath();
   CommandResult c = runNbv({"run", "--scene", scene, "--steps", std::to_string(kFrames),
                             "--step-mm", "2", "--out", live.string(), "--record", rec.string()},
                            scratch.path());

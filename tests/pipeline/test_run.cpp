@@ -13,17 +13,15 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/session.hpp"
+#include "nbv_test/data.hpp"
 
 using namespace nbv;
+using nbv::test::defaultScenePath;
 using nbv::testing::readText;
 using nbv::testing::runNbv;
 using nbv::testing::TempDir;
 
 namespace {
-
-std::string defaultScene() {
-  return std::string(NBV_DATA_DIR) + "/scenes/default.yaml";
-}
 
 std::vector<ObservationRow> readLog(const std::string& path) {
   std::string why;
@@ -61,7 +59,7 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
   EXPECT_NE(r.err.find("fps"), std::string::npos) << "a progress line on stderr";
 
   std::string why;
-  const auto scene = loadScene(defaultScene(), &why);
+  const auto scene = loadScene(defaultScenePath(), &why);
   ASSERT_TRUE(scene) << why;
   const auto rows = readLog(tmp / "run/observations.csv");
   const auto frames = perFrame(rows);
@@ -107,7 +105,7 @@ TEST(Run, CellsDriveByDefaultAndSummaryReportsBothFusions) {
   const auto r = runNbv("run --steps 80 --out " + tmp / "run", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::string why;
-  const auto scene = loadScene(defaultScene(), &why);
+  const auto scene = loadScene(defaultScenePath(), &why);
   ASSERT_TRUE(scene) << why;
   const auto rows = readLog(tmp / "run/observations.csv");
   ASSERT_FALSE(rows.empty());

@@ -10,17 +10,15 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/pipeline/session.hpp"
+#include "nbv_test/data.hpp"
 
 using namespace nbv;
+using nbv::test::defaultScenePath;
 using nbv::testing::readText;
 using nbv::testing::runNbv;
 using nbv::testing::TempDir;
 
 namespace {
-
-std::string defaultScene() {
-  return std::string(NBV_DATA_DIR) + "/scenes/default.yaml";
-}
 
 nlohmann::json summaryOf(const std::string& dir) {
   return nlohmann::json::parse(readText(dir + "/summary.json"));
@@ -83,7 +81,7 @@ TEST(SubpixelRun, DrivesTheLoopReportsThreeFusionsAndReplaysTheSame) {
                         tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::string why;
-  const auto scene = loadScene(defaultScene(), &why);
+  const auto scene = loadScene(defaultScenePath(), &why);
   ASSERT_TRUE(scene) << why;
   const auto s = summaryOf(tmp / "run");
   EXPECT_EQ(s["fusion"], "subpixel");

@@ -15,12 +15,13 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/scene/scene_layout.hpp"
+#include "nbv_test/data.hpp"
 
 using namespace nbv;
 
 namespace {
 
-const std::string kDefaultScene = std::string(NBV_DATA_DIR) + "/scenes/default.yaml";
+const std::string kDefaultScene = nbv::test::defaultScenePath();
 
 Scene defaultScene() {
   std::string why;

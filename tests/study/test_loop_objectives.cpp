@@ -11,6 +11,7 @@
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "nbv_test/data.hpp"
 
 using namespace nbv;
 
@@ -36,7 +37,7 @@ std::map<int, double> errorPerFrame(const std::string& log) {
 
 TEST(LoopObjectives, GradientObjectivesBeatTheBaselinesEarly) {
   std::string why;
-  const auto scene = loadScene(std::string(NBV_DATA_DIR) + "/scenes/default.yaml", &why);
+  const auto scene = loadScene(nbv::test::defaultScenePath(), &why);
   ASSERT_TRUE(scene) << why;
   const auto dir = std::filesystem::temp_directory_path() /
                    ("nbv-loop-objectives-" + std::to_string(::getpid()));
