@@ -17,6 +17,7 @@ struct SimulateArgs {
   double step_mm = 0.1;
   double sigma_px = 0.25;
   RigArgs rig;
+  PlannerModeArgs modes{"paper", "fusion"};
   std::string out;
   std::vector<std::string> merge;
   std::string oracle_objective = "supremum";
@@ -55,6 +56,7 @@ int configureStudy(SimulateArgs* a) {
                   "subpixel); the point simulator's columns are exact projections",
                   2);
   a->study.fusions = *fusions;
+  if (!a->modes.apply(&a->study.planner, &why)) return fail("simulate", why, 2);
   a->study.rho_by_fusion.clear();
   for (Fusion f : a->study.fusions)
     a->study.rho_by_fusion[f] = a->rho_given ? a->study.planner.flow.rho : defaultRho(f);
@@ -205,6 +207,7 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
                   "Merge the outputs of slices (folders written by --out) instead of running")
       ->expected(1, -1);
   args->rig.add(sub);
+  args->modes.add(sub);
   sub->callback([args, exit_code, rho] {
     args->rho_given = rho->count() > 0;
     *exit_code = runSimulate(*args);

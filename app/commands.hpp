@@ -95,12 +95,23 @@ struct RigArgs {
   std::optional<StereoRig> resolve(std::string* why) const;
 };
 
+/// --flow and --prediction (run, replay, simulate): how a gradient method values a view and
+/// realizes it. The defaults differ by command, each the best measured (lib/doc/controller.md):
+/// run and replay the paper's for the subpixel fusion, simulate the fusion's own prediction.
+struct PlannerModeArgs {
+  std::string flow = "paper";
+  std::string prediction = "paper";
+  void add(CLI::App* sub);
+  /// Sets options->flow_mode and ->prediction; false with *why naming the option otherwise.
+  bool apply(PlannerOptions* options, std::string* why) const;
+};
+
 /// Options shared by run and replay: the planning method, estimator and detector settings, the
 /// outputs.
 struct SessionArgs {
-  std::string method = "supremum";  ///< --method (alias --objective): a planning Method
-  std::string fusion = "cells";
-  std::string pixels = "integer";
+  std::string method = "centroid";  ///< --method (alias --objective): a planning Method
+  std::string fusion = "subpixel";
+  std::string pixels = "subpixel";
   std::string noise;  ///< --noise FILE: the detector noise model ("" = built-in)
   double cell_margin_px = kDetectedCellMarginPx;
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
@@ -111,6 +122,7 @@ struct SessionArgs {
   double video_fps = 30.0;
   int video_every = 1;
   CLI::Option* rho_option = nullptr;  ///< given: that rho; otherwise the fusion's default
+  PlannerModeArgs modes;
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.

@@ -197,7 +197,37 @@ void ProgressLine::finish() {
   open_ = false;
 }
 
+void PlannerModeArgs::add(CLI::App* sub) {
+  sub->add_option("--flow", flow,
+                  "How the gradient methods move between observations: constant (the whole step "
+                  "along the next best view's direction, facing the targets) or paper (the "
+                  "gradient flow of eq. 14)")
+      ->capture_default_str();
+  sub->add_option("--prediction", prediction,
+                  "How the gradient methods value a view: fusion (what the driving fusion would "
+                  "leave: cells from the set, subpixel from its filter) or paper (eq. 8 on the "
+                  "estimates' mean and covariance); the same for kalman")
+      ->capture_default_str();
+}
+
+bool PlannerModeArgs::apply(PlannerOptions* o, std::string* why) const {
+  const auto f = parseFlowMode(flow);
+  if (!f) {
+    *why = "--flow: unknown '" + flow + "' (known: constant, paper)";
+    return false;
+  }
+  const auto p = parsePrediction(prediction);
+  if (!p) {
+    *why = "--prediction: unknown '" + prediction + "' (known: fusion, paper)";
+    return false;
+  }
+  o->flow_mode = *f;
+  o->prediction = *p;
+  return true;
+}
+
 void SessionArgs::add(CLI::App* sub) {
+  modes.add(sub);
   sub->add_option("--method,--objective", method,
                   "How the camera is driven: supremum or centroid (the next best view of that "
                   "objective), circle or straight (the baselines) or oracle")
@@ -297,6 +327,7 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->planner.step_m = step_mm * 1e-3;
   s->planner.baseline_step_m = s->planner.step_m;
   s->planner.flow.rho = rho_option && rho_option->count() > 0 ? rho : defaultRho(*f);
+  if (!modes.apply(&s->planner, why)) return false;
   s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
   s->tracker.enabled = !full_frame;

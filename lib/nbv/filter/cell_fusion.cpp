@@ -1,5 +1,6 @@
 #include "nbv/filter/cell_fusion.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -171,6 +172,67 @@ const TargetEstimate& CellFusion::update(int id, const Observation& obs) {
   }
   ++est.updates;
   return est;
+}
+
+std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) const {
+  const auto it = targets_.find(id);
+  if (it == targets_.end() || it->second.poly.empty()) return std::nullopt;
+  const Target& t = it->second;
+  const TargetEstimate& est = estimates_.at(id);
+  // The columns of the set's vertices from `pose`.
+  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  for (const Vec2& v : t.poly.vertices()) {
+    const Vec2 p = pose.toCamera(t.origin + v);
+    if (!(p.y() > 0.0)) return std::nullopt;
+    const StereoColumns u = project(rig_, p);
+    const double cols[2] = {u.u_left, u.u_right};
+    for (int e = 0; e < 2; ++e) {
+      lo[e] = std::min(lo[e], cols[e]);
+      hi[e] = std::max(hi[e], cols[e]);
+    }
+  }
+  const double iL0 = std::floor(lo[0]), iL1 = std::floor(hi[0]);
+  const double iR0 = std::floor(lo[1]), iR1 = std::floor(hi[1]);
+  if (iL1 - iL0 >= kMaxPredictionColumns || iR1 - iR0 >= kMaxPredictionColumns) {
+    // The set is wide against the pixels: Lemma 2.1 with a uniform pixel's variance.
+    const Vec2 p = pose.toCamera(est.mean);
+    if (!(p.y() > 0.0)) return std::nullopt;
+    const double s = std::sqrt(1.0 / 12.0);
+    const Mat2 R = pose.R_CtoG();
+    return fusedCovariance(est.cov, R * covarianceAt(rig_, PixelNoise{s, s}, p) * R.transpose());
+  }
+  const double area = t.poly.area();
+  if (!(area > 0.0)) return est.cov;
+  Mat2 expected = Mat2::Zero();
+  double weight_sum = 0.0;
+  ConvexPolygon piece, post;
+  for (double iL = iL0; iL <= iL1; iL += 1.0)
+    for (double iR = iR0; iR <= iR1; iR += 1.0) {
+      // Column centres: the cell of (iL, iR) exactly (margin 0) and widened.
+      const double uL = iL + 0.5, uR = iR + 0.5;
+      const CellConstraints c =
+          cellConstraints(rig_, pose, uL, uR, 0.0, opt_.max_range_m, t.origin);
+      piece = t.poly;
+      for (int k = 0; k < c.count && !piece.empty(); ++k) piece.clip(c.planes[k], kMergeTol);
+      if (piece.empty()) continue;
+      const double w = piece.area() / area;
+      if (!(w > 0.0)) continue;
+      if (t.margin_px > 0.0) {
+        const CellConstraints cw =
+            cellConstraints(rig_, pose, uL, uR, t.margin_px, opt_.max_range_m, t.origin);
+        post = t.poly;
+        for (int k = 0; k < cw.count && !post.empty(); ++k) post.clip(cw.planes[k], kMergeTol);
+      } else {
+        post = piece;
+      }
+      Vec2 centroid;
+      Mat2 cov;
+      post.moments(&centroid, &cov);
+      expected += w * cov;  // (C1)
+      weight_sum += w;
+    }
+  if (!(weight_sum > 0.0)) return est.cov;
+  return Mat2(expected / weight_sum);
 }
 
 std::optional<TargetSet> CellFusion::setOf(int id) const {

@@ -39,18 +39,31 @@ ConvexPolygon cellPolygon(const StereoRig& rig, const Pose2& pose, double u_left
                           double margin_px, double max_range_m, const Vec2& origin,
                           bool* far_bounded = nullptr);
 
-/// Per-target cell intersection. An empty intersection (detector error beyond the margin, a
-/// wrong association) is counted and recovered: the set is rebuilt from the target's most recent
-/// `history` cells greedily, newest first and oldest first, skipping every cell that would empty
-/// it, and the order that keeps more cells wins (so one outlier, old or new, is dropped). When
-/// more than one cell had to be skipped the margin is too narrow for this target: it is widened
-/// by recovery_widen_px (for good) and the set rebuilt again. An empty set is never reported.
+/// Per-target cell intersection.
+/// Prediction (predictCovariance). From a candidate pose the columns' pixel boundaries partition
+/// the plane into cells C_ij (left column i, right column j); the truth, uniform in the set S,
+/// lies in C_ij with probability |S n C_ij| / |S|, and that observation would leave
+/// S n C_ij widened by the margin (C+_ij). The predicted covariance is the expectation
+///   E[P+] = sum_ij |S n C_ij| / |S| Cov(S n C+_ij)                                        (C1)
+/// (Cov: the uniform second moment). A view whose cell holds the whole set predicts Cov(S): no
+/// gain, however close the view is to the last ones. E[P+] is continuous in the pose (the cell
+/// boundaries move continuously across S). When S spans more than kMaxPredictionColumns columns
+/// in an eye, (C1) falls back to Lemma 2.1 with the uniform pixel's variance 1/12 px^2 in eq. (7).
+/// An empty intersection (detector error beyond the margin, a wrong association) is counted and
+/// recovered: the set is rebuilt from the target's most recent `history` cells greedily, newest
+/// first and oldest first, skipping every cell that would empty it, and the order that keeps more
+/// cells wins (so one outlier, old or new, is dropped). When more than one cell had to be skipped
+/// the margin is too narrow for this target: it is widened by recovery_widen_px (for good) and the
+/// set rebuilt again. An empty set is never reported.
 class CellFusion final : public FusionMap {
  public:
   CellFusion(const StereoRig& rig, const CellOptions& options) : rig_(rig), opt_(options) {}
   Fusion kind() const override { return Fusion::Cells; }
   const TargetEstimate& update(int id, const Observation& obs) override;
   std::optional<TargetSet> setOf(int id) const override;
+  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override;
+  /// Columns per eye beyond which (C1) falls back to the Gaussian approximation.
+  static constexpr int kMaxPredictionColumns = 12;
 
  private:
   struct Record {

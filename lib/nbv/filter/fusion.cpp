@@ -62,6 +62,15 @@ const TargetEstimate& KalmanFusion::update(int id, const Observation& obs) {
   return est;
 }
 
+std::optional<Mat2> KalmanFusion::predictCovariance(int id, const Pose2& pose) const {
+  const TargetEstimate* e = find(id);
+  if (!e) return std::nullopt;
+  const Vec2 p = pose.toCamera(e->mean);
+  if (!(p.y() > 0.0)) return std::nullopt;
+  const Mat2 R = pose.R_CtoG();
+  return fusedCovariance(e->cov, R * covarianceAt(rig_, noise_, p) * R.transpose());  // eq. (8)
+}
+
 double nees(const Vec2& e, const Mat2& P) {
   const double det = P(0, 0) * P(1, 1) - P(0, 1) * P(1, 0);
   if (!(P(0, 0) > 0.0) || !(det > 0.0)) return std::numeric_limits<double>::quiet_NaN();
@@ -71,10 +80,10 @@ double nees(const Vec2& e, const Mat2& P) {
 }
 
 std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells,
-                                      const DetectorNoise& noise) {
+                                      const DetectorNoise& noise, const PixelNoise& pixel) {
   if (f == Fusion::Cells) return std::make_unique<CellFusion>(rig, cells);
   if (f == Fusion::Subpixel) return std::make_unique<SubpixelFusionMap>(rig, noise);
-  return std::make_unique<KalmanFusion>();
+  return std::make_unique<KalmanFusion>(rig, pixel);
 }
 
 }  // namespace nbv

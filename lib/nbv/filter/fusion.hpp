@@ -1,7 +1,8 @@
 // The fusions behind one interface: the paper's Kalman filter (eq. 3-6), the quantization-cell
 // intersection (set membership) and the sub-pixel fusion of the continuous columns
 // (filter/subpixel_fusion.hpp). Each keeps one estimate per target id, updated from one
-// observation at a time; the planner reads their {mean, covariance} (eq. 8-10 unchanged).
+// observation at a time. Each also predicts what one more observation from a candidate pose would
+// leave of a target's covariance (predictCovariance): the planner's h of eq. (8) for that fusion.
 #pragma once
 
 #include <map>
@@ -85,6 +86,13 @@ class FusionMap {
   std::size_t size() const { return estimates_.size(); }
   /// The set of target `id` (set-membership fusions), std::nullopt otherwise.
   virtual std::optional<TargetSet> setOf(int /*id*/) const { return std::nullopt; }
+  /// What one more observation of target `id` from the rig pose `pose` would leave of its
+  /// covariance, as this fusion would fuse it (the h of eq. 8 is its trace): kalman, Lemma 2.1
+  /// with eq. (7) at the estimate; cells, the expected second moment of the set cut by the cell
+  /// the truth would fall in; subpixel, its filter's covariance after the noise states evolve over
+  /// the image change to `pose`. std::nullopt when the target is unknown or its estimate is not
+  /// in front of the rig at `pose`.
+  virtual std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const = 0;
 
  protected:
   std::map<int, TargetEstimate> estimates_;
@@ -92,11 +100,20 @@ class FusionMap {
   std::string last_rejection_;
 };
 
-/// The paper's filter: eq. (3)-(6) on (x_G, U_G), exactly as fuse().
+/// The paper's filter: eq. (3)-(6) on (x_G, U_G), exactly as fuse(). Its prediction is eq. (8):
+/// (U^-1 + (R U_cam(p) R^T)^-1)^-1 with U_cam of eq. (7) at the estimate's camera-frame position
+/// p, for the rig and pixel noise it was made with.
 class KalmanFusion final : public FusionMap {
  public:
+  KalmanFusion() = default;
+  KalmanFusion(const StereoRig& rig, const PixelNoise& noise) : rig_(rig), noise_(noise) {}
   Fusion kind() const override { return Fusion::Kalman; }
   const TargetEstimate& update(int id, const Observation& obs) override;
+  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override;
+
+ private:
+  StereoRig rig_;
+  PixelNoise noise_;
 };
 
 /// Normalized estimation error squared, e^T P^-1 e (2 DOF: chi-square mean 2, 97.5% bound
@@ -106,8 +123,10 @@ double nees(const Vec2& error, const Mat2& P);
 constexpr double kNeesBound = 7.38;
 
 /// The fusion `f` on `rig`: cells with `cells`, sub-pixel with the detector noise `noise` (the
-/// rig and noise must be valid: check them with isValid first); kalman uses neither.
+/// rig and noise must be valid: check them with isValid first); kalman predicts with the pixel
+/// noise `pixel` of eq. (7).
 std::unique_ptr<FusionMap> makeFusion(Fusion f, const StereoRig& rig, const CellOptions& cells,
-                                      const DetectorNoise& noise = DetectorNoise{});
+                                      const DetectorNoise& noise = DetectorNoise{},
+                                      const PixelNoise& pixel = PixelNoise{});
 
 }  // namespace nbv

@@ -99,33 +99,56 @@ void SubpixelFusion::predict(Track* t, double steps) const {
   }
 }
 
+Mat2 SubpixelFusion::whiteCovariance() const {
+  return Vec2(noise_.left.sigma_white_px * noise_.left.sigma_white_px,
+              noise_.right.sigma_white_px * noise_.right.sigma_white_px)
+      .asDiagonal();
+}
+
+bool SubpixelFusion::linearize(const State& s, const Pose2& pose, Eigen::Matrix<double, 2, 5>* H,
+                               Vec2* h) const {
+  Mat2 J;
+  auto u = projectGlobal(rig_, pose, s.head<2>(), &J);
+  if (!u) return false;
+  // (S1)
+  H->setZero();
+  H->block<2, 2>(0, 0) = J;
+  H->col(2).setOnes();
+  H->block<2, 2>(0, 3).setIdentity();
+  if (h) *h = *u + Vec2::Constant(s(2)) + s.segment<2>(3);
+  return true;
+}
+
+Eigen::Matrix<double, 5, 2> SubpixelFusion::gain(const Cov& P,
+                                                 const Eigen::Matrix<double, 2, 5>& H) const {
+  const Mat2 S = H * P * H.transpose() + whiteCovariance();
+  Eigen::Matrix<double, 5, 2> K = P * H.transpose() * S.inverse();
+  if (opt_.bias == BiasHandling::Consider) K.row(2).setZero();
+  return K;
+}
+
+SubpixelFusion::Cov SubpixelFusion::joseph(const Cov& P, const Eigen::Matrix<double, 2, 5>& H,
+                                           const Eigen::Matrix<double, 5, 2>& K) const {
+  const Cov IKH = Cov::Identity() - K * H;
+  const Cov Pn = IKH * P * IKH.transpose() + K * whiteCovariance() * K.transpose();
+  return 0.5 * (Pn + Pn.transpose());
+}
+
 bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const {
   using Mat25 = Eigen::Matrix<double, 2, 5>;
   using Mat52 = Eigen::Matrix<double, 5, 2>;
   const State s_prior = t->s;
   const Cov& P = t->P;
-  const Mat2 W = Vec2(noise_.left.sigma_white_px * noise_.left.sigma_white_px,
-                      noise_.right.sigma_white_px * noise_.right.sigma_white_px)
-                     .asDiagonal();
   State s = s_prior;
   Mat25 H = Mat25::Zero();
   Mat52 K = Mat52::Zero();
   for (int it = 0; it < opt_.max_iterations; ++it) {
-    Mat2 J;
-    auto u = projectGlobal(rig_, pose, s.head<2>(), &J);
-    if (!u) {
+    Vec2 h;
+    if (!linearize(s, pose, &H, &h)) {
       setWhy(why, "the target's estimate is behind the rig");
       return false;
     }
-    // (S1)
-    H.setZero();
-    H.block<2, 2>(0, 0) = J;
-    H.col(2).setOnes();
-    H.block<2, 2>(0, 3).setIdentity();
-    const Vec2 h = *u + Vec2::Constant(s(2)) + s.segment<2>(3);
-    const Mat2 S = H * P * H.transpose() + W;
-    K = P * H.transpose() * S.inverse();
-    if (opt_.bias == BiasHandling::Consider) K.row(2).setZero();
+    K = gain(P, H);
     // (S2)
     const State next = s_prior + K * (z - h - H * (s_prior - s));
     const double step = (next.head<2>() - s.head<2>()).norm();
@@ -137,11 +160,23 @@ bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::st
     return false;
   }
   // Joseph form with the last linearization.
-  const Cov IKH = Cov::Identity() - K * H;
-  Cov Pn = IKH * P * IKH.transpose() + K * W * K.transpose();
   t->s = s;
-  t->P = 0.5 * (Pn + Pn.transpose());
+  t->P = joseph(P, H, K);
   return true;
+}
+
+std::optional<Mat2> SubpixelFusion::predictCovariance(int id, const Pose2& pose) const {
+  const auto it = tracks_.find(id);
+  if (it == tracks_.end()) return std::nullopt;
+  Track t = it->second;
+  const auto change =
+      imageChangePx(rig_, t.last_pose, pose, t.s.head<2>(), noise_.clock_half_size_m);
+  if (!change) return std::nullopt;
+  predict(&t, noise_.steps(*change, 1));
+  Eigen::Matrix<double, 2, 5> H;
+  if (!linearize(t.s, pose, &H, nullptr)) return std::nullopt;
+  // (S4)
+  return Mat2(joseph(t.P, H, gain(t.P, H)).topLeftCorner<2, 2>());
 }
 
 const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pose, double u_left,

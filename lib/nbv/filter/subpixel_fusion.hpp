@@ -37,6 +37,13 @@
 //   x0 = T(z),  P_xx = A (s_b^2 1 1^T + diag(s_c^2 + s_w^2)) A^T,
 //   P_x,beta = -A 1 s_b^2,  P_x,c = -A diag(s_c^2),  P_beta = s_b^2,  P_c = diag(s_c^2).      (S3)
 //
+// Prediction of a candidate view (predictCovariance): the prediction step over the image change
+// from the target's last pose to the candidate pose (N6), then the update's covariance with H of
+// (S1) at the current estimate,
+//   P+ = P- - P- H^T (H P- H^T + W)^-1 H P-   (the Joseph form of (S2) with the optimal K)     (S4)
+// so a view whose image barely differs from the last one is worth little: its correlated noise
+// states beta, c_e are already known and the new columns carry only the white part's news.
+//
 // Cost: fixed-size 5x5 algebra, a few iterations per observation: O(1), no growing batch.
 #pragma once
 
@@ -97,6 +104,9 @@ class SubpixelFusion {
                                std::string* why = nullptr);
 
   const TargetEstimate* find(int id) const;
+  /// (S4): the position covariance target `id` would have after one more observation (the next
+  /// frame) from `pose`. std::nullopt when the target is unseen or not in front of the rig.
+  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const;
   const std::map<int, TargetEstimate>& estimates() const { return estimates_; }
   /// The full state and covariance of a target (nullptr when unseen), for diagnostics.
   const State* state(int id) const;
@@ -116,6 +126,14 @@ class SubpixelFusion {
   bool initialize(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
   bool correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
   void predict(Track* t, double steps) const;
+  /// H of (S1) at the state s seen from pose; false when s is not in front of the rig.
+  bool linearize(const State& s, const Pose2& pose, Eigen::Matrix<double, 2, 5>* H, Vec2* h) const;
+  /// The Kalman gain of (S2) for H (the bias row zeroed with BiasHandling::Consider).
+  Eigen::Matrix<double, 5, 2> gain(const Cov& P, const Eigen::Matrix<double, 2, 5>& H) const;
+  /// The Joseph form of (S2): (I - K H) P (I - K H)^T + K W K^T, symmetrized.
+  Cov joseph(const Cov& P, const Eigen::Matrix<double, 2, 5>& H,
+             const Eigen::Matrix<double, 5, 2>& K) const;
+  Mat2 whiteCovariance() const;
 
   StereoRig rig_;
   DetectorNoise noise_;
@@ -134,6 +152,9 @@ class SubpixelFusionMap final : public FusionMap {
       : fusion_(rig, noise, options) {}
   Fusion kind() const override { return Fusion::Subpixel; }
   const TargetEstimate& update(int id, const Observation& obs) override;
+  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override {
+    return fusion_.predictCovariance(id, pose);
+  }
   const SubpixelFusion& fusion() const { return fusion_; }
 
  private:

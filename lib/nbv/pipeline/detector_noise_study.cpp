@@ -231,7 +231,8 @@ class SceneStudy {
     double direction = p.theta + 0.8 * rng_.symmetric();
     TagTracker track_left(detector_, opt_.tracker), track_right(detector_, opt_.tracker);
     const SessionOptions run;
-    const auto fusion = makeFusion(run.fusion, scene_.rig, run.cells, run.detector_noise);
+    const auto fusion =
+        makeFusion(run.fusion, scene_.rig, run.cells, run.detector_noise, run.noise);
     const auto planner = makePlanner(run.method, runPlannerOptions(run));
     StereoFrameResult associated;
     rep_.paths.emplace_back();
@@ -251,7 +252,7 @@ class SceneStudy {
         fusion->update(m.id, Observation{p, m.m, k});
       std::vector<TargetEstimate> estimates;
       for (const auto& [id, e] : fusion->estimates()) estimates.push_back(e);
-      if (!estimates.empty()) p = planner->plan(p, estimates).pose;
+      if (!estimates.empty()) p = planner->plan(p, estimates, fusion.get()).pose;
     }
     moving->close();
     return true;

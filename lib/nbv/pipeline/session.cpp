@@ -93,7 +93,8 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
   for (Fusion f : {Fusion::Kalman, Fusion::Cells, Fusion::Subpixel}) {
     if (f == Fusion::Subpixel && options.pixels != Pixels::Subpixel) continue;
     if (f == options.fusion) s->active_ = s->fusions_.size();
-    s->fusions_.push_back(makeFusion(f, options.rig, options.cells, options.detector_noise));
+    s->fusions_.push_back(
+        makeFusion(f, options.rig, options.cells, options.detector_noise, options.noise));
   }
   std::error_code ec;
   fs::create_directories(options.out_dir, ec);
@@ -242,7 +243,7 @@ void Session::trackFovConstraint(const Pose2& pose) {
 
 void Session::plan(const Pose2& pose, FrameReport* rep) {
   if (!estimates().empty()) {
-    rep->plan = planner_->plan(pose, estimateList());
+    rep->plan = planner_->plan(pose, estimateList(), &fusion());
     rep->planned = true;
   } else {
     rep->plan.pose = pose;
@@ -421,6 +422,8 @@ bool Session::finish(const nlohmann::json& extra, std::string* why) {
   s["mean_error_m"] = std::isnan(err) ? json(nullptr) : json(err);
   s["min_fov_constraint"] = frames_ ? json(min_g_) : json(nullptr);
   s["fusion"] = toString(opt_.fusion);
+  s["flow"] = toString(opt_.planner.flow_mode);
+  s["prediction"] = toString(opt_.planner.prediction);
   s["pixels"] = toString(opt_.pixels);
   if (opt_.pixels == Pixels::Subpixel) s["detector_noise"] = detectorNoiseJson(opt_);
   // Per target: the fusion in use at the top level, every fusion under "fusions".

@@ -35,12 +35,14 @@ struct SessionOptions {
   StereoRig rig;
   PixelNoise noise;
   DetectorOptions detector;
-  Method method = Method::Supremum;
+  /// The defaults are the most accurate configuration measured on rendered scenes (README):
+  /// centroid, driven by the subpixel fusion of the continuous columns.
+  Method method = Method::Centroid;
   /// The fusion that drives the planner and fills observations.csv's est_/cov_ columns; every
   /// fusion is computed side by side on the same observations and reported in summary.json.
-  Fusion fusion = Fusion::Cells;
+  Fusion fusion = Fusion::Subpixel;
   /// Subpixel adds the sub-pixel fusion (required by fusion = Subpixel).
-  Pixels pixels = Pixels::Integer;
+  Pixels pixels = Pixels::Subpixel;
   /// The detector noise model of the sub-pixel fusion and where it came from (summary.json).
   DetectorNoise detector_noise;
   std::string detector_noise_source = "built-in";

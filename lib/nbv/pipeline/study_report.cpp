@@ -48,34 +48,42 @@ json parametersJson(const StudyOptions& o) {
     rho[toString(f)] = o.rhoFor(f);
   }
   const StereoRig& rig = o.planner.rig;
-  return {{"trials", o.trials},
-          {"first_trial", o.first_trial},
-          {"iterations", o.iterations},
-          {"targets", o.targets},
-          {"seed", o.seed},
-          {"methods", methods},
-          {"fusions", fusions},
-          {"rho_by_fusion", rho},
-          {"cell_margin_px", o.cells.margin_px},
-          {"cell_max_range_m", o.cells.max_range_m},
-          {"cell_max_vertices", o.cells.max_vertices},
-          {"cell_history", o.cells.history},
-          {"cell_recovery_widen_px", o.cells.recovery_widen_px},
-          {"step_m", o.planner.step_m},
-          {"sigma_left_px", o.planner.noise.sigma_left},
-          {"sigma_right_px", o.planner.noise.sigma_right},
-          {"rho", o.planner.flow.rho},
-          {"image_width", rig.image_width},
-          {"image_height", rig.image_height},
-          {"focal_px", rig.focal_px},
-          {"cx", rig.cx},
-          {"cy", rig.cy},
-          {"baseline_m", rig.baseline_m},
-          {"start_distance_m", o.start_distance_m},
-          {"cluster_radius_m", o.cluster_radius_m},
-          {"grid_m", o.grid_m},
-          {"snapshot_every", o.snapshot_every},
-          {"oracle_objective", toString(o.planner.oracle_objective)}};
+  json p = {{"trials", o.trials},
+            {"first_trial", o.first_trial},
+            {"iterations", o.iterations},
+            {"targets", o.targets},
+            {"seed", o.seed},
+            {"methods", methods},
+            {"fusions", fusions},
+            {"rho_by_fusion", rho},
+            {"cell_margin_px", o.cells.margin_px},
+            {"cell_max_range_m", o.cells.max_range_m},
+            {"cell_max_vertices", o.cells.max_vertices},
+            {"cell_history", o.cells.history},
+            {"cell_recovery_widen_px", o.cells.recovery_widen_px},
+            {"step_m", o.planner.step_m},
+            {"sigma_left_px", o.planner.noise.sigma_left},
+            {"sigma_right_px", o.planner.noise.sigma_right},
+            {"rho", o.planner.flow.rho},
+            {"image_width", rig.image_width},
+            {"image_height", rig.image_height},
+            {"focal_px", rig.focal_px},
+            {"cx", rig.cx},
+            {"cy", rig.cy},
+            {"baseline_m", rig.baseline_m},
+            {"start_distance_m", o.start_distance_m},
+            {"cluster_radius_m", o.cluster_radius_m},
+            {"grid_m", o.grid_m},
+            {"snapshot_every", o.snapshot_every},
+            {"oracle_objective", toString(o.planner.oracle_objective)}};
+  // Written only where they differ from the paper's, so that files of the paper's
+  // configuration (and of studies from before these options) stay as they were.
+  if (o.planner.flow_mode != FlowMode::Paper) p["flow"] = toString(o.planner.flow_mode);
+  const bool any_predicting =
+      std::any_of(o.fusions.begin(), o.fusions.end(), [](Fusion f) { return f != Fusion::Kalman; });
+  if (any_predicting && o.planner.prediction != Prediction::Paper)
+    p["prediction"] = toString(o.planner.prediction);
+  return p;
 }
 
 bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
@@ -112,6 +120,8 @@ bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
     o->grid_m = p.at("grid_m");
     o->snapshot_every = p.at("snapshot_every");
     o->planner.oracle_objective = parseObjective(p.at("oracle_objective")).value();
+    o->planner.flow_mode = parseFlowMode(p.value("flow", "paper")).value();
+    o->planner.prediction = parsePrediction(p.value("prediction", "paper")).value();
     return true;
   } catch (const std::exception& e) {
     if (why) *why = std::string("bad study parameters: ") + e.what();

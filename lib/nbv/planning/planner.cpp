@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -27,7 +28,60 @@ bool allInView(const StereoRig& rig, const Pose2& pose,
   return true;
 }
 
-/// Algorithm 1: step 1 (eq. 9) in the camera frame, step 2 (eq. 14) in the global frame.
+/// The least distance in pixels from a camera-frame point's columns to the image's left and right
+/// borders, both eyes; -infinity behind the rig.
+double columnMarginPx(const StereoRig& rig, const Vec2& p_cam) {
+  if (!(p_cam.y() > 0.0)) return -std::numeric_limits<double>::infinity();
+  const StereoColumns u = project(rig, p_cam);
+  const double w = rig.image_width;
+  return std::min({u.u_left, w - u.u_left, u.u_right, w - u.u_right});
+}
+
+double leastColumnMargin(const StereoRig& rig, const Pose2& pose,
+                         const std::vector<TargetEstimate>& estimates) {
+  double m = std::numeric_limits<double>::infinity();
+  for (const auto& e : estimates) m = std::min(m, columnMarginPx(rig, pose.toCamera(e.mean)));
+  return m;
+}
+
+/// FlowMode::ConstantSpeed: the step along `dir` (unit, global frame), facing the middle of the
+/// estimates' bearings; turned away in 15 degree steps (alternating sides, up to backwards) while
+/// the least column margin of the estimates would fall below min(margin_px, its current value).
+/// Backing away from the targets widens every margin, so some direction is feasible wherever the
+/// targets fit in the view.
+/// The heading from r that bisects the bearings of the estimates (measured from `reference`):
+/// the one that keeps the least angular margin to the view's edges largest.
+double bisectingHeading(const Vec2& r, double reference,
+                        const std::vector<TargetEstimate>& estimates) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& e : estimates) {
+    const double b = wrapAngle(headingTowards(r, e.mean) - reference);
+    lo = std::min(lo, b);
+    hi = std::max(hi, b);
+  }
+  return estimates.empty() ? reference : wrapAngle(reference + 0.5 * (lo + hi));
+}
+
+Pose2 constantSpeedStep(const PlannerOptions& opt, const Pose2& pose, const Vec2& dir,
+                        const std::vector<TargetEstimate>& estimates) {
+  const double need =
+      std::min(opt.flow_margin_px, leastColumnMargin(opt.rig, pose, estimates)) - 1e-9;
+  for (int k = 0; k < 24; ++k) {
+    const int turn = (k + 1) / 2 * (k % 2 == 1 ? 1 : -1);  // 0, +1, -1, +2, -2, ..., +12
+    const double a = turn * kPi / 12.0;
+    const Vec2 d(std::cos(a) * dir.x() - std::sin(a) * dir.y(),
+                 std::sin(a) * dir.x() + std::cos(a) * dir.y());
+    Pose2 next{pose.r + opt.step_m * d, 0.0};
+    next.theta = bisectingHeading(next.r, pose.theta, estimates);
+    if (leastColumnMargin(opt.rig, next, estimates) >= need &&
+        minConstraint(opt.rig, next, estimates) > 0.0)
+      return next;
+  }
+  return pose;
+}
+
+/// Algorithm 1: step 1 (eq. 9) in the camera frame, step 2 (eq. 14, or the constant-speed flow)
+/// in the global frame.
 class GradientPlanner final : public Planner {
  public:
   GradientPlanner(Objective objective, const PlannerOptions& options)
@@ -35,28 +89,74 @@ class GradientPlanner final : public Planner {
     opt_.flow.max_travel_m = opt_.step_m;
   }
 
-  PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) override {
+ protected:
+  PlanResult decide(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
+                    const FusionMap* fusion) override {
     const ObjectiveTarget o = selectObjectiveTarget(objective_, pose, estimates);
     const Mat2 R = pose.R_CtoG();
     ViewGoal& goal = goal_;
-    goal.p_nbv = nextBestView(opt_.rig, opt_.noise, o.prior_G, R, o.p_cam, opt_.step_m);
-    goal.x_o = o.x_G;
-    goal.targets.resize(estimates.size());
-    for (std::size_t i = 0; i < estimates.size(); ++i) goal.targets[i] = estimates[i].mean;
-    const FlowResult flow = flowToView(opt_.rig, goal, pose, opt_.flow);
     PlanResult out;
-    out.pose = flow.pose;
+    if (!fusionNextBestView(pose, o, estimates, fusion, &goal.p_nbv, &out.predicted_trace)) {
+      goal.p_nbv = nextBestView(opt_.rig, opt_.noise, o.prior_G, R, o.p_cam, opt_.step_m);
+      out.predicted_trace = fusedTrace(opt_.rig, opt_.noise, o.prior_G, R, goal.p_nbv);
+    }
     out.p_nbv = goal.p_nbv;
-    out.predicted_trace = fusedTrace(opt_.rig, opt_.noise, o.prior_G, R, goal.p_nbv);
-    out.travel_m = (flow.pose.r - pose.r).norm();
-    out.min_g = flow.min_g;
+    if (opt_.flow_mode == FlowMode::ConstantSpeed) {
+      const Vec2 dr = R * (o.p_cam - goal.p_nbv);  // realizes p_nbv at the current heading
+      const double n = dr.norm();
+      out.pose = n > 0.0 ? constantSpeedStep(opt_, pose, dr / n, estimates) : pose;
+      out.min_g = minConstraint(opt_.rig, out.pose, estimates);
+    } else {
+      goal.x_o = o.x_G;
+      goal.targets.resize(estimates.size());
+      for (std::size_t i = 0; i < estimates.size(); ++i) goal.targets[i] = estimates[i].mean;
+      const FlowResult flow = flowToView(opt_.rig, goal, pose, opt_.flow);
+      out.pose = flow.pose;
+      out.min_g = flow.min_g;
+    }
+    out.travel_m = (out.pose.r - pose.r).norm();
     return out;
   }
 
  private:
+  /// Eq. (9) with the fusion's own h (Prediction::Fusion, any fusion but kalman, whose h is
+  /// eq. 8 with the analytic gradient): h(p) is the objective's predicted trace from the pose
+  /// that puts the objective's target at p at the current heading, r = x_o - R p; its gradient
+  /// by central differences of 1/10 step. False (use eq. 8-10) without a usable prediction.
+  bool fusionNextBestView(const Pose2& pose, const ObjectiveTarget& o,
+                          const std::vector<TargetEstimate>& estimates, const FusionMap* fusion,
+                          Vec2* p_nbv, double* predicted) {
+    if (!fusion || opt_.prediction != Prediction::Fusion || fusion->kind() == Fusion::Kalman ||
+        fusion->size() != estimates.size())
+      return false;
+    ids_.clear();
+    for (const auto& [id, e] : fusion->estimates()) ids_.push_back(id);
+    const Mat2 R = pose.R_CtoG();
+    const int worst = o.index >= 0 ? o.index : 0;
+    auto h = [&](const Vec2& p) {
+      return fusionPredictedTrace(objective_, *fusion, ids_, worst,
+                                  Pose2{o.x_G - R * p, pose.theta});
+    };
+    const double d = opt_.lookahead_steps * opt_.step_m;
+    const auto xp = h(o.p_cam + Vec2(d, 0.0)), xm = h(o.p_cam - Vec2(d, 0.0));
+    const auto zp = h(o.p_cam + Vec2(0.0, d)), zm = h(o.p_cam - Vec2(0.0, d));
+    if (!xp || !xm || !zp || !zm) return false;
+    const Vec2 g((*xp - *xm) / (2.0 * d), (*zp - *zm) / (2.0 * d));
+    const double n = g.norm();
+    // Flat (no view within a step changes the prediction, as where a cell holds the whole set):
+    // no direction from it; eq. (8)-(10) on the moments gives one.
+    const double scale = std::max({std::abs(*xp), std::abs(*xm), std::abs(*zp), std::abs(*zm)});
+    if (!(n * d > 1e-9 * scale) || !std::isfinite(n)) return false;
+    *p_nbv = o.p_cam - (opt_.step_m / n) * g;
+    const auto at = h(*p_nbv);
+    *predicted = at ? *at : std::numeric_limits<double>::quiet_NaN();
+    return true;
+  }
+
   Objective objective_;
   PlannerOptions opt_;
-  ViewGoal goal_;  // reused between calls: no allocation per observation
+  ViewGoal goal_;         // reused between calls: no allocation per observation
+  std::vector<int> ids_;  // the fusion's ids, estimates order
 };
 
 /// What the baselines report beside their chosen pose (out.pose): the travel, the min g at the
@@ -76,7 +176,8 @@ PlanResult finishBaseline(const PlannerOptions& opt, const Pose2& pose,
 class CircleBaseline final : public Planner {
  public:
   explicit CircleBaseline(const PlannerOptions& options) : opt_(options) {}
-  PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) override {
+  PlanResult decide(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
+                    const FusionMap* /*fusion*/) override {
     const Vec2 c = estimatedCentroid(estimates);
     const Vec2 rel = pose.r - c;
     const double radius = rel.norm();
@@ -100,7 +201,8 @@ class CircleBaseline final : public Planner {
 class StraightBaseline final : public Planner {
  public:
   explicit StraightBaseline(const PlannerOptions& options) : opt_(options) {}
-  PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) override {
+  PlanResult decide(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
+                    const FusionMap* /*fusion*/) override {
     const Vec2 c = estimatedCentroid(estimates);
     PlanResult out;
     out.pose = pose;
@@ -126,7 +228,8 @@ class StraightBaseline final : public Planner {
 class OraclePlanner final : public Planner {
  public:
   explicit OraclePlanner(const PlannerOptions& options) : opt_(options) {}
-  PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) override {
+  PlanResult decide(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
+                    const FusionMap* /*fusion*/) override {
     // Without a barrier, the oracle keeps each estimate's 3-sigma ellipse (its centre and the
     // ends of both axes) oracle_margin_px inside both images.
     guard_.clear();
@@ -228,6 +331,26 @@ const char* toString(Method m) {
   return "?";
 }
 
+const char* toString(Prediction p) {
+  return p == Prediction::Fusion ? "fusion" : "paper";
+}
+
+std::optional<Prediction> parsePrediction(const std::string& name) {
+  for (Prediction p : {Prediction::Fusion, Prediction::Paper})
+    if (name == toString(p)) return p;
+  return std::nullopt;
+}
+
+const char* toString(FlowMode f) {
+  return f == FlowMode::Paper ? "paper" : "constant";
+}
+
+std::optional<FlowMode> parseFlowMode(const std::string& name) {
+  for (FlowMode f : {FlowMode::Paper, FlowMode::ConstantSpeed})
+    if (name == toString(f)) return f;
+  return std::nullopt;
+}
+
 std::optional<Method> parseMethod(const std::string& name) {
   for (Method m :
        {Method::Supremum, Method::Centroid, Method::Circle, Method::Straight, Method::Oracle})
@@ -274,6 +397,10 @@ bool PlannerOptions::isValid(std::string* why) const {
     msg << "pixel sigma must be positive, got " << noise.sigma_left << ", " << noise.sigma_right;
   else if (oracle_rings < 1 || oracle_directions < 1 || oracle_headings < 1)
     msg << "the oracle needs at least one ring, direction and heading";
+  else if (!(lookahead_steps > 0.0) || !std::isfinite(lookahead_steps))
+    msg << "the prediction's lookahead must be positive, got " << lookahead_steps << " steps";
+  else if (!(flow_margin_px >= 0.0) || !std::isfinite(flow_margin_px))
+    msg << "the flow's margin must be >= 0, got " << flow_margin_px << " px";
   else if (!flow.isValid(&sub))
     msg << sub;
   else
@@ -311,6 +438,22 @@ std::optional<double> predictedFusedTrace(Objective objective, const StereoRig& 
     sum += fusedTrace(rig, noise, estimates[i].cov, R, p);
   }
   return objective == Objective::Supremum ? sum : sum / static_cast<double>(estimates.size());
+}
+
+std::optional<double> fusionPredictedTrace(Objective objective, const FusionMap& fusion,
+                                           const std::vector<int>& ids, int worst,
+                                           const Pose2& pose) {
+  if (objective == Objective::Supremum) {
+    const auto P = fusion.predictCovariance(ids.at(worst), pose);
+    return P ? std::optional<double>(P->trace()) : std::nullopt;
+  }
+  double sum = 0.0;
+  for (int id : ids) {
+    const auto P = fusion.predictCovariance(id, pose);
+    if (!P) return std::nullopt;
+    sum += P->trace();
+  }
+  return ids.empty() ? 0.0 : sum / static_cast<double>(ids.size());
 }
 
 Vec2 estimatedCentroid(const std::vector<TargetEstimate>& estimates) {

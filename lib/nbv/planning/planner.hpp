@@ -37,9 +37,45 @@ constexpr double kPaperRho = 1e-5;
 /// "Barrier weight"): the paper's value lets the barrier dominate psi (units m^2 against 1/m).
 double defaultRho(Fusion fusion);
 
+/// How a gradient method values a candidate view: the h of eq. (8) whose gradient gives the
+/// next best view (eq. 9).
+enum class Prediction {
+  /// The driving fusion's own prediction (FusionMap::predictCovariance): cells from the set,
+  /// subpixel from its filter with the correlated noise; for kalman it is eq. (8) itself, with
+  /// the analytic gradient of eq. (10). The gradient of the others is by central differences.
+  Fusion,
+  /// Eq. (8)-(10) on the estimates' mean and covariance whatever the fusion (the paper's).
+  Paper,
+};
+const char* toString(Prediction p);
+std::optional<Prediction> parsePrediction(const std::string& name);
+
+/// How the camera realizes the next best view between two observations.
+enum class FlowMode {
+  /// Eq. (14): the gradient flow of psi_hat on SE(2) (the paper's). It realizes the view mostly
+  /// by turning (psi's lever arm |p_o|), so the camera travels about a third of the step.
+  Paper,
+  /// Constant speed: the camera travels exactly the step along the next best view's direction
+  /// in the global frame, dr = -R (p_nbv - p_o) (eq. 9 read at a fixed heading), and then faces
+  /// the middle of the estimates' bearings (the heading with the widest least margin). A step that
+  /// would take an estimate out of the common field of
+  /// view (closer than flow_margin_px to an image border, or nearer it where it already is)
+  /// turns away in 15 degree steps, up to backwards; when none is feasible the camera stays.
+  ConstantSpeed,
+};
+const char* toString(FlowMode f);
+std::optional<FlowMode> parseFlowMode(const std::string& name);
+
 struct PlannerOptions {
   StereoRig rig;
   PixelNoise noise;
+  Prediction prediction = Prediction::Paper;
+  FlowMode flow_mode = FlowMode::Paper;
+  /// ConstantSpeed: every estimate stays this far inside both images.
+  double flow_margin_px = 20.0;
+  /// Prediction::Fusion: the central differences of h span this many steps on each side
+  /// (measured on seed 29: 1 frees the stuck supremum, 10 and 30 are worse).
+  double lookahead_steps = 1.0;
   double step_m = 1e-4;  ///< the most the camera travels between observations (0.1 mm)
   FlowOptions flow;      ///< eq. (14) integration; its max_travel_m is set to step_m
   /// Distance the baselines move per observation (Sec. V: they travel as far in total as the
@@ -68,7 +104,16 @@ class Planner {
  public:
   virtual ~Planner() = default;
   /// Decides the next pose from the current one and the current estimates (non-empty).
-  virtual PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates) = 0;
+  /// `fusion`, when given, is the fusion that made them (estimates[k] is the estimate of its
+  /// k-th id) and predicts the views (PlannerOptions::prediction); without it, eq. (8)-(10).
+  PlanResult plan(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
+                  const FusionMap* fusion = nullptr) {
+    return decide(pose, estimates, fusion);
+  }
+
+ protected:
+  virtual PlanResult decide(const Pose2& pose, const std::vector<TargetEstimate>& estimates,
+                            const FusionMap* fusion) = 0;
 };
 
 std::unique_ptr<Planner> makePlanner(Method method, const PlannerOptions& options);
@@ -81,6 +126,14 @@ std::optional<double> predictedFusedTrace(Objective objective, const StereoRig& 
                                           const PixelNoise& noise, const Pose2& pose,
                                           const std::vector<TargetEstimate>& estimates,
                                           double margin_px = 0.0);
+
+/// The predicted trace of `objective` from `pose` as `fusion` predicts it (its predictCovariance
+/// of each estimate; ids: the fusion's ids in the order of its estimates): supremum, of the
+/// most uncertain estimate; centroid, the mean over the estimates. std::nullopt when a needed
+/// prediction is not available (a target not in front of the rig).
+std::optional<double> fusionPredictedTrace(Objective objective, const FusionMap& fusion,
+                                           const std::vector<int>& ids, int worst,
+                                           const Pose2& pose);
 
 /// The estimated centroid of the targets (the baselines aim at it).
 Vec2 estimatedCentroid(const std::vector<TargetEstimate>& estimates);

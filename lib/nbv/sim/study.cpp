@@ -53,7 +53,8 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
   popt.baseline_step_m = baseline_step;
   popt.flow.rho = opt.rhoFor(fusion_kind);
   const auto planner = makePlanner(method, popt);
-  const auto fusion = makeFusion(fusion_kind, world.rig, opt.cells);
+  const auto fusion =
+      makeFusion(fusion_kind, world.rig, opt.cells, DetectorNoise{}, opt.planner.noise);
   MethodTrial out;
   out.method = method;
   out.fusion = fusion_kind;
@@ -74,7 +75,7 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
     recordSets(*fusion, n, &out);
   }
   for (int k = 1; k <= opt.iterations; ++k) {
-    const PlanResult plan = planner->plan(pose, est);
+    const PlanResult plan = planner->plan(pose, est, fusion.get());
     const double travel = (plan.pose.r - pose.r).norm();
     out.max_step_m = std::max(out.max_step_m, travel);
     pose = plan.pose;
