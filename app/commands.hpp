@@ -31,6 +31,7 @@ constexpr int kExitNoDetection = 3;
 /// Exit code of a command stopped by SIGINT or SIGTERM after writing what it had.
 constexpr int kExitInterrupted = 130;
 void addDetectorNoiseCommand(CLI::App& app, int* exit_code);
+void addStudyCommand(CLI::App& app, int* exit_code);
 
 /// Prints "nbv <command>: error: <message>" to stderr and returns code.
 int fail(const std::string& command, const std::string& message, int code = 1);

@@ -51,7 +51,7 @@ foreach(dir ${test_dirs})
         target_link_libraries(test_${group} PRIVATE nbv_test_support)
       endif()
       target_compile_definitions(test_${group} PRIVATE NBV_DATA_DIR="${NBV_DATA_DIR}")
-      if(group STREQUAL "app" OR group STREQUAL "pipeline" OR group STREQUAL "calib")
+      if(group MATCHES "^(app|pipeline|calib|study)$")
         # End-to-end tests run the built executable.
         target_compile_definitions(test_${group} PRIVATE NBV_BINARY="$<TARGET_FILE:nbv>")
         add_dependencies(test_${group} nbv)

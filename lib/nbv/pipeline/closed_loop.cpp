@@ -67,15 +67,20 @@ bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
   return io->recorder != nullptr;
 }
 
-/// One frame at *pose: both eyes rendered and detected in parallel, recorded, fused and
-/// planned; *pose becomes the next best view.
-bool loopFrame(int frame, LoopIo& io, Session& session, Pose2* pose, RunStats* st,
-               std::string* why) {
+/// One frame at *pose: both eyes rendered and detected (in parallel unless told otherwise),
+/// recorded, fused and planned; *pose becomes the next best view.
+bool loopFrame(int frame, const RunOptions& opt, LoopIo& io, Session& session, Pose2* pose,
+               RunStats* st, std::string* why) {
   const auto t_sense = Clock::now();
   EyeResult left, right;
-  std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, &right); });
-  senseEye(*io.left, session, *pose, Eye::Left, &left);
-  worker.join();
+  if (opt.parallel_eyes) {
+    std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, &right); });
+    senseEye(*io.left, session, *pose, Eye::Left, &left);
+    worker.join();
+  } else {
+    senseEye(*io.left, session, *pose, Eye::Left, &left);
+    senseEye(*io.right, session, *pose, Eye::Right, &right);
+  }
   st->sense_wall_s += since(t_sense);
   st->render_cpu_s += left.render_s + right.render_s;
   st->detect_cpu_s += left.detect_s + right.detect_s;
@@ -90,6 +95,7 @@ bool loopFrame(int frame, LoopIo& io, Session& session, Pose2* pose, RunStats* s
   if (!session.processFrame(frame, *pose, left.image, right.image, left.detections,
                             right.detections, &rep, why))
     return false;
+  if (opt.on_frame) opt.on_frame(frame, *pose, session);
   *pose = rep.plan.pose;
   ++st->frames;
   return true;
@@ -133,7 +139,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
       st.stopped = true;
       break;
     }
-    ok = loopFrame(frame, io, *session, &pose, &st, why);
+    ok = loopFrame(frame, opt, io, *session, &pose, &st, why);
     const double elapsed = since(t_start);
     if (ok && progress && (elapsed - last_progress >= 0.5 || frame + 1 == opt.steps)) {
       last_progress = elapsed;

@@ -17,6 +17,12 @@ struct RunOptions {
   int steps = 1500;        ///< observations (frames), the first from the scene's start pose
   std::string record_dir;  ///< when set, the raw pairs are saved as a sequence (nbv layout,
                            ///< lib/CONVENTIONS.md)
+  /// Each eye rendered and detected on its own thread; false: one after the other (a study that
+  /// runs several loops side by side keeps one thread per loop).
+  bool parallel_eyes = true;
+  /// When set, called after each frame is processed, with the pose it was observed from (the
+  /// session's estimates then include it).
+  std::function<void(int frame, const Pose2& pose, const Session& session)> on_frame;
 };
 
 struct RunProgress {

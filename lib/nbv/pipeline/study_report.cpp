@@ -19,10 +19,6 @@ namespace nbv {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
-
-const double kReportDistances[] = {0.025, 0.05, 0.10, 0.15};
-
 cv::Scalar methodColor(Method m) {
   switch (m) {
     case Method::Supremum:
@@ -38,6 +34,10 @@ cv::Scalar methodColor(Method m) {
   }
   return viz::colors::kBlack;
 }
+
+namespace {
+
+const double kReportDistances[] = {0.025, 0.05, 0.10, 0.15};
 
 json parametersJson(const StudyOptions& o) {
   json methods = json::array();

@@ -42,6 +42,9 @@ std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves,
                                     const StudyOptions& options, std::size_t trials_run,
                                     bool trials_panel);
 
+/// The colour of a method in the studies' figures (the same in the point and rendered studies).
+cv::Scalar methodColor(Method m);
+
 /// Reads the raw results of study runs (slices), checks they belong to one study (same
 /// parameters and seed, no trial twice) and writes the outputs one run of all their trials would
 /// have written. On failure false, *why naming the folder or file at fault.

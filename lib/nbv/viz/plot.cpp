@@ -194,8 +194,50 @@ std::vector<cv::Point2d> seriesPixels(const Series& s, const PlotTransform& tf,
   return pts;
 }
 
+// The bands of the series (under every line): each stretch of finite band points is filled as
+// one polygon, its upper edge forwards and its lower edge back, blended into the plot area.
+void drawBands(cv::Mat& img, const PlotTransform& tf, const std::vector<Series>& series) {
+  cv::Mat roi = img(tf.area);
+  for (const auto& s : series) {
+    const std::size_t n = std::min({s.x.size(), s.band_low.size(), s.band_high.size()});
+    if (n == 0) continue;
+    const Series lo{"", s.x, s.band_low}, hi{"", s.x, s.band_high};
+    const cv::Point2d origin(tf.area.x, tf.area.y);
+    const std::vector<cv::Point2d> pl = seriesPixels(lo, tf, origin),
+                                   ph = seriesPixels(hi, tf, origin);
+    std::vector<std::vector<cv::Point>> polys;
+    std::vector<cv::Point> upper, lower;
+    auto flush = [&] {
+      if (upper.size() >= 2) {
+        std::vector<cv::Point> poly(upper);
+        poly.insert(poly.end(), lower.rbegin(), lower.rend());
+        polys.push_back(std::move(poly));
+      }
+      upper.clear();
+      lower.clear();
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(pl[i].x) || !std::isfinite(ph[i].x)) {
+        flush();
+        continue;
+      }
+      upper.emplace_back(static_cast<int>(std::lround(ph[i].x)),
+                         static_cast<int>(std::lround(ph[i].y)));
+      lower.emplace_back(static_cast<int>(std::lround(pl[i].x)),
+                         static_cast<int>(std::lround(pl[i].y)));
+    }
+    flush();
+    if (polys.empty()) continue;
+    cv::Mat overlay = roi.clone();
+    cv::fillPoly(overlay, polys, s.color, cv::LINE_AA);
+    const double a = std::clamp(s.band_alpha, 0.0, 1.0);
+    cv::addWeighted(overlay, a, roi, 1.0 - a, 0.0, roi);
+  }
+}
+
 // Series, clipped to the plot area by drawing into its view.
 void drawSeries(cv::Mat& img, const PlotTransform& tf, const std::vector<Series>& series) {
+  drawBands(img, tf, series);
   cv::Mat roi = img(tf.area);
   for (const auto& s : series) {
     const std::vector<cv::Point2d> pts = seriesPixels(s, tf, cv::Point2d(tf.area.x, tf.area.y));
@@ -331,15 +373,16 @@ std::string PlotTransform::yTickLabel(double y) const {
 PlotTransform plotTransform(const std::vector<Series>& series, const PlotOptions& opt) {
   const int width = std::max(kMinSize, opt.width), height = std::max(kMinSize, opt.height);
   std::vector<double> xs, ys;
-  for (const auto& s : series) {
-    const std::size_t n = std::min(s.x.size(), s.y.size());
-    for (std::size_t i = 0; i < n; ++i) {
-      const double x = s.x[i] * opt.x_scale, y = s.y[i] * opt.y_scale;
-      if (!std::isfinite(x) || !std::isfinite(y)) continue;
-      xs.push_back(x);
-      ys.push_back(y);
+  for (const auto& s : series)
+    for (const std::vector<double>* values : {&s.y, &s.band_low, &s.band_high}) {
+      const std::size_t n = std::min(s.x.size(), values->size());
+      for (std::size_t i = 0; i < n; ++i) {
+        const double x = s.x[i] * opt.x_scale, y = (*values)[i] * opt.y_scale;
+        if (!std::isfinite(x) || !std::isfinite(y)) continue;
+        xs.push_back(x);
+        ys.push_back(y);
+      }
     }
-  }
   const Range rx = axisRange(xs, opt.x_min, opt.x_max);
   const Range ry =
       opt.log_y ? logRange(ys, opt.y_min, opt.y_max) : axisRange(ys, opt.y_min, opt.y_max);

@@ -18,6 +18,10 @@ struct Series {
   cv::Scalar color{0, 0, 0};  ///< BGR
   int thickness = 2;          ///< pixels
   bool dashed = false;
+  /// A band filled between band_low and band_high (paired with x by index; e.g. the quartiles
+  /// around a median), translucent in the series' colour under every line. Empty: none.
+  std::vector<double> band_low{}, band_high{};
+  double band_alpha = 0.18;  ///< opacity of the band, in [0, 1]
 };
 
 struct PlotOptions {

@@ -1,0 +1,230 @@
+// nbv study: the rendered study: the paper's study design (random layouts, every method, every
+// fusion driving) run through the closed loop of nbv run (render + detect).
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
+#include "nbv/pipeline/rendered_study_report.hpp"
+
+namespace nbv::app {
+namespace {
+namespace fs = std::filesystem;
+
+struct StudyArgs {
+  RenderedStudyOptions study;
+  std::string methods = "supremum,centroid,circle,straight";
+  std::string fusions = "kalman,cells,subpixel";
+  SessionArgs session;  ///< the estimation options of nbv run (method and fusion set per run)
+  std::vector<std::string> merge;
+};
+
+const std::vector<std::string> kRenderedStudyOutputs{
+    "error_vs_frames.csv", "error_vs_distance.csv", "per_scene.csv", "summary.json",
+    "timing.json",         "fig_error_vs_*.png",    "raw/*.csv",     "raw/study.json"};
+
+int mergeSlices(const StudyArgs& a, const std::string& out) {
+  std::string why;
+  if (const int c = prepareOutputDir("--out", out, a.session.force, kRenderedStudyOutputs, &why))
+    return fail("study", why, c);
+  if (!mergeRenderedStudies(a.merge, out, &why))
+    return fail("study", nameOptions(why, {{kNotARenderedStudyFolder,
+                                            "--merge takes the --out folders of nbv study"}}));
+  std::cerr << "nbv study: merged " << a.merge.size() << " slices into " << out << "\n";
+  std::cout << out << "\n";
+  return 0;
+}
+
+/// The options into a->study (one session per driving fusion); 0, or the exit code after the
+/// message naming the option.
+int configureStudy(StudyArgs* a, const std::string& scratch) {
+  std::string why;
+  const auto methods = parseMethods(a->methods, &why);
+  if (!methods) return fail("study", "--methods: " + why, 2);
+  a->study.methods = *methods;
+  const auto fusions = parseFusions(a->fusions, &why);
+  if (!fusions) return fail("study", "--fusions: " + why, 2);
+  a->study.fusions = *fusions;
+  if (!parsePixels(a->session.pixels))
+    return fail("study", "--pixels: unknown '" + a->session.pixels + "' (known: integer, subpixel)",
+                2);
+  bool noise_used = false;
+  a->study.sessions.clear();
+  for (Fusion f : a->study.fusions) {
+    // The subpixel fusion reads the continuous columns; kalman and cells take --pixels.
+    SessionArgs s = a->session;
+    s.fusion = toString(f);
+    if (f == Fusion::Subpixel) s.pixels = toString(Pixels::Subpixel);
+    if (s.pixels != toString(Pixels::Subpixel)) s.noise.clear();
+    noise_used = noise_used || !s.noise.empty();
+    s.out = scratch;  // replaced per run
+    SessionOptions so;
+    if (!s.apply("study", &so, &why)) return fail("study", why, 2);
+    so.rig = paperBaseScene().rig;
+    a->study.sessions[f] = so;
+  }
+  if (!a->session.noise.empty() && !noise_used)
+    return fail("study",
+                "--noise " + a->session.noise +
+                    ": used only by the subpixel fusion (give --fusions with subpixel or "
+                    "--pixels subpixel)",
+                2);
+  a->study.scratch_dir = scratch;
+  if (!a->study.isValid(&why))
+    return fail("study",
+                nameOptions(why, {{kRenderedScenes, "--scenes"},
+                                  {kRenderedFirstScene, "--first-scene"},
+                                  {kRenderedSteps, "--steps"},
+                                  {kRenderedThreads, "--threads"}}),
+                2);
+  return 0;
+}
+
+/// The table of the curves on stderr: mean error at the frame and distance checkpoints, NEES.
+void printCurves(const std::vector<RenderedCurveSummary>& curves, int steps) {
+  const std::vector<int> fc = renderedFrameCheckpoints(steps);
+  std::fprintf(stderr, "%-9s %-8s", "method", "fusion");
+  for (int f : fc) std::fprintf(stderr, " %9s", ("@" + std::to_string(f) + "f").c_str());
+  for (double d : renderedDistanceCheckpoints()) {
+    char label[32];
+    std::snprintf(label, sizeof label, "@%gcm", 100 * d);
+    std::fprintf(stderr, " %9s", label);
+  }
+  std::fprintf(stderr, " %8s %8s %7s   (mean error [mm]; NEES, inside 95%% at the end)\n",
+               "dist[cm]", "NEES", "inside");
+  for (const RenderedCurveSummary& c : curves) {
+    std::fprintf(stderr, "%-9s %-8s", toString(c.method), toString(c.fusion));
+    for (const ErrorStats& s : c.at_frames) std::fprintf(stderr, " %9.4f", 1e3 * s.mean);
+    for (const ErrorStats& s : c.at_distance) std::fprintf(stderr, " %9.4f", 1e3 * s.mean);
+    const ErrorStats& end = c.at_frames.back();
+    std::fprintf(stderr, " %8.2f %8.2f %6.1f%%\n", 100 * c.mean_distance_m, end.mean_nees,
+                 100 * end.frac_inside);
+  }
+}
+
+int runStudy(StudyArgs a) {
+  std::string why;
+  const std::string out = a.session.out.empty() ? newOutputDir("study") : a.session.out;
+  if (!a.merge.empty()) return mergeSlices(a, out);
+  const fs::path scratch = fs::temp_directory_path() / ("nbv-study-" + std::to_string(::getpid()));
+  if (const int c = configureStudy(&a, scratch.string())) return c;
+  if (const int c = prepareOutputDir("--out", out, a.session.force, kRenderedStudyOutputs, &why))
+    return fail("study", why, c);
+  InterruptGuard interrupt;
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  ProgressLine progress(a.session.quiet);
+  std::vector<RenderedScene> scenes;
+  if (!a.session.quiet)
+    std::cerr << "nbv study: scenes " << a.study.first_scene << ".."
+              << a.study.first_scene + a.study.scenes - 1 << ", " << a.methods << " x " << a.fusions
+              << ", " << a.study.steps << " frames -> " << out << "\n";
+  const bool ok = runRenderedStudy(
+      a.study,
+      [&](const RenderedProgress& p) {
+        const double s = elapsed(), done = static_cast<double>(p.frames_done),
+                     total = static_cast<double>(p.frames);
+        char line[200];
+        std::snprintf(line, sizeof line,
+                      "nbv study: %d/%d runs, %ld/%ld frames, %.1f frames/s, %.0f s elapsed, "
+                      "%.0f s left",
+                      p.runs_done, p.runs, p.frames_done, p.frames, done / s, s,
+                      s / std::max(1.0, done) * (total - done));
+        progress.update(line);
+      },
+      &interrupt.flag(), &scenes, &why);
+  progress.finish();
+  std::error_code ec;
+  fs::remove_all(scratch, ec);
+  if (!ok) return fail("study", why);
+  const double wall = elapsed();
+  const bool stopped = static_cast<int>(scenes.size()) < a.study.scenes;
+  if (stopped) {
+    std::fprintf(stderr, "nbv study: interrupted after %zu of %d scenes; writing them\n",
+                 scenes.size(), a.study.scenes);
+    if (scenes.empty()) {
+      std::fprintf(stderr, "nbv study: no scene finished, nothing written\n");
+      return kExitInterrupted;
+    }
+    a.study.scenes = static_cast<int>(scenes.size());
+  }
+  nlohmann::json params = a.study.parameters();
+  params["first_scene"] = a.study.first_scene;
+  params["scenes"] = a.study.scenes;
+  if (!writeRenderedStudy(out, params, scenes, wall, &why, stopped)) return fail("study", why);
+  printCurves(summarizeRenderedStudy(params, scenes), a.study.steps);
+  std::fprintf(stderr, "nbv study: %d scenes in %.1f s, results in %s\n", a.study.scenes, wall,
+               out.c_str());
+  if (stopped)
+    std::fprintf(stderr,
+                 "nbv study: to complete the study run --first-scene %d with the remaining "
+                 "scenes and --merge the two folders\n",
+                 a.study.first_scene + a.study.scenes);
+  std::cout << out << "\n";
+  return stopped ? kExitInterrupted : 0;
+}
+
+}  // namespace
+
+void addStudyCommand(CLI::App& app, int* exit_code) {
+  auto args = std::make_shared<StudyArgs>();
+  auto* sub = app.add_subcommand(
+      "study",
+      "The rendered study: random layouts, every method and fusion, through render + detect");
+  RenderedStudyOptions& s = args->study;
+  SessionArgs& se = args->session;
+  sub->add_option("--scenes", s.scenes, "Scenes (random layouts)")->capture_default_str();
+  sub->add_option("--first-scene", s.first_scene,
+                  "Seed of the first scene (scene i is nbv scene --random --seed i): run a slice "
+                  "of a larger study")
+      ->capture_default_str();
+  sub->add_option("--targets", s.layout.n_targets, "Tags per scene")->capture_default_str();
+  sub->add_option("--tag-size", s.layout.tag_size_m, "Printed tag size incl. white border [m]")
+      ->capture_default_str();
+  sub->add_option("--steps", s.steps, "Frames per run")->capture_default_str();
+  sub->add_option("--methods", args->methods,
+                  "Comma-separated: supremum, centroid, circle, straight, oracle")
+      ->capture_default_str();
+  sub->add_option("--fusions", args->fusions,
+                  "Comma-separated fusions, each driving its own trajectories: kalman, cells, "
+                  "subpixel (subpixel reads the continuous columns: --pixels subpixel)")
+      ->capture_default_str();
+  sub->add_option("--pixels", se.pixels,
+                  "Pixels of the kalman and cells runs: integer or subpixel (the subpixel fusion "
+                  "then runs beside them)")
+      ->capture_default_str();
+  sub->add_option("--noise", se.noise,
+                  "Detector noise file of the subpixel fusion (default: the built-in constants)");
+  sub->add_option("--cell-margin-px", se.cell_margin_px,
+                  "Cells: widen each detected pixel column by this much on both sides [px]")
+      ->capture_default_str();
+  sub->add_option("--step-mm", se.step_mm, "Most travel between observations [mm]")
+      ->capture_default_str();
+  sub->add_option("--sigma-px", se.sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
+  se.rho_option = sub->add_option("--rho", se.rho,
+                                  "Field-of-view barrier weight (eq. 13) for every fusion "
+                                  "(default: per fusion, as nbv run)");
+  sub->add_option("--decimate", se.decimate, "AprilTag quad decimation (1: full resolution)")
+      ->capture_default_str();
+  sub->add_flag("--full-frame", se.full_frame, "Detect on the whole image every frame");
+  sub->add_option("--threads", s.threads,
+                  "Closed loops run side by side (0: all cores); each renders its eyes in turn, "
+                  "one loop alone renders them in parallel")
+      ->capture_default_str();
+  sub->add_option("--out", se.out, "Output folder (default: a new folder under out/)");
+  sub->add_flag("--force", se.force,
+                "Write into an existing non-empty --out, removing nbv's earlier outputs there");
+  sub->add_flag("--quiet", se.quiet, "No progress line");
+  sub->add_option("--merge", args->merge,
+                  "Merge the outputs of slices (folders written by --out) instead of running")
+      ->expected(1, -1);
+  sub->callback([args, exit_code] { *exit_code = runStudy(*args); });
+}
+
+}  // namespace nbv::app

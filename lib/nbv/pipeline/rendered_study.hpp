@@ -1,0 +1,96 @@
+// The rendered study (`nbv study`): the paper's study design (Sec. V: random target layouts, every
+// planning method, every fusion driving its own trajectories) run through the closed loop of
+// `nbv run` (render -> detect -> triangulate -> fuse -> next best view), recording each target's
+// error and NEES after every frame. The files it writes and their merge: rendered_study_report.hpp.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "nbv/pipeline/session.hpp"
+#include "nbv/scene/scene_layout.hpp"
+
+namespace nbv {
+
+/// How RenderedStudyOptions::isValid names its values in messages ("the number of scenes must be
+/// >= 1, got 0"): phrases an application can follow with the option that sets each value.
+constexpr const char* kRenderedScenes = "the number of scenes";
+constexpr const char* kRenderedFirstScene = "the first scene";
+constexpr const char* kRenderedSteps = "the number of frames";
+constexpr const char* kRenderedThreads = "the number of threads";
+
+/// The chi-square(2) 95% bound: a target is inside its 95% ellipse when its NEES is at most this.
+constexpr double kNees95 = 5.991;
+
+struct RenderedStudyOptions {
+  /// Scene i is the random layout of seed i (what `nbv scene --random --seed i` draws with the
+  /// same targets and tag size); a run covers scenes first_scene .. first_scene + scenes - 1.
+  int first_scene = 1;
+  int scenes = 10;
+  RandomSceneOptions layout;  ///< targets and tag size (the seed is the scene's index)
+  std::vector<Method> methods{Method::Supremum, Method::Centroid, Method::Circle, Method::Straight};
+  /// Each fusion drives its own trajectories: every method runs once per fusion and scene.
+  std::vector<Fusion> fusions{Fusion::Kalman, Fusion::Cells, Fusion::Subpixel};
+  int steps = 1500;  ///< frames per run
+  /// The session of each driving fusion (its pixels, rho, cells, detector, step, ...); the method,
+  /// the truth, the output folder and the baselines' step are set per run. A fusion missing here
+  /// uses SessionOptions{} with that fusion.
+  std::map<Fusion, SessionOptions> sessions;
+  SessionOptions sessionFor(Fusion f) const;
+  /// Closed loops run side by side (0: all cores). Each loop then renders its eyes one after the
+  /// other; with one thread, the eyes run in parallel as in `nbv run`.
+  int threads = 0;
+  /// The sessions' own files go to a subfolder of this per run, removed when the run ends.
+  std::string scratch_dir;
+  bool isValid(std::string* why = nullptr) const;
+  /// Everything that makes two runs parts of one study (not the scene range, threads or folders):
+  /// what trials/study.json records and a merge compares.
+  nlohmann::json parameters() const;
+};
+
+/// Scene `index` of a study: the random layout of seed `index`.
+std::optional<Scene> studyScene(const RenderedStudyOptions& options, int index, std::string* why);
+
+/// One method driven by one fusion on one scene: per frame (observation) where it was observed
+/// from, the distance traveled to get there and each tag's error and NEES (NaN while the tag has
+/// no estimate, or NEES NaN when its covariance is not positive definite).
+struct RenderedRun {
+  Method method = Method::Supremum;
+  Fusion fusion = Fusion::Kalman;
+  double baseline_step_m = 0;  ///< the baselines' travel per frame (gradient methods: 0)
+  int frames_with_detections = 0;
+  std::vector<Pose2> poses;
+  std::vector<double> distance_m;
+  std::vector<std::vector<double>> error_m, nees;  ///< [frame][tag, scene order]
+  double seconds = 0;                              ///< wall time (timing.json only)
+};
+
+struct RenderedScene {
+  int scene = 0;
+  std::vector<SceneTag> tags;  ///< ground truth
+  /// For each fusion (options order) each method (options order): fusion_index * methods + i.
+  std::vector<RenderedRun> runs;
+};
+
+struct RenderedProgress {
+  int runs_done = 0, runs = 0;
+  long frames_done = 0, frames = 0;
+};
+
+/// Runs scenes first_scene .. first_scene + scenes - 1, every (scene, fusion, method) a closed loop
+/// of `steps` frames; the baselines of a scene and fusion travel, per frame, the farther gradient
+/// method's total distance divided by steps - 1 (the point study's rule, Sec. V; without a
+/// gradient method the session's step). Results in scene order, identical whatever the thread
+/// count. progress is called from the workers, serialized. When *stop is raised the loops running
+/// stop and only the scenes finished before form the result (a prefix of the range, which merges
+/// with a rerun of the rest). False with *why when a scene cannot be drawn or a loop fails.
+bool runRenderedStudy(const RenderedStudyOptions& options,
+                      const std::function<void(const RenderedProgress&)>& progress,
+                      const std::atomic<bool>* stop, std::vector<RenderedScene>* scenes,
+                      std::string* why);
+
+}  // namespace nbv
