@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/rendered_study_report.hpp"
 
 namespace nbv::app {
@@ -21,6 +22,8 @@ struct StudyArgs {
   std::string fusions = "kalman,cells,subpixel";
   SessionArgs session;  ///< the estimation options of nbv run (method and fusion set per run)
   std::vector<std::string> merge;
+  std::vector<std::string> scene_files;  ///< --scene: instead of random layouts
+  bool first_scene_given = false, scenes_given = false;
 };
 
 const std::vector<std::string> kRenderedStudyOutputs{
@@ -74,12 +77,26 @@ int configureStudy(StudyArgs* a, const std::string& scratch) {
                     "--pixels subpixel)",
                 2);
   a->study.scratch_dir = scratch;
+  a->study.scene_list.clear();
+  a->study.scene_names.clear();
+  for (const std::string& path : a->scene_files) {
+    auto scene = loadScene(path, &why);
+    if (!scene) return fail("study", "--scene: " + why);
+    a->study.scene_list.push_back(std::move(*scene));
+    a->study.scene_names.push_back(fs::path(path).filename().string());
+  }
+  if (!a->scene_files.empty()) {  // the whole list unless a range is given
+    if (!a->first_scene_given) a->study.first_scene = 0;
+    if (!a->scenes_given)
+      a->study.scenes = static_cast<int>(a->scene_files.size()) - a->study.first_scene;
+  }
   if (!a->study.isValid(&why))
     return fail("study",
                 nameOptions(why, {{kRenderedScenes, "--scenes"},
                                   {kRenderedFirstScene, "--first-scene"},
                                   {kRenderedSteps, "--steps"},
-                                  {kRenderedThreads, "--threads"}}),
+                                  {kRenderedThreads, "--threads"},
+                                  {kRenderedSceneList, "--scene"}}),
                 2);
   return 0;
 }
@@ -179,11 +196,16 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
       "The rendered study: random layouts, every method and fusion, through render + detect");
   RenderedStudyOptions& s = args->study;
   SessionArgs& se = args->session;
-  sub->add_option("--scenes", s.scenes, "Scenes (random layouts)")->capture_default_str();
-  sub->add_option("--first-scene", s.first_scene,
-                  "Seed of the first scene (scene i is nbv scene --random --seed i): run a slice "
-                  "of a larger study")
-      ->capture_default_str();
+  auto* scenes =
+      sub->add_option("--scenes", s.scenes, "Scenes (random layouts)")->capture_default_str();
+  auto* first = sub->add_option("--first-scene", s.first_scene,
+                                "Seed of the first scene (scene i is nbv scene --random --seed "
+                                "i): run a slice of a larger study")
+                    ->capture_default_str();
+  sub->add_option("--scene", args->scene_files,
+                  "Scene files instead of random layouts (scene i is the i-th file, from 0; "
+                  "--first-scene and --scenes then slice the list)")
+      ->expected(1, -1);
   sub->add_option("--targets", s.layout.n_targets, "Tags per scene")->capture_default_str();
   sub->add_option("--tag-size", s.layout.tag_size_m, "Printed tag size incl. white border [m]")
       ->capture_default_str();
@@ -224,7 +246,11 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--merge", args->merge,
                   "Merge the outputs of slices (folders written by --out) instead of running")
       ->expected(1, -1);
-  sub->callback([args, exit_code] { *exit_code = runStudy(*args); });
+  sub->callback([args, exit_code, first, scenes] {
+    args->first_scene_given = first->count() > 0;
+    args->scenes_given = scenes->count() > 0;
+    *exit_code = runStudy(*args);
+  });
 }
 
 }  // namespace nbv::app

@@ -123,6 +123,12 @@ bool RenderedStudyOptions::isValid(std::string* why) const {
     msg << "no method given";
   else if (fusions.empty())
     msg << "no fusion given";
+  else if (!scene_list.empty() && first_scene + scenes > static_cast<int>(scene_list.size()))
+    msg << kRenderedFirstScene << " + " << kRenderedScenes << " must be at most the "
+        << scene_list.size() << " " << kRenderedSceneList << ", got " << first_scene << " + "
+        << scenes;
+  else if (scene_names.size() != scene_list.size())
+    msg << "every scene of the list needs a name";
   else if (scratch_dir.empty())
     msg << "no scratch folder given";
   else {
@@ -170,17 +176,30 @@ nlohmann::json RenderedStudyOptions::parameters() const {
         {"detector_noise_phi_bias", s.detector_noise.phi_bias},
         {"oracle_objective", toString(s.planner.oracle_objective)}};
   }
-  return {{"world", "rendered"},
-          {"methods", methods_j},
-          {"fusions", fusions_j},
-          {"steps", steps},
-          {"targets", layout.n_targets},
-          {"tag_size_m", layout.tag_size_m},
-          {"layout_radius_m", layout.radius_m},
-          {"sessions", per_fusion}};
+  nlohmann::json p{{"world", "rendered"},
+                   {"methods", methods_j},
+                   {"fusions", fusions_j},
+                   {"steps", steps},
+                   {"sessions", per_fusion}};
+  if (scene_list.empty()) {
+    p["targets"] = layout.n_targets;
+    p["tag_size_m"] = layout.tag_size_m;
+    p["layout_radius_m"] = layout.radius_m;
+  } else {
+    std::size_t most = 0;
+    for (const Scene& s : scene_list) most = std::max(most, s.tags.size());
+    p["targets"] = most;  // the columns of raw/frames.csv
+    p["scene_files"] = scene_names;
+  }
+  return p;
 }
 
 std::optional<Scene> studyScene(const RenderedStudyOptions& opt, int index, std::string* why) {
+  if (!opt.scene_list.empty()) {
+    if (index >= 0 && index < static_cast<int>(opt.scene_list.size())) return opt.scene_list[index];
+    if (why) *why = "scene " + std::to_string(index) + ": not in the list";
+    return std::nullopt;
+  }
   RandomSceneOptions o = opt.layout;
   o.seed = static_cast<std::uint64_t>(index);
   auto s = randomScene(o, paperBaseScene(), why);

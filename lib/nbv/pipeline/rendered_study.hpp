@@ -22,6 +22,7 @@ constexpr const char* kRenderedScenes = "the number of scenes";
 constexpr const char* kRenderedFirstScene = "the first scene";
 constexpr const char* kRenderedSteps = "the number of frames";
 constexpr const char* kRenderedThreads = "the number of threads";
+constexpr const char* kRenderedSceneList = "the scene files";
 
 /// The chi-square(2) 95% bound: a target is inside its 95% ellipse when its NEES is at most this.
 constexpr double kNees95 = 5.991;
@@ -32,6 +33,10 @@ struct RenderedStudyOptions {
   int first_scene = 1;
   int scenes = 10;
   RandomSceneOptions layout;  ///< targets and tag size (the seed is the scene's index)
+  /// When not empty, the study's scenes instead of random layouts: scene i is scene_list[i]
+  /// (first_scene + scenes at most its size), named in the parameters by scene_names[i].
+  std::vector<Scene> scene_list;
+  std::vector<std::string> scene_names;
   std::vector<Method> methods{Method::Supremum, Method::Centroid, Method::Circle, Method::Straight};
   /// Each fusion drives its own trajectories: every method runs once per fusion and scene.
   std::vector<Fusion> fusions{Fusion::Kalman, Fusion::Cells, Fusion::Subpixel};
@@ -52,7 +57,7 @@ struct RenderedStudyOptions {
   nlohmann::json parameters() const;
 };
 
-/// Scene `index` of a study: the random layout of seed `index`.
+/// Scene `index` of a study: the random layout of seed `index`, or scene_list[index].
 std::optional<Scene> studyScene(const RenderedStudyOptions& options, int index, std::string* why);
 
 /// One method driven by one fusion on one scene: per frame (observation) where it was observed

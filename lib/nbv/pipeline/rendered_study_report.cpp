@@ -341,7 +341,8 @@ json summaryJson(const json& params, const Shape& sh, const std::vector<Curve>& 
 bool writeFigure(const std::string& path, const Shape& sh, const std::vector<Curve>& curves,
                  std::size_t scenes_run, bool by_distance, std::string* why) {
   const std::size_t nm = sh.methods.size();
-  std::vector<cv::Mat> panels;
+  std::vector<std::vector<viz::Series>> panel_series;
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;  // over every panel [m]
   for (std::size_t f = 0; f < sh.fusions.size(); ++f) {
     std::vector<viz::Series> series;
     for (std::size_t m = 0; m < nm; ++m) {
@@ -352,6 +353,11 @@ bool writeFigure(const std::string& path, const Shape& sh, const std::vector<Cur
       for (std::size_t i = 0; i < st.size(); ++i) {
         if (by_distance && st[i].scenes < static_cast<int>(scenes_run)) break;
         const double x = by_distance ? static_cast<double>(i) * kGridM : static_cast<double>(i + 1);
+        for (double v : {st[i].q1, st[i].q3, st[i].mean, st[i].median})
+          if (v > 0.0 && std::isfinite(v)) {
+            lo = std::min(lo, v);
+            hi = std::max(hi, v);
+          }
         med.x.push_back(x);
         med.y.push_back(st[i].median);
         med.band_low.push_back(st[i].q1);
@@ -364,7 +370,19 @@ bool writeFigure(const std::string& path, const Shape& sh, const std::vector<Cur
     }
     series.push_back({"median, band: quartiles", {}, {}, viz::colors::kBlack});
     series.push_back({"mean", {}, {}, viz::colors::kBlack, 1, true});
+    panel_series.push_back(std::move(series));
+  }
+  // One error axis for every panel (whole decades), so that the fusions compare at a glance.
+  std::optional<double> y_min, y_max;
+  if (hi > 0.0) {
+    y_min = std::pow(10.0, std::floor(std::log10(1e3 * lo) + 1e-9));
+    y_max = std::pow(10.0, std::ceil(std::log10(1e3 * hi) - 1e-9));
+  }
+  std::vector<cv::Mat> panels;
+  for (std::size_t f = 0; f < sh.fusions.size(); ++f) {
     viz::PlotOptions po;
+    po.y_min = y_min;
+    po.y_max = y_max;
     po.title = std::string(toString(sh.fusions[f])) + " driving: target error vs " +
                (by_distance ? "distance" : "frames") + " (" + std::to_string(scenes_run) +
                " scenes x " + std::to_string(sh.targets) + " targets)";
@@ -376,7 +394,7 @@ bool writeFigure(const std::string& path, const Shape& sh, const std::vector<Cur
     if (!by_distance) po.x_max = sh.steps;
     po.log_y = true;
     po.height = 520;
-    panels.push_back(viz::linePlot(series, po));
+    panels.push_back(viz::linePlot(panel_series[f], po));
   }
   cv::Mat fig;
   cv::vconcat(panels, fig);
@@ -713,9 +731,16 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
     }
     SliceReader slice(sh, first, count, why);
     if (!slice.read(fs::path(dir) / "raw")) return false;
-    json timing;
-    if (readJsonFile((fs::path(dir) / "timing.json").string(), &timing, nullptr))
+    json timing;  // the wall times, when the slice has them (they are not part of the study)
+    if (readJsonFile((fs::path(dir) / "timing.json").string(), &timing, nullptr)) {
       wall += timing.value("wall_seconds", 0.0);
+      for (const json& t : timing.value("runs", json::array()))
+        for (RenderedScene& s : slice.scenes())
+          for (RenderedRun& r : s.runs)
+            if (t.value("scene", -1) == s.scene && t.value("method", "") == toString(r.method) &&
+                t.value("fusion", "") == toString(r.fusion))
+              r.seconds = t.value("seconds", 0.0);
+    }
     for (RenderedScene& s : slice.scenes()) {
       const auto it = all.find(s.scene);
       if (it != all.end()) {
