@@ -132,6 +132,35 @@ TEST(Plot, NaNBreaksTheLine) {
   EXPECT_FALSE(colorNear(img, tf.toPixel(1.5, 0), kSeriesColor, 2));
 }
 
+TEST(Plot, BandIsFilledBetweenItsEdgesUnderTheLineAndCountsForTheAxis) {
+  PlotOptions opt;
+  opt.legend = false;
+  PlotTransform tf;
+  Series s = line({0, 1, 2, 3, 4}, {1, 1, 1, 1, 1});
+  s.band_low = {0.5, 0.5, 0.5, 0.5, 0.5};
+  s.band_high = {2, 2, 2, 2, 6};  // above every y: the axis must reach it
+  s.band_alpha = 0.5;
+  const cv::Mat img = linePlot({s}, opt, &tf);
+  EXPECT_GE(tf.y_max, 6.0);
+  EXPECT_LE(tf.y_min, 0.5);
+  // Inside the band (away from the line): the series colour half blended into white.
+  const cv::Scalar half(255, 127, 127);
+  const cv::Point2d in = tf.toPixel(1.5, 1.6), below = tf.toPixel(1.5, 0.2),
+                    above = tf.toPixel(1.5, 2.8);
+  EXPECT_TRUE(isColor(img.at<cv::Vec3b>(static_cast<int>(in.y), static_cast<int>(in.x)), half))
+      << img.at<cv::Vec3b>(static_cast<int>(in.y), static_cast<int>(in.x));
+  EXPECT_FALSE(colorNear(img, below, half, 2));
+  EXPECT_FALSE(colorNear(img, above, half, 2));
+  // The line is drawn over the band in its full colour.
+  EXPECT_TRUE(colorNear(img, tf.toPixel(1.5, 1.0), kSeriesColor));
+  // A NaN edge breaks the band: nothing filled around x = 2 when its lower edge is missing.
+  s.band_low[2] = std::numeric_limits<double>::quiet_NaN();
+  s.y = {std::numeric_limits<double>::quiet_NaN()};
+  const cv::Mat gap = linePlot({s}, opt, &tf);
+  EXPECT_FALSE(colorNear(gap, tf.toPixel(2.0, 1.6), half, 1));
+  EXPECT_TRUE(colorNear(gap, tf.toPixel(0.5, 1.6), half, 1));
+}
+
 TEST(Plot, DegenerateInputsDoNotCrash) {
   PlotOptions opt;
   opt.title = "degenerate";
