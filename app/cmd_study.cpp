@@ -115,8 +115,14 @@ void printCurves(const std::vector<RenderedCurveSummary>& curves, int steps) {
                "dist[cm]", "NEES", "inside");
   for (const RenderedCurveSummary& c : curves) {
     std::fprintf(stderr, "%-9s %-8s", toString(c.method), toString(c.fusion));
-    for (const ErrorStats& s : c.at_frames) std::fprintf(stderr, " %9.4f", 1e3 * s.mean);
-    for (const ErrorStats& s : c.at_distance) std::fprintf(stderr, " %9.4f", 1e3 * s.mean);
+    auto cell = [](double v) {  // "-": no run got there
+      if (std::isfinite(v))
+        std::fprintf(stderr, " %9.4f", 1e3 * v);
+      else
+        std::fprintf(stderr, " %9s", "-");
+    };
+    for (const ErrorStats& s : c.at_frames) cell(s.mean);
+    for (const ErrorStats& s : c.at_distance) cell(s.mean);
     const ErrorStats& end = c.at_frames.back();
     std::fprintf(stderr, " %8.2f %8.2f %6.1f%%\n", 100 * c.mean_distance_m, end.mean_nees,
                  100 * end.frac_inside);
