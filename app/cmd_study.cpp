@@ -96,7 +96,9 @@ int configureStudy(StudyArgs* a, const std::string& scratch) {
                                   {kRenderedFirstScene, "--first-scene"},
                                   {kRenderedSteps, "--steps"},
                                   {kRenderedThreads, "--threads"},
-                                  {kRenderedSceneList, "--scene"}}),
+                                  {kRenderedSceneList, "--scene"},
+                                  {kRenderedTargets, "--targets"},
+                                  {kRenderedTagSize, "--tag-size"}}),
                 2);
   return 0;
 }

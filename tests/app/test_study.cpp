@@ -139,6 +139,8 @@ TEST(Study, BadOptionsExitWithUsageErrors) {
       {"--fusions kalman,particles", "particles"},
       {"--pixels half", "--pixels"},
       {"--threads -2", "--threads"},
+      {"--targets 0", "--targets"},
+      {"--tag-size -1", "--tag-size"},
       {"--fusions kalman --noise some.yaml", "--noise"},
   };
   for (const Case& c : cases) {

@@ -117,6 +117,11 @@ bool RenderedStudyOptions::isValid(std::string* why) const {
         << std::numeric_limits<int>::max() << ", got " << first_scene << " + " << scenes;
   else if (!checkSteps(steps, &sub))
     msg << kRenderedSteps << " must be >= 1, got " << steps;
+  else if (scene_list.empty() && (layout.n_targets < 1 || layout.n_targets > 50))
+    msg << kRenderedTargets << " must be in [1, 50] (every tag must be visible and unoccluded "
+        << "from the start), got " << layout.n_targets;
+  else if (scene_list.empty() && !(layout.tag_size_m > 0.0 && layout.tag_size_m < 1.0))
+    msg << kRenderedTagSize << " must be in (0, 1) m, got " << layout.tag_size_m;
   else if (threads < 0)
     msg << kRenderedThreads << " must be >= 0, got " << threads;
   else if (methods.empty())

@@ -23,6 +23,8 @@ constexpr const char* kRenderedFirstScene = "the first scene";
 constexpr const char* kRenderedSteps = "the number of frames";
 constexpr const char* kRenderedThreads = "the number of threads";
 constexpr const char* kRenderedSceneList = "the scene files";
+constexpr const char* kRenderedTargets = "the number of tags per scene";
+constexpr const char* kRenderedTagSize = "the tag size";
 
 /// The chi-square(2) 95% bound: a target is inside its 95% ellipse when its NEES is at most this.
 constexpr double kNees95 = 5.991;
