@@ -49,7 +49,7 @@ double quantile(const std::vector<double>& v, double p) {
 
 }  // namespace
 
-TEST(Study, CurvesAreTheStatisticsOfTheRawErrors) {
+TEST(StudyCommand, CurvesAreTheStatisticsOfTheRawErrors) {
   TempDir tmp;
   ASSERT_EQ(runNbv("study --methods centroid,straight --fusions kalman --scenes 2 --steps 4 "
                    "--quiet --out " +
@@ -93,7 +93,7 @@ TEST(Study, CurvesAreTheStatisticsOfTheRawErrors) {
   }
 }
 
-TEST(Study, MergesSlicesAndRefusesOverlapsGapsAndOtherParameters) {
+TEST(StudyCommand, MergesSlicesAndRefusesOverlapsGapsAndOtherParameters) {
   TempDir tmp;
   const std::string tiny = "study --methods centroid,circle --fusions cells --quiet ";
   for (const auto& [name, args] : std::vector<std::pair<std::string, std::string>>{
@@ -127,7 +127,7 @@ TEST(Study, MergesSlicesAndRefusesOverlapsGapsAndOtherParameters) {
         << f;
 }
 
-TEST(Study, BadOptionsExitWithUsageErrors) {
+TEST(StudyCommand, BadOptionsExitWithUsageErrors) {
   TempDir tmp;
   struct Case {
     std::string args, expect;
