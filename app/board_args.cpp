@@ -3,8 +3,15 @@
 namespace nbv::app {
 
 void BoardArgs::add(CLI::App* sub) {
-  sub->add_option("--board", board, "board type: chessboard or apriltag (tag36h11 grid)")
+  sub->add_option("--board", board,
+                  "board type: chessboard, apriltag (nbv's tag36h11 grid, white gaps) or "
+                  "aprilgrid (Kalibr's: 2-bit tags, black squares at their corners, tag 0 "
+                  "bottom-left; partial views count)")
       ->capture_default_str();
+  sub->add_option("--target", target,
+                  "Kalibr target.yaml of the aprilgrid (target_type aprilgrid, tagCols, tagRows, "
+                  "tagSize, tagSpacing or their snake_case spellings); replaces --cols, --rows, "
+                  "--tag-size and --tag-spacing");
   sub->add_option("--cols", cols, "inner corners (chessboard) or tags per row")
       ->capture_default_str();
   sub->add_option("--rows", rows, "inner corners (chessboard) or tags per column")
@@ -15,23 +22,40 @@ void BoardArgs::add(CLI::App* sub) {
       ->capture_default_str();
   sub->add_option("--tag-spacing", tag_spacing, "gap between neighbouring tags, metres")
       ->capture_default_str();
-  sub->add_option("--first-id", first_id, "id of the grid's top-left tag")->capture_default_str();
+  sub->add_option("--first-id", first_id, "id of the grid's first tag")->capture_default_str();
+  tags.add(sub, " (default: tag36h11, border 1 for apriltag and 2 for aprilgrid)");
 }
 
 std::optional<calib::BoardSpec> BoardArgs::spec(std::string* why) const {
   const auto type = calib::parseBoardType(board);
   if (!type) {
-    *why = "unknown board '" + board + "' (expected chessboard or apriltag)";
+    *why = "--board: unknown board '" + board + "' (expected chessboard, apriltag or aprilgrid)";
     return std::nullopt;
   }
   calib::BoardSpec b;
-  b.type = *type;
-  b.cols = cols;
-  b.rows = rows;
-  b.square_m = square;
-  b.tag_size_m = tag_size;
-  b.spacing_m = tag_spacing;
+  if (!target.empty()) {
+    if (*type != calib::BoardType::KalibrGrid) {
+      *why = "--target " + target + ": a Kalibr target file needs --board aprilgrid";
+      return std::nullopt;
+    }
+    const auto t = calib::readKalibrTarget(target, why);
+    if (!t) {
+      *why = "--target " + *why;
+      return std::nullopt;
+    }
+    b = *t;
+  } else {
+    b.type = *type;
+    b.cols = cols;
+    b.rows = rows;
+    b.square_m = square;
+    b.tag_size_m = tag_size;
+    b.spacing_m = tag_spacing;
+    b.border_bits = *type == calib::BoardType::KalibrGrid ? 2 : 1;
+  }
   b.first_id = first_id;
+  if (*type != calib::BoardType::Chessboard && !tags.resolve(&b.family, &b.border_bits, why))
+    return std::nullopt;
   std::string bad;
   if (!b.isValid(&bad)) {
     *why = "board: " + bad;

@@ -18,6 +18,7 @@ struct NoiseArgs {
   int threads = 1;
   double step_mm = 0.1;
   std::string path_kind = "planned";
+  TagArgs tags;
 };
 
 void printStats(const char* what, const ResidualStats& st) {
@@ -58,6 +59,8 @@ int runDetectorNoise(const NoiseArgs& a) {
   };
   std::optional<DetectorNoiseReport> rep;
   if (!a.sequence.empty()) {
+    if (!a.tags.resolve(&opt.detector.family, &opt.detector.border_bits, &why))
+      return fail("detector-noise", why, 2);
     rep = studySequenceNoise(a.sequence, a.rig, opt.detector, opt.outlier_px, progress,
                              &interrupt.flag(), &why);
   } else {
@@ -66,6 +69,11 @@ int runDetectorNoise(const NoiseArgs& a) {
                         : a.scene;
     auto scene = loadScene(path, &why);
     if (!scene) return fail("detector-noise", why);
+    // The scene's family and border unless given: rendered and detected alike.
+    if (!a.tags.resolve(&scene->family, &scene->border_bits, &why))
+      return fail("detector-noise", path + ": " + why, 2);
+    opt.detector.family = scene->family;
+    opt.detector.border_bits = scene->border_bits;
     rep = studyDetectorNoise(*scene, opt, progress, &interrupt.flag(), &why);
     if (rep) rep->source = path;
   }
@@ -122,6 +130,7 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   sub->add_option("--seed", a->study.seed, "Seed of the poses")->capture_default_str();
   sub->add_option("--threads", a->threads, "AprilTag threads")->capture_default_str();
+  a->tags.add(sub, " (default: the scene's; tag36h11 and 1 for a --sequence)");
   sub->add_option("--out", a->out,
                   "Noise file to write (default: out/detector-noise-<time>/noise.yaml)");
   sub->callback([a, exit_code] { *exit_code = runDetectorNoise(*a); });

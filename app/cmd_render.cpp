@@ -18,6 +18,7 @@ struct RenderArgs {
   std::string pose;  // "x,y,theta"; empty = the scene's start pose
   std::string out;
   bool force = false;
+  TagArgs tags;
 };
 
 bool parsePose(const std::string& text, Pose2* pose, std::string* why) {
@@ -46,6 +47,7 @@ int runRender(const RenderArgs& a) {
     std::cerr << "nbv render: " << why << "\n";
     return 1;
   }
+  if (!a.tags.resolve(&scene->family, &scene->border_bits, &why)) return fail("render", why, 2);
   Pose2 pose = scene->start;
   if (!a.pose.empty() && !parsePose(a.pose, &pose, &why)) {
     std::cerr << "nbv render: " << why << "\n";
@@ -86,6 +88,7 @@ void addRenderCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--out", args->out, "Output folder for left.png and right.png")->required();
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, replacing left.png and right.png");
+  args->tags.add(sub, " (default: the scene's family and border_bits)");
   sub->callback([args, exit_code] { *exit_code = runRender(*args); });
 }
 

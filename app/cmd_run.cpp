@@ -40,6 +40,12 @@ int runRun(const RunArgs& a) {
   opt.record_dir = a.record;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
+  // The scene's family and border unless given: the renderer draws them, the detector decodes.
+  if (!a.session.tags.resolve(&scene->family, &scene->border_bits, &why))
+    return fail("run", scene_path + ": " + why, 2);
+  opt.scene = *scene;
+  s.detector.family = scene->family;
+  s.detector.border_bits = scene->border_bits;
   if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);
   s.rig = scene->rig;
   if (!s.isValid(&why)) return fail("run", why, 2);
@@ -102,6 +108,7 @@ void addRunCommand(CLI::App& app, int* exit_code) {
                   "Rig overriding the scene's: a file, a pair A,B or a folder (see nbv rig)");
   sub->add_option("--steps", a->steps, "Observations (frames)")->capture_default_str();
   sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder");
+  a->session.tag_defaults = " (default: the scene's family and border_bits)";
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });
 }

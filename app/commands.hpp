@@ -25,6 +25,7 @@ void addCalibrateCommand(CLI::App& app, int* exit_code);
 void addRenderBoardCommand(CLI::App& app, int* exit_code);
 void addRigCommand(CLI::App& app, int* exit_code);
 void addVideoCommand(CLI::App& app, int* exit_code);
+void addDetectCommand(CLI::App& app, int* exit_code);
 
 /// Exit code of a command that ran to the end but found nothing (replay: no frame with a tag).
 constexpr int kExitNoDetection = 3;
@@ -95,6 +96,20 @@ struct RigArgs {
   std::optional<StereoRig> resolve(std::string* why) const;
 };
 
+/// --family and --border-bits, wherever tags are detected (and drawn): the tags' AprilTag family
+/// and the width of their black border.
+struct TagArgs {
+  std::string family = "tag36h11";
+  int border_bits = 1;
+  CLI::Option* family_option = nullptr;
+  CLI::Option* border_option = nullptr;
+  /// `defaults` ends the help text: where the values come from when not given.
+  void add(CLI::App* sub, const std::string& defaults = "");
+  /// Overwrites *family and *border_bits with the options given (leaves the others) and checks
+  /// the pair; false with *why naming the options otherwise.
+  bool resolve(std::string* family_out, int* border_bits_out, std::string* why) const;
+};
+
 /// Options shared by run and replay: the planning method, estimator and detector settings, the
 /// outputs.
 struct SessionArgs {
@@ -111,6 +126,8 @@ struct SessionArgs {
   double video_fps = 30.0;
   int video_every = 1;
   CLI::Option* rho_option = nullptr;  ///< given: that rho; otherwise the fusion's default
+  TagArgs tags;                       ///< --family, --border-bits (s->detector)
+  std::string tag_defaults;           ///< the end of their help (where the defaults come from)
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.

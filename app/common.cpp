@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "nbv/detect/tag_family.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
@@ -197,6 +198,36 @@ void ProgressLine::finish() {
   open_ = false;
 }
 
+void TagArgs::add(CLI::App* sub, const std::string& defaults) {
+  family_option = sub->add_option("--family", family,
+                                  "AprilTag family of the tags: " + tagFamilyList() +
+                                      (defaults.empty() ? " (default: tag36h11)" : defaults));
+  border_option = sub->add_option(
+      "--border-bits", border_bits,
+      "Width of the tags' black border in bits: 1 as the AprilTag library prints its families, "
+      "2 for Kalibr's aprilgrid (tag36h11 with a 2-bit border; classic square families only). "
+      "Never 2 on stock 1-bit tags: it finds wrongly sized quads there" +
+          (defaults.empty() ? std::string(" (default: 1)") : defaults));
+}
+
+bool TagArgs::resolve(std::string* family_out, int* border_bits_out, std::string* why) const {
+  const bool f_given = family_option && family_option->count() > 0;
+  const bool b_given = border_option && border_option->count() > 0;
+  const std::string f = f_given ? family : *family_out;
+  const int b = b_given ? border_bits : *border_bits_out;
+  if (!checkTagBorder(f, b, why)) {
+    const std::string which = f_given && b_given ? "--family, --border-bits"
+                              : f_given          ? "--family"
+                              : b_given          ? "--border-bits"
+                                                 : "the tags' family and border";
+    *why = which + ": " + *why;
+    return false;
+  }
+  *family_out = f;
+  *border_bits_out = b;
+  return true;
+}
+
 void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--method,--objective", method,
                   "How the camera is driven: supremum or centroid (the next best view of that "
@@ -248,6 +279,7 @@ void SessionArgs::add(CLI::App* sub) {
                 "with a whole-image detection every 30 frames)");
   sub->add_option("--decimate", decimate, "AprilTag quad decimation (1: full resolution)")
       ->capture_default_str();
+  tags.add(sub, tag_defaults);
 }
 
 bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::string* why) const {
@@ -299,6 +331,7 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->planner.flow.rho = rho_option && rho_option->count() > 0 ? rho : defaultRho(*f);
   s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
+  if (!tags.resolve(&s->detector.family, &s->detector.border_bits, why)) return false;
   s->tracker.enabled = !full_frame;
   if (!checkDumpEvery(dump_every, why)) {
     *why = "--dump-frames: " + *why;

@@ -3,36 +3,44 @@
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/tag_family.hpp"
 
+#include <yaml-cpp/yaml.h>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <tuple>
 
 namespace nbv::calib {
 namespace {
 
-// tag36h11 geometry: 10 x 10 cells, the inner 8 x 8 (the black border and its 6 x 6 data bits)
-// span the library's tag size.
-constexpr int kTagTotalCells = 10;
-constexpr int kTagBorderCells = 8;
-
-// The board's tags are tag36h11 (created once).
-const TagFamily& tag36h11() {
-  static const std::unique_ptr<TagFamily> family = TagFamily::create("tag36h11", nullptr);
-  return *family;
+// The family of a board's tags (created once per family and border; never null for a board
+// that isValid()). Tag geometry: totalWidth() cells, the inner widthAtBorder() (the black border
+// and the data bits) span the library's tag size.
+const TagFamily* boardFamily(const std::string& name, int border_bits) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, int>, std::unique_ptr<TagFamily>> families;
+  std::lock_guard<std::mutex> lock(mutex);
+  std::unique_ptr<TagFamily>& f = families[{name, border_bits}];
+  if (!f) f = TagFamily::create(name, border_bits, nullptr);
+  return f.get();
 }
 
-// The detector for `quad_decimate`, one per thread and value (a detector serializes its calls).
-// The settings are the C library's defaults apart from the decimation and refine_edges: no
-// blur, 2 bits corrected.
-const AprilTagDetector& boardDetector(float quad_decimate) {
-  static thread_local std::map<float, std::unique_ptr<AprilTagDetector>> detectors;
-  std::unique_ptr<AprilTagDetector>& d = detectors[quad_decimate];
+// The detector for a family, border and `quad_decimate`, one per thread and value (a detector
+// serializes its calls). The settings are the C library's defaults apart from the decimation
+// and refine_edges: no blur, 2 bits corrected.
+const AprilTagDetector& boardDetector(const BoardSpec& board, float quad_decimate) {
+  static thread_local std::map<std::tuple<float, std::string, int>,
+                               std::unique_ptr<AprilTagDetector>>
+      detectors;
+  std::unique_ptr<AprilTagDetector>& d =
+      detectors[{quad_decimate, board.family, board.border_bits}];
   if (!d) {
     DetectorOptions o;
-    o.family = "tag36h11";
+    o.family = board.family;
+    o.border_bits = board.border_bits;
     o.decimate = quad_decimate;
     o.threads = 1;
     o.refine_edges = true;
@@ -79,12 +87,21 @@ void fillRect(cv::Mat& image, double x0, double y0, double x1, double y1,
 
 std::optional<BoardType> parseBoardType(const std::string& name) {
   if (name == "chessboard") return BoardType::Chessboard;
-  if (name == "apriltag" || name == "aprilgrid") return BoardType::AprilGrid;
+  if (name == "apriltag") return BoardType::AprilGrid;
+  if (name == "aprilgrid") return BoardType::KalibrGrid;
   return std::nullopt;
 }
 
 const char* boardTypeName(BoardType type) {
-  return type == BoardType::Chessboard ? "chessboard" : "apriltag";
+  switch (type) {
+    case BoardType::Chessboard:
+      return "chessboard";
+    case BoardType::AprilGrid:
+      return "apriltag";
+    case BoardType::KalibrGrid:
+      return "aprilgrid";
+  }
+  return "?";
 }
 
 bool BoardSpec::isValid(std::string* why) const {
@@ -105,15 +122,18 @@ bool BoardSpec::isValid(std::string* why) const {
                 ", rows " + std::to_string(rows) + ")");
   if (!(tag_size_m > 0.0) || !std::isfinite(tag_size_m))
     return fail("tag size must be positive (got " + std::to_string(tag_size_m) + ")");
-  if (!(spacing_m >= tag_size_m / kTagBorderCells) || !std::isfinite(spacing_m))
-    return fail(
-        "tag spacing " + std::to_string(spacing_m) +
-        " m is below one bit (tag size / 8 = " + std::to_string(tag_size_m / kTagBorderCells) +
-        " m): neighbouring tags would lose their white border");
-  if (first_id < 0 || first_id + cols * rows > tag36h11().count())
+  std::string bad;
+  if (!checkTagBorder(family, border_bits, &bad)) return fail(bad);
+  const TagFamily& f = *boardFamily(family, border_bits);
+  const double bit = tag_size_m / f.widthAtBorder();
+  if (!(spacing_m >= bit) || !std::isfinite(spacing_m))
+    return fail("tag spacing " + std::to_string(spacing_m) + " m is below one bit (tag size / " +
+                std::to_string(f.widthAtBorder()) + " = " + std::to_string(bit) +
+                " m): neighbouring tags would lose their white border");
+  if (first_id < 0 || first_id + cols * rows > f.count())
     return fail("tag ids " + std::to_string(first_id) + ".." +
-                std::to_string(first_id + cols * rows - 1) + " exceed tag36h11's " +
-                std::to_string(tag36h11().count()) + " codes");
+                std::to_string(first_id + cols * rows - 1) + " exceed " + family + "'s " +
+                std::to_string(f.count()) + " codes");
   return true;
 }
 
@@ -132,7 +152,8 @@ cv::Point3f BoardSpec::point(int index) const {
   const int tag = index / 4, k = index % 4;
   const int c = tag % cols, r = tag / cols;
   const double pitch = tag_size_m + spacing_m;
-  const double x0 = c * pitch, y0 = r * pitch, s = tag_size_m;
+  const double x0 = c * pitch, s = tag_size_m;
+  const double y0 = (type == BoardType::KalibrGrid ? rows - 1 - r : r) * pitch;
   const double xs[4] = {x0, x0 + s, x0 + s, x0};
   const double ys[4] = {y0 + s, y0 + s, y0, y0};
   return {static_cast<float>(xs[k]), static_cast<float>(ys[k]), 0.0f};
@@ -142,7 +163,10 @@ std::string BoardSpec::describe() const {
   if (type == BoardType::Chessboard)
     return "chessboard " + std::to_string(cols) + "x" + std::to_string(rows) +
            " inner corners, square " + std::to_string(square_m) + " m";
-  return "AprilTag grid tag36h11 " + std::to_string(cols) + "x" + std::to_string(rows) +
+  const std::string border =
+      border_bits == 1 ? "" : " (" + std::to_string(border_bits) + "-bit border)";
+  return std::string(type == BoardType::KalibrGrid ? "Kalibr aprilgrid " : "AprilTag grid ") +
+         family + border + " " + std::to_string(cols) + "x" + std::to_string(rows) +
          " tags, ids from " + std::to_string(first_id) + ", tag " + std::to_string(tag_size_m) +
          " m, spacing " + std::to_string(spacing_m) + " m";
 }
@@ -153,7 +177,10 @@ cv::Rect2d BoardSpec::printedArea() const {
     return {-2.0 * square_m, -2.0 * square_m, (cols + 3) * square_m, (rows + 3) * square_m};
   }
   const double pitch = tag_size_m + spacing_m;
-  const double margin = std::max(spacing_m, 2.0 * tag_size_m / kTagBorderCells);
+  // Kalibr's corner squares reach one spacing beyond the tags; a white margin of one more.
+  const double bit = tag_size_m / boardFamily(family, border_bits)->widthAtBorder();
+  const double margin =
+      type == BoardType::KalibrGrid ? 2.0 * spacing_m : std::max(spacing_m, 2.0 * bit);
   return {-margin, -margin, cols * pitch - spacing_m + 2.0 * margin,
           rows * pitch - spacing_m + 2.0 * margin};
 }
@@ -169,25 +196,31 @@ void drawBoard(cv::Mat& image, const BoardSpec& board, const BoardToImage& to_im
           fillRect(image, c * s, r * s, (c + 1) * s, (r + 1) * s, to_image, 0);
     return;
   }
+  const TagFamily& family = *boardFamily(board.family, board.border_bits);
   const double pitch = board.tag_size_m + board.spacing_m;
-  const double bit = board.tag_size_m / kTagBorderCells;
-  const int border = (kTagTotalCells - kTagBorderCells) / 2;
+  const int cells = family.widthAtBorder();
+  const double bit = board.tag_size_m / cells;
+  const int ring = (family.totalWidth() - cells) / 2;  // the bitmap's outer white ring
+  if (board.type == BoardType::KalibrGrid)
+    for (int r = 0; r <= board.rows; ++r)
+      for (int c = 0; c <= board.cols; ++c)
+        fillRect(image, c * pitch - board.spacing_m, r * pitch - board.spacing_m, c * pitch,
+                 r * pitch, to_image, 0);
   // White data cells are grown by a tiny fraction of a bit so that neighbours leave no seam;
   // the black square's outer edges (the detected corners) stay exact.
   const double grow = 1e-3 * bit;
-  for (int r = 0; r < board.rows; ++r)
-    for (int c = 0; c < board.cols; ++c) {
-      const double x0 = c * pitch, y0 = r * pitch;
-      fillRect(image, x0, y0, x0 + board.tag_size_m, y0 + board.tag_size_m, to_image, 0);
-      const cv::Mat bits = tag36h11().bitmap(board.first_id + r * board.cols + c);
-      for (int by = border; by < kTagTotalCells - border; ++by)
-        for (int bx = border; bx < kTagTotalCells - border; ++bx) {
-          if (bits.at<uint8_t>(by, bx) < 128) continue;
-          const double cx0 = x0 + (bx - border) * bit, cy0 = y0 + (by - border) * bit;
-          fillRect(image, cx0 - grow, cy0 - grow, cx0 + bit + grow, cy0 + bit + grow, to_image,
-                   255);
-        }
-    }
+  for (int tag = 0; tag < board.cols * board.rows; ++tag) {
+    const cv::Point3f top_left = board.point(4 * tag + 3);  // corner k = 3: top-left
+    const double x0 = top_left.x, y0 = top_left.y;
+    fillRect(image, x0, y0, x0 + board.tag_size_m, y0 + board.tag_size_m, to_image, 0);
+    const cv::Mat bits = family.bitmap(board.first_id + tag);
+    for (int by = ring; by < ring + cells; ++by)
+      for (int bx = ring; bx < ring + cells; ++bx) {
+        if (bits.at<uint8_t>(by, bx) < 128) continue;
+        const double cx0 = x0 + (bx - ring) * bit, cy0 = y0 + (by - ring) * bit;
+        fillRect(image, cx0 - grow, cy0 - grow, cx0 + bit + grow, cy0 + bit + grow, to_image, 255);
+      }
+  }
 }
 
 cv::Mat renderBoardFace(const BoardSpec& board, double px_per_m) {
@@ -243,7 +276,7 @@ std::optional<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec&
   }
   const int ntags = board.cols * board.rows;
   std::vector<bool> seen(static_cast<size_t>(ntags), false);
-  for (const auto& tag : boardDetector(options.quad_decimate).detect(gray)) {
+  for (const auto& tag : boardDetector(board, options.quad_decimate).detect(gray)) {
     const int index = tag.id - board.first_id;
     if (index < 0 || index >= ntags || seen[static_cast<size_t>(index)]) continue;
     seen[static_cast<size_t>(index)] = true;
@@ -256,12 +289,95 @@ std::optional<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec&
     }
   }
   if (out.tags < std::max(1, options.min_tags))
-    return fail(out.tags == 0
-                    ? "no tag of the grid (tag36h11 ids " + std::to_string(board.first_id) + ".." +
-                          std::to_string(board.first_id + ntags - 1) + ") found"
-                    : "only " + std::to_string(out.tags) + " tags found (need " +
-                          std::to_string(options.min_tags) + ")");
+    return fail(out.tags == 0 ? "no tag of the grid (" + board.family + " ids " +
+                                    std::to_string(board.first_id) + ".." +
+                                    std::to_string(board.first_id + ntags - 1) + ", " +
+                                    std::to_string(board.border_bits) + "-bit border) found"
+                              : "only " + std::to_string(out.tags) + " tags found (need " +
+                                    std::to_string(options.min_tags) + ")");
   return out;
+}
+
+}  // namespace nbv::calib
+
+namespace nbv::calib {
+
+namespace {
+
+// The first of `keys` present in `root` (Kalibr's camelCase, other tools' snake_case).
+YAML::Node findKey(const YAML::Node& root, std::initializer_list<const char*> keys,
+                   std::string* found) {
+  for (const char* k : keys)
+    if (root[k]) {
+      *found = k;
+      return root[k];
+    }
+  return YAML::Node();
+}
+
+}  // namespace
+
+std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<BoardSpec> {
+    if (why) *why = path + ": " + what;
+    return std::nullopt;
+  };
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    return fail("cannot read the file");
+  } catch (const YAML::Exception& e) {
+    return fail("not a YAML file (" + e.msg + ", line " + std::to_string(e.mark.line + 1) + ")");
+  }
+  if (!root.IsMap()) return fail("not a Kalibr target file (no key: value map)");
+  std::string key;
+  const YAML::Node type = findKey(root, {"target_type", "targetType"}, &key);
+  if (!type) return fail("no target_type (a Kalibr target file says target_type: 'aprilgrid')");
+  const std::string type_name = type.IsScalar() ? type.Scalar() : "";
+  if (type_name != "aprilgrid")
+    return fail("target_type '" + type_name + "' is not 'aprilgrid' (only aprilgrids are read)");
+  BoardSpec b;
+  b.type = BoardType::KalibrGrid;
+  b.family = "tag36h11";
+  b.border_bits = 2;
+  b.first_id = 0;
+  double size = 0.0, spacing = 0.0;
+  struct Field {
+    std::initializer_list<const char*> keys;
+    bool integer;
+    int* i;
+    double* d;
+  };
+  const Field fields[] = {{{"tagCols", "tag_cols"}, true, &b.cols, nullptr},
+                          {{"tagRows", "tag_rows"}, true, &b.rows, nullptr},
+                          {{"tagSize", "tag_size"}, false, nullptr, &size},
+                          {{"tagSpacing", "tag_spacing"}, false, nullptr, &spacing}};
+  for (const Field& f : fields) {
+    const YAML::Node n = findKey(root, f.keys, &key);
+    if (!n)
+      return fail(std::string("no ") + *f.keys.begin() + " (or " + *(f.keys.begin() + 1) + ")");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      return fail(key + " must be a number, got '" + (n.IsScalar() ? n.Scalar() : "?") + "'");
+    }
+    if (!std::isfinite(v) || !(v > 0.0))
+      return fail(key + " must be positive, got " + (n.IsScalar() ? n.Scalar() : "?"));
+    if (f.integer) {
+      if (v != std::floor(v) || v > 10000)
+        return fail(key + " must be a whole number, got " + n.Scalar());
+      *f.i = static_cast<int>(v);
+    } else {
+      *f.d = v;
+    }
+  }
+  b.tag_size_m = size;
+  b.spacing_m = size * spacing;
+  std::string bad;
+  if (!b.isValid(&bad)) return fail(bad);
+  return b;
 }
 
 }  // namespace nbv::calib

@@ -1,5 +1,6 @@
-// Calibration boards: a chessboard (inner corners) and an AprilTag grid (tag36h11), their
-// geometry in the board frame, their printable image, and their detection in a camera image.
+// Calibration boards: a chessboard (inner corners), nbv's AprilTag grid (tag36h11) and Kalibr's
+// aprilgrid, their geometry in the board frame, their printable image, and their detection in a
+// camera image; Kalibr's target.yaml.
 #pragma once
 
 #include <functional>
@@ -10,9 +11,10 @@
 
 namespace nbv::calib {
 
-enum class BoardType { Chessboard, AprilGrid };
+enum class BoardType { Chessboard, AprilGrid, KalibrGrid };
 
-/// Parses "chessboard" or "apriltag" (also "aprilgrid"); std::nullopt for anything else.
+/// Parses "chessboard", "apriltag" (nbv's grid) or "aprilgrid" (Kalibr's); std::nullopt for
+/// anything else.
 std::optional<BoardType> parseBoardType(const std::string& name);
 const char* boardTypeName(BoardType type);
 
@@ -27,14 +29,23 @@ const char* boardTypeName(BoardType type);
 /// region inside the 1-bit white border). spacing_m is the white gap between the black squares
 /// of neighbouring tags. The black square of tag (c, r) has its top-left corner at
 /// (c * pitch, r * pitch, 0), pitch = tag_size_m + spacing_m.
+///
+/// Kalibr aprilgrid: cols x rows tags of `family` (tag36h11) with a `border_bits` (2) black
+/// border and no white ring of their own; tag id first_id + k at column k mod cols and row
+/// k div cols counted from the BOTTOM, as Kalibr prints it (tag 0 bottom-left): its black square
+/// has its top-left corner at (c * pitch, (rows - 1 - r) * pitch, 0), pitch = tag_size_m +
+/// spacing_m (Kalibr: tagSize (1 + tagSpacing)). Black squares spacing_m wide fill the crossings
+/// of the white gaps, and the corners around the grid, touching the tags' corners.
 struct BoardSpec {
   BoardType type = BoardType::Chessboard;
-  int cols = 9;              ///< inner corners (chessboard) or tags (AprilTag grid) per row
-  int rows = 6;              ///< inner corners or tags per column
-  double square_m = 0.025;   ///< chessboard square edge, metres
-  double tag_size_m = 0.04;  ///< AprilTag black-square edge, metres
-  double spacing_m = 0.012;  ///< AprilTag gap between black squares, metres (>= one bit)
-  int first_id = 0;          ///< id of the top-left tag
+  int cols = 9;                     ///< inner corners (chessboard) or tags (AprilTag grid) per row
+  int rows = 6;                     ///< inner corners or tags per column
+  double square_m = 0.025;          ///< chessboard square edge, metres
+  double tag_size_m = 0.04;         ///< AprilTag black-square edge, metres
+  double spacing_m = 0.012;         ///< AprilTag gap between black squares, metres (>= one bit)
+  int first_id = 0;                 ///< id of the first tag (top-left; Kalibr: bottom-left)
+  std::string family = "tag36h11";  ///< AprilTag grids: the tags' family
+  int border_bits = 1;              ///< AprilTag grids: their black border (Kalibr: 2)
 
   /// True when usable; otherwise *why names the offending value.
   bool isValid(std::string* why = nullptr) const;
@@ -80,6 +91,13 @@ struct DetectOptions {
   /// AprilTag: minimum tags in a view for it to count.
   int min_tags = 1;
 };
+
+/// Reads Kalibr's target file (plain YAML): target_type 'aprilgrid' with tagCols, tagRows,
+/// tagSize (the black square's edge, metres) and tagSpacing (the gap over tagSize), or their
+/// snake_case spellings tag_cols, tag_rows, tag_size, tag_spacing. The board is a KalibrGrid of
+/// tag36h11 with a 2-bit border, spacing_m = tagSize * tagSpacing. std::nullopt with *why naming
+/// the file and key otherwise (another target_type, a missing or bad value).
+std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* why);
 
 /// Finds the board in an 8-bit gray (or BGR) image. std::nullopt with *why when it is not found
 /// (a chessboard must be seen whole; an AprilTag grid counts with any min_tags tags of its ids).

@@ -12,8 +12,11 @@ namespace nbv {
 
 bool DetectorOptions::isValid(std::string* why) const {
   std::ostringstream msg;
+  std::string border_why;
   if (!isTagFamily(family))
     msg << "family '" << family << "' is not supported (" << tagFamilyList() << ")";
+  else if (!checkTagBorder(family, border_bits, &border_why))
+    msg << border_why;
   else if (!(decimate >= 1.0) || !std::isfinite(decimate))
     msg << "decimate must be >= 1, got " << decimate;
   else if (threads < 1)
@@ -56,10 +59,12 @@ std::unique_ptr<AprilTagDetector> AprilTagDetector::create(const DetectorOptions
     return nullptr;
   }
   auto impl = std::make_unique<Impl>();
-  impl->family = TagFamily::create(o.family, nullptr);
+  impl->family = TagFamily::create(o.family, o.border_bits, nullptr);
   impl->td = apriltag_detector_create();
   if (!impl->family || !impl->td) {
-    if (why) *why = "apriltag: cannot create the detector or family " + o.family;
+    if (why)
+      *why = "apriltag: cannot create the detector or family " + o.family + " (" +
+             std::to_string(o.border_bits) + "-bit border)";
     return nullptr;
   }
   apriltag_detector_add_family_bits(impl->td, impl->family->get(), o.max_hamming);

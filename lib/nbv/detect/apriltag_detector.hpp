@@ -12,11 +12,14 @@ namespace nbv {
 
 /// Detector parameters (defaults chosen for accuracy on full-resolution rectified images).
 struct DetectorOptions {
-  std::string family = "tag36h11";  ///< tag36h11, tag36h10, tag25h9 or tag16h5
-  double decimate = 1.0;            ///< quad_decimate: >= 1; 1 keeps full resolution (accuracy)
-  int threads = 1;                  ///< nthreads of the library's worker pool, >= 1
-  bool refine_edges = true;         ///< snap quad edges to strong gradients
-  double sharpening = 0.25;         ///< decode_sharpening, >= 0 (the library's default)
+  std::string family = "tag36h11";  ///< any family the AprilTag library ships (tag_family.hpp)
+  /// Width of the tags' black border in bits: 1 as the library prints them, 2 for Kalibr's
+  /// aprilgrid (classic families only). Never 2 on stock tags: it finds wrongly sized quads there.
+  int border_bits = 1;
+  double decimate = 1.0;     ///< quad_decimate: >= 1; 1 keeps full resolution (accuracy)
+  int threads = 1;           ///< nthreads of the library's worker pool, >= 1
+  bool refine_edges = true;  ///< snap quad edges to strong gradients
+  double sharpening = 0.25;  ///< decode_sharpening, >= 0 (the library's default)
   /// quad_sigma: Gaussian blur before segmentation, >= 0. 0.8 (not the library default 0) was
   /// measured on the default scene: mean centre error 0.10 px instead of 0.15 px.
   double blur_sigma = 0.8;

@@ -68,7 +68,11 @@ bool readSceneSettings(const cv::FileNode& root, Scene* s, std::string* err) {
     if (!root["family"].isString()) return fail("key 'family' must be a string");
     s->family = static_cast<std::string>(root["family"]);
   }
-  double seed = s->ground_seed;
+  double seed = s->ground_seed, border_bits = s->border_bits;
+  if (!readOptional(root, "border_bits", "", &border_bits, err)) return false;
+  // The family and border together are checked where the tags are drawn or detected.
+  if (!toIntChecked(border_bits, 1, 2, &s->border_bits))
+    return fail("border_bits must be 1 or 2, got " + std::to_string(border_bits));
   if (!readOptional(root, "camera_height_m", "", &s->camera_height_m, err) ||
       !readOptional(root, "ground_seed", "", &seed, err) ||
       !readOptional(root, "background_gray", "", &s->background_gray, err))
@@ -195,6 +199,7 @@ bool saveScene(const std::string& path, const Scene& s, std::string* why) {
     cv::FileStorage fs(
         ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
     fs << "name" << s.name << "family" << s.family;
+    if (s.border_bits != 1) fs << "border_bits" << s.border_bits;
     fs << "camera_height_m" << s.camera_height_m << "ground_seed" << s.ground_seed;
     fs << "background_gray" << s.background_gray;
     fs << "start"

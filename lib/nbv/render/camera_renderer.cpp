@@ -229,7 +229,8 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
 
   // Tag bitmaps first (no GL needed): unknown family or id is a clear error.
   std::string family_why;
-  const std::unique_ptr<TagFamily> fam = TagFamily::create(scene.family, &family_why);
+  const std::unique_ptr<TagFamily> fam =
+      TagFamily::create(scene.family, scene.border_bits, &family_why);
   if (!fam) return fail(family_why);
   std::vector<cv::Mat> bitmaps;
   for (const SceneTag& t : scene.tags) {

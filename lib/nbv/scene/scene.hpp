@@ -25,6 +25,9 @@ struct SceneTag {
 struct Scene {
   std::string name = "scene";
   std::string family = "tag36h11";  ///< AprilTag family of every tag
+  /// Black border of every tag, bits: 1 as the library prints them, 2 as Kalibr's aprilgrid. The
+  /// printed size (SceneTag::size_m) includes the outer white ring either way.
+  int border_bits = 1;
   std::vector<SceneTag> tags;
   Pose2 start;                    ///< camera start pose
   StereoRig rig;                  ///< inline in the file, or read from a rig file it names
