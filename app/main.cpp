@@ -102,6 +102,7 @@ int main(int argc, char** argv) {
   addRigCommand(app, &exit_code);
   addVideoCommand(app, &exit_code);
   addDetectorNoiseCommand(app, &exit_code);
+  addDetectCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -6,6 +6,26 @@
 
 namespace nbv {
 
+std::vector<viz::TagAnnotation> tagAnnotations(const std::vector<TagDetection>& detections,
+                                               const StereoFrameResult& result,
+                                               const StereoRig& rig) {
+  std::vector<viz::TagAnnotation> out;
+  for (const TagDetection& d : detections) {
+    viz::TagAnnotation a;
+    a.id = d.id;
+    a.corners = d.corners;
+    a.centre = d.centre;
+    a.x_quantized = quantize(d.centre.x) - rig.cx;
+    a.accepted = false;
+    for (const TagMeasurement& m : result.measurements)
+      if (m.id == d.id) a.accepted = true;
+    for (const Rejection& r : result.rejections)
+      if (r.id == d.id) a.note = toString(r.reason);
+    out.push_back(a);
+  }
+  return out;
+}
+
 cv::Mat composeSessionFrame(const SessionFrameView& v, std::optional<viz::Bounds>* bounds) {
   const Pose2& pose = v.pose;
   const int frame = v.frame;
@@ -13,21 +33,7 @@ cv::Mat composeSessionFrame(const SessionFrameView& v, std::optional<viz::Bounds
   const std::map<int, Vec2>& truth = *v.truth;
   const std::map<int, TargetEstimate>& estimates = v.fusion->estimates();
   auto annotations = [&](const std::vector<TagDetection>& dets) {
-    std::vector<viz::TagAnnotation> out;
-    for (const TagDetection& d : dets) {
-      viz::TagAnnotation a;
-      a.id = d.id;
-      a.corners = d.corners;
-      a.centre = d.centre;
-      a.x_quantized = quantize(d.centre.x) - v.rig->cx;
-      a.accepted = false;
-      for (const TagMeasurement& m : result.measurements)
-        if (m.id == d.id) a.accepted = true;
-      for (const Rejection& r : result.rejections)
-        if (r.id == d.id) a.note = toString(r.reason);
-      out.push_back(a);
-    }
-    return out;
+    return tagAnnotations(dets, result, *v.rig);
   };
   if (!*bounds) {
     std::vector<Vec2> pts{pose.r};

@@ -14,6 +14,7 @@
 #include "nbv/detect/stereo_association.hpp"
 #include "nbv/filter/fusion.hpp"
 #include "nbv/planning/planner.hpp"
+#include "nbv/viz/frame.hpp"
 #include "nbv/viz/map.hpp"
 
 namespace nbv {
@@ -35,6 +36,11 @@ struct SessionFrameView {
   const FusionMap* cells = nullptr;   ///< the sets drawn (nullptr: none)
   double distance_m = 0.0;
 };
+
+/// The annotations of one eye's detections: accepted when measured, else the rejection's reason.
+std::vector<viz::TagAnnotation> tagAnnotations(const std::vector<TagDetection>& detections,
+                                               const StereoFrameResult& result,
+                                               const StereoRig& rig);
 
 /// Composes the frame. *bounds: the map's extent, chosen at the first frame drawn and kept.
 cv::Mat composeSessionFrame(const SessionFrameView& view, std::optional<viz::Bounds>* bounds);
