@@ -23,7 +23,10 @@ std::optional<cv::Mat> readDetectionImage(const std::string& path, std::string* 
     if (why) *why = path + ": no such file";
     return std::nullopt;
   }
-  cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
+  // A JPEG is decoded to its luma (Y) channel directly, as the AprilTag library's own reader
+  // does, rather than to colour and back (which rounds twice and moves corners by 0.1-0.2 px).
+  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
+  cv::Mat image = cv::imread(path, jpeg ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
   if (image.empty()) {
     if (why) *why = path + ": not an image OpenCV can read";
     return std::nullopt;

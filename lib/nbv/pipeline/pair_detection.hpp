@@ -57,7 +57,8 @@ std::optional<PairDetection> detectStereoPair(const cv::Mat& left, const cv::Mat
                                               const PairDetectionOptions& options,
                                               std::string* why);
 
-/// Reads an image file for detection: PNG strictly (readPng), other formats with cv::imread.
+/// Reads an image file for detection: PNG strictly (readPng), JPEG as its luma channel, other
+/// formats with cv::imread.
 /// std::nullopt with *why naming the file otherwise.
 std::optional<cv::Mat> readDetectionImage(const std::string& path, std::string* why);
 
