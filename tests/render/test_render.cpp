@@ -524,3 +524,107 @@ TEST(GroundTruth, RandomLayoutsAndStudyDistancesDetectAccurately) {
   }
   EXPECT_LT(sum / n, 0.15);
 }
+
+// ---------------------------------------------------------------- tag borders
+
+namespace {
+
+/// Mean and count of the centre errors (px, against the projected truth) of `s` rendered from
+/// the start pose and four nearby poses, detected with `family` and `border_bits`; tags
+/// of the scene not found count in *missed, detections of other ids in *spurious.
+double borderCentreError(const Scene& s, int border_bits, int* n, int* missed, int* spurious) {
+  std::string why;
+  auto r = CameraRenderer::create(s, &why);
+  EXPECT_TRUE(r) << why;
+  DetectorOptions o;
+  o.family = s.family;
+  o.border_bits = border_bits;
+  auto det = AprilTagDetector::create(o, &why);
+  EXPECT_TRUE(det) << why;
+  if (!r || !det) return NAN;
+  double sum = 0.0;
+  *n = *missed = *spurious = 0;
+  for (const Vec2& offset :
+       {Vec2(0, 0), Vec2(0.3, 0.1), Vec2(0.5, -0.2), Vec2(-0.2, 0.25), Vec2(0.7, 0.3)}) {
+    const Pose2 pose{s.start.r + offset, s.start.theta - 0.2 * offset.y()};
+    for (Eye eye : {Eye::Left, Eye::Right}) {
+      cv::Mat img;
+      EXPECT_TRUE(r->render(pose, eye, &img, &why)) << why;
+      const auto dets = det->detect(img);
+      for (const TagDetection& d : dets)
+        if (!s.findTag(d.id)) ++*spurious;
+      for (const SceneTag& t : s.tags) {
+        const auto truth = projectTagCentre(s.rig, pose, t.position, eye);
+        if (!truth || !checkLayout(s, pose, nullptr)) continue;
+        const TagDetection* d = findDetection(dets, t.id);
+        if (!d) {
+          ++*missed;
+          continue;
+        }
+        sum += cv::norm(d->centre - *truth);
+        ++*n;
+      }
+    }
+  }
+  return *n > 0 ? sum / *n : NAN;
+}
+
+}  // namespace
+
+// Kalibr's 2-bit tags, rendered and detected with the 2-bit variant, are found at their true
+// centres as accurately as the stock 1-bit tags (at most 0.10 px mean); the stock family finds
+// nothing on them.
+TEST(GroundTruth, TwoBitBorderTagsAreDetectedAsAccuratelyAsStockOnes) {
+  Scene one = defaultScene();
+  Scene two = one;
+  two.border_bits = 2;
+  int n1 = 0, m1 = 0, s1 = 0, n2 = 0, m2 = 0, s2 = 0;
+  const double e1 = borderCentreError(one, 1, &n1, &m1, &s1);
+  const double e2 = borderCentreError(two, 2, &n2, &m2, &s2);
+  EXPECT_GE(n1, 20);
+  EXPECT_EQ(n2, n1);
+  EXPECT_EQ(m1 + m2 + s1 + s2, 0);
+  EXPECT_LT(e1, 0.15) << "1-bit mean centre error";  // as GroundTruth.DefaultScene...
+  EXPECT_LE(e2, 0.10) << "2-bit mean centre error (1-bit: " << e1 << ")";
+  EXPECT_LE(e2, e1 + 0.02) << "2-bit tags less accurate than stock ones";
+  std::printf("mean centre error over %d detections: 1-bit %.4f px, 2-bit %.4f px\n", n1, e1, e2);
+  int n = 0, missed = 0, spurious = 0;
+  borderCentreError(two, 1, &n, &missed, &spurious);
+  EXPECT_EQ(n, 0) << "the stock family decodes 2-bit tags";
+}
+
+TEST(Renderer, BorderBitsAreCheckedWithTheFamily) {
+  Scene s = defaultScene();
+  s.border_bits = 2;
+  s.family = "tagStandard41h12";
+  std::string why;
+  EXPECT_FALSE(CameraRenderer::create(s, &why));
+  EXPECT_NE(why.find("tagStandard41h12"), std::string::npos) << why;
+  s.family = "tag36h11";
+  s.border_bits = 3;
+  EXPECT_FALSE(CameraRenderer::create(s, &why));
+  EXPECT_NE(why.find("3"), std::string::npos) << why;
+}
+
+TEST(SceneFile, BorderBitsRoundTripAndBadValues) {
+  Scene s = defaultScene();
+  s.border_bits = 2;
+  const std::string path = tempPath("border.yaml");
+  std::string why;
+  ASSERT_TRUE(saveScene(path, s, &why)) << why;
+  const auto back = loadScene(path, &why);
+  ASSERT_TRUE(back) << why;
+  EXPECT_EQ(back->border_bits, 2);
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto at = text.find("border_bits: 2");
+  ASSERT_NE(at, std::string::npos) << text;
+  for (const char* bad : {"border_bits: 0", "border_bits: 1.5", "border_bits: 3"}) {
+    std::string t = text;
+    t.replace(at, std::string("border_bits: 2").size(), bad);
+    writeFile(path, t);
+    EXPECT_FALSE(loadScene(path, &why)) << bad;
+    EXPECT_NE(why.find("border_bits"), std::string::npos) << why;
+  }
+  std::filesystem::remove(path);
+}
