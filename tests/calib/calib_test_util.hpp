@@ -24,6 +24,18 @@ inline BoardSpec aprilGrid() {
   return b;
 }
 
+/// Kalibr's aprilgrid: 6 x 4 tag36h11 with a 2-bit border, 4 cm tags, spacing ratio 0.3.
+inline BoardSpec kalibrGrid() {
+  BoardSpec b;
+  b.type = BoardType::KalibrGrid;
+  b.cols = 6;
+  b.rows = 4;
+  b.tag_size_m = 0.04;
+  b.spacing_m = 0.3 * 0.04;
+  b.border_bits = 2;
+  return b;
+}
+
 /// `count` rendered stereo pairs of `board` seen by `rig` (deterministic for `seed`).
 inline std::vector<StereoImages> renderSet(const StereoRig& rig, const BoardSpec& board, int count,
                                            unsigned seed, const RenderOptions& render = {},

@@ -25,7 +25,10 @@ CmdResult nbv(const std::string& args, const TempDir& dir) {
   return {r.exit_code, r.out + r.err};
 }
 
-void roundTrip(const std::string& board_args) {
+/// tol: the relative error allowed on f and b; rms_px: the RMS bound; all views must count unless
+/// all_views is false.
+void roundTrip(const std::string& board_args, double tol = 0.005, double rms_px = 0.5,
+               bool all_views = true) {
   TempDir dir("cmd");
   const std::string set = dir / "set", rig = dir / "rig.yaml";
   CmdResult r = nbv(
@@ -36,7 +39,9 @@ void roundTrip(const std::string& board_args) {
               board_args + " --out \"" + rig + "\"",
           dir);
   ASSERT_EQ(r.code, 0) << r.output;
-  EXPECT_NE(r.output.find("10 view(s) used"), std::string::npos) << r.output;
+  if (all_views) {
+    EXPECT_NE(r.output.find("10 view(s) used"), std::string::npos) << r.output;
+  }
   EXPECT_NE(r.output.find("RMS reprojection error"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("epipolar"), std::string::npos) << r.output;
   std::string why;
@@ -44,10 +49,13 @@ void roundTrip(const std::string& board_args) {
   ASSERT_TRUE(truth) << why;
   auto got = loadRigFile(rig, &why);
   ASSERT_TRUE(got) << why;
-  EXPECT_NEAR(got->rig.focal_px / truth->rig.focal_px, 1.0, 0.005);
-  EXPECT_NEAR(got->rig.baseline_m / truth->rig.baseline_m, 1.0, 0.005);
+  EXPECT_NEAR(got->rig.focal_px / truth->rig.focal_px, 1.0, tol);
+  EXPECT_NEAR(got->rig.baseline_m / truth->rig.baseline_m, 1.0, tol);
+  std::printf("%s: f %+.2f%%, b %+.2f%%\n", board_args.c_str(),
+              100 * (got->rig.focal_px / truth->rig.focal_px - 1),
+              100 * (got->rig.baseline_m / truth->rig.baseline_m - 1));
   ASSERT_TRUE(got->rms_px);
-  EXPECT_LT(*got->rms_px, 0.5);
+  EXPECT_LT(*got->rms_px, rms_px);
   // The report prints the f written to the file.
   char f_text[64];
   std::snprintf(f_text, sizeof f_text, "f = %.3f px", got->rig.focal_px);
@@ -60,6 +68,34 @@ TEST(CalibrateCommand, RenderedChessboardsRoundTrip) {
 
 TEST(CalibrateCommand, RenderedAprilGridsRoundTrip) {
   roundTrip("--board apriltag --cols 6 --rows 4 --tag-size 0.04 --tag-spacing 0.012");
+}
+
+TEST(CalibrateCommand, RenderedKalibrGridsFromATargetFileRoundTrip) {
+  TempDir dir("target");
+  const std::string target = dir / "target.yaml";
+  std::ofstream(target) << "target_type: 'aprilgrid'\ntagCols: 6\ntagRows: 4\ntagSize: 0.04\n"
+                           "tagSpacing: 0.3\n";
+  roundTrip("--board aprilgrid --target '" + target + "'");
+}
+
+TEST(CalibrateCommand, KalibrTargetAndTagOptionsAreChecked) {
+  TempDir dir("target_bad");
+  const std::string target = dir / "target.yaml";
+  std::ofstream(target) << "target_type: 'aprilgrid'\ntag_cols: 6\ntag_rows: 4\n";
+  CmdResult r = nbv(
+      "render-board --board aprilgrid --target '" + target + "' --out '" + dir / "o" + "'", dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--target"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("tagSize"), std::string::npos) << r.output;
+  r = nbv("render-board --board apriltag --target '" + target + "' --out '" + dir / "o" + "'", dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--board aprilgrid"), std::string::npos) << r.output;
+  r = nbv("render-board --board aprilgrid --border-bits 3 --out '" + dir / "o" + "'", dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("--border-bits"), std::string::npos) << r.output;
+  r = nbv("calibrate --left a.png --right b.png --board aprilgrid --family tagCircle21h7", dir);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("tagCircle21h7"), std::string::npos) << r.output;
 }
 
 TEST(CalibrateCommand, RunAndReplayReadTheWrittenRigWithTheSameFocalAndBaseline) {

@@ -48,6 +48,11 @@ TEST(StereoCalibration, RecoversFocalAndBaselineFromRenderedAprilGrids) {
   expectTruthRecovered(aprilGrid(), RenderOptions{}, 0.6);
 }
 
+TEST(StereoCalibration, RecoversFocalAndBaselineFromRenderedKalibrGrids) {
+  // Kalibr's aprilgrid, 2-bit tags, partial views counting.
+  expectTruthRecovered(test::kalibrGrid(), RenderOptions{}, 0.6);
+}
+
 TEST(StereoCalibration, RecoversTheRigThroughKnownLensDistortion) {
   RenderOptions render;
   render.k1 = 0.04;

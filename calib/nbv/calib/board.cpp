@@ -52,6 +52,52 @@ const AprilTagDetector& boardDetector(const BoardSpec& board, float quad_decimat
   return *d;
 }
 
+// A quad the library fitted around a tag and a touching corner square decodes too, with a
+// corner off by up to a corner square's diagonal. Such tags are left out: with 4 tags or more, a
+// homography of the board plane (RANSAC, 3 px) is fitted to every corner, and a tag with a
+// corner off it is dropped (with lens distortion, a good tag far out may go too; fewer points,
+// never wrong ones).
+void dropInconsistentTags(const BoardSpec& board, BoardDetection* det) {
+  if (det->tags < 4) return;
+  std::vector<cv::Point2f> plane;
+  for (int id : det->ids) {
+    const cv::Point3f p = board.point(id);
+    plane.emplace_back(p.x, p.y);
+  }
+  std::vector<unsigned char> inlier;
+  const cv::Mat H = cv::findHomography(plane, det->image_points, cv::RANSAC, 3.0, inlier);
+  if (H.empty()) return;
+  BoardDetection kept;
+  for (std::size_t t = 0; t + 3 < det->ids.size(); t += 4) {
+    if (!(inlier[t] && inlier[t + 1] && inlier[t + 2] && inlier[t + 3])) continue;
+    ++kept.tags;
+    for (std::size_t k = t; k < t + 4; ++k) {
+      kept.ids.push_back(det->ids[k]);
+      kept.image_points.push_back(det->image_points[k]);
+    }
+  }
+  *det = kept;
+}
+
+// Moves each tag's corners to the X-junction nearby (cornerSubPix, window a sixth of the tag's
+// side, at most the corner squares' half width) in the library's pixel convention.
+void refineKalibrCorners(const cv::Mat& gray, const BoardSpec& board,
+                         std::vector<TagDetection>* tags) {
+  for (TagDetection& t : *tags) {
+    double side = 0.0;
+    for (int k = 0; k < 4; ++k) side += 0.25 * cv::norm(t.corners[k] - t.corners[(k + 1) % 4]);
+    const double half = std::min(side / 6.0, 0.5 * side * board.spacing_m / board.tag_size_m);
+    const int w = static_cast<int>(std::floor(half));
+    if (w < 2) continue;
+    std::vector<cv::Point2f> pts;
+    for (const auto& c : t.corners)
+      pts.emplace_back(static_cast<float>(c.x - 0.5), static_cast<float>(c.y - 0.5));
+    cv::cornerSubPix(gray, pts, cv::Size(w, w), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01));
+    for (int k = 0; k < 4; ++k) t.corners[k] = cv::Point2d(pts[k].x + 0.5, pts[k].y + 0.5);
+  }
+}
+
 cv::Mat toGray(const cv::Mat& image) {
   if (image.channels() == 1) return image;
   cv::Mat gray;
@@ -276,7 +322,24 @@ std::optional<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec&
   }
   const int ntags = board.cols * board.rows;
   std::vector<bool> seen(static_cast<size_t>(ntags), false);
-  for (const auto& tag : boardDetector(board, options.quad_decimate).detect(gray)) {
+  // Kalibr's corner squares touch the tags' corners, so the black border of a tag joins them
+  // into one region that is no quad. Its tags are looked for on the image with the black eroded
+  // by one pixel (a 3 x 3 grey dilation), which cuts those touching corners, and at half
+  // resolution too; their corners, X-junctions of the tag and a corner square, are then refined
+  // on the image itself with cornerSubPix.
+  std::vector<TagDetection> tags;
+  if (board.type == BoardType::KalibrGrid) {
+    cv::Mat cut;
+    cv::dilate(gray, cut, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+    for (float q : {options.quad_decimate, 2.0f * options.quad_decimate}) {
+      const auto found = boardDetector(board, q).detect(cut);
+      tags.insert(tags.end(), found.begin(), found.end());
+    }
+    refineKalibrCorners(gray, board, &tags);
+  } else {
+    tags = boardDetector(board, options.quad_decimate).detect(gray);
+  }
+  for (const auto& tag : tags) {
     const int index = tag.id - board.first_id;
     if (index < 0 || index >= ntags || seen[static_cast<size_t>(index)]) continue;
     seen[static_cast<size_t>(index)] = true;
@@ -288,6 +351,7 @@ std::optional<BoardDetection> detectBoard(const cv::Mat& image, const BoardSpec&
                                     static_cast<float>(tag.corners[k].y - 0.5));
     }
   }
+  if (board.type == BoardType::KalibrGrid) dropInconsistentTags(board, &out);
   if (out.tags < std::max(1, options.min_tags))
     return fail(out.tags == 0 ? "no tag of the grid (" + board.family + " ids " +
                                     std::to_string(board.first_id) + ".." +
@@ -304,7 +368,8 @@ namespace nbv::calib {
 
 namespace {
 
-// The first of `keys` present in `root` (Kalibr's camelCase, other tools' snake_case).
+// The first of `keys` present in `root` (Kalibr's camelCase, other tools' snake_case); an
+// undefined node (false) when none is (YAML::Node() would be a defined null).
 YAML::Node findKey(const YAML::Node& root, std::initializer_list<const char*> keys,
                    std::string* found) {
   for (const char* k : keys)
@@ -312,7 +377,7 @@ YAML::Node findKey(const YAML::Node& root, std::initializer_list<const char*> ke
       *found = k;
       return root[k];
     }
-  return YAML::Node();
+  return root[*keys.begin()];
 }
 
 }  // namespace
