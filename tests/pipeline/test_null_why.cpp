@@ -9,7 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "nbv/calib/board.hpp"
 #include "nbv/calib/stereo_calibration.hpp"
+#include "nbv/detect/tag_family.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/rig_file.hpp"
@@ -17,6 +19,7 @@
 #include "nbv/io/sequence.hpp"
 #include "nbv/io/yaml_guard.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "nbv/pipeline/pair_detection.hpp"
 #include "nbv/pipeline/replay.hpp"
 #include "nbv/pipeline/session.hpp"
 #include "nbv/pipeline/study_report.hpp"
@@ -92,11 +95,36 @@ TEST(NullWhy, LoadersRefuseMissingFiles) {
       "nothing");
   expectFailsCleanly(
       "readPng", [](std::string* why) { return readPng(kMissing, why).has_value(); }, "nothing");
+  expectFailsCleanly(
+      "readKalibrTarget",
+      [](std::string* why) { return calib::readKalibrTarget(kMissing, why).has_value(); },
+      "nothing");
+  expectFailsCleanly(
+      "readDetectionImage",
+      [](std::string* why) { return readDetectionImage(kMissing + ".jpg", why).has_value(); },
+      "nothing");
   std::string canonical;
   expectFailsCleanly(
       "canonicalYaml",
       [&](std::string* why) { return canonicalYaml("a: 1\n\tb: 2\n", "x.yaml", &canonical, why); },
       "x.yaml:2");
+}
+
+TEST(NullWhy, TagsAndPairDetectionRefuseBadInput) {
+  expectFailsCleanly(
+      "TagFamily::create (border)",
+      [](std::string* why) { return TagFamily::create("tagCircle21h7", 2, why) != nullptr; },
+      "tagCircle21h7");
+  expectFailsCleanly(
+      "checkTagBorder", [](std::string* why) { return checkTagBorder("tag36h11", 0, why); },
+      "got 0");
+  const cv::Mat small(10, 10, CV_8UC1, cv::Scalar(0));
+  expectFailsCleanly(
+      "detectStereoPair (image size)",
+      [&](std::string* why) {
+        return detectStereoPair(small, small, RigFile{}, PairDetectionOptions{}, why).has_value();
+      },
+      "10x10");
 }
 
 TEST(NullWhy, CalibrationAndRectificationRefuseBadInput) {
