@@ -124,11 +124,11 @@ TEST(BoardDetection, AprilGridCornersMatchTheRenderedTruthInTheirOrder) {
   expectDetectionMatchesTruth(aprilGrid(), 0.4, 0.1);
 }
 
-TEST(BoardDetection, AprilGridPartialViewStillCounts) {
+// A board whose centre is near the right image edge: only part of it is inside the image, and
+// the view still counts with the tags seen.
+void expectPartialViewCounts(const BoardSpec& board) {
   const StereoRig rig;
-  const BoardSpec board = aprilGrid();
   BoardPose pose;
-  // Board centre near the right image edge: only part of the grid is inside the image.
   const cv::Rect2d a = board.printedArea();
   pose.p_BinRig = cv::Vec3d(0.23 - (a.x + 0.5 * a.width), -(a.y + 0.5 * a.height), 0.5);
   const cv::Mat img = renderBoardEye(rig, board, pose, Eye::Left);
@@ -140,6 +140,10 @@ TEST(BoardDetection, AprilGridPartialViewStillCounts) {
   EXPECT_EQ(det->ids.size(), static_cast<size_t>(4 * det->tags));
 }
 
+TEST(BoardDetection, AprilGridPartialViewStillCounts) {
+  expectPartialViewCounts(aprilGrid());
+}
+
 TEST(BoardDetection, KalibrGridCornersMatchTheRenderedTruthInTheirOrder) {
   // Steep views lose tags (one of these keeps 5 of 24); those found have their corners where
   // they belong, in Kalibr's order.
@@ -147,16 +151,7 @@ TEST(BoardDetection, KalibrGridCornersMatchTheRenderedTruthInTheirOrder) {
 }
 
 TEST(BoardDetection, KalibrGridPartialViewStillCounts) {
-  const StereoRig rig;
-  const BoardSpec board = kalibrGrid();
-  BoardPose pose;
-  const cv::Rect2d a = board.printedArea();
-  pose.p_BinRig = cv::Vec3d(0.23 - (a.x + 0.5 * a.width), -(a.y + 0.5 * a.height), 0.5);
-  std::string why;
-  auto det = detectBoard(renderBoardEye(rig, board, pose, Eye::Left), board, {}, &why);
-  ASSERT_TRUE(det) << why;
-  EXPECT_GT(det->tags, 0);
-  EXPECT_LT(det->tags, board.cols * board.rows);
+  expectPartialViewCounts(kalibrGrid());
 }
 
 // Kalibr's layout: tag 0 at the bottom-left, ids along a row then up; black squares at the gap
