@@ -61,9 +61,11 @@ int runReplay(const ReplayArgs& a) {
   if (stats.frames == 0) return fail("replay", a.sequence + ": no usable frame");
   if (stats.frames_with_detections == 0) {
     std::fprintf(stderr,
-                 "nbv replay: warning: %s: no tag detected in any of the %d frames (wrong tag "
-                 "family, images too dark, or not a tag sequence?)\n",
-                 a.sequence.c_str(), stats.frames);
+                 "nbv replay: warning: %s: no tag detected in any of the %d frames (tried %s "
+                 "with a %d-bit border: wrong --family or --border-bits, images too dark, or not "
+                 "a tag sequence?)\n",
+                 a.sequence.c_str(), stats.frames, s.detector.family.c_str(),
+                 s.detector.border_bits);
     return kExitNoDetection;
   }
   return 0;
