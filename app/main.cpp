@@ -103,6 +103,7 @@ int main(int argc, char** argv) {
   addVideoCommand(app, &exit_code);
   addDetectorNoiseCommand(app, &exit_code);
   addStudyCommand(app, &exit_code);
+  addDetectCommand(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
