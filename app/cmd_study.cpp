@@ -240,6 +240,7 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
   se.rho_option = sub->add_option("--rho", se.rho,
                                   "Field-of-view barrier weight (eq. 13) for every fusion "
                                   "(default: per fusion, as nbv run)");
+  se.modes.add(sub);
   sub->add_option("--decimate", se.decimate, "AprilTag quad decimation (1: full resolution)")
       ->capture_default_str();
   sub->add_flag("--full-frame", se.full_frame, "Detect on the whole image every frame");

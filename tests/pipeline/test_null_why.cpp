@@ -41,6 +41,7 @@ void expectFailsCleanly(const std::string& what, const std::function<bool(std::s
 TEST(NullWhy, SessionAndLoopsRefuseBadOptions) {
   SessionOptions bad;
   bad.fusion = Fusion::Subpixel;  // needs Pixels::Subpixel
+  bad.pixels = Pixels::Integer;
   expectFailsCleanly(
       "SessionOptions::isValid", [&](std::string* why) { return bad.isValid(why); },
       "subpixel fusion");

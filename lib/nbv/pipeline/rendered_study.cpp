@@ -162,6 +162,8 @@ nlohmann::json RenderedStudyOptions::parameters() const {
     per_fusion[toString(f)] = {
         {"pixels", toString(s.pixels)},
         {"rho", flow.rho},
+        {"flow", toString(s.planner.flow_mode)},
+        {"prediction", toString(s.planner.prediction)},
         {"step_m", s.planner.step_m},
         {"baseline_step_m_without_gradient_method", s.planner.baseline_step_m},
         {"sigma_left_px", s.noise.sigma_left},
