@@ -22,6 +22,12 @@ int runCalibrate(const CalibrateArgs& a) {
   const auto spec = a.board.spec(&why);
   if (!spec) return fail("calibrate", why, 2);
   const calib::BoardSpec& board = *spec;
+  if (!a.options.isValid(&why))
+    return fail("calibrate",
+                nameOptions(why, {{"min_views", "--min-views"},
+                                  {"min_common_points", "--min-points"},
+                                  {"rectify alpha", "--alpha"}}),
+                2);
   auto left = calib::expandImageList(a.left, &why);
   if (!left) {
     std::cerr << "nbv calibrate: error: --left: " << why << "\n";
@@ -73,7 +79,9 @@ void addCalibrateCommand(CLI::App& app, int* exit_code) {
       ->required()
       ->expected(1, -1);
   args->board.add(sub);
-  sub->add_option("--out", args->out, "rig file to write")->capture_default_str();
+  sub->add_option("--out", args->out, "rig file to write")
+      ->capture_default_str()
+      ->check(kNonEmptyPath);
   sub->add_option("--min-views", args->options.min_views, "usable pairs required")
       ->capture_default_str();
   sub->add_option("--min-points", args->options.min_common_points,

@@ -45,7 +45,15 @@ int runDetectorNoise(const NoiseArgs& a) {
   opt.detector.threads = a.threads;
   opt.step_m = 1e-3 * a.step_mm;
   opt.path_kind = a.path_kind == "walk" ? NoisePaths::Walk : NoisePaths::Planned;
-  if (!opt.isValid(&why)) return fail("detector-noise", why, 2);
+  if (!opt.isValid(&why))
+    return fail("detector-noise",
+                nameOptions(why, {{"frames", "--frames"},
+                                  {"paths", "--paths"},
+                                  {"random poses", "--random-poses"},
+                                  {"step", "--step-mm"},
+                                  {"outlier threshold", "--outlier-px"},
+                                  {"threads", "--threads"}}),
+                2);
   std::string out = a.out;
   if (out.empty())
     out = (std::filesystem::path(newOutputDir("detector-noise")) / "noise.yaml").string();
@@ -121,9 +129,12 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
                   "Residuals beyond this are outliers, left out and counted")
       ->capture_default_str();
   sub->add_option("--seed", a->study.seed, "Seed of the poses")->capture_default_str();
-  sub->add_option("--threads", a->threads, "AprilTag threads")->capture_default_str();
+  sub->add_option("--threads", a->threads, "AprilTag threads")
+      ->capture_default_str()
+      ->check(inRange(1, kMaxDetectorThreads));
   sub->add_option("--out", a->out,
-                  "Noise file to write (default: out/detector-noise-<time>/noise.yaml)");
+                  "Noise file to write (default: out/detector-noise-<time>/noise.yaml)")
+      ->check(kNonEmptyPath);
   sub->callback([a, exit_code] { *exit_code = runDetectorNoise(*a); });
 }
 

@@ -83,7 +83,9 @@ void addRenderCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--pose", args->pose,
                   "Rig pose x,y,theta (m, m, rad; heading CCW from east); default: the scene's "
                   "start pose");
-  sub->add_option("--out", args->out, "Output folder for left.png and right.png")->required();
+  sub->add_option("--out", args->out, "Output folder for left.png and right.png")
+      ->required()
+      ->check(kNonEmptyPath);
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, replacing left.png and right.png");
   sub->callback([args, exit_code] { *exit_code = runRender(*args); });

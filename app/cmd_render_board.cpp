@@ -106,7 +106,9 @@ void addRenderBoardCommand(CLI::App& app, int* exit_code) {
   args->board.add(sub);
   sub->add_option("--views", args->views, "number of stereo pairs")->capture_default_str();
   sub->add_option("--seed", args->seed, "seed of the board poses")->capture_default_str();
-  sub->add_option("--out", args->out, "output folder (left_00.png, right_00.png, ...)")->required();
+  sub->add_option("--out", args->out, "output folder (left_00.png, right_00.png, ...)")
+      ->required()
+      ->check(kNonEmptyPath);
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_option("--supersample", args->render.supersample, "anti-aliasing factor")

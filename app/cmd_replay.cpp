@@ -22,6 +22,7 @@ int runReplay(const ReplayArgs& a) {
   opt.rig_path = a.rig;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
+  if (outputHoldsInput("--out", s.out_dir, {a.sequence}, &why)) return fail("replay", why, 2);
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
     return fail("replay", why, c);
   if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
@@ -59,13 +60,9 @@ int runReplay(const ReplayArgs& a) {
     std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
   if (stats.stopped) return kExitInterrupted;
   if (stats.frames == 0) return fail("replay", a.sequence + ": no usable frame");
-  if (stats.frames_with_detections == 0) {
-    std::fprintf(stderr,
-                 "nbv replay: warning: %s: no tag detected in any of the %d frames (wrong tag "
-                 "family, images too dark, or not a tag sequence?)\n",
-                 a.sequence.c_str(), stats.frames);
+  if (warnNothingLocalized("replay", a.sequence, stats.frames, stats.frames_with_detections,
+                           stats.targets_localized, stats.rejections))
     return kExitNoDetection;
-  }
   return 0;
 }
 

@@ -78,7 +78,7 @@ void addRigCommand(CLI::App& app, int* exit_code) {
   sub->add_option("FILE", a->file, "Calibration file or folder (or the first of a pair)")
       ->required();
   sub->add_option("FILE2", a->file2, "Second file of a pair (cam1/sensor.yaml, right.yaml, ...)");
-  sub->add_option("--out", a->out, "Write nbv's rig file here");
+  sub->add_option("--out", a->out, "Write nbv's rig file here")->check(kNonEmptyPath);
   sub->add_option("--baseline-units", a->baseline_units,
                   "Metres per unit of the file's translation (e.g. 0.001 for millimetres)");
   sub->add_option("--square", a->square,

@@ -8,6 +8,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "nbv/sim/study.hpp"
 
 namespace nbv::app {
 namespace {
@@ -43,6 +44,13 @@ int runRun(const RunArgs& a) {
   if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);
   s.rig = scene->rig;
   if (!s.isValid(&why)) return fail("run", why, 2);
+  // The size layer before any renderer or detector exists (--rig or the scene's rig, --decimate).
+  if (!checkFrameSize(s.rig, s.detector, &why))
+    return fail("run", (a.rig.empty() ? scene_path : a.rig) + ": " + why, 2);
+  if (!checkStepInScene(*scene, s.planner.step_m, &why))
+    return fail("run", nameOptions(why, {{kStudyStep, "--step-mm"}}) + " in " + scene_path, 2);
+  if (!a.record.empty() && outputHoldsInput("--out", s.out_dir, {a.record}, &why))
+    return fail("run", why, 2);
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
     return fail("run", why, c);
   if (!a.record.empty())
@@ -83,11 +91,9 @@ int runRun(const RunArgs& a) {
                stats.stopped ? ", interrupted" : "");
   std::cout << s.out_dir << "\n";
   if (stats.stopped) return kExitInterrupted;
-  if (stats.frames_with_detections == 0) {
-    std::fprintf(stderr, "nbv run: warning: %s: no tag detected in any of the %d frames\n",
-                 scene_path.c_str(), stats.frames);
+  if (warnNothingLocalized("run", scene_path, stats.frames, stats.frames_with_detections,
+                           stats.targets_localized, stats.rejections))
     return kExitNoDetection;
-  }
   return 0;
 }
 
@@ -101,7 +107,8 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--rig", a->rig,
                   "Rig overriding the scene's: a file, a pair A,B or a folder (see nbv rig)");
   sub->add_option("--steps", a->steps, "Observations (frames)")->capture_default_str();
-  sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder");
+  sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder")
+      ->check(kNonEmptyPath);
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });
 }

@@ -91,7 +91,7 @@ void addSceneCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--tag-size", args->tag_size,
                   "Printed tag size incl. white border, metres, for --random")
       ->check(CLI::PositiveNumber);
-  sub->add_option("--out", args->out, "Scene file to write (YAML)");
+  sub->add_option("--out", args->out, "Scene file to write (YAML)")->check(kNonEmptyPath);
   sub->add_option("--scene", args->scene, "Scene file to check and print (without --random)");
   sub->callback([args, exit_code] { *exit_code = runScene(*args); });
 }

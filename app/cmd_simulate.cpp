@@ -27,6 +27,8 @@ struct SimulateArgs {
 /// --merge: the slices' trials written as one study.
 int mergeSlices(const SimulateArgs& a, const std::string& out) {
   std::string why;
+  // Checked before --force cleans anything: merging a slice into itself would delete it.
+  if (outputHoldsInput("--out", out, a.merge, &why)) return fail("simulate", why, 2);
   if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
   if (!mergeStudies(a.merge, out, &why))
@@ -187,9 +189,11 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str();
   sub->add_option("--targets", s.targets, "Targets per trial")->capture_default_str();
   sub->add_option("--step-mm", args->step_mm, "Most travel between observations [mm]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxStepMm, true));
   sub->add_option("--sigma-px", args->sigma_px, "Pixel noise sigma of Q [px]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx, true));
   auto* rho = sub->add_option("--rho", s.planner.flow.rho,
                               "Field-of-view barrier weight (eq. 13) for every fusion (default: "
                               "per fusion, see the README; the paper's is 1e-5)");
@@ -197,7 +201,8 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
                   "Objective the oracle minimizes: supremum or centroid")
       ->capture_default_str();
   sub->add_option("--threads", s.threads, "Worker threads (0: all cores)")->capture_default_str();
-  sub->add_option("--out", args->out, "Output folder (default: a new folder under out/)");
+  sub->add_option("--out", args->out, "Output folder (default: a new folder under out/)")
+      ->check(kNonEmptyPath);
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_flag("--quiet", args->quiet, "No progress line");

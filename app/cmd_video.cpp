@@ -55,7 +55,9 @@ void addVideoCommand(CLI::App& app, int* exit_code) {
       "video", "Encode a folder of annotated frames (--dump-frames) as one video (MPEG-4)");
   sub->add_option("FRAMES_DIR", a->frames_dir, "Folder of NNNNNN.png frames, in name order")
       ->required();
-  sub->add_option("--out", a->out, "Video file to write (FILE.mp4)")->required();
+  sub->add_option("--out", a->out, "Video file to write (FILE.mp4)")
+      ->required()
+      ->check(kNonEmptyPath);
   sub->add_option("--fps", a->fps, "Frame rate [frames/s]")->capture_default_str();
   sub->add_flag("--force", a->force, "Replace an existing --out file");
   sub->add_flag("--quiet", a->quiet, "No progress line");

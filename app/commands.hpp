@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -32,6 +33,18 @@ constexpr int kExitNoDetection = 3;
 constexpr int kExitInterrupted = 130;
 void addDetectorNoiseCommand(CLI::App& app, int* exit_code);
 
+/// CLI11 checks shared by the commands. A failed check is a usage error (exit 2) whose message
+/// names the option as the user wrote it ("--decimate: must be in [1, 8], got 500"); the range
+/// is shown by --help.
+/// A path option must not be empty (`--out ''` is refused rather than taken as "not given").
+extern const CLI::Validator kNonEmptyPath;
+/// A number in [lo, hi] (lo_open: in (lo, hi]).
+CLI::Validator inRange(double lo, double hi, bool lo_open = false);
+/// Largest --detector-threads / --threads of the AprilTag worker pool.
+constexpr int kMaxDetectorThreads = 64;
+/// Largest --step-mm of run, replay and simulate (the scene may allow less: see checkStepInScene).
+constexpr double kMaxStepMm = 1000.0;
+
 /// Prints "nbv <command>: error: <message>" to stderr and returns code.
 int fail(const std::string& command, const std::string& message, int code = 1);
 /// The library's messages speak of values ("give the board's square size in metres"); this adds
@@ -42,6 +55,17 @@ std::string nameOptions(std::string why,
 /// nameOptions for readRig's remedies, as given to a command reading a sequence's rig (--rig;
 /// the file conversions are nbv rig's options).
 std::string nameRigOptions(const std::string& why);
+/// The end of a run or replay that localized nothing: a warning on stderr naming the cause (no
+/// tag detected, or every detection rejected, with the reasons counted and, for negative
+/// disparities, the hint that left and right are swapped). True when it warned (the command then
+/// exits with kExitNoDetection), false when some tag was localized.
+bool warnNothingLocalized(const std::string& command, const std::string& source, int frames,
+                          int frames_with_detections, int targets_localized,
+                          const std::map<std::string, int>& rejections);
+/// True (with *why naming `option`) when an input folder or file is `out` or lies inside it:
+/// writing (and --force cleaning) there would destroy the input.
+bool outputHoldsInput(const std::string& option, const std::string& out,
+                      const std::vector<std::string>& inputs, std::string* why);
 /// A new folder name under out/ (out/<prefix>-YYYYmmdd-HHMMSS), not yet existing.
 std::string newOutputDir(const std::string& prefix);
 /// Creates dir if needed and checks it can be written; false with *why naming it otherwise.

@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -9,6 +10,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "commands.hpp"
@@ -46,6 +48,30 @@ const std::atomic<bool>& InterruptGuard::flag() const {
   return g_interrupted;
 }
 
+const CLI::Validator kNonEmptyPath(
+    [](std::string& value) {
+      return value.empty() ? std::string("an empty path (give a file or folder name)")
+                           : std::string();
+    },
+    "PATH");
+
+CLI::Validator inRange(double lo, double hi, bool lo_open) {
+  std::ostringstream range;
+  range << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
+  const std::string text = range.str();
+  return CLI::Validator(
+      [lo, hi, lo_open, text](std::string& value) {
+        double v = 0.0;
+        std::istringstream in(value);
+        char rest = 0;
+        const bool number = static_cast<bool>(in >> v) && !(in >> rest);
+        if (number && std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi)
+          return std::string();
+        return "must be in " + text + ", got " + value;
+      },
+      "in " + text);
+}
+
 int fail(const std::string& command, const std::string& message, int code) {
   std::cerr << "nbv " << command << ": error: " << message << "\n";
   return code;
@@ -65,6 +91,55 @@ std::string nameRigOptions(const std::string& why) {
                            {kRigNeedsUnit, "convert the rig with nbv rig --baseline-units"},
                            {kRigNeedsImageSize, "convert the rig with nbv rig --size WxH"},
                            {kRigNeedsBothFiles, "as --rig A,B"}});
+}
+
+bool warnNothingLocalized(const std::string& command, const std::string& source, int frames,
+                          int frames_with_detections, int targets_localized,
+                          const std::map<std::string, int>& rejections) {
+  if (targets_localized > 0) return false;
+  if (frames_with_detections == 0) {
+    std::cerr << "nbv " << command << ": warning: " << source << ": no tag detected in any of the "
+              << frames << " frames"
+              << (command == "replay"
+                      ? " (wrong tag family, images too dark, or not a tag sequence?)"
+                      : "")
+              << "\n";
+    return true;
+  }
+  std::string reasons;
+  std::string top;
+  int top_count = 0;
+  for (const auto& [reason, count] : rejections) {
+    reasons += (reasons.empty() ? "" : ", ") + reason + " " + std::to_string(count);
+    if (count > top_count) top = reason, top_count = count;
+  }
+  std::cerr << "nbv " << command << ": warning: " << source << ": tags were detected in "
+            << frames_with_detections << " of " << frames
+            << " frames but no tag was localized: every detection was rejected ("
+            << (reasons.empty() ? "no stereo pair" : reasons) << ")";
+  if (top == "non_positive_disparity")
+    std::cerr << "; the disparities are negative: are the left and right images swapped?";
+  else if (top == "one_image_only")
+    std::cerr << "; no tag was seen by both cameras";
+  std::cerr << "\n";
+  return true;
+}
+
+bool outputHoldsInput(const std::string& option, const std::string& out,
+                      const std::vector<std::string>& inputs, std::string* why) {
+  std::error_code ec;
+  const fs::path o = fs::weakly_canonical(fs::absolute(out, ec), ec);
+  for (const std::string& in : inputs) {
+    const fs::path i = fs::weakly_canonical(fs::absolute(in, ec), ec);
+    // `in` equals `out` or lies inside it: --force would clean the folder the input lives in.
+    const auto rel = i.lexically_relative(o);
+    if (!rel.empty() && *rel.begin() != "..") {
+      *why = option + " " + out + ": is (or holds) the input " + in +
+             "; write the output to another folder";
+      return true;
+    }
+  }
+  return false;
 }
 
 std::string newOutputDir(const std::string& prefix) {
@@ -220,34 +295,46 @@ void SessionArgs::add(CLI::App* sub) {
                   "Cells: widen each detected pixel column by this much on both sides [px] (the "
                   "detector's error)")
       ->capture_default_str();
-  sub->add_option("--step-mm", step_mm, "Most travel between observations [mm]")
-      ->capture_default_str();
-  sub->add_option("--sigma-px", sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
+  sub->add_option("--step-mm", step_mm,
+                  "Most travel between observations [mm] (at most the distance from the start to "
+                  "the farthest tag)")
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxStepMm, true));
+  sub->add_option("--sigma-px", sigma_px, "Pixel noise sigma of Q [px]")
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx, true));
   rho_option = sub->add_option("--rho", rho,
                                "Field-of-view barrier weight (eq. 13) (default: the --fusion's, "
                                "see the README; the paper's is 1e-5)");
-  sub->add_option("--out", out, "Output folder (default: a new folder under out/)");
+  sub->add_option("--out", out, "Output folder (default: a new folder under out/)")
+      ->check(kNonEmptyPath);
   sub->add_option("--dump-frames", dump_every,
                   "Write annotated frames every N frames (N = 1 when given without a value)")
       ->expected(0, 1)
       ->default_str("1");
   sub->add_option("--detector-threads", detector_threads, "AprilTag worker threads per eye")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(1, kMaxDetectorThreads));
   sub->add_flag("--force", force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_flag("--quiet", quiet, "No progress line");
-  sub->add_option(
-      "--video", video,
-      "Write the annotated frames as a video (MPEG-4; FILE.mp4), besides --dump-frames");
+  sub->add_option("--video", video,
+                  "Write the annotated frames as a video (MPEG-4; FILE.mp4), besides --dump-frames")
+      ->check(kNonEmptyPath);
   sub->add_option("--video-fps", video_fps, "Frame rate of the --video file [frames/s]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0, true));
   sub->add_option("--video-every", video_every, "Put every N-th frame into the --video file")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(1, 1e9));
   sub->add_flag("--full-frame", full_frame,
                 "Detect on the whole image every frame (default: around the previous frame's tags, "
                 "with a whole-image detection every 30 frames)");
-  sub->add_option("--decimate", decimate, "AprilTag quad decimation (1: full resolution)")
-      ->capture_default_str();
+  sub->add_option("--decimate", decimate,
+                  "AprilTag quad decimation (1: full resolution); the image must keep at least " +
+                      std::to_string(kMinDetectSide) + " px per side after it")
+      ->capture_default_str()
+      ->check(inRange(1.0, kMaxDecimate));
 }
 
 bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::string* why) const {
@@ -354,10 +441,18 @@ std::string VideoOutput::describe() const {
 void RigArgs::add(CLI::App* sub) {
   sub->add_option("--rig", file,
                   "Rig calibration: a file, a pair A,B or a folder, in any format nbv rig reads");
-  sub->add_option("--width", width, "Image width [px]")->capture_default_str();
-  sub->add_option("--height", height, "Image height [px]")->capture_default_str();
-  sub->add_option("--fov-deg", fov_deg, "Horizontal field of view [deg]")->capture_default_str();
-  sub->add_option("--baseline-m", baseline_m, "Stereo baseline b [m]")->capture_default_str();
+  sub->add_option("--width", width, "Image width [px]")
+      ->capture_default_str()
+      ->check(inRange(kMinImageSide, kMaxImageSide));
+  sub->add_option("--height", height, "Image height [px]")
+      ->capture_default_str()
+      ->check(inRange(kMinImageSide, kMaxImageSide));
+  sub->add_option("--fov-deg", fov_deg, "Horizontal field of view [deg]")
+      ->capture_default_str()
+      ->check(inRange(kMinFovDeg, kMaxFovDeg));
+  sub->add_option("--baseline-m", baseline_m, "Stereo baseline b [m]")
+      ->capture_default_str()
+      ->check(inRange(kMinBaselineM, kMaxBaselineM));
 }
 
 std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
@@ -377,7 +472,7 @@ std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
   rig.cx = 0.5 * width;
   rig.cy = 0.5 * height;
   rig.baseline_m = baseline_m;
-  if (!rig.isValid(why)) return std::nullopt;
+  if (!checkPlausibleRig(rig, why)) return std::nullopt;
   return rig;
 }
 

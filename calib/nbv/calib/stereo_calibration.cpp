@@ -118,6 +118,10 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
       }
       if (img.empty())
         return fail(name + ": cannot read image (missing, unreadable or not an image)");
+      if (img.cols < kMinImageSide || img.rows < kMinImageSide)
+        return fail(name + ": image " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+                    " px is below the minimum of " + std::to_string(kMinImageSide) +
+                    " px per side");
       (eye == Eye::Left ? v.left : v.right) = img;
     }
     out.push_back(std::move(v));

@@ -27,7 +27,8 @@ struct StereoImages {
 };
 
 /// Pairs the i-th left file with the i-th right file and reads them (8-bit gray). Errors (with
-/// *why): lists of different lengths, an empty list, an unreadable image (naming it).
+/// *why): lists of different lengths, an empty list, an unreadable image or one smaller than
+/// kMinImageSide px per side (naming it).
 std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::string>& left,
                                                          const std::vector<std::string>& right,
                                                          std::string* why);

@@ -4,18 +4,35 @@
 
 #include "nbv/detect/tag_family.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 
 namespace nbv {
 
+bool checkDetectableSize(int width, int height, double decimate, std::string* why) {
+  std::ostringstream msg;
+  if (!(decimate >= 1.0 && decimate <= kMaxDecimate))
+    msg << "decimate must be in [1, " << kMaxDecimate << "], got " << decimate;
+  else if (width <= 0 || height <= 0 || static_cast<long long>(width) * height > kMaxFramePixels)
+    msg << "image " << width << "x" << height << " px is larger than the detector takes ("
+        << kMaxFramePixels << " px per image, e.g. 4096x4096)";
+  else if (std::min(width, height) < kMinDetectSide * decimate)
+    msg << "image " << width << "x" << height << " px is below the detector's minimum of "
+        << kMinDetectSide << " px per side after decimation by " << decimate;
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
 bool DetectorOptions::isValid(std::string* why) const {
   std::ostringstream msg;
   if (!isTagFamily(family))
     msg << "family '" << family << "' is not supported (" << tagFamilyList() << ")";
-  else if (!(decimate >= 1.0) || !std::isfinite(decimate))
-    msg << "decimate must be >= 1, got " << decimate;
+  else if (!(decimate >= 1.0 && decimate <= kMaxDecimate))
+    msg << "decimate must be in [1, " << kMaxDecimate << "], got " << decimate;
   else if (threads < 1)
     msg << "threads must be >= 1, got " << threads;
   else if (!(sharpening >= 0.0) || !std::isfinite(sharpening))
@@ -82,6 +99,7 @@ std::vector<TagDetection> AprilTagDetector::detect(const cv::Mat& image) const {
     cv::cvtColor(image, gray, cv::COLOR_BGRA2GRAY);
   else if (image.channels() != 1)
     return out;
+  if (!checkDetectableSize(gray.cols, gray.rows, options_.decimate)) return out;
   std::lock_guard<std::mutex> lock(mutex_);
   // apriltag_detector_detect() blurs its input IN PLACE when quad_sigma != 0 and quad_decimate
   // <= 1 (quad_im is then im_orig), so detecting twice on one image would not give the same

@@ -8,15 +8,31 @@
 #include <string>
 #include <vector>
 
+#include "nbv/stereo/stereo_rig.hpp"
+
 namespace nbv {
+
+/// The documented --decimate range is [1, kMaxDecimate] (quad_decimate; 1 keeps full resolution).
+constexpr double kMaxDecimate = 8.0;
+/// Smallest image side the AprilTag library is given after decimation, px. Below it the library
+/// reads outside its buffers (1x1 and 2x2 images, or --decimate 500, crashed it); a tag needs
+/// about 10 px across to be decoded anyway.
+constexpr int kMinDetectSide = 16;
+
+/// True when a width x height image can be detected at this decimation: both sides at least
+/// kMinDetectSide px after dividing by `decimate`, at most kMaxFramePixels pixels. Otherwise
+/// *why says which limit the size breaks ("image 2x2 px is below the detector's minimum of
+/// 16 px per side after decimation by 1").
+bool checkDetectableSize(int width, int height, double decimate, std::string* why = nullptr);
 
 /// Detector parameters (defaults chosen for accuracy on full-resolution rectified images).
 struct DetectorOptions {
   std::string family = "tag36h11";  ///< tag36h11, tag36h10, tag25h9 or tag16h5
-  double decimate = 1.0;            ///< quad_decimate: >= 1; 1 keeps full resolution (accuracy)
-  int threads = 1;                  ///< nthreads of the library's worker pool, >= 1
-  bool refine_edges = true;         ///< snap quad edges to strong gradients
-  double sharpening = 0.25;         ///< decode_sharpening, >= 0 (the library's default)
+  double decimate =
+      1.0;          ///< quad_decimate in [1, kMaxDecimate]; 1 keeps full resolution (accuracy)
+  int threads = 1;  ///< nthreads of the library's worker pool, >= 1
+  bool refine_edges = true;  ///< snap quad edges to strong gradients
+  double sharpening = 0.25;  ///< decode_sharpening, >= 0 (the library's default)
   /// quad_sigma: Gaussian blur before segmentation, >= 0. 0.8 (not the library default 0) was
   /// measured on the default scene: mean centre error 0.10 px instead of 0.15 px.
   double blur_sigma = 0.8;
@@ -54,6 +70,8 @@ class AprilTagDetector {
   AprilTagDetector& operator=(const AprilTagDetector&) = delete;
 
   /// Detects tags in an 8-bit image (CV_8UC1; 3- or 4-channel images are converted to gray).
+  /// An image that checkDetectableSize refuses at this decimation gives no detections (the
+  /// library is not called); callers check the size first to tell the user.
   /// The library's image view is built from cv::Mat::step, so ROIs work without a copy.
   /// Calls on one detector are serialized (the C detector keeps per-frame state).
   std::vector<TagDetection> detect(const cv::Mat& gray) const;

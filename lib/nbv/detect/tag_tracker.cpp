@@ -32,7 +32,8 @@ std::vector<TagDetection> TagTracker::detect(const cv::Mat& image) {
     const cv::Rect window = cv::Rect(left, top, static_cast<int>(std::ceil(x1 + gx)) - left,
                                      static_cast<int>(std::ceil(y1 + gy)) - top) &
                             bounds;
-    if (window.width < 16 || window.height < 16) return detectFull(image);
+    if (!checkDetectableSize(window.width, window.height, detector_.options().decimate))
+      return detectFull(image);
     ++windows_;
     const cv::Point2d offset(window.x, window.y);
     bool found = false;

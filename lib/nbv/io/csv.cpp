@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <sstream>
 
 namespace nbv::csv {
 namespace {
@@ -66,6 +67,23 @@ bool parseDouble(const std::string& text, const Location& where, double* out, st
   const auto [ptr, ec] = std::from_chars(b, e, v);
   if (ec != std::errc() || ptr != e || !std::isfinite(v))
     return failValue(text, where, "a finite number", why);
+  *out = v;
+  return true;
+}
+
+bool parseDoubleIn(const std::string& text, const Location& where, double lo, double hi,
+                   const std::string& unit, double* out, std::string* why) {
+  double v = 0.0;
+  if (!parseDouble(text, where, &v, why)) return false;
+  if (v < lo || v > hi) {
+    if (why) {
+      std::ostringstream msg;
+      msg << where.str() << ": " << text << " " << unit << " is outside the range [" << lo << ", "
+          << hi << "] " << unit;
+      *why = msg.str();
+    }
+    return false;
+  }
   *out = v;
   return true;
 }
@@ -143,6 +161,7 @@ Location Reader::at(const Row& row, std::size_t column,
 }
 
 std::unique_ptr<Writer> Writer::create(const std::string& path, bool append, std::string* why) {
+  if (!checkReplaceable(path, why)) return nullptr;
   std::ofstream out(path, append ? std::ios::app : std::ios::trunc);
   if (!out.good()) {
     if (why) *why = path + ": cannot open for writing";
@@ -156,6 +175,7 @@ std::unique_ptr<Writer> Writer::create(const std::string& path, bool append, std
 }
 
 std::unique_ptr<Writer> Writer::createAtomic(const std::string& path, std::string* why) {
+  if (!checkReplaceable(path, why)) return nullptr;
   std::ofstream out(partialName(path), std::ios::trunc);
   if (!out.good()) {
     if (why) *why = path + ": cannot open for writing";

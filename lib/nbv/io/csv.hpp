@@ -33,6 +33,11 @@ struct Location {
 /// finite number" (or "empty value").
 bool parseDouble(const std::string& text, const Location& where, double* out, std::string* why);
 
+/// parseDouble, then a range check: a value outside [lo, hi] is refused with
+/// *why = "<location>: <value> <unit> is outside the range [lo, hi] <unit>".
+bool parseDoubleIn(const std::string& text, const Location& where, double lo, double hi,
+                   const std::string& unit, double* out, std::string* why);
+
 /// Strict parsing of an integer (optional sign, digits only) that fits in int64.
 bool parseInt64(const std::string& text, const Location& where, std::int64_t* out,
                 std::string* why);

@@ -535,7 +535,7 @@ void scaleTranslation(StereoModel* m, double s) {
 // A baseline in [kMinBaselineM, kMaxBaselineM] or a refusal naming the files and the remedy.
 bool plausibleBaseline(double b, const std::string& files, bool stereo_calib, bool scaled,
                        std::string* why) {
-  if (b >= kMinBaselineM && b <= kMaxBaselineM) return true;
+  if (plausibleBaselineM(b)) return true;
   if (why) {
     *why = files + ": baseline " + fmt(b) + (scaled ? " m" : " (in the file's units)") +
            " is outside 1 mm .. 2 m";
@@ -607,6 +607,7 @@ std::optional<RigFile> finish(Pair p, const RigReadOptions& o, RigReadInfo* info
   out.rig = rect->rectifiedRig();
   out.model = m;
   if (!plausibleBaseline(out.rig.baseline_m, files, false, scaled, why)) return std::nullopt;
+  if (!checkPlausibleRig(out.rig, &bad)) return fail(files + ": " + bad, why);
   fillInfo(out, p.format, p.files, info);
   if (info && p.bf_baseline &&
       std::abs(*p.bf_baseline - out.rig.baseline_m) > 0.01 * out.rig.baseline_m)
@@ -639,6 +640,8 @@ std::optional<RigFile> readStereoCalib(const std::string& intr, const std::strin
   }
   if (!plausibleBaseline(rf->rig.baseline_m, intr + " + " + extr, true, scale > 0.0, why))
     return std::nullopt;
+  if (std::string bad; !checkPlausibleRig(rf->rig, &bad))
+    return fail(intr + " + " + extr + ": " + bad, why);
   fillInfo(*rf, "OpenCV stereo_calib intrinsics/extrinsics", {intr, extr}, info);
   return rf;
 }

@@ -67,9 +67,6 @@ inline constexpr char kRigNeedsUnit[] = "give the file's unit in metres per unit
 inline constexpr char kRigNeedsImageSize[] = "give the image size";
 inline constexpr char kRigNeedsBothFiles[] = "give both files";
 
-constexpr double kMinBaselineM = 1e-3;
-constexpr double kMaxBaselineM = 2.0;
-
 /// The supported formats, for messages: "nbv rig file, EuRoC sensor.yaml pair (...), ...".
 std::string supportedRigFormats();
 

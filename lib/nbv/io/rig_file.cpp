@@ -136,7 +136,7 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     std::string keys_why;
     if (!readRigKeys(fs.root(), "", &rig, &keys_why)) return fail(keys_why);
     std::string bad;
-    if (!rig.isValid(&bad)) return fail(bad);
+    if (!checkPlausibleRig(rig, &bad)) return fail(bad);
     StereoModel m;
     m.image_size = cv::Size(rig.image_width, rig.image_height);
     readMat(fs["K1"], &m.K1);

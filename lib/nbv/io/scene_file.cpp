@@ -47,7 +47,7 @@ bool readOptional(const cv::FileNode& node, const char* key, const std::string& 
 bool readRigInline(const cv::FileNode& n, StereoRig* rig, std::string* err) {
   if (!readRigKeys(n, "rig.", rig, err)) return false;
   std::string bad;
-  if (!rig->isValid(&bad)) {
+  if (!checkPlausibleRig(*rig, &bad)) {
     *err = "rig: " + bad;
     return false;
   }

@@ -131,13 +131,90 @@ bool checkHeader(const csv::Reader& reader, const csv::Row& row,
 // ---------------------------------------------------------------------------------------------
 // Small files
 
-std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int flags) {
-  auto fail = [&](const std::string& what) -> std::optional<cv::Mat> {
+int PngHeader::channels() const {
+  switch (colour_type) {
+    case 0:
+      return 1;
+    case 2:
+      return 3;
+    case 3:
+      return 3;
+    case 4:
+      return 2;
+    default:
+      return 4;
+  }
+}
+
+long long PngHeader::decodedBytes() const {
+  return static_cast<long long>(width) * height * channels() * (bit_depth == 16 ? 2 : 1);
+}
+
+std::optional<PngHeader> parsePngHeader(const unsigned char* b, std::size_t size,
+                                        std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<PngHeader> {
+    if (why) *why = what;
+    return std::nullopt;
+  };
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (size < 8 || !std::equal(kSignature, kSignature + 8, b))
+    return fail(size == 0 ? "empty file, not a PNG image" : "not a PNG image (bad signature)");
+  // IHDR, the first chunk: length (4) 'IHDR' (4) width (4, big endian) height (4) bit depth (1)
+  // colour type (1) compression, filter, interlace (1 each) CRC (4).
+  if (size < 33 || std::string(b + 12, b + 16) != "IHDR")
+    return fail("corrupt PNG image (no IHDR header chunk)");
+  auto be32 = [&](std::size_t at) {
+    return (std::uint32_t{b[at]} << 24) | (std::uint32_t{b[at + 1]} << 16) |
+           (std::uint32_t{b[at + 2]} << 8) | std::uint32_t{b[at + 3]};
+  };
+  const std::uint32_t width = be32(16), height = be32(20);
+  const int depth = b[24], colour = b[25];
+  const bool depth_ok =
+      (colour == 0 && (depth == 1 || depth == 2 || depth == 4 || depth == 8 || depth == 16)) ||
+      (colour == 3 && (depth == 1 || depth == 2 || depth == 4 || depth == 8)) ||
+      ((colour == 2 || colour == 4 || colour == 6) && (depth == 8 || depth == 16));
+  if (!depth_ok)
+    return fail("corrupt PNG image (bit depth " + std::to_string(depth) + " with colour type " +
+                std::to_string(colour) + " is not a PNG format)");
+  if (width == 0 || height == 0 || width > static_cast<std::uint32_t>(kMaxImageSide) ||
+      height > static_cast<std::uint32_t>(kMaxImageSide) ||
+      static_cast<long long>(width) * height > kMaxFramePixels)
+    return fail("PNG image of " + std::to_string(width) + "x" + std::to_string(height) +
+                " px; nbv reads images of 1.." + std::to_string(kMaxImageSide) +
+                " px per side and at most " + std::to_string(kMaxFramePixels) +
+                " px (e.g. 4096x4096)");
+  PngHeader h;
+  h.width = static_cast<int>(width);
+  h.height = static_cast<int>(height);
+  h.bit_depth = depth;
+  h.colour_type = colour;
+  return h;
+}
+
+std::optional<PngHeader> readPngHeader(const std::string& path, std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<PngHeader> {
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
   std::error_code ec;
   if (fs::is_directory(path, ec)) return fail("is a folder, not an image");
+  std::ifstream in(path, std::ios::binary);
+  if (!in.good()) return fail("cannot open image");
+  unsigned char head[33] = {};
+  in.read(reinterpret_cast<char*>(head), sizeof head);
+  std::string bad;
+  auto h = parsePngHeader(head, static_cast<std::size_t>(in.gcount()), &bad);
+  if (!h) return fail(bad);
+  return h;
+}
+
+std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int flags) {
+  auto fail = [&](const std::string& what) -> std::optional<cv::Mat> {
+    if (why) *why = path + ": " + what;
+    return std::nullopt;
+  };
+  // The header first (33 bytes): an oversized image is refused before the file is read.
+  if (!readPngHeader(path, why)) return std::nullopt;
   std::ifstream in(path, std::ios::binary);
   if (!in.good()) return fail("cannot open image");
   std::vector<unsigned char> buf;
@@ -146,9 +223,8 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
   } catch (const std::exception& e) {
     return fail(std::string("cannot read image: ") + e.what());
   }
-  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  if (buf.size() < 8 || !std::equal(kSignature, kSignature + 8, buf.begin()))
-    return fail(buf.empty() ? "empty file, not a PNG image" : "not a PNG image (bad signature)");
+  std::string bad;
+  if (!parsePngHeader(buf.data(), buf.size(), &bad)) return fail(bad);  // changed since
   // A complete PNG ends with the IEND chunk: 00 00 00 00 'I' 'E' 'N' 'D' + CRC (12 bytes).
   static const unsigned char kIend[8] = {0, 0, 0, 0, 'I', 'E', 'N', 'D'};
   const std::size_t tail = std::min<std::size_t>(buf.size(), 1024);
@@ -157,18 +233,6 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why, int fl
   if (iend == buf.end() || buf.end() - iend < 12)
     return fail("truncated PNG image (no IEND chunk at the end of its " +
                 std::to_string(buf.size()) + " bytes)");
-  // IHDR, the first chunk: length (4) 'IHDR' (4) width (4, big endian) height (4) ...
-  if (buf.size() < 33 || std::string(buf.begin() + 12, buf.begin() + 16) != "IHDR")
-    return fail("corrupt PNG image (no IHDR header chunk)");
-  auto be32 = [&](std::size_t at) {
-    return (std::uint32_t{buf[at]} << 24) | (std::uint32_t{buf[at + 1]} << 16) |
-           (std::uint32_t{buf[at + 2]} << 8) | std::uint32_t{buf[at + 3]};
-  };
-  const std::uint32_t width = be32(16), height = be32(20);
-  if (width == 0 || height == 0 || width > static_cast<std::uint32_t>(kMaxImageSide) ||
-      height > static_cast<std::uint32_t>(kMaxImageSide))
-    return fail("PNG image of " + std::to_string(width) + "x" + std::to_string(height) +
-                " px; nbv reads images of 1.." + std::to_string(kMaxImageSide) + " px per side");
   cv::Mat img;
   try {
     img = cv::imdecode(buf, flags);
@@ -276,9 +340,13 @@ std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(const std::string
   return readKeyedCsv<Pose2>(
       path, header, "frame", true,
       [&](const csv::Reader& r, const csv::Row& row, Pose2* pose, std::string* w) {
-        return csv::parseDouble(row.fields[1], r.at(row, 1, &header), &pose->r.x(), w) &&
-               csv::parseDouble(row.fields[2], r.at(row, 2, &header), &pose->r.y(), w) &&
-               csv::parseDouble(row.fields[3], r.at(row, 3, &header), &pose->theta, w);
+        const double m = kMaxCoordinateM, a = kMaxHeadingRad;
+        return csv::parseDoubleIn(row.fields[1], r.at(row, 1, &header), -m, m, "m", &pose->r.x(),
+                                  w) &&
+               csv::parseDoubleIn(row.fields[2], r.at(row, 2, &header), -m, m, "m", &pose->r.y(),
+                                  w) &&
+               csv::parseDoubleIn(row.fields[3], r.at(row, 3, &header), -a, a, "rad", &pose->theta,
+                                  w);
       },
       why, warnings);
 }
@@ -289,8 +357,9 @@ std::optional<std::vector<std::pair<int, Vec2>>> readTargetsCsv(
   return readKeyedCsv<Vec2>(
       path, header, "target id", false,
       [&](const csv::Reader& r, const csv::Row& row, Vec2* p, std::string* w) {
-        return csv::parseDouble(row.fields[1], r.at(row, 1, &header), &p->x(), w) &&
-               csv::parseDouble(row.fields[2], r.at(row, 2, &header), &p->y(), w);
+        const double m = kMaxCoordinateM;
+        return csv::parseDoubleIn(row.fields[1], r.at(row, 1, &header), -m, m, "m", &p->x(), w) &&
+               csv::parseDoubleIn(row.fields[2], r.at(row, 2, &header), -m, m, "m", &p->y(), w);
       },
       why, warnings);
 }
@@ -399,8 +468,8 @@ bool SequenceReader::readSequenceRig(const std::string& rig_path, std::string* w
   rig_options.image_size = [this]() -> std::optional<cv::Size> {
     for (const Entry& e : entries_) {
       if (e.left.empty()) continue;
-      auto img = readPng(join(dir_, e.left), nullptr);
-      if (img) return img->size();
+      const auto h = readPngHeader(join(dir_, e.left), nullptr);
+      if (h) return cv::Size(h->width, h->height);
     }
     return std::nullopt;
   };
@@ -490,6 +559,20 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
                 join(dir_, has_left ? "mav0/cam1/data.csv" : "mav0/cam0/data.csv"));
   }
   const std::string lpath = join(dir_, e.left), rpath = join(dir_, e.right);
+  // Sizes from the headers alone: a frame over the limit, unequal between the eyes or not the
+  // rig's size is skipped before anything is decoded.
+  const auto lh = readPngHeader(lpath, why);
+  if (!lh) return ReadStatus::Skipped;
+  const auto rh = readPngHeader(rpath, why);
+  if (!rh) return ReadStatus::Skipped;
+  auto headerSize = [](const PngHeader& h) {
+    return std::to_string(h.width) + "x" + std::to_string(h.height);
+  };
+  if (lh->width != rh->width || lh->height != rh->height)
+    return skip(lpath + " is " + headerSize(*lh) + " but " + rpath + " is " + headerSize(*rh));
+  if (lh->width != rig_.rig.image_width || lh->height != rig_.rig.image_height)
+    return skip(lpath + " is " + headerSize(*lh) + " but the rig says " +
+                std::to_string(rig_.rig.image_width) + "x" + std::to_string(rig_.rig.image_height));
   auto left = readPng(lpath, why);
   if (!left) return ReadStatus::Skipped;
   auto right = readPng(rpath, why);

@@ -129,9 +129,31 @@ class SequenceReader {
   std::size_t next_ = 0;
 };
 
+/// What a PNG's header (its IHDR chunk, the first 33 bytes of the file) says about the image.
+struct PngHeader {
+  int width = 0, height = 0;
+  int bit_depth = 0;    ///< bits per sample: 1, 2, 4, 8 or 16
+  int colour_type = 0;  ///< 0 grey, 2 RGB, 3 palette, 4 grey+alpha, 6 RGBA
+  /// Samples per pixel once decoded (a palette decodes to 3 channels).
+  int channels() const;
+  /// Bytes of the decoded image: width x height x channels x (16-bit: 2, otherwise 1).
+  long long decodedBytes() const;
+};
+
+/// Parses the first bytes of a PNG file (at least 33: signature + IHDR). Refuses (std::nullopt,
+/// *why naming the problem, without the path) a bad signature, a missing IHDR, a zero size, a
+/// bit depth or colour type that PNG does not define or a combination it forbids (16-bit
+/// palette), and an image of more than kMaxImageSide px per side or kMaxFramePixels px: the
+/// memory of a frame is bounded before anything is decoded.
+std::optional<PngHeader> parsePngHeader(const unsigned char* bytes, std::size_t size,
+                                        std::string* why);
+/// parsePngHeader on the first 33 bytes of the file `path` (nothing else is read); *why =
+/// "<path>: <problem>".
+std::optional<PngHeader> readPngHeader(const std::string& path, std::string* why);
+
 /// Reads a PNG strictly: the file must exist, start with the PNG signature and end with an IEND
 /// chunk (so a file cut short by a killed writer is reported as truncated, not half-decoded),
-/// and its header (IHDR) must declare at most kMaxImageSide pixels per side (so a small file
+/// and its header must pass parsePngHeader (at most kMaxFramePixels pixels, so a small file
 /// cannot make the decoder allocate gigabytes).
 /// std::nullopt with *why = "<path>: <problem>" otherwise. Flags as for cv::imdecode.
 std::optional<cv::Mat> readPng(const std::string& path, std::string* why,
@@ -143,8 +165,14 @@ std::optional<cv::Mat> readPng(const std::string& path, std::string* why,
 /// converted to 8-bit grey"). std::nullopt with *note naming the type for other pixel types.
 std::optional<cv::Mat> toGray8(const cv::Mat& image, std::string* note);
 
+/// The physical range of the positions (metres, |x| and |y|) and headings (radians, |theta|) that
+/// poses.csv and targets.csv may hold: a value outside is an error, not a result of 1e198 m.
+constexpr double kMaxCoordinateM = 1e4;
+constexpr double kMaxHeadingRad = 1e3;
+
 /// poses.csv (frame,x,y,theta; header optional) and targets.csv (id,x,y; header optional).
-/// Strict: every value finite, no duplicate frame / id; errors name file:line and column.
+/// Strict: every value finite and in range (kMaxCoordinateM, kMaxHeadingRad), no duplicate
+/// frame / id; errors name file:line and column.
 /// A UTF-8 byte-order mark is ignored; a last row cut short (no line end) is dropped and reported
 /// in *warnings (when not null).
 std::optional<std::vector<std::pair<int, Pose2>>> readPosesCsv(

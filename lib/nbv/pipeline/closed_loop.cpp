@@ -1,11 +1,15 @@
 #include "nbv/pipeline/closed_loop.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <thread>
 
 #include "nbv/io/sequence.hpp"
 #include "nbv/render/camera_renderer.hpp"
+#include "nbv/sim/study.hpp"
 
 namespace nbv {
 namespace {
@@ -114,12 +118,38 @@ bool checkSteps(int steps, std::string* why) {
   return false;
 }
 
+bool checkStepInScene(const Scene& scene, double step_m, std::string* why) {
+  double farthest = 0.0;
+  for (const SceneTag& t : scene.tags)
+    farthest = std::max(farthest, (t.position - scene.start.r).norm());
+  std::ostringstream msg;
+  if (!(step_m > 0.0) || !std::isfinite(step_m))
+    msg << kStudyStep << " must be positive, got " << 1e3 * step_m << " mm";
+  else if (step_m > farthest && !scene.tags.empty())
+    msg << kStudyStep << ", " << 1e3 * step_m << " mm, is larger than the scene (" << 1e3 * farthest
+        << " mm from the start to the farthest tag)";
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
+bool checkFrameSize(const StereoRig& rig, const DetectorOptions& detector, std::string* why) {
+  std::string bad;
+  if (checkDetectableSize(rig.image_width, rig.image_height, detector.decimate, &bad)) return true;
+  if (why) *why = "the rig's " + bad;
+  return false;
+}
+
 bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProgress&)>& progress,
                    const std::atomic<bool>* stop, RunStats* stats, std::string* why) {
   std::string local_why;
   if (!why) why = &local_why;
   const auto t_start = Clock::now();
   if (!checkSteps(opt.steps, why)) return false;
+  // Before the renderers and detectors allocate anything for the rig's size.
+  if (!checkFrameSize(opt.scene.rig, opt.session.detector, why)) return false;
+  if (!checkStepInScene(opt.scene, opt.session.planner.step_m, why)) return false;
   auto session = Session::create(sceneSessionOptions(opt), why);
   if (!session) return false;
   LoopIo io;
@@ -142,6 +172,8 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
     }
   }
   st.wall_s = since(t_start);
+  st.targets_localized = static_cast<int>(session->estimates().size());
+  st.rejections = session->rejections();
   session->times().render = st.render_cpu_s;
   session->times().detect = st.detect_cpu_s;
   ok = endSession(*session, loopSummary(st), ok, why);

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "nbv/pipeline/session.hpp"
@@ -33,11 +34,24 @@ struct RunStats {
   bool stopped = false;     ///< interrupted by *stop
   /// Frames where either eye detected a tag.
   int frames_with_detections = 0;
+  int targets_localized = 0;  ///< tags with an estimate at the end
+  /// Rejected detections by reason (stereo_association's names, e.g. "non_positive_disparity").
+  std::map<std::string, int> rejections;
   double fps() const { return wall_s > 0 ? frames / wall_s : 0; }
 };
 
 /// The loop's frame count must be >= 1: false with *why (in terms of the value) otherwise.
 bool checkSteps(int steps, std::string* why);
+
+/// The most travel between observations must be positive and at most the distance from the
+/// scene's start to its farthest tag (the same rule as simulate's): false with *why (starting
+/// with kStudyStep, "the step") otherwise.
+bool checkStepInScene(const Scene& scene, double step_m, std::string* why);
+
+/// The size and sanity layer in front of the renderer and the detector: the rig's image must be
+/// detectable at this decimation (checkDetectableSize: at least kMinDetectSide px per side after
+/// decimation, at most kMaxFramePixels px). False with *why = "the rig's image WxH px is ...".
+bool checkFrameSize(const StereoRig& rig, const DetectorOptions& detector, std::string* why);
 
 /// Runs the loop, writing the session's outputs (and the recording) as it goes; summary.json at
 /// the end, also when stopped early through *stop. False with *why when rendering or writing fails

@@ -5,6 +5,7 @@
 
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/closed_loop.hpp"
 
 namespace nbv {
 
@@ -29,17 +30,14 @@ bool replayRig(const SequenceReader& reader, StereoRig* rig, std::optional<Recti
   return true;
 }
 
-/// The sequence's targets.csv as the session's truth and known ids (none without the file).
+/// The sequence's targets.csv as the session's truth. It is ground truth, never a filter: tags
+/// without a row are localized and reported (their true_* columns empty), so known_ids stays
+/// unset.
 void replayTruth(const SequenceReader& reader, SessionOptions* so) {
   so->truth.clear();
   so->known_ids.reset();
   if (!reader.targets()) return;
-  std::vector<int> ids;
-  for (const auto& [id, x] : *reader.targets()) {
-    so->truth[id] = x;
-    ids.push_back(id);
-  }
-  so->known_ids = ids;
+  for (const auto& [id, x] : *reader.targets()) so->truth[id] = x;
 }
 
 /// Streams the frames through the session until the end, a stop (st->stopped) or an error
@@ -127,6 +125,12 @@ bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
   SessionOptions so = opt.session;
   std::optional<Rectifier> rectifier;
   if (!replayRig(*reader, &so.rig, &rectifier, why)) return false;
+  // Before the detectors are created: a rig image below the detector's minimum (after
+  // decimation) or above the frame limit is refused here, not met frame by frame.
+  if (!checkFrameSize(so.rig, so.detector, why)) {
+    *why = reader->rigInfo().files.empty() ? *why : reader->rigInfo().files.front() + ": " + *why;
+    return false;
+  }
   replayTruth(*reader, &so);
   so.recommend_columns = true;
   so.timestamp_column = true;
@@ -141,6 +145,8 @@ bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
   }
   bool ok = replayFrames(*reader, rectifier, *session, progress, stop, t0, &st, why);
   st.wall_s = since(t0);
+  st.targets_localized = static_cast<int>(session->estimates().size());
+  st.rejections = session->rejections();
   ok = endSession(*session, replaySummary(opt, *reader, so.rig, st), ok, why);
   if (stats) *stats = st;
   return ok;

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <string>
 
 #include "nbv/pipeline/session.hpp"
@@ -29,6 +30,9 @@ struct ReplayStats {
   std::string conversion;          ///< how stored images were converted (toGray8), "" if not
   bool rectified = false, stopped = false;
   double wall_s = 0;
+  int targets_localized = 0;  ///< tags with an estimate at the end
+  /// Rejected detections by reason (stereo_association's names, e.g. "non_positive_disparity").
+  std::map<std::string, int> rejections;
 };
 
 /// Streams the sequence through the session (one pair in memory at a time). Frames that cannot

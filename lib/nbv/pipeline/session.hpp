@@ -127,6 +127,8 @@ class Session {
   const AprilTagDetector& detector(Eye eye) const {
     return eye == Eye::Left ? *det_left_ : *det_right_;
   }
+  /// Rejected detections so far by reason (stereo_association's names).
+  const std::map<std::string, int>& rejections() const { return rejected_; }
   /// Full-image and window detections so far, both eyes.
   int fullDetections() const {
     return track_left_->fullDetections() + track_right_->fullDetections();

@@ -800,6 +800,23 @@ bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
       trials.emplace(t, std::move(r));
     }
   }
+  // The merged study claims trials first..last: each of them must be in one of the folders.
+  std::string missing;
+  int expected = trials.empty() ? 0 : trials.begin()->first;
+  for (const auto& entry : trials) {
+    const int t = entry.first;
+    if (t > expected)
+      missing += (missing.empty() ? "" : ", ") + std::to_string(expected) +
+                 (t - 1 > expected ? ".." + std::to_string(t - 1) : "");
+    expected = t + 1;
+  }
+  if (!missing.empty()) {
+    if (why)
+      *why = "the slices leave a gap: trial(s) " + missing +
+             " are in none of the folders (run them with --first-trial and merge that folder "
+             "too)";
+    return false;
+  }
   std::vector<TrialResult> sorted;
   for (auto& [t, r] : trials) sorted.push_back(std::move(r));
   merged.trials = static_cast<int>(sorted.size());

@@ -43,8 +43,9 @@ std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves,
                                     bool trials_panel);
 
 /// Reads the raw results of study runs (slices), checks they belong to one study (same
-/// parameters and seed, no trial twice) and writes the outputs one run of all their trials would
-/// have written. On failure false, *why naming the folder or file at fault.
+/// parameters and seed, no trial twice, no trial missing between the first and the last) and writes
+/// the outputs one run of all their trials would have written. On failure false, *why naming the
+/// folder or file at fault.
 bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
                   std::string* why);
 

@@ -49,18 +49,25 @@ bool DetectorNoise::isValid(std::string* why) const {
     else if (n.sigma_ar_px < 0.0 || n.sigma_white_px < 0.0)
       msg << name << " eye: standard deviations must be >= 0, got sigma_ar_px " << n.sigma_ar_px
           << ", sigma_white_px " << n.sigma_white_px;
+    else if (std::abs(n.mean_px) > kMaxNoisePx || n.sigma_ar_px > kMaxNoisePx ||
+             n.sigma_white_px > kMaxNoisePx)
+      msg << name << " eye: mean_px, sigma_ar_px and sigma_white_px must be within " << kMaxNoisePx
+          << " px (a detector error, not the image size), got mean_px " << n.mean_px
+          << ", sigma_ar_px " << n.sigma_ar_px << ", sigma_white_px " << n.sigma_white_px;
     else if (!(n.phi >= 0.0 && n.phi < 1.0))
       msg << name << " eye: phi must be in [0, 1), got " << n.phi;
     else if (!(n.sigma_white_px > 0.0))
       msg << name << " eye: sigma_white_px must be > 0 (the fusion needs some white noise), got "
           << n.sigma_white_px;
   }
-  if (msg.str().empty() && (!std::isfinite(sigma_bias_px) || sigma_bias_px < 0.0))
-    msg << "sigma_bias_px must be finite and >= 0, got " << sigma_bias_px;
+  if (msg.str().empty() &&
+      (!std::isfinite(sigma_bias_px) || sigma_bias_px < 0.0 || sigma_bias_px > kMaxNoisePx))
+    msg << "sigma_bias_px must be in [0, " << kMaxNoisePx << "] px, got " << sigma_bias_px;
   if (msg.str().empty() && !(phi_bias >= 0.0 && phi_bias <= 1.0))
     msg << "phi_bias must be in [0, 1], got " << phi_bias;
-  if (msg.str().empty() && (!std::isfinite(step_image_px) || step_image_px < 0.0))
-    msg << "step_image_px must be finite and >= 0, got " << step_image_px;
+  if (msg.str().empty() &&
+      (!std::isfinite(step_image_px) || step_image_px < 0.0 || step_image_px > kMaxNoisePx))
+    msg << "step_image_px must be in [0, " << kMaxNoisePx << "] px, got " << step_image_px;
   if (msg.str().empty() && (!std::isfinite(clock_half_size_m) || clock_half_size_m < 0.0))
     msg << "clock_half_size_m must be finite and >= 0, got " << clock_half_size_m;
   if (msg.str().empty()) return true;

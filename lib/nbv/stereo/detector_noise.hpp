@@ -54,6 +54,10 @@
 namespace nbv {
 
 /// The constants of one eye in (N1)-(N2). Pixels.
+/// The physical range of the detector noise constants in pixels (|mean_px|, the standard
+/// deviations, step_image_px): a detector's error is a fraction of a pixel; 10 px is generous.
+constexpr double kMaxNoisePx = 10.0;
+
 struct EyeNoise {
   double mean_px = 0.0;         ///< mu_e: systematic offset, subtracted by the subpixel fusion
   double sigma_ar_px = 0.0;     ///< s_c,e: stationary sd of the AR(1) part

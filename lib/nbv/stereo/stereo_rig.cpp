@@ -1,5 +1,6 @@
 #include "nbv/stereo/stereo_rig.hpp"
 
+#include <cmath>
 #include <sstream>
 
 namespace nbv {
@@ -16,6 +17,34 @@ bool StereoRig::isValid(std::string* why) const {
     msg << "baseline_m must be positive and finite, got " << baseline_m;
   else if (!std::isfinite(cx) || !std::isfinite(cy))
     msg << "principal point must be finite, got (" << cx << ", " << cy << ")";
+  else
+    return true;
+  if (why) *why = msg.str();
+  return false;
+}
+
+bool plausibleBaselineM(double b) {
+  return b >= kMinBaselineM && b <= kMaxBaselineM;
+}
+
+bool checkPlausibleRig(const StereoRig& rig, std::string* why) {
+  if (!rig.isValid(why)) return false;
+  std::ostringstream msg;
+  const double fov_deg = 2.0 * std::atan(0.5 * rig.image_width / rig.focal_px) * 180.0 / kPi;
+  if (rig.image_width < kMinImageSide || rig.image_height < kMinImageSide)
+    msg << "image size " << rig.image_width << "x" << rig.image_height
+        << " px is below the minimum of " << kMinImageSide << " px per side";
+  else if (!plausibleBaselineM(rig.baseline_m))
+    msg << "baseline_m " << rig.baseline_m << " m is outside " << kMinBaselineM << " .. "
+        << kMaxBaselineM << " m";
+  else if (!(fov_deg >= kMinFovDeg && fov_deg <= kMaxFovDeg))
+    msg << "focal_px " << rig.focal_px << " px gives a horizontal field of view of " << fov_deg
+        << " deg on " << rig.image_width << " px, outside " << kMinFovDeg << " .. " << kMaxFovDeg
+        << " deg";
+  else if (!(rig.cx >= 0.0 && rig.cx <= rig.image_width && rig.cy >= 0.0 &&
+             rig.cy <= rig.image_height))
+    msg << "principal point (cx, cy) = (" << rig.cx << ", " << rig.cy << ") px is outside the "
+        << rig.image_width << "x" << rig.image_height << " px image";
   else
     return true;
   if (why) *why = msg.str();

@@ -12,6 +12,23 @@ namespace nbv {
 /// Largest image side nbv accepts (px): bounds memory and keeps pixel arithmetic inside int.
 constexpr int kMaxImageSide = 16384;
 
+/// Largest image the detector, the renderer and the PNG reader take, px per eye (4096 x 4096):
+/// it bounds the memory of one frame (lib/doc/robustness.md states the bound and how it was
+/// measured). Rig files may describe larger cameras (up to kMaxImageSide per side) for the
+/// commands that do not detect (nbv rig, simulate, render-board).
+constexpr long long kMaxFramePixels = 4096LL * 4096LL;
+
+/// Smallest image side nbv accepts for a camera (px): a tag needs about 10 px across, and a
+/// 1-pixel camera measures nothing (every column is the same pixel).
+constexpr int kMinImageSide = 16;
+
+/// The physical range of a stereo baseline, metres (rigs of every tool nbv reads).
+constexpr double kMinBaselineM = 1e-3;
+constexpr double kMaxBaselineM = 2.0;
+/// The range of the horizontal field of view 2 atan(w / 2f), degrees.
+constexpr double kMinFovDeg = 0.5;
+constexpr double kMaxFovDeg = 175.0;
+
 /// Rectified rig: left and right cameras at camera-frame x = -b/2 and +b/2, parallel optical axes,
 /// identical intrinsics. Defaults are the paper's (Sec. V): 1024x768, 70 deg horizontal field of
 /// view (f = 512 / tan 35 deg), b = 5 cm.
@@ -30,6 +47,15 @@ struct StereoRig {
   /// True when the rig is usable; otherwise *why names the offending value.
   bool isValid(std::string* why = nullptr) const;
 };
+
+/// The plausibility check of every rig that enters nbv (its own rig files, other tools' files,
+/// the options of simulate): isValid, and physically sensible values: image sides of at least
+/// kMinImageSide px, a baseline in [kMinBaselineM, kMaxBaselineM], a horizontal field of view
+/// in [kMinFovDeg, kMaxFovDeg], the principal point inside the image. Otherwise false, *why
+/// naming the value and the range ("baseline_m 1e+300 m is outside 0.001 .. 2 m").
+bool checkPlausibleRig(const StereoRig& rig, std::string* why = nullptr);
+/// The baseline part of checkPlausibleRig (readers of other tools' files add the unit remedy).
+bool plausibleBaselineM(double baseline_m);
 
 /// Pixel noise of eq. (7): Q = diag(sigma_L^2, sigma_R^2), pixels. 0.25 px is the paper's value.
 struct PixelNoise {

@@ -1,5 +1,7 @@
 #include "nbv/viz/video.hpp"
 
+#include "nbv/io/atomic_file.hpp"
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -22,6 +24,7 @@ std::unique_ptr<VideoWriter> VideoWriter::create(const std::string& path, double
     fail(why, "video: no file name given");
     return nullptr;
   }
+  if (!checkReplaceable(path, why)) return nullptr;  // a FIFO, device node, symlink, folder
   if (!(fps > 0.0 && fps <= 1000.0)) {
     fail(why, "video frame rate must be in (0, 1000], got " + std::to_string(fps));
     return nullptr;

@@ -14,7 +14,8 @@ namespace nbv::viz {
 /// OpenCV's FFmpeg backend always has; the container follows the extension (.mp4, .avi, ...).
 class VideoWriter {
  public:
-  /// nullptr with *why when fps is not in (0, 1000] or path is empty.
+  /// nullptr with *why when fps is not in (0, 1000] or path is empty or names an existing file
+  /// that is not a regular file (checkReplaceable: a FIFO, device node, symlink or folder).
   static std::unique_ptr<VideoWriter> create(const std::string& path, double fps,
                                              std::string* why = nullptr);
   ~VideoWriter();
