@@ -1,6 +1,7 @@
 // nbv replay: the estimator on a recorded stereo sequence, with the controller's advice.
 #include <atomic>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
@@ -23,6 +24,13 @@ int runReplay(const ReplayArgs& a) {
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
   if (outputHoldsInput("--out", s.out_dir, {a.sequence}, &why)) return fail("replay", why, 2);
+  // The input before the output: a missing SEQ is reported as such, not as an output folder that
+  // cannot be made (and no empty output folder is left behind).
+  std::error_code ec;
+  if (!std::filesystem::is_directory(a.sequence, ec))
+    return fail("replay", a.sequence + (std::filesystem::exists(a.sequence, ec)
+                                            ? ": not a folder"
+                                            : ": no such sequence folder"));
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
     return fail("replay", why, c);
   if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";

@@ -155,6 +155,10 @@ std::string newOutputDir(const std::string& prefix) {
 
 bool ensureWritableDir(const std::string& dir, std::string* why) {
   std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec)) {
+    *why = dir + ": exists and is not a folder (give a folder for the outputs)";
+    return false;
+  }
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir)) {
     *why = dir + ": cannot create the output folder" + (ec ? " (" + ec.message() + ")" : "");

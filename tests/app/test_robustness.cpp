@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 #include <fstream>
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -21,6 +23,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv_test/data.hpp"
+#include "nbv_test/png_header.hpp"
 
 namespace nbv {
 namespace {
@@ -239,8 +242,7 @@ TEST(Bounds, SimulateRefusesTrialIndexOverflowTooManyTargetsAndHugeSteps) {
   EXPECT_TRUE(contains(r.err, "targets (--targets) must be at most")) << r.err;
   r = runNbv("simulate --trials 1 --step-mm 1e6 --out " + (tmp / "c"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "the step (--step-mm)")) << r.err;
-  EXPECT_TRUE(contains(r.err, "is larger than the scene")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--step-mm: must be in (0, 1000], got 1e6")) << r.err;
   r = runNbv("simulate --trials 1 --rho inf --out " + (tmp / "d"), tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(contains(r.err, "rho must be finite")) << r.err;
@@ -309,6 +311,309 @@ TEST(NoDetection, RunOnASceneWithNoVisibleTagWarns) {
   EXPECT_TRUE(contains(r.err, "no tag is in both cameras' field of view from the start pose"))
       << r.err;
   EXPECT_TRUE(contains(r.err, "no tag detected in any of the 3 frames")) << r.err;
+}
+
+// --- second round (issue 21): the size layer, outputs that destroy nothing, plausibility -------
+
+/// A rig file of w x h px (70 deg field of view) at `name` in tmp.
+std::string writeRig(const TempDir& tmp, const std::string& name, int w, int h) {
+  RigFile rf;
+  rf.rig.image_width = w;
+  rf.rig.image_height = h;
+  rf.rig.focal_px = 0.5 * w / std::tan(35.0 * kPi / 180.0);
+  rf.rig.cx = 0.5 * w;
+  rf.rig.cy = 0.5 * h;
+  rf.rig.baseline_m = 0.05;
+  std::string why;
+  EXPECT_TRUE(saveRigFile(tmp / name, rf, &why)) << why;
+  return tmp / name;
+}
+
+/// Every crash and bomb case must end with a clear message and at most 600 MB resident. (Its
+/// time is not asserted: on a loaded machine the start of the process alone can take seconds;
+/// lib/doc/robustness.md gives the CPU times measured.)
+void expectSmall(const nbv::testing::CommandResult& r) {
+  EXPECT_LT(r.max_rss_kb, 600 * 1024) << r.command;
+}
+
+/// A recorded 320x240 sequence of `frames` frames of the default scene (its targets.csv lists
+/// the scene's tags).
+std::string recordSequence(const TempDir& tmp, int frames) {
+  const std::string seq = tmp / "seq";
+  const auto rec = runNbv("run --rig " + writeSmallRig(tmp) + " --steps " + std::to_string(frames) +
+                              " --record " + seq + " --out " + (tmp / "rec"),
+                          tmp);
+  EXPECT_EQ(rec.exit_code, 0) << rec.err;
+  return seq;
+}
+
+/// An empty sequence folder SEQ = tmp/seq (left/, right/, a w x h rig.yaml) to put frames in.
+std::string emptySequence(const TempDir& tmp, int w, int h) {
+  const std::string seq = tmp / "seq";
+  fs::create_directories(seq + "/left");
+  fs::create_directories(seq + "/right");
+  fs::copy_file(writeRig(tmp, "rig.yaml", w, h), seq + "/rig.yaml");
+  return seq;
+}
+
+TEST(TinyImages, ReplayOfOnePixelFramesSkipsThemFromTheHeader) {
+  TempDir tmp;
+  const std::string seq = emptySequence(tmp, 64, 48);
+  for (int side : {1, 2})
+    for (const char* eye : {"left", "right"})
+      ASSERT_TRUE(cv::imwrite(seq + "/" + eye + "/" + frameFileName(side),
+                              cv::Mat(side, side, CV_8UC1, cv::Scalar(128))));
+  const auto r = runNbv({"replay", seq, "--out", tmp / "o"}, tmp.path());
+  expectSmall(r);
+  EXPECT_EQ(r.exit_code, 1) << r.err;  // no usable frame; not a crash
+  EXPECT_TRUE(contains(r.err, "is 1x1 but the rig says 64x48")) << r.err;
+  EXPECT_TRUE(contains(r.err, "is 2x2 but the rig says 64x48")) << r.err;
+}
+
+TEST(TinyImages, RunWithATwoPixelRigIsRefusedBeforeRendering) {
+  TempDir tmp;
+  for (int side : {1, 2}) {
+    const auto r = runNbv("run --steps 1 --rig " + writeRig(tmp, "tiny.yaml", side, side) +
+                              " --out " + (tmp / ("o" + std::to_string(side))),
+                          tmp);
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_TRUE(contains(r.err, "is below the minimum of 16 px per side")) << r.err;
+  }
+}
+
+TEST(TinyImages, CalibrateOnAOnePixelPairNamesTheImage) {
+  TempDir tmp;
+  ASSERT_TRUE(cv::imwrite(tmp / "l.png", cv::Mat(1, 1, CV_8UC1, cv::Scalar(0))));
+  ASSERT_TRUE(cv::imwrite(tmp / "r.png", cv::Mat(1, 1, CV_8UC1, cv::Scalar(0))));
+  const auto r = runNbv("calibrate --board apriltag --left " + (tmp / "l.png") + " --right " +
+                            (tmp / "r.png") + " --out " + (tmp / "rig.yaml"),
+                        tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "l.png: image 1x1 px is below the minimum")) << r.err;
+}
+
+TEST(Decimate, RunAndReplayRefuseADecimationOutsideTheDocumentedRange) {
+  TempDir tmp;
+  for (const char* d : {"500", "1e5", "0.5"}) {
+    const auto r =
+        runNbv(std::string("run --steps 1 --decimate ") + d + " --out " + (tmp / "o"), tmp);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, std::string("--decimate: must be in [1, 8], got ") + d)) << r.err;
+  }
+  const auto r = runNbv("replay " + (tmp / "none") + " --decimate 500 --out " + (tmp / "o"), tmp);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--decimate: must be in [1, 8]")) << r.err;
+}
+
+TEST(Decimate, ARigTooSmallForTheDecimationIsRefused) {
+  TempDir tmp;
+  // 64x48 at decimation 4 leaves 12 px rows: below the detector's minimum.
+  const auto r = runNbv("run --steps 1 --decimate 4 --rig " + writeRig(tmp, "r.yaml", 64, 48) +
+                            " --out " + (tmp / "o"),
+                        tmp);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "after decimation by 4")) << r.err;
+}
+
+TEST(PngBomb, ReplaySkipsAnOversizedFrameFromItsHeaderAlone) {
+  TempDir tmp;
+  const std::string seq = emptySequence(tmp, 64, 48);
+  // 16384x16384 16-bit RGBA: 2 GiB decoded. A 2 MB padding makes it look like a real file.
+  std::string bomb = nbv::test::pngHeaderBytes(16384, 16384, 16, 6, true);
+  bomb.insert(33, std::string(2 << 20, '\0'));
+  for (const char* eye : {"left", "right"}) std::ofstream(seq + "/" + eye + "/000000.png") << bomb;
+  const auto r = runNbv({"replay", seq, "--out", tmp / "o"}, tmp.path());
+  expectSmall(r);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "PNG image of 16384x16384 px")) << r.err;
+  EXPECT_TRUE(contains(r.err, "at most 16777216 px")) << r.err;
+}
+
+TEST(FrameLimit, RunRefusesARigAboveTheFrameLimitBeforeRendering) {
+  TempDir tmp;
+  const auto r = runNbv(
+      {"run", "--steps", "1", "--rig", writeRig(tmp, "big.yaml", 16384, 16384), "--out", tmp / "o"},
+      tmp.path());
+  expectSmall(r);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "larger than the detector takes")) << r.err;
+}
+
+TEST(NothingDestroyed, MergeIntoItsOwnSliceIsRefusedAndTheSliceKept) {
+  TempDir tmp;
+  const std::string slice = tmp / "slice";
+  ASSERT_EQ(runNbv("simulate --trials 1 --iterations 50 --out " + slice, tmp).exit_code, 0);
+  const auto before = readText(slice + "/trials/study.json");
+  ASSERT_FALSE(before.empty());
+  const auto r = runNbv("simulate --merge " + slice + " --out " + slice + " --force", tmp);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "is (or holds) the input")) << r.err;
+  EXPECT_EQ(readText(slice + "/trials/study.json"), before);
+  EXPECT_TRUE(fs::exists(slice + "/summary.json"));
+}
+
+TEST(NothingDestroyed, RigOutRefusesAFifoAndASymlinkAndAnEmptyName) {
+  TempDir tmp;
+  const std::string rig = writeSmallRig(tmp);
+  ASSERT_EQ(::mkfifo((tmp / "fifo").c_str(), 0600), 0);
+  std::ofstream(tmp / "target.txt") << "keep me\n";
+  fs::create_symlink(tmp / "target.txt", tmp / "link.yaml");
+  for (const std::string name : {"fifo", "link.yaml"}) {
+    const auto r = runNbv({"rig", rig, "--out", tmp / name}, tmp.path());
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_TRUE(contains(r.err, "nbv replaces only regular files")) << r.err;
+    EXPECT_FALSE(contains(r.out, "wrote")) << r.out;
+  }
+  EXPECT_TRUE(fs::is_fifo(tmp / "fifo"));
+  EXPECT_TRUE(fs::is_symlink(tmp / "link.yaml"));
+  EXPECT_EQ(readText(tmp / "target.txt"), "keep me\n");
+  auto r = runNbv({"rig", rig, "--out", ""}, tmp.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--out: an empty path")) << r.err;
+  r = runNbv({"run", "--steps", "1", "--out", ""}, tmp.path());
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--out: an empty path")) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "out"));
+}
+
+TEST(Plausibility, OwnRigFilesGetTheChecksOfOtherToolsFiles) {
+  TempDir tmp;
+  struct Case {
+    const char* name;
+    void (*edit)(StereoRig*);
+    const char* says;
+  } cases[] = {
+      {"baseline", [](StereoRig* r) { r->baseline_m = 1e300; }, "baseline_m 1e+300 m is outside"},
+      {"focal", [](StereoRig* r) { r->focal_px = 1e-300; }, "focal_px 1e-300 px gives"},
+      {"cx", [](StereoRig* r) { r->cx = 5000; }, "principal point (cx, cy) = (5000, 120)"},
+  };
+  for (const Case& c : cases) {
+    RigFile rf;
+    rf.rig.image_width = 320;
+    rf.rig.image_height = 240;
+    rf.rig.focal_px = 228.5;
+    rf.rig.cx = 160;
+    rf.rig.cy = 120;
+    c.edit(&rf.rig);
+    std::string why;
+    ASSERT_TRUE(saveRigFile(tmp / "rig.yaml", rf, &why)) << why;
+    const auto r =
+        runNbv("run --steps 1 --rig " + (tmp / "rig.yaml") + " --out " + (tmp / "o"), tmp);
+    EXPECT_EQ(r.exit_code, 1) << c.name << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, c.says)) << c.name << ": " << r.err;
+  }
+}
+
+TEST(Plausibility, AbsurdPosesAndTruthsAreErrorsNamingFileLineAndColumn) {
+  TempDir tmp;
+  const std::string seq = recordSequence(tmp, 2);
+  const std::string poses = readText(seq + "/poses.csv");
+  std::ofstream(seq + "/poses.csv") << "frame,x,y,theta\n0,1e200,0,0\n1,0,0,0\n";
+  auto r = runNbv("replay " + seq + " --out " + (tmp / "o1"), tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "poses.csv:2")) << r.err;
+  EXPECT_TRUE(contains(r.err, "1e200 m is outside the range")) << r.err;
+  std::ofstream(seq + "/poses.csv") << poses;
+  std::ofstream(seq + "/targets.csv") << "id,x,y\n0,1e308,0\n";
+  r = runNbv("replay " + seq + " --out " + (tmp / "o2"), tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "targets.csv:2")) << r.err;
+  EXPECT_TRUE(contains(r.err, "1e308 m is outside the range")) << r.err;
+}
+
+TEST(Plausibility, ANoiseFileWithAnAbsurdMeanIsRefused) {
+  TempDir tmp;
+  const std::string noise = tmp / "noise.yaml";
+  std::ofstream(noise) << "%YAML:1.0\n---\nsigma_bias_px: 0.06\nphi_bias: 0.99\n"
+                       << "left:\n  mean_px: 1e300\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
+                       << "  sigma_white_px: 0.02\n"
+                       << "right:\n  mean_px: 0\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
+                       << "  sigma_white_px: 0.02\n";
+  const auto r =
+      runNbv("run --steps 1 --pixels subpixel --noise " + noise + " --out " + (tmp / "o"), tmp);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--noise " + noise)) << r.err;
+  EXPECT_TRUE(contains(r.err, "mean_px, sigma_ar_px and sigma_white_px must be within 10 px"))
+      << r.err;
+}
+
+TEST(Plausibility, RunStepOf1e9MmAndSimulateOnePixelImagesAreUsageErrors) {
+  TempDir tmp;
+  auto r = runNbv("run --steps 1 --step-mm 1e9 --out " + (tmp / "a"), tmp);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--step-mm: must be in (0, 1000], got 1e9")) << r.err;
+  r = runNbv("simulate --trials 1 --width 1 --height 1 --out " + (tmp / "c"), tmp);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "--width: must be in [16, 16384], got 1")) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "c"));
+}
+
+TEST(EmptyResults, TargetsCsvIsGroundTruthNotAFilter) {
+  TempDir tmp;
+  const std::string seq = recordSequence(tmp, 2);
+  std::ofstream(seq + "/targets.csv") << "id,x,y\n999,0,0\n";
+  const auto r = runNbv("replay " + seq + " --out " + (tmp / "o"), tmp);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const std::string obs = readText(tmp / "o/observations.csv");
+  EXPECT_GT(std::count(obs.begin(), obs.end(), '\n'), 1) << obs;
+  const auto summary = readJson(tmp / "o/summary.json");
+  EXPECT_FALSE(contains(summary.dump(), "unknown_id")) << summary.dump();
+}
+
+TEST(EmptyResults, SwappedLeftAndRightFoldersWarnWithExitCode3) {
+  TempDir tmp;
+  const std::string seq = recordSequence(tmp, 2);
+  fs::rename(seq + "/left", seq + "/tmp");
+  fs::rename(seq + "/right", seq + "/left");
+  fs::rename(seq + "/tmp", seq + "/right");
+  const auto r = runNbv("replay " + seq + " --out " + (tmp / "o"), tmp);
+  EXPECT_EQ(r.exit_code, kNoDetection) << r.err;
+  EXPECT_TRUE(contains(r.err, "no tag was localized")) << r.err;
+  EXPECT_TRUE(contains(r.err, "are the left and right images swapped?")) << r.err;
+}
+
+TEST(Merge, SlicesWithAGapAreRefusedNamingTheMissingTrials) {
+  TempDir tmp;
+  const std::string common = "simulate --trials 2 --iterations 50 --seed 3 ";
+  ASSERT_EQ(runNbv(common + "--out " + (tmp / "a"), tmp).exit_code, 0);
+  ASSERT_EQ(runNbv(common + "--first-trial 4 --out " + (tmp / "b"), tmp).exit_code, 0);
+  const auto r =
+      runNbv("simulate --merge " + (tmp / "a") + " " + (tmp / "b") + " --out " + (tmp / "m"), tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "trial(s) 2..3 are in none of the folders")) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "m/summary.json"));
+}
+
+TEST(ExitCodes, UsageErrorsNameTheOptionWithExitCode2) {
+  TempDir tmp;
+  struct Case {
+    std::string args, says;
+  } cases[] = {
+      {"run --steps 1 --detector-threads 100000", "--detector-threads: must be in [1, 64]"},
+      {"run --steps 1 --sigma-px 0", "--sigma-px: must be in (0, 10], got 0"},
+      {"replay x --step-mm -1", "--step-mm: must be in (0, 1000], got -1"},
+      {"detector-noise --paths 0", "paths (--paths) must be >= 1"},
+      {"detector-noise --threads 100000", "--threads: must be in [1, 64]"},
+      {"calibrate --left a.png --right b.png --min-views 0",
+       "min_views (--min-views) must be >= 2"},
+  };
+  for (const Case& c : cases) {
+    const auto r = runNbv(c.args + " --out " + (tmp / "o"), tmp);
+    EXPECT_EQ(r.exit_code, 2) << c.args << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, c.says)) << c.args << ": " << r.err;
+  }
+}
+
+TEST(Messages, AMissingInputIsBlamedNotTheOutputFolder) {
+  TempDir tmp;
+  auto r = runNbv("replay " + (tmp / "missing") + " --out " + (tmp / "o"), tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, tmp / "missing" + ": no such sequence folder")) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "o"));
+  std::ofstream(tmp / "file") << "x\n";
+  r = runNbv("run --steps 1 --out " + (tmp / "file"), tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, tmp / "file" + ": exists and is not a folder")) << r.err;
 }
 
 }  // namespace

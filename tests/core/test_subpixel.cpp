@@ -512,3 +512,28 @@ TEST(SubpixelFusion, ImageClockCountsTheImagesChangeNotTheFrames) {
   const double floor = image_clock.sigma_bias_px * image_clock.sigma_bias_px * a.squaredNorm();
   EXPECT_GE(a.normalized().dot(still_image.find(0)->cov * a.normalized()), 0.999 * floor);
 }
+
+namespace nbv {
+namespace {
+
+// Issue 21: a noise file with mean_px 1e300 was accepted and every observation then rejected.
+TEST(DetectorNoiseRange, ConstantsOutsideTheirPhysicalRangeAreRefused) {
+  DetectorNoise m;
+  std::string why;
+  ASSERT_TRUE(m.isValid(&why)) << why;
+  m.left.mean_px = 1e300;
+  EXPECT_FALSE(m.isValid(&why));
+  EXPECT_NE(why.find("left eye: mean_px, sigma_ar_px and sigma_white_px must be within 10 px"),
+            std::string::npos)
+      << why;
+  m.left.mean_px = -kMaxNoisePx;
+  EXPECT_TRUE(m.isValid(&why)) << why;
+  m.right.sigma_white_px = 11;
+  EXPECT_FALSE(m.isValid(nullptr));
+  m.right.sigma_white_px = 0.02;
+  m.sigma_bias_px = 1e9;
+  EXPECT_FALSE(m.isValid(nullptr));
+}
+
+}  // namespace
+}  // namespace nbv

@@ -4,6 +4,7 @@
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
@@ -306,4 +307,38 @@ TEST(Association, DetectedPairEndsInTheSameMeasurement) {
   ASSERT_TRUE(direct);
   EXPECT_EQ(m.m.p_cam, direct->p_cam);
   EXPECT_NEAR(m.m.p_cam.y(), rig.baseline_m * rig.focal_px / 12.0, 1e-9);
+}
+
+// Issue 21: 1x1 and 2x2 images, or --decimate 500, made the AprilTag library read outside its
+// buffers (SIGSEGV). The size layer refuses them before the library is called.
+TEST(DetectableSize, SaysWhichLimitASizeBreaks) {
+  std::string why;
+  EXPECT_TRUE(checkDetectableSize(1024, 768, 1.0, &why)) << why;
+  EXPECT_TRUE(checkDetectableSize(kMinDetectSide, kMinDetectSide, 1.0, &why)) << why;
+  EXPECT_TRUE(checkDetectableSize(4096, 4096, kMaxDecimate, &why)) << why;
+  EXPECT_FALSE(checkDetectableSize(2, 2, 1.0, &why));
+  EXPECT_EQ(why,
+            "image 2x2 px is below the detector's minimum of 16 px per side after decimation by 1");
+  EXPECT_FALSE(checkDetectableSize(1024, 768, 500.0, &why));
+  EXPECT_EQ(why, "decimate must be in [1, 8], got 500");
+  EXPECT_FALSE(checkDetectableSize(64, 48, 4.0, &why));  // 12 px rows after decimation
+  EXPECT_FALSE(checkDetectableSize(4097, 4096, 1.0, &why));
+  EXPECT_TRUE(why.find("larger than the detector takes") != std::string::npos) << why;
+  EXPECT_FALSE(checkDetectableSize(16, 16, std::nan(""), nullptr));
+}
+
+TEST(DetectableSize, TinyImagesAndHugeDecimationGiveNoDetectionsAndNoCrash) {
+  const auto det = AprilTagDetector::create(DetectorOptions{}, nullptr);
+  ASSERT_TRUE(det);
+  for (int side : {1, 2, 3, 15})
+    EXPECT_TRUE(det->detect(cv::Mat(side, side, CV_8UC1, cv::Scalar(128))).empty()) << side;
+  DetectorOptions o;
+  o.decimate = 500;
+  EXPECT_FALSE(o.isValid(nullptr));
+  EXPECT_FALSE(AprilTagDetector::create(o, nullptr));
+  o.decimate = kMaxDecimate;
+  const auto coarse = AprilTagDetector::create(o, nullptr);
+  ASSERT_TRUE(coarse);
+  // 64 px at decimation 8 leaves 8 px: refused, no detections.
+  EXPECT_TRUE(coarse->detect(cv::Mat(64, 64, CV_8UC1, cv::Scalar(128))).empty());
 }

@@ -15,14 +15,14 @@ const std::filesystem::path& aslDir() {
       std::filesystem::create_directories(d / "mav0" / cam / "data");
     std::filesystem::create_directories(d / "mav0" / "cam0" / "data" / "sub");  // a folder
     nbv::RigFile rf;
-    rf.rig.image_width = 8;
-    rf.rig.image_height = 6;
-    rf.rig.focal_px = 10;
-    rf.rig.cx = 4;
-    rf.rig.cy = 3;
+    rf.rig.image_width = 24;
+    rf.rig.image_height = 16;
+    rf.rig.focal_px = 30;
+    rf.rig.cx = 12;
+    rf.rig.cy = 8;
     rf.rig.baseline_m = 0.05;
     nbv::saveRigFile((d / "rig.yaml").string(), rf, nullptr);
-    const cv::Mat img(6, 8, CV_8UC1, cv::Scalar(128));
+    const cv::Mat img(16, 24, CV_8UC1, cv::Scalar(128));
     for (const char* cam : {"cam0", "cam1"})
       cv::imwrite((d / "mav0" / cam / "data" / "1.png").string(), img);
     nbv::fuzz::writeFile(d / "mav0" / "cam1" / "data.csv", "#timestamp [ns],filename\n1,1.png\n");

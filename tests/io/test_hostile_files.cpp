@@ -42,11 +42,11 @@ std::string replaced(std::string text, const std::string& from, const std::strin
 
 RigFile smallRig() {
   RigFile rf;
-  rf.rig.image_width = 8;
-  rf.rig.image_height = 6;
-  rf.rig.focal_px = 10;
-  rf.rig.cx = 4;
-  rf.rig.cy = 3;
+  rf.rig.image_width = 24;
+  rf.rig.image_height = 16;
+  rf.rig.focal_px = 30;
+  rf.rig.cx = 12;
+  rf.rig.cy = 8;
   rf.rig.baseline_m = 0.05;
   return rf;
 }
@@ -185,7 +185,7 @@ TEST(HostileYaml, FilesNbvAndOpenCvWriteStillRead) {
   EXPECT_EQ(cv::norm(back->model->K1, m.K1, cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(back->model->T, m.T, cv::NORM_INF), 0.0);
   EXPECT_EQ(back->rms_px, 0.25);
-  EXPECT_EQ(back->rig.image_width, 8);
+  EXPECT_EQ(back->rig.image_width, 24);
   // Hand-written YAML: comments, a BOM, CRLF, quoted strings, a block list at the key's
   // indentation, a flow list over two lines.
   std::string canonical;
@@ -207,7 +207,7 @@ TEST(HostileSequence, AslDataCsvNamingDotOrAFolderIsReportedNotThrown) {
   TempDir dir;
   std::string why;
   ASSERT_TRUE(saveRigFile(dir / "rig.yaml", smallRig(), &why)) << why;
-  const cv::Mat img(6, 8, CV_8UC1, cv::Scalar(100));
+  const cv::Mat img(16, 24, CV_8UC1, cv::Scalar(100));
   for (const char* cam : {"cam0", "cam1"}) {
     fs::create_directories(dir / (std::string("mav0/") + cam + "/data"));
     cv::imwrite(dir / (std::string("mav0/") + cam + "/data/1.png"), img);
@@ -242,7 +242,9 @@ TEST(HostileSequence, PngDeclaringAHugeSizeIsRefusedBeforeDecoding) {
   std::string why;
   EXPECT_FALSE(readPng(dir / "a.png", &why));
   EXPECT_EQ(why,
-            dir / "a.png" + ": PNG image of 100000x6 px; nbv reads images of 1..16384 px per side");
+            dir / "a.png" +
+                ": PNG image of 100000x6 px; nbv reads images of 1..16384 px per side and at most "
+                "16777216 px (e.g. 4096x4096)");
 }
 
 TEST(HostileSequence, SixteenBitAndColourPngsConvertToEightBitGrey) {
