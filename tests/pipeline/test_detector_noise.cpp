@@ -197,7 +197,7 @@ TEST(DetectorNoiseCommand, BadInputGetsAClearError) {
   EXPECT_NE(r.err.find("nope.yaml"), std::string::npos) << r.err;
   r = runNbv("detector-noise --frames 0 --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("frames must be >= 3"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("frames (--frames) must be >= 3"), std::string::npos) << r.err;
   r = runNbv("detector-noise --random-poses -1 --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("random poses"), std::string::npos) << r.err;
