@@ -85,7 +85,9 @@ void addRenderCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--pose", args->pose,
                   "Rig pose x,y,theta (m, m, rad; heading CCW from east); default: the scene's "
                   "start pose");
-  sub->add_option("--out", args->out, "Output folder for left.png and right.png")->required();
+  sub->add_option("--out", args->out, "Output folder for left.png and right.png")
+      ->required()
+      ->check(kNonEmptyPath);
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, replacing left.png and right.png");
   args->tags.add(sub, " (default: the scene's family and border_bits)");

@@ -1,6 +1,7 @@
 // nbv replay: the estimator on a recorded stereo sequence, with the controller's advice.
 #include <atomic>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
@@ -22,6 +23,14 @@ int runReplay(const ReplayArgs& a) {
   opt.rig_path = a.rig;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
+  if (outputHoldsInput("--out", s.out_dir, {a.sequence}, &why)) return fail("replay", why, 2);
+  // The input before the output: a missing SEQ is reported as such, not as an output folder that
+  // cannot be made (and no empty output folder is left behind).
+  std::error_code ec;
+  if (!std::filesystem::is_directory(a.sequence, ec))
+    return fail("replay", a.sequence + (std::filesystem::exists(a.sequence, ec)
+                                            ? ": not a folder"
+                                            : ": no such sequence folder"));
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
     return fail("replay", why, c);
   if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
@@ -59,15 +68,9 @@ int runReplay(const ReplayArgs& a) {
     std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
   if (stats.stopped) return kExitInterrupted;
   if (stats.frames == 0) return fail("replay", a.sequence + ": no usable frame");
-  if (stats.frames_with_detections == 0) {
-    std::fprintf(stderr,
-                 "nbv replay: warning: %s: no tag detected in any of the %d frames (tried %s "
-                 "with a %d-bit border: wrong --family or --border-bits, images too dark, or not "
-                 "a tag sequence?)\n",
-                 a.sequence.c_str(), stats.frames, s.detector.family.c_str(),
-                 s.detector.border_bits);
+  if (warnNothingLocalized("replay", a.sequence, stats.frames, stats.frames_with_detections,
+                           stats.targets_localized, stats.rejections, s.detector))
     return kExitNoDetection;
-  }
   return 0;
 }
 
