@@ -7,6 +7,7 @@
 
 #include <map>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "nbv/detect/apriltag_detector.hpp"
@@ -25,13 +26,28 @@ class TagTracker {
   TagTracker(const AprilTagDetector& detector, const TrackerOptions& options)
       : detector_(detector), opt_(options) {}
 
-  /// Detections in the contract's pixel convention, as AprilTagDetector::detect() gives them.
+  /// Detections in the contract's pixel convention, as AprilTagDetector::detect() gives them:
+  /// detectInWindows(image), or detectFull(image) when that gives std::nullopt.
   std::vector<TagDetection> detect(const cv::Mat& image);
+
+  /// The windows the next detect() reads of an image of `size`, in the order it reads them; empty
+  /// when it will read the whole image (tracking off, nothing tracked, the full_every-th frame, a
+  /// window under 16 px). A renderer may draw only these pixels (lib/doc/performance.md).
+  std::vector<cv::Rect> nextWindows(cv::Size size) const;
+  /// The windowed part of detect(), which reads only the pixels of nextWindows(image.size()):
+  /// std::nullopt when the tracker needs the whole image (nextWindows was empty, or a window lost
+  /// its tag); the caller then gives the whole image to detectFull(), as detect() does.
+  std::optional<std::vector<TagDetection>> detectInWindows(const cv::Mat& image);
+  /// Detection on the whole image; the tracker then follows what it found.
+  std::vector<TagDetection> detectFull(const cv::Mat& image);
   int fullDetections() const { return full_; }
   int windowDetections() const { return windows_; }
 
  private:
-  std::vector<TagDetection> detectFull(const cv::Mat& image);
+  /// The window around a previous detection, clipped to the image (origin on multiples of 4 px).
+  cv::Rect windowAround(const TagDetection& prev, cv::Size size) const;
+  /// True when the next frame reads the whole image whatever the windows are.
+  bool fullDue() const;
   const AprilTagDetector& detector_;
   TrackerOptions opt_;
   std::vector<TagDetection> last_;

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <thread>
 
 #include "nbv/io/sequence.hpp"
@@ -14,25 +15,75 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// One eye: its own OSMesa context and detector time.
+/// One eye's frame: its image, detections and times. The loop keeps one per eye, so the image's
+/// buffer is reused from frame to frame.
 struct EyeResult {
   cv::Mat image;
   std::vector<TagDetection> detections;
   double render_s = 0, detect_s = 0;
+  int full_renders = 0, window_renders = 0;
   bool ok = true;
   std::string why;
+  /// A new frame: everything but the image's buffer.
+  void reset() {
+    detections.clear();
+    render_s = detect_s = 0;
+    full_renders = window_renders = 0;
+    ok = true;
+    why.clear();
+  }
 };
 
-void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye eye,
-              EyeResult* out) {
-  auto t0 = Clock::now();
+/// Renders the whole image of one eye into out->image (timed).
+bool renderFull(CameraRenderer& renderer, const Pose2& pose, Eye eye, EyeResult* out) {
+  const auto t0 = Clock::now();
   out->ok = renderer.render(pose, eye, &out->image, &out->why);
-  out->render_s = since(t0);
+  out->render_s += since(t0);
+  ++out->full_renders;
+  return out->ok;
+}
+
+/// Renders and detects one eye. windowed: when the eye's tracker will read windows only, only
+/// they are rendered; should a window lose its tag, the whole image is rendered and detected,
+/// exactly as TagTracker::detect() does on a whole image. Both paths make the same detector calls
+/// on the same pixels, so the detections are the same.
+void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye eye, bool windowed,
+              EyeResult* out) {
+  TagTracker& tracker = session.tracker(eye);
+  const cv::Size size(renderer.scene().rig.image_width, renderer.scene().rig.image_height);
+  const std::vector<cv::Rect> windows =
+      windowed ? tracker.nextWindows(size) : std::vector<cv::Rect>();
+  if (windows.empty()) {
+    if (!renderFull(renderer, pose, eye, out)) return;
+    const auto t0 = Clock::now();
+    out->detections = session.detectEye(eye, out->image);
+    out->detect_s += since(t0);
+    return;
+  }
+  auto t0 = Clock::now();
+  out->ok = renderer.renderWindows(pose, eye, windows, &out->image, &out->why);
+  out->render_s += since(t0);
+  ++out->window_renders;
   if (!out->ok) return;
   t0 = Clock::now();
-  out->detections = session.detectEye(eye, out->image);
-  out->detect_s = since(t0);
+  std::optional<std::vector<TagDetection>> found = tracker.detectInWindows(out->image);
+  out->detect_s += since(t0);
+  if (found) {
+    out->detections = std::move(*found);
+    return;
+  }
+  if (!renderFull(renderer, pose, eye, out)) return;  // a lost tag: look everywhere
+  t0 = Clock::now();
+  out->detections = tracker.detectFull(out->image);
+  out->detect_s += since(t0);
 }
+
+/// Whether the loop may render windows only: not when the images are an output.
+bool windowRender(const RunOptions& opt) {
+  return opt.window_render && opt.record_dir.empty() && opt.session.dump_every <= 0 &&
+         !opt.session.frame_sink;
+}
+
 /// The session's options for a scene: its rig, and its tags as the truth and the known ids.
 SessionOptions sceneSessionOptions(const RunOptions& opt) {
   SessionOptions so = opt.session;
@@ -51,6 +102,7 @@ SessionOptions sceneSessionOptions(const RunOptions& opt) {
 struct LoopIo {
   std::unique_ptr<CameraRenderer> left, right;
   std::unique_ptr<SequenceWriter> recorder;
+  EyeResult left_frame, right_frame;
 };
 
 bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
@@ -69,16 +121,20 @@ bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
 
 /// One frame at *pose: both eyes rendered and detected in parallel, recorded, fused and
 /// planned; *pose becomes the next best view.
-bool loopFrame(int frame, LoopIo& io, Session& session, Pose2* pose, RunStats* st,
+bool loopFrame(int frame, LoopIo& io, Session& session, bool windowed, Pose2* pose, RunStats* st,
                std::string* why) {
   const auto t_sense = Clock::now();
-  EyeResult left, right;
-  std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, &right); });
-  senseEye(*io.left, session, *pose, Eye::Left, &left);
+  EyeResult &left = io.left_frame, &right = io.right_frame;
+  left.reset();
+  right.reset();
+  std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, windowed, &right); });
+  senseEye(*io.left, session, *pose, Eye::Left, windowed, &left);
   worker.join();
   st->sense_wall_s += since(t_sense);
   st->render_cpu_s += left.render_s + right.render_s;
   st->detect_cpu_s += left.detect_s + right.detect_s;
+  st->full_renders += left.full_renders + right.full_renders;
+  st->window_renders += left.window_renders + right.window_renders;
   if (!left.ok || !right.ok) {
     if (why)
       *why = "rendering frame " + std::to_string(frame) + ": " + (left.ok ? right.why : left.why);
@@ -99,6 +155,7 @@ bool loopFrame(int frame, LoopIo& io, Session& session, Pose2* pose, RunStats* s
 nlohmann::json loopSummary(const RunStats& st) {
   return {{"frames_per_second", st.fps()},
           {"stopped_early", st.stopped},
+          {"renders", {{"full_image", st.full_renders}, {"windows", st.window_renders}}},
           {"wall_seconds",
            {{"loop", st.wall_s},
             {"render_and_detect", st.sense_wall_s},
@@ -127,13 +184,14 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   RunStats st;
   Pose2 pose = opt.scene.start;
   bool ok = true;
+  const bool windowed = windowRender(opt);
   double last_progress = -1;
   for (int frame = 0; frame < opt.steps && ok; ++frame) {
     if (stop && stop->load()) {
       st.stopped = true;
       break;
     }
-    ok = loopFrame(frame, io, *session, &pose, &st, why);
+    ok = loopFrame(frame, io, *session, windowed, &pose, &st, why);
     const double elapsed = since(t_start);
     if (ok && progress && (elapsed - last_progress >= 0.5 || frame + 1 == opt.steps)) {
       last_progress = elapsed;

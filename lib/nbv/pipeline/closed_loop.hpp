@@ -1,5 +1,6 @@
 // The closed loop on rendered scenes (`nbv run`): render -> detect -> triangulate -> fuse -> next
-// best view -> move -> render. Each eye is rendered and detected on its own thread.
+// best view -> move -> render. Each eye is rendered and detected on its own thread; when the tag
+// tracker knows where the tags are, only its windows are rendered.
 #pragma once
 
 #include <atomic>
@@ -17,6 +18,11 @@ struct RunOptions {
   int steps = 1500;        ///< observations (frames), the first from the scene's start pose
   std::string record_dir;  ///< when set, the raw pairs are saved as a sequence (nbv layout,
                            ///< lib/CONVENTIONS.md)
+  /// Render only the windows the tag tracker will read when it has them (lib/doc/performance.md);
+  /// false renders every frame whole (`--full-frames`). Whole frames are rendered anyway when the
+  /// images are an output (record_dir, session.dump_every, session.frame_sink). The observations
+  /// are the same either way: the windows' pixels are the whole frame's.
+  bool window_render = true;
 };
 
 struct RunProgress {
@@ -30,7 +36,10 @@ struct RunStats {
   double sense_wall_s = 0;  ///< rendering and detecting both eyes (wall clock, in parallel)
   double render_cpu_s = 0;  ///< sum over eyes
   double detect_cpu_s = 0;  ///< sum over eyes
-  bool stopped = false;     ///< interrupted by *stop
+  /// Images rendered whole and images rendered as windows only, both eyes (an image whose windows
+  /// lost a tag is rendered again whole: it counts in both).
+  int full_renders = 0, window_renders = 0;
+  bool stopped = false;  ///< interrupted by *stop
   /// Frames where either eye detected a tag.
   int frames_with_detections = 0;
   double fps() const { return wall_s > 0 ? frames / wall_s : 0; }

@@ -127,6 +127,8 @@ class Session {
   const AprilTagDetector& detector(Eye eye) const {
     return eye == Eye::Left ? *det_left_ : *det_right_;
   }
+  /// One eye's tracker: the closed loop asks it which windows the next detection reads.
+  TagTracker& tracker(Eye eye) { return eye == Eye::Left ? *track_left_ : *track_right_; }
   /// Full-image and window detections so far, both eyes.
   int fullDetections() const {
     return track_left_->fullDetections() + track_right_->fullDetections();

@@ -2,6 +2,8 @@
 
 #include "nbv/detect/tag_family.hpp"
 
+#include <GL/gl.h>
+#include <GL/glext.h>
 #include <GL/osmesa.h>
 
 #include <array>
@@ -190,22 +192,84 @@ void drawTag(const SceneTag& t, GLuint texture, double h) {
 
 }  // namespace
 
+/// The framebuffer-object entry points (OpenGL 3.0), looked up with OSMesaGetProcAddress.
+struct FboApi {
+  PFNGLGENFRAMEBUFFERSPROC genFramebuffers = nullptr;
+  PFNGLBINDFRAMEBUFFERPROC bindFramebuffer = nullptr;
+  PFNGLGENRENDERBUFFERSPROC genRenderbuffers = nullptr;
+  PFNGLBINDRENDERBUFFERPROC bindRenderbuffer = nullptr;
+  PFNGLRENDERBUFFERSTORAGEPROC renderbufferStorage = nullptr;
+  PFNGLFRAMEBUFFERRENDERBUFFERPROC framebufferRenderbuffer = nullptr;
+  PFNGLCHECKFRAMEBUFFERSTATUSPROC checkFramebufferStatus = nullptr;
+
+  bool load() {
+    auto get = [](const char* name) { return OSMesaGetProcAddress(name); };
+    genFramebuffers = reinterpret_cast<PFNGLGENFRAMEBUFFERSPROC>(get("glGenFramebuffers"));
+    bindFramebuffer = reinterpret_cast<PFNGLBINDFRAMEBUFFERPROC>(get("glBindFramebuffer"));
+    genRenderbuffers = reinterpret_cast<PFNGLGENRENDERBUFFERSPROC>(get("glGenRenderbuffers"));
+    bindRenderbuffer = reinterpret_cast<PFNGLBINDRENDERBUFFERPROC>(get("glBindRenderbuffer"));
+    renderbufferStorage =
+        reinterpret_cast<PFNGLRENDERBUFFERSTORAGEPROC>(get("glRenderbufferStorage"));
+    framebufferRenderbuffer =
+        reinterpret_cast<PFNGLFRAMEBUFFERRENDERBUFFERPROC>(get("glFramebufferRenderbuffer"));
+    checkFramebufferStatus =
+        reinterpret_cast<PFNGLCHECKFRAMEBUFFERSTATUSPROC>(get("glCheckFramebufferStatus"));
+    return genFramebuffers && bindFramebuffer && genRenderbuffers && bindRenderbuffer &&
+           renderbufferStorage && framebufferRenderbuffer && checkFramebufferStatus;
+  }
+};
+
+// The image is drawn into a framebuffer object (GL_RGBA8 colour, 24-bit depth), not into OSMesa's
+// own buffer: OSMesa copies its whole buffer to the caller's on every glFinish and release, so
+// that one is kept at 4x4 and never drawn into, and only the pixels asked for are read back
+// (glReadPixels of the red channel: the scene is gray). The colour format is the one of OSMesa's
+// RGBA buffer, so the pixels are those the renderer always gave; a one-channel GL_R8 target took
+// llvmpipe's other (floating-point) pixel path and moved detected centres by up to 0.03 px.
 struct CameraRenderer::Impl {
   OSMesaContext ctx = nullptr;
-  std::vector<std::uint8_t> buffer;  // RGBA, rows top-down (OSMESA_Y_UP = 0)
+  std::vector<std::uint8_t> buffer = std::vector<std::uint8_t>(4 * 4 * 4);  // OSMesa's, unused
   int width = 0, height = 0;
+  FboApi fbo_api;
+  GLuint fbo = 0, color_rb = 0, depth_rb = 0;
   GLuint ground_tex = 0;
   std::vector<GLuint> tag_tex;  // parallel to scene.tags
 
   ~Impl() {
     std::lock_guard<std::mutex> lock(contextMutex());
     if (ctx) {
-      // Textures die with the context.
+      // Textures and buffers die with the context.
       OSMesaDestroyContext(ctx);
     }
   }
   bool makeCurrent() {
-    return OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, width, height) == GL_TRUE;
+    if (OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, 4, 4) != GL_TRUE) return false;
+    if (fbo) fbo_api.bindFramebuffer(GL_FRAMEBUFFER, fbo);
+    return true;
+  }
+  /// The framebuffer object of the image's size; false when it is incomplete.
+  bool createFramebuffer() {
+    const FboApi& f = fbo_api;
+    f.genRenderbuffers(1, &color_rb);
+    f.bindRenderbuffer(GL_RENDERBUFFER, color_rb);
+    f.renderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, width, height);
+    f.genRenderbuffers(1, &depth_rb);
+    f.bindRenderbuffer(GL_RENDERBUFFER, depth_rb);
+    f.renderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, width, height);
+    f.genFramebuffers(1, &fbo);
+    f.bindFramebuffer(GL_FRAMEBUFFER, fbo);
+    f.framebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color_rb);
+    f.framebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_rb);
+    glDrawBuffer(GL_COLOR_ATTACHMENT0);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    return f.checkFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+  }
+  /// Reads the image rectangle r into dst (CV_8UC1 of r's size, a view into a larger image is
+  /// fine). The framebuffer holds the image upside down in GL's terms (see draw()), so GL's row r.y
+  /// is the image's row r.y.
+  void read(const cv::Rect& r, cv::Mat dst) {
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glPixelStorei(GL_PACK_ROW_LENGTH, static_cast<GLint>(dst.step[0]));
+    glReadPixels(r.x, r.y, r.width, r.height, GL_RED, GL_UNSIGNED_BYTE, dst.data);
   }
   /// Unbinds the context from the calling thread. A context must never be current on two threads
   /// at once: without this, the thread that created a renderer kept it current while another
@@ -249,25 +313,23 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
     impl->ctx = OSMesaCreateContextExt(OSMESA_RGBA, 24, 0, 0, nullptr);
   }
   if (!impl->ctx) return fail("OSMesaCreateContextExt failed (no OSMesa/llvmpipe available?)");
-  // Ask for the limit through a tiny buffer first, so an oversized rig gets a clear message.
-  {
-    std::vector<std::uint8_t> probe(4 * 4 * 4);
-    if (!OSMesaMakeCurrent(impl->ctx, probe.data(), GL_UNSIGNED_BYTE, 4, 4))
-      return fail("OSMesaMakeCurrent failed on a 4x4 buffer");
-    GLint max_w = 0, max_h = 0;
-    OSMesaGetIntegerv(OSMESA_MAX_WIDTH, &max_w);
-    OSMesaGetIntegerv(OSMESA_MAX_HEIGHT, &max_h);
-    if ((max_w > 0 && impl->width > max_w) || (max_h > 0 && impl->height > max_h))
-      return fail("image size " + std::to_string(impl->width) + "x" + std::to_string(impl->height) +
-                  " exceeds the OSMesa limit " + std::to_string(max_w) + "x" +
-                  std::to_string(max_h));
-  }
-  impl->buffer.assign(static_cast<std::size_t>(impl->width) * impl->height * 4, 0);
-  if (!impl->makeCurrent())
-    return fail("OSMesaMakeCurrent failed for " + std::to_string(impl->width) + "x" +
-                std::to_string(impl->height));
-  OSMesaPixelStore(OSMESA_Y_UP, 0);  // row 0 of the buffer is the top of the image
-
+  // Ask for the limits first, so an oversized rig gets a clear message.
+  if (!impl->makeCurrent()) return fail("OSMesaMakeCurrent failed on a 4x4 buffer");
+  GLint max_w = 0, max_h = 0;
+  OSMesaGetIntegerv(OSMESA_MAX_WIDTH, &max_w);
+  OSMesaGetIntegerv(OSMESA_MAX_HEIGHT, &max_h);
+  if ((max_w > 0 && impl->width > max_w) || (max_h > 0 && impl->height > max_h))
+    return fail("image size " + std::to_string(impl->width) + "x" + std::to_string(impl->height) +
+                " exceeds the OSMesa limit " + std::to_string(max_w) + "x" + std::to_string(max_h));
+  if (!impl->fbo_api.load()) return fail("OpenGL framebuffer objects are not available");
+  GLint max_rb = 0;
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+  if (max_rb > 0 && (impl->width > max_rb || impl->height > max_rb))
+    return fail("image size " + std::to_string(impl->width) + "x" + std::to_string(impl->height) +
+                " exceeds the renderbuffer limit " + std::to_string(max_rb));
+  if (!impl->createFramebuffer())
+    return fail("cannot create a " + std::to_string(impl->width) + "x" +
+                std::to_string(impl->height) + " framebuffer");
   impl->ground_tex =
       uploadTexture(groundTexture(scene.ground_seed), true, GL_LINEAR_MIPMAP_NEAREST);
   for (const cv::Mat& b : bitmaps)
@@ -279,44 +341,84 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
 }
 
 bool CameraRenderer::render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::string* why) {
+  return draw(rig_pose, eye, nullptr, gray, why);
+}
+
+bool CameraRenderer::renderWindows(const Pose2& rig_pose, Eye eye,
+                                   const std::vector<cv::Rect>& windows, cv::Mat* gray,
+                                   std::string* why) {
+  return draw(rig_pose, eye, &windows, gray, why);
+}
+
+bool CameraRenderer::draw(const Pose2& rig_pose, Eye eye, const std::vector<cv::Rect>* windows,
+                          cv::Mat* gray, std::string* why) {
   Impl& m = *impl_;
+  // The windows inside the image; a window drawn twice (overlap) gets the same pixels again.
+  std::vector<cv::Rect> clipped;
+  if (windows)
+    for (const cv::Rect& w : *windows) {
+      const cv::Rect c = w & cv::Rect(0, 0, m.width, m.height);
+      if (!c.empty()) clipped.push_back(c);
+    }
   if (!m.makeCurrent()) {
     if (why) *why = "renderer: OSMesaMakeCurrent failed";
     return false;
   }
-  OSMesaPixelStore(OSMESA_Y_UP, 0);
   const double h = scene_.camera_height_m;
-  const std::array<double, 16> P = projectionMatrix(scene_.rig, m.width, m.height);
+  // The rows upside down (y_clip negated, so front faces turn clockwise): the rasterizer then sees
+  // the same coordinates as when it drew into OSMesa's own buffer, which Mesa draws with row 0 at
+  // the top, and gives the same pixels bit for bit; and GL's row j is the image's row j.
+  std::array<double, 16> P = projectionMatrix(scene_.rig, m.width, m.height);
+  for (int col = 0; col < 4; ++col) P[4 * col + 1] = -P[4 * col + 1];
   Vec2 eye_G;
   const std::array<double, 16> V = viewMatrix(scene_.rig, rig_pose, eye, h, &eye_G);
 
   glViewport(0, 0, m.width, m.height);
   const auto bg = static_cast<GLclampf>(scene_.background_gray);
   glClearColor(bg, bg, bg, 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
   glDisable(GL_LIGHTING);
   glMatrixMode(GL_PROJECTION);
   glLoadMatrixd(P.data());
   glMatrixMode(GL_MODELVIEW);
   glLoadMatrixd(V.data());
-  glEnable(GL_TEXTURE_2D);
   glTexEnvi(GL_TEXTURE_ENV, GL_TEXTURE_ENV_MODE, GL_REPLACE);
-  drawGround(m.ground_tex, eye_G.x(), eye_G.y());
-  glEnable(GL_CULL_FACE);
-  glCullFace(GL_BACK);
-  for (std::size_t i = 0; i < scene_.tags.size(); ++i) drawTag(scene_.tags[i], m.tag_tex[i], h);
-  glFinish();
+  auto drawScene = [&] {
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_TEXTURE_2D);
+    drawGround(m.ground_tex, eye_G.x(), eye_G.y());
+    glEnable(GL_CULL_FACE);
+    glFrontFace(GL_CW);
+    glCullFace(GL_BACK);
+    for (std::size_t i = 0; i < scene_.tags.size(); ++i) drawTag(scene_.tags[i], m.tag_tex[i], h);
+  };
+  if (!windows) {
+    glDisable(GL_SCISSOR_TEST);
+    drawScene();
+  } else {
+    // The scissor restricts clearing and rasterization to the window and changes nothing else
+    // (viewport, projection, pixel centres, the 2x2 quads of the texture derivatives), so every
+    // pixel inside is the full render's. The framebuffer's rows are the image's (see P).
+    glEnable(GL_SCISSOR_TEST);
+    for (const cv::Rect& c : clipped) {
+      glScissor(c.x, c.y, c.width, c.height);
+      drawScene();
+    }
+    glDisable(GL_SCISSOR_TEST);
+  }
+  gray->create(m.height, m.width, CV_8UC1);
+  if (!windows) {
+    m.read(cv::Rect(0, 0, m.width, m.height), *gray);
+  } else {
+    gray->setTo(0);
+    for (const cv::Rect& c : clipped) m.read(c, (*gray)(c));
+  }
   const bool rendered = glGetError() == GL_NO_ERROR;
   Impl::release();
   if (!rendered) {
     if (why) *why = "renderer: OpenGL error while rendering";
     return false;
   }
-  // The scene is gray, so the red channel is the intensity.
-  const cv::Mat rgba(m.height, m.width, CV_8UC4, m.buffer.data());
-  gray->create(m.height, m.width, CV_8UC1);
-  cv::extractChannel(rgba, *gray, 0);
   return true;
 }
 

@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "nbv/geometry/pose2.hpp"
 #include "nbv/scene/scene.hpp"
@@ -44,12 +45,21 @@ class CameraRenderer {
 
   /// Renders the eye of the rig at `rig_pose` into *gray: CV_8UC1, rig size, row 0 at the top.
   bool render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::string* why);
+  /// Renders only the pixels inside `windows` (image rectangles, row 0 at the top, clipped to the
+  /// image; they may overlap) into *gray, of the rig's size: each of them equals the pixel of
+  /// render() at the same pose, bit for bit (the same viewport and projection, with a scissor
+  /// per window); every other pixel is 0. The cost grows with the windows' area, not the image's.
+  bool renderWindows(const Pose2& rig_pose, Eye eye, const std::vector<cv::Rect>& windows,
+                     cv::Mat* gray, std::string* why);
 
   const Scene& scene() const { return scene_; }
 
  private:
   struct Impl;
   explicit CameraRenderer(std::unique_ptr<Impl> impl, const Scene& scene);
+  /// render() (windows == nullptr) and renderWindows().
+  bool draw(const Pose2& rig_pose, Eye eye, const std::vector<cv::Rect>* windows, cv::Mat* gray,
+            std::string* why);
   std::unique_ptr<Impl> impl_;
   Scene scene_;
 };
