@@ -222,9 +222,11 @@ struct FboApi {
 // The image is drawn into a framebuffer object (GL_RGBA8 colour, 24-bit depth), not into OSMesa's
 // own buffer: OSMesa copies its whole buffer to the caller's on every glFinish and release, so
 // that one is kept at 4x4 and never drawn into, and only the pixels asked for are read back
-// (glReadPixels of the red channel: the scene is gray). The colour format is the one of OSMesa's
-// RGBA buffer, so the pixels are those the renderer always gave; a one-channel GL_R8 target took
-// llvmpipe's other (floating-point) pixel path and moved detected centres by up to 0.03 px.
+// (the red channel is the intensity: the scene is gray). The format is that of OSMesa's RGBA
+// buffer and the rows are drawn the same way up (see draw()), so the pixels are bit for bit those
+// the renderer gave when it drew into OSMesa's buffer (drawn the other way up, 56 pixels of the
+// default start pair, two 1024x768 images, differed by 1 to 6 levels, enough to move a detected
+// centre by 0.03 px).
 struct CameraRenderer::Impl {
   OSMesaContext ctx = nullptr;
   std::vector<std::uint8_t> buffer = std::vector<std::uint8_t>(4 * 4 * 4);  // OSMesa's, unused
@@ -233,6 +235,7 @@ struct CameraRenderer::Impl {
   GLuint fbo = 0, color_rb = 0, depth_rb = 0;
   GLuint ground_tex = 0;
   std::vector<GLuint> tag_tex;  // parallel to scene.tags
+  cv::Mat rgba;                 // glReadPixels' pixels
 
   ~Impl() {
     std::lock_guard<std::mutex> lock(contextMutex());
@@ -265,11 +268,15 @@ struct CameraRenderer::Impl {
   }
   /// Reads the image rectangle r into dst (CV_8UC1 of r's size, a view into a larger image is
   /// fine). The framebuffer holds the image upside down in GL's terms (see draw()), so GL's row r.y
-  /// is the image's row r.y.
+  /// is the image's row r.y. Read as RGBA (a plain copy in Mesa) and split here: asking Mesa for
+  /// GL_RED alone took its slower converting path (whole 1024x768 render 6.8 instead of 5.2 ms
+  /// CPU, bench_render_detect).
   void read(const cv::Rect& r, cv::Mat dst) {
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glPixelStorei(GL_PACK_ROW_LENGTH, static_cast<GLint>(dst.step[0]));
-    glReadPixels(r.x, r.y, r.width, r.height, GL_RED, GL_UNSIGNED_BYTE, dst.data);
+    rgba.create(r.height, r.width, CV_8UC4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+    glReadPixels(r.x, r.y, r.width, r.height, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data);
+    cv::extractChannel(rgba, dst, 0);
   }
   /// Unbinds the context from the calling thread. A context must never be current on two threads
   /// at once: without this, the thread that created a renderer kept it current while another
