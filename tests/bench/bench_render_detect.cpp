@@ -19,6 +19,7 @@
 #include <unistd.h>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <stdexcept>
 
@@ -172,6 +173,13 @@ int loopFrames() {
   return n > 0 ? n : 300;
 }
 
+/// The process's CPU time (every thread), seconds.
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 void BM_Loop(benchmark::State& state) {
   RunOptions opt;
   opt.scene = sceneAt(static_cast<int>(state.range(0)));
@@ -181,20 +189,23 @@ void BM_Loop(benchmark::State& state) {
       std::filesystem::temp_directory_path() / ("nbv_bench_loop_" + std::to_string(::getpid()));
   opt.session.out_dir = out.string();
   RunStats st;
-  double frames = 0, render = 0, detect = 0, sense = 0;
+  double frames = 0, render = 0, detect = 0, sense = 0, wall = 0, cpu = 0;
   for (auto _ : state) {
     std::string why;
+    const double cpu0 = processCpuSeconds();
     if (!runClosedLoop(opt, nullptr, nullptr, &st, &why)) return state.SkipWithError(why.c_str());
+    cpu += processCpuSeconds() - cpu0;
     frames += st.frames;
+    wall += st.wall_s;
     render += st.render_cpu_s;
     detect += st.detect_cpu_s;
     sense += st.sense_wall_s;
   }
   std::filesystem::remove_all(out);
-  state.counters["fps"] = benchmark::Counter(frames, benchmark::Counter::kIsRate);
-  state.counters["ms_per_frame"] =
-      benchmark::Counter(1e3 * frames, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
-  // Per image (both eyes, each on its thread): the eyes' render and detect wall time.
+  state.counters["fps"] = frames / wall;
+  state.counters["ms_per_frame"] = 1e3 * wall / frames;
+  state.counters["cpu_ms_per_frame"] = 1e3 * cpu / frames;
+  // Per image (each eye on its thread): the eyes' render and detect wall time.
   state.counters["render_ms_per_image"] = 1e3 * render / (2 * frames);
   state.counters["detect_ms_per_image"] = 1e3 * detect / (2 * frames);
   state.counters["sense_ms_per_frame"] = 1e3 * sense / frames;
