@@ -17,7 +17,7 @@ struct RunArgs {
   std::string rig;
   int steps = 1500;
   std::string record;
-  bool full_frames = false;
+  bool render_whole = false;
   SessionArgs session;
 };
 
@@ -39,7 +39,7 @@ int runRun(const RunArgs& a) {
   opt.scene = *scene;
   opt.steps = a.steps;
   opt.record_dir = a.record;
-  opt.window_render = !a.full_frames;
+  opt.window_render = !a.render_whole;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
   if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);
@@ -104,7 +104,7 @@ void addRunCommand(CLI::App& app, int* exit_code) {
                   "Rig overriding the scene's: a file, a pair A,B or a folder (see nbv rig)");
   sub->add_option("--steps", a->steps, "Observations (frames)")->capture_default_str();
   sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder");
-  sub->add_flag("--full-frames", a->full_frames,
+  sub->add_flag("--render-whole", a->render_whole,
                 "Render every image whole (default: only the windows the tag tracker reads when "
                 "it has them; the observations are the same)");
   a->session.add(sub);

@@ -19,7 +19,7 @@ struct RunOptions {
   std::string record_dir;  ///< when set, the raw pairs are saved as a sequence (nbv layout,
                            ///< lib/CONVENTIONS.md)
   /// Render only the windows the tag tracker will read when it has them (lib/doc/performance.md);
-  /// false renders every frame whole (`--full-frames`). Whole frames are rendered anyway when the
+  /// false renders every frame whole (`--render-whole`). Whole frames are rendered anyway when the
   /// images are an output (record_dir, session.dump_every, session.frame_sink). The observations
   /// are the same either way: the windows' pixels are the whole frame's.
   bool window_render = true;
