@@ -190,8 +190,6 @@ void drawTag(const SceneTag& t, GLuint texture, double h) {
   glColor3d(1, 1, 1);
 }
 
-}  // namespace
-
 /// The framebuffer-object entry points (OpenGL 3.0), looked up with OSMesaGetProcAddress.
 struct FboApi {
   PFNGLGENFRAMEBUFFERSPROC genFramebuffers = nullptr;
@@ -218,6 +216,8 @@ struct FboApi {
            renderbufferStorage && framebufferRenderbuffer && checkFramebufferStatus;
   }
 };
+
+}  // namespace
 
 // The image is drawn into a framebuffer object (GL_RGBA8 colour, 24-bit depth), not into OSMesa's
 // own buffer: OSMesa copies its whole buffer to the caller's on every glFinish and release, so
