@@ -18,6 +18,7 @@ struct RunArgs {
   std::string rig;
   int steps = 1500;
   std::string record;
+  bool render_whole = false;
   SessionArgs session;
 };
 
@@ -39,6 +40,7 @@ int runRun(const RunArgs& a) {
   opt.scene = *scene;
   opt.steps = a.steps;
   opt.record_dir = a.record;
+  opt.window_render = !a.render_whole;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
@@ -116,6 +118,9 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder")
       ->check(kNonEmptyPath);
   a->session.tag_defaults = " (default: the scene's family and border_bits)";
+  sub->add_flag("--render-whole", a->render_whole,
+                "Render every image whole (default: only the windows the tag tracker reads when "
+                "it has them; the observations are the same)");
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });
 }

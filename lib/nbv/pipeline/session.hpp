@@ -131,6 +131,8 @@ class Session {
   }
   /// Rejected detections so far by reason (stereo_association's names).
   const std::map<std::string, int>& rejections() const { return rejected_; }
+  /// One eye's tracker: the closed loop asks it which windows the next detection reads.
+  TagTracker& tracker(Eye eye) { return eye == Eye::Left ? *track_left_ : *track_right_; }
   /// Full-image and window detections so far, both eyes.
   int fullDetections() const {
     return track_left_->fullDetections() + track_right_->fullDetections();
