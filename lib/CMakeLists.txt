@@ -41,10 +41,10 @@ endfunction()
 nbv_module(nbv_core EXPORT core DIRS geometry stereo filter planning sim scene
            PUBLIC Eigen3::Eigen Threads::Threads)
 if(NBV_BUILD_IO)
-  # Files: rig YAML (OpenCV FileStorage; yaml-cpp for other tools' calibration files), scenes,
-  # sequences, CSV/JSON writers.
+  # Files: YAML (read by yaml-cpp behind io/yaml_reader, written by OpenCV FileStorage), scenes,
+  # sequences, CSV/JSON writers. yaml-cpp is public: io/yaml_reader.hpp hands out its nodes.
   nbv_module(nbv_io EXPORT io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc
-             opencv_calib3d nlohmann_json::nlohmann_json PRIVATE yaml-cpp)
+             opencv_calib3d nlohmann_json::nlohmann_json yaml-cpp)
   # Annotated frames, top-down maps, plots and videos (OpenCV drawing, PNG and MP4 output).
   nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core nbv_io opencv_core opencv_imgproc
              opencv_imgcodecs opencv_videoio)

@@ -5,6 +5,7 @@
 file(GLOB fuzz_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.cpp)
 set(NBV_FUZZ_SEEDS_rig ${NBV_DATA_DIR}/scenes)
 set(NBV_FUZZ_SEEDS_scene ${NBV_DATA_DIR}/scenes)
+set(NBV_FUZZ_SEEDS_yaml ${NBV_DATA_DIR}/scenes)
 foreach(src ${fuzz_srcs})
   get_filename_component(name ${src} NAME_WE)
   string(REPLACE "fuzz_" "" short ${name})

@@ -17,7 +17,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
-#include "nbv/io/yaml_guard.hpp"
+#include "nbv/io/yaml_reader.hpp"
 #include "nbv_test/data.hpp"
 
 namespace nbv {
@@ -153,7 +153,8 @@ TEST(HostileYaml, OversizedAndBinaryFilesAreRefused) {
   writeText(dir / "big.yaml", "a: " + std::string(kMaxYamlBytes, '1') + "\n");
   std::string why;
   EXPECT_FALSE(loadRigFile(dir / "big.yaml", &why));
-  EXPECT_TRUE(contains(why, dir / "big.yaml" + ": larger than")) << why;
+  EXPECT_TRUE(contains(why, dir / "big.yaml" + ": too large for a rig file (larger than 8 MiB)"))
+      << why;
   writeText(dir / "bin.yaml", std::string("a: 1\n\0\x01", 7));
   EXPECT_FALSE(loadRigFile(dir / "bin.yaml", &why));
   EXPECT_TRUE(contains(why, dir / "bin.yaml")) << why;
@@ -188,17 +189,19 @@ TEST(HostileYaml, FilesNbvAndOpenCvWriteStillRead) {
   EXPECT_EQ(back->rig.image_width, 8);
   // Hand-written YAML: comments, a BOM, CRLF, quoted strings, a block list at the key's
   // indentation, a flow list over two lines.
-  std::string canonical;
-  EXPECT_TRUE(
-      canonicalYaml("\xEF\xBB\xBF# c\r\nname: 'my scene' # c\r\ntags:\r\n- { id: 1,\r\n"
-                    "    x: 2 }\r\n- {id:2, x:-3.5e-1}\r\nv: [1, 2,\r\n 3]\r\n",
-                    "h.yaml", &canonical, &why))
-      << why;
-  cv::FileStorage fs(canonical, cv::FileStorage::READ | cv::FileStorage::MEMORY);
-  EXPECT_EQ(static_cast<std::string>(fs["name"]), "my scene");
-  EXPECT_EQ(fs["tags"].size(), 2u);
-  EXPECT_EQ(static_cast<double>(fs["tags"][1]["x"]), -0.35);
-  EXPECT_EQ(fs["v"].size(), 3u);
+  const auto y = parseYaml(
+      "\xEF\xBB\xBF# c\r\nname: 'my scene' # c\r\ntags:\r\n- { id: 1,\r\n"
+      "    x: 2 }\r\n- {id: 2, x: -3.5e-1}\r\nv: [1, 2,\r\n 3]\r\n",
+      "h.yaml", &why);
+  ASSERT_TRUE(y) << why;
+  std::string name;
+  EXPECT_TRUE(yamlText(y->root["name"], &name));
+  EXPECT_EQ(name, "my scene");
+  EXPECT_EQ(y->root["tags"].size(), 2u);
+  double x = 0;
+  EXPECT_TRUE(yamlNumber(y->root["tags"][1]["x"], &x));
+  EXPECT_EQ(x, -0.35);
+  EXPECT_EQ(y->root["v"].size(), 3u);
 }
 
 // --- 2. ASL data.csv naming "." or a folder --------------------------------------------------

@@ -15,7 +15,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
-#include "nbv/io/yaml_guard.hpp"
+#include "nbv/io/yaml_reader.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 #include "nbv/pipeline/replay.hpp"
 #include "nbv/pipeline/session.hpp"
@@ -92,11 +92,10 @@ TEST(NullWhy, LoadersRefuseMissingFiles) {
       "nothing");
   expectFailsCleanly(
       "readPng", [](std::string* why) { return readPng(kMissing, why).has_value(); }, "nothing");
-  std::string canonical;
   expectFailsCleanly(
-      "canonicalYaml",
-      [&](std::string* why) { return canonicalYaml("a: 1\n\tb: 2\n", "x.yaml", &canonical, why); },
-      "x.yaml:2");
+      "parseYaml",
+      [](std::string* why) { return parseYaml("a: 1\n\tb: 2\n", "x.yaml", why).has_value(); },
+      "x.yaml: corrupt YAML: line 2");
 }
 
 TEST(NullWhy, CalibrationAndRectificationRefuseBadInput) {

@@ -1,17 +1,17 @@
 #include "nbv/io/foreign_rig.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 #include <opencv2/calib3d.hpp>
 
 #include "nbv/io/rectify.hpp"
+#include "nbv/io/yaml_reader.hpp"
 
 namespace nbv {
 namespace {
@@ -34,71 +34,31 @@ std::string fmt(double v) {
   return s.str();
 }
 
-// A parsed YAML file. OpenCV FileStorage writes "%YAML:1.0" as its first line, which is not a
-// valid YAML directive ("%YAML 1.0"): that line is dropped before parsing. OpenCV's
-// "!!opencv-matrix" tag is an ordinary tag to yaml-cpp (the node stays a map: rows, cols, dt,
-// data).
-struct Yaml {
-  std::string path;
-  YAML::Node root;
-};
+// A parsed YAML file (yaml_reader.hpp: OpenCV's dialect and plain YAML).
+using Yaml = YamlFile;
 
 std::optional<Yaml> loadYaml(const std::string& path, std::string* why) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
+  if (!isFile(path)) {
     if (why) *why = path + ": cannot open rig file";
     return std::nullopt;
   }
-  // Calibration files are a few kilobytes; anything this large is not one.
-  constexpr std::uintmax_t kMaxBytes = 16u << 20;
-  std::error_code ec;
-  if (fs::file_size(path, ec) > kMaxBytes && !ec) {
-    if (why) *why = path + ": too large for a rig file (over 16 MiB)";
-    return std::nullopt;
-  }
-  std::ostringstream text;
-  text << in.rdbuf();
-  std::string s = text.str();
-  if (s.rfind("%YAML:", 0) == 0) {
-    const size_t eol = s.find('\n');
-    s = eol == std::string::npos ? std::string() : s.substr(eol + 1);
-  }
-  try {
-    Yaml y{path, YAML::Load(s)};
-    if (!y.root.IsMap()) {
-      if (why)
-        *why =
-            path + ": not a rig file (not a YAML map); supported formats: " + supportedRigFormats();
-      return std::nullopt;
-    }
-    return y;
-  } catch (const YAML::Exception& e) {
-    if (why) *why = path + ": corrupt YAML: " + e.what();
-    return std::nullopt;
-  }
-}
-
-bool has(const YAML::Node& map, const std::string& key) {
-  return map.IsMap() && map[key].IsDefined() && !map[key].IsNull();
+  return readYamlFile(path, why, "rig file");
 }
 
 // Reads the numbers of a node: a scalar, a flat or nested sequence, or a matrix map with `data`
 // (ROS, EuRoC, OpenCV's !!opencv-matrix).
 bool numbers(const YAML::Node& node, std::vector<double>* out) {
-  try {
-    if (node.IsScalar()) {
-      const double v = node.as<double>();
-      if (!std::isfinite(v)) return false;
-      out->push_back(v);
-      return true;
-    }
-    if (node.IsMap()) return node["data"].IsDefined() && numbers(node["data"], out);
-    if (node.IsSequence()) {
-      for (const auto& item : node)
-        if (!numbers(item, out)) return false;
-      return true;
-    }
-  } catch (const YAML::Exception&) {
+  double v = 0;
+  if (node.IsScalar()) {
+    if (!yamlNumber(node, &v) || !std::isfinite(v)) return false;
+    out->push_back(v);
+    return true;
+  }
+  if (node.IsMap()) return yamlChild(node, "data").IsDefined() && numbers(node["data"], out);
+  if (node.IsSequence()) {
+    for (const auto& item : node)
+      if (!numbers(item, out)) return false;
+    return true;
   }
   return false;
 }
@@ -149,14 +109,7 @@ class Reader {
     return true;
   }
   bool text(const YAML::Node& map, const std::string& key, std::string* out) const {
-    try {
-      if (map.IsMap() && map[key].IsScalar()) {
-        *out = map[key].as<std::string>();
-        return true;
-      }
-    } catch (const YAML::Exception&) {
-    }
-    return fail("missing key '" + key + "'");
+    return yamlText(yamlChild(map, key), out) || fail("missing key '" + key + "'");
   }
   bool distortionModel(const YAML::Node& map, const std::string& key, DistortionModel* out) const {
     std::string name;
@@ -181,6 +134,8 @@ cv::Mat cameraMatrix(double fx, double fy, double cx, double cy) {
 
 // An unrectified (or, with R1 R2 P1 P2 set, rectified as given) pair before plausibility checks.
 struct Pair {
+  Pair(std::string format_name, std::vector<std::string> paths)
+      : format(std::move(format_name)), files(std::move(paths)) {}
   std::string format;
   std::vector<std::string> files;
   StereoModel model;  // K1 D1 K2 D2 R T (R1 R2 P1 P2 when given)
@@ -205,38 +160,39 @@ void fromRectification(StereoModel* m) {
 }
 
 bool isEurocSensor(const YAML::Node& r) {
-  return has(r, "T_BS") && has(r, "intrinsics") && has(r, "distortion_coefficients");
+  return yamlHas(r, "T_BS") && yamlHas(r, "intrinsics") && yamlHas(r, "distortion_coefficients");
 }
 bool isRosCameraInfo(const YAML::Node& r) {
-  return has(r, "camera_matrix") && has(r, "distortion_coefficients") &&
-         has(r, "projection_matrix");
+  return yamlHas(r, "camera_matrix") && yamlHas(r, "distortion_coefficients") &&
+         yamlHas(r, "projection_matrix");
 }
 bool isKalibr(const YAML::Node& r) {
-  return has(r, "cam0") && has(r, "cam1") && r["cam0"].IsMap() && r["cam1"].IsMap();
+  return yamlHas(r, "cam0") && yamlHas(r, "cam1") && r["cam0"].IsMap() && r["cam1"].IsMap();
 }
 bool isOrbSlam3(const YAML::Node& r) {
-  return has(r, "Camera1.fx") || (has(r, "Camera.type") && has(r, "Stereo.T_c1_c2"));
+  return yamlHas(r, "Camera1.fx") || (yamlHas(r, "Camera.type") && yamlHas(r, "Stereo.T_c1_c2"));
 }
 bool isOrbSlam2(const YAML::Node& r) {
-  return has(r, "Camera.fx") && (has(r, "Camera.bf") || has(r, "LEFT.K"));
+  return yamlHas(r, "Camera.fx") && (yamlHas(r, "Camera.bf") || yamlHas(r, "LEFT.K"));
 }
 bool isStereoCalibIntrinsics(const YAML::Node& r) {
-  return has(r, "M1") && has(r, "D1") && !has(r, "focal_px");
+  return yamlHas(r, "M1") && yamlHas(r, "D1") && !yamlHas(r, "focal_px");
 }
 bool isStereoCalibExtrinsics(const YAML::Node& r) {
   // Loose on purpose: a file with some of R T R1 R2 P1 P2 Q is stereo_calib's, and its reader
   // names the matrix that is missing.
-  return ((has(r, "P1") && has(r, "P2")) || (has(r, "R") && has(r, "T"))) && !has(r, "focal_px");
+  return ((yamlHas(r, "P1") && yamlHas(r, "P2")) || (yamlHas(r, "R") && yamlHas(r, "T"))) &&
+         !yamlHas(r, "focal_px");
 }
 bool isOwn(const YAML::Node& r) {
-  return has(r, "focal_px");
+  return yamlHas(r, "focal_px");
 }
 
 // One camera of an EuRoC sensor.yaml: K, D, model, resolution and T_BS.
 bool readEurocCamera(const Reader& r, cv::Mat* K, cv::Mat* D, DistortionModel* model,
                      cv::Size* size, cv::Mat* T_BS) {
   std::string camera_model;
-  if (has(r.root(), "camera_model")) {
+  if (yamlHas(r.root(), "camera_model")) {
     r.text(r.root(), "camera_model", &camera_model);
     if (lower(camera_model) != "pinhole")
       return r.fail("camera_model '" + camera_model + "' is not supported (pinhole only)");
@@ -257,9 +213,7 @@ bool readEurocCamera(const Reader& r, cv::Mat* K, cv::Mat* D, DistortionModel* m
 
 std::optional<Pair> readEurocPair(const Yaml& y0, const Yaml& y1, std::string* why) {
   const Reader r0(y0, why), r1(y1, why);
-  Pair p;
-  p.format = "EuRoC sensor.yaml pair";
-  p.files = {y0.path, y1.path};
+  Pair p("EuRoC sensor.yaml pair", {y0.path, y1.path});
   StereoModel& m = p.model;
   cv::Size s0, s1;
   DistortionModel d0{}, d1{};
@@ -285,9 +239,7 @@ std::optional<Pair> readEurocPair(const Yaml& y0, const Yaml& y1, std::string* w
 // Kalibr: cam0 and cam1 (cam1.T_cn_cnm1 = T_C1C0).
 std::optional<Pair> readKalibr(const Yaml& y, std::string* why) {
   const Reader r(y, why);
-  Pair p;
-  p.format = "Kalibr camchain";
-  p.files = {y.path};
+  Pair p("Kalibr camchain", {y.path});
   StereoModel& m = p.model;
   cv::Size sizes[2];
   DistortionModel models[2]{};
@@ -343,9 +295,7 @@ bool readRectifiedCamera(const Reader& r, const std::string& prefix, const char*
 
 std::optional<Pair> readRosPair(const Yaml& y0, const Yaml& y1, std::string* why) {
   const Reader r0(y0, why), r1(y1, why);
-  Pair p;
-  p.format = "ROS camera_info pair";
-  p.files = {y0.path, y1.path};
+  Pair p("ROS camera_info pair", {y0.path, y1.path});
   StereoModel& m = p.model;
   if (!readRectifiedCamera(r0, "", "camera_matrix", "distortion_coefficients",
                            "rectification_matrix", "projection_matrix", &m.K1, &m.D1, &m.R1,
@@ -354,9 +304,11 @@ std::optional<Pair> readRosPair(const Yaml& y0, const Yaml& y1, std::string* why
                            "rectification_matrix", "projection_matrix", &m.K2, &m.D2, &m.R2, &m.P2))
     return std::nullopt;
   DistortionModel d0 = DistortionModel::RadTan, d1 = DistortionModel::RadTan;
-  if (has(r0.root(), "distortion_model") && !r0.distortionModel(r0.root(), "distortion_model", &d0))
+  if (yamlHas(r0.root(), "distortion_model") &&
+      !r0.distortionModel(r0.root(), "distortion_model", &d0))
     return std::nullopt;
-  if (has(r1.root(), "distortion_model") && !r1.distortionModel(r1.root(), "distortion_model", &d1))
+  if (yamlHas(r1.root(), "distortion_model") &&
+      !r1.distortionModel(r1.root(), "distortion_model", &d1))
     return std::nullopt;
   if (d0 != d1) {
     r1.fail("distortion model differs from " + y0.path + "'s");
@@ -384,9 +336,7 @@ std::optional<Pair> readRosPair(const Yaml& y0, const Yaml& y1, std::string* why
 // ORB-SLAM2: Camera.* (rectified intrinsics, bf = f b) and, for raw images, LEFT.* / RIGHT.*.
 std::optional<Pair> readOrbSlam2(const Yaml& y, std::string* why) {
   const Reader r(y, why);
-  Pair p;
-  p.format = "ORB-SLAM2 stereo settings";
-  p.files = {y.path};
+  Pair p("ORB-SLAM2 stereo settings", {y.path});
   double fx = 0, fy = 0, cx = 0, cy = 0, bf = 0;
   if (!r.number(r.root(), "Camera.fx", &fx) || !r.number(r.root(), "Camera.fy", &fy) ||
       !r.number(r.root(), "Camera.cx", &cx) || !r.number(r.root(), "Camera.cy", &cy) ||
@@ -398,17 +348,17 @@ std::optional<Pair> readOrbSlam2(const Yaml& y, std::string* why) {
   }
   p.bf_baseline = bf / fx;
   int w = 0, h = 0;
-  if (has(r.root(), "Camera.width") || has(r.root(), "Camera.height")) {
+  if (yamlHas(r.root(), "Camera.width") || yamlHas(r.root(), "Camera.height")) {
     if (!r.integer(r.root(), "Camera.width", &w) || !r.integer(r.root(), "Camera.height", &h))
       return std::nullopt;
     p.size = cv::Size(w, h);
   }
   StereoModel& m = p.model;
-  if (has(r.root(), "LEFT.K") || has(r.root(), "RIGHT.K")) {
+  if (yamlHas(r.root(), "LEFT.K") || yamlHas(r.root(), "RIGHT.K")) {
     if (!readRectifiedCamera(r, "LEFT.", "K", "D", "R", "P", &m.K1, &m.D1, &m.R1, &m.P1) ||
         !readRectifiedCamera(r, "RIGHT.", "K", "D", "R", "P", &m.K2, &m.D2, &m.R2, &m.P2))
       return std::nullopt;
-    if (has(r.root(), "LEFT.width") && has(r.root(), "LEFT.height")) {
+    if (yamlHas(r.root(), "LEFT.width") && yamlHas(r.root(), "LEFT.height")) {
       if (!r.integer(r.root(), "LEFT.width", &w) || !r.integer(r.root(), "LEFT.height", &h))
         return std::nullopt;
       p.size = cv::Size(w, h);
@@ -436,9 +386,7 @@ std::optional<Pair> readOrbSlam2(const Yaml& y, std::string* why) {
 // and Stereo.b.
 std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
   const Reader r(y, why);
-  Pair p;
-  p.format = "ORB-SLAM3 stereo settings";
-  p.files = {y.path};
+  Pair p("ORB-SLAM3 stereo settings", {y.path});
   std::string type;
   if (!r.text(r.root(), "Camera.type", &type)) return std::nullopt;
   const std::string t = lower(type);
@@ -463,8 +411,8 @@ std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
     if (t == "kannalabrandt8")
       keys = {"k1", "k2", "k3", "k4"};
     else if (t == "pinhole")
-      keys = has(r.root(), c + "k3") ? std::vector<std::string>{"k1", "k2", "p1", "p2", "k3"}
-                                     : std::vector<std::string>{"k1", "k2", "p1", "p2"};
+      keys = yamlHas(r.root(), c + "k3") ? std::vector<std::string>{"k1", "k2", "p1", "p2", "k3"}
+                                         : std::vector<std::string>{"k1", "k2", "p1", "p2"};
     std::vector<double> d;
     for (const auto& k : keys) {
       double v = 0;
@@ -618,7 +566,8 @@ std::optional<RigFile> finish(Pair p, const RigReadOptions& o, RigReadInfo* info
 std::optional<RigFile> readStereoCalib(const std::string& intr, const std::string& extr,
                                        const Yaml* yi, const Yaml* ye, const RigReadOptions& o,
                                        RigReadInfo* info, std::string* why) {
-  const bool sized = (yi && has(yi->root, "image_width")) || (ye && has(ye->root, "image_width"));
+  const bool sized =
+      (yi && yamlHas(yi->root, "image_width")) || (ye && yamlHas(ye->root, "image_width"));
   cv::Size size;
   if (!sized) {
     std::optional<cv::Size> s;

@@ -3,7 +3,7 @@
 // cv::fisheye::stereoRectify for the equidistant model) and the result is checked for
 // plausibility. Supported:
 //   - nbv's own rig file (image_width, image_height, focal_px, cx, cy, baseline_m[, K1 ... Q,
-//     distortion_model]), read with OpenCV FileStorage (loadRigFile);
+//     distortion_model]), read by loadRigFile;
 //   - EuRoC / ASL mav0/cam0/sensor.yaml + mav0/cam1/sensor.yaml (T_BS, intrinsics [fu fv cu cv],
 //     distortion_model, distortion_coefficients, resolution [w h]). The left-to-right transform is
 //     T_C1C0 = T_BS1^-1 T_BS0;
@@ -20,9 +20,10 @@
 //     Stereo.b);
 //   - OpenCV's stereo_calib sample output (intrinsics.yml M1 D1 M2 D2, extrinsics.yml R T R1 R2
 //     P1 P2 Q), which has no image size and whose T is in board squares.
-// OpenCV FileStorage files (a "%YAML:1.0" first line, !!opencv-matrix maps) and plain YAML are
-// both read. All camera matrices use OpenCV's pixel convention (pixel i centred at i); the rig's
-// cx, cy are in nbv's (i + 0.5), see lib/CONVENTIONS.md.
+// OpenCV FileStorage files (a "%YAML:1.0" first line, !!opencv-matrix maps, "key:[") and plain
+// YAML are both read, by the one YAML reader (yaml_reader.hpp). All camera matrices use OpenCV's
+// pixel convention (pixel i centred at i); the rig's cx, cy are in nbv's (i + 0.5), see
+// lib/CONVENTIONS.md.
 #pragma once
 
 #include <functional>

@@ -1,8 +1,10 @@
 #include "nbv/io/rig_file.hpp"
 
+#include <array>
 #include <cctype>
+
 #include "nbv/io/atomic_file.hpp"
-#include "nbv/io/yaml_guard.hpp"
+#include "nbv/io/yaml_reader.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -15,16 +17,24 @@
 namespace nbv {
 namespace {
 
-bool readMat(const cv::FileNode& node, cv::Mat* out) {
-  if (node.empty() || !node.isMap()) return false;
-  node >> *out;
-  return !out->empty();
+bool readMat(const YAML::Node& map, const char* key, cv::Mat* out) {
+  return yamlMatrix(yamlChild(map, key), out) && !out->empty();
+}
+
+// The matrices of a stereo model (StereoModel or const StereoModel) by their key in a rig file.
+template <class Model>
+auto modelMatrices(Model& m) {
+  using Entry = std::pair<const char*, decltype(&m.K1)>;
+  return std::array<Entry, 11>{Entry{"K1", &m.K1}, Entry{"D1", &m.D1}, Entry{"K2", &m.K2},
+                               Entry{"D2", &m.D2}, Entry{"R", &m.R},   Entry{"T", &m.T},
+                               Entry{"R1", &m.R1}, Entry{"R2", &m.R2}, Entry{"P1", &m.P1},
+                               Entry{"P2", &m.P2}, Entry{"Q", &m.Q}};
 }
 
 // An image side: a number that is an integer within 1..kMaxImageSide (1024.7 or 1e20 refused).
-bool readSize(const cv::FileNode& node, int* out) {
-  if (node.empty() || (!node.isInt() && !node.isReal())) return false;
-  return toIntChecked(static_cast<double>(node), 1, kMaxImageSide, out);
+bool readSize(const YAML::Node& node, int* out) {
+  double v = 0;
+  return yamlNumber(node, &v) && toIntChecked(v, 1, kMaxImageSide, out);
 }
 
 }  // namespace
@@ -52,24 +62,27 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     return std::nullopt;
   };
   try {
-    cv::FileStorage fi, fe;
     if (!std::ifstream(intrinsics_path).good())
       return fail(intrinsics_path, "cannot open stereo_calib intrinsics file");
-    if (!openYamlFile(intrinsics_path, &fi, why)) return std::nullopt;
+    const auto yi = readYamlFile(intrinsics_path, why, "rig file");
+    if (!yi) return std::nullopt;
     if (!std::ifstream(extrinsics_path).good())
       return fail(extrinsics_path, "cannot open stereo_calib extrinsics file");
-    if (!openYamlFile(extrinsics_path, &fe, why)) return std::nullopt;
+    const auto ye = readYamlFile(extrinsics_path, why, "rig file");
+    if (!ye) return std::nullopt;
+    const YAML::Node& fi = yi->root;
+    const YAML::Node& fe = ye->root;
     StereoModel m;
     const std::pair<const char*, cv::Mat*> in[] = {
         {"M1", &m.K1}, {"D1", &m.D1}, {"M2", &m.K2}, {"D2", &m.D2}};
     for (const auto& [key, mat] : in)
-      if (!readMat(fi[key], mat))
+      if (!readMat(fi, key, mat))
         return fail(intrinsics_path, std::string("missing matrix '") + key + "'");
     const std::pair<const char*, cv::Mat*> ex[] = {{"R", &m.R},   {"T", &m.T},   {"R1", &m.R1},
                                                    {"R2", &m.R2}, {"P1", &m.P1}, {"P2", &m.P2},
                                                    {"Q", &m.Q}};
     for (const auto& [key, mat] : ex)
-      if (!readMat(fe[key], mat))
+      if (!readMat(fe, key, mat))
         return fail(extrinsics_path, std::string("missing matrix '") + key + "'");
     if (m.P1.rows != 3 || m.P1.cols != 4 || m.P2.rows != 3 || m.P2.cols != 4)
       return fail(extrinsics_path, "P1 and P2 must be 3x4");
@@ -84,9 +97,9 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     if (std::abs(P2.at<double>(1, 3)) > std::abs(P2.at<double>(0, 3)))
       return fail(extrinsics_path,
                   "vertical stereo (P2(1,3) dominates); nbv needs a horizontal rig");
-    const cv::FileNode w = !fi["image_width"].empty() ? fi["image_width"] : fe["image_width"];
-    const cv::FileNode h = !fi["image_height"].empty() ? fi["image_height"] : fe["image_height"];
-    if (!w.empty() && !h.empty()) {
+    const YAML::Node w = yamlChild(yamlHas(fi, "image_width") ? fi : fe, "image_width");
+    const YAML::Node h = yamlChild(yamlHas(fi, "image_height") ? fi : fe, "image_height");
+    if (w.IsDefined() && h.IsDefined()) {
       if (!readSize(w, &rig.image_width) || !readSize(h, &rig.image_height))
         return fail(intrinsics_path, "image_width and image_height must be integers in 1.." +
                                          std::to_string(kMaxImageSide));
@@ -112,55 +125,34 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
-  // Other formats, pairs "A,B" and folders: recognised by their content (foreign_rig.hpp). A
-  // single file that matches no format and that the strict YAML guard refuses (yaml_guard.hpp:
-  // several documents, an empty key, an oversized or binary file) is reported as the guard sees
-  // it, with its line.
-  if (!isNbvRigFile(path)) {
-    std::string foreign_why;
-    RigReadInfo info;
-    auto rig = readRig(path, RigReadOptions{}, &info, &foreign_why);
-    if (!rig && info.unrecognised) {
-      cv::FileStorage probe;
-      openYamlFile(path, &probe, &foreign_why);
-    }
-    if (!rig && why) *why = foreign_why;
-    return rig;
-  }
+  // Other formats, pairs "A,B" and folders: recognised by their content (foreign_rig.hpp); a
+  // file the YAML reader refuses is reported as the reader sees it, with its line.
+  if (!isNbvRigFile(path)) return readRig(path, RigReadOptions{}, nullptr, why);
   if (!std::ifstream(path).good()) return fail("cannot open rig file");
   try {
-    cv::FileStorage fs;
-    if (!openYamlFile(path, &fs, why)) return std::nullopt;
+    const auto y = readYamlFile(path, why, "rig file");
+    if (!y) return std::nullopt;
+    const YAML::Node& fs = y->root;
     RigFile out;
     StereoRig& rig = out.rig;
     std::string keys_why;
-    if (!readRigKeys(fs.root(), "", &rig, &keys_why)) return fail(keys_why);
+    if (!readRigKeys(fs, "", &rig, &keys_why)) return fail(keys_why);
     std::string bad;
     if (!rig.isValid(&bad)) return fail(bad);
     StereoModel m;
     m.image_size = cv::Size(rig.image_width, rig.image_height);
-    readMat(fs["K1"], &m.K1);
-    readMat(fs["D1"], &m.D1);
-    readMat(fs["K2"], &m.K2);
-    readMat(fs["D2"], &m.D2);
-    readMat(fs["R"], &m.R);
-    readMat(fs["T"], &m.T);
-    readMat(fs["R1"], &m.R1);
-    readMat(fs["R2"], &m.R2);
-    readMat(fs["P1"], &m.P1);
-    readMat(fs["P2"], &m.P2);
-    readMat(fs["Q"], &m.Q);
-    if (!fs["distortion_model"].empty()) {
-      const std::string name = fs["distortion_model"].isString()
-                                   ? static_cast<std::string>(fs["distortion_model"])
-                                   : std::string("(not a name)");
+    for (const auto& [key, mat] : modelMatrices(m)) readMat(fs, key, mat);
+    if (yamlHas(fs, "distortion_model")) {
+      std::string name = "(not a name)";
+      if (yamlIsString(fs["distortion_model"])) yamlText(fs["distortion_model"], &name);
       const auto dm = parseDistortionModel(name);
       if (!dm)
         return fail("unknown distortion_model '" + name + "' (supported: radtan, equidistant)");
       m.distortion = *dm;
     }
     if (m.canRectify()) out.model = m;
-    if (!fs["rms_px"].empty()) out.rms_px = static_cast<double>(fs["rms_px"]);
+    double rms = 0;
+    if (yamlNumber(yamlChild(fs, "rms_px"), &rms)) out.rms_px = rms;
     return out;
   } catch (const std::exception& e) {
     return fail(std::string("corrupt YAML: ") + e.what());
@@ -175,10 +167,7 @@ bool saveRigFile(const std::string& path, const RigFile& in, std::string* why) {
     writeRigKeys(fs, rig);
     if (in.model) {
       const StereoModel& m = *in.model;
-      const std::pair<const char*, const cv::Mat*> mats[] = {
-          {"K1", &m.K1}, {"D1", &m.D1}, {"K2", &m.K2}, {"D2", &m.D2}, {"R", &m.R}, {"T", &m.T},
-          {"R1", &m.R1}, {"R2", &m.R2}, {"P1", &m.P1}, {"P2", &m.P2}, {"Q", &m.Q}};
-      for (const auto& [key, mat] : mats)
+      for (const auto& [key, mat] : modelMatrices(m))
         if (!mat->empty()) fs << key << *mat;
       fs << "distortion_model" << distortionModelName(m.distortion);
     }

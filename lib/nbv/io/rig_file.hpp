@@ -1,5 +1,6 @@
 // Rig calibration files (lib/CONVENTIONS.md): OpenCV FileStorage YAML with image_width,
-// image_height, focal_px, cx, cy, baseline_m, optionally the full stereo model and rms_px.
+// image_height, focal_px, cx, cy, baseline_m, optionally the full stereo model and rms_px;
+// written with FileStorage, read with the YAML reader (yaml_reader.hpp).
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -2,19 +2,14 @@
 
 #include <cmath>
 
-#include "nbv/io/yaml_guard.hpp"
-
 namespace nbv {
-namespace {
 
-bool readFinite(const cv::FileNode& node, const char* key, const std::string& prefix, double* out,
-                std::string* err) {
-  const cv::FileNode n = node[key];
-  if (n.empty() || (!n.isReal() && !n.isInt())) {
+bool readFiniteKey(const YAML::Node& node, const std::string& key, const std::string& prefix,
+                   double* out, std::string* err) {
+  if (!yamlNumber(yamlChild(node, key), out)) {
     if (err) *err = "missing or non-numeric key '" + prefix + key + "'";
     return false;
   }
-  *out = static_cast<double>(n);
   if (!std::isfinite(*out)) {
     if (err) *err = "key '" + prefix + key + "' is not finite";
     return false;
@@ -22,17 +17,15 @@ bool readFinite(const cv::FileNode& node, const char* key, const std::string& pr
   return true;
 }
 
-}  // namespace
-
-bool readRigKeys(const cv::FileNode& node, const std::string& prefix, StereoRig* rig,
+bool readRigKeys(const YAML::Node& node, const std::string& prefix, StereoRig* rig,
                  std::string* err) {
   double w = 0, h = 0;
-  if (!readFinite(node, "image_width", prefix, &w, err) ||
-      !readFinite(node, "image_height", prefix, &h, err) ||
-      !readFinite(node, "focal_px", prefix, &rig->focal_px, err) ||
-      !readFinite(node, "cx", prefix, &rig->cx, err) ||
-      !readFinite(node, "cy", prefix, &rig->cy, err) ||
-      !readFinite(node, "baseline_m", prefix, &rig->baseline_m, err))
+  if (!readFiniteKey(node, "image_width", prefix, &w, err) ||
+      !readFiniteKey(node, "image_height", prefix, &h, err) ||
+      !readFiniteKey(node, "focal_px", prefix, &rig->focal_px, err) ||
+      !readFiniteKey(node, "cx", prefix, &rig->cx, err) ||
+      !readFiniteKey(node, "cy", prefix, &rig->cy, err) ||
+      !readFiniteKey(node, "baseline_m", prefix, &rig->baseline_m, err))
     return false;
   if (!toIntChecked(w, 1, kMaxImageSide, &rig->image_width) ||
       !toIntChecked(h, 1, kMaxImageSide, &rig->image_height)) {

@@ -8,43 +8,34 @@
 #include <limits>
 #include <opencv2/core.hpp>
 #include <set>
-#include <sstream>
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/rig_file.hpp"
-#include "nbv/io/yaml_guard.hpp"
+#include "nbv/io/yaml_reader.hpp"
 
 namespace nbv {
 namespace {
 
-bool isNumber(const cv::FileNode& n) {
-  return !n.empty() && (n.isReal() || n.isInt());
-}
-
-/// Reads a required numeric key of `node`; false with *err naming `where`.`key` otherwise.
-bool readNumber(const cv::FileNode& node, const char* key, const std::string& where, double* out,
-                std::string* err) {
-  const cv::FileNode n = node[key];
-  if (!isNumber(n)) {
-    *err = "missing or non-numeric key '" + where + key + "'";
-    return false;
-  }
-  *out = static_cast<double>(n);
-  if (!std::isfinite(*out)) {
-    *err = "key '" + where + key + "' is not finite";
-    return false;
-  }
-  return true;
-}
-
 /// Optional numeric key: keeps *out when absent, fails when present but not a number.
-bool readOptional(const cv::FileNode& node, const char* key, const std::string& where, double* out,
+bool readOptional(const YAML::Node& node, const char* key, const std::string& where, double* out,
                   std::string* err) {
-  if (node[key].empty()) return true;
-  return readNumber(node, key, where, out, err);
+  if (!yamlChild(node, key).IsDefined()) return true;
+  return readFiniteKey(node, key, where, out, err);
 }
 
-bool readRigInline(const cv::FileNode& n, StereoRig* rig, std::string* err) {
+// The string `key` of `root` into *out when present; false with *err when it is no string.
+bool readOptionalString(const YAML::Node& root, const char* key, std::string* out,
+                        std::string* err) {
+  const YAML::Node n = yamlChild(root, key);
+  if (!n.IsDefined()) return true;
+  if (!yamlIsString(n)) {
+    *err = std::string("key '") + key + "' must be a string";
+    return false;
+  }
+  return yamlText(n, out);
+}
+
+bool readRigInline(const YAML::Node& n, StereoRig* rig, std::string* err) {
   if (!readRigKeys(n, "rig.", rig, err)) return false;
   std::string bad;
   if (!rig->isValid(&bad)) {
@@ -55,19 +46,14 @@ bool readRigInline(const cv::FileNode& n, StereoRig* rig, std::string* err) {
 }
 
 // name, family, camera height, ground seed and background: the scene's scalars.
-bool readSceneSettings(const cv::FileNode& root, Scene* s, std::string* err) {
+bool readSceneSettings(const YAML::Node& root, Scene* s, std::string* err) {
   auto fail = [&](const std::string& what) {
     *err = what;
     return false;
   };
-  if (!root["name"].empty()) {
-    if (!root["name"].isString()) return fail("key 'name' must be a string");
-    s->name = static_cast<std::string>(root["name"]);
-  }
-  if (!root["family"].empty()) {
-    if (!root["family"].isString()) return fail("key 'family' must be a string");
-    s->family = static_cast<std::string>(root["family"]);
-  }
+  if (!readOptionalString(root, "name", &s->name, err) ||
+      !readOptionalString(root, "family", &s->family, err))
+    return false;
   double seed = s->ground_seed;
   if (!readOptional(root, "camera_height_m", "", &s->camera_height_m, err) ||
       !readOptional(root, "ground_seed", "", &seed, err) ||
@@ -83,21 +69,23 @@ bool readSceneSettings(const cv::FileNode& root, Scene* s, std::string* err) {
 }
 
 // Rig: inline map `rig:` or `rig_file:` relative to the scene file; the default rig otherwise.
-bool readSceneRig(const cv::FileNode& root, const std::string& path, StereoRig* rig,
+bool readSceneRig(const YAML::Node& root, const std::string& path, StereoRig* rig,
                   std::string* err) {
   auto fail = [&](const std::string& what) {
     *err = what;
     return false;
   };
-  if (!root["rig"].empty() && !root["rig_file"].empty())
+  const YAML::Node inline_rig = yamlChild(root, "rig"), rig_file = yamlChild(root, "rig_file");
+  if (inline_rig.IsDefined() && rig_file.IsDefined())
     return fail("give either 'rig' or 'rig_file', not both");
-  if (!root["rig"].empty()) {
-    if (!root["rig"].isMap()) return fail("key 'rig' must be a map");
-    return readRigInline(root["rig"], rig, err);
+  if (inline_rig.IsDefined()) {
+    if (!inline_rig.IsMap()) return fail("key 'rig' must be a map");
+    return readRigInline(inline_rig, rig, err);
   }
-  if (!root["rig_file"].empty()) {
-    if (!root["rig_file"].isString()) return fail("key 'rig_file' must be a string");
-    std::filesystem::path rp = static_cast<std::string>(root["rig_file"]);
+  if (rig_file.IsDefined()) {
+    std::string file;
+    if (!readOptionalString(root, "rig_file", &file, err)) return false;
+    std::filesystem::path rp = file;
     if (rp.is_relative()) rp = std::filesystem::path(path).parent_path() / rp;
     std::string rig_why;
     auto rf = loadRigFile(rp.string(), &rig_why);
@@ -107,15 +95,16 @@ bool readSceneRig(const cv::FileNode& root, const std::string& path, StereoRig* 
   return true;
 }
 
-bool readSceneStart(const cv::FileNode& root, Pose2* pose, std::string* err) {
-  const cv::FileNode start = root["start"];
-  if (start.empty() || !start.isMap()) {
+bool readSceneStart(const YAML::Node& root, Pose2* pose, std::string* err) {
+  const YAML::Node start = yamlChild(root, "start");
+  if (!start.IsMap()) {
     *err = "missing map 'start' (x, y, theta)";
     return false;
   }
   double sx = 0, sy = 0, sth = 0;
-  if (!readNumber(start, "x", "start.", &sx, err) || !readNumber(start, "y", "start.", &sy, err) ||
-      !readNumber(start, "theta", "start.", &sth, err))
+  if (!readFiniteKey(start, "x", "start.", &sx, err) ||
+      !readFiniteKey(start, "y", "start.", &sy, err) ||
+      !readFiniteKey(start, "theta", "start.", &sth, err))
     return false;
   pose->r = Vec2(sx, sy);
   pose->theta = wrapAngle(sth);
@@ -124,17 +113,18 @@ bool readSceneStart(const cv::FileNode& root, Pose2* pose, std::string* err) {
 
 // tags[k] of the file; `where` is "tags[k].", `ids` the ids seen so far (this one is added) and
 // a missing yaw faces the camera's start.
-bool readSceneTag(const cv::FileNode& t, const std::string& where, double default_size,
+bool readSceneTag(const YAML::Node& t, const std::string& where, double default_size,
                   const Pose2& start, std::set<int>* ids, SceneTag* tag, std::string* err) {
   auto fail = [&](const std::string& what) {
     *err = what;
     return false;
   };
-  if (!t.isMap()) return fail("'" + where.substr(0, where.size() - 1) + "' must be a map");
+  if (!t.IsMap()) return fail("'" + where.substr(0, where.size() - 1) + "' must be a map");
   double id = 0, x = 0, y = 0;
   tag->size_m = default_size;
-  if (!readNumber(t, "id", where, &id, err) || !readNumber(t, "x", where, &x, err) ||
-      !readNumber(t, "y", where, &y, err) || !readOptional(t, "size_m", where, &tag->size_m, err))
+  if (!readFiniteKey(t, "id", where, &id, err) || !readFiniteKey(t, "x", where, &x, err) ||
+      !readFiniteKey(t, "y", where, &y, err) ||
+      !readOptional(t, "size_m", where, &tag->size_m, err))
     return false;
   if (!toIntChecked(id, 0, std::numeric_limits<int>::max(), &tag->id))
     return fail("key '" + where + "id' must be an integer >= 0");
@@ -148,11 +138,11 @@ bool readSceneTag(const cv::FileNode& t, const std::string& where, double defaul
   return true;
 }
 
-bool readSceneTags(const cv::FileNode& root, Scene* s, std::string* err) {
+bool readSceneTags(const YAML::Node& root, Scene* s, std::string* err) {
   double default_size = SceneTag{}.size_m;
   if (!readOptional(root, "tag_size_m", "", &default_size, err)) return false;
-  const cv::FileNode tags = root["tags"];
-  if (tags.empty() || !tags.isSeq()) {
+  const YAML::Node tags = yamlChild(root, "tags");
+  if (!tags.IsSequence()) {
     *err = "missing sequence 'tags'";
     return false;
   }
@@ -176,10 +166,10 @@ std::optional<Scene> loadScene(const std::string& path, std::string* why) {
   };
   if (!std::ifstream(path).good()) return fail("cannot open scene file");
   try {
-    cv::FileStorage fs;
-    if (!openYamlFile(path, &fs, why)) return std::nullopt;
+    const auto y = readYamlFile(path, why, "scene file");
+    if (!y) return std::nullopt;
     Scene s;
-    const cv::FileNode root = fs.root();
+    const YAML::Node& root = y->root;
     std::string err;
     if (!readSceneSettings(root, &s, &err) || !readSceneRig(root, path, &s.rig, &err) ||
         !readSceneStart(root, &s.start, &err) || !readSceneTags(root, &s, &err))

@@ -1,5 +1,5 @@
-// Scene files (data/scenes/*.yaml, lib/CONVENTIONS.md): the Scene of nbv/scene/scene.hpp read and
-// written with OpenCV FileStorage.
+// Scene files (data/scenes/*.yaml, lib/CONVENTIONS.md): the Scene of nbv/scene/scene.hpp, read
+// with the YAML reader (yaml_reader.hpp) and written with OpenCV FileStorage.
 #pragma once
 
 #include <optional>

@@ -10,6 +10,7 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/io/yaml_reader.hpp"
 #include "nbv/pipeline/session.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/sim/split_mix64.hpp"
@@ -480,40 +481,38 @@ std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::str
   };
   if (!std::ifstream(path).good()) return fail("cannot be read");
   try {
-    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) return fail("not a readable OpenCV YAML file");
-    auto number = [](const cv::FileNode& n, double* out) {
-      if (n.empty() || (!n.isReal() && !n.isInt())) return false;
-      *out = static_cast<double>(n);
-      return true;
-    };
+    const auto y = readYamlFile(path, why, "noise file");
+    if (!y) return std::nullopt;
+    const YAML::Node& fs = y->root;
     DetectorNoise m;
-    if (!number(fs["sigma_bias_px"], &m.sigma_bias_px))
+    if (!yamlNumber(yamlChild(fs, "sigma_bias_px"), &m.sigma_bias_px))
       return fail("missing or non-numeric key sigma_bias_px");
-    if (!number(fs["phi_bias"], &m.phi_bias)) return fail("missing or non-numeric key phi_bias");
+    if (!yamlNumber(yamlChild(fs, "phi_bias"), &m.phi_bias))
+      return fail("missing or non-numeric key phi_bias");
     // Optional (files written before the image clock): 0, a clock of frames.
     m.step_image_px = 0.0;
     for (const auto& [key, out] :
          {std::pair<const char*, double*>{"step_image_px", &m.step_image_px},
           {"clock_half_size_m", &m.clock_half_size_m}})
-      if (!fs[key].empty() && !number(fs[key], out))
+      if (yamlChild(fs, key).IsDefined() && !yamlNumber(fs[key], out))
         return fail(std::string("non-numeric key ") + key);
     for (Eye e : kEyes) {
       const std::string name = toString(e);
-      const cv::FileNode node = fs[name];
-      if (node.empty() || !node.isMap()) return fail("missing map " + name);
+      const YAML::Node node = yamlChild(fs, name);
+      if (!node.IsMap()) return fail("missing map " + name);
       EyeNoise& n = m.eye(e);
       const std::pair<const char*, double*> keys[] = {{"mean_px", &n.mean_px},
                                                       {"sigma_ar_px", &n.sigma_ar_px},
                                                       {"phi", &n.phi},
                                                       {"sigma_white_px", &n.sigma_white_px}};
       for (const auto& [key, out] : keys)
-        if (!number(node[key], out)) return fail("missing or non-numeric key " + name + "." + key);
+        if (!yamlNumber(yamlChild(node, key), out))
+          return fail("missing or non-numeric key " + name + "." + key);
     }
     std::string bad;
     if (!m.isValid(&bad)) return fail(bad);
     return m;
-  } catch (const cv::Exception& e) {
+  } catch (const std::exception& e) {
     return fail(std::string("not a valid noise file: ") + e.what());
   }
 }

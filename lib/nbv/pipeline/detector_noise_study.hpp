@@ -1,7 +1,8 @@
 // The detector-noise study behind `nbv detector-noise`: the AprilTag centre columns detected on
 // rendered (or recorded) frames against the columns of the projected truth, summarized per eye
 // (bias, sd, frame-to-frame correlation) and fitted to the model of stereo/detector_noise.hpp.
-// Also the noise file (OpenCV FileStorage YAML) that holds the fitted model.
+// Also the noise file (OpenCV FileStorage YAML, read with io/yaml_reader) that holds the fitted
+// model.
 //
 // Noise file (written by saveDetectorNoise, read by loadDetectorNoise):
 //   %YAML:1.0

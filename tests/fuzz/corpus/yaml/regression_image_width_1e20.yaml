@@ -1,0 +1,8 @@
+%YAML:1.0
+---
+image_width: 1e20
+image_height: 768
+focal_px: 731.2
+cx: 512.
+cy: 384.
+baseline_m: 0.05
