@@ -2,7 +2,7 @@
 // the default rendered scene, the supremum and centroid objectives localize the tags better than
 // the circle and straight baselines after 250 and 500 frames (2.5 and 5 cm of travel). Four
 // 500-frame runs: a long test (ctest label "long"), run in the Release pass of CI. (With the
-// cells driving the planner this claim does not hold on the rendered loop: see the README.)
+// cells driving the planner this claim does not hold on the rendered loop: see lib/doc/results.md.)
 #include <gtest/gtest.h>
 
 #include <filesystem>

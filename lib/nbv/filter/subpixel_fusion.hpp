@@ -69,7 +69,7 @@ enum class BiasHandling { Estimate, Consider };
 
 struct SubpixelOptions {
   /// Estimate: measured lower error (0.20 vs 0.22 mm), as many tags inside their 95% ellipse
-  /// (98%) on the default + 10 random scenes (README).
+  /// (98%) on the default + 10 random scenes (lib/doc/fusions.md).
   BiasHandling bias = BiasHandling::Estimate;
   int max_iterations = 4;       ///< Gauss-Newton iterations per update (>= 1)
   double convergence_m = 1e-9;  ///< stop iterating when the step in x is below this

@@ -21,7 +21,7 @@
 
 namespace nbv {
 
-/// Default cell margin for detected columns, px (see README, "Cell fusion").
+/// Default cell margin for detected columns, px (see lib/doc/fusions.md, "Fusions").
 constexpr double kDetectedCellMarginPx = 0.35;
 
 /// The pixel measurement of a session. Integer: the paper's floor(u) + 0.5 only (kalman and

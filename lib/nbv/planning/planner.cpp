@@ -184,9 +184,9 @@ class OraclePlanner final : public Planner {
 }  // namespace
 
 double defaultRho(Fusion fusion) {
-  // Sweep of 50 trials x 10,000 iterations over 1e-5 ... 1e-9 (README, "Barrier weight"):
-  // kalman: supremum best at 15 cm and ahead of both baselines over 147 of the first 150 mm at
-  // 1e-6; cells: supremum best at 1e-5 (lower values let it fall behind the baselines).
+  // Sweep of 50 trials x 10,000 iterations over 1e-5 ... 1e-9 (lib/doc/fusions.md, "Barrier
+  // weight"): kalman: supremum best at 15 cm and ahead of both baselines over 147 of the first 150
+  // mm at 1e-6; cells: supremum best at 1e-5 (lower values let it fall behind the baselines).
   // subpixel (run/replay only, not swept): as kalman, the other Gaussian filter.
   switch (fusion) {
     case Fusion::Kalman:

@@ -33,8 +33,9 @@ std::optional<std::vector<Method>> parseMethods(const std::string& list, std::st
 
 /// The paper's barrier weight (Sec. V), rho of eq. (13).
 constexpr double kPaperRho = 1e-5;
-/// The default barrier weight when `fusion` drives the planner, chosen by a sweep (README,
-/// "Barrier weight"): the paper's value lets the barrier dominate psi (units m^2 against 1/m).
+/// The default barrier weight when `fusion` drives the planner, chosen by a sweep
+/// (lib/doc/fusions.md, "Barrier weight"): the paper's value lets the barrier dominate psi (units
+/// m^2 against 1/m).
 double defaultRho(Fusion fusion);
 
 struct PlannerOptions {

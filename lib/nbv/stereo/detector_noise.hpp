@@ -68,7 +68,7 @@ struct EyeNoise {
 
 /// The detector noise model (N1)-(N2). The defaults were measured by `nbv detector-noise` (its
 /// defaults: 4 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random poses,
-/// seed 1) on data/scenes/default.yaml (see the README).
+/// seed 1) on data/scenes/default.yaml (see lib/doc/fusions.md).
 struct DetectorNoise {
   EyeNoise left{-0.0349, 0.0513, 0.798, 0.0050};
   EyeNoise right{-0.0335, 0.0498, 0.787, 0.0050};
