@@ -153,7 +153,7 @@ TEST(YamlReader, DeepNestingAliasBombsAndTooManyValuesAreRefusedFast) {
   EXPECT_EQ(refusal("a: &a [1, 2]\nb: *a\n"), "");
   std::string items = "a: [";
   for (std::size_t i = 0; i <= kMaxYamlValues; ++i) items += "1,";
-  EXPECT_TRUE(contains(refusal(items + "1]\n"), "more than 1048576 values"));
+  EXPECT_TRUE(contains(refusal(items + "1]\n"), "more than 262144 values"));
 }
 
 TEST(YamlReader, NumbersAndStringsAsFileStorageTellsThemApart) {

@@ -29,7 +29,7 @@ constexpr std::size_t kMaxYamlBytes = 8u << 20;
 /// Deepest nesting of maps and sequences.
 constexpr int kMaxYamlDepth = 32;
 /// Most values of a file (aliases count as the values they stand for).
-constexpr std::size_t kMaxYamlValues = 1u << 20;
+constexpr std::size_t kMaxYamlValues = 1u << 18;
 /// Longest scalar (characters).
 constexpr std::size_t kMaxYamlScalar = 1024;
 
