@@ -17,7 +17,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
-#include "nbv/io/yaml_guard.hpp"
+#include "nbv/io/yaml_reader.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 #include "nbv/pipeline/pair_detection.hpp"
 #include "nbv/pipeline/replay.hpp"
@@ -104,11 +104,10 @@ TEST(NullWhy, LoadersRefuseMissingFiles) {
       "readDetectionImage",
       [](std::string* why) { return readDetectionImage(kMissing + ".jpg", why).has_value(); },
       "nothing");
-  std::string canonical;
   expectFailsCleanly(
-      "canonicalYaml",
-      [&](std::string* why) { return canonicalYaml("a: 1\n\tb: 2\n", "x.yaml", &canonical, why); },
-      "x.yaml:2");
+      "parseYaml",
+      [](std::string* why) { return parseYaml("a: 1\n\tb: 2\n", "x.yaml", why).has_value(); },
+      "x.yaml: corrupt YAML: line 2");
 }
 
 TEST(NullWhy, TagsAndPairDetectionRefuseBadInput) {
