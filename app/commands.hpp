@@ -165,8 +165,8 @@ struct SessionArgs {
   int video_every = 1;
   CLI::Option* rho_option = nullptr;  ///< given: that rho; otherwise the fusion's default
   PlannerModeArgs modes;
-  TagArgs tags;                       ///< --family, --border-bits (s->detector)
-  std::string tag_defaults;           ///< the end of their help (where the defaults come from)
+  TagArgs tags;              ///< --family, --border-bits (s->detector)
+  std::string tag_defaults;  ///< the end of their help (where the defaults come from)
   void add(CLI::App* sub);
   /// Fills *s (out_dir: --out or a new folder under out/<command>-...); false with *why naming
   /// the option at fault.

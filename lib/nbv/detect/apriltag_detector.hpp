@@ -31,8 +31,8 @@ struct DetectorOptions {
   /// Width of the tags' black border in bits: 1 as the library prints them, 2 for Kalibr's
   /// aprilgrid (classic families only). Never 2 on stock tags: it finds wrongly sized quads there.
   int border_bits = 1;
-  double decimate = 1.0;  ///< quad_decimate in [1, kMaxDecimate]; 1 keeps full resolution
-  int threads = 1;        ///< nthreads of the library's worker pool, >= 1
+  double decimate = 1.0;     ///< quad_decimate in [1, kMaxDecimate]; 1 keeps full resolution
+  int threads = 1;           ///< nthreads of the library's worker pool, >= 1
   bool refine_edges = true;  ///< snap quad edges to strong gradients
   double sharpening = 0.25;  ///< decode_sharpening, >= 0 (the library's default)
   /// quad_sigma: Gaussian blur before segmentation, >= 0. 0.8 (not the library default 0) was

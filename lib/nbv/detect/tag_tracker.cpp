@@ -49,7 +49,8 @@ std::vector<cv::Rect> TagTracker::nextWindows(cv::Size size) const {
   for (const TagDetection& prev : last_) {
     const cv::Rect window = windowAround(prev, size);
     if (window.width < kMinWindowSide || window.height < kMinWindowSide ||
-        !checkDetectableSize(window.width, window.height, detector_.options().decimate)) return {};
+        !checkDetectableSize(window.width, window.height, detector_.options().decimate))
+      return {};
     out.push_back(window);
   }
   return out;
@@ -62,7 +63,8 @@ std::optional<std::vector<TagDetection>> TagTracker::detectInWindows(const cv::M
   for (const TagDetection& prev : last_) {
     const cv::Rect window = windowAround(prev, image.size());
     if (window.width < kMinWindowSide || window.height < kMinWindowSide ||
-        !checkDetectableSize(window.width, window.height, detector_.options().decimate)) return std::nullopt;
+        !checkDetectableSize(window.width, window.height, detector_.options().decimate))
+      return std::nullopt;
     ++windows_;
     const cv::Point2d offset(window.x, window.y);
     bool found = false;

@@ -4,8 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 #include "nbv/io/sequence.hpp"
@@ -132,8 +132,7 @@ bool loopFrame(int frame, const RunOptions& opt, LoopIo& io, Session& session, b
   left.reset();
   right.reset();
   if (opt.parallel_eyes) {
-    std::thread worker(
-        [&] { senseEye(*io.right, session, *pose, Eye::Right, windowed, &right); });
+    std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, windowed, &right); });
     senseEye(*io.left, session, *pose, Eye::Left, windowed, &left);
     worker.join();
   } else {
