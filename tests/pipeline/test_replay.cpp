@@ -231,9 +231,10 @@ TEST_F(Replay, WithTargetsTheErrorsAgainstTheTruthAreReported) {
   ASSERT_FALSE(obs.rows.empty());
   for (std::size_t i = 0; i < obs.rows.size(); ++i) EXPECT_FALSE(obs.text(i, "true_x").empty());
 
-  // Both fusions on the same (recorded) observations: the side-by-side kalman of the default run
-  // is what --fusion kalman reports at the top level, and the cells hold the truth.
-  EXPECT_EQ(s["fusion"], "cells");
+  // Every fusion on the same (recorded) observations: the side-by-side kalman of the default run
+  // (subpixel) is what --fusion kalman reports at the top level, the default's estimate is the
+  // kalman run's side-by-side subpixel one, and the cells hold the truth.
+  EXPECT_EQ(s["fusion"], "subpixel");
   const CommandResult ck = replay(r.rec.string(), out("out_kalman"), {"--fusion", "kalman"});
   ASSERT_EQ(ck.exit_code, 0) << ck.command << "\n" << ck.err;
   const auto sk = readJson(out("out_kalman/summary.json"));
@@ -245,8 +246,8 @@ TEST_F(Replay, WithTargetsTheErrorsAgainstTheTruthAreReported) {
       EXPECT_TRUE(near9(t["fusions"]["kalman"]["estimate"][i].get<double>(),
                         k["estimate"][i].get<double>()))
           << "target " << id;
-      EXPECT_TRUE(
-          near9(t["estimate"][i].get<double>(), k["fusions"]["cells"]["estimate"][i].get<double>()))
+      EXPECT_TRUE(near9(t["estimate"][i].get<double>(),
+                        k["fusions"]["subpixel"]["estimate"][i].get<double>()))
           << "target " << id;
     }
     EXPECT_EQ(t["fusions"]["cells"]["contains_truth"], true) << "target " << id;

@@ -100,9 +100,10 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
 // The default fusion, cells: observations.csv carries the cells' estimates (re-fusing the logged
 // columns through CellFusion reproduces them), summary.json reports both fusions per target with
 // NEES, and the truth stays inside every tag's set.
-TEST(Run, CellsDriveByDefaultAndSummaryReportsBothFusions) {
+TEST(Run, CellsDriveAndSummaryReportsBothFusions) {
   TempDir tmp;
-  const auto r = runNbv("run --steps 80 --out " + tmp / "run", tmp);
+  const auto r = runNbv(
+      "run --steps 80 --method supremum --pixels integer --fusion cells --out " + tmp / "run", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::string why;
   const auto scene = loadScene(defaultScenePath(), &why);

@@ -117,7 +117,7 @@ TEST(SubpixelRun, NoiseFileIsUsed) {
   wider.left.sigma_white_px *= 20.0;
   wider.right.sigma_white_px *= 20.0;
   ASSERT_TRUE(saveDetectorNoise(tmp / "wider.yaml", wider, nullptr, &why)) << why;
-  const std::string common = "run --steps 12 --pixels subpixel --quiet --out ";
+  const std::string common = "run --steps 12 --pixels subpixel --fusion cells --quiet --out ";
   ASSERT_EQ(runNbv(common + tmp / "builtin", tmp).exit_code, 0);
   const auto r1 = runNbv(common + tmp / "same --noise " + tmp / "same.yaml", tmp);
   ASSERT_EQ(r1.exit_code, 0) << r1.err;
@@ -144,7 +144,8 @@ TEST(SubpixelRun, NoiseFileIsUsed) {
 TEST(SubpixelRun, BadOptionsAreClearErrors) {
   TempDir tmp;
   {
-    const auto r = runNbv("run --steps 2 --fusion subpixel --out " + tmp / "a", tmp);
+    const auto r =
+        runNbv("run --steps 2 --fusion subpixel --pixels integer --out " + tmp / "a", tmp);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("--fusion subpixel"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("--pixels subpixel"), std::string::npos) << r.err;
@@ -183,12 +184,14 @@ TEST(SubpixelRun, BadOptionsAreClearErrors) {
   {
     std::string why;
     ASSERT_TRUE(saveDetectorNoise(tmp / "ok.yaml", DetectorNoise{}, nullptr, &why)) << why;
-    const auto r = runNbv("run --steps 2 --noise " + tmp / "ok.yaml --out " + tmp / "f", tmp);
+    const auto r =
+        runNbv("run --steps 2 --pixels integer --noise " + tmp / "ok.yaml --out " + tmp / "f", tmp);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("--pixels subpixel"), std::string::npos) << r.err;
   }
   {
-    const auto r = runNbv("replay " + tmp / "noseq --fusion subpixel --out " + tmp / "g", tmp);
+    const auto r = runNbv(
+        "replay " + tmp / "noseq --fusion subpixel --pixels integer --out " + tmp / "g", tmp);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("--pixels subpixel"), std::string::npos) << r.err;
   }
@@ -201,17 +204,28 @@ TEST(SubpixelRun, BadOptionsAreClearErrors) {
   }
 }
 
-// The default pixels are the paper's: no sub-pixel fusion, no noise model in summary.json.
-TEST(SubpixelRun, IntegerPixelsByDefault) {
+// The default is the most accurate configuration measured (lib/doc/controller.md): the centroid
+// driven by the subpixel fusion, with the paper's prediction and flow; kalman and cells beside it.
+// --pixels integer is the paper's measurement: no sub-pixel fusion, no noise model.
+TEST(SubpixelRun, CentroidAndSubpixelByDefault) {
   TempDir tmp;
   const auto r = runNbv("run --steps 3 --quiet --out " + tmp / "run", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto s = summaryOf(tmp / "run");
-  EXPECT_EQ(s["pixels"], "integer");
-  EXPECT_FALSE(s.contains("detector_noise"));
-  EXPECT_FALSE(s["fusion_means"].contains("subpixel"));
-  EXPECT_TRUE(s["fusion_means"].contains("kalman"));
-  EXPECT_TRUE(s["fusion_means"].contains("cells"));
+  EXPECT_EQ(s["pixels"], "subpixel");
+  EXPECT_EQ(s["fusion"], "subpixel");
+  EXPECT_EQ(s["method"], "centroid");
+  EXPECT_EQ(s["flow"], "paper");
+  EXPECT_EQ(s["prediction"], "paper");
+  EXPECT_TRUE(s.contains("detector_noise"));
+  for (const char* f : {"kalman", "cells", "subpixel"}) EXPECT_TRUE(s["fusion_means"].contains(f));
+  const auto ri =
+      runNbv("run --steps 3 --quiet --pixels integer --fusion cells --out " + tmp / "integer", tmp);
+  ASSERT_EQ(ri.exit_code, 0) << ri.err;
+  const auto si = summaryOf(tmp / "integer");
+  EXPECT_EQ(si["pixels"], "integer");
+  EXPECT_FALSE(si.contains("detector_noise"));
+  EXPECT_FALSE(si["fusion_means"].contains("subpixel"));
 }
 
 // The pipeline accepts a null `why`: invalid options give nullptr, not a crash.
@@ -221,6 +235,7 @@ TEST(SessionNullWhy, CreateWithBadOptionsReturnsNull) {
   EXPECT_EQ(Session::create(bad, nullptr), nullptr);
   SessionOptions sub;
   sub.fusion = Fusion::Subpixel;  // without Pixels::Subpixel
+  sub.pixels = Pixels::Integer;
   EXPECT_FALSE(sub.isValid(nullptr));
   EXPECT_EQ(Session::create(sub, nullptr), nullptr);
   std::string why;
