@@ -3,6 +3,9 @@
 // --help lists (a full run of each would take minutes), every `bash .ci/<script>` exists, and the
 // quick ones (`nbv scene`, `nbv render`) run for real, with data/ and out/ mapped to the source's
 // data folder and a scratch folder.
+// GCC 12 warns of a maybe-uninitialized std::function inside <regex>'s own code when built with
+// -fsanitize=address,undefined -O2 (a known false positive of libstdc++'s NFA): not ours.
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <gtest/gtest.h>
 
 #include <cctype>
