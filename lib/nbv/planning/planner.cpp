@@ -44,11 +44,6 @@ double leastColumnMargin(const StereoRig& rig, const Pose2& pose,
   return m;
 }
 
-/// FlowMode::ConstantSpeed: the step along `dir` (unit, global frame), facing the middle of the
-/// estimates' bearings; turned away in 15 degree steps (alternating sides, up to backwards) while
-/// the least column margin of the estimates would fall below min(margin_px, its current value).
-/// Backing away from the targets widens every margin, so some direction is feasible wherever the
-/// targets fit in the view.
 /// The heading from r that bisects the bearings of the estimates (measured from `reference`):
 /// the one that keeps the least angular margin to the view's edges largest.
 double bisectingHeading(const Vec2& r, double reference,
@@ -62,6 +57,11 @@ double bisectingHeading(const Vec2& r, double reference,
   return estimates.empty() ? reference : wrapAngle(reference + 0.5 * (lo + hi));
 }
 
+/// FlowMode::ConstantSpeed: the step along `dir` (unit, global frame), facing the middle of the
+/// estimates' bearings; turned away in 15 degree steps (alternating sides, up to backwards) while
+/// the least column margin of the estimates would fall below min(margin_px, its current value).
+/// Backing away from the targets widens every margin, so some direction is feasible wherever the
+/// targets fit in the view.
 Pose2 constantSpeedStep(const PlannerOptions& opt, const Pose2& pose, const Vec2& dir,
                         const std::vector<TargetEstimate>& estimates) {
   const double need =
@@ -122,7 +122,8 @@ class GradientPlanner final : public Planner {
   /// Eq. (9) with the fusion's own h (Prediction::Fusion, any fusion but kalman, whose h is
   /// eq. 8 with the analytic gradient): h(p) is the objective's predicted trace from the pose
   /// that puts the objective's target at p at the current heading, r = x_o - R p; its gradient
-  /// by central differences of 1/10 step. False (use eq. 8-10) without a usable prediction.
+  /// by central differences over lookahead_steps steps. False (use eq. 8-10) without a usable
+  /// prediction, or where it is flat.
   bool fusionNextBestView(const Pose2& pose, const ObjectiveTarget& o,
                           const std::vector<TargetEstimate>& estimates, const FusionMap* fusion,
                           Vec2* p_nbv, double* predicted) {
