@@ -287,6 +287,41 @@ TEST(Association, TagCutByTheImageEdgeIsRejectedAtImageBorder) {
             1u);
 }
 
+// Tag 7 (half-size 40 px, disparity 30 px: nearer) left of tag 3 (half-size 20 px, disparity
+// 20 px), so they are closest in the left image. Tag 7's white border reaches 50 px from its
+// centre, tag 3's black square 20 px (and the 2 px margin) from its.
+TEST(Association, TagPartlyHiddenByANearerTagIsRejectedOverlapsTag) {
+  const StereoRig rig;
+  const PixelNoise noise;
+  const Pose2 pose;
+  auto pair = [&](double gap_px) {  // the left image's centre distance minus 50 + 20 px
+    const double u3 = 500.0, u7 = u3 - 70.0 - gap_px;
+    return associate({squareDet(3, u3, 20.0), squareDet(7, u7, 40.0)},
+                     {squareDet(3, u3 - 20.0, 20.0), squareDet(7, u7 - 30.0, 40.0)}, rig, noise,
+                     pose, nullptr, 30.0, 2.0);
+  };
+  // Tag 7's plate 1 px over tag 3's black square (and within the margin): the farther tag 3 is
+  // set aside, the nearer tag 7 is measured.
+  const auto hidden = pair(-1.0);
+  ASSERT_EQ(hidden.rejections.size(), 1u);
+  EXPECT_EQ(hidden.rejections[0].id, 3);
+  EXPECT_EQ(hidden.rejections[0].reason, RejectReason::OverlapsTag);
+  EXPECT_STREQ(toString(hidden.rejections[0].reason), "overlaps_tag");
+  EXPECT_NE(hidden.rejections[0].detail.find("tag 7"), std::string::npos)
+      << hidden.rejections[0].detail;
+  ASSERT_EQ(hidden.measurements.size(), 1u);
+  EXPECT_EQ(hidden.measurements[0].id, 7);
+  // 1 px inside the margin still counts; 3 px clear of the black square does not.
+  EXPECT_EQ(pair(1.0).rejections.size(), 1u);
+  EXPECT_EQ(pair(3.0).measurements.size(), 2u);
+  // Without the depth order (tag 7 in the left image only), tag 3 cannot be trusted either.
+  const auto unknown = associate({squareDet(3, 500.0, 20.0), squareDet(7, 431.0, 40.0)},
+                                 {squareDet(3, 480.0, 20.0)}, rig, noise, pose, nullptr, 30.0, 2.0);
+  ASSERT_EQ(unknown.rejections.size(), 2u);
+  EXPECT_EQ(findRejection(unknown, 3)->reason, RejectReason::OverlapsTag);
+  EXPECT_EQ(findRejection(unknown, 7)->reason, RejectReason::OneImageOnly);
+}
+
 TEST(Association, DetectedPairEndsInTheSameMeasurement) {
   // Two synthetic images with the same tag shifted by 12 px: detect + associate gives the
   // measurement of measureColumns on the detected centres.

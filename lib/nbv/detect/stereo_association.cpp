@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <limits>
 #include <map>
+#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 namespace nbv {
@@ -21,6 +22,8 @@ const char* toString(RejectReason reason) {
       return "at_image_border";
     case RejectReason::LowMargin:
       return "low_margin";
+    case RejectReason::OverlapsTag:
+      return "overlaps_tag";
   }
   return "unknown_reason";
 }
@@ -43,6 +46,23 @@ StereoFrameResult associate(const std::vector<TagDetection>& left,
     return b - side / 8.0;
   };
 
+  // A detection's quad scaled about its centre (1: the black square; 1.25: with its white
+  // border, half the black square plus an eighth of its side being 5/4 of half the side), each
+  // corner pushed out by `pad` px more.
+  auto quad = [](const TagDetection& d, double scale, double pad) {
+    std::vector<cv::Point2f> q;
+    for (const cv::Point2d& c : d.corners) {
+      const cv::Point2d v = c - d.centre;
+      const double n = cv::norm(v);
+      q.emplace_back(d.centre + v * (scale + (n > 0.0 ? pad / n : 0.0)));
+    }
+    return q;
+  };
+  auto meets = [](const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+    std::vector<cv::Point2f> common;  // convex quads; nothing without corners (zero area)
+    return cv::contourArea(a) > 0.0 && cv::contourArea(b) > 0.0 &&
+           cv::intersectConvexConvex(a, b, common, true) > 0.0;
+  };
   std::map<int, std::vector<const TagDetection*>> by_id_left, by_id_right;
   std::map<int, bool> ids;
   for (const auto& d : left) by_id_left[d.id].push_back(&d), ids[d.id] = true;
@@ -85,6 +105,32 @@ StereoFrameResult associate(const std::vector<TagDetection>& left,
       msg << "tag " << id << "'s white border within " << min_border_px
           << " px of the image edge (left " << border(dl) << " px, right " << border(dr) << " px)";
       reject(id, RejectReason::AtImageBorder, msg.str());
+      continue;
+    }
+    // Another tag (its white border included) within min_border_px of this one's black square,
+    // whose edges the detector fits, in either image, unless this one is the nearer of the two
+    // (the larger disparity, both seen once in both images): the nearer tag is whole, the
+    // farther one may be partly hidden.
+    const double disparity = dl.centre.x - dr.centre.x;
+    auto hider = [&](const TagDetection& d, const std::vector<TagDetection>& image,
+                     const char* eye) -> std::string {
+      const std::vector<cv::Point2f> mine = quad(d, 1.0, min_border_px);
+      for (const TagDetection& o : image) {
+        if (&o == &d || !meets(mine, quad(o, 1.25, 0.0))) continue;
+        const auto& ol = by_id_left[o.id];
+        const auto& orr = by_id_right[o.id];
+        if (ol.size() == 1 && orr.size() == 1 &&
+            disparity > ol.front()->centre.x - orr.front()->centre.x)
+          continue;  // in front of it
+        return "tag " + std::to_string(o.id) + " meets tag " + std::to_string(id) +
+               "'s black square in the " + eye + " image and is not behind it";
+      }
+      return "";
+    };
+    std::string hidden = hider(dl, left, "left");
+    if (hidden.empty()) hidden = hider(dr, right, "right");
+    if (!hidden.empty()) {
+      reject(id, RejectReason::OverlapsTag, hidden);
       continue;
     }
     std::string why;

@@ -17,11 +17,12 @@ enum class RejectReason {
   DuplicateId,
   UnknownId,
   LowMargin,
-  AtImageBorder
+  AtImageBorder,
+  OverlapsTag
 };
 
 /// snake_case name, used as a key in summary.json: one_image_only, non_positive_disparity,
-/// duplicate_id, unknown_id, low_margin, at_image_border.
+/// duplicate_id, unknown_id, low_margin, at_image_border, overlaps_tag.
 const char* toString(RejectReason reason);
 
 struct TagMeasurement {
@@ -51,6 +52,13 @@ struct StereoFrameResult {
 ///                    side beyond its corners) comes within min_border_px of the image's edge
 ///                    (rig.image_width x rig.image_height): a tag whose border the edge cuts is
 ///                    detected with its centre frozen near the edge, an outlier for every fusion;
+///   overlaps_tag     another tag's black square, detected in the same image, comes within
+///                    min_border_px of either detection's white border, and this tag is not
+///                    known to be in front of it (a larger disparity, both tags seen once in
+///                    both images): a nearer tag sliding over a farther one pulls the farther
+///                    one's fitted edges, and so its centre, while the detector still decodes it
+///                    (a rendered scene: 1.4 px in the right image over 100 frames, 4 mm of error
+///                    at NEES 250);
 ///   non_positive_disparity  d = x_L - x_R <= 0 after quantization (never triangulated).
 /// Otherwise the measurement is measureColumns(rig, noise, pose, u_L, u_R) with u the detected
 /// centre columns: x = quantize(u) - cx, eq. (1), eq. (2), eq. (7).
