@@ -49,7 +49,13 @@ struct SessionOptions {
   /// Cells of detected (rendered or recorded) columns: the margin covers the detector's error
   /// (measured on renders: about 0.07 px sd, -0.05 px bias, strongly correlated across frames).
   CellOptions cells{kDetectedCellMarginPx};
-  PlannerOptions planner;                     ///< rig and noise are overwritten with the above
+  /// Rig and noise are overwritten with the above; the barrier weight is the default fusion's,
+  /// as `nbv run` has it.
+  PlannerOptions planner = [] {
+    PlannerOptions o;
+    o.flow.rho = defaultRho(Fusion::Subpixel);
+    return o;
+  }();
   std::optional<std::vector<int>> known_ids;  ///< tag ids of the scene, when known
   std::map<int, Vec2> truth;                  ///< ground truth per tag id (may be empty)
   std::string out_dir;
