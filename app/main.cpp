@@ -88,6 +88,7 @@ std::string describe(const CLI::ParseError& e, const CLI::App& app, const CLI::A
 
 int main(int argc, char** argv) {
   using namespace nbv::app;
+  nbv::keepDetectorBuffersInTheHeap();
   CLI::App app{"nbv: next-best-view control of a stereo camera for target localization"};
   app.set_version_flag("--version", std::string("nbv ") + NBV_VERSION);
   app.require_subcommand(1);

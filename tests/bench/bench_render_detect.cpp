@@ -304,4 +304,11 @@ BENCHMARK(BM_DetectRawLibrary)
     ->UseRealTime()
     ->MeasureProcessCPUTime();
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  keepDetectorBuffersInTheHeap();  // as nbv does
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,5 +1,9 @@
 #include "nbv/detect/apriltag_detector.hpp"
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 #include <apriltag/apriltag.h>
 
 #include "nbv/detect/tag_family.hpp"
@@ -10,6 +14,13 @@
 #include <sstream>
 
 namespace nbv {
+
+void keepDetectorBuffersInTheHeap() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 16 << 20);
+  mallopt(M_TRIM_THRESHOLD, 32 << 20);
+#endif
+}
 
 bool checkDetectableSize(int width, int height, double decimate, std::string* why) {
   std::ostringstream msg;

@@ -12,6 +12,17 @@
 
 namespace nbv {
 
+/// Keeps the detector's per-call buffers in the heap (glibc; a no-op elsewhere): a process-wide
+/// allocator setting for programs that detect frame after frame, called once at start-up by nbv
+/// and its benchmarks. The AprilTag library allocates its working images and union-find arrays
+/// afresh on every call (hundreds of KB per tracker window); glibc serves blocks over 128 KB
+/// with mmap and unmaps them on free, so every frame page-faulted them in again. Blocks up to
+/// 16 MB (a 4096x4096 grey image) now come from the heap, which keeps up to 32 MB free per
+/// arena before returning memory to the system. Measured on the windowed
+/// loop (bench_render_detect, BM_Loop): detection 4.3 -> 3.1 ms per 1024x768 image, the loop's
+/// CPU per frame -15% (1024x768) and -6% (1920x1080).
+void keepDetectorBuffersInTheHeap();
+
 /// The documented --decimate range is [1, kMaxDecimate] (quad_decimate; 1 keeps full resolution).
 constexpr double kMaxDecimate = 8.0;
 /// Smallest image side the AprilTag library is given after decimation, px. Below it the library
