@@ -17,8 +17,12 @@ namespace nbv {
 struct TrackerOptions {
   bool enabled = true;  ///< false: always detect on the whole image
   int full_every = 30;  ///< a full-image detection at least every this many frames
-  double grow = 0.25;   ///< a window is the tag's bounding box grown by this fraction per side
-  int margin_px = 12;   ///< ... plus this many pixels
+  /// A window is the tag's bounding box grown by this fraction per side plus margin_px: more
+  /// than the white border (an eighth of the black square's side) at any size, and the 12 px
+  /// hold a frame's motion (under 2 px at the 0.1 mm step) and the blur's and the adaptive
+  /// threshold's reach (4 px tiles). 0.25 before: 0.15 reads a fifth fewer pixels per window.
+  double grow = 0.15;
+  int margin_px = 12;  ///< ... plus this many pixels
 };
 
 class TagTracker {
