@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "app/cli_fixture.hpp"
+#include "nbv/io/observation_log.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv_test/data.hpp"
@@ -235,24 +236,25 @@ TEST(Bounds, SimulateRefusesTrialIndexOverflowTooManyTargetsAndHugeSteps) {
   TempDir tmp;
   auto r = runNbv("simulate --trials 2 --first-trial 2147483647 --out " + (tmp / "a"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "first trial (--first-trial) + the number of trials (--trials)"))
+  EXPECT_TRUE(
+      contains(r.err, "--first-trial: must be an integer in [0, 1000000000], got 2147483647"))
       << r.err;
   r = runNbv("simulate --trials 1 --targets 1000 --out " + (tmp / "b"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "targets (--targets) must be at most")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--targets: must be an integer in [1, 200], got 1000")) << r.err;
   r = runNbv("simulate --trials 1 --step-mm 1e6 --out " + (tmp / "c"), tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(contains(r.err, "--step-mm: must be in (0, 1000], got 1e6")) << r.err;
   r = runNbv("simulate --trials 1 --rho inf --out " + (tmp / "d"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "rho must be finite")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--rho: must be in [0, 1], got inf")) << r.err;
 }
 
 TEST(Bounds, RunRefusesInfiniteRho) {
   TempDir tmp;
   const auto r = runNbv("run --rho inf --steps 2 --out " + (tmp / "r"), tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "rho must be finite")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--rho: must be in [0, 1], got inf")) << r.err;
 }
 
 TEST(Bounds, RenderBoardRefusesACanvasTooLargeToAllocate) {
@@ -544,7 +546,7 @@ TEST(Plausibility, RunStepOf1e9MmAndSimulateOnePixelImagesAreUsageErrors) {
   EXPECT_TRUE(contains(r.err, "--step-mm: must be in (0, 1000], got 1e9")) << r.err;
   r = runNbv("simulate --trials 1 --width 1 --height 1 --out " + (tmp / "c"), tmp);
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(contains(r.err, "--width: must be in [16, 16384], got 1")) << r.err;
+  EXPECT_TRUE(contains(r.err, "--width: must be an integer in [16, 16384], got 1")) << r.err;
   EXPECT_FALSE(fs::exists(tmp / "c"));
 }
 
@@ -572,6 +574,55 @@ TEST(EmptyResults, SwappedLeftAndRightFoldersWarnWithExitCode3) {
   EXPECT_TRUE(contains(r.err, "are the left and right images swapped?")) << r.err;
 }
 
+// "No silent garbage": a noise file whose biases (within the documented 10 px) remove more
+// disparity than the tags have makes the driving subpixel fusion refuse every observation. Each
+// row of observations.csv then has empty est_/cov_ fields (it had 0,0,0,0,0, a zero estimate
+// and covariance written as if it were a result), the log reads back with no estimate, and
+// summary.json reports no estimate of the driving fusion, only the other fusions' own.
+TEST(NoSilentGarbage, ObservationsTheFusionRejectsHaveEmptyEstimatesNotZeros) {
+  TempDir tmp;
+  const std::string noise = tmp / "noise.yaml";
+  std::ofstream(noise) << "%YAML:1.0\n---\nsigma_bias_px: 0.06\nphi_bias: 0.99\n"
+                       << "left:\n  mean_px: 8\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
+                       << "  sigma_white_px: 0.02\n"
+                       << "right:\n  mean_px: -8\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
+                       << "  sigma_white_px: 0.02\n";
+  const auto r = runNbv("run --rig " + writeSmallRig(tmp) +
+                            " --steps 2 --fusion subpixel --pixels subpixel --noise " + noise +
+                            " --out " + (tmp / "o"),
+                        tmp);
+  EXPECT_EQ(r.exit_code, kNoDetection) << r.err;
+  EXPECT_TRUE(contains(r.err, "rejected_by_subpixel_fusion")) << r.err;
+  std::string why;
+  const auto rows = readObservationLog(tmp / "o/observations.csv", &why);
+  ASSERT_TRUE(rows) << why;
+  ASSERT_FALSE(rows->empty());
+  for (const ObservationRow& o : *rows) {
+    EXPECT_FALSE(o.estimate) << "line " << o.line;
+    EXPECT_FALSE(o.covariance) << "line " << o.line;
+  }
+  std::istringstream text(readText(tmp / "o/observations.csv"));
+  std::string line;
+  std::getline(text, line);  // the header
+  while (std::getline(text, line)) {
+    std::vector<std::string> fields;
+    std::stringstream ss(line + ",");
+    for (std::string f; std::getline(ss, f, ',');) fields.push_back(f);
+    ASSERT_GE(fields.size(), 14u) << line;
+    for (std::size_t c = 9; c < 14; ++c) EXPECT_EQ(fields[c], "") << "column " << c << ": " << line;
+  }
+  const auto summary = readJson(tmp / "o/summary.json");
+  EXPECT_EQ(summary["fusion_means"]["subpixel"]["rejected_observations"],
+            static_cast<int>(rows->size()));
+  EXPECT_EQ(summary["fusion_means"]["subpixel"]["targets_with_truth"], 0);
+  EXPECT_TRUE(summary["mean_error_m"].is_null()) << summary.dump();
+  for (const auto& [id, t] : summary["targets"].items()) {
+    EXPECT_FALSE(t.contains("estimate")) << id << ": " << t.dump();
+    EXPECT_FALSE(t["fusions"].contains("subpixel")) << id << ": " << t.dump();
+    EXPECT_TRUE(t["fusions"].contains("kalman")) << id << ": " << t.dump();
+  }
+}
+
 TEST(Merge, SlicesWithAGapAreRefusedNamingTheMissingTrials) {
   TempDir tmp;
   const std::string common = "simulate --trials 2 --iterations 50 --seed 3 ";
@@ -589,13 +640,14 @@ TEST(ExitCodes, UsageErrorsNameTheOptionWithExitCode2) {
   struct Case {
     std::string args, says;
   } cases[] = {
-      {"run --steps 1 --detector-threads 100000", "--detector-threads: must be in [1, 64]"},
+      {"run --steps 1 --detector-threads 100000",
+       "--detector-threads: must be an integer in [1, 64], got 100000"},
       {"run --steps 1 --sigma-px 0", "--sigma-px: must be in (0, 10], got 0"},
       {"replay x --step-mm -1", "--step-mm: must be in (0, 1000], got -1"},
-      {"detector-noise --paths 0", "paths (--paths) must be >= 1"},
-      {"detector-noise --threads 100000", "--threads: must be in [1, 64]"},
+      {"detector-noise --paths 0", "--paths: must be an integer in [1, 10000], got 0"},
+      {"detector-noise --threads 100000", "--threads: must be an integer in [1, 64]"},
       {"calibrate --left a.png --right b.png --min-views 0",
-       "min_views (--min-views) must be >= 2"},
+       "--min-views: must be an integer in [2, 1000000], got 0"},
   };
   for (const Case& c : cases) {
     const auto r = runNbv(c.args + " --out " + (tmp / "o"), tmp);

@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
         const TargetEstimate* e = fusion.find(id);
         if (e && truth.count(id)) t.at[c] = (e->mean - truth[id]).norm();
         if (last_kalman.count(id) && truth.count(id))
-          t.kalman_at[c] = (last_kalman[id].estimate - truth[id]).norm();
+          t.kalman_at[c] = (*last_kalman[id].estimate - truth[id]).norm();
       }
     };
     while (i < rows->size()) {
@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
         if (!e) std::fprintf(stderr, "%s: frame %d: %s\n", dir.c_str(), r.frame, why.c_str());
         tags[r.tag_id];
         if (r.truth) truth[r.tag_id] = *r.truth;
-        last_kalman[r.tag_id] = r;
+        if (r.estimate) last_kalman[r.tag_id] = r;  // rows without an estimate: none yet
       }
     }
     const int last_frame = rows->empty() ? 0 : rows->back().frame;
@@ -183,14 +183,14 @@ int main(int argc, char** argv) {
         dir.c_str());
     for (auto& [id, t] : tags) {
       const TargetEstimate* e = fusion.find(id);
-      if (!e || !truth.count(id)) continue;
+      if (!e || !truth.count(id) || !last_kalman.count(id)) continue;
       const Vec2 err = e->mean - truth[id];
       t.error = err.norm();
       t.nees = neesOf(err, e->cov);
       t.sqrt_trace = std::sqrt(e->cov.trace());
       const ObservationRow& k = last_kalman[id];
-      t.kalman_error = (k.estimate - truth[id]).norm();
-      t.kalman_nees = neesOf(k.estimate - truth[id], k.covariance);
+      t.kalman_error = (*k.estimate - truth[id]).norm();
+      t.kalman_nees = neesOf(*k.estimate - truth[id], *k.covariance);
       std::printf("  %3d  %6.3f %6.2f  %6.3f     | %6.3f %6.3f %6.3f       | %6.3f %8.1f\n", id,
                   1e3 * t.error, t.nees, 1e3 * t.sqrt_trace, 1e3 * t.at[0], 1e3 * t.at[1],
                   1e3 * t.at[2], 1e3 * t.kalman_error, t.kalman_nees);

@@ -130,11 +130,15 @@ TEST(ObservationLog, RowsRoundTripBitForBit) {
     EXPECT_EQ(a.u_right, b.u_right);
     EXPECT_EQ(a.x_left, b.x_left);
     EXPECT_EQ(a.x_right, b.x_right);
-    EXPECT_EQ(a.estimate, b.estimate);
-    EXPECT_EQ(a.covariance(0, 0), b.covariance(0, 0));
-    EXPECT_EQ(a.covariance(0, 1), b.covariance(0, 1));
-    EXPECT_EQ(a.covariance(1, 1), b.covariance(1, 1));
-    EXPECT_EQ(b.covariance(1, 0), b.covariance(0, 1));
+    ASSERT_EQ(a.estimate.has_value(), b.estimate.has_value());
+    ASSERT_EQ(a.covariance.has_value(), b.covariance.has_value());
+    if (a.estimate) {
+      EXPECT_EQ(*a.estimate, *b.estimate);
+      EXPECT_EQ((*a.covariance)(0, 0), (*b.covariance)(0, 0));
+      EXPECT_EQ((*a.covariance)(0, 1), (*b.covariance)(0, 1));
+      EXPECT_EQ((*a.covariance)(1, 1), (*b.covariance)(1, 1));
+      EXPECT_EQ((*b.covariance)(1, 0), (*b.covariance)(0, 1));
+    }
     ASSERT_EQ(a.truth.has_value(), b.truth.has_value());
     if (a.truth) {
       EXPECT_EQ(*a.truth, *b.truth);
@@ -164,8 +168,9 @@ TEST(ObservationLog, RefusingTheLoggedPixelsReproducesTheEstimates) {
     const Mat2 R = r.camera.R_CtoG();
     const TargetEstimate& e = map.update(r.tag_id, R * *p + r.camera.r,
                                          R * cameraCovariance(J, run.noise) * R.transpose());
-    EXPECT_NEAR((e.mean - r.estimate).norm(), 0.0, 1e-12) << "line " << r.line;
-    EXPECT_NEAR((e.cov - r.covariance).norm(), 0.0, 1e-12 * r.covariance.norm())
+    ASSERT_TRUE(r.estimate && r.covariance) << "line " << r.line;
+    EXPECT_NEAR((e.mean - *r.estimate).norm(), 0.0, 1e-12) << "line " << r.line;
+    EXPECT_NEAR((e.cov - *r.covariance).norm(), 0.0, 1e-12 * r.covariance->norm())
         << "line " << r.line;
     // x_* are the quantized u_* of eq. (1).
     EXPECT_EQ(r.x_left, quantize(r.u_left) - run.rig.cx);
@@ -198,7 +203,8 @@ TEST(ObservationLog, WriterRefusesNonFiniteValues) {
   ObservationRow r;
   r.frame = 4;
   r.tag_id = 2;
-  r.estimate.x() = std::nan("");
+  r.estimate = Vec2(std::nan(""), 0.0);
+  r.covariance = Mat2::Identity();
   EXPECT_FALSE(w->append(r, &why));
   EXPECT_EQ(why, dir / "obs.csv" + ": frame 4, tag 2: refusing to log a non-finite value");
   EXPECT_EQ(w->rowsWritten(), 0u);
@@ -248,4 +254,53 @@ TEST(ObservationLogBadInput, RowsWithWrongFieldsNameLineAndColumn) {
   ASSERT_EQ(ok->size(), 1u);
   EXPECT_FALSE((*ok)[0].truth);
   EXPECT_EQ((*ok)[0].u_right, 480.7);
+}
+
+// Issue 21, "no silent garbage": a tag the fusion has not estimated yet (every observation of it
+// rejected so far: updates == 0) was logged as est 0,0 and covariance 0,0,0, as if that were a
+// result. It is now five empty fields, read back as "no estimate", never as zeros.
+TEST(ObservationLog, NoEstimateIsWrittenAsEmptyFieldsNotZeros) {
+  TempDir dir;
+  const SimulatedRun run(2);
+  ASSERT_FALSE(run.rows.empty());
+  StereoMeasurement m;
+  m.u_left = 500.25;
+  m.u_right = 480.75;
+  m.x_left = -11.5;
+  m.x_right = -31.5;
+  const TargetEstimate unseen;  // what a fusion returns for a target it has no estimate of
+  ASSERT_EQ(unseen.updates, 0);
+  const ObservationRow none = makeObservationRow(1, Pose2{}, 7, m, unseen, Vec2(0.5, 1.5));
+  EXPECT_FALSE(none.estimate);
+  EXPECT_FALSE(none.covariance);
+  std::string why;
+  {
+    auto w = ObservationLogWriter::create(dir / "obs.csv", &why);
+    ASSERT_TRUE(w) << why;
+    ASSERT_TRUE(w->writeFrame({run.rows[0], none}, &why)) << why;
+  }
+  const std::string text = readText(dir / "obs.csv");
+  EXPECT_TRUE(contains(text, "\n1,0,0,0,7,500.25,480.75,-11.5,-31.5,,,,,,0.5,1.5\n")) << text;
+  const auto back = readObservationLog(dir / "obs.csv", &why);
+  ASSERT_TRUE(back) << why;
+  ASSERT_EQ(back->size(), 2u);
+  EXPECT_TRUE((*back)[0].estimate && (*back)[0].covariance);
+  EXPECT_FALSE((*back)[1].estimate);
+  EXPECT_FALSE((*back)[1].covariance);
+  EXPECT_EQ((*back)[1].u_left, 500.25);
+  ASSERT_TRUE((*back)[1].truth);
+
+  // Half an estimate is neither: refused by the writer and by the reader.
+  ObservationRow half = none;
+  half.estimate = Vec2(0.1, 0.2);
+  auto w = ObservationLogWriter::create(dir / "half.csv", &why);
+  ASSERT_TRUE(w) << why;
+  EXPECT_FALSE(w->append(half, &why));
+  EXPECT_TRUE(contains(why, "an estimate without its covariance")) << why;
+  const std::string header = std::string(kObservationLogHeader) + "\n";
+  writeText(dir / "partial.csv", header + "0,1,2,0.5,3,500.2,480.7,-11.5,-31.5,0.1,0.2,,,,,\n");
+  EXPECT_FALSE(readObservationLog(dir / "partial.csv", &why));
+  EXPECT_EQ(why, dir / "partial.csv" +
+                     ":2: est_x, est_y, cov_xx, cov_xy and cov_yy must all be empty (no "
+                     "estimate) or all be numbers");
 }

@@ -43,8 +43,9 @@ void expectLogReproducedBySubpixel(const std::string& log, const StereoRig& rig,
   for (const ObservationRow& o : *rows) {
     const TargetEstimate* e = fusion.update(o.tag_id, o.frame, o.camera, o.u_left, o.u_right, &why);
     ASSERT_NE(e, nullptr) << why;
-    EXPECT_LT((e->mean - o.estimate).norm(), 1e-9) << "frame " << o.frame;
-    EXPECT_LT((e->cov - o.covariance).norm(), 1e-9 * o.covariance.norm()) << "frame " << o.frame;
+    ASSERT_TRUE(o.estimate && o.covariance) << "frame " << o.frame;
+    EXPECT_LT((e->mean - *o.estimate).norm(), 1e-9) << "frame " << o.frame;
+    EXPECT_LT((e->cov - *o.covariance).norm(), 1e-9 * o.covariance->norm()) << "frame " << o.frame;
   }
 }
 

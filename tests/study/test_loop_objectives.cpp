@@ -24,8 +24,9 @@ std::map<int, double> errorPerFrame(const std::string& log) {
   EXPECT_TRUE(rows) << why;
   std::map<int, std::pair<double, int>> acc;
   for (const ObservationRow& r : *rows) {
+    if (!r.estimate) continue;  // no estimate of this tag yet
     auto& a = acc[r.frame];
-    a.first += (r.estimate - *r.truth).norm();
+    a.first += (*r.estimate - *r.truth).norm();
     ++a.second;
   }
   std::map<int, double> out;

@@ -1,5 +1,6 @@
 #include "nbv/io/observation_log.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nbv/io/csv.hpp"
@@ -31,8 +32,10 @@ ObservationRow makeObservationRow(int frame, const Pose2& camera, int tag_id,
   row.u_right = measurement.u_right;
   row.x_left = measurement.x_left;
   row.x_right = measurement.x_right;
-  row.estimate = estimate.mean;
-  row.covariance = estimate.cov;
+  if (estimate.updates > 0) {  // otherwise the zeros of a target not yet estimated: none
+    row.estimate = estimate.mean;
+    row.covariance = estimate.cov;
+  }
   row.truth = truth;
   return row;
 }
@@ -63,17 +66,20 @@ std::unique_ptr<ObservationLogWriter> ObservationLogWriter::create(const std::st
 }
 
 bool ObservationLogWriter::append(const ObservationRow& r, std::string* why) {
-  const double values[] = {r.camera.r.x(),     r.camera.r.y(),     r.camera.theta,
-                           r.u_left,           r.u_right,          r.x_left,
-                           r.x_right,          r.estimate.x(),     r.estimate.y(),
-                           r.covariance(0, 0), r.covariance(0, 1), r.covariance(1, 1)};
+  const auto refuse = [&](const std::string& what) {
+    if (why)
+      *why = impl_->out->path() + ": frame " + std::to_string(r.frame) + ", tag " +
+             std::to_string(r.tag_id) + ": refusing to log " + what;
+    return false;
+  };
+  if (r.estimate.has_value() != r.covariance.has_value())
+    return refuse("an estimate without its covariance or a covariance without its estimate");
+  const double values[] = {r.camera.r.x(), r.camera.r.y(), r.camera.theta, r.u_left,
+                           r.u_right,      r.x_left,       r.x_right};
   for (double v : values)
-    if (!std::isfinite(v)) {
-      if (why)
-        *why = impl_->out->path() + ": frame " + std::to_string(r.frame) + ", tag " +
-               std::to_string(r.tag_id) + ": refusing to log a non-finite value";
-      return false;
-    }
+    if (!std::isfinite(v)) return refuse("a non-finite value");
+  if (r.estimate && !(r.estimate->allFinite() && r.covariance->allFinite()))
+    return refuse("a non-finite value");
   if (r.truth && !(std::isfinite(r.truth->x()) && std::isfinite(r.truth->y()))) {
     if (why) *why = impl_->out->path() + ": non-finite ground truth";
     return false;
@@ -81,8 +87,12 @@ bool ObservationLogWriter::append(const ObservationRow& r, std::string* why) {
   csv::Writer& w = *impl_->out;
   w.field(r.frame).field(r.camera.r.x()).field(r.camera.r.y()).field(r.camera.theta);
   w.field(r.tag_id).field(r.u_left).field(r.u_right).field(r.x_left).field(r.x_right);
-  w.field(r.estimate.x()).field(r.estimate.y());
-  w.field(r.covariance(0, 0)).field(r.covariance(0, 1)).field(r.covariance(1, 1));
+  if (r.estimate) {
+    w.field(r.estimate->x()).field(r.estimate->y());
+    w.field((*r.covariance)(0, 0)).field((*r.covariance)(0, 1)).field((*r.covariance)(1, 1));
+  } else {  // no estimate: empty fields, never zeros
+    w.empty().empty().empty().empty().empty();
+  }
   if (r.truth)
     w.field(r.truth->x()).field(r.truth->y());
   else
@@ -162,13 +172,28 @@ bool ObservationLogReader::next(ObservationRow* out, std::string* why) {
   for (std::size_t i = 0; i < 3; ++i)
     if (!csv::parseDouble(f[1 + i], in.at(row, 1 + i, &h), doubles[i], why)) return false;
   if (!csv::parseInt(f[4], in.at(row, 4, &h), &r.tag_id, why)) return false;
-  double cov_xy = 0.0;
-  double* rest[] = {&r.u_left,           &r.u_right,      &r.x_left,
-                    &r.x_right,          &r.estimate.x(), &r.estimate.y(),
-                    &r.covariance(0, 0), &cov_xy,         &r.covariance(1, 1)};
-  for (std::size_t i = 0; i < 9; ++i)
-    if (!csv::parseDouble(f[5 + i], in.at(row, 5 + i, &h), rest[i], why)) return false;
-  r.covariance(0, 1) = r.covariance(1, 0) = cov_xy;
+  double* pixels[] = {&r.u_left, &r.u_right, &r.x_left, &r.x_right};
+  for (std::size_t i = 0; i < 4; ++i)
+    if (!csv::parseDouble(f[5 + i], in.at(row, 5 + i, &h), pixels[i], why)) return false;
+  // est_x, est_y, cov_xx, cov_xy, cov_yy (columns 9..13): all empty (no estimate) or all numbers.
+  const auto empties =
+      std::count_if(f.begin() + 9, f.begin() + 14, [](const std::string& v) { return v.empty(); });
+  if (empties != 0 && empties != 5) {
+    if (why)
+      *why = in.path() + ":" + std::to_string(row.line) +
+             ": est_x, est_y, cov_xx, cov_xy and cov_yy must all be empty (no estimate) or all "
+             "be numbers";
+    return false;
+  }
+  if (empties == 0) {
+    double e[5];
+    for (std::size_t i = 0; i < 5; ++i)
+      if (!csv::parseDouble(f[9 + i], in.at(row, 9 + i, &h), &e[i], why)) return false;
+    r.estimate = Vec2(e[0], e[1]);
+    Mat2 cov;
+    cov << e[2], e[3], e[3], e[4];
+    r.covariance = cov;
+  }
   if (f[14].empty() != f[15].empty()) {
     if (why)
       *why = in.path() + ":" + std::to_string(row.line) +

@@ -237,7 +237,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   }
   st.wall_s = since(t_start);
   st.targets_localized = static_cast<int>(session->estimates().size());
-  st.rejections = session->rejections();
+  st.rejections = session->rejectionsWithFusion();
   session->times().render = st.render_cpu_s;
   session->times().detect = st.detect_cpu_s;
   ok = endSession(*session, loopSummary(st), ok, why);

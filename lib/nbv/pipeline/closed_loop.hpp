@@ -50,7 +50,8 @@ struct RunStats {
   /// Frames where either eye detected a tag.
   int frames_with_detections = 0;
   int targets_localized = 0;  ///< tags with an estimate at the end
-  /// Rejected detections by reason (stereo_association's names, e.g. "non_positive_disparity").
+  /// Rejected detections by reason (stereo_association's names, e.g. "non_positive_disparity"),
+  /// and the observations the driving fusion refused (Session::rejectionsWithFusion).
   std::map<std::string, int> rejections;
   double fps() const { return wall_s > 0 ? frames / wall_s : 0; }
 };

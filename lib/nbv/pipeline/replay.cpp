@@ -146,7 +146,7 @@ bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
   bool ok = replayFrames(*reader, rectifier, *session, progress, stop, t0, &st, why);
   st.wall_s = since(t0);
   st.targets_localized = static_cast<int>(session->estimates().size());
-  st.rejections = session->rejections();
+  st.rejections = session->rejectionsWithFusion();
   ok = endSession(*session, replaySummary(opt, *reader, so.rig, st), ok, why);
   if (stats) *stats = st;
   return ok;

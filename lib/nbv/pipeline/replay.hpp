@@ -31,7 +31,8 @@ struct ReplayStats {
   bool rectified = false, stopped = false;
   double wall_s = 0;
   int targets_localized = 0;  ///< tags with an estimate at the end
-  /// Rejected detections by reason (stereo_association's names, e.g. "non_positive_disparity").
+  /// Rejected detections by reason (stereo_association's names, e.g. "non_positive_disparity"),
+  /// and the observations the driving fusion refused (Session::rejectionsWithFusion).
   std::map<std::string, int> rejections;
 };
 

@@ -168,6 +168,13 @@ double Session::meanTrace() const {
   return estimates().empty() ? std::nan("") : sum / static_cast<double>(estimates().size());
 }
 
+std::map<std::string, int> Session::rejectionsWithFusion() const {
+  std::map<std::string, int> out = rejected_;
+  if (fusion().rejected() > 0)
+    out["rejected_by_" + std::string(toString(fusion().kind())) + "_fusion"] = fusion().rejected();
+  return out;
+}
+
 bool Session::processFrame(int frame, const Pose2& pose, const cv::Mat& left, const cv::Mat& right,
                            const std::vector<TagDetection>& dl, const std::vector<TagDetection>& dr,
                            FrameReport* report, std::string* why) {

@@ -131,6 +131,9 @@ class Session {
   }
   /// Rejected detections so far by reason (stereo_association's names).
   const std::map<std::string, int>& rejections() const { return rejected_; }
+  /// Why observations left no estimate: rejections() and, when the driving fusion refused
+  /// observations it was given, "rejected_by_<fusion>_fusion" with their count.
+  std::map<std::string, int> rejectionsWithFusion() const;
   /// One eye's tracker: the closed loop asks it which windows the next detection reads.
   TagTracker& tracker(Eye eye) { return eye == Eye::Left ? *track_left_ : *track_right_; }
   /// Full-image and window detections so far, both eyes.
