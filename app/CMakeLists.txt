@@ -1,6 +1,12 @@
+# The commands are a library (nbv_cli) so that tests can build nbv's command line and parse it
+# without running a command (tests/app/test_option_ranges.cpp); the executable is main.cpp.
 file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_executable(nbv ${app_srcs})
-target_link_libraries(nbv PRIVATE nbv_options nbv_pipeline nbv_calib CLI11::CLI11)
+list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+add_library(nbv_cli STATIC ${app_srcs})
+target_include_directories(nbv_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(nbv_cli PUBLIC nbv_pipeline nbv_calib CLI11::CLI11 PRIVATE nbv_options)
 # The data folder relative to the executable's own folder (../share/nbv), never an absolute path.
-target_compile_definitions(nbv PRIVATE NBV_DATA_RELDIR="${NBV_DATA_RELDIR}"
-                                       NBV_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(nbv_cli PRIVATE NBV_DATA_RELDIR="${NBV_DATA_RELDIR}"
+                                           NBV_VERSION="${PROJECT_VERSION}")
+add_executable(nbv main.cpp)
+target_link_libraries(nbv PRIVATE nbv_options nbv_cli)

@@ -13,16 +13,23 @@ void BoardArgs::add(CLI::App* sub) {
                   "tagSize, tagSpacing or their snake_case spellings); replaces --cols, --rows, "
                   "--tag-size and --tag-spacing");
   sub->add_option("--cols", cols, "inner corners (chessboard) or tags per row")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxBoardSide));
   sub->add_option("--rows", rows, "inner corners (chessboard) or tags per column")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxBoardSide));
   sub->add_option("--square", square, "chessboard square size (its unit is b's), metres")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxBoardLengthM, true));
   sub->add_option("--tag-size", tag_size, "AprilTag black-square edge, metres")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxBoardLengthM, true));
   sub->add_option("--tag-spacing", tag_spacing, "gap between neighbouring tags, metres")
-      ->capture_default_str();
-  sub->add_option("--first-id", first_id, "id of the grid's first tag")->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxBoardLengthM));
+  sub->add_option("--first-id", first_id, "id of the grid's first tag")
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxTagId));
   tags.add(sub, " (default: tag36h11, border 1 for apriltag and 2 for aprilgrid)");
 }
 

@@ -83,16 +83,21 @@ void addCalibrateCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()
       ->check(kNonEmptyPath);
   sub->add_option("--min-views", args->options.min_views, "usable pairs required")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(2, kMaxCount));
   sub->add_option("--min-points", args->options.min_common_points,
                   "board points seen in both images for a pair to count")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(4, kMaxCount));
   sub->add_option("--outlier-factor", args->options.outlier_factor,
                   "reject views with RMS above this times the median (0: keep all)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0));
   sub->add_option("--alpha", args->options.rectify_alpha,
-                  "stereoRectify alpha: -1 default, 0 valid pixels only, 1 all pixels")
-      ->capture_default_str();
+                  "stereoRectify alpha: -1 default, 0 valid pixels only, 1 all pixels (-1 or "
+                  "[0, 1])")
+      ->capture_default_str()
+      ->check(inRange(-1.0, 1.0));
   sub->add_flag("--zero-tangent", args->options.zero_tangent, "fix tangential distortion at 0");
   sub->add_flag("--quiet", args->quiet, "no per-pair progress lines");
   sub->callback([args, exit_code] { *exit_code = runCalibrate(*args); });

@@ -243,18 +243,24 @@ void addDetectCommand(CLI::App& app, int* exit_code) {
                   "Detector noise file of the subpixel fusion (nbv detector-noise; default: the "
                   "built-in constants)");
   sub->add_option("--sigma-px", a->sigma_px, "Pixel noise sigma of Q (kalman) [px]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx, true));
   sub->add_option("--decimate", a->detector.decimate, "AprilTag quad decimation (1: full)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(1.0, kMaxDecimate));
   sub->add_option("--blur-sigma", a->detector.blur_sigma, "AprilTag quad_sigma (blur) [px]")
-      ->capture_default_str();
-  sub->add_option("--max-hamming", a->detector.max_hamming, "Bits corrected when decoding, 0..2")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 10.0));
+  sub->add_option("--max-hamming", a->detector.max_hamming, "Bits corrected when decoding")
+      ->capture_default_str()
+      ->check(inIntRange(0, 2));
   sub->add_option("--sharpening", a->detector.sharpening, "AprilTag decode_sharpening")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 10.0));
   sub->add_option("--min-margin", a->detector.min_decision_margin,
                   "Stereo: drop detections below this decision margin")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0));
   sub->add_flag("--no-refine-edges", a->no_refine_edges,
                 "Do not snap quad edges to image gradients (the AprilTag regression test's "
                 "setting)");

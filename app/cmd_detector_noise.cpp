@@ -121,25 +121,33 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--sequence", a->sequence,
                   "Recorded sequence with poses.csv and targets.csv instead of a scene");
   sub->add_option("--rig", a->rig, "Rig file of the sequence (default: SEQ/rig.yaml)");
-  sub->add_option("--frames", a->study.frames, "Frames per slowly moving path (>= 3)")
-      ->capture_default_str();
-  sub->add_option("--paths", a->study.paths, "Slowly moving paths")->capture_default_str();
+  sub->add_option("--frames", a->study.frames, "Frames per slowly moving path")
+      ->capture_default_str()
+      ->check(inIntRange(3, kMaxCount));
+  sub->add_option("--paths", a->study.paths, "Slowly moving paths")
+      ->capture_default_str()
+      ->check(inIntRange(1, 10000));
   sub->add_option("--path-kind", a->path_kind,
                   "How the paths move: planned (as nbv run moves: the next-best-view planner on "
                   "the path's own detections) or walk (a random walk looking at the tags)")
       ->check(CLI::IsMember({"planned", "walk"}))
       ->capture_default_str();
   sub->add_option("--random-poses", a->study.random_poses, "Independent random poses")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxCount));
   sub->add_option("--step-mm", a->step_mm, "Travel per frame along a path, mm (the run's step)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxStepMm, true));
   sub->add_option("--outlier-px", a->study.outlier_px,
                   "Residuals beyond this are outliers, left out and counted")
-      ->capture_default_str();
-  sub->add_option("--seed", a->study.seed, "Seed of the poses")->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 100.0, true));
+  sub->add_option("--seed", a->study.seed, "Seed of the poses")
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxSeed));
   sub->add_option("--threads", a->threads, "AprilTag threads")
       ->capture_default_str()
-      ->check(inRange(1, kMaxDetectorThreads));
+      ->check(inIntRange(1, kMaxDetectorThreads));
   a->tags.add(sub, " (default: the scene's; tag36h11 and 1 for a --sequence)");
   sub->add_option("--out", a->out,
                   "Noise file to write (default: out/detector-noise-<time>/noise.yaml)")

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
@@ -104,26 +105,36 @@ void addRenderBoardCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--rig", args->rig, "rig file, or 'defaults' for the paper's rig")
       ->capture_default_str();
   args->board.add(sub);
-  sub->add_option("--views", args->views, "number of stereo pairs")->capture_default_str();
-  sub->add_option("--seed", args->seed, "seed of the board poses")->capture_default_str();
+  sub->add_option("--views", args->views, "number of stereo pairs")
+      ->capture_default_str()
+      ->check(inIntRange(1, 1000));
+  sub->add_option("--seed", args->seed, "seed of the board poses")
+      ->capture_default_str()
+      ->check(inIntRange(0, std::numeric_limits<unsigned>::max()));
   sub->add_option("--out", args->out, "output folder (left_00.png, right_00.png, ...)")
       ->required()
       ->check(kNonEmptyPath);
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_option("--supersample", args->render.supersample, "anti-aliasing factor")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(1, 16));
   sub->add_option("--k1", args->render.k1, "radial lens distortion k1 of both eyes")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(-0.5, 0.5));
   sub->add_option("--k2", args->render.k2, "radial lens distortion k2 of both eyes")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(-0.5, 0.5));
   sub->add_option("--noise", args->render.noise_sigma, "Gaussian image noise, gray levels")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 255.0));
   sub->add_option("--max-tilt", args->max_tilt, "largest board tilt, degrees")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, 89.0));
   sub->add_option("--min-visible", args->min_visible,
                   "fraction of board points inside both images (default: 1 chessboard, 0.5 "
-                  "AprilTag grid)");
+                  "AprilTag grid)")
+      ->check(inRange(0.0, 1.0));
   sub->callback([args, exit_code] { *exit_code = runRenderBoard(*args); });
 }
 

@@ -80,9 +80,11 @@ void addRigCommand(CLI::App& app, int* exit_code) {
   sub->add_option("FILE2", a->file2, "Second file of a pair (cam1/sensor.yaml, right.yaml, ...)");
   sub->add_option("--out", a->out, "Write nbv's rig file here")->check(kNonEmptyPath);
   sub->add_option("--baseline-units", a->baseline_units,
-                  "Metres per unit of the file's translation (e.g. 0.001 for millimetres)");
+                  "Metres per unit of the file's translation (e.g. 0.001 for millimetres)")
+      ->check(inRange(0.0, 1000.0, true));
   sub->add_option("--square", a->square,
-                  "stereo_calib files: the board's square size in metres (their T is in squares)");
+                  "stereo_calib files: the board's square size in metres (their T is in squares)")
+      ->check(inRange(0.0, kMaxBoardLengthM, true));
   sub->add_option("--size", a->size, "Image size WxH when the file has none (stereo_calib)");
   sub->callback([a, exit_code] { *exit_code = runRig(*a); });
 }

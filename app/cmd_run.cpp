@@ -114,7 +114,9 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--scene", a->scene, "Scene file (default: data/scenes/default.yaml)");
   sub->add_option("--rig", a->rig,
                   "Rig overriding the scene's: a file, a pair A,B or a folder (see nbv rig)");
-  sub->add_option("--steps", a->steps, "Observations (frames)")->capture_default_str();
+  sub->add_option("--steps", a->steps, "Observations (frames)")
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxCount));
   sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder")
       ->check(kNonEmptyPath);
   a->session.tag_defaults = " (default: the scene's family and border_bits)";

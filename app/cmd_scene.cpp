@@ -86,11 +86,11 @@ void addSceneCommand(CLI::App& app, int* exit_code) {
                 "Draw tags uniformly in the unit circle, camera 1.5 m west facing east; redrawn "
                 "until every tag is visible and unoccluded from the start");
   sub->add_option("--targets", args->targets, "Number of tags for --random")
-      ->check(CLI::Range(1, 1000));
-  sub->add_option("--seed", args->seed, "Random seed for --random");
+      ->check(inIntRange(1, kMaxSceneTargets));
+  sub->add_option("--seed", args->seed, "Random seed for --random")->check(inIntRange(0, kMaxSeed));
   sub->add_option("--tag-size", args->tag_size,
                   "Printed tag size incl. white border, metres, for --random")
-      ->check(CLI::PositiveNumber);
+      ->check(inRange(0.0, kMaxBoardLengthM, true));
   sub->add_option("--out", args->out, "Scene file to write (YAML)")->check(kNonEmptyPath);
   sub->add_option("--scene", args->scene, "Scene file to check and print (without --random)");
   sub->callback([args, exit_code] { *exit_code = runScene(*args); });

@@ -170,13 +170,19 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
                                  "The paper's Monte-Carlo study (Sec. V): point targets, "
                                  "supremum and centroid objectives against the baselines");
   StudyOptions& s = args->study;
-  sub->add_option("--trials", s.trials, "Trials (random target clusters)")->capture_default_str();
+  sub->add_option("--trials", s.trials, "Trials (random target clusters)")
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxCount));
   sub->add_option("--first-trial", s.first_trial,
                   "Index of the first trial: run a slice of a larger study")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxFirstIndex));
   sub->add_option("--iterations", s.iterations, "Observations per trial after the first")
-      ->capture_default_str();
-  sub->add_option("--seed", s.seed, "Seed of the target layouts")->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(1, 10 * kMaxCount));
+  sub->add_option("--seed", s.seed, "Seed of the target layouts")
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxSeed));
   sub->add_option("--methods", args->methods,
                   "Comma-separated: supremum, centroid, circle, straight, oracle")
       ->capture_default_str();
@@ -188,8 +194,11 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--cell-margin-px", s.cells.margin_px,
                   "Cells: widen each pixel column by this much on both sides [px] (0: exact "
                   "quantization)")
-      ->capture_default_str();
-  sub->add_option("--targets", s.targets, "Targets per trial")->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx));
+  sub->add_option("--targets", s.targets, "Targets per trial")
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxStudyTargets));
   sub->add_option("--step-mm", args->step_mm, "Most travel between observations [mm]")
       ->capture_default_str()
       ->check(inRange(0.0, kMaxStepMm, true));
@@ -198,11 +207,14 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
       ->check(inRange(0.0, kMaxNoisePx, true));
   auto* rho = sub->add_option("--rho", s.planner.flow.rho,
                               "Field-of-view barrier weight (eq. 13) for every fusion (default: "
-                              "per fusion, see the README; the paper's is 1e-5)");
+                              "per fusion, see the README; the paper's is 1e-5)")
+                  ->check(inRange(0.0, kMaxRho));
   sub->add_option("--oracle-objective", args->oracle_objective,
                   "Objective the oracle minimizes: supremum or centroid")
       ->capture_default_str();
-  sub->add_option("--threads", s.threads, "Worker threads (0: all cores)")->capture_default_str();
+  sub->add_option("--threads", s.threads, "Worker threads (0: all cores)")
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxWorkerThreads));
   sub->add_option("--out", args->out, "Output folder (default: a new folder under out/)")
       ->check(kNonEmptyPath);
   sub->add_flag("--force", args->force,

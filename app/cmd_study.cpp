@@ -204,20 +204,27 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
       "The rendered study: random layouts, every method and fusion, through render + detect");
   RenderedStudyOptions& s = args->study;
   SessionArgs& se = args->session;
-  auto* scenes =
-      sub->add_option("--scenes", s.scenes, "Scenes (random layouts)")->capture_default_str();
+  auto* scenes = sub->add_option("--scenes", s.scenes, "Scenes (random layouts)")
+                     ->capture_default_str()
+                     ->check(inIntRange(1, kMaxCount));
   auto* first = sub->add_option("--first-scene", s.first_scene,
                                 "Seed of the first scene (scene i is nbv scene --random --seed "
                                 "i): run a slice of a larger study")
-                    ->capture_default_str();
+                    ->capture_default_str()
+                    ->check(inIntRange(0, kMaxFirstIndex));
   sub->add_option("--scene", args->scene_files,
                   "Scene files instead of random layouts (scene i is the i-th file, from 0; "
                   "--first-scene and --scenes then slice the list)")
       ->expected(1, -1);
-  sub->add_option("--targets", s.layout.n_targets, "Tags per scene")->capture_default_str();
+  sub->add_option("--targets", s.layout.n_targets, "Tags per scene")
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxSceneTargets));
   sub->add_option("--tag-size", s.layout.tag_size_m, "Printed tag size incl. white border [m]")
-      ->capture_default_str();
-  sub->add_option("--steps", s.steps, "Frames per run")->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxBoardLengthM, true));
+  sub->add_option("--steps", s.steps, "Frames per run")
+      ->capture_default_str()
+      ->check(inIntRange(1, kMaxCount));
   sub->add_option("--methods", args->methods,
                   "Comma-separated: supremum, centroid, circle, straight, oracle")
       ->capture_default_str();
@@ -233,21 +240,28 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
                   "Detector noise file of the subpixel fusion (default: the built-in constants)");
   sub->add_option("--cell-margin-px", se.cell_margin_px,
                   "Cells: widen each detected pixel column by this much on both sides [px]")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx));
   sub->add_option("--step-mm", se.step_mm, "Most travel between observations [mm]")
-      ->capture_default_str();
-  sub->add_option("--sigma-px", se.sigma_px, "Pixel noise sigma of Q [px]")->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxStepMm, true));
+  sub->add_option("--sigma-px", se.sigma_px, "Pixel noise sigma of Q [px]")
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx, true));
   se.rho_option = sub->add_option("--rho", se.rho,
                                   "Field-of-view barrier weight (eq. 13) for every fusion "
-                                  "(default: per fusion, as nbv run)");
+                                  "(default: per fusion, as nbv run)")
+                      ->check(inRange(0.0, kMaxRho));
   se.modes.add(sub);
   sub->add_option("--decimate", se.decimate, "AprilTag quad decimation (1: full resolution)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(1.0, kMaxDecimate));
   sub->add_flag("--full-frame", se.full_frame, "Detect on the whole image every frame");
   sub->add_option("--threads", s.threads,
                   "Closed loops run side by side (0: all cores); each renders its eyes in turn, "
                   "one loop alone renders them in parallel")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxWorkerThreads));
   sub->add_option("--out", se.out, "Output folder (default: a new folder under out/)");
   sub->add_flag("--force", se.force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");

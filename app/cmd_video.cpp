@@ -58,7 +58,9 @@ void addVideoCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--out", a->out, "Video file to write (FILE.mp4)")
       ->required()
       ->check(kNonEmptyPath);
-  sub->add_option("--fps", a->fps, "Frame rate [frames/s]")->capture_default_str();
+  sub->add_option("--fps", a->fps, "Frame rate [frames/s]")
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0, true));
   sub->add_flag("--force", a->force, "Replace an existing --out file");
   sub->add_flag("--quiet", a->quiet, "No progress line");
   sub->callback([a, exit_code] { *exit_code = runVideo(*a); });

@@ -1,10 +1,12 @@
 #include <fnmatch.h>
 #include <unistd.h>
 
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -56,10 +58,26 @@ const CLI::Validator kNonEmptyPath(
     },
     "PATH");
 
+namespace {
+/// A bound as --help shows it: an integer without exponent (1000000, not 1e+06), otherwise the
+/// shortest form that reads back as the same double (0.001, 1e-05).
+std::string boundText(double v) {
+  char buf[32];
+  if (v == std::floor(v) && std::abs(v) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+}  // namespace
+
 CLI::Validator inRange(double lo, double hi, bool lo_open) {
-  std::ostringstream range;
-  range << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
-  const std::string text = range.str();
+  const std::string text =
+      std::string(lo_open ? "(" : "[") + boundText(lo) + ", " + boundText(hi) + "]";
   return CLI::Validator(
       [lo, hi, lo_open, text](std::string& value) {
         double v = 0.0;
@@ -69,6 +87,28 @@ CLI::Validator inRange(double lo, double hi, bool lo_open) {
         if (number && std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi)
           return std::string();
         return "must be in " + text + ", got " + value;
+      },
+      "in " + text);
+}
+
+CLI::Validator inIntRange(long long lo, unsigned long long hi) {
+  const std::string text = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [lo, hi, text](std::string& value) {
+        const char* begin = value.data();
+        const char* end = begin + value.size();
+        bool ok = false;
+        if (!value.empty() && value[0] == '-') {
+          long long v = 0;
+          const auto r = std::from_chars(begin, end, v);
+          ok = r.ec == std::errc() && r.ptr == end && v >= lo;
+        } else {
+          unsigned long long v = 0;
+          const auto r = std::from_chars(begin, end, v);
+          ok = r.ec == std::errc() && r.ptr == end && v <= hi &&
+               (lo <= 0 || v >= static_cast<unsigned long long>(lo));
+        }
+        return ok ? std::string() : "must be an integer in " + text + ", got " + value;
       },
       "in " + text);
 }
@@ -124,6 +164,9 @@ bool warnNothingLocalized(const std::string& command, const std::string& source,
     std::cerr << "; the disparities are negative: are the left and right images swapped?";
   else if (top == "one_image_only")
     std::cerr << "; no tag was seen by both cameras";
+  else if (top == "rejected_by_subpixel_fusion")
+    std::cerr << "; the subpixel fusion refused every observation (does the --noise file's "
+                 "mean_px fit these cameras?)";
   std::cerr << "\n";
   return true;
 }
@@ -312,12 +355,15 @@ void TagArgs::add(CLI::App* sub, const std::string& defaults) {
   family_option = sub->add_option("--family", family,
                                   "AprilTag family of the tags: " + tagFamilyList() +
                                       (defaults.empty() ? " (default: tag36h11)" : defaults));
-  border_option = sub->add_option(
-      "--border-bits", border_bits,
-      "Width of the tags' black border in bits: 1 as the AprilTag library prints its families, "
-      "2 for Kalibr's aprilgrid (tag36h11 with a 2-bit border; classic square families only). "
-      "Never 2 on stock 1-bit tags: it finds wrongly sized quads there" +
-          (defaults.empty() ? std::string(" (default: 1)") : defaults));
+  border_option =
+      sub->add_option("--border-bits", border_bits,
+                      "Width of the tags' black border in bits: 1 as the AprilTag library prints "
+                      "its families, "
+                      "2 for Kalibr's aprilgrid (tag36h11 with a 2-bit border; classic square "
+                      "families only). "
+                      "Never 2 on stock 1-bit tags: it finds wrongly sized quads there" +
+                          (defaults.empty() ? std::string(" (default: 1)") : defaults))
+          ->check(inIntRange(1, kMaxBorderBits));
 }
 
 bool TagArgs::resolve(std::string* family_out, int* border_bits_out, std::string* why) const {
@@ -361,7 +407,8 @@ void SessionArgs::add(CLI::App* sub) {
   sub->add_option("--cell-margin-px", cell_margin_px,
                   "Cells: widen each detected pixel column by this much on both sides [px] (the "
                   "detector's error)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(inRange(0.0, kMaxNoisePx));
   sub->add_option("--step-mm", step_mm,
                   "Most travel between observations [mm] (at most the distance from the start to "
                   "the farthest tag)")
@@ -372,16 +419,18 @@ void SessionArgs::add(CLI::App* sub) {
       ->check(inRange(0.0, kMaxNoisePx, true));
   rho_option = sub->add_option("--rho", rho,
                                "Field-of-view barrier weight (eq. 13) (default: the --fusion's, "
-                               "see the README; the paper's is 1e-5)");
+                               "see the README; the paper's is 1e-5)")
+                   ->check(inRange(0.0, kMaxRho));
   sub->add_option("--out", out, "Output folder (default: a new folder under out/)")
       ->check(kNonEmptyPath);
   sub->add_option("--dump-frames", dump_every,
                   "Write annotated frames every N frames (N = 1 when given without a value)")
       ->expected(0, 1)
-      ->default_str("1");
+      ->default_str("1")
+      ->check(inIntRange(0, kMaxCount));
   sub->add_option("--detector-threads", detector_threads, "AprilTag worker threads per eye")
       ->capture_default_str()
-      ->check(inRange(1, kMaxDetectorThreads));
+      ->check(inIntRange(1, kMaxDetectorThreads));
   sub->add_flag("--force", force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_flag("--quiet", quiet, "No progress line");
@@ -393,7 +442,7 @@ void SessionArgs::add(CLI::App* sub) {
       ->check(inRange(0.0, 1000.0, true));
   sub->add_option("--video-every", video_every, "Put every N-th frame into the --video file")
       ->capture_default_str()
-      ->check(inRange(1, 1e9));
+      ->check(inIntRange(1, kMaxCount));
   sub->add_flag("--full-frame", full_frame,
                 "Detect on the whole image every frame (default: around the previous frame's tags, "
                 "with a whole-image detection every 30 frames)");
@@ -513,10 +562,10 @@ void RigArgs::add(CLI::App* sub) {
                   "Rig calibration: a file, a pair A,B or a folder, in any format nbv rig reads");
   sub->add_option("--width", width, "Image width [px]")
       ->capture_default_str()
-      ->check(inRange(kMinImageSide, kMaxImageSide));
+      ->check(inIntRange(kMinImageSide, kMaxImageSide));
   sub->add_option("--height", height, "Image height [px]")
       ->capture_default_str()
-      ->check(inRange(kMinImageSide, kMaxImageSide));
+      ->check(inIntRange(kMinImageSide, kMaxImageSide));
   sub->add_option("--fov-deg", fov_deg, "Horizontal field of view [deg]")
       ->capture_default_str()
       ->check(inRange(kMinFovDeg, kMaxFovDeg));

@@ -1,122 +1,26 @@
 // nbv: active target localization with a stereo camera (Freundlich, Mordohai, Zavlanos).
 // Exit codes: 0 success, 1 runtime error (a file that cannot be read or written, ...), 2 usage
 // error (one line naming the option, value or command, then the usage), 130 stopped by Ctrl-C.
-#include <cstdlib>
-#include <filesystem>
 #include <iostream>
-#include <iterator>
-#include <sstream>
 #include <string>
-#include <system_error>
 #include <vector>
 
 #include "commands.hpp"
 
-namespace nbv::app {
-
-std::string dataDir() {
-  if (const char* env = std::getenv("NBV_DATA"); env && *env) return env;
-  // Relative to the executable: <prefix>/bin/nbv -> <prefix>/share/nbv (in the build tree, a link
-  // to the source tree's data/ at the same place).
-  std::error_code ec;
-  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-  if (ec) return (std::filesystem::path("..") / NBV_DATA_RELDIR).string();
-  return (exe.parent_path() / NBV_DATA_RELDIR).lexically_normal().string();
-}
-
-namespace {
-
-/// The subcommand given on the command line (the top-level app when none was recognized).
-const CLI::App* givenCommand(const CLI::App& app) {
-  const auto given = app.get_subcommands();
-  return given.empty() ? &app : given.front();
-}
-
-std::string commandPath(const CLI::App& app, const CLI::App* cmd) {
-  return cmd == &app ? std::string("nbv") : "nbv " + cmd->get_name();
-}
-
-std::string commandNames(const CLI::App& app) {
-  std::string names;
-  for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; }))
-    names += (names.empty() ? "" : ", ") + s->get_name();
-  return names;
-}
-
-void printUsage(const CLI::App& app, const CLI::App* cmd) {
-  const std::string path = commandPath(app, cmd);
-  std::cerr << CLI::Formatter().make_usage(cmd, path) << "Run '" << path
-            << " --help' for the options.\n";
-}
-
-std::string unknownArgument(const std::string& arg) {
-  return (arg.size() > 1 && arg[0] == '-' ? "unknown option '" : "unexpected argument '") + arg +
-         "'";
-}
-
-/// One line naming what was wrong: CLI11's message, made specific where it is not.
-std::string describe(const CLI::ParseError& e, const CLI::App& app, const CLI::App* cmd,
-                     const std::vector<std::string>& args) {
-  const std::string what = e.what();
-  if (cmd == &app) {  // no known command: name the word given instead, if any
-    for (const std::string& a : args) {
-      if (a.empty() || a == "--help" || a == "-h" || a == "--version") continue;
-      if (a[0] != '-') return "unknown command '" + a + "' (commands: " + commandNames(app) + ")";
-      return unknownArgument(a);
-    }
-    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::RequiredError))
-      return "a command is required (one of: " + commandNames(app) + ")";
-  }
-  if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::ExtrasError)) {
-    // "The following argument(s) was/were not expected: c b a" (CLI11 lists them last first).
-    const auto colon = what.find(": ");
-    if (colon != std::string::npos) {
-      std::istringstream words(what.substr(colon + 2));
-      std::vector<std::string> extras{std::istream_iterator<std::string>(words), {}};
-      if (!extras.empty()) {
-        std::string line = unknownArgument(extras.back());
-        if (extras.size() > 1) line += " (and " + std::to_string(extras.size() - 1) + " more)";
-        return line;
-      }
-    }
-  }
-  return what;
-}
-
-}  // namespace
-}  // namespace nbv::app
-
 int main(int argc, char** argv) {
   using namespace nbv::app;
-  CLI::App app{"nbv: next-best-view control of a stereo camera for target localization"};
-  app.set_version_flag("--version", std::string("nbv ") + NBV_VERSION);
-  app.require_subcommand(1);
+  CLI::App app;
   int exit_code = 0;
-  addSimulateCommand(app, &exit_code);
-  addSceneCommand(app, &exit_code);
-  addRenderCommand(app, &exit_code);
-  addRunCommand(app, &exit_code);
-  addReplayCommand(app, &exit_code);
-  addCalibrateCommand(app, &exit_code);
-  addRenderBoardCommand(app, &exit_code);
-  addRigCommand(app, &exit_code);
-  addVideoCommand(app, &exit_code);
-  addDetectorNoiseCommand(app, &exit_code);
-  addStudyCommand(app, &exit_code);
-  addDetectCommand(app, &exit_code);
+  addCommands(app, &exit_code);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    const CLI::App* cmd = givenCommand(app);
-    const std::vector<std::string> args(argv + 1, argv + argc);
-    std::cerr << commandPath(app, cmd) << ": error: " << describe(e, app, cmd, args) << "\n";
-    printUsage(app, cmd);
-    return 2;
+    return reportUsageError(e, app, std::vector<std::string>(argv + 1, argv + argc), std::cerr);
   } catch (const std::exception& e) {
     std::cerr << "nbv: error: " << e.what() << "\n";
     return 1;
   }
-  if (exit_code == 2) printUsage(app, givenCommand(app));  // a command's own usage error
+  if (exit_code == 2) printCommandUsage(app);  // a command's own usage error
   return exit_code;
 }

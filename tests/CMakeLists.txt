@@ -7,6 +7,8 @@ set(NBV_TEST_LIBS_viz nbv_viz)
 set(NBV_TEST_LIBS_render nbv_render nbv_detect nbv_io PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_detect nbv_detect nbv_render PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_calib nbv_calib nbv_detect PkgConfig::APRILTAG)
+# app: nbv's command line itself (nbv_cli), built and parsed in-process, besides the executable.
+set(NBV_TEST_LIBS_app nbv_cli nbv_pipeline nbv_calib)
 
 if(NBV_BUILD_IO)
   add_subdirectory(support)

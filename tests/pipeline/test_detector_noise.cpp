@@ -197,10 +197,13 @@ TEST(DetectorNoiseCommand, BadInputGetsAClearError) {
   EXPECT_NE(r.err.find("nope.yaml"), std::string::npos) << r.err;
   r = runNbv("detector-noise --frames 0 --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("frames (--frames) must be >= 3"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--frames: must be an integer in [3, 1000000], got 0"), std::string::npos)
+      << r.err;
   r = runNbv("detector-noise --random-poses -1 --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("random poses"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--random-poses: must be an integer in [0, 1000000], got -1"),
+            std::string::npos)
+      << r.err;
   r = runNbv("detector-noise --path-kind circle --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--path-kind"), std::string::npos) << r.err;

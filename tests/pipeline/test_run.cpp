@@ -38,9 +38,10 @@ struct FrameStats {
 std::map<int, FrameStats> perFrame(const std::vector<ObservationRow>& rows) {
   std::map<int, FrameStats> out;
   for (const ObservationRow& r : rows) {
+    if (!r.estimate) continue;  // no estimate of this tag yet
     FrameStats& s = out[r.frame];
-    s.mean_error += (r.estimate - *r.truth).norm();
-    s.worst_trace = std::max(s.worst_trace, r.covariance.trace());
+    s.mean_error += (*r.estimate - *r.truth).norm();
+    s.worst_trace = std::max(s.worst_trace, r.covariance->trace());
     ++s.tags;
   }
   for (auto& [f, s] : out) s.mean_error /= s.tags;
@@ -90,8 +91,9 @@ TEST(Run, DefaultSceneConvergesAndTheLogReproducesItsEstimates) {
     EXPECT_EQ(m->x_left, o.x_left);
     EXPECT_EQ(m->x_right, o.x_right);
     const TargetEstimate& e = map.update(o.tag_id, m->x_G, m->U_G);
-    EXPECT_LT((e.mean - o.estimate).norm(), 1e-9) << "frame " << o.frame;
-    EXPECT_LT((e.cov - o.covariance).norm(), 1e-9 * o.covariance.norm()) << "frame " << o.frame;
+    ASSERT_TRUE(o.estimate && o.covariance) << "frame " << o.frame;
+    EXPECT_LT((e.mean - *o.estimate).norm(), 1e-9) << "frame " << o.frame;
+    EXPECT_LT((e.cov - *o.covariance).norm(), 1e-9 * o.covariance->norm()) << "frame " << o.frame;
     ASSERT_TRUE(o.truth.has_value());
     EXPECT_EQ(*o.truth, scene->findTag(o.tag_id)->position);
   }
@@ -120,8 +122,9 @@ TEST(Run, CellsDriveAndSummaryReportsBothFusions) {
     ASSERT_TRUE(m) << why;
     const TargetEstimate& e = cells.update(o.tag_id, Observation{o.camera, *m});
     kalman.update(o.tag_id, Observation{o.camera, *m});
-    EXPECT_LT((e.mean - o.estimate).norm(), 1e-9) << "frame " << o.frame;
-    EXPECT_LT((e.cov - o.covariance).norm(), 1e-9 * o.covariance.norm()) << "frame " << o.frame;
+    ASSERT_TRUE(o.estimate && o.covariance) << "frame " << o.frame;
+    EXPECT_LT((e.mean - *o.estimate).norm(), 1e-9) << "frame " << o.frame;
+    EXPECT_LT((e.cov - *o.covariance).norm(), 1e-9 * o.covariance->norm()) << "frame " << o.frame;
     ASSERT_TRUE(cells.setOf(o.tag_id)->contains(*o.truth, 1e-9)) << "frame " << o.frame;
   }
   const auto s = nlohmann::json::parse(readText(tmp / "run/summary.json"));
@@ -222,8 +225,8 @@ TEST(Run, BadInputIsAClearError) {
   } cases[] = {
       {"--scene " + tmp / "missing.yaml", "missing.yaml"},
       {"--objective bogus", "bogus"},
-      {"--steps 0", "--steps: the number of frames must be >= 1, got 0"},
-      {"--dump-frames -1", "--dump-frames: the frame dump interval must be >= 0"},
+      {"--steps 0", "--steps: must be an integer in [1, 1000000], got 0"},
+      {"--dump-frames -1", "--dump-frames: must be an integer in [0, 1000000], got -1"},
       {"--rig " + tmp / "norig.yaml", "norig.yaml"},
       {"--step-mm -1", "step"},
   };

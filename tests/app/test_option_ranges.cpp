@@ -1,0 +1,165 @@
+// Issue 21, defects #25 and #26 for every option at once: every option of every nbv subcommand that
+// takes a number shows its range in --help, its default lies inside it, and a value outside it or
+// not a number is a usage error (exit code 2) whose message names the option as the user typed
+// it. The options are found by walking nbv's own command line (addCommands, the CLI11 app the
+// executable parses), so an option added later without a range fails here. Only the parse runs
+// (the commands' callbacks are replaced): one process, well under a second.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <optional>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+
+namespace {
+
+/// nbv's command line, parsed without running a command.
+struct Cli {
+  CLI::App app;
+  int exit_code = 0;
+  Cli() {
+    nbv::app::addCommands(app, &exit_code);
+    for (CLI::App* sub : commands()) sub->callback([] {});
+  }
+  std::vector<CLI::App*> commands() {
+    return app.get_subcommands([](CLI::App*) { return true; });
+  }
+};
+
+/// The option's value type as CLI11 names it (the type name up to the first ':').
+std::string baseType(const CLI::Option* o) {
+  const std::string t = o->get_type_name();
+  return t.substr(0, t.find(':'));
+}
+
+/// Options that take a number: an INT, UINT or FLOAT value (flags take none).
+bool takesNumber(const CLI::Option* o) {
+  const std::string t = baseType(o);
+  return o->get_type_size() > 0 && (t == "INT" || t == "UINT" || t == "FLOAT" || t == "NUMBER");
+}
+
+/// The range the option shows (inRange, inIntRange: "in [lo, hi]" or "in (lo, hi]").
+struct Range {
+  bool lo_open = false;
+  long double lo = 0, hi = 0;
+};
+std::optional<Range> shownRange(const std::string& type_name) {
+  static const std::regex range(R"(in ([\[(])([^,\]]+), ([^\]]+)\])");
+  std::smatch m;
+  if (!std::regex_search(type_name, m, range)) return std::nullopt;
+  Range r;
+  r.lo_open = m[1] == "(";
+  r.lo = std::stold(m[2].str());
+  r.hi = std::stold(m[3].str());
+  return r;
+}
+
+/// The names a user can type for the option: --long and -s (the positional name if it has none).
+std::vector<std::string> typedNames(const CLI::Option* o) {
+  std::vector<std::string> names;
+  for (const std::string& l : o->get_lnames()) names.push_back("--" + l);
+  for (const std::string& s : o->get_snames()) names.push_back("-" + s);
+  return names;
+}
+
+std::string numberText(long double v, bool integer) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, integer ? "%.0Lf" : "%.17Lg", v);
+  return buf;
+}
+
+/// Values every numeric option must refuse: not numbers, absurd, and just outside its range.
+std::vector<std::string> badValues(const CLI::Option* o, const Range& r) {
+  const bool integer = baseType(o) != "FLOAT";
+  return {"abc",
+          "nan",
+          "1e300",
+          "-1e300",
+          numberText(r.lo_open ? r.lo : r.lo - 1, integer),
+          numberText(r.hi + 1, integer)};
+}
+
+std::string firstLine(const std::string& s) {
+  return s.substr(0, s.find('\n'));
+}
+
+TEST(OptionRanges, EveryNumericOptionShowsItsRangeInHelpWithItsDefaultInside) {
+  Cli cli;
+  int numeric = 0;
+  for (CLI::App* sub : cli.commands()) {
+    const std::string help = sub->help();
+    for (const CLI::Option* o : sub->get_options()) {
+      if (!takesNumber(o)) continue;
+      ++numeric;
+      const std::string where = "nbv " + sub->get_name() + " " + o->get_name();
+      const auto range = shownRange(o->get_type_name());
+      EXPECT_TRUE(range) << where << ": no range in its type '" << o->get_type_name() << "'";
+      // --help shows it on the option's line.
+      bool shown = false;
+      std::istringstream lines(help);
+      for (std::string line; std::getline(lines, line);)
+        if (line.find(o->get_name() + " ") != std::string::npos &&
+            line.find(o->get_type_name()) != std::string::npos)
+          shown = true;
+      EXPECT_TRUE(shown) << where << ": --help does not show '" << o->get_type_name() << "':\n"
+                         << help;
+      const std::string d = o->get_default_str();
+      if (!range || d.empty()) continue;
+      const long double v = std::stold(d);
+      EXPECT_TRUE((range->lo_open ? v > range->lo : v >= range->lo) && v <= range->hi)
+          << where << ": the default " << d << " is outside " << o->get_type_name();
+    }
+  }
+  EXPECT_GT(numeric, 0);
+}
+
+TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped) {
+  Cli all;
+  for (CLI::App* sub : all.commands()) {
+    for (const CLI::Option* o : sub->get_options()) {
+      if (!takesNumber(o)) continue;
+      const auto range = shownRange(o->get_type_name());
+      if (!range) continue;  // reported by the test above
+      std::vector<std::string> names = typedNames(o);
+      const bool positional = names.empty();
+      if (positional) names.push_back(o->get_name());
+      for (const std::string& name : names) {
+        for (const std::string& value : badValues(o, *range)) {
+          // --name value, and --name=value for a long name. (An option whose value may be left
+          // out, --dump-frames, takes a separate word only when no positional wants it: its
+          // value is given as --name=value.)
+          std::vector<std::vector<std::string>> forms;
+          if (positional)
+            forms.push_back({sub->get_name(), value});
+          else if (o->get_expected_min() > 0)
+            forms.push_back({sub->get_name(), name, value});
+          if (name.rfind("--", 0) == 0) forms.push_back({sub->get_name(), name + "=" + value});
+          for (const std::vector<std::string>& args : forms) {
+            std::string line;
+            for (const std::string& a : args) line += (line.empty() ? "" : " ") + a;
+            Cli cli;
+            try {
+              cli.app.parse(line, false);
+              ADD_FAILURE() << "nbv " << line << ": accepted";
+            } catch (const CLI::ParseError& e) {
+              std::ostringstream err;
+              EXPECT_EQ(nbv::app::reportUsageError(e, cli.app, args, err), 2) << line;
+              // The first line is the error; the usage after it lists options of its own.
+              const std::string message = firstLine(err.str());
+              EXPECT_NE(message.find(positional ? value : name), std::string::npos)
+                  << "nbv " << line << ": " << err.str();
+              EXPECT_NE(message.find(value), std::string::npos)
+                  << "nbv " << line << ": " << err.str();
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+}  // namespace
