@@ -188,8 +188,6 @@ int runDetect(const DetectArgs& a) {
   PairDetectionOptions o;
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
-  if (!(a.sigma_px > 0.0) || !std::isfinite(a.sigma_px))
-    return fail("detect", "--sigma-px must be > 0, got " + std::to_string(a.sigma_px), 2);
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
     if (!model) return fail("detect", "--noise " + why, 2);

@@ -41,7 +41,6 @@ int runDetectorNoise(const NoiseArgs& a) {
   std::string why;
   if (!a.scene.empty() && !a.sequence.empty())
     return fail("detector-noise", "give either --scene or --sequence, not both", 2);
-  if (a.threads < 1) return fail("detector-noise", "--threads must be >= 1", 2);
   DetectorNoiseStudyOptions opt = a.study;
   opt.detector.threads = a.threads;
   opt.step_m = 1e-3 * a.step_mm;

@@ -55,10 +55,6 @@ int runRenderBoard(const RenderBoardArgs& a) {
               << " needs a canvas of more than 400 Mpx; lower --supersample\n";
     return 2;
   }
-  if (a.views < 1 || a.views > 1000) {
-    std::cerr << "nbv render-board: error: --views must be in 1..1000 (got " << a.views << ")\n";
-    return 2;
-  }
   if (const int c = prepareOutputDir("--out", a.out, a.force, kRenderBoardOutputs, &why))
     return fail("render-board", why, c);
   calib::PoseSamplerOptions sampler;

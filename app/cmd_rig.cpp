@@ -30,8 +30,6 @@ bool parseSize(const std::string& text, cv::Size* out) {
 
 int runRig(const RigCmdArgs& a) {
   RigReadOptions o;
-  if (a.baseline_units < 0.0 || a.square < 0.0)
-    return fail("rig", "--baseline-units and --square must be > 0", 2);
   o.baseline_units_m = a.baseline_units;
   o.square_m = a.square;
   if (!a.size.empty()) {

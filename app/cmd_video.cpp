@@ -20,8 +20,6 @@ struct VideoArgs {
 
 int runVideo(const VideoArgs& a) {
   std::string why;
-  if (!(a.fps > 0.0 && a.fps <= 1000.0))
-    return fail("video", "--fps must be in (0, 1000], got " + std::to_string(a.fps), 2);
   std::error_code ec;
   if (fs::exists(a.out, ec) && !a.force)
     return fail("video", "--out " + a.out + ": the file exists (--force replaces it)", 2);

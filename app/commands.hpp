@@ -211,9 +211,10 @@ struct SessionArgs {
 /// --video of run and replay: a video of the session's annotated frames.
 class VideoOutput {
  public:
-  /// Without --video, does nothing. Otherwise checks --video-fps, --video-every and that the file
-  /// does not exist (unless --force): 2 with *why naming the option otherwise; creates the file's
-  /// folder (1 with *why on failure) and hooks the writer into *s. 0 when ready.
+  /// Without --video, does nothing. Otherwise checks that the file does not exist (unless
+  /// --force; --video-fps and --video-every are checked by their ranges): 2 with *why naming the
+  /// option otherwise; creates the file's folder (1 with *why on failure) and hooks the writer
+  /// into *s. 0 when ready.
   int attach(const SessionArgs& args, SessionOptions* s, std::string* why);
   /// Finishes the file. False with *why when it could not be written. True without --video.
   bool finish(std::string* why);

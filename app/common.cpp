@@ -97,6 +97,10 @@ CLI::Validator inIntRange(long long lo, unsigned long long hi) {
       [lo, hi, text](std::string& value) {
         const char* begin = value.data();
         const char* end = begin + value.size();
+        // CLI11 then reads it with strtoll base 0: "010" would be 8, so a leading zero is refused.
+        const std::size_t first_digit = !value.empty() && value[0] == '-' ? 1 : 0;
+        if (value.size() > first_digit + 1 && value[first_digit] == '0')
+          return "must be an integer in " + text + " (decimal, no leading zero), got " + value;
         bool ok = false;
         if (!value.empty() && value[0] == '-') {
           long long v = 0;
@@ -517,14 +521,6 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
 
 int VideoOutput::attach(const SessionArgs& args, SessionOptions* s, std::string* why) {
   if (args.video.empty()) return 0;
-  if (!(args.video_fps > 0.0 && args.video_fps <= 1000.0)) {
-    *why = "--video-fps must be in (0, 1000], got " + std::to_string(args.video_fps);
-    return 2;
-  }
-  if (args.video_every < 1) {
-    *why = "--video-every must be >= 1, got " + std::to_string(args.video_every);
-    return 2;
-  }
   std::error_code ec;
   if (fs::exists(args.video, ec) && !args.force) {
     *why = "--video " + args.video + ": the file exists (--force replaces it)";
@@ -580,10 +576,6 @@ std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
     const auto rf = loadRigFile(file, why);
     if (!rf) return std::nullopt;
     return rf->rig;
-  }
-  if (!(fov_deg > 0.0 && fov_deg < 179.0)) {
-    *why = "--fov-deg must be in (0, 179), got " + std::to_string(fov_deg);
-    return std::nullopt;
   }
   rig.image_width = width;
   rig.image_height = height;

@@ -75,12 +75,15 @@ std::string numberText(long double v, bool integer) {
 /// Values every numeric option must refuse: not numbers, absurd, and just outside its range.
 std::vector<std::string> badValues(const CLI::Option* o, const Range& r) {
   const bool integer = baseType(o) != "FLOAT";
-  return {"abc",
-          "nan",
-          "1e300",
-          "-1e300",
-          numberText(r.lo_open ? r.lo : r.lo - 1, integer),
-          numberText(r.hi + 1, integer)};
+  std::vector<std::string> values{"abc",
+                                  "nan",
+                                  "1e300",
+                                  "-1e300",
+                                  numberText(r.lo_open ? r.lo : r.lo - 1, integer),
+                                  numberText(r.hi + 1, integer)};
+  // CLI11 reads an integer with base detection ("010" is 8): a leading zero is refused.
+  if (integer && r.hi >= 10) values.push_back("010");
+  return values;
 }
 
 std::string firstLine(const std::string& s) {
