@@ -3,12 +3,12 @@
 // not a number is a usage error (exit code 2) whose message names the option as the user typed
 // it. The options are found by walking nbv's own command line (addCommands, the CLI11 app the
 // executable parses), so an option added later without a range fails here. Only the parse runs
-// (the commands' callbacks are replaced): one process, well under a second.
+// (the commands' callbacks are replaced): one process, well under a second. A value inside the
+// range must parse, as a control.
 #include <gtest/gtest.h>
 
 #include <cstdio>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -48,14 +48,24 @@ struct Range {
   long double lo = 0, hi = 0;
 };
 std::optional<Range> shownRange(const std::string& type_name) {
-  static const std::regex range(R"(in ([\[(])([^,\]]+), ([^\]]+)\])");
-  std::smatch m;
-  if (!std::regex_search(type_name, m, range)) return std::nullopt;
-  Range r;
-  r.lo_open = m[1] == "(";
-  r.lo = std::stold(m[2].str());
-  r.hi = std::stold(m[3].str());
-  return r;
+  for (const char* open : {"in [", "in ("}) {
+    const auto at = type_name.find(open);
+    if (at == std::string::npos) continue;
+    const auto lo = at + 4;
+    const auto comma = type_name.find(", ", lo);
+    const auto close = type_name.find(']', lo);
+    if (comma == std::string::npos || close == std::string::npos || comma > close) continue;
+    Range r;
+    r.lo_open = open[3] == '(';
+    try {
+      r.lo = std::stold(type_name.substr(lo, comma - lo));
+      r.hi = std::stold(type_name.substr(comma + 2, close - comma - 2));
+    } catch (const std::exception&) {
+      continue;
+    }
+    return r;
+  }
+  return std::nullopt;
 }
 
 /// The names a user can type for the option: --long and -s (the positional name if it has none).
@@ -127,6 +137,7 @@ TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped)
       if (!takesNumber(o)) continue;
       const auto range = shownRange(o->get_type_name());
       if (!range) continue;  // reported by the test above
+      Cli cli;               // one per option: CLI11 clears its results before each parse
       std::vector<std::string> names = typedNames(o);
       const bool positional = names.empty();
       if (positional) names.push_back(o->get_name());
@@ -144,7 +155,6 @@ TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped)
           for (const std::vector<std::string>& args : forms) {
             std::string line;
             for (const std::string& a : args) line += (line.empty() ? "" : " ") + a;
-            Cli cli;
             try {
               cli.app.parse(line, false);
               ADD_FAILURE() << "nbv " << line << ": accepted";
@@ -159,6 +169,20 @@ TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped)
                   << "nbv " << line << ": " << err.str();
             }
           }
+        }
+        // The control, after those failures on the same app: a value inside the range parses
+        // (or fails only for another option the command requires).
+        const bool integer = baseType(o) != "FLOAT";
+        const std::string inside = numberText(range->lo_open ? range->hi : range->lo, integer);
+        const std::string line =
+            sub->get_name() + " " + (positional ? inside : name + "=" + inside);
+        try {
+          cli.app.parse(line, false);
+        } catch (const CLI::RequiredError& e) {
+          EXPECT_EQ(std::string(e.what()).find(name), std::string::npos)
+              << line << ": " << e.what();
+        } catch (const CLI::ParseError& e) {
+          ADD_FAILURE() << "nbv " << line << ": " << e.what();
         }
       }
     }
