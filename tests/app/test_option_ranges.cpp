@@ -2,9 +2,10 @@
 // takes a number shows its range in --help, its default lies inside it, and a value outside it or
 // not a number is a usage error (exit code 2) whose message names the option as the user typed
 // it. The options are found by walking nbv's own command line (addCommands, the CLI11 app the
-// executable parses), so an option added later without a range fails here. Only the parse runs
-// (the commands' callbacks are replaced): one process, well under a second. A value inside the
-// range must parse, as a control.
+// executable parses), so an option added later without a range fails here. Only the parse runs:
+// every command line ends with --help, which CLI11 handles after converting and checking the
+// values and before any command runs. One process, well under a second. A value inside the range
+// must parse, as a control.
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -17,14 +18,11 @@
 
 namespace {
 
-/// nbv's command line, parsed without running a command.
+/// nbv's command line. (Its commands' callbacks hold the values the options write: they stay.)
 struct Cli {
   CLI::App app;
   int exit_code = 0;
-  Cli() {
-    nbv::app::addCommands(app, &exit_code);
-    for (CLI::App* sub : commands()) sub->callback([] {});
-  }
+  Cli() { nbv::app::addCommands(app, &exit_code); }
   std::vector<CLI::App*> commands() {
     return app.get_subcommands([](CLI::App*) { return true; });
   }
@@ -156,7 +154,9 @@ TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped)
             std::string line;
             for (const std::string& a : args) line += (line.empty() ? "" : " ") + a;
             try {
-              cli.app.parse(line, false);
+              cli.app.parse(line + " --help", false);  // --help: never runs the command
+              ADD_FAILURE() << "nbv " << line << ": parsed without error";
+            } catch (const CLI::CallForHelp&) {
               ADD_FAILURE() << "nbv " << line << ": accepted";
             } catch (const CLI::ParseError& e) {
               std::ostringstream err;
@@ -170,17 +170,16 @@ TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped)
             }
           }
         }
-        // The control, after those failures on the same app: a value inside the range parses
-        // (or fails only for another option the command requires).
+        // The control, after those failures on the same app: a value inside the range passes
+        // the checks (CLI11 then handles --help).
         const bool integer = baseType(o) != "FLOAT";
         const std::string inside = numberText(range->lo_open ? range->hi : range->lo, integer);
         const std::string line =
-            sub->get_name() + " " + (positional ? inside : name + "=" + inside);
+            sub->get_name() + " " + (positional ? inside : name + "=" + inside) + " --help";
         try {
           cli.app.parse(line, false);
-        } catch (const CLI::RequiredError& e) {
-          EXPECT_EQ(std::string(e.what()).find(name), std::string::npos)
-              << line << ": " << e.what();
+          ADD_FAILURE() << "nbv " << line << ": no --help";
+        } catch (const CLI::CallForHelp&) {
         } catch (const CLI::ParseError& e) {
           ADD_FAILURE() << "nbv " << line << ": " << e.what();
         }
