@@ -30,8 +30,6 @@ bool parseSize(const std::string& text, cv::Size* out) {
 
 int runRig(const RigCmdArgs& a) {
   RigReadOptions o;
-  if (a.baseline_units < 0.0 || a.square < 0.0)
-    return fail("rig", "--baseline-units and --square must be > 0", 2);
   o.baseline_units_m = a.baseline_units;
   o.square_m = a.square;
   if (!a.size.empty()) {
@@ -80,9 +78,11 @@ void addRigCommand(CLI::App& app, int* exit_code) {
   sub->add_option("FILE2", a->file2, "Second file of a pair (cam1/sensor.yaml, right.yaml, ...)");
   sub->add_option("--out", a->out, "Write nbv's rig file here")->check(kNonEmptyPath);
   sub->add_option("--baseline-units", a->baseline_units,
-                  "Metres per unit of the file's translation (e.g. 0.001 for millimetres)");
+                  "Metres per unit of the file's translation (e.g. 0.001 for millimetres)")
+      ->check(inRange(0.0, 1000.0, true));
   sub->add_option("--square", a->square,
-                  "stereo_calib files: the board's square size in metres (their T is in squares)");
+                  "stereo_calib files: the board's square size in metres (their T is in squares)")
+      ->check(inRange(0.0, kMaxBoardLengthM, true));
   sub->add_option("--size", a->size, "Image size WxH when the file has none (stereo_calib)");
   sub->callback([a, exit_code] { *exit_code = runRig(*a); });
 }

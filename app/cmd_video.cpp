@@ -20,8 +20,6 @@ struct VideoArgs {
 
 int runVideo(const VideoArgs& a) {
   std::string why;
-  if (!(a.fps > 0.0 && a.fps <= 1000.0))
-    return fail("video", "--fps must be in (0, 1000], got " + std::to_string(a.fps), 2);
   std::error_code ec;
   if (fs::exists(a.out, ec) && !a.force)
     return fail("video", "--out " + a.out + ": the file exists (--force replaces it)", 2);
@@ -58,7 +56,9 @@ void addVideoCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--out", a->out, "Video file to write (FILE.mp4)")
       ->required()
       ->check(kNonEmptyPath);
-  sub->add_option("--fps", a->fps, "Frame rate [frames/s]")->capture_default_str();
+  sub->add_option("--fps", a->fps, "Frame rate [frames/s]")
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0, true));
   sub->add_flag("--force", a->force, "Replace an existing --out file");
   sub->add_flag("--quiet", a->quiet, "No progress line");
   sub->callback([a, exit_code] { *exit_code = runVideo(*a); });
