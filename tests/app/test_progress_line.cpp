@@ -21,10 +21,10 @@ int count(const std::string& text, const std::string& what) {
 TEST(ProgressLine, FinishNeverPrintsAnOlderStateAfterANewerOne) {
   testing::internal::CaptureStderr();
   {
-    nbv::app::ProgressLine p(false, 0.05);
+    nbv::app::ProgressLine p(false, 0.5);
     p.update("state 1");  // printed: the first line
     p.update("state 2");  // within the interval: pending
-    std::this_thread::sleep_for(std::chrono::milliseconds(80));
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
     p.update("state 3");  // printed: the interval has passed
     p.finish();           // state 3 is the latest and already printed
   }
