@@ -22,18 +22,6 @@ namespace fs = std::filesystem;
 namespace nbv {
 namespace {
 
-std::vector<std::vector<std::string>> csvRows(const std::string& text) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(text);
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> f;
-    std::istringstream ls(line);
-    for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
-    rows.push_back(f);
-  }
-  return rows;
-}
-
 /// The default scene's pair rendered from its start with `border_bits` tags, and its rig file.
 struct Pair {
   TempDir dir{"detect"};
@@ -61,7 +49,7 @@ TEST(DetectCommand, CsvHasEveryTagAtItsTruePositionInTheRigFrame) {
   Pair p(2);
   const CommandResult r = runNbv(p.args() + " --family tag36h11 --border-bits 2", p.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = csvRows(r.out);
+  const auto rows = testing::csvRowsOf(r.out);
   ASSERT_EQ(rows.size(), p.scene.tags.size() + 1) << r.out;
   const std::vector<std::string>& h = rows[0];
   auto col = [&](const std::string& name) {
@@ -110,7 +98,7 @@ TEST(DetectCommand, JsonAnnotateAndMono) {
   EXPECT_GT(fs::file_size(png), 1000u);
   r = runNbv("detect --mono '" + p.left + "' '" + p.right + "'", p.dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto rows = csvRows(r.out);
+  const auto rows = testing::csvRowsOf(r.out);
   ASSERT_EQ(rows.size(), 2 * p.scene.tags.size() + 1) << r.out;
   EXPECT_EQ(rows[0].size(), 14u);
 }
@@ -120,7 +108,7 @@ TEST(DetectCommand, NoTagExits3NamingTheFamilyAndBorderTried) {
   CommandResult r = runNbv(p.args(), p.dir);
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("tag36h11 with a 1-bit border"), std::string::npos) << r.err;
-  EXPECT_EQ(csvRows(r.out).size(), 1u) << r.out;  // the header only
+  EXPECT_EQ(testing::csvRowsOf(r.out).size(), 1u) << r.out;  // the header only
   r = runNbv("detect --mono '" + p.left + "'", p.dir);
   EXPECT_EQ(r.exit_code, 3) << r.err;
   EXPECT_NE(r.err.find("tag36h11 with a 1-bit border"), std::string::npos) << r.err;

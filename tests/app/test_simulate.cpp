@@ -4,18 +4,11 @@
 
 #include "app/cli_fixture.hpp"
 
+using nbv::testing::isPng;
+using nbv::testing::readJson;
 using nbv::testing::readText;
 using nbv::testing::runNbv;
 using nbv::testing::TempDir;
-
-namespace {
-nlohmann::json readJson(const std::string& path) {
-  return nlohmann::json::parse(readText(path));
-}
-bool isPng(const std::string& path) {
-  return readText(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0;
-}
-}  // namespace
 
 TEST(Simulate, WritesEveryOutput) {
   TempDir tmp;

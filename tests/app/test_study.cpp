@@ -9,35 +9,14 @@
 
 #include "app/cli_fixture.hpp"
 
+using nbv::testing::csvRows;
+using nbv::testing::kStudyFiles;
+using nbv::testing::readJson;
 using nbv::testing::readText;
 using nbv::testing::runNbv;
 using nbv::testing::TempDir;
 
 namespace {
-
-nlohmann::json readJson(const std::string& path) {
-  return nlohmann::json::parse(readText(path));
-}
-
-// Every file a study writes except timing.json (wall times).
-const char* const kFiles[] = {
-    "error_vs_frames.csv", "error_vs_distance.csv",   "per_scene.csv",
-    "summary.json",        "fig_error_vs_frames.png", "fig_error_vs_distance.png",
-    "raw/study.json",      "raw/scenes.csv",          "raw/runs.csv",
-    "raw/frames.csv"};
-
-std::vector<std::vector<std::string>> csvRows(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(readText(path));
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> f;
-    std::istringstream ls(line);
-    for (std::string v; std::getline(ls, v, ',');) f.push_back(v);
-    if (!line.empty() && line.back() == ',') f.push_back("");
-    rows.push_back(f);
-  }
-  return rows;
-}
 
 /// p-quantile of sorted values, interpolated linearly between order statistics.
 double quantile(const std::vector<double>& v, double p) {
@@ -121,7 +100,7 @@ TEST(StudyCommand, MergesSlicesAndRefusesOverlapsGapsAndOtherParameters) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(readJson(tmp / "m/summary.json")["scenes_run"], 3);
   // The slices (one loop at a time) merged are the three-scene run (two loops at a time).
-  for (const char* f : kFiles)
+  for (const char* f : kStudyFiles)
     EXPECT_TRUE(readText(tmp / (std::string("all/") + f)) ==
                 readText(tmp / (std::string("m/") + f)))
         << f;

@@ -11,33 +11,15 @@
 
 #include "app/cli_fixture.hpp"
 
+using nbv::testing::csvRows;
+using nbv::testing::isPng;
+using nbv::testing::kStudyFiles;
+using nbv::testing::readJson;
 using nbv::testing::readText;
 using nbv::testing::runNbv;
 using nbv::testing::TempDir;
 
 namespace {
-
-nlohmann::json readJson(const std::string& path) {
-  return nlohmann::json::parse(readText(path));
-}
-
-bool isPng(const std::string& path) {
-  return readText(path).rfind("\x89PNG\r\n\x1a\n", 0) == 0;
-}
-
-/// The rows of a CSV file (header first), split at commas.
-std::vector<std::vector<std::string>> csvRows(const std::string& path) {
-  std::vector<std::vector<std::string>> rows;
-  std::istringstream in(readText(path));
-  for (std::string line; std::getline(in, line);) {
-    std::vector<std::string> f;
-    std::istringstream ls(line);
-    for (std::string v; std::getline(ls, v, ',');) f.push_back(v);
-    if (!line.empty() && line.back() == ',') f.push_back("");
-    rows.push_back(f);
-  }
-  return rows;
-}
 
 std::size_t column(const std::vector<std::string>& header, const std::string& name) {
   for (std::size_t i = 0; i < header.size(); ++i)
@@ -45,13 +27,6 @@ std::size_t column(const std::vector<std::string>& header, const std::string& na
   ADD_FAILURE() << "no column " << name;
   return 0;
 }
-
-// Every file a study writes except timing.json (wall times).
-const char* const kFiles[] = {
-    "error_vs_frames.csv", "error_vs_distance.csv",   "per_scene.csv",
-    "summary.json",        "fig_error_vs_frames.png", "fig_error_vs_distance.png",
-    "raw/study.json",      "raw/scenes.csv",          "raw/runs.csv",
-    "raw/frames.csv"};
 
 const std::string kSmall = "study --steps 100 --methods centroid,circle --fusions subpixel ";
 
@@ -63,7 +38,7 @@ TEST(RenderedStudy, OutputsMergeAndDeterminism) {
       runNbv(kSmall + "--first-scene 1 --scenes 2 --threads 2 --out " + tmp / "whole", tmp);
   ASSERT_EQ(whole.exit_code, 0) << whole.err;
   EXPECT_NE(whole.err.find("runs"), std::string::npos) << "a progress line on stderr";
-  for (const char* f : kFiles)
+  for (const char* f : kStudyFiles)
     EXPECT_TRUE(std::filesystem::exists(tmp / (std::string("whole/") + f))) << f;
   EXPECT_TRUE(isPng(tmp / "whole/fig_error_vs_frames.png"));
   EXPECT_TRUE(isPng(tmp / "whole/fig_error_vs_distance.png"));
@@ -131,7 +106,7 @@ TEST(RenderedStudy, OutputsMergeAndDeterminism) {
   const auto m =
       runNbv("study --merge " + tmp / "b" + " " + tmp / "a" + " --out " + tmp / "m", tmp);
   ASSERT_EQ(m.exit_code, 0) << m.err;
-  for (const char* f : kFiles)
+  for (const char* f : kStudyFiles)
     EXPECT_TRUE(readText(tmp / (std::string("whole/") + f)) ==
                 readText(tmp / (std::string("m/") + f)))
         << f;
