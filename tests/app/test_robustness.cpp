@@ -523,14 +523,20 @@ TEST(Plausibility, AbsurdPosesAndTruthsAreErrorsNamingFileLineAndColumn) {
   EXPECT_TRUE(contains(r.err, "1e308 m is outside the range")) << r.err;
 }
 
+/// A detector noise file (nbv detector-noise's format) with the given per-eye mean biases.
+std::string writeNoiseFile(const std::string& path, const std::string& left_mean_px,
+                           const std::string& right_mean_px) {
+  std::ofstream(path) << "%YAML:1.0\n---\nsigma_bias_px: 0.06\nphi_bias: 0.99\n"
+                      << "left:\n  mean_px: " << left_mean_px
+                      << "\n  sigma_ar_px: 0.05\n  phi: 0.9\n  sigma_white_px: 0.02\n"
+                      << "right:\n  mean_px: " << right_mean_px
+                      << "\n  sigma_ar_px: 0.05\n  phi: 0.9\n  sigma_white_px: 0.02\n";
+  return path;
+}
+
 TEST(Plausibility, ANoiseFileWithAnAbsurdMeanIsRefused) {
   TempDir tmp;
-  const std::string noise = tmp / "noise.yaml";
-  std::ofstream(noise) << "%YAML:1.0\n---\nsigma_bias_px: 0.06\nphi_bias: 0.99\n"
-                       << "left:\n  mean_px: 1e300\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
-                       << "  sigma_white_px: 0.02\n"
-                       << "right:\n  mean_px: 0\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
-                       << "  sigma_white_px: 0.02\n";
+  const std::string noise = writeNoiseFile(tmp / "noise.yaml", "1e300", "0");
   const auto r =
       runNbv("run --steps 1 --pixels subpixel --noise " + noise + " --out " + (tmp / "o"), tmp);
   EXPECT_EQ(r.exit_code, 2) << r.err;
@@ -581,12 +587,7 @@ TEST(EmptyResults, SwappedLeftAndRightFoldersWarnWithExitCode3) {
 // summary.json reports no estimate of the driving fusion, only the other fusions' own.
 TEST(NoSilentGarbage, ObservationsTheFusionRejectsHaveEmptyEstimatesNotZeros) {
   TempDir tmp;
-  const std::string noise = tmp / "noise.yaml";
-  std::ofstream(noise) << "%YAML:1.0\n---\nsigma_bias_px: 0.06\nphi_bias: 0.99\n"
-                       << "left:\n  mean_px: 8\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
-                       << "  sigma_white_px: 0.02\n"
-                       << "right:\n  mean_px: -8\n  sigma_ar_px: 0.05\n  phi: 0.9\n"
-                       << "  sigma_white_px: 0.02\n";
+  const std::string noise = writeNoiseFile(tmp / "noise.yaml", "8", "-8");
   const auto r = runNbv("run --rig " + writeSmallRig(tmp) +
                             " --steps 2 --fusion subpixel --pixels subpixel --noise " + noise +
                             " --out " + (tmp / "o"),
