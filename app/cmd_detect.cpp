@@ -22,7 +22,7 @@ namespace {
 struct DetectArgs {
   std::vector<std::string> images;
   std::string rig, annotate, noise;
-  bool json = false, mono = false, no_refine_edges = false;
+  bool json = false, mono = false, no_refine_edges = false, no_fit_edges = false;
   double sigma_px = 0.25;
   DetectorOptions detector;
   TagArgs tags;
@@ -163,6 +163,7 @@ int runDetect(const DetectArgs& a) {
   std::string why;
   DetectorOptions d = a.detector;
   d.refine_edges = !a.no_refine_edges;
+  d.fit_edges = !a.no_fit_edges;
   if (!a.tags.resolve(&d.family, &d.border_bits, &why)) return fail("detect", why, 2);
   if (!d.isValid(&why))
     return fail("detect",
@@ -188,6 +189,7 @@ int runDetect(const DetectArgs& a) {
   PairDetectionOptions o;
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
+  if (a.no_fit_edges) o.detector_noise = DetectorNoise::libraryEdges();
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
     if (!model) return fail("detect", "--noise " + why, 2);
@@ -262,6 +264,7 @@ void addDetectCommand(CLI::App& app, int* exit_code) {
   sub->add_flag("--no-refine-edges", a->no_refine_edges,
                 "Do not snap quad edges to image gradients (the AprilTag regression test's "
                 "setting)");
+  sub->add_flag("--no-fit-edges", a->no_fit_edges, kNoFitEdgesHelp);
   a->tags.add(sub);
   sub->callback([a, exit_code] { *exit_code = runDetect(*a); });
 }

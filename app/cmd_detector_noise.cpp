@@ -16,6 +16,7 @@ struct NoiseArgs {
   std::string scene, sequence, rig, out;
   DetectorNoiseStudyOptions study;
   int threads = 1;
+  bool no_fit_edges = false;
   double step_mm = 0.1;
   std::string path_kind = "planned";
   TagArgs tags;
@@ -43,6 +44,7 @@ int runDetectorNoise(const NoiseArgs& a) {
     return fail("detector-noise", "give either --scene or --sequence, not both", 2);
   DetectorNoiseStudyOptions opt = a.study;
   opt.detector.threads = a.threads;
+  opt.detector.fit_edges = !a.no_fit_edges;
   opt.step_m = 1e-3 * a.step_mm;
   opt.path_kind = a.path_kind == "walk" ? NoisePaths::Walk : NoisePaths::Planned;
   if (!opt.isValid(&why))
@@ -147,6 +149,7 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--threads", a->threads, "AprilTag threads")
       ->capture_default_str()
       ->check(inIntRange(1, kMaxDetectorThreads));
+  sub->add_flag("--no-fit-edges", a->no_fit_edges, kNoFitEdgesHelp);
   a->tags.add(sub, " (default: the scene's; tag36h11 and 1 for a --sequence)");
   sub->add_option("--out", a->out,
                   "Noise file to write (default: out/detector-noise-<time>/noise.yaml)")

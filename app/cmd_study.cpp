@@ -257,6 +257,7 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()
       ->check(inRange(1.0, kMaxDecimate));
   sub->add_flag("--full-frame", se.full_frame, "Detect on the whole image every frame");
+  sub->add_flag("--no-fit-edges", se.no_fit_edges, kNoFitEdgesHelp);
   sub->add_option("--threads", s.threads,
                   "Closed loops run side by side (0: all cores); each renders its eyes in turn, "
                   "one loop alone renders them in parallel")

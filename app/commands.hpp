@@ -79,6 +79,10 @@ constexpr int kMaxTagId = 100000;
 constexpr int kMaxSceneTargets = 1000;
 /// Largest --detector-threads / --threads of the AprilTag worker pool.
 constexpr int kMaxDetectorThreads = 64;
+/// Help of --no-fit-edges (detect, detector-noise, run, replay, study).
+constexpr const char* kNoFitEdgesHelp =
+    "Keep the AprilTag library's own tag edges: skip nbv's sub-pixel edge fit (the subpixel "
+    "fusion then uses the built-in noise model measured without it)";
 /// Largest --step-mm of run, replay and simulate (the scene may allow less: see checkStepInScene).
 constexpr double kMaxStepMm = 1000.0;
 
@@ -194,6 +198,7 @@ struct SessionArgs {
   double step_mm = 0.1, sigma_px = 0.25, rho = 1e-5, decimate = 1.0;
   int detector_threads = 1, dump_every = 0;
   bool full_frame = false, force = false, quiet = false;
+  bool no_fit_edges = false;  ///< --no-fit-edges: the AprilTag library's own edges
   std::string out;
   std::string video;  ///< --video FILE.mp4: the annotated frames as a video
   double video_fps = 30.0;

@@ -455,6 +455,7 @@ void SessionArgs::add(CLI::App* sub) {
                       std::to_string(kMinDetectSide) + " px per side after it")
       ->capture_default_str()
       ->check(inRange(1.0, kMaxDecimate));
+  sub->add_flag("--no-fit-edges", no_fit_edges, kNoFitEdgesHelp);
   tags.add(sub, tag_defaults);
 }
 
@@ -508,6 +509,11 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   if (!modes.apply(&s->planner, why)) return false;
   s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
+  s->detector.fit_edges = !no_fit_edges;
+  if (no_fit_edges && noise.empty()) {
+    s->detector_noise = DetectorNoise::libraryEdges();
+    s->detector_noise_source = "built-in (library edges)";
+  }
   if (!tags.resolve(&s->detector.family, &s->detector.border_bits, why)) return false;
   s->tracker.enabled = !full_frame;
   if (!checkDumpEvery(dump_every, why)) {

@@ -15,6 +15,7 @@
 #include <apriltag/apriltag.h>
 #include <apriltag/tag36h11.h>
 #include <benchmark/benchmark.h>
+#include <opencv2/imgproc.hpp>
 
 #include <unistd.h>
 #include <cmath>
@@ -24,6 +25,7 @@
 #include <stdexcept>
 
 #include "nbv/detect/apriltag_detector.hpp"
+#include "nbv/detect/edge_fit.hpp"
 #include "nbv/detect/tag_tracker.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
@@ -152,6 +154,31 @@ void BM_DetectWindows(benchmark::State& state) {
   setPixels(state, f.windows);
 }
 
+/// fitTagEdges alone (edge_fit.hpp) on every tag the library finds in the start image: counter
+/// `tags` per iteration, so time / tags is the cost per tag.
+void BM_FitTagEdges(benchmark::State& state) {
+  const Scene s = sceneAt(static_cast<int>(state.range(0)));
+  auto r = renderer(s);
+  DetectorOptions o;
+  o.fit_edges = false;
+  std::string why;
+  auto d = AprilTagDetector::create(o, &why);
+  if (!d) return state.SkipWithError(why.c_str());
+  const StartFrame f = startFrame(s, *r, *d);
+  cv::Mat gray = f.image;
+  if (gray.channels() == 3) cv::cvtColor(f.image, gray, cv::COLOR_BGR2GRAY);
+  const auto dets = d->detect(gray);
+  if (dets.empty()) return state.SkipWithError("no tag detected");
+  for (auto _ : state) {
+    for (const auto& t : dets) {
+      auto corners = t.corners;
+      cv::Point2d c;
+      benchmark::DoNotOptimize(fitTagEdges(gray, 8.0, &corners, &c));
+    }
+  }
+  state.counters["tags"] = static_cast<double>(dets.size());
+}
+
 void BM_Floor(benchmark::State& state) {
   const Scene s = sceneAt(static_cast<int>(state.range(0)));
   auto r = renderer(s);
@@ -278,6 +305,11 @@ BENCHMARK(BM_Detect)
 BENCHMARK(BM_DetectWindows)
     ->Apply(resolutions)
     ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MeasureProcessCPUTime();
+BENCHMARK(BM_FitTagEdges)
+    ->Apply(resolutions)
+    ->Unit(benchmark::kMicrosecond)
     ->UseRealTime()
     ->MeasureProcessCPUTime();
 BENCHMARK(BM_Floor)

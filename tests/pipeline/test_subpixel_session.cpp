@@ -141,6 +141,26 @@ TEST(SubpixelRun, NoiseFileIsUsed) {
   }
 }
 
+// --no-fit-edges: the library's own edges, with the built-in noise model measured on them (named
+// in summary.json); the edge fit (the default) moves the detected columns, so the estimates differ.
+TEST(SubpixelRun, NoFitEdgesUsesTheLibraryEdgesAndTheirNoiseModel) {
+  TempDir tmp;
+  const std::string common = "run --steps 12 --quiet --out ";
+  ASSERT_EQ(runNbv(common + tmp / "fit", tmp).exit_code, 0);
+  const auto r = runNbv(common + tmp / "library --no-fit-edges", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto f = summaryOf(tmp / "fit"), l = summaryOf(tmp / "library");
+  EXPECT_EQ(f["detector_noise"]["source"], "built-in");
+  EXPECT_EQ(l["detector_noise"]["source"], "built-in (library edges)");
+  EXPECT_EQ(l["detector_noise"]["sigma_bias_px"].get<double>(),
+            DetectorNoise::libraryEdges().sigma_bias_px);
+  EXPECT_NE(DetectorNoise::libraryEdges().sigma_bias_px, DetectorNoise{}.sigma_bias_px);
+  for (const auto& [id, t] : f["targets"].items())
+    EXPECT_NE(t["estimate"], l["targets"][id]["estimate"]) << id;
+  const auto n = runNbv(common + tmp / "n --no-fit-edges --noise " + tmp / "missing.yaml", tmp);
+  EXPECT_EQ(n.exit_code, 2) << "an explicit --noise still wins, and is still checked";
+}
+
 // Option errors: usage errors (exit 2) naming the option or the file; nothing run.
 TEST(SubpixelRun, BadOptionsAreClearErrors) {
   TempDir tmp;

@@ -481,7 +481,9 @@ TEST(GroundTruth, RenderedAndSimulatedPathsAgree) {
 
 TEST(GroundTruth, RandomLayoutsAndStudyDistancesDetectAccurately) {
   // The study's range: random layouts put tags 0.5-2.5 m from the camera; two extra scenes put
-  // one tag at each end of that range. Every tag must be found at its projected centre.
+  // one tag at each end of that range. Every tag must be found at its projected centre. The
+  // sub-pixel edge fit (the default) places the centres within 0.1 px (mean under 0.03 px); the
+  // library's own edges (fit_edges off) are at least 3 times farther off on average.
   std::vector<Scene> scenes;
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
     RandomSceneOptions o;
@@ -500,29 +502,42 @@ TEST(GroundTruth, RandomLayoutsAndStudyDistancesDetectAccurately) {
     s.tags = {t};
     scenes.push_back(s);
   }
-  double sum = 0.0;
+  DetectorOptions library_edges;
+  library_edges.fit_edges = false;
+  std::string why;
+  const auto library = AprilTagDetector::create(library_edges, &why);
+  ASSERT_TRUE(library) << why;
+  double sum = 0.0, sum_library = 0.0;
   int n = 0;
   for (const Scene& s : scenes) {
-    std::string why;
     auto r = CameraRenderer::create(s, &why);
     ASSERT_TRUE(r) << why;
     for (Eye eye : {Eye::Left, Eye::Right}) {
       cv::Mat img;
       ASSERT_TRUE(r->render(s.start, eye, &img, &why)) << why;
       const auto dets = detector().detect(img);
+      const auto dets_library = library->detect(img);
       EXPECT_EQ(dets.size(), s.tags.size()) << s.name;
       for (const SceneTag& t : s.tags) {
         const TagDetection* d = findDetection(dets, t.id);
+        const TagDetection* dl = findDetection(dets_library, t.id);
         ASSERT_NE(d, nullptr) << s.name << " tag " << t.id;
-        const double err = cv::norm(d->centre - *projectTagCentre(s.rig, s.start, t.position, eye));
-        EXPECT_LT(err, 0.35) << s.name << " tag " << t.id << " at "
-                             << (t.position - s.start.r).norm() << " m";
+        ASSERT_NE(dl, nullptr) << s.name << " tag " << t.id;
+        const auto truth = *projectTagCentre(s.rig, s.start, t.position, eye);
+        const double err = cv::norm(d->centre - truth);
+        EXPECT_LT(err, 0.1) << s.name << " tag " << t.id << " at "
+                            << (t.position - s.start.r).norm() << " m";
         sum += err;
+        sum_library += cv::norm(dl->centre - truth);
         ++n;
       }
     }
   }
-  EXPECT_LT(sum / n, 0.15);
+  EXPECT_LT(sum / n, 0.03);
+  EXPECT_GT(sum_library, 3 * sum) << "library edges: " << sum_library / n
+                                  << " px, fitted: " << sum / n << " px";
+  std::printf("mean centre error over %d detections: fitted %.4f px, library edges %.4f px\n", n,
+              sum / n, sum_library / n);
 }
 
 // ---------------------------------------------------------------- tag borders

@@ -1,5 +1,7 @@
 #include "nbv/detect/apriltag_detector.hpp"
 
+#include "nbv/detect/edge_fit.hpp"
+
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -142,6 +144,8 @@ std::vector<TagDetection> AprilTagDetector::detect(const cv::Mat& image) const {
     t.decision_margin = d->decision_margin;
     t.centre = cv::Point2d(d->c[0], d->c[1]);
     for (int k = 0; k < 4; ++k) t.corners[k] = cv::Point2d(d->p[k][0], d->p[k][1]);
+    if (options_.fit_edges)
+      fitTagEdges(gray, impl_->family->get()->width_at_border, &t.corners, &t.centre);
     out.push_back(t);
   }
   apriltag_detections_destroy(dets);

@@ -45,6 +45,9 @@ struct DetectorOptions {
   double decimate = 1.0;     ///< quad_decimate in [1, kMaxDecimate]; 1 keeps full resolution
   int threads = 1;           ///< nthreads of the library's worker pool, >= 1
   bool refine_edges = true;  ///< snap quad edges to strong gradients
+  /// Refit the black square's edges to the grey levels (edge_fit.hpp, E1-E2) after the library:
+  /// sub-pixel edges from bilinear profiles instead of the library's whole-pixel gradient reads.
+  bool fit_edges = true;
   double sharpening = 0.25;  ///< decode_sharpening, >= 0 (the library's default)
   /// quad_sigma: Gaussian blur before segmentation, >= 0. 0.8 (not the library default 0) was
   /// measured on the default scene: mean centre error 0.10 px instead of 0.15 px.

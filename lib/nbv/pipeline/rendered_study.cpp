@@ -176,6 +176,7 @@ nlohmann::json RenderedStudyOptions::parameters() const {
         {"detector_family", s.detector.family},
         {"detector_decimate", s.detector.decimate},
         {"detector_blur_sigma", s.detector.blur_sigma},
+        {"detector_fit_edges", s.detector.fit_edges},
         {"detector_min_decision_margin", s.detector.min_decision_margin},
         {"tracker", s.tracker.enabled},
         {"detector_noise", s.detector_noise_source},

@@ -24,6 +24,16 @@ DetectorNoise DetectorNoise::white(double sigma_px) {
   return m;
 }
 
+DetectorNoise DetectorNoise::libraryEdges() {
+  DetectorNoise m;
+  m.left = EyeNoise{-0.0349, 0.0513, 0.798, 0.0050};
+  m.right = EyeNoise{-0.0335, 0.0498, 0.787, 0.0050};
+  m.sigma_bias_px = 0.0631;
+  m.phi_bias = 0.9969;
+  m.step_image_px = 0.0343;
+  return m;
+}
+
 double DetectorNoise::sigmaTotal(Eye e) const {
   const EyeNoise& n = eye(e);
   return std::sqrt(sigma_bias_px * sigma_bias_px + n.sigma_ar_px * n.sigma_ar_px +

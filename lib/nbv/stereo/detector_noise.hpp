@@ -70,20 +70,24 @@ struct EyeNoise {
   double lag1Correlation() const;
 };
 
-/// The detector noise model (N1)-(N2). The defaults were measured by `nbv detector-noise` (its
-/// defaults: 4 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random poses,
-/// seed 1) on data/scenes/default.yaml (see lib/doc/fusions.md).
+/// The detector noise model (N1)-(N2). The defaults are those of nbv's detector (the AprilTag
+/// library, then the sub-pixel edge fit of detect/edge_fit.hpp), measured by `nbv detector-noise`
+/// (its defaults: 4 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random
+/// poses, seed 1) on data/scenes/default.yaml (see lib/doc/fusions.md).
 struct DetectorNoise {
-  EyeNoise left{-0.0349, 0.0513, 0.798, 0.0050};
-  EyeNoise right{-0.0335, 0.0498, 0.787, 0.0050};
-  double sigma_bias_px = 0.0631;  ///< s_b: stationary sd of the error beta shared by both eyes
-  double phi_bias = 0.9969;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
+  EyeNoise left{-0.0008, 0.0129, 0.641, 0.0050};
+  EyeNoise right{-0.0008, 0.0127, 0.635, 0.0050};
+  double sigma_bias_px = 0.0133;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.9968;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
   /// The clock of (N2), (N6): the tag's image change per step, px; 0: one step per frame.
-  double step_image_px = 0.0343;
+  double step_image_px = 0.0472;
   double clock_half_size_m = 0.1;  ///< h of (N6): half the tags' size, metres
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
+  /// The same measurement with the library's own edges (no edge fit, `--no-fit-edges`): the
+  /// built-in model of a detector that skips the fit.
+  static DetectorNoise libraryEdges();
   const EyeNoise& eye(Eye e) const { return e == Eye::Left ? left : right; }
   EyeNoise& eye(Eye e) { return e == Eye::Left ? left : right; }
   /// Total sd of one eye's residual about mu_e: sqrt(s_b^2 + s_c^2 + s_w^2).
