@@ -189,7 +189,8 @@ int runDetect(const DetectArgs& a) {
   PairDetectionOptions o;
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
-  if (a.no_fit_edges) o.detector_noise = DetectorNoise::libraryEdges();
+  // Recorded images: the conservative model (the fitted edges' model holds for renders only).
+  o.detector_noise = DetectorNoise::libraryEdges();
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
     if (!model) return fail("detect", "--noise " + why, 2);

@@ -226,8 +226,8 @@ bool ensureWritableDir(const std::string& dir, std::string* why) {
 
 const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.csv", "summary.json",
                                                "frames/[0-9]*.png"};
-const std::vector<std::string> kRecordOutputs{"rig.yaml", "poses.csv", "targets.csv",
-                                              "left/[0-9]*.png", "right/[0-9]*.png"};
+const std::vector<std::string> kRecordOutputs{"rig.yaml",   "poses.csv",       "targets.csv",
+                                              "noise.yaml", "left/[0-9]*.png", "right/[0-9]*.png"};
 const std::vector<std::string> kStudyOutputs{
     "error_vs_distance.csv", "summary.json",      "trajectories.csv",
     "snapshots.csv",         "snapshot_sets.csv", "estimates.csv",

@@ -357,6 +357,8 @@ TEST_F(Replay, AslCopyOfTheRecordingGivesTheSameResult) {
   const auto s = readJson(out("out/summary.json"));
   EXPECT_EQ(s["layout"], "asl");
   EXPECT_EQ(s["frames"], kLongFrames);
+  // The recording's own noise model (noise.yaml, written by run --record) is the one replayed.
+  EXPECT_EQ(s["detector_noise"]["source"], (asl / "noise.yaml").string());
   EXPECT_EQ(s["frames_skipped"], 0);
 }
 
@@ -442,6 +444,9 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
     ASSERT_TRUE(cv::imwrite((seq / "left" / name).string(), raw_l));
     ASSERT_TRUE(cv::imwrite((seq / "right" / name).string(), raw_r));
   }
+  // The warped images are a raw camera's now, not the renders the run's noise model describes:
+  // like a real recording they have no noise.yaml (replay takes the recorded images' model).
+  fs::remove(seq / "noise.yaml");
   RigFile full;
   full.rig = rect_rig;
   full.model = model;
@@ -452,6 +457,7 @@ TEST_F(Replay, WarpedSequenceIsRectifiedAndLocalizesTheTargetsWithin3Sigma) {
   const auto s = readJson(out("out/summary.json"));
   EXPECT_EQ(s["rectified"], true);
   EXPECT_EQ(s["frames"], kLongFrames);
+  EXPECT_EQ(s["detector_noise"]["source"], "built-in (recorded images)");
   EXPECT_TRUE(near9(s["rig"]["focal_px"].get<double>(), rect_rig.focal_px));
   EXPECT_TRUE(near9(s["rig"]["baseline_m"].get<double>(), rect_rig.baseline_m));
   EXPECT_TRUE(near9(s["rig"]["cx"].get<double>(), rect_rig.cx));

@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <thread>
 
 #include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/sim/study.hpp"
 
@@ -120,7 +122,10 @@ bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
   RigFile rf;
   rf.rig = opt.scene.rig;
   io->recorder = SequenceWriter::create(opt.record_dir, rf, &targets, why);
-  return io->recorder != nullptr;
+  // The detector noise model of the run, so that a replay of these renders uses it too.
+  return io->recorder != nullptr &&
+         saveDetectorNoise((std::filesystem::path(opt.record_dir) / kSequenceNoiseFile).string(),
+                           opt.session.detector_noise, nullptr, why);
 }
 
 /// One frame at *pose: both eyes rendered and detected (in parallel unless told otherwise),

@@ -92,6 +92,10 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
     double outlier_px, const std::function<void(const NoiseStudyProgress&)>& progress,
     const std::atomic<bool>* stop, std::string* why);
 
+/// A recorded sequence's own detector noise model, SEQ/noise.yaml (written by `nbv run --record`;
+/// replay uses it unless given --noise).
+constexpr const char* kSequenceNoiseFile = "noise.yaml";
+
 /// Writes the model (and, when given, the report under `report`). False with *why naming the file.
 bool saveDetectorNoise(const std::string& path, const DetectorNoise& model,
                        const DetectorNoiseReport* report, std::string* why);

@@ -86,7 +86,9 @@ struct DetectorNoise {
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
   static DetectorNoise white(double sigma_px);
   /// The same measurement with the library's own edges (no edge fit, `--no-fit-edges`): the
-  /// built-in model of a detector that skips the fit.
+  /// built-in model of a detector that skips the fit, and of recorded images (replay without a
+  /// noise file of its own, detect): about 4 times the fitted edges' error on renders, as real
+  /// cameras add blur, noise and rectification error that renders lack (lib/doc/real-images.md).
   static DetectorNoise libraryEdges();
   const EyeNoise& eye(Eye e) const { return e == Eye::Left ? left : right; }
   EyeNoise& eye(Eye e) { return e == Eye::Left ? left : right; }

@@ -79,6 +79,10 @@ bool writeAslCopy(const std::string& seq_dir, const std::string& asl_dir, std::s
   if (seq->targets() &&
       !copyFile(joinPath(seq_dir, "targets.csv"), joinPath(asl_dir, "targets.csv"), why))
     return false;
+  std::error_code ec_noise;
+  if (fs::exists(joinPath(seq_dir, "noise.yaml"), ec_noise) &&
+      !copyFile(joinPath(seq_dir, "noise.yaml"), joinPath(asl_dir, "noise.yaml"), why))
+    return false;
   return true;
 }
 
