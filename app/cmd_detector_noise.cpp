@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/scene/scene_layout.hpp"
 
 namespace nbv::app {
 namespace {
@@ -15,7 +16,8 @@ namespace {
 struct NoiseArgs {
   std::string scene, sequence, rig, out;
   DetectorNoiseStudyOptions study;
-  int threads = 1;
+  int threads = 1, random_scenes = 0;
+  std::uint64_t first_seed = 1001;
   bool no_fit_edges = false;
   double step_mm = 0.1;
   std::string path_kind = "planned";
@@ -40,8 +42,9 @@ void printStats(const char* what, const ResidualStats& st) {
 
 int runDetectorNoise(const NoiseArgs& a) {
   std::string why;
-  if (!a.scene.empty() && !a.sequence.empty())
-    return fail("detector-noise", "give either --scene or --sequence, not both", 2);
+  if (!a.scene.empty() + !a.sequence.empty() + (a.random_scenes > 0) > 1)
+    return fail("detector-noise",
+                "give one of --scene, --sequence and --random-scenes, not several", 2);
   DetectorNoiseStudyOptions opt = a.study;
   opt.detector.threads = a.threads;
   opt.detector.fit_edges = !a.no_fit_edges;
@@ -72,6 +75,23 @@ int runDetectorNoise(const NoiseArgs& a) {
       return fail("detector-noise", why, 2);
     rep = studySequenceNoise(a.sequence, a.rig, opt.detector, opt.outlier_px, progress,
                              &interrupt.flag(), &why);
+  } else if (a.random_scenes > 0) {
+    // The random layouts of `nbv scene --random --seed S` for S = first_seed, first_seed + 1, ...
+    std::vector<Scene> scenes;
+    for (int i = 0; i < a.random_scenes; ++i) {
+      RandomSceneOptions ro;
+      ro.seed = a.first_seed + static_cast<std::uint64_t>(i);
+      auto s = randomScene(ro, paperBaseScene(), &why);
+      if (!s) return fail("detector-noise", "random scene " + std::to_string(ro.seed) + ": " + why);
+      if (!a.tags.resolve(&s->family, &s->border_bits, &why)) return fail("detector-noise", why, 2);
+      scenes.push_back(*s);
+    }
+    opt.detector.family = scenes.front().family;
+    opt.detector.border_bits = scenes.front().border_bits;
+    rep = studyDetectorNoise(scenes, opt, progress, &interrupt.flag(), &why);
+    if (rep)
+      rep->source = "random scenes " + std::to_string(a.first_seed) + "-" +
+                    std::to_string(a.first_seed + static_cast<std::uint64_t>(a.random_scenes) - 1);
   } else {
     const std::string path =
         a.scene.empty() ? (std::filesystem::path(dataDir()) / "scenes" / "default.yaml").string()
@@ -149,6 +169,13 @@ void addDetectorNoiseCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--threads", a->threads, "AprilTag threads")
       ->capture_default_str()
       ->check(inIntRange(1, kMaxDetectorThreads));
+  sub->add_option("--random-scenes", a->random_scenes,
+                  "Measure on this many random layouts (nbv scene --random, seeds from "
+                  "--first-seed), pooled into one model, instead of one scene")
+      ->check(inIntRange(1, 1000));
+  sub->add_option("--first-seed", a->first_seed, "Seed of the first --random-scenes layout")
+      ->capture_default_str()
+      ->check(inIntRange(0, kMaxSeed - 1000));
   sub->add_flag("--no-fit-edges", a->no_fit_edges, kNoFitEdgesHelp);
   a->tags.add(sub, " (default: the scene's; tag36h11 and 1 for a --sequence)");
   sub->add_option("--out", a->out,

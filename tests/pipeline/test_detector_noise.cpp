@@ -7,6 +7,7 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/scene/scene_layout.hpp"
 #include "nbv_test/data.hpp"
 
 using namespace nbv;
@@ -114,6 +115,55 @@ TEST(DetectorNoiseCommand, DefaultSceneWritesAFileThatLoadsBack) {
   EXPECT_NE(text.find("random_poses"), std::string::npos);
 }
 
+// Several scenes pool into one fit: each scene's paths and detections are those of a study of it
+// alone (scene i with seed + i), all of them counted, and one model fitted to them together.
+TEST(DetectorNoiseStudy, PoolsSeveralScenesIntoOneFit) {
+  std::string why;
+  auto a = loadScene(nbv::test::defaultScenePath(), &why);
+  ASSERT_TRUE(a) << why;
+  RandomSceneOptions ro;
+  ro.seed = 5;
+  auto b = randomScene(ro, paperBaseScene(), &why);
+  ASSERT_TRUE(b) << why;
+  DetectorNoiseStudyOptions opt;
+  opt.frames = 100;
+  opt.paths = 1;
+  opt.random_poses = 5;
+  const auto ra = studyDetectorNoise(*a, opt, nullptr, nullptr, &why);
+  ASSERT_TRUE(ra) << why;
+  DetectorNoiseStudyOptions ob = opt;
+  ob.seed = opt.seed + 1;
+  const auto rb = studyDetectorNoise(*b, ob, nullptr, nullptr, &why);
+  ASSERT_TRUE(rb) << why;
+  int calls = 0, last = 0, total = 0;
+  const auto pooled = studyDetectorNoise(
+      std::vector<Scene>{*a, *b}, opt,
+      [&](const NoiseStudyProgress& p) {
+        EXPECT_GT(p.done, last);
+        last = p.done, total = p.total;
+        ++calls;
+      },
+      nullptr, &why);
+  ASSERT_TRUE(pooled) << why;
+  ASSERT_EQ(pooled->paths.size(), 2u);
+  auto same = [](const std::vector<Pose2>& x, const std::vector<Pose2>& y) {
+    if (x.size() != y.size()) return false;
+    for (std::size_t k = 0; k < x.size(); ++k)
+      if (x[k].r != y[k].r || x[k].theta != y[k].theta) return false;
+    return true;
+  };
+  EXPECT_TRUE(same(pooled->paths[0], ra->paths[0]));
+  EXPECT_TRUE(same(pooled->paths[1], rb->paths[0]));
+  EXPECT_EQ(pooled->detections, ra->detections + rb->detections);
+  EXPECT_EQ(pooled->frames, ra->frames + rb->frames);
+  EXPECT_EQ(pooled->moving.left.samples, ra->moving.left.samples + rb->moving.left.samples);
+  EXPECT_EQ(pooled->random.left.samples, ra->random.left.samples + rb->random.left.samples);
+  EXPECT_TRUE(pooled->model.isValid(&why)) << why;
+  EXPECT_EQ(total, 2 * (opt.random_poses + opt.frames));
+  EXPECT_EQ(last, total);
+  EXPECT_GE(calls, total);
+}
+
 // Planned paths move as `nbv run` moves with its defaults: the first starts at the scene's start
 // and follows the run's trajectory pose for pose; a walk does not.
 TEST(DetectorNoiseStudy, PlannedPathsFollowTheRunsTrajectory) {
@@ -209,7 +259,10 @@ TEST(DetectorNoiseCommand, BadInputGetsAClearError) {
   EXPECT_NE(r.err.find("--path-kind"), std::string::npos) << r.err;
   r = runNbv("detector-noise --scene a.yaml --sequence b --out " + tmp / "n.yaml", tmp);
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("not both"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("not several"), std::string::npos) << r.err;
+  r = runNbv("detector-noise --scene a.yaml --random-scenes 3 --out " + tmp / "n.yaml", tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--random-scenes"), std::string::npos) << r.err;
   // Too few frames per path to see the slow shared drift: the fit says so, no file.
   r = runNbv("detector-noise --frames 20 --paths 1 --random-poses 0 --out " + tmp / "n.yaml", tmp);
   EXPECT_NE(r.exit_code, 0);

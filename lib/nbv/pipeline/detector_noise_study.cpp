@@ -136,9 +136,25 @@ class SeriesBuilder {
 
 // `truth` and `half_size_m`: the clock's unit, the mean image change (N6) per frame of the tags
 // along the paths.
+/// The clock of (N2): the coefficients are per frame of the paths, so one step is the mean image
+/// change (N6) per frame of the tags in view along them. Adds paths[first..]'s changes and moves.
+void addClock(const std::vector<std::vector<Pose2>>& paths, std::size_t first, const StereoRig& rig,
+              const std::vector<std::pair<int, Vec2>>& truth, double half_size_m, double* change,
+              double* moves) {
+  for (std::size_t p = first; p < paths.size(); ++p)
+    for (std::size_t k = 1; k < paths[p].size(); ++k)
+      for (const auto& [id, x] : truth) {
+        if (!inCommonView(rig, paths[p][k].toCamera(x), 0.0)) continue;
+        if (const auto m = imageChangePx(rig, paths[p][k - 1], paths[p][k], x, half_size_m)) {
+          *change += *m;
+          *moves += 1;
+        }
+      }
+}
+
 bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSeries>& random,
-               const StereoRig& rig, const std::vector<std::pair<int, Vec2>>& truth,
-               double half_size_m, DetectorNoiseReport* rep, std::string* why) {
+               double change, double moves, double half_size_m, DetectorNoiseReport* rep,
+               std::string* why) {
   rep->moving = residualStats(moving);
   rep->random = residualStats(random);
   // mu from every sample; the correlation and bias from the moving series.
@@ -147,18 +163,6 @@ bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSer
     if (why) *why = "cannot fit the detector noise model: " + *why;
     return false;
   }
-  // The clock of (N2): the coefficients are per frame of these paths, so one step is the mean
-  // image change (N6) per frame of the tags in view along them.
-  double change = 0.0, moves = 0.0;
-  for (const auto& path : rep->paths)
-    for (std::size_t k = 1; k < path.size(); ++k)
-      for (const auto& [id, x] : truth) {
-        if (!inCommonView(rig, path[k].toCamera(x), 0.0)) continue;
-        if (const auto m = imageChangePx(rig, path[k - 1], path[k], x, half_size_m)) {
-          change += *m;
-          moves += 1;
-        }
-      }
   rep->model.clock_half_size_m = half_size_m;
   rep->model.step_image_px = moves > 0 ? change / moves : 0.0;
   return true;
@@ -330,24 +334,54 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
     const Scene& scene, const DetectorNoiseStudyOptions& opt,
     const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
     std::string* why) {
+  return studyDetectorNoise(std::vector<Scene>{scene}, opt, progress, stop, why);
+}
+
+std::optional<DetectorNoiseReport> studyDetectorNoise(
+    const std::vector<Scene>& scenes, const DetectorNoiseStudyOptions& opt,
+    const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
+    std::string* why) {
   if (!opt.isValid(why)) return std::nullopt;
-  if (scene.tags.empty()) {
-    if (why) *why = "the scene has no tags";
+  if (scenes.empty()) {
+    if (why) *why = "no scene to study";
     return std::nullopt;
   }
-  auto renderer = StereoRenderer::create(scene, why);
-  if (!renderer) return std::nullopt;
   auto detector = AprilTagDetector::create(opt.detector, why);
   if (!detector) return std::nullopt;
   DetectorNoiseReport rep;
-  rep.source = scene.name;
-  SceneStudy study(scene, opt, renderer.get(), detector.get(), &rep, progress, stop);
+  rep.source = scenes.front().name;
   std::vector<ResidualSeries> random;
-  if (!study.randomPoses(&random, why)) return std::nullopt;
   SeriesBuilder moving;
-  for (int path = 0; path < opt.paths && !study.stopped(); ++path)
-    if (!study.path(path, &moving, why)) return std::nullopt;
-  if (!fitReport(moving.series(), random, scene.rig, study.truth(), study.halfSize(), &rep, why))
+  double change = 0.0, moves = 0.0, half_sum = 0.0;
+  const int per_scene = opt.random_poses + opt.paths * opt.frames;
+  const int total = per_scene * static_cast<int>(scenes.size());
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    const Scene& scene = scenes[i];
+    if (scene.tags.empty()) {
+      if (why) *why = scene.name + ": the scene has no tags";
+      return std::nullopt;
+    }
+    auto renderer = StereoRenderer::create(scene, why);
+    if (!renderer) return std::nullopt;
+    // Scene i draws its poses from seed + i: the first scene's are those of a study of it alone.
+    DetectorNoiseStudyOptions o = opt;
+    o.seed = opt.seed + i;
+    const int offset = per_scene * static_cast<int>(i);
+    const std::function<void(const NoiseStudyProgress&)> scene_progress =
+        [&progress, offset, total](const NoiseStudyProgress& p) {
+          if (progress) progress(NoiseStudyProgress{offset + p.done, total});
+        };
+    SceneStudy study(scene, o, renderer.get(), detector.get(), &rep, scene_progress, stop);
+    if (!study.randomPoses(&random, why)) return std::nullopt;
+    const std::size_t first_path = rep.paths.size();
+    for (int path = 0; path < opt.paths && !study.stopped(); ++path)
+      if (!study.path(path, &moving, why)) return std::nullopt;
+    addClock(rep.paths, first_path, scene.rig, study.truth(), study.halfSize(), &change, &moves);
+    half_sum += study.halfSize();
+    if (study.stopped()) break;
+  }
+  if (!fitReport(moving.series(), random, change, moves,
+                 half_sum / static_cast<double>(scenes.size()), &rep, why))
     return std::nullopt;
   return rep;
 }
@@ -411,7 +445,10 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
   }
   series.close();
   // targets.csv has no sizes: the clock assumes the model's default tag.
-  if (!fitReport(series.series(), {}, rig, truth, DetectorNoise{}.clock_half_size_m, &rep, why)) {
+  double change = 0.0, moves = 0.0;
+  addClock(rep.paths, 0, rig, truth, DetectorNoise{}.clock_half_size_m, &change, &moves);
+  if (!fitReport(series.series(), {}, change, moves, DetectorNoise{}.clock_half_size_m, &rep,
+                 why)) {
     if (why) *why = dir + ": " + *why;
     return std::nullopt;
   }

@@ -84,6 +84,13 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
     const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
     std::string* why);
 
+/// The same over several scenes, pooled into one fit (every scene's series and random poses;
+/// the clock over all their paths). Scene i draws its poses from options.seed + i.
+std::optional<DetectorNoiseReport> studyDetectorNoise(
+    const std::vector<Scene>& scenes, const DetectorNoiseStudyOptions& options,
+    const std::function<void(const NoiseStudyProgress&)>& progress, const std::atomic<bool>* stop,
+    std::string* why);
+
 /// The same on a recorded sequence (layouts of io/sequence.hpp, rectified first when the rig file
 /// holds the full model), which must have poses.csv and targets.csv. Series follow consecutive
 /// frame numbers; there are no random poses.
