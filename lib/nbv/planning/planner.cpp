@@ -96,7 +96,8 @@ class GradientPlanner final : public Planner {
     const Mat2 R = pose.R_CtoG();
     ViewGoal& goal = goal_;
     PlanResult out;
-    if (!fusionNextBestView(pose, o, estimates, fusion, &goal.p_nbv, &out.predicted_trace)) {
+    const bool predicting = usesFusionPrediction(estimates, fusion);
+    if (!predicting || !fusionNextBestView(pose, o, *fusion, &goal.p_nbv, &out.predicted_trace)) {
       goal.p_nbv = nextBestView(opt_.rig, opt_.noise, o.prior_G, R, o.p_cam, opt_.step_m);
       out.predicted_trace = fusedTrace(opt_.rig, opt_.noise, o.prior_G, R, goal.p_nbv);
     }
@@ -110,7 +111,9 @@ class GradientPlanner final : public Planner {
       goal.x_o = o.x_G;
       goal.targets.resize(estimates.size());
       for (std::size_t i = 0; i < estimates.size(); ++i) goal.targets[i] = estimates[i].mean;
-      const FlowResult flow = flowToView(opt_.rig, goal, pose, opt_.flow);
+      FlowResult flow = flowToView(opt_.rig, goal, pose, opt_.flow);
+      if (predicting) out.predicted_trace = realizedBestView(pose, o, *fusion, &goal, &flow);
+      out.p_nbv = goal.p_nbv;
       out.pose = flow.pose;
       out.min_g = flow.min_g;
     }
@@ -119,23 +122,62 @@ class GradientPlanner final : public Planner {
   }
 
  private:
-  /// Eq. (9) with the fusion's own h (Prediction::Fusion, any fusion but kalman, whose h is
-  /// eq. 8 with the analytic gradient): h(p) is the objective's predicted trace from the pose
-  /// that puts the objective's target at p at the current heading, r = x_o - R p; its gradient
-  /// by central differences over lookahead_steps steps. False (use eq. 8-10) without a usable
-  /// prediction, or where it is flat.
-  bool fusionNextBestView(const Pose2& pose, const ObjectiveTarget& o,
-                          const std::vector<TargetEstimate>& estimates, const FusionMap* fusion,
-                          Vec2* p_nbv, double* predicted) {
+  /// Prediction::Fusion with a fusion other than kalman (whose h is eq. 8 with the analytic
+  /// gradient) that made these estimates; fills ids_ (the fusion's ids, estimates order).
+  bool usesFusionPrediction(const std::vector<TargetEstimate>& estimates, const FusionMap* fusion) {
     if (!fusion || opt_.prediction != Prediction::Fusion || fusion->kind() == Fusion::Kalman ||
         fusion->size() != estimates.size())
       return false;
     ids_.clear();
     for (const auto& [id, e] : fusion->estimates()) ids_.push_back(id);
+    return true;
+  }
+
+  /// The objective's predicted trace if the next observation came from `at` (infinite where the
+  /// fusion cannot predict it).
+  double predictedAt(const FusionMap& fusion, const ObjectiveTarget& o, const Pose2& at) const {
+    return fusionPredictedTrace(objective_, fusion, ids_, o.index >= 0 ? o.index : 0, at)
+        .value_or(std::numeric_limits<double>::infinity());
+  }
+
+  /// Step 1 judged by where the flow really goes. Eq. (14) does not realize the next best view
+  /// exactly: the barrier of eq. (13) pushes the camera too (rho / g against psi's
+  /// |R p_o - x_o + r|^2 of a step's length squared), and the view it reaches is the observation's.
+  /// Where the fusion's h is piecewise (cells: it changes only where a pixel boundary of the
+  /// candidate view crosses the set, a zone that may be narrower than the flow's error), that
+  /// error decides whether the observation cuts at all. So the goals eq. (9)'s differences probed,
+  /// p_o +- step e_x and p_o +- step e_z, are flowed too, and the one whose realized pose the
+  /// fusion predicts best replaces *goal's p_nbv and *flow (the first on ties: p_nbv). Returns
+  /// the chosen view's predicted trace.
+  double realizedBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
+                          ViewGoal* goal, FlowResult* flow) const {
+    double best = predictedAt(fusion, o, flow->pose);
+    Vec2 chosen = goal->p_nbv;
+    const double d = opt_.step_m;
+    for (const Vec2& dp : {Vec2(d, 0.0), Vec2(-d, 0.0), Vec2(0.0, d), Vec2(0.0, -d)}) {
+      goal->p_nbv = o.p_cam + dp;
+      const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
+      const double v = predictedAt(fusion, o, f.pose);
+      if (v < best * (1.0 - 1e-9)) {
+        best = v;
+        chosen = goal->p_nbv;
+        *flow = f;
+      }
+    }
+    goal->p_nbv = chosen;
+    return best;
+  }
+
+  /// Eq. (9) with the fusion's own h (Prediction::Fusion, any fusion but kalman, whose h is
+  /// eq. 8 with the analytic gradient): h(p) is the objective's predicted trace from the pose
+  /// that puts the objective's target at p at the current heading, r = x_o - R p; its gradient
+  /// by central differences over lookahead_steps steps. False (use eq. 8-10) where the
+  /// prediction is missing or flat.
+  bool fusionNextBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
+                          Vec2* p_nbv, double* predicted) {
     const Mat2 R = pose.R_CtoG();
-    const int worst = o.index >= 0 ? o.index : 0;
     auto h = [&](const Vec2& p) {
-      return fusionPredictedTrace(objective_, *fusion, ids_, worst,
+      return fusionPredictedTrace(objective_, fusion, ids_, o.index >= 0 ? o.index : 0,
                                   Pose2{o.x_G - R * p, pose.theta});
     };
     const double d = opt_.lookahead_steps * opt_.step_m;
