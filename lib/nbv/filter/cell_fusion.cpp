@@ -181,8 +181,9 @@ std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) con
   const TargetEstimate& est = estimates_.at(id);
   // The columns of the set's vertices from `pose`.
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  const Mat2 Rt = pose.R_CtoG().transpose();  // Pose2::toCamera, one rotation for all vertices
   for (const Vec2& v : t.poly.vertices()) {
-    const Vec2 p = pose.toCamera(t.origin + v);
+    const Vec2 p = Rt * (t.origin + v - pose.r);
     if (!(p.y() > 0.0)) return std::nullopt;
     const StereoColumns u = project(rig_, p);
     const double cols[2] = {u.u_left, u.u_right};

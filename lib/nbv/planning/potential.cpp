@@ -76,7 +76,10 @@ FlowResult flowToView(const StereoRig& rig, const ViewGoal& goal, const Pose2& s
   FlowResult out;
   out.pose = start;
   Mat2 R = start.R_CtoG();
-  viewPotential(rig, goal, opt.rho, start.r, R, nullptr, nullptr, &out.min_g);
+  // The gradients at the current pose: at the start, then those of each accepted step.
+  Vec2 grad_r, next_grad_r;
+  Mat2 G, next_G;
+  viewPotential(rig, goal, opt.rho, start.r, R, &grad_r, &G, &out.min_g);
   const double realized2 = opt.realized_m * opt.realized_m;
   for (int k = 0; k < opt.max_substeps; ++k) {
     if ((R * goal.p_nbv - goal.x_o + out.pose.r).squaredNorm() < realized2) {
@@ -85,9 +88,6 @@ FlowResult flowToView(const StereoRig& rig, const ViewGoal& goal, const Pose2& s
     }
     const double remaining = opt.max_travel_m - out.travel_m;
     if (remaining <= 1e-15) break;
-    Vec2 grad_r;
-    Mat2 G;
-    viewPotential(rig, goal, opt.rho, out.pose.r, R, &grad_r, &G);
     const Vec2 v = -grad_r;    // eq. (14a)
     const double w = G(1, 0);  // eq. (14b): R' = R G, G = [[0, -w], [w, 0]]
     const double speed = v.norm();
@@ -98,12 +98,14 @@ FlowResult flowToView(const StereoRig& rig, const ViewGoal& goal, const Pose2& s
       Pose2 next{out.pose.r + dt * v, wrapAngle(out.pose.theta + dt * w)};
       const Mat2 Rn = next.R_CtoG();
       double gmin;
-      viewPotential(rig, goal, opt.rho, next.r, Rn, nullptr, nullptr, &gmin);
+      viewPotential(rig, goal, opt.rho, next.r, Rn, &next_grad_r, &next_G, &gmin);
       if (gmin > 0.0 || goal.targets.empty()) {
         out.travel_m += std::min(dt * speed, remaining);
         out.pose = next;
         out.min_g = gmin;
         R = Rn;
+        grad_r = next_grad_r;
+        G = next_G;
         accepted = true;
       }
     }
