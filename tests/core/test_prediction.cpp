@@ -209,18 +209,19 @@ namespace {
 /// Seed 29, trial 11 of the point study with the cells fusion (exact quantization): the
 /// supremum's target 1, 2.3 m away, was stuck with a 23-50 mm wide set from 1 to 15 cm of
 /// travel under the paper's prediction and flow.
-TrialResult stuckTrial(Prediction prediction, FlowMode flow) {
+TrialResult stuckTrial(Prediction prediction, FlowMode flow, int trial = 11,
+                       int iterations = 4000) {
   StudyOptions opt;
   opt.seed = 29;
-  opt.first_trial = 11;
+  opt.first_trial = trial;
   opt.trials = 1;
-  opt.iterations = 4000;
+  opt.iterations = iterations;
   opt.methods = {Method::Supremum};
   opt.fusions = {Fusion::Cells};
   opt.rho_by_fusion[Fusion::Cells] = defaultRho(Fusion::Cells);
   opt.planner.prediction = prediction;
   opt.planner.flow_mode = flow;
-  return runTrial(opt, 11, false);
+  return runTrial(opt, trial, false);
 }
 
 double worstError(const CheckpointEstimates& c, const std::vector<Vec2>& truth) {
@@ -228,6 +229,13 @@ double worstError(const CheckpointEstimates& c, const std::vector<Vec2>& truth) 
   for (std::size_t i = 0; i < truth.size(); ++i)
     worst = std::max(worst, (c.targets[i].mean - truth[i]).norm());
   return worst;
+}
+
+/// The worst target's error when the supremum had travelled 5 cm (infinite if it never did).
+double worstAt5cm(const TrialResult& t) {
+  for (const auto& c : t.methods.at(0).checkpoints)
+    if (c.label == "0.05") return worstError(c, t.targets);
+  return std::numeric_limits<double>::infinity();
 }
 
 }  // namespace
@@ -240,15 +248,25 @@ double worstError(const CheckpointEstimates& c, const std::vector<Vec2>& truth) 
 // asking the same target. Either remedy at that cause frees it: the cells' own prediction (which
 // asks for the move that cuts) or the constant-speed flow (which translates as eq. 9 asks).
 TEST(StuckTarget, Seed29Trial11SupremumCells) {
-  auto at5cm = [&](const TrialResult& t) {
-    for (const auto& c : t.methods.at(0).checkpoints)
-      if (c.label == "0.05") return worstError(c, t.targets);
-    return std::numeric_limits<double>::infinity();  // never travelled 5 cm
-  };
+  const auto at5cm = worstAt5cm;
   const double paper = at5cm(stuckTrial(Prediction::Paper, FlowMode::Paper));
   EXPECT_GT(paper, 0.02) << "the stuck case no longer reproduces";
   EXPECT_LT(at5cm(stuckTrial(Prediction::Fusion, FlowMode::Paper)), 1e-3);
   EXPECT_LT(at5cm(stuckTrial(Prediction::Paper, FlowMode::ConstantSpeed)), 3e-3);
+}
+
+// The stuck target with the cells' own prediction (the default): seed 29, trials 44 and 67, a far
+// target (2.1 and 2.3 m) kept the same thin set, a sliver along the rays a few hundredths of a
+// pixel wide in the image, from 1 to 5 cm (2.5 and 3.7 mm off). Its image drifts across column
+// boundaries, pushed by the barrier, which the flow of eq. (14) obeys more than psi; where a
+// probe of eq. (9) found the cut, the full step asked for it on top of that drift and the
+// observation jumped over the boundary. Judging the candidate goals by the pose the flow really
+// reaches lands the observation on the cut.
+TEST(StuckTarget, Seed29Trials44And67SupremumCellsFusionPrediction) {
+  for (int trial : {44, 67}) {
+    const double worst = worstAt5cm(stuckTrial(Prediction::Fusion, FlowMode::Paper, trial, 1500));
+    EXPECT_LT(worst, 3e-4) << "trial " << trial;
+  }
 }
 
 // The constant-speed flow travels exactly the step at every observation where it moves, and never
