@@ -194,6 +194,8 @@ std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) con
   }
   const double iL0 = std::floor(lo[0]), iL1 = std::floor(hi[0]);
   const double iR0 = std::floor(lo[1]), iR1 = std::floor(hi[1]);
+  // One cell holds the whole set: (C1) has the one term Cov(S), the estimate's covariance.
+  if (iL0 == iL1 && iR0 == iR1) return est.cov;
   if (iL1 - iL0 >= kMaxPredictionColumns || iR1 - iR0 >= kMaxPredictionColumns) {
     // The set is wide against the pixels: Lemma 2.1 with a uniform pixel's variance.
     const Vec2 p = pose.toCamera(est.mean);
