@@ -80,6 +80,10 @@ Pose2 constantSpeedStep(const PlannerOptions& opt, const Pose2& pose, const Vec2
   return pose;
 }
 
+/// How far from p_o GradientPlanner::realizedBestView places its goals, in steps (chosen on
+/// seed 29: lib/doc/controller.md, "Measurements").
+constexpr double kGoalSteps[] = {1.0, 3.0, 6.0};
+
 /// Algorithm 1: step 1 (eq. 9) in the camera frame, step 2 (eq. 14, or the constant-speed flow)
 /// in the global frame.
 class GradientPlanner final : public Planner {
@@ -145,23 +149,27 @@ class GradientPlanner final : public Planner {
   /// |R p_o - x_o + r|^2 of a step's length squared), and the view it reaches is the observation's.
   /// Where the fusion's h is piecewise (cells: it changes only where a pixel boundary of the
   /// candidate view crosses the set, a zone that may be narrower than the flow's error), that
-  /// error decides whether the observation cuts at all. So the goals eq. (9)'s differences probed,
-  /// p_o +- step e_x and p_o +- step e_z, are flowed too, and the one whose realized pose the
-  /// fusion predicts best replaces *goal's p_nbv and *flow (the first on ties: p_nbv). Returns
-  /// the chosen view's predicted trace.
+  /// error decides whether the observation cuts at all. So goals around p_o along the axes eq. (9)
+  /// differenced, p_o +- s e_x and p_o +- s e_z, are flowed too, at s = one step (the probes of
+  /// eq. 9) and kGoalSteps farther (the flow travels a step at most: a farther goal spends more of
+  /// its budget and turn that way, so the goals sample the views one flow can reach); the goal
+  /// whose realized pose the fusion predicts best replaces *goal's p_nbv and *flow (the first on
+  /// ties: p_nbv). Returns the chosen view's predicted trace.
   double realizedBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
                           ViewGoal* goal, FlowResult* flow) const {
     double best = predictedAt(fusion, o, flow->pose);
     Vec2 chosen = goal->p_nbv;
-    const double d = opt_.step_m;
-    for (const Vec2& dp : {Vec2(d, 0.0), Vec2(-d, 0.0), Vec2(0.0, d), Vec2(0.0, -d)}) {
-      goal->p_nbv = o.p_cam + dp;
-      const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
-      const double v = predictedAt(fusion, o, f.pose);
-      if (v < best * (1.0 - 1e-9)) {
-        best = v;
-        chosen = goal->p_nbv;
-        *flow = f;
+    for (const double steps : kGoalSteps) {
+      const double s = steps * opt_.step_m;
+      for (const Vec2& dp : {Vec2(s, 0.0), Vec2(-s, 0.0), Vec2(0.0, s), Vec2(0.0, -s)}) {
+        goal->p_nbv = o.p_cam + dp;
+        const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
+        const double v = predictedAt(fusion, o, f.pose);
+        if (v < best * (1.0 - 1e-9)) {
+          best = v;
+          chosen = goal->p_nbv;
+          *flow = f;
+        }
       }
     }
     goal->p_nbv = chosen;
