@@ -43,7 +43,9 @@ double defaultRho(Fusion fusion);
 enum class Prediction {
   /// The driving fusion's own prediction (FusionMap::predictCovariance): cells from the set,
   /// subpixel from its filter with the correlated noise; for kalman it is eq. (8) itself, with
-  /// the analytic gradient of eq. (10). The gradient of the others is by central differences.
+  /// the analytic gradient of eq. (10). The gradient of the others is by central differences;
+  /// with FlowMode::Paper their goal is then chosen among it and goals 1, 3 and 6 steps from
+  /// p_o by the pose eq. (14) reaches from each (lib/doc/controller.md).
   Fusion,
   /// Eq. (8)-(10) on the estimates' mean and covariance whatever the fusion (the paper's).
   Paper,
