@@ -181,8 +181,9 @@ std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) con
   const TargetEstimate& est = estimates_.at(id);
   // The columns of the set's vertices from `pose`.
   double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
+  const Mat2 Rt = pose.R_CtoG().transpose();  // Pose2::toCamera, one rotation for all vertices
   for (const Vec2& v : t.poly.vertices()) {
-    const Vec2 p = pose.toCamera(t.origin + v);
+    const Vec2 p = Rt * (t.origin + v - pose.r);
     if (!(p.y() > 0.0)) return std::nullopt;
     const StereoColumns u = project(rig_, p);
     const double cols[2] = {u.u_left, u.u_right};
@@ -193,6 +194,8 @@ std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) con
   }
   const double iL0 = std::floor(lo[0]), iL1 = std::floor(hi[0]);
   const double iR0 = std::floor(lo[1]), iR1 = std::floor(hi[1]);
+  // One cell holds the whole set: (C1) has the one term Cov(S), the estimate's covariance.
+  if (iL0 == iL1 && iR0 == iR1) return est.cov;
   if (iL1 - iL0 >= kMaxPredictionColumns || iR1 - iR0 >= kMaxPredictionColumns) {
     // The set is wide against the pixels: Lemma 2.1 with a uniform pixel's variance.
     const Vec2 p = pose.toCamera(est.mean);
