@@ -2,11 +2,14 @@
 // fusion driving) run through the closed loop of nbv run (render + detect).
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <thread>
 
 #include "commands.hpp"
 #include "nbv/io/scene_file.hpp"
@@ -139,6 +142,15 @@ int runStudy(StudyArgs a) {
   if (const int c = configureStudy(&a, scratch.string())) return c;
   if (const int c = prepareOutputDir("--out", out, a.session.force, kRenderedStudyOutputs, &why))
     return fail("study", why, c);
+  // Several loops side by side: llvmpipe rasterizes on the calling thread (LP_NUM_THREADS=0)
+  // unless the user set it. Debian 12's llvmpipe (Mesa 22.3) crashed, rarely, with its rasterizer
+  // threads serving loops side by side (segfaults at one address of libOSMesa, twice in six full
+  // studies); without them the study's files are byte-identical and a 2-scene study ran 13%
+  // faster on 2 cores, which the loops already fill.
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  if ((a.study.threads > 1 || (a.study.threads == 0 && cores > 1)) &&
+      !std::getenv("LP_NUM_THREADS"))
+    ::setenv("LP_NUM_THREADS", "0", 0);
   InterruptGuard interrupt;
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {

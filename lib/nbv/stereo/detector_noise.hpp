@@ -71,16 +71,17 @@ struct EyeNoise {
 };
 
 /// The detector noise model (N1)-(N2). The defaults are those of nbv's detector (the AprilTag
-/// library, then the sub-pixel edge fit of detect/edge_fit.hpp), measured by `nbv detector-noise`
-/// (its defaults: 4 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random
-/// poses, seed 1) on data/scenes/default.yaml (see lib/doc/fusions.md).
+/// library, then the sub-pixel edge fit of detect/edge_fit.hpp) on renders, measured by
+/// `nbv detector-noise --random-scenes 10 --first-seed 1001 --paths 2` (random layouts 1001-1010,
+/// per layout 2 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random poses;
+/// see lib/doc/fusions.md).
 struct DetectorNoise {
-  EyeNoise left{-0.0008, 0.0129, 0.641, 0.0050};
-  EyeNoise right{-0.0008, 0.0127, 0.635, 0.0050};
-  double sigma_bias_px = 0.0133;  ///< s_b: stationary sd of the error beta shared by both eyes
-  double phi_bias = 0.9968;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
+  EyeNoise left{0.0020, 0.0126, 0.677, 0.0050};
+  EyeNoise right{0.0020, 0.0124, 0.672, 0.0050};
+  double sigma_bias_px = 0.0166;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.9981;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
   /// The clock of (N2), (N6): the tag's image change per step, px; 0: one step per frame.
-  double step_image_px = 0.0472;
+  double step_image_px = 0.0405;
   double clock_half_size_m = 0.1;  ///< h of (N6): half the tags' size, metres
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
