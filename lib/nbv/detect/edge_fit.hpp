@@ -5,15 +5,16 @@
 // off by about 0.05-0.1 px, and the error changes slowly as the view changes, so it does not
 // average out over a run. This fit re-measures every edge from the grey levels themselves.
 //
-// Each edge k of the square (corners a = p_k, b = p_k+1, length L, outward normal n): at every
-// pixel of arc length t along it (away from the corners), the grey profile across the edge,
-// I(s) for s in [-r, r] (bilinear reads, step ds), goes from the inside level I_in (the mean over
-// its first quarter) to the outside level I_out (its last quarter). For a straight edge blurred
-// by any symmetric point-spread function the edge's offset along n is the area
+// Each edge k of the square (corners a = p_k, b = p_k+1, length L, outward normal n): at one arc
+// length t per pixel along it (away from the corners; at most max_profiles_per_edge, evenly), the
+// grey profile across the edge, I(s) for s in [-r, r] (bilinear reads, step ds), goes from the
+// inside level I_in (the mean over its first quarter) to the outside level I_out (its last
+// quarter). For a straight edge blurred by any symmetric point-spread function the edge's offset
+// along n is the area
 //
 //   e = -r + integral_{-r}^{r} (I_out - I(s)) / (I_out - I_in) ds                          (E1)
 //
-// (exact for a step; the integral by the trapezoid rule). r is 0.45 of a bit of the square, at
+// (exact for a step; the integral by the trapezoid rule). r is 0.6 of a bit of the square, at
 // least 1.5 px and at most 4 px (the data bits inside and the tag's white border outside stay
 // out of the profile). The points a + t d + e n are fitted with a line by total least squares;
 // points beyond 3 robust sigmas (1.4826 x the median absolute residual, at least 0.05 px) are
@@ -32,7 +33,7 @@ namespace nbv {
 
 struct EdgeFitOptions {
   double profile_step_px = 0.5;            ///< ds of (E1)
-  double max_profile_half_width_px = 4.0;  ///< r of (E1) is 0.45 bit, within [1.5, this]
+  double max_profile_half_width_px = 4.0;  ///< r of (E1) is 0.6 bit, within [1.5, this]
   /// Profiles per edge: one per pixel of its length (corners left out), at most this many.
   int max_profiles_per_edge = 48;
   /// A profile whose contrast |I_out - I_in| is below this many grey levels (or below a third of
