@@ -189,8 +189,7 @@ int runDetect(const DetectArgs& a) {
   PairDetectionOptions o;
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
-  // Recorded images: the conservative model (the fitted edges' model holds for renders only).
-  o.detector_noise = DetectorNoise::libraryEdges();
+  o.detector_noise = builtInNoise(false, d.fit_edges);
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
     if (!model) return fail("detect", "--noise " + why, 2);

@@ -24,20 +24,14 @@ int runReplay(const ReplayArgs& a) {
   opt.rig_path = a.rig;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
-  if (a.session.noise.empty()) {
-    // Without --noise: the sequence's own model (a recording of nbv run), else the model of
-    // recorded images (DetectorNoise::libraryEdges: the fitted edges' model holds for renders).
-    const auto own = std::filesystem::path(a.sequence) / kSequenceNoiseFile;
-    std::error_code ec;
-    if (std::filesystem::exists(own, ec)) {
-      const auto model = loadDetectorNoise(own.string(), &why);
-      if (!model) return fail("replay", why, 2);
-      s.detector_noise = *model;
-      s.detector_noise_source = own.string();
-    } else {
-      s.detector_noise = DetectorNoise::libraryEdges();
-      s.detector_noise_source = "built-in (recorded images)";
-    }
+  // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
+  const auto own = std::filesystem::path(a.sequence) / kSequenceNoiseFile;
+  std::error_code own_ec;
+  if (a.session.noise.empty() && std::filesystem::exists(own, own_ec)) {
+    const auto model = loadDetectorNoise(own.string(), &why);
+    if (!model) return fail("replay", why, 2);
+    s.detector_noise = *model;
+    s.detector_noise_source = own.string();
   }
   if (outputHoldsInput("--out", s.out_dir, {a.sequence}, &why)) return fail("replay", why, 2);
   // The input before the output: a missing SEQ is reported as such, not as an output folder that

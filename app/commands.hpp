@@ -79,6 +79,11 @@ constexpr int kMaxTagId = 100000;
 constexpr int kMaxSceneTargets = 1000;
 /// Largest --detector-threads / --threads of the AprilTag worker pool.
 constexpr int kMaxDetectorThreads = 64;
+/// The built-in detector noise model for these images, and its name in summary.json: the fitted
+/// edges' model (DetectorNoise{}) was measured on renders; recorded images and the library's own
+/// edges (--no-fit-edges) get DetectorNoise::libraryEdges().
+DetectorNoise builtInNoise(bool rendered, bool fit_edges, std::string* source = nullptr);
+
 /// Help of --no-fit-edges (detect, detector-noise, run, replay, study).
 constexpr const char* kNoFitEdgesHelp =
     "Keep the AprilTag library's own tag edges: skip nbv's sub-pixel edge fit (the subpixel "

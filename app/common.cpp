@@ -459,6 +459,14 @@ void SessionArgs::add(CLI::App* sub) {
   tags.add(sub, tag_defaults);
 }
 
+DetectorNoise builtInNoise(bool rendered, bool fit_edges, std::string* source) {
+  if (source)
+    *source = !rendered   ? "built-in (recorded images)"
+              : fit_edges ? "built-in"
+                          : "built-in (library edges)";
+  return rendered && fit_edges ? DetectorNoise{} : DetectorNoise::libraryEdges();
+}
+
 bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::string* why) const {
   const auto m = parseMethod(method);
   if (!m) {
@@ -484,6 +492,8 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
            " (give --pixels subpixel)";
     return false;
   }
+  // replay reads recorded images (it takes a recording's own noise.yaml over this: cmd_replay).
+  s->detector_noise = builtInNoise(command != "replay", !no_fit_edges, &s->detector_noise_source);
   if (!noise.empty()) {
     if (*px != Pixels::Subpixel) {
       *why = "--noise " + noise + ": used only by the subpixel fusion (give --pixels subpixel)";
@@ -510,10 +520,6 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
   s->detector.threads = detector_threads;
   s->detector.decimate = decimate;
   s->detector.fit_edges = !no_fit_edges;
-  if (no_fit_edges && noise.empty()) {
-    s->detector_noise = DetectorNoise::libraryEdges();
-    s->detector_noise_source = "built-in (library edges)";
-  }
   if (!tags.resolve(&s->detector.family, &s->detector.border_bits, why)) return false;
   s->tracker.enabled = !full_frame;
   if (!checkDumpEvery(dump_every, why)) {

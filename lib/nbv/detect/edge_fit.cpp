@@ -26,7 +26,7 @@ bool sample(const cv::Mat& g, double u, double v, double* out) {
   return true;
 }
 
-/// A line n . x = c with |n| = 1, as homogeneous (n_x, n_y, -c).
+/// The homogeneous line through a and b (not normalized).
 Vec3 lineThrough(const cv::Point2d& a, const cv::Point2d& b) {
   return Vec3(a.x, a.y, 1.0).cross(Vec3(b.x, b.y, 1.0));
 }
