@@ -117,6 +117,10 @@ int runDetectorNoise(const NoiseArgs& a) {
   printStats("slowly moving poses", rep->moving);
   const DetectorNoise& m = rep->model;
   std::printf("model (u = pi(x) + mean + beta + c + w):\n");
+  std::printf(
+      "  coverage: sds scaled by %.3f (95%% NEES quantile %.2f over %d checkpoints of the "
+      "paths; 5.99 is honest)\n",
+      rep->coverage.factor, rep->coverage.nees_q95, rep->coverage.samples);
   std::printf("  clock: one step per %.4f px of the tags' image change (half size %.3f m)\n",
               m.step_image_px, m.clock_half_size_m);
   std::printf("  shared drift beta: sd %.4f px, phi_b %.4f per step\n", m.sigma_bias_px,

@@ -1,6 +1,10 @@
 // `nbv detector-noise` and the noise file: the study on rendered frames and on a recorded
 // sequence, the file round trip, bad input.
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "app/cli_fixture.hpp"
@@ -113,6 +117,8 @@ TEST(DetectorNoiseCommand, DefaultSceneWritesAFileThatLoadsBack) {
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("lag1_correlation"), std::string::npos);
   EXPECT_NE(text.find("random_poses"), std::string::npos);
+  EXPECT_NE(text.find("coverage"), std::string::npos);  // (N7)
+  EXPECT_NE(r.out.find("coverage: sds scaled by"), std::string::npos) << r.out;
 }
 
 // Several scenes pool into one fit: each scene's paths and detections are those of a study of it
@@ -269,4 +275,107 @@ TEST(DetectorNoiseCommand, BadInputGetsAClearError) {
   EXPECT_NE(r.err.find("too few"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(tmp / "n.yaml"));
   EXPECT_FALSE(std::filesystem::exists(tmp / "nope.yaml"));
+}
+
+// ---------------------------------------------------------------- coverage calibration (N7)
+
+namespace {
+
+// Tracks of four tags 1.3-1.9 m away along a slowly moving, turning path, their residuals drawn
+// from `truth_model` (per track, `scale` times it): what a study's moving series hold.
+std::vector<CoverageTrack> syntheticTracks(const DetectorNoise& truth_model,
+                                           const std::vector<double>& scales, int frames,
+                                           std::uint64_t seed) {
+  const std::vector<Vec2> targets = {{-0.45, 0.35}, {0.20, -0.55}, {0.60, 0.10}, {-0.10, -0.15}};
+  std::mt19937_64 rng(seed);
+  std::vector<CoverageTrack> tracks;
+  for (std::size_t i = 0; i < scales.size(); ++i) {
+    CoverageTrack t;
+    t.truth = targets[i % targets.size()];
+    const double offset = 0.1 * static_cast<double>(i / targets.size());
+    const auto noise = sampleNoiseSeries(scaledNoise(truth_model, scales[i]), frames, rng);
+    for (int k = 0; k < frames; ++k) {
+      Pose2 p;
+      p.r = Vec2(-1.5 + 0.0007 * k, offset + 0.0007 * k);
+      p.theta = 0.0002 * k;
+      t.poses.push_back(p);
+      t.residuals.left.push_back(noise[static_cast<std::size_t>(k)][0]);
+      t.residuals.right.push_back(noise[static_cast<std::size_t>(k)][1]);
+    }
+    tracks.push_back(std::move(t));
+  }
+  return tracks;
+}
+
+DetectorNoise frameClockModel() {
+  DetectorNoise m;
+  m.step_image_px = 0.0;  // sampleNoiseSeries steps once per frame
+  m.left = EyeNoise{0.0, 0.03, 0.8, 0.01};
+  m.right = EyeNoise{0.0, 0.03, 0.8, 0.01};
+  m.sigma_bias_px = 0.03;
+  m.phi_bias = 0.995;
+  return m;
+}
+
+// The share of the tracks' checkpoints whose fused position lies inside its 95% ellipse, each
+// track fused with `model` by the subpixel fusion.
+double insideShare(const std::vector<CoverageTrack>& tracks, const DetectorNoise& model,
+                   const std::vector<int>& checkpoints) {
+  const StereoRig rig;
+  int inside = 0, n = 0;
+  for (const CoverageTrack& t : tracks) {
+    SubpixelFusion f(rig, model);
+    for (std::size_t k = 0; k < t.poses.size(); ++k) {
+      const auto u = projectGlobal(rig, t.poses[k], t.truth);
+      const TargetEstimate* e =
+          f.update(0, static_cast<int>(k) + 1, t.poses[k], u->x() + t.residuals.left[k],
+                   u->y() + t.residuals.right[k]);
+      if (std::find(checkpoints.begin(), checkpoints.end(), static_cast<int>(k) + 1) ==
+          checkpoints.end())
+        continue;
+      const Vec2 d = e->mean - t.truth;
+      inside += d.dot(e->cov.ldlt().solve(d)) <= kNees95 ? 1 : 0;
+      ++n;
+    }
+  }
+  return static_cast<double>(inside) / n;
+}
+
+}  // namespace
+
+// A model that is the truth keeps its sds (k near 1); tags whose errors differ by a factor of six
+// fused with the model at their pooled variance are widened until 95% of the checkpoints are
+// inside their ellipses, and a calibrated model calibrates to itself.
+TEST(CoverageCalibration, WidensAModelTooNarrowForSomeTagsUntil95PercentAreInside) {
+  const StereoRig rig;
+  const std::vector<int> checkpoints = {50, 100, 250, 400};
+  const DetectorNoise m = frameClockModel();
+  const auto honest = syntheticTracks(m, std::vector<double>(48, 1.0), 400, 11);
+  const CoverageCalibration c0 = calibrateCoverage(honest, rig, m, checkpoints);
+  EXPECT_EQ(c0.samples, 48 * 4);
+  EXPECT_GE(c0.factor, 1.0);
+  EXPECT_LT(c0.factor, 1.15) << "q95 " << c0.nees_q95;
+
+  std::vector<double> scales;
+  for (int i = 0; i < 48; ++i) scales.push_back(i % 2 ? 3.0 : 0.5);
+  const auto mixed = syntheticTracks(m, scales, 400, 12);
+  const DetectorNoise pooled = scaledNoise(m, std::sqrt((9.0 + 0.25) / 2));  // the pooled variance
+  EXPECT_LT(insideShare(mixed, pooled, checkpoints), 0.93);  // too narrow for the noisy half
+  const CoverageCalibration c = calibrateCoverage(mixed, rig, pooled, checkpoints);
+  EXPECT_GT(c.factor, 1.1) << "q95 " << c.nees_q95;
+  EXPECT_GT(c.nees_q95, kNees95);
+  const DetectorNoise calibrated = scaledNoise(pooled, c.factor);
+  EXPECT_GE(insideShare(mixed, calibrated, checkpoints), 0.95);
+  EXPECT_LT(calibrateCoverage(mixed, rig, calibrated, checkpoints).factor, 1.02);
+  // Every sd scaled, the means and coefficients kept.
+  EXPECT_DOUBLE_EQ(calibrated.sigma_bias_px, pooled.sigma_bias_px * c.factor);
+  for (Eye e : kEyes) {
+    EXPECT_DOUBLE_EQ(calibrated.eye(e).sigma_ar_px, pooled.eye(e).sigma_ar_px * c.factor);
+    EXPECT_DOUBLE_EQ(calibrated.eye(e).sigma_white_px, pooled.eye(e).sigma_white_px * c.factor);
+    EXPECT_DOUBLE_EQ(calibrated.eye(e).phi, pooled.eye(e).phi);
+    EXPECT_DOUBLE_EQ(calibrated.eye(e).mean_px, pooled.eye(e).mean_px);
+  }
+  // Too few checkpoints to place a 95% quantile: unchanged.
+  const auto few = syntheticTracks(m, std::vector<double>(4, 3.0), 400, 13);
+  EXPECT_EQ(calibrateCoverage(few, rig, m, checkpoints).factor, 1.0);
 }

@@ -7,6 +7,9 @@
 
 namespace nbv {
 
+/// The chi-square(2) 95% bound: a target is inside its 95% ellipse when its NEES is at most this.
+constexpr double kNees95 = 5.991;
+
 /// Fused estimate of one fixed target in the global frame.
 struct TargetEstimate {
   Vec2 mean = Vec2::Zero();  ///< x_hat_{i,k|k}, metres

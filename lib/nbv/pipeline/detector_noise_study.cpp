@@ -1,5 +1,7 @@
 #include "nbv/pipeline/detector_noise_study.hpp"
 
+#include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -106,10 +108,12 @@ FrameResiduals measureFrame(const std::vector<TagDetection>& dl,
   return out;
 }
 
-// Series per tag over consecutive frames; a frame without the tag closes its series.
+// Series per tag over consecutive frames; a frame without the tag closes its series. Each series
+// also keeps its tag's truth and the rig's poses (a CoverageTrack, for the calibration N7).
 class SeriesBuilder {
  public:
-  void add(const FrameResiduals& f) {
+  void add(const FrameResiduals& f, const Pose2& pose,
+           const std::vector<std::pair<int, Vec2>>& truth) {
     for (auto it = open_.begin(); it != open_.end();) {
       if (!f.r.count(it->first)) {
         done_.push_back(std::move(it->second));
@@ -119,19 +123,30 @@ class SeriesBuilder {
       }
     }
     for (const auto& [id, r] : f.r) {
-      open_[id].left.push_back(r[0]);
-      open_[id].right.push_back(r[1]);
+      CoverageTrack& t = open_[id];
+      if (t.poses.empty())
+        for (const auto& [tid, x] : truth)
+          if (tid == id) t.truth = x;
+      t.poses.push_back(pose);
+      t.residuals.left.push_back(r[0]);
+      t.residuals.right.push_back(r[1]);
     }
   }
   void close() {
-    for (auto& [id, s] : open_) done_.push_back(std::move(s));
+    for (auto& [id, t] : open_) done_.push_back(std::move(t));
     open_.clear();
   }
-  std::vector<ResidualSeries>& series() { return done_; }
+  const std::vector<CoverageTrack>& tracks() const { return done_; }
+  std::vector<ResidualSeries> series() const {
+    std::vector<ResidualSeries> out;
+    out.reserve(done_.size());
+    for (const CoverageTrack& t : done_) out.push_back(t.residuals);
+    return out;
+  }
 
  private:
-  std::map<int, ResidualSeries> open_;
-  std::vector<ResidualSeries> done_;
+  std::map<int, CoverageTrack> open_;
+  std::vector<CoverageTrack> done_;
 };
 
 // `truth` and `half_size_m`: the clock's unit, the mean image change (N6) per frame of the tags
@@ -152,9 +167,10 @@ void addClock(const std::vector<std::vector<Pose2>>& paths, std::size_t first, c
       }
 }
 
-bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSeries>& random,
-               double change, double moves, double half_size_m, DetectorNoiseReport* rep,
-               std::string* why) {
+bool fitReport(const SeriesBuilder& moving_tracks, const std::vector<ResidualSeries>& random,
+               double change, double moves, double half_size_m, const StereoRig& rig,
+               DetectorNoiseReport* rep, std::string* why) {
+  std::vector<ResidualSeries> moving = moving_tracks.series();
   rep->moving = residualStats(moving);
   rep->random = residualStats(random);
   // mu from every sample; the correlation and bias from the moving series.
@@ -165,6 +181,8 @@ bool fitReport(std::vector<ResidualSeries> moving, const std::vector<ResidualSer
   }
   rep->model.clock_half_size_m = half_size_m;
   rep->model.step_image_px = moves > 0 ? change / moves : 0.0;
+  rep->coverage = calibrateCoverage(moving_tracks.tracks(), rig, rep->model);
+  rep->model = scaledNoise(rep->model, rep->coverage.factor);
   return true;
 }
 
@@ -251,7 +269,7 @@ class SceneStudy {
       rep_.paths.back().push_back(p);
       FrameResiduals f;
       if (!measure(p, &track_left, &track_right, &f, &associated, why)) return false;
-      moving->add(f);
+      moving->add(f, p, truth_);
       if (!planned) continue;
       for (const TagMeasurement& m : associated.measurements)
         fusion->update(m.id, Observation{p, m.m, k});
@@ -380,8 +398,8 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
     half_sum += study.halfSize();
     if (study.stopped()) break;
   }
-  if (!fitReport(moving.series(), random, change, moves,
-                 half_sum / static_cast<double>(scenes.size()), &rep, why))
+  if (!fitReport(moving, random, change, moves, half_sum / static_cast<double>(scenes.size()),
+                 scenes.front().rig, &rep, why))
     return std::nullopt;
   return rep;
 }
@@ -441,18 +459,65 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
     rep.missed += f.missed;
     rep.outliers += f.outliers;
     rep.detections += static_cast<int>(f.r.size());
-    series.add(f);
+    series.add(f, *frame.pose, truth);
   }
   series.close();
   // targets.csv has no sizes: the clock assumes the model's default tag.
   double change = 0.0, moves = 0.0;
   addClock(rep.paths, 0, rig, truth, DetectorNoise{}.clock_half_size_m, &change, &moves);
-  if (!fitReport(series.series(), {}, change, moves, DetectorNoise{}.clock_half_size_m, &rep,
-                 why)) {
+  if (!fitReport(series, {}, change, moves, DetectorNoise{}.clock_half_size_m, rig, &rep, why)) {
     if (why) *why = dir + ": " + *why;
     return std::nullopt;
   }
   return rep;
+}
+
+DetectorNoise scaledNoise(const DetectorNoise& model, double factor) {
+  DetectorNoise m = model;
+  m.sigma_bias_px *= factor;
+  for (Eye e : kEyes) {
+    m.eye(e).sigma_ar_px *= factor;
+    m.eye(e).sigma_white_px *= factor;
+  }
+  return m;
+}
+
+CoverageCalibration calibrateCoverage(const std::vector<CoverageTrack>& tracks,
+                                      const StereoRig& rig, const DetectorNoise& model,
+                                      const std::vector<int>& checkpoints) {
+  CoverageCalibration out;
+  std::vector<double> nees;
+  for (const CoverageTrack& t : tracks) {
+    if (t.poses.size() != t.residuals.size()) continue;
+    SubpixelFusion fusion(rig, model);
+    std::size_t next = 0;  // the next checkpoint
+    for (std::size_t k = 0; k < t.poses.size() && next < checkpoints.size(); ++k) {
+      const auto u = projectGlobal(rig, t.poses[k], t.truth);
+      if (!u) continue;
+      const TargetEstimate* e =
+          fusion.update(0, static_cast<int>(k) + 1, t.poses[k], u->x() + t.residuals.left[k],
+                        u->y() + t.residuals.right[k]);
+      if (static_cast<int>(k) + 1 != checkpoints[next]) continue;
+      ++next;
+      if (!e) continue;
+      const Vec2 d = e->mean - t.truth;
+      const Eigen::LLT<Mat2> llt(e->cov);
+      if (llt.info() != Eigen::Success) continue;
+      nees.push_back(d.dot(llt.solve(d)));
+    }
+  }
+  out.samples = static_cast<int>(nees.size());
+  if (nees.size() < 20) return out;  // too few to place a 95% quantile
+  // The smallest NEES with more than 95% of them at or below it (one more than 95%, so that the
+  // scaled model keeps at least 95% inside whatever the rounding at the bound).
+  const auto rank =
+      std::min(nees.size() - 1,
+               static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(nees.size()))));
+  const auto q = nees.begin() + static_cast<std::ptrdiff_t>(rank);
+  std::nth_element(nees.begin(), q, nees.end());
+  out.nees_q95 = *q;
+  out.factor = std::max(1.0, std::sqrt(out.nees_q95 / kNees95));
+  return out;
 }
 
 namespace {
@@ -502,6 +567,13 @@ bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
          << report->detections << "missed" << report->missed;
       if (report->random.left.samples > 0) writeStats(fs, "random_poses", report->random);
       if (report->moving.left.samples > 0) writeStats(fs, "moving_poses", report->moving);
+      if (report->coverage.samples > 0) {
+        fs << "coverage"
+           << "{"
+           << "factor" << report->coverage.factor << "samples" << report->coverage.samples;
+        if (std::isfinite(report->coverage.nees_q95)) fs << "nees_q95" << report->coverage.nees_q95;
+        fs << "}";
+      }
       fs << "}";
     }
     fs.release();

@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -56,6 +57,39 @@ struct DetectorNoiseStudyOptions {
   bool isValid(std::string* why) const;
 };
 
+/// One tag's series of a study: its true position, the rig's pose at each frame and the
+/// residuals (detected minus projected truth) there.
+struct CoverageTrack {
+  Vec2 truth = Vec2::Zero();
+  std::vector<Pose2> poses;
+  ResidualSeries residuals;
+};
+
+/// The result of calibrateCoverage (N7).
+struct CoverageCalibration {
+  double factor = 1.0;  ///< k: the fitted sds are multiplied by this (>= 1)
+  double nees_q95 = std::numeric_limits<double>::quiet_NaN();  ///< before scaling
+  int samples = 0;                                             ///< NEES values it rests on
+};
+
+/// (N7) The coverage of the fitted model. The fit (N4)-(N5) matches the residuals' variance pooled
+/// over all tags, but the detector's error is not alike for every tag: on renders its size varies
+/// by a factor of ten with the tag's image scale (0.003-0.03 px at 1.2-1.8 m), so a model at the
+/// pooled variance is too wide for some tags and too narrow for others, and the narrow ones fall
+/// outside their 95% ellipses more often than 5% of the time. calibrateCoverage replays each
+/// track through the subpixel fusion with `model` (u = pi(truth) + residual) and takes the NEES
+/// e^T P^-1 e of the fused position at the checkpoints (frames counted from the track's start).
+/// With q the 95% quantile of those NEES and 5.991 the chi-square(2) 95% bound,
+///   k = max(1, sqrt(q / 5.991))                                                          (N7)
+/// and every sd of the model (s_b, s_c,e, s_w,e) is multiplied by k: the 95% ellipses then hold
+/// the truth in at least 95% of the study's checkpoints. k stays 1 with fewer than 20 NEES.
+CoverageCalibration calibrateCoverage(const std::vector<CoverageTrack>& tracks,
+                                      const StereoRig& rig, const DetectorNoise& model,
+                                      const std::vector<int>& checkpoints = {50, 100, 250, 500,
+                                                                             1000, 1500});
+/// The model with s_b, s_c,e and s_w,e multiplied by `factor` (means and coefficients kept).
+DetectorNoise scaledNoise(const DetectorNoise& model, double factor);
+
 /// Residual statistics of one set of frames and the model fitted to the moving paths.
 struct DetectorNoiseReport {
   std::string source;    ///< the scene or sequence
@@ -66,7 +100,9 @@ struct DetectorNoiseReport {
   int outliers = 0;      ///< residuals beyond outlier_px, left out
   ResidualStats random;  ///< random poses (each observation its own series)
   ResidualStats moving;  ///< slowly moving poses (one series per tag and path)
-  DetectorNoise model;   ///< fitted to the moving series (and random samples for mu)
+  /// Fitted to the moving series (and random samples for mu), its sds scaled by coverage.factor.
+  DetectorNoise model;
+  CoverageCalibration coverage;  ///< (N7) on the moving series
   /// The rig poses of each moving path (a sequence: each run of consecutive frames), frame by
   /// frame; the tags' mean image change per frame along them is the model's step_image_px.
   std::vector<std::vector<Pose2>> paths;

@@ -26,9 +26,6 @@ constexpr const char* kRenderedSceneList = "the scene files";
 constexpr const char* kRenderedTargets = "the number of tags per scene";
 constexpr const char* kRenderedTagSize = "the tag size";
 
-/// The chi-square(2) 95% bound: a target is inside its 95% ellipse when its NEES is at most this.
-constexpr double kNees95 = 5.991;
-
 struct RenderedStudyOptions {
   /// Scene i is the random layout of seed i (what `nbv scene --random --seed i` draws with the
   /// same targets and tag size); a run covers scenes first_scene .. first_scene + scenes - 1.

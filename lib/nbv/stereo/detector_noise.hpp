@@ -76,12 +76,12 @@ struct EyeNoise {
 /// per layout 2 planned paths of 1500 frames, moving as `nbv run` moves, and 200 random poses;
 /// see lib/doc/fusions.md).
 struct DetectorNoise {
-  EyeNoise left{0.0020, 0.0126, 0.677, 0.0050};
-  EyeNoise right{0.0020, 0.0124, 0.672, 0.0050};
-  double sigma_bias_px = 0.0166;  ///< s_b: stationary sd of the error beta shared by both eyes
-  double phi_bias = 0.9981;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
+  EyeNoise left{0.0018, 0.0126, 0.677, 0.0050};
+  EyeNoise right{0.0018, 0.0123, 0.678, 0.0050};
+  double sigma_bias_px = 0.0169;  ///< s_b: stationary sd of the error beta shared by both eyes
+  double phi_bias = 0.9978;       ///< phi_b: its AR(1) coefficient per step, in [0, 1]
   /// The clock of (N2), (N6): the tag's image change per step, px; 0: one step per frame.
-  double step_image_px = 0.0405;
+  double step_image_px = 0.0396;
   double clock_half_size_m = 0.1;  ///< h of (N6): half the tags' size, metres
 
   /// The model with only white noise of sd sigma per eye (no offset, bias or correlation).
