@@ -321,9 +321,9 @@ DetectorNoise frameClockModel() {
 // track fused with `model` by the subpixel fusion.
 double insideShare(const std::vector<CoverageTrack>& tracks, const DetectorNoise& model,
                    const std::vector<int>& checkpoints) {
-  const StereoRig rig;
   int inside = 0, n = 0;
   for (const CoverageTrack& t : tracks) {
+    const StereoRig& rig = t.rig;
     SubpixelFusion f(rig, model);
     for (std::size_t k = 0; k < t.poses.size(); ++k) {
       const auto u = projectGlobal(rig, t.poses[k], t.truth);
@@ -347,11 +347,10 @@ double insideShare(const std::vector<CoverageTrack>& tracks, const DetectorNoise
 // fused with the model at their pooled variance are widened until 95% of the checkpoints are
 // inside their ellipses, and a calibrated model calibrates to itself.
 TEST(CoverageCalibration, WidensAModelTooNarrowForSomeTagsUntil95PercentAreInside) {
-  const StereoRig rig;
   const std::vector<int> checkpoints = {50, 100, 250, 400};
   const DetectorNoise m = frameClockModel();
   const auto honest = syntheticTracks(m, std::vector<double>(48, 1.0), 400, 11);
-  const CoverageCalibration c0 = calibrateCoverage(honest, rig, m, checkpoints);
+  const CoverageCalibration c0 = calibrateCoverage(honest, m, checkpoints);
   EXPECT_EQ(c0.samples, 48 * 4);
   EXPECT_GE(c0.factor, 1.0);
   EXPECT_LT(c0.factor, 1.15) << "q95 " << c0.nees_q95;
@@ -361,12 +360,12 @@ TEST(CoverageCalibration, WidensAModelTooNarrowForSomeTagsUntil95PercentAreInsid
   const auto mixed = syntheticTracks(m, scales, 400, 12);
   const DetectorNoise pooled = scaledNoise(m, std::sqrt((9.0 + 0.25) / 2));  // the pooled variance
   EXPECT_LT(insideShare(mixed, pooled, checkpoints), 0.93);  // too narrow for the noisy half
-  const CoverageCalibration c = calibrateCoverage(mixed, rig, pooled, checkpoints);
+  const CoverageCalibration c = calibrateCoverage(mixed, pooled, checkpoints);
   EXPECT_GT(c.factor, 1.1) << "q95 " << c.nees_q95;
   EXPECT_GT(c.nees_q95, kNees95);
   const DetectorNoise calibrated = scaledNoise(pooled, c.factor);
   EXPECT_GE(insideShare(mixed, calibrated, checkpoints), 0.95);
-  EXPECT_LT(calibrateCoverage(mixed, rig, calibrated, checkpoints).factor, 1.02);
+  EXPECT_LT(calibrateCoverage(mixed, calibrated, checkpoints).factor, 1.02);
   // Every sd scaled, the means and coefficients kept.
   EXPECT_DOUBLE_EQ(calibrated.sigma_bias_px, pooled.sigma_bias_px * c.factor);
   for (Eye e : kEyes) {
@@ -377,5 +376,5 @@ TEST(CoverageCalibration, WidensAModelTooNarrowForSomeTagsUntil95PercentAreInsid
   }
   // Too few checkpoints to place a 95% quantile: unchanged.
   const auto few = syntheticTracks(m, std::vector<double>(4, 3.0), 400, 13);
-  EXPECT_EQ(calibrateCoverage(few, rig, m, checkpoints).factor, 1.0);
+  EXPECT_EQ(calibrateCoverage(few, m, checkpoints).factor, 1.0);
 }

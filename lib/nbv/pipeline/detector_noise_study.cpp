@@ -112,7 +112,7 @@ FrameResiduals measureFrame(const std::vector<TagDetection>& dl,
 // also keeps its tag's truth and the rig's poses (a CoverageTrack, for the calibration N7).
 class SeriesBuilder {
  public:
-  void add(const FrameResiduals& f, const Pose2& pose,
+  void add(const FrameResiduals& f, const StereoRig& rig, const Pose2& pose,
            const std::vector<std::pair<int, Vec2>>& truth) {
     for (auto it = open_.begin(); it != open_.end();) {
       if (!f.r.count(it->first)) {
@@ -124,9 +124,11 @@ class SeriesBuilder {
     }
     for (const auto& [id, r] : f.r) {
       CoverageTrack& t = open_[id];
-      if (t.poses.empty())
+      if (t.poses.empty()) {
+        t.rig = rig;
         for (const auto& [tid, x] : truth)
           if (tid == id) t.truth = x;
+      }
       t.poses.push_back(pose);
       t.residuals.left.push_back(r[0]);
       t.residuals.right.push_back(r[1]);
@@ -168,8 +170,8 @@ void addClock(const std::vector<std::vector<Pose2>>& paths, std::size_t first, c
 }
 
 bool fitReport(const SeriesBuilder& moving_tracks, const std::vector<ResidualSeries>& random,
-               double change, double moves, double half_size_m, const StereoRig& rig,
-               DetectorNoiseReport* rep, std::string* why) {
+               double change, double moves, double half_size_m, DetectorNoiseReport* rep,
+               std::string* why) {
   std::vector<ResidualSeries> moving = moving_tracks.series();
   rep->moving = residualStats(moving);
   rep->random = residualStats(random);
@@ -181,7 +183,7 @@ bool fitReport(const SeriesBuilder& moving_tracks, const std::vector<ResidualSer
   }
   rep->model.clock_half_size_m = half_size_m;
   rep->model.step_image_px = moves > 0 ? change / moves : 0.0;
-  rep->coverage = calibrateCoverage(moving_tracks.tracks(), rig, rep->model);
+  rep->coverage = calibrateCoverage(moving_tracks.tracks(), rep->model);
   rep->model = scaledNoise(rep->model, rep->coverage.factor);
   return true;
 }
@@ -269,7 +271,7 @@ class SceneStudy {
       rep_.paths.back().push_back(p);
       FrameResiduals f;
       if (!measure(p, &track_left, &track_right, &f, &associated, why)) return false;
-      moving->add(f, p, truth_);
+      moving->add(f, scene_.rig, p, truth_);
       if (!planned) continue;
       for (const TagMeasurement& m : associated.measurements)
         fusion->update(m.id, Observation{p, m.m, k});
@@ -398,8 +400,8 @@ std::optional<DetectorNoiseReport> studyDetectorNoise(
     half_sum += study.halfSize();
     if (study.stopped()) break;
   }
-  if (!fitReport(moving, random, change, moves, half_sum / static_cast<double>(scenes.size()),
-                 scenes.front().rig, &rep, why))
+  if (!fitReport(moving, random, change, moves, half_sum / static_cast<double>(scenes.size()), &rep,
+                 why))
     return std::nullopt;
   return rep;
 }
@@ -459,13 +461,13 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
     rep.missed += f.missed;
     rep.outliers += f.outliers;
     rep.detections += static_cast<int>(f.r.size());
-    series.add(f, *frame.pose, truth);
+    series.add(f, rig, *frame.pose, truth);
   }
   series.close();
   // targets.csv has no sizes: the clock assumes the model's default tag.
   double change = 0.0, moves = 0.0;
   addClock(rep.paths, 0, rig, truth, DetectorNoise{}.clock_half_size_m, &change, &moves);
-  if (!fitReport(series, {}, change, moves, DetectorNoise{}.clock_half_size_m, rig, &rep, why)) {
+  if (!fitReport(series, {}, change, moves, DetectorNoise{}.clock_half_size_m, &rep, why)) {
     if (why) *why = dir + ": " + *why;
     return std::nullopt;
   }
@@ -483,12 +485,13 @@ DetectorNoise scaledNoise(const DetectorNoise& model, double factor) {
 }
 
 CoverageCalibration calibrateCoverage(const std::vector<CoverageTrack>& tracks,
-                                      const StereoRig& rig, const DetectorNoise& model,
+                                      const DetectorNoise& model,
                                       const std::vector<int>& checkpoints) {
   CoverageCalibration out;
   std::vector<double> nees;
   for (const CoverageTrack& t : tracks) {
     if (t.poses.size() != t.residuals.size()) continue;
+    const StereoRig& rig = t.rig;
     SubpixelFusion fusion(rig, model);
     std::size_t next = 0;  // the next checkpoint
     for (std::size_t k = 0; k < t.poses.size() && next < checkpoints.size(); ++k) {

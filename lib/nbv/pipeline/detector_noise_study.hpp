@@ -57,9 +57,10 @@ struct DetectorNoiseStudyOptions {
   bool isValid(std::string* why) const;
 };
 
-/// One tag's series of a study: its true position, the rig's pose at each frame and the
-/// residuals (detected minus projected truth) there.
+/// One tag's series of a study: the rig, the tag's true position, the rig's pose at each frame
+/// and the residuals (detected minus projected truth) there.
 struct CoverageTrack {
+  StereoRig rig;
   Vec2 truth = Vec2::Zero();
   std::vector<Pose2> poses;
   ResidualSeries residuals;
@@ -84,7 +85,7 @@ struct CoverageCalibration {
 /// and every sd of the model (s_b, s_c,e, s_w,e) is multiplied by k: the 95% ellipses then hold
 /// the truth in at least 95% of the study's checkpoints. k stays 1 with fewer than 20 NEES.
 CoverageCalibration calibrateCoverage(const std::vector<CoverageTrack>& tracks,
-                                      const StereoRig& rig, const DetectorNoise& model,
+                                      const DetectorNoise& model,
                                       const std::vector<int>& checkpoints = {50, 100, 250, 500,
                                                                              1000, 1500});
 /// The model with s_b, s_c,e and s_w,e multiplied by `factor` (means and coefficients kept).
