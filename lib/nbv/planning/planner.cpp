@@ -83,6 +83,12 @@ Pose2 constantSpeedStep(const PlannerOptions& opt, const Pose2& pose, const Vec2
 /// How far from p_o GradientPlanner::realizedBestView places its goals, in steps (chosen on
 /// seed 29: lib/doc/controller.md, "Measurements").
 constexpr double kGoalSteps[] = {1.0, 3.0, 6.0};
+/// The most flows GradientPlanner::aimAtBoundary spends on its regula falsi towards a boundary.
+constexpr int kAimIterations = 8;
+/// GradientPlanner::aimAtBoundary leaves alone an eye where the set's image is narrower than this
+/// (pixels): a nanometre at a metre, far below anything the rig resolves, and still a thousand
+/// times the polygon's merge tolerance (1e-12 m), whose rounding would empty sets cut finer.
+constexpr double kAimFloorPx = 1e-6;
 
 /// Algorithm 1: step 1 (eq. 9) in the camera frame, step 2 (eq. 14, or the constant-speed flow)
 /// in the global frame.
@@ -116,7 +122,8 @@ class GradientPlanner final : public Planner {
       goal.targets.resize(estimates.size());
       for (std::size_t i = 0; i < estimates.size(); ++i) goal.targets[i] = estimates[i].mean;
       FlowResult flow = flowToView(opt_.rig, goal, pose, opt_.flow);
-      if (predicting) out.predicted_trace = realizedBestView(pose, o, *fusion, &goal, &flow);
+      if (predicting)
+        out.predicted_trace = realizedBestView(pose, o, *fusion, estimates, &goal, &flow);
       out.p_nbv = goal.p_nbv;
       out.pose = flow.pose;
       out.min_g = flow.min_g;
@@ -156,24 +163,192 @@ class GradientPlanner final : public Planner {
   /// whose realized pose the fusion predicts best replaces *goal's p_nbv and *flow (the first on
   /// ties: p_nbv). Returns the chosen view's predicted trace.
   double realizedBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
-                          ViewGoal* goal, FlowResult* flow) const {
+                          const std::vector<TargetEstimate>& estimates, ViewGoal* goal,
+                          FlowResult* flow) {
     double best = predictedAt(fusion, o, flow->pose);
-    Vec2 chosen = goal->p_nbv;
+    int chosen = 0;
+    candidates_.clear();
+    candidates_.push_back({goal->p_nbv, *flow, best});
     for (const double steps : kGoalSteps) {
       const double s = steps * opt_.step_m;
       for (const Vec2& dp : {Vec2(s, 0.0), Vec2(-s, 0.0), Vec2(0.0, s), Vec2(0.0, -s)}) {
         goal->p_nbv = o.p_cam + dp;
         const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
         const double v = predictedAt(fusion, o, f.pose);
+        candidates_.push_back({goal->p_nbv, f, v});
         if (v < best * (1.0 - 1e-9)) {
           best = v;
-          chosen = goal->p_nbv;
+          chosen = static_cast<int>(candidates_.size()) - 1;
           *flow = f;
         }
       }
     }
-    goal->p_nbv = chosen;
+    goal->p_nbv = candidates_[chosen].p_nbv;
+    if (!opt_.sweep) return best;
+    // The most uncertain set, and its image from here and from each candidate's reached pose.
+    const int id = ids_.at(mostUncertain(estimates));
+    const auto set = fusion.setOf(id);
+    double lo0[2], hi0[2];
+    if (!set || set->polygon.empty() || !imageSpan(set->polygon, pose, lo0, hi0)) return best;
+    for (Candidate& c : candidates_) {
+      double lo[2], hi[2];
+      c.in_front = imageSpan(set->polygon, c.flow.pose, lo, hi);
+      for (int e = 0; e < 2; ++e) c.mid[e] = 0.5 * (lo[e] + hi[e]);
+    }
+    const double w[2] = {hi0[0] - lo0[0], hi0[1] - lo0[1]};
+    const bool flat = !(best < unobservedTrace(fusion) * (1.0 - 1e-9));
+    if (flat)
+      chosen = sweepBoundaries(id, lo0, hi0, chosen, goal, flow);
+    else
+      sweep_id_ = -1;
+    if (opt_.aim) best = aimAtBoundary(pose, o, fusion, set->polygon, chosen, w, best, goal, flow);
     return best;
+  }
+
+  /// The objective's trace if nothing were observed: each estimate's own covariance.
+  double unobservedTrace(const FusionMap& fusion) const {
+    const auto& est = fusion.estimates();
+    if (objective_ == Objective::Supremum) {
+      double worst = 0.0;
+      for (const auto& [id, e] : est) worst = std::max(worst, e.cov.trace());
+      return worst;
+    }
+    double sum = 0.0;
+    for (const auto& [id, e] : est) sum += e.cov.trace();
+    return est.empty() ? 0.0 : sum / static_cast<double>(est.size());
+  }
+
+  /// Where no goal's reached pose cuts anything (every reachable view's cell holds every set;
+  /// realizedBestView found no gain), the next observation teaches nothing whichever goal is
+  /// followed, and what decides how soon one will is how fast the image of the most uncertain
+  /// set sweeps across the pixel boundaries. Its set spans w_e px in eye e (e = left, right) from
+  /// the current pose; a goal whose reached pose moves that image by du_e px sweeps the boundary
+  /// positions at du_e px per observation, and a boundary lands inside the set at the rate
+  ///   rate_e = min(du_e, w_e)    per observation                                     (SW1)
+  /// (slower, the boundary is reached later; faster, it can jump over the set between two
+  /// observations: the sweep is capped at the set's width). A cut in eye e narrows that eye's
+  /// extent, and with it the disparity range that makes the sliver long, in proportion to w_e:
+  ///   score = sum_e w_e min(s du_e, w_e)^+                                             (SW2)
+  /// where s = +-1 keeps the sweep's direction from one observation to the next (a sweep that
+  /// turns back re-covers positions already seen; s is the sign of the first chosen sweep's du in
+  /// the wider eye, kept while the same set `id` stays uncut). The goal with the highest score
+  /// replaces *goal and *flow; on ties the earlier goal (eq. 8-10's first). Returns its index.
+  int sweepBoundaries(int id, const double lo0[2], const double hi0[2], int chosen, ViewGoal* goal,
+                      FlowResult* flow) {
+    const double w[2] = {hi0[0] - lo0[0], hi0[1] - lo0[1]};
+    const int wide = w[0] >= w[1] ? 0 : 1;
+    if (sweep_id_ != id) sweep_sign_ = 0;
+    double best = -1.0, best_du = 0.0;
+    int pick = -1;
+    for (int k = 0; k < static_cast<int>(candidates_.size()); ++k) {
+      const Candidate& c = candidates_[k];
+      if (!c.in_front) continue;
+      double du[2];
+      for (int e = 0; e < 2; ++e) du[e] = c.mid[e] - 0.5 * (lo0[e] + hi0[e]);
+      const double s = sweep_sign_ != 0 ? sweep_sign_ : (du[wide] >= 0.0 ? 1.0 : -1.0);
+      double score = 0.0;
+      for (int e = 0; e < 2; ++e) score += w[e] * std::clamp(s * du[e], 0.0, w[e]);  // (SW2)
+      if (score > best * (1.0 + 1e-9) + 1e-300) {
+        best = score;
+        pick = k;
+        best_du = du[wide];
+      }
+    }
+    if (pick < 0 || !(best > 0.0)) return chosen;
+    if (sweep_sign_ == 0) sweep_sign_ = best_du >= 0.0 ? 1 : -1;
+    sweep_id_ = id;
+    goal->p_nbv = candidates_[pick].p_nbv;
+    *flow = candidates_[pick].flow;
+    return pick;
+  }
+
+  /// Where two reachable goals' reached poses put the set's image on either side of a column
+  /// boundary c in eye e (their flat views lie in different columns), some goal between them
+  /// reaches a pose whose boundary c crosses the set: the one view within reach that cuts.
+  /// The flows are continuous in the goal, so a root of m_e(t) - c on the goals
+  /// p(t) = (1 - t) p_a + t p_b (m_e: the middle of the set's image in eye e from the pose p(t)
+  /// reaches) lands the boundary on the set; the search (regula falsi) goes on until the boundary
+  /// is within a quarter of the image's width from its middle (the cut halves the set) or
+  /// kAimIterations flows. a is the
+  /// goal the sweep chose, b the nearest goal (in the image) across a boundary, in the eye where
+  /// the set is widest first. The landed goal replaces *goal and *flow when the fusion predicts
+  /// a gain from it; returns the chosen view's predicted trace (`flat` when none).
+  double aimAtBoundary(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
+                       const std::vector<Vec2>& polygon, int a, const double width[2],
+                       double current, ViewGoal* goal, FlowResult* flow) {
+    const Candidate& ca = candidates_[a];
+    if (!ca.in_front) return current;
+    const int wide = width[0] >= width[1] ? 0 : 1;
+    for (const int e : {wide, 1 - wide}) {
+      if (!(width[e] >= kAimFloorPx)) continue;
+      const double col_a = std::floor(ca.mid[e]);
+      int b = -1;
+      for (int k = 0; k < static_cast<int>(candidates_.size()); ++k) {
+        const Candidate& c = candidates_[k];
+        if (!c.in_front || std::floor(c.mid[e]) == col_a) continue;
+        if (b < 0 || std::abs(c.mid[e] - ca.mid[e]) < std::abs(candidates_[b].mid[e] - ca.mid[e]))
+          b = k;
+      }
+      if (b < 0) continue;
+      const double c = candidates_[b].mid[e] > ca.mid[e] ? col_a + 1.0 : col_a;
+      const Vec2 pa = ca.p_nbv, pb = candidates_[b].p_nbv;
+      // Regula falsi (Illinois) on f(t) = m_e(t) - c: m_e is nearly linear in t, so it lands in a
+      // few flows where bisection would need log2(bracket / set width) of them.
+      double t0 = 0.0, f0 = ca.mid[e] - c, t1 = 1.0, f1 = candidates_[b].mid[e] - c;
+      double best = current;
+      for (int it = 0; it < kAimIterations && f0 * f1 < 0.0; ++it) {
+        const double t = t1 - f1 * (t1 - t0) / (f1 - f0);
+        goal->p_nbv = pa + t * (pb - pa);
+        const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
+        double lo[2], hi[2];
+        if (!imageSpan(polygon, f.pose, lo, hi)) break;
+        const double ft = 0.5 * (lo[e] + hi[e]) - c;
+        if (lo[e] < c && hi[e] >= c) {
+          const double v = predictedAt(fusion, o, f.pose);
+          if (v < best * (1.0 - 1e-9)) {
+            best = v;
+            *flow = f;
+            aimed_ = goal->p_nbv;
+          }
+          if (std::abs(ft) <= 0.25 * (hi[e] - lo[e])) break;
+        }
+        if (ft * f1 < 0.0) {
+          t0 = t1;
+          f0 = f1;
+        } else {
+          f0 *= 0.5;
+        }
+        t1 = t;
+        f1 = ft;
+      }
+      if (best < current * (1.0 - 1e-9)) {
+        goal->p_nbv = aimed_;
+        sweep_id_ = -1;
+        return best;
+      }
+    }
+    goal->p_nbv = ca.p_nbv;
+    *flow = ca.flow;
+    return current;
+  }
+
+  /// The columns spanned by a global polygon's vertices from `pose`, per eye (0 left, 1 right);
+  /// false when a vertex is not in front of the rig.
+  bool imageSpan(const std::vector<Vec2>& polygon, const Pose2& pose, double lo[2],
+                 double hi[2]) const {
+    lo[0] = lo[1] = std::numeric_limits<double>::infinity();
+    hi[0] = hi[1] = -std::numeric_limits<double>::infinity();
+    const Mat2 Rt = pose.R_CtoG().transpose();
+    for (const Vec2& v : polygon) {
+      const Vec2 p = Rt * (v - pose.r);
+      if (!(p.y() > 0.0)) return false;
+      const StereoColumns u = project(opt_.rig, p);
+      lo[0] = std::min(lo[0], u.u_left);
+      hi[0] = std::max(hi[0], u.u_left);
+      lo[1] = std::min(lo[1], u.u_right);
+      hi[1] = std::max(hi[1], u.u_right);
+    }
+    return true;
   }
 
   /// Eq. (9) with the fusion's own h (Prediction::Fusion, any fusion but kalman, whose h is
@@ -208,6 +383,17 @@ class GradientPlanner final : public Planner {
   PlannerOptions opt_;
   ViewGoal goal_;         // reused between calls: no allocation per observation
   std::vector<int> ids_;  // the fusion's ids, estimates order
+  struct Candidate {
+    Vec2 p_nbv;
+    FlowResult flow;
+    double predicted;
+    bool in_front = false;
+    double mid[2] = {0.0, 0.0};  // sweepBoundaries: the middle of the set's image, per eye
+  };
+  std::vector<Candidate> candidates_;  // realizedBestView's goals and their flows
+  int sweep_id_ = -1;                  // sweepBoundaries: the set being swept, and which way
+  int sweep_sign_ = 0;
+  Vec2 aimed_ = Vec2::Zero();  // aimAtBoundary: the landed goal
 };
 
 /// What the baselines report beside their chosen pose (out.pose): the travel, the min g at the

@@ -79,6 +79,13 @@ struct PlannerOptions {
   /// Prediction::Fusion: the central differences of h span this many steps on each side
   /// (measured on seed 29: 1 frees the stuck supremum, 10 and 30 are worse).
   double lookahead_steps = 1.0;
+  /// Prediction::Fusion, FlowMode::Paper: where no reachable goal cuts a set, follow the goal
+  /// that sweeps the most uncertain set's image across the pixel boundaries fastest, up to the
+  /// set's width per observation (lib/doc/controller.md, "The boundary sweep").
+  bool sweep = true;
+  /// With sweep: where two reachable goals put the set's image on either side of a column
+  /// boundary, bisect between them for the goal whose reached pose cuts it.
+  bool aim = true;
   double step_m = 1e-4;  ///< the most the camera travels between observations (0.1 mm)
   FlowOptions flow;      ///< eq. (14) integration; its max_travel_m is set to step_m
   /// Distance the baselines move per observation (Sec. V: they travel as far in total as the
