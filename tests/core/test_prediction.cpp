@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <cstdint>
 
 #include "nbv/filter/cell_fusion.hpp"
 #include "nbv/filter/fusion.hpp"
@@ -181,6 +182,9 @@ TEST(Prediction, FusionNextBestViewDescendsThePrediction) {
       PlannerOptions opt;
       opt.rig = rig;
       opt.prediction = Prediction::Fusion;
+      // The gradient step alone: the sweep and aim choose goals by the pose the flow reaches, not
+      // by h at the current heading (BoundaryAim.PredictedCutsAreRealCuts).
+      opt.sweep = false;
       const auto planner = makePlanner(m, opt);
       int descended = 0, steps = 0;
       for (int k = 0; k < 60; ++k) {
@@ -209,14 +213,16 @@ namespace {
 /// Seed 29, trial 11 of the point study with the cells fusion (exact quantization): the
 /// supremum's target 1, 2.3 m away, was stuck with a 23-50 mm wide set from 1 to 15 cm of
 /// travel under the paper's prediction and flow.
-TrialResult stuckTrial(Prediction prediction, FlowMode flow, int trial = 11,
-                       int iterations = 4000) {
+TrialResult stuckTrial(Prediction prediction, FlowMode flow, int trial = 11, int iterations = 4000,
+                       std::uint64_t seed = 29, Method method = Method::Supremum,
+                       bool sweep = true) {
   StudyOptions opt;
-  opt.seed = 29;
+  opt.seed = seed;
   opt.first_trial = trial;
   opt.trials = 1;
   opt.iterations = iterations;
-  opt.methods = {Method::Supremum};
+  opt.planner.sweep = sweep;
+  opt.methods = {method};
   opt.fusions = {Fusion::Cells};
   opt.rho_by_fusion[Fusion::Cells] = defaultRho(Fusion::Cells);
   opt.planner.prediction = prediction;
@@ -267,6 +273,75 @@ TEST(StuckTarget, Seed29Trials44And67SupremumCellsFusionPrediction) {
     const double worst = worstAt5cm(stuckTrial(Prediction::Fusion, FlowMode::Paper, trial, 1500));
     EXPECT_LT(worst, 3e-4) << "trial " << trial;
   }
+}
+
+// Stuck targets from the tuning seeds 31 and 37, with the realized goals alone (the planner
+// before the boundary sweep and aim): seed 37, trial 40, centroid: target 0 (0.9 m away) 0.22 mm
+// off at 5 cm, 19 times the median trial's worst target; seed 31, trial 72, supremum: target 1
+// 0.22 mm off at 5 cm. Their sets are slivers a small fraction of a pixel wide; no goal's reached
+// pose cut them, so the observations taught nothing until the image drifted onto a boundary. The
+// aim finds, between two reachable goals whose views put the set's image on either side of a
+// boundary, the goal whose reached pose puts that boundary through the set's middle.
+TEST(StuckTarget, Seeds31And37CellsBoundaryAim) {
+  struct Case {
+    std::uint64_t seed;
+    int trial;
+    Method method;
+  };
+  for (const Case& c : {Case{37, 40, Method::Centroid}, Case{31, 72, Method::Supremum}}) {
+    const auto at5cm = [&](bool sweep) {
+      return worstAt5cm(
+          stuckTrial(Prediction::Fusion, FlowMode::Paper, c.trial, 1500, c.seed, c.method, sweep));
+    };
+    EXPECT_GT(at5cm(false), 1e-4) << "seed " << c.seed << ": the stuck case no longer reproduces";
+    EXPECT_LT(at5cm(true), 1e-5) << "seed " << c.seed << " trial " << c.trial;
+  }
+}
+
+// What the aim promises is what the fusion does: with the exact quantization, every observation
+// for which the planner predicts a gain of the supremum's target (a boundary of the reached view
+// through its set) cuts that set in the real update; and with the sweep and aim the cuts come more
+// often and, landed on the set's middle, leave the worst target more than ten times closer than the
+// realized goals alone after 1500 observations (measured: 139 against 95 cuts, 0.016 against
+// 4.5 micrometres).
+TEST(BoundaryAim, PredictedCutsAreRealCuts) {
+  const StereoRig rig;
+  PointWorld world{rig, PixelNoise{}, {Vec2(0.1, 0.2), Vec2(-0.2, 0.4), Vec2(0.3, -0.1)}};
+  int cuts_by_mode[2] = {0, 0};
+  double worst_by_mode[2] = {0.0, 0.0};
+  for (const bool sweep : {false, true}) {
+    auto fusion = makeFusion(Fusion::Cells, rig, CellOptions{});
+    std::vector<TargetEstimate> est(world.targets.size());
+    Pose2 pose{Vec2(-1.5, 0.0), 0.0};
+    PlannerOptions opt;
+    opt.rig = rig;
+    opt.prediction = Prediction::Fusion;
+    opt.sweep = sweep;
+    const auto planner = makePlanner(Method::Supremum, opt);
+    world.observeAndFuse(pose, fusion.get(), &est);
+    int predicted = 0, cut = 0;
+    for (int k = 0; k < 1500; ++k) {
+      const int worst = mostUncertain(est);
+      const double area = fusion->setOf(worst)->area_m2;
+      const double trace = est[worst].cov.trace();
+      const PlanResult r = planner->plan(pose, est, fusion.get());
+      pose = r.pose;
+      ASSERT_EQ(world.observeAndFuse(pose, fusion.get(), &est), 0);
+      const bool real_cut = fusion->setOf(worst)->area_m2 < area * (1.0 - 1e-9);
+      if (r.predicted_trace < trace * (1.0 - 1e-6)) {
+        ++predicted;
+        EXPECT_TRUE(real_cut) << "sweep " << sweep << ", observation " << k;
+      }
+      cut += real_cut;
+    }
+    EXPECT_GT(predicted, 0);
+    cuts_by_mode[sweep] = cut;
+    for (std::size_t i = 0; i < est.size(); ++i)
+      worst_by_mode[sweep] =
+          std::max(worst_by_mode[sweep], (est[i].mean - world.targets[i]).norm());
+  }
+  EXPECT_GT(cuts_by_mode[1], cuts_by_mode[0]);
+  EXPECT_LT(worst_by_mode[1], 0.1 * worst_by_mode[0]);
 }
 
 // The constant-speed flow travels exactly the step at every observation where it moves, and never
