@@ -161,7 +161,9 @@ class GradientPlanner final : public Planner {
   /// eq. 9) and kGoalSteps farther (the flow travels a step at most: a farther goal spends more of
   /// its budget and turn that way, so the goals sample the views one flow can reach); the goal
   /// whose realized pose the fusion predicts best replaces *goal's p_nbv and *flow (the first on
-  /// ties: p_nbv). Returns the chosen view's predicted trace.
+  /// ties: p_nbv). With PlannerOptions::sweep and a fusion with sets, the choice is refined where
+  /// the most uncertain set is thin against the pixels: sweepBoundaries where no goal's view cuts
+  /// anything, then aimAtBoundary. Returns the chosen view's predicted trace.
   double realizedBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
                           const std::vector<TargetEstimate>& estimates, ViewGoal* goal,
                           FlowResult* flow) {

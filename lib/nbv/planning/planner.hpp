@@ -45,7 +45,8 @@ enum class Prediction {
   /// subpixel from its filter with the correlated noise; for kalman it is eq. (8) itself, with
   /// the analytic gradient of eq. (10). The gradient of the others is by central differences;
   /// with FlowMode::Paper their goal is then chosen among it and goals 1, 3 and 6 steps from
-  /// p_o by the pose eq. (14) reaches from each (lib/doc/controller.md).
+  /// p_o by the pose eq. (14) reaches from each, and with sets (cells) refined by the boundary
+  /// sweep and aim (PlannerOptions::sweep, aim; lib/doc/controller.md).
   Fusion,
   /// Eq. (8)-(10) on the estimates' mean and covariance whatever the fusion (the paper's).
   Paper,
@@ -81,7 +82,7 @@ struct PlannerOptions {
   double lookahead_steps = 1.0;
   /// Prediction::Fusion, FlowMode::Paper: where no reachable goal cuts a set, follow the goal
   /// that sweeps the most uncertain set's image across the pixel boundaries fastest, up to the
-  /// set's width per observation (lib/doc/controller.md, "The boundary sweep").
+  /// set's width per observation (lib/doc/controller.md, "The boundary sweep and aim").
   bool sweep = true;
   /// With sweep: where two reachable goals put the set's image on either side of a column
   /// boundary, bisect between them for the goal whose reached pose cuts it.
