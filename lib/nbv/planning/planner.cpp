@@ -271,10 +271,11 @@ class GradientPlanner final : public Planner {
   /// p(t) = (1 - t) p_a + t p_b (m_e: the middle of the set's image in eye e from the pose p(t)
   /// reaches) lands the boundary on the set; the search (regula falsi) goes on until the boundary
   /// is within a quarter of the image's width from its middle (the cut halves the set) or
-  /// kAimIterations flows. a is the
-  /// goal the sweep chose, b the nearest goal (in the image) across a boundary, in the eye where
-  /// the set is widest first. The landed goal replaces *goal and *flow when the fusion predicts
-  /// a gain from it; returns the chosen view's predicted trace (`flat` when none).
+  /// kAimIterations flows. a is the goal already chosen (the sweep's where nothing cuts), b the
+  /// nearest goal (in the image) across a boundary, in the eye where the set is widest first; an
+  /// eye where the set is narrower than kAimFloorPx is skipped. The landed goal replaces *goal and
+  /// *flow when the fusion predicts it better than `current` (the chosen goal's predicted trace);
+  /// returns the chosen view's predicted trace.
   double aimAtBoundary(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
                        const std::vector<Vec2>& polygon, int a, const double width[2],
                        double current, ViewGoal* goal, FlowResult* flow) {
