@@ -299,6 +299,7 @@ class GradientPlanner final : public Planner {
       // few flows where bisection would need log2(bracket / set width) of them.
       double t0 = 0.0, f0 = ca.mid[e] - c, t1 = 1.0, f1 = candidates_[b].mid[e] - c;
       double best = current;
+      Vec2 aimed = pa;  // the landed goal
       for (int it = 0; it < kAimIterations && f0 * f1 < 0.0; ++it) {
         const double t = t1 - f1 * (t1 - t0) / (f1 - f0);
         goal->p_nbv = pa + t * (pb - pa);
@@ -311,7 +312,7 @@ class GradientPlanner final : public Planner {
           if (v < best * (1.0 - 1e-9)) {
             best = v;
             *flow = f;
-            aimed_ = goal->p_nbv;
+            aimed = goal->p_nbv;
           }
           if (std::abs(ft) <= 0.25 * (hi[e] - lo[e])) break;
         }
@@ -325,7 +326,7 @@ class GradientPlanner final : public Planner {
         f1 = ft;
       }
       if (best < current * (1.0 - 1e-9)) {
-        goal->p_nbv = aimed_;
+        goal->p_nbv = aimed;
         sweep_id_ = -1;
         return best;
       }
@@ -341,9 +342,8 @@ class GradientPlanner final : public Planner {
                  double hi[2]) const {
     lo[0] = lo[1] = std::numeric_limits<double>::infinity();
     hi[0] = hi[1] = -std::numeric_limits<double>::infinity();
-    const Mat2 Rt = pose.R_CtoG().transpose();
     for (const Vec2& v : polygon) {
-      const Vec2 p = Rt * (v - pose.r);
+      const Vec2 p = pose.toCamera(v);
       if (!(p.y() > 0.0)) return false;
       const StereoColumns u = project(opt_.rig, p);
       lo[0] = std::min(lo[0], u.u_left);
@@ -396,7 +396,6 @@ class GradientPlanner final : public Planner {
   std::vector<Candidate> candidates_;  // realizedBestView's goals and their flows
   int sweep_id_ = -1;                  // sweepBoundaries: the set being swept, and which way
   int sweep_sign_ = 0;
-  Vec2 aimed_ = Vec2::Zero();  // aimAtBoundary: the landed goal
 };
 
 /// What the baselines report beside their chosen pose (out.pose): the travel, the min g at the

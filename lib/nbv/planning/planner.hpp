@@ -85,7 +85,7 @@ struct PlannerOptions {
   /// set's width per observation (lib/doc/controller.md, "The boundary sweep and aim").
   bool sweep = true;
   /// With sweep: where two reachable goals put the set's image on either side of a column
-  /// boundary, bisect between them for the goal whose reached pose cuts it.
+  /// boundary, search between them (regula falsi) for the goal whose reached pose cuts it.
   bool aim = true;
   double step_m = 1e-4;  ///< the most the camera travels between observations (0.1 mm)
   FlowOptions flow;      ///< eq. (14) integration; its max_travel_m is set to step_m
