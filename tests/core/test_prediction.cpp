@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cstdint>
 
 #include "nbv/filter/cell_fusion.hpp"
@@ -182,9 +183,9 @@ TEST(Prediction, FusionNextBestViewDescendsThePrediction) {
       PlannerOptions opt;
       opt.rig = rig;
       opt.prediction = Prediction::Fusion;
-      // The gradient step alone: the sweep and aim choose goals by the pose the flow reaches, not
-      // by h at the current heading (BoundaryAim.PredictedCutsAreRealCuts).
-      opt.sweep = false;
+      // The next best view of eq. (9) itself: the realized goals (subpixel) choose goals by the
+      // pose the flow reaches, not by h at the current heading; the heading trim (cells) turns
+      // the reached pose and leaves p_nbv as eq. (9) gives it.
       const auto planner = makePlanner(m, opt);
       int descended = 0, steps = 0;
       for (int k = 0; k < 60; ++k) {
@@ -215,13 +216,13 @@ namespace {
 /// travel under the paper's prediction and flow.
 TrialResult stuckTrial(Prediction prediction, FlowMode flow, int trial = 11, int iterations = 4000,
                        std::uint64_t seed = 29, Method method = Method::Supremum,
-                       bool sweep = true) {
+                       bool trim = true) {
   StudyOptions opt;
   opt.seed = seed;
   opt.first_trial = trial;
   opt.trials = 1;
   opt.iterations = iterations;
-  opt.planner.sweep = sweep;
+  opt.planner.trim = trim;
   opt.methods = {method};
   opt.fusions = {Fusion::Cells};
   opt.rho_by_fusion[Fusion::Cells] = defaultRho(Fusion::Cells);
@@ -276,47 +277,69 @@ TEST(StuckTarget, Seed29Trials44And67SupremumCellsFusionPrediction) {
 }
 
 // Stuck targets from the tuning seeds 31 and 37, with the realized goals alone (the planner
-// before the boundary sweep and aim): seed 37, trial 40, centroid: target 0 (0.9 m away) 0.22 mm
-// off at 5 cm, 19 times the median trial's worst target; seed 31, trial 72, supremum: target 1
-// 0.22 mm off at 5 cm. Their sets are slivers a small fraction of a pixel wide; no goal's reached
-// pose cut them, so the observations taught nothing until the image drifted onto a boundary. The
-// aim finds, between two reachable goals whose views put the set's image on either side of a
-// boundary, the goal whose reached pose puts that boundary through the set's middle.
-TEST(StuckTarget, Seeds31And37CellsBoundaryAim) {
+// without the heading trim): seed 37, trial 40, centroid: target 0 (0.9 m away) 0.22 mm off at
+// 5 cm, 19 times the median trial's worst target; seed 31, trial 72, supremum: target 1 0.22 mm
+// off at 5 cm. Their sets are slivers a small fraction of a pixel wide; no goal's reached pose
+// cut them, so the observations taught nothing until the image drifted onto a boundary. The trim
+// turns the reached pose (by less than a pixel's angle) until a boundary halves the set.
+TEST(StuckTarget, Seeds31And37CellsHeadingTrim) {
   struct Case {
     std::uint64_t seed;
     int trial;
     Method method;
   };
   for (const Case& c : {Case{37, 40, Method::Centroid}, Case{31, 72, Method::Supremum}}) {
-    const auto at5cm = [&](bool sweep) {
+    const auto at5cm = [&](bool trim) {
       return worstAt5cm(
-          stuckTrial(Prediction::Fusion, FlowMode::Paper, c.trial, 1500, c.seed, c.method, sweep));
+          stuckTrial(Prediction::Fusion, FlowMode::Paper, c.trial, 1500, c.seed, c.method, trim));
     };
     EXPECT_GT(at5cm(false), 1e-4) << "seed " << c.seed << ": the stuck case no longer reproduces";
     EXPECT_LT(at5cm(true), 1e-5) << "seed " << c.seed << " trial " << c.trial;
   }
 }
 
-// What the aim promises is what the fusion does: with the exact quantization, every observation
+// Issue 18's point-study criterion, where it failed before the trim: with the boundary sweep and
+// aim that the trim replaced, 8-17 supremum and 3-11 centroid trials per seed in 100 had a worst
+// target above ten times the median trial's at 5 cm (their sets cut every few observations only,
+// where the barrier of eq. 13 had every reachable goal flow to nearly the same view: the 13 goals'
+// views of the set lay within 0.0004 px of each other in seed 29, trial 6, against 0.2 px in a
+// median trial). With the trim every observation can halve the most uncertain set: in every trial
+// of these 30 (seed 4242, a verification seed) the worst target at 5 cm is within ten times the
+// median trial's, and that median is a thousand times below the realized goals' alone (measured:
+// 0.03 against 27 micrometres for the supremum).
+TEST(HeadingTrim, EveryTrialWithinTenTimesTheMedianAt5cm) {
+  for (const Method m : {Method::Supremum, Method::Centroid}) {
+    std::vector<double> worst;
+    for (int t = 0; t < 30; ++t)
+      worst.push_back(
+          worstAt5cm(stuckTrial(Prediction::Fusion, FlowMode::Paper, t, 2500, 4242, m)));
+    std::vector<double> sorted = worst;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = 0.5 * (sorted[14] + sorted[15]);
+    EXPECT_LT(median, 1e-6) << toString(m);
+    for (int t = 0; t < 30; ++t)
+      EXPECT_LE(worst[t], 10.0 * median) << toString(m) << ", trial " << t;
+  }
+}
+
+// What the trim promises is what the fusion does: with the exact quantization, every observation
 // for which the planner predicts a gain of the supremum's target (a boundary of the reached view
-// through its set) cuts that set in the real update; and with the sweep and aim the cuts come more
-// often and, landed on the set's middle, leave the worst target more than ten times closer than the
-// realized goals alone after 1500 observations (measured: 139 against 95 cuts, 0.016 against
-// 4.5 micrometres).
-TEST(BoundaryAim, PredictedCutsAreRealCuts) {
+// through its set) cuts that set in the real update; and with the trim the cuts come more often
+// and, landed on the set's middle, leave the worst target more than ten times closer than the
+// realized goals alone after 1500 observations.
+TEST(HeadingTrim, PredictedCutsAreRealCuts) {
   const StereoRig rig;
   PointWorld world{rig, PixelNoise{}, {Vec2(0.1, 0.2), Vec2(-0.2, 0.4), Vec2(0.3, -0.1)}};
   int cuts_by_mode[2] = {0, 0};
   double worst_by_mode[2] = {0.0, 0.0};
-  for (const bool sweep : {false, true}) {
+  for (const bool trim : {false, true}) {
     auto fusion = makeFusion(Fusion::Cells, rig, CellOptions{});
     std::vector<TargetEstimate> est(world.targets.size());
     Pose2 pose{Vec2(-1.5, 0.0), 0.0};
     PlannerOptions opt;
     opt.rig = rig;
     opt.prediction = Prediction::Fusion;
-    opt.sweep = sweep;
+    opt.trim = trim;
     const auto planner = makePlanner(Method::Supremum, opt);
     world.observeAndFuse(pose, fusion.get(), &est);
     int predicted = 0, cut = 0;
@@ -330,15 +353,14 @@ TEST(BoundaryAim, PredictedCutsAreRealCuts) {
       const bool real_cut = fusion->setOf(worst)->area_m2 < area * (1.0 - 1e-9);
       if (r.predicted_trace < trace * (1.0 - 1e-6)) {
         ++predicted;
-        EXPECT_TRUE(real_cut) << "sweep " << sweep << ", observation " << k;
+        EXPECT_TRUE(real_cut) << "trim " << trim << ", observation " << k;
       }
       cut += real_cut;
     }
     EXPECT_GT(predicted, 0);
-    cuts_by_mode[sweep] = cut;
+    cuts_by_mode[trim] = cut;
     for (std::size_t i = 0; i < est.size(); ++i)
-      worst_by_mode[sweep] =
-          std::max(worst_by_mode[sweep], (est[i].mean - world.targets[i]).norm());
+      worst_by_mode[trim] = std::max(worst_by_mode[trim], (est[i].mean - world.targets[i]).norm());
   }
   EXPECT_GT(cuts_by_mode[1], cuts_by_mode[0]);
   EXPECT_LT(worst_by_mode[1], 0.1 * worst_by_mode[0]);

@@ -83,12 +83,12 @@ Pose2 constantSpeedStep(const PlannerOptions& opt, const Pose2& pose, const Vec2
 /// How far from p_o GradientPlanner::realizedBestView places its goals, in steps (chosen on
 /// seed 29: lib/doc/controller.md, "Measurements").
 constexpr double kGoalSteps[] = {1.0, 3.0, 6.0};
-/// The most flows GradientPlanner::aimAtBoundary spends on its regula falsi towards a boundary.
-constexpr int kAimIterations = 8;
-/// GradientPlanner::aimAtBoundary leaves alone an eye where the set's image is narrower than this
+/// GradientPlanner::trimToBoundary leaves alone an eye where the set's image is narrower than this
 /// (pixels): a nanometre at a metre, far below anything the rig resolves, and still a thousand
 /// times the polygon's merge tolerance (1e-12 m), whose rounding would empty sets cut finer.
-constexpr double kAimFloorPx = 1e-6;
+constexpr double kTrimFloorPx = 1e-6;
+/// The most Newton steps GradientPlanner::trimToBoundary takes on the heading.
+constexpr int kTrimIterations = 6;
 
 /// Algorithm 1: step 1 (eq. 9) in the camera frame, step 2 (eq. 14, or the constant-speed flow)
 /// in the global frame.
@@ -154,186 +154,98 @@ class GradientPlanner final : public Planner {
   /// Step 1 judged by where the flow really goes. Eq. (14) does not realize the next best view
   /// exactly: the barrier of eq. (13) pushes the camera too (rho / g against psi's
   /// |R p_o - x_o + r|^2 of a step's length squared), and the view it reaches is the observation's.
-  /// Where the fusion's h is piecewise (cells: it changes only where a pixel boundary of the
-  /// candidate view crosses the set, a zone that may be narrower than the flow's error), that
-  /// error decides whether the observation cuts at all. So goals around p_o along the axes eq. (9)
-  /// differenced, p_o +- s e_x and p_o +- s e_z, are flowed too, at s = one step (the probes of
-  /// eq. 9) and kGoalSteps farther (the flow travels a step at most: a farther goal spends more of
-  /// its budget and turn that way, so the goals sample the views one flow can reach); the goal
-  /// whose realized pose the fusion predicts best replaces *goal's p_nbv and *flow (the first on
-  /// ties: p_nbv). With PlannerOptions::sweep and a fusion with sets, the choice is refined where
-  /// the most uncertain set is thin against the pixels: sweepBoundaries where no goal's view cuts
-  /// anything, then aimAtBoundary. Returns the chosen view's predicted trace.
+  /// With a fusion that has sets (cells) and PlannerOptions::trim, trimToBoundary turns the
+  /// reached pose so that its view cuts the most uncertain set. Otherwise goals around p_o along
+  /// the axes eq. (9) differenced, p_o +- s e_x and p_o +- s e_z, are flowed too, at s = one step
+  /// (the probes of eq. 9) and kGoalSteps farther (the flow travels a step at most: a farther goal
+  /// spends more of its budget and turn that way, so the goals sample the views one flow can
+  /// reach); the goal whose realized pose the fusion predicts best replaces *goal's p_nbv and
+  /// *flow (the first on ties: p_nbv). Returns the chosen view's predicted trace.
   double realizedBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
                           const std::vector<TargetEstimate>& estimates, ViewGoal* goal,
                           FlowResult* flow) {
     double best = predictedAt(fusion, o, flow->pose);
-    int chosen = 0;
-    candidates_.clear();
-    candidates_.push_back({goal->p_nbv, *flow, best});
+    if (opt_.trim) {
+      const auto set = fusion.setOf(ids_.at(mostUncertain(estimates)));
+      if (set && !set->polygon.empty())
+        return trimToBoundary(o, fusion, set->polygon, estimates, best, flow);
+    }
+    Vec2 p_best = goal->p_nbv;
     for (const double steps : kGoalSteps) {
       const double s = steps * opt_.step_m;
       for (const Vec2& dp : {Vec2(s, 0.0), Vec2(-s, 0.0), Vec2(0.0, s), Vec2(0.0, -s)}) {
         goal->p_nbv = o.p_cam + dp;
         const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
         const double v = predictedAt(fusion, o, f.pose);
-        candidates_.push_back({goal->p_nbv, f, v});
         if (v < best * (1.0 - 1e-9)) {
           best = v;
-          chosen = static_cast<int>(candidates_.size()) - 1;
+          p_best = goal->p_nbv;
           *flow = f;
         }
       }
     }
-    goal->p_nbv = candidates_[chosen].p_nbv;
-    if (!opt_.sweep) return best;
-    // The most uncertain set, and its image from here and from each candidate's reached pose.
-    const int id = ids_.at(mostUncertain(estimates));
-    const auto set = fusion.setOf(id);
-    double lo0[2], hi0[2];
-    if (!set || set->polygon.empty() || !imageSpan(set->polygon, pose, lo0, hi0)) return best;
-    for (Candidate& c : candidates_) {
-      double lo[2], hi[2];
-      c.in_front = imageSpan(set->polygon, c.flow.pose, lo, hi);
-      for (int e = 0; e < 2; ++e) c.mid[e] = 0.5 * (lo[e] + hi[e]);
-    }
-    const double w[2] = {hi0[0] - lo0[0], hi0[1] - lo0[1]};
-    const bool flat = !(best < unobservedTrace(fusion) * (1.0 - 1e-9));
-    if (flat)
-      chosen = sweepBoundaries(id, lo0, hi0, chosen, goal, flow);
-    else
-      sweep_id_ = -1;
-    if (opt_.aim) best = aimAtBoundary(pose, o, fusion, set->polygon, chosen, w, best, goal, flow);
+    goal->p_nbv = p_best;
     return best;
   }
 
-  /// The objective's trace if nothing were observed: each estimate's own covariance.
-  double unobservedTrace(const FusionMap& fusion) const {
-    const auto& est = fusion.estimates();
-    if (objective_ == Objective::Supremum) {
-      double worst = 0.0;
-      for (const auto& [id, e] : est) worst = std::max(worst, e.cov.trace());
-      return worst;
-    }
-    double sum = 0.0;
-    for (const auto& [id, e] : est) sum += e.cov.trace();
-    return est.empty() ? 0.0 : sum / static_cast<double>(est.size());
-  }
-
-  /// Where no goal's reached pose cuts anything (every reachable view's cell holds every set;
-  /// realizedBestView found no gain), the next observation teaches nothing whichever goal is
-  /// followed, and what decides how soon one will is how fast the image of the most uncertain
-  /// set sweeps across the pixel boundaries. Its set spans w_e px in eye e (e = left, right) from
-  /// the current pose; a goal whose reached pose moves that image by du_e px sweeps the boundary
-  /// positions at du_e px per observation, and a boundary lands inside the set at the rate
-  ///   rate_e = min(du_e, w_e)    per observation                                     (SW1)
-  /// (slower, the boundary is reached later; faster, it can jump over the set between two
-  /// observations: the sweep is capped at the set's width). A cut in eye e narrows that eye's
-  /// extent, and with it the disparity range that makes the sliver long, in proportion to w_e:
-  ///   score = sum_e w_e min(s du_e, w_e)^+                                             (SW2)
-  /// where s = +-1 keeps the sweep's direction from one observation to the next (a sweep that
-  /// turns back re-covers positions already seen; s is the sign of the first chosen sweep's du in
-  /// the wider eye, kept while the same set `id` stays uncut). The goal with the highest score
-  /// replaces *goal and *flow; on ties the earlier goal (eq. 8-10's first). Returns its index.
-  int sweepBoundaries(int id, const double lo0[2], const double hi0[2], int chosen, ViewGoal* goal,
-                      FlowResult* flow) {
-    const double w[2] = {hi0[0] - lo0[0], hi0[1] - lo0[1]};
-    const int wide = w[0] >= w[1] ? 0 : 1;
-    if (sweep_id_ != id) sweep_sign_ = 0;
-    double best = -1.0, best_du = 0.0;
-    int pick = -1;
-    for (int k = 0; k < static_cast<int>(candidates_.size()); ++k) {
-      const Candidate& c = candidates_[k];
-      if (!c.in_front) continue;
-      double du[2];
-      for (int e = 0; e < 2; ++e) du[e] = c.mid[e] - 0.5 * (lo0[e] + hi0[e]);
-      const double s = sweep_sign_ != 0 ? sweep_sign_ : (du[wide] >= 0.0 ? 1.0 : -1.0);
-      double score = 0.0;
-      for (int e = 0; e < 2; ++e) score += w[e] * std::clamp(s * du[e], 0.0, w[e]);  // (SW2)
-      if (score > best * (1.0 + 1e-9) + 1e-300) {
-        best = score;
-        pick = k;
-        best_du = du[wide];
-      }
-    }
-    if (pick < 0 || !(best > 0.0)) return chosen;
-    if (sweep_sign_ == 0) sweep_sign_ = best_du >= 0.0 ? 1 : -1;
-    sweep_id_ = id;
-    goal->p_nbv = candidates_[pick].p_nbv;
-    *flow = candidates_[pick].flow;
-    return pick;
-  }
-
-  /// Where two reachable goals' reached poses put the set's image on either side of a column
-  /// boundary c in eye e (their flat views lie in different columns), some goal between them
-  /// reaches a pose whose boundary c crosses the set: the one view within reach that cuts.
-  /// The flows are continuous in the goal, so a root of m_e(t) - c on the goals
-  /// p(t) = (1 - t) p_a + t p_b (m_e: the middle of the set's image in eye e from the pose p(t)
-  /// reaches) lands the boundary on the set; the search (regula falsi) goes on until the boundary
-  /// is within a quarter of the image's width from its middle (the cut halves the set) or
-  /// kAimIterations flows. a is the goal already chosen (the sweep's where nothing cuts), b the
-  /// nearest goal (in the image) across a boundary, in the eye where the set is widest first; an
-  /// eye where the set is narrower than kAimFloorPx is skipped. The landed goal replaces *goal and
-  /// *flow when the fusion predicts it better than `current` (the chosen goal's predicted trace);
-  /// returns the chosen view's predicted trace.
-  double aimAtBoundary(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
-                       const std::vector<Vec2>& polygon, int a, const double width[2],
-                       double current, ViewGoal* goal, FlowResult* flow) {
-    const Candidate& ca = candidates_[a];
-    if (!ca.in_front) return current;
-    const int wide = width[0] >= width[1] ? 0 : 1;
-    for (const int e : {wide, 1 - wide}) {
-      if (!(width[e] >= kAimFloorPx)) continue;
-      const double col_a = std::floor(ca.mid[e]);
-      int b = -1;
-      for (int k = 0; k < static_cast<int>(candidates_.size()); ++k) {
-        const Candidate& c = candidates_[k];
-        if (!c.in_front || std::floor(c.mid[e]) == col_a) continue;
-        if (b < 0 || std::abs(c.mid[e] - ca.mid[e]) < std::abs(candidates_[b].mid[e] - ca.mid[e]))
-          b = k;
-      }
-      if (b < 0) continue;
-      const double c = candidates_[b].mid[e] > ca.mid[e] ? col_a + 1.0 : col_a;
-      const Vec2 pa = ca.p_nbv, pb = candidates_[b].p_nbv;
-      // Regula falsi (Illinois) on f(t) = m_e(t) - c: m_e is nearly linear in t, so it lands in a
-      // few flows where bisection would need log2(bracket / set width) of them.
-      double t0 = 0.0, f0 = ca.mid[e] - c, t1 = 1.0, f1 = candidates_[b].mid[e] - c;
-      double best = current;
-      Vec2 aimed = pa;  // the landed goal
-      for (int it = 0; it < kAimIterations && f0 * f1 < 0.0; ++it) {
-        const double t = t1 - f1 * (t1 - t0) / (f1 - f0);
-        goal->p_nbv = pa + t * (pb - pa);
-        const FlowResult f = flowToView(opt_.rig, *goal, pose, opt_.flow);
-        double lo[2], hi[2];
-        if (!imageSpan(polygon, f.pose, lo, hi)) break;
-        const double ft = 0.5 * (lo[e] + hi[e]) - c;
-        if (lo[e] < c && hi[e] >= c) {
-          const double v = predictedAt(fusion, o, f.pose);
-          if (v < best * (1.0 - 1e-9)) {
-            best = v;
-            *flow = f;
-            aimed = goal->p_nbv;
-          }
-          if (std::abs(ft) <= 0.25 * (hi[e] - lo[e])) break;
+  /// The heading trim (cells; lib/doc/controller.md, "The heading trim"). With the exact
+  /// quantization the sets become slivers far narrower than a pixel, and an observation teaches
+  /// something only where a column boundary of its view crosses the set; from the pose eq. (14)
+  /// reaches that is a matter of chance. Turning the camera by delta moves the set's image nearly
+  /// rigidly, by about -f (1 + (x/z)^2) delta px in both eyes, and a thousandth of a radian spans
+  /// a pixel, so some turn within a pixel's angle lands a boundary wherever the observation
+  /// teaches most. Eye e's image of the set spans [lo_e, hi_e] (its vertices' columns) from the
+  /// reached pose; for each position q in {lo + w/4, (lo + hi)/2, hi - w/4}, w = hi - lo, the
+  /// turn that brings the nearest column boundary c = round(q) onto q solves
+  ///   m_e(theta + delta) = m_e(theta) + (c - q),    m_e = (lo_e + hi_e) / 2            (TR1)
+  /// by Newton steps on delta (a numerical slope). The trimmed pose keeps eq. (14)'s position, so
+  /// the travel is the flow's; it must keep every target in the common field of view. The trim
+  /// the fusion predicts best replaces flow->pose when it beats the reached pose (the centre for
+  /// the exact cells, whose halving minimizes the expected second moment; with a margin the cut
+  /// falls a margin off the boundary and the prediction picks). An eye where the set is narrower
+  /// than kTrimFloorPx is left alone. Returns the chosen view's predicted trace.
+  double trimToBoundary(const ObjectiveTarget& o, const FusionMap& fusion,
+                        const std::vector<Vec2>& polygon,
+                        const std::vector<TargetEstimate>& estimates, double current,
+                        FlowResult* flow) {
+    const Pose2 reached = flow->pose;
+    double lo0[2], hi0[2];
+    if (!imageSpan(polygon, reached, lo0, hi0)) return current;
+    double best = current;
+    for (int e = 0; e < 2; ++e) {
+      const double w = hi0[e] - lo0[e];
+      if (!(w >= kTrimFloorPx)) continue;
+      const double m0 = 0.5 * (lo0[e] + hi0[e]);
+      double lo[2], hi[2];
+      const auto mid = [&](double delta) {  // m_e from the reached position, turned by delta
+        if (!imageSpan(polygon, Pose2{reached.r, reached.theta + delta}, lo, hi))
+          return std::numeric_limits<double>::quiet_NaN();
+        return 0.5 * (lo[e] + hi[e]);
+      };
+      const double h = 1e-7;  // rad: 1e-4 px, and still far above rounding
+      const double slope = (mid(h) - m0) / h;
+      if (!std::isfinite(slope) || slope == 0.0) continue;
+      for (const double q : {lo0[e] + 0.25 * w, m0, hi0[e] - 0.25 * w}) {
+        const double goal_mid = m0 + (std::round(q) - q);  // (TR1)
+        double delta = 0.0, m = m0;
+        for (int it = 0; it < kTrimIterations && std::abs(m - goal_mid) > 1e-3 * w; ++it) {
+          delta += (goal_mid - m) / slope;
+          m = mid(delta);
+          if (!std::isfinite(m)) break;
         }
-        if (ft * f1 < 0.0) {
-          t0 = t1;
-          f0 = f1;
-        } else {
-          f0 *= 0.5;
+        if (!(std::abs(m - goal_mid) <= 1e-3 * w)) continue;
+        const Pose2 trimmed{reached.r, wrapAngle(reached.theta + delta)};
+        const double g = minConstraint(opt_.rig, trimmed, estimates);
+        if (!(g > 0.0)) continue;
+        const double v = predictedAt(fusion, o, trimmed);
+        if (v < best * (1.0 - 1e-9)) {
+          best = v;
+          flow->pose = trimmed;
+          flow->min_g = g;
         }
-        t1 = t;
-        f1 = ft;
-      }
-      if (best < current * (1.0 - 1e-9)) {
-        goal->p_nbv = aimed;
-        sweep_id_ = -1;
-        return best;
       }
     }
-    goal->p_nbv = ca.p_nbv;
-    *flow = ca.flow;
-    return current;
+    return best;
   }
 
   /// The columns spanned by a global polygon's vertices from `pose`, per eye (0 left, 1 right);
@@ -386,16 +298,6 @@ class GradientPlanner final : public Planner {
   PlannerOptions opt_;
   ViewGoal goal_;         // reused between calls: no allocation per observation
   std::vector<int> ids_;  // the fusion's ids, estimates order
-  struct Candidate {
-    Vec2 p_nbv;
-    FlowResult flow;
-    double predicted;
-    bool in_front = false;
-    double mid[2] = {0.0, 0.0};  // sweepBoundaries: the middle of the set's image, per eye
-  };
-  std::vector<Candidate> candidates_;  // realizedBestView's goals and their flows
-  int sweep_id_ = -1;                  // sweepBoundaries: the set being swept, and which way
-  int sweep_sign_ = 0;
 };
 
 /// What the baselines report beside their chosen pose (out.pose): the travel, the min g at the

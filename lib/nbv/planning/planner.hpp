@@ -45,8 +45,8 @@ enum class Prediction {
   /// subpixel from its filter with the correlated noise; for kalman it is eq. (8) itself, with
   /// the analytic gradient of eq. (10). The gradient of the others is by central differences;
   /// with FlowMode::Paper their goal is then chosen among it and goals 1, 3 and 6 steps from
-  /// p_o by the pose eq. (14) reaches from each, and with sets (cells) refined by the boundary
-  /// sweep and aim (PlannerOptions::sweep, aim; lib/doc/controller.md).
+  /// p_o by the pose eq. (14) reaches from each, or with sets (cells) the reached pose is turned
+  /// to cut the most uncertain set (PlannerOptions::trim; lib/doc/controller.md).
   Fusion,
   /// Eq. (8)-(10) on the estimates' mean and covariance whatever the fusion (the paper's).
   Paper,
@@ -80,13 +80,11 @@ struct PlannerOptions {
   /// Prediction::Fusion: the central differences of h span this many steps on each side
   /// (measured on seed 29: 1 frees the stuck supremum, 10 and 30 are worse).
   double lookahead_steps = 1.0;
-  /// Prediction::Fusion, FlowMode::Paper: where no reachable goal cuts a set, follow the goal
-  /// that sweeps the most uncertain set's image across the pixel boundaries fastest, up to the
-  /// set's width per observation (lib/doc/controller.md, "The boundary sweep and aim").
-  bool sweep = true;
-  /// With sweep: where two reachable goals put the set's image on either side of a column
-  /// boundary, search between them (regula falsi) for the goal whose reached pose cuts it.
-  bool aim = true;
+  /// Prediction::Fusion, FlowMode::Paper, a fusion with sets (cells): turn the pose eq. (14)
+  /// reaches by the angle (under a pixel's) that puts a column boundary through the most
+  /// uncertain set where the fusion predicts the most gain (lib/doc/controller.md, "The heading
+  /// trim"). Off: the realized goals alone, as for subpixel.
+  bool trim = true;
   double step_m = 1e-4;  ///< the most the camera travels between observations (0.1 mm)
   FlowOptions flow;      ///< eq. (14) integration; its max_travel_m is set to step_m
   /// Distance the baselines move per observation (Sec. V: they travel as far in total as the
