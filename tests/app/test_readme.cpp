@@ -4,8 +4,11 @@
 // quick ones (`nbv scene`, `nbv render`) run for real, with data/ and out/ mapped to the source's
 // data folder and a scratch folder.
 // GCC 12 warns of a maybe-uninitialized std::function inside <regex>'s own code when built with
-// -fsanitize=address,undefined -O2 (a known false positive of libstdc++'s NFA): not ours.
+// -fsanitize=address,undefined -O2 (a known false positive of libstdc++'s NFA): not ours. (clang
+// has no such warning, and would warn of the unknown group.)
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <gtest/gtest.h>
 
 #include <cctype>
