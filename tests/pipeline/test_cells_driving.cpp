@@ -25,7 +25,8 @@ struct Drive {
   double travel_m = 0, farthest_m = 0, least_spread_rad = 0, error_m = 0;
 };
 
-Drive cellsDrive(Method method, Prediction prediction, FlowMode flow, int trial, int iterations) {
+Drive cellsDrive(Method method, Prediction prediction, FlowMode flow, int trial, int iterations,
+                 bool trim = true) {
   StudyOptions opt;
   opt.seed = 29;
   opt.first_trial = trial;
@@ -37,6 +38,7 @@ Drive cellsDrive(Method method, Prediction prediction, FlowMode flow, int trial,
   opt.rho_by_fusion[Fusion::Cells] = defaultRho(Fusion::Cells);
   opt.planner.prediction = prediction;
   opt.planner.flow_mode = flow;
+  opt.planner.trim = trim;
   const TrialResult t = runTrial(opt, trial, true);
   const MethodTrial& m = t.methods.at(0);
   Drive d;
@@ -68,14 +70,18 @@ Drive cellsDrive(Method method, Prediction prediction, FlowMode flow, int trial,
 // the set), and with the paper's flow the camera travels its budget back and forth near its
 // start: the bearings it sees the targets from hardly change. The paper's prediction (eq. 8 on
 // the set's moments, smooth) with the constant-speed flow goes somewhere: the camera gets away
-// from its start, every target is seen over a range of bearings, and the sets end smaller.
+// from its start, every target is seen over a range of bearings, and the sets end smaller. The
+// dithering is reproduced with the realized goals (the heading trim off), the planner that the
+// rendered study's cells rows with the cells' own prediction were measured with; the trim makes
+// some of these runs travel farther, and the constant flow still ends better than it too.
 TEST(CellsDriving, ConstantFlowSweepsBearingsWhereTheCellsPredictionDithers) {
   const int iterations = 1500;
-  double dither_error = 0.0, sweep_error = 0.0;
+  double dither_error = 0.0, trim_error = 0.0, sweep_error = 0.0;
   for (Method method : {Method::Supremum, Method::Centroid})
     for (int trial = 0; trial < 3; ++trial) {
       const Drive dither =
-          cellsDrive(method, Prediction::Fusion, FlowMode::Paper, trial, iterations);
+          cellsDrive(method, Prediction::Fusion, FlowMode::Paper, trial, iterations, false);
+      const Drive trim = cellsDrive(method, Prediction::Fusion, FlowMode::Paper, trial, iterations);
       const Drive sweep =
           cellsDrive(method, Prediction::Paper, FlowMode::ConstantSpeed, trial, iterations);
       const std::string what = std::string(toString(method)) + " trial " + std::to_string(trial);
@@ -90,8 +96,11 @@ TEST(CellsDriving, ConstantFlowSweepsBearingsWhereTheCellsPredictionDithers) {
       EXPECT_GT(sweep.farthest_m, 0.9 * sweep.travel_m) << what;
       EXPECT_GT(sweep.least_spread_rad, 0.015) << what;
       dither_error += dither.error_m;
+      trim_error += trim.error_m;
       sweep_error += sweep.error_m;
     }
-  // And the estimates end better: the mean error over the six runs is less than half.
+  // And the estimates end better: the mean error over the six runs is less than half, and below
+  // the trimmed runs' too.
   EXPECT_LT(sweep_error, 0.5 * dither_error);
+  EXPECT_LT(sweep_error, trim_error);
 }
