@@ -180,18 +180,8 @@ std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) con
   const Target& t = it->second;
   const TargetEstimate& est = estimates_.at(id);
   // The columns of the set's vertices from `pose`.
-  double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
-  const Mat2 Rt = pose.R_CtoG().transpose();  // Pose2::toCamera, one rotation for all vertices
-  for (const Vec2& v : t.poly.vertices()) {
-    const Vec2 p = Rt * (t.origin + v - pose.r);
-    if (!(p.y() > 0.0)) return std::nullopt;
-    const StereoColumns u = project(rig_, p);
-    const double cols[2] = {u.u_left, u.u_right};
-    for (int e = 0; e < 2; ++e) {
-      lo[e] = std::min(lo[e], cols[e]);
-      hi[e] = std::max(hi[e], cols[e]);
-    }
-  }
+  double lo[2], hi[2];
+  if (!columnSpan(rig_, pose, t.poly.vertices(), t.origin, lo, hi)) return std::nullopt;
   const double iL0 = std::floor(lo[0]), iL1 = std::floor(hi[0]);
   const double iR0 = std::floor(lo[1]), iR1 = std::floor(hi[1]);
   // One cell holds the whole set: (C1) has the one term Cov(S), the estimate's covariance.

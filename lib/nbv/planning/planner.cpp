@@ -163,14 +163,14 @@ class GradientPlanner final : public Planner {
   /// *flow (the first on ties: p_nbv). Returns the chosen view's predicted trace.
   double realizedBestView(const Pose2& pose, const ObjectiveTarget& o, const FusionMap& fusion,
                           const std::vector<TargetEstimate>& estimates, ViewGoal* goal,
-                          FlowResult* flow) {
+                          FlowResult* flow) const {
     double best = predictedAt(fusion, o, flow->pose);
     if (opt_.trim) {
       const auto set = fusion.setOf(ids_.at(mostUncertain(estimates)));
       if (set && !set->polygon.empty())
         return trimToBoundary(o, fusion, set->polygon, estimates, best, flow);
     }
-    Vec2 p_best = goal->p_nbv;
+    Vec2 chosen = goal->p_nbv;
     for (const double steps : kGoalSteps) {
       const double s = steps * opt_.step_m;
       for (const Vec2& dp : {Vec2(s, 0.0), Vec2(-s, 0.0), Vec2(0.0, s), Vec2(0.0, -s)}) {
@@ -179,12 +179,12 @@ class GradientPlanner final : public Planner {
         const double v = predictedAt(fusion, o, f.pose);
         if (v < best * (1.0 - 1e-9)) {
           best = v;
-          p_best = goal->p_nbv;
+          chosen = goal->p_nbv;
           *flow = f;
         }
       }
     }
-    goal->p_nbv = p_best;
+    goal->p_nbv = chosen;
     return best;
   }
 
@@ -207,10 +207,10 @@ class GradientPlanner final : public Planner {
   double trimToBoundary(const ObjectiveTarget& o, const FusionMap& fusion,
                         const std::vector<Vec2>& polygon,
                         const std::vector<TargetEstimate>& estimates, double current,
-                        FlowResult* flow) {
+                        FlowResult* flow) const {
     const Pose2 reached = flow->pose;
     double lo0[2], hi0[2];
-    if (!imageSpan(polygon, reached, lo0, hi0)) return current;
+    if (!columnSpan(opt_.rig, reached, polygon, Vec2::Zero(), lo0, hi0)) return current;
     double best = current;
     for (int e = 0; e < 2; ++e) {
       const double w = hi0[e] - lo0[e];
@@ -218,7 +218,8 @@ class GradientPlanner final : public Planner {
       const double m0 = 0.5 * (lo0[e] + hi0[e]);
       double lo[2], hi[2];
       const auto mid = [&](double delta) {  // m_e from the reached position, turned by delta
-        if (!imageSpan(polygon, Pose2{reached.r, reached.theta + delta}, lo, hi))
+        if (!columnSpan(opt_.rig, Pose2{reached.r, reached.theta + delta}, polygon, Vec2::Zero(),
+                        lo, hi))
           return std::numeric_limits<double>::quiet_NaN();
         return 0.5 * (lo[e] + hi[e]);
       };
@@ -246,24 +247,6 @@ class GradientPlanner final : public Planner {
       }
     }
     return best;
-  }
-
-  /// The columns spanned by a global polygon's vertices from `pose`, per eye (0 left, 1 right);
-  /// false when a vertex is not in front of the rig.
-  bool imageSpan(const std::vector<Vec2>& polygon, const Pose2& pose, double lo[2],
-                 double hi[2]) const {
-    lo[0] = lo[1] = std::numeric_limits<double>::infinity();
-    hi[0] = hi[1] = -std::numeric_limits<double>::infinity();
-    for (const Vec2& v : polygon) {
-      const Vec2 p = pose.toCamera(v);
-      if (!(p.y() > 0.0)) return false;
-      const StereoColumns u = project(opt_.rig, p);
-      lo[0] = std::min(lo[0], u.u_left);
-      hi[0] = std::max(hi[0], u.u_left);
-      lo[1] = std::min(lo[1], u.u_right);
-      hi[1] = std::max(hi[1], u.u_right);
-    }
-    return true;
   }
 
   /// Eq. (9) with the fusion's own h (Prediction::Fusion, any fusion but kalman, whose h is

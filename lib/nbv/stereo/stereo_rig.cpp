@@ -1,6 +1,8 @@
 #include "nbv/stereo/stereo_rig.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace nbv {
@@ -55,6 +57,23 @@ StereoColumns project(const StereoRig& rig, const Vec2& p) {
   const double half_b = 0.5 * rig.baseline_m;
   return {rig.focal_px * (p.x() + half_b) / p.y() + rig.cx,
           rig.focal_px * (p.x() - half_b) / p.y() + rig.cx};
+}
+
+bool columnSpan(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& points,
+                const Vec2& offset, double lo[2], double hi[2]) {
+  lo[0] = lo[1] = std::numeric_limits<double>::infinity();
+  hi[0] = hi[1] = -std::numeric_limits<double>::infinity();
+  const Mat2 Rt = pose.R_CtoG().transpose();  // Pose2::toCamera, one rotation for all points
+  for (const Vec2& x : points) {
+    const Vec2 p = Rt * (x + offset - pose.r);
+    if (!(p.y() > 0.0)) return false;
+    const StereoColumns u = project(rig, p);
+    lo[0] = std::min(lo[0], u.u_left);
+    hi[0] = std::max(hi[0], u.u_left);
+    lo[1] = std::min(lo[1], u.u_right);
+    hi[1] = std::max(hi[1], u.u_right);
+  }
+  return true;
 }
 
 bool inCommonView(const StereoRig& rig, const Vec2& p, double margin_px) {

@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "nbv/geometry/pose2.hpp"
 
@@ -76,6 +77,12 @@ struct StereoColumns {
   double u_right = 0.0;
 };
 StereoColumns project(const StereoRig& rig, const Vec2& p_cam);
+
+/// The columns spanned by global points x + offset seen from `pose`, per eye (0 left, 1 right):
+/// lo[e] and hi[e] the least and greatest u_e of project(). False (lo, hi unspecified) when a
+/// point is not in front of the rig (z <= 0).
+bool columnSpan(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& points,
+                const Vec2& offset, double lo[2], double hi[2]);
 
 /// True when p lies in the common field of view of both cameras and in front of them:
 /// z > c and |x| < alpha (z - c), i.e. g(p) > 0 of eq. (12) on the forward branch. With a margin,
