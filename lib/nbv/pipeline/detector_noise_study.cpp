@@ -1,6 +1,5 @@
 #include "nbv/pipeline/detector_noise_study.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -9,6 +8,7 @@
 #include <sstream>
 
 #include "nbv/detect/stereo_association.hpp"
+#include "nbv/filter/fusion.hpp"
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
@@ -488,7 +488,7 @@ CoverageCalibration calibrateCoverage(const std::vector<CoverageTrack>& tracks,
                                       const DetectorNoise& model,
                                       const std::vector<int>& checkpoints) {
   CoverageCalibration out;
-  std::vector<double> nees;
+  std::vector<double> checked;  // the NEES at every checkpoint
   for (const CoverageTrack& t : tracks) {
     if (t.poses.size() != t.residuals.size()) continue;
     const StereoRig& rig = t.rig;
@@ -503,21 +503,19 @@ CoverageCalibration calibrateCoverage(const std::vector<CoverageTrack>& tracks,
       if (static_cast<int>(k) + 1 != checkpoints[next]) continue;
       ++next;
       if (!e) continue;
-      const Vec2 d = e->mean - t.truth;
-      const Eigen::LLT<Mat2> llt(e->cov);
-      if (llt.info() != Eigen::Success) continue;
-      nees.push_back(d.dot(llt.solve(d)));
+      const double q = nees(e->mean - t.truth, e->cov);
+      if (!std::isnan(q)) checked.push_back(q);
     }
   }
-  out.samples = static_cast<int>(nees.size());
-  if (nees.size() < 20) return out;  // too few to place a 95% quantile
+  out.samples = static_cast<int>(checked.size());
+  if (checked.size() < 20) return out;  // too few to place a 95% quantile
   // The smallest NEES with more than 95% of them at or below it (one more than 95%, so that the
   // scaled model keeps at least 95% inside whatever the rounding at the bound).
   const auto rank =
-      std::min(nees.size() - 1,
-               static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(nees.size()))));
-  const auto q = nees.begin() + static_cast<std::ptrdiff_t>(rank);
-  std::nth_element(nees.begin(), q, nees.end());
+      std::min(checked.size() - 1,
+               static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(checked.size()))));
+  const auto q = checked.begin() + static_cast<std::ptrdiff_t>(rank);
+  std::nth_element(checked.begin(), q, checked.end());
   out.nees_q95 = *q;
   out.factor = std::max(1.0, std::sqrt(out.nees_q95 / kNees95));
   return out;
