@@ -74,6 +74,8 @@ get_filename_component(nbv_build_data_parent ${nbv_build_data} DIRECTORY)
 file(MAKE_DIRECTORY ${nbv_build_data_parent})
 file(CREATE_LINK ${NBV_DATA_DIR} ${nbv_build_data} SYMBOLIC COPY_ON_ERROR)
 
+include(lib/python/python.cmake)
+
 add_subdirectory(lib)
 if(NBV_BUILD_RENDER)
   add_subdirectory(calib)
@@ -84,6 +86,9 @@ endif()
 if(NBV_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(NBV_PYTHON)
+  add_subdirectory(lib/python)  # the module and its tests (after enable_testing)
 endif()
 
 include(lib/install.cmake)
