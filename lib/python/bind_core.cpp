@@ -81,7 +81,7 @@ std::vector<TargetEstimate> checkedEstimates(const std::vector<TargetEstimate>& 
   for (const TargetEstimate& t : e) {
     for (int i = 0; i < 2; ++i) finite(t.mean[i], "an estimate's mean");
     for (int i = 0; i < 4; ++i) finite(t.cov.data()[i], "an estimate's covariance");
-    if (!(t.cov(0, 0) > 0.0) || !(t.cov(1, 1) > 0.0) || !(t.cov.determinant() > 0.0))
+    if (!(t.cov(0, 0) > 0.0) || !(t.cov(1, 1) > 0.0) || !(t.cov(0, 0) * t.cov(1, 1) - t.cov(0, 1) * t.cov(1, 0) > 0.0))
       throwValueError("an estimate's covariance must be positive definite");
   }
   return e;
@@ -339,12 +339,12 @@ void bindCore(py::module_& m) {
   m.attr("kNeesBound") = kNeesBound;
   m.attr("kNees95") = kNees95;
 
-  py::enum_<Fusion> fusion(m, "Fusion");
-  fusion.value("Kalman", Fusion::Kalman)
+  py::enum_<Fusion> fusion_enum(m, "Fusion");
+  fusion_enum.value("Kalman", Fusion::Kalman)
       .value("Cells", Fusion::Cells)
       .value("Subpixel", Fusion::Subpixel);
-  strEnum(fusion);
-  bindParse(fusion, &parseFusion, "fusion");
+  strEnum(fusion_enum);
+  bindParse(fusion_enum, &parseFusion, "fusion");
 
   py::class_<TargetSet>(m, "TargetSet", "A set-membership fusion's set (global frame).")
       .def_property_readonly("polygon",

@@ -168,14 +168,6 @@ StereoRig rigFrom(const py::object& o) {
   return rf->rig;
 }
 
-std::vector<std::string> splitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string part;
-  while (std::getline(ss, part, ',')) out.push_back(part);
-  return out;
-}
-
 /// "a,b" from a string or a list of strings / enums.
 std::string listArg(const py::object& o) {
   if (py::isinstance<py::str>(o)) return o.cast<std::string>();
