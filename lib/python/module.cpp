@@ -160,6 +160,11 @@ PYBIND11_MODULE(nbv, m) {
       "Objects and functions carry the C++ names of lib/nbv/; arrays are numpy float64 "
       "(images uint8). See lib/doc/python.md.";
   m.attr("__version__") = "0.1.0";
+  // pybind11 initializes its numpy API on first use, in a function-local static whose
+  // initializer imports numpy: a first use on two threads at once (images returned from both
+  // eyes) deadlocked on that static's guard. Done here, once, under the import's GIL.
+  py::array_t<double> warm_up(std::vector<py::ssize_t>{1});
+  (void)warm_up;
   // nbv's file errors from the standard library (a folder that cannot be created) are OSError.
   py::register_exception_translator([](std::exception_ptr p) {
     try {
