@@ -105,9 +105,11 @@ void bindParse(py::class_<E>& cls, std::optional<E> (*parse)(const std::string&)
   py::implicitly_convertible<py::str, E>();
 }
 
+/// nbv::toString(E) as the module's toString (the C++ name): "kalman", "centroid", ...
 template <class E>
-void strEnum(py::enum_<E>& e) {
-  e.def("__str__", [](E v) { return std::string(toString(v)); });
+void strEnum(py::module_& m, py::enum_<E>& e) {
+  (void)e;
+  m.def("toString", [](E v) { return std::string(toString(v)); }, "value"_a);
 }
 
 }  // namespace
@@ -159,7 +161,7 @@ void bindCore(py::module_& m) {
 
   py::enum_<Eye> eye(m, "Eye");
   eye.value("Left", Eye::Left).value("Right", Eye::Right);
-  strEnum(eye);
+  strEnum(m, eye);
 
   py::class_<StereoRig>(m, "StereoRig",
                         "Rectified rig (the paper's defaults: 1024x768, 70 deg, b = 5 cm).")
@@ -343,7 +345,7 @@ void bindCore(py::module_& m) {
   fusion_enum.value("Kalman", Fusion::Kalman)
       .value("Cells", Fusion::Cells)
       .value("Subpixel", Fusion::Subpixel);
-  strEnum(fusion_enum);
+  strEnum(m, fusion_enum);
   bindParse(fusion_enum, &parseFusion, "fusion");
 
   py::class_<TargetSet>(m, "TargetSet", "A set-membership fusion's set (global frame).")
@@ -517,7 +519,7 @@ void bindCore(py::module_& m) {
   // --- the planners ----------------------------------------------------------------------------
   py::enum_<Objective> objective(m, "Objective");
   objective.value("Supremum", Objective::Supremum).value("Centroid", Objective::Centroid);
-  strEnum(objective);
+  strEnum(m, objective);
   bindParse(objective, &parseObjective, "objective");
   py::enum_<Method> method(m, "Method");
   method.value("Supremum", Method::Supremum)
@@ -525,15 +527,15 @@ void bindCore(py::module_& m) {
       .value("Circle", Method::Circle)
       .value("Straight", Method::Straight)
       .value("Oracle", Method::Oracle);
-  strEnum(method);
+  strEnum(m, method);
   bindParse(method, &parseMethod, "method");
   py::enum_<Prediction> prediction(m, "Prediction");
   prediction.value("Fusion", Prediction::Fusion).value("Paper", Prediction::Paper);
-  strEnum(prediction);
+  strEnum(m, prediction);
   bindParse(prediction, &parsePrediction, "prediction");
   py::enum_<FlowMode> flow(m, "FlowMode");
   flow.value("Paper", FlowMode::Paper).value("ConstantSpeed", FlowMode::ConstantSpeed);
-  strEnum(flow);
+  strEnum(m, flow);
   bindParse(flow, &parseFlowMode, "flow mode");
   m.def("parseMethod", [](const std::string& s) {
     const auto v = parseMethod(s);

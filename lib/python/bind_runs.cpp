@@ -172,7 +172,10 @@ StereoRig rigFrom(const py::object& o) {
 std::string listArg(const py::object& o) {
   if (py::isinstance<py::str>(o)) return o.cast<std::string>();
   std::string out;
-  for (const py::handle& h : o) out += (out.empty() ? "" : ",") + std::string(py::str(h));
+  const py::object to_string = py::module_::import("nbv").attr("toString");
+  for (const py::handle& h : o)
+    out += (out.empty() ? "" : ",") +
+           std::string(py::isinstance<py::str>(h) ? py::str(h) : py::str(to_string(h)));
   return out;
 }
 

@@ -41,7 +41,7 @@ struct PySession {
 void bindSession(py::module_& m) {
   py::enum_<Pixels> pixels(m, "Pixels");
   pixels.value("Integer", Pixels::Integer).value("Subpixel", Pixels::Subpixel);
-  pixels.def("__str__", [](Pixels p) { return std::string(toString(p)); });
+  m.def("toString", [](Pixels p) { return std::string(toString(p)); }, "value"_a);
   m.attr("kDetectedCellMarginPx") = kDetectedCellMarginPx;
 
   py::class_<TrackerOptions>(m, "TrackerOptions")

@@ -317,8 +317,8 @@ void bindVision(py::module_& m) {
       .value("UnknownId", RejectReason::UnknownId)
       .value("LowMargin", RejectReason::LowMargin)
       .value("AtImageBorder", RejectReason::AtImageBorder)
-      .value("OverlapsTag", RejectReason::OverlapsTag)
-      .def("__str__", [](RejectReason r) { return std::string(toString(r)); });
+      .value("OverlapsTag", RejectReason::OverlapsTag);
+  m.def("toString", [](RejectReason r) { return std::string(toString(r)); }, "value"_a);
   py::class_<TagMeasurement>(m, "TagMeasurement", "A tag seen in both eyes, triangulated.")
       .def_readonly("id", &TagMeasurement::id)
       .def_readonly("left", &TagMeasurement::left)
