@@ -105,6 +105,22 @@ void bindParse(py::class_<E>& cls, std::optional<E> (*parse)(const std::string&)
   py::implicitly_convertible<py::str, E>();
 }
 
+/// An enum argument given as the enum or its name ("kalman"); ValueError naming an unknown one.
+template <class E>
+E enumArg(const py::object& o, std::optional<E> (*parse)(const std::string&), const char* what) {
+  if (py::isinstance<py::str>(o)) {
+    const std::string name = o.cast<std::string>();
+    const auto v = parse(name);
+    if (!v) throwValueError(std::string("unknown ") + what + " '" + name + "'");
+    return *v;
+  }
+  try {
+    return o.cast<E>();
+  } catch (const py::cast_error&) {
+    throwValueError(std::string(what) + " must be a name or nbv." + what + " value");
+  }
+}
+
 /// nbv::toString(E) as the module's toString (the C++ name): "kalman", "centroid", ...
 template <class E>
 void strEnum(py::module_& m, py::enum_<E>& e) {
@@ -504,8 +520,9 @@ void bindCore(py::module_& m) {
            "rig"_a = StereoRig{}, "noise"_a = DetectorNoise{}, "options"_a = SubpixelOptions{});
   m.def(
       "makeFusion",
-      [](Fusion f, const StereoRig& rig, const CellOptions& cells, const DetectorNoise& noise,
-         const PixelNoise& pixel) {
+      [](const py::object& kind, const StereoRig& rig, const CellOptions& cells,
+         const DetectorNoise& noise, const PixelNoise& pixel) {
+        const Fusion f = enumArg<Fusion>(kind, &parseFusion, "fusion");
         checkRig(rig);
         checkPixelNoise(pixel);
         checkDetectorNoise(noise);
@@ -603,7 +620,8 @@ void bindCore(py::module_& m) {
           "pose"_a, "fusion"_a, "The same with the fusion's estimates in id order.");
   m.def(
       "makePlanner",
-      [](Method method_, const PlannerOptions& o) {
+      [](const py::object& kind, const PlannerOptions& o) {
+        const Method method_ = enumArg<Method>(kind, &parseMethod, "method");
         std::string why;
         if (!o.isValid(&why)) throwValueError(why);
         checkRig(o.rig);
