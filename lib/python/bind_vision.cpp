@@ -92,6 +92,41 @@ std::vector<cv::Rect> toWindows(const std::vector<std::array<int, 4>>& w) {
   return out;
 }
 
+/// Renders with draw(image, why) into a new array, or into `out` (checked: uint8, C-contiguous,
+/// writable, the rig's size) without a copy; RuntimeError with the renderer's message.
+template <class Draw>
+py::array renderInto(const CameraRenderer& r, const py::object& out, const Draw& draw) {
+  const StereoRig& rig = r.scene().rig;
+  std::string why;
+  bool ok = false;
+  if (out.is_none()) {
+    cv::Mat img;
+    {
+      py::gil_scoped_release release;
+      ok = draw(&img, &why);
+    }
+    if (!ok) throwRuntimeError(why);
+    return imageToArray(img);
+  }
+  if (!py::isinstance<py::array_t<std::uint8_t>>(out))
+    throwValueError("out must be a numpy array of dtype uint8");
+  auto a = py::reinterpret_borrow<py::array_t<std::uint8_t>>(out);
+  if (a.ndim() != 2 || a.shape(0) != rig.image_height || a.shape(1) != rig.image_width ||
+      !(a.flags() & py::array::c_style) || !a.writeable())
+    throwValueError("out must be a writable C-contiguous uint8 array of shape (" +
+                    std::to_string(rig.image_height) + ", " + std::to_string(rig.image_width) +
+                    ")");
+  cv::Mat img(rig.image_height, rig.image_width, CV_8UC1, a.mutable_data());
+  const std::uint8_t* data = img.data;
+  {
+    py::gil_scoped_release release;
+    ok = draw(&img, &why);
+  }
+  if (!ok) throwRuntimeError(why);
+  if (img.data != data) throwRuntimeError("internal: the renderer reallocated the image");
+  return std::move(a);
+}
+
 }  // namespace
 
 void bindVision(py::module_& m) {
@@ -463,37 +498,28 @@ void bindVision(py::module_& m) {
            "scene"_a)
       .def(
           "render",
-          [](CameraRenderer& r, const py::object& pose, Eye eye) {
+          [](CameraRenderer& r, const py::object& pose, Eye eye, const py::object& out) {
             const Pose2 p = toPose(pose, "rig_pose");
-            cv::Mat img;
-            std::string why;
-            bool ok;
-            {
-              py::gil_scoped_release release;
-              ok = r.render(p, eye, &img, &why);
-            }
-            if (!ok) throwRuntimeError(why);
-            return imageToArray(img);
+            return renderInto(r, out, [&](cv::Mat* img, std::string* why) {
+              return r.render(p, eye, img, why);
+            });
           },
-          "rig_pose"_a, "eye"_a)
+          "rig_pose"_a, "eye"_a, "out"_a = py::none(),
+          "The eye's image (H, W) uint8; into `out` (a writable C-contiguous uint8 array of that "
+          "shape, reused from frame to frame as nbv run reuses its buffer) when given.")
       .def(
           "renderWindows",
           [](CameraRenderer& r, const py::object& pose, Eye eye,
-             const std::vector<std::array<int, 4>>& windows) {
+             const std::vector<std::array<int, 4>>& windows, const py::object& out) {
             const Pose2 p = toPose(pose, "rig_pose");
             const auto w = toWindows(windows);
-            cv::Mat img;
-            std::string why;
-            bool ok;
-            {
-              py::gil_scoped_release release;
-              ok = r.renderWindows(p, eye, w, &img, &why);
-            }
-            if (!ok) throwRuntimeError(why);
-            return imageToArray(img);
+            return renderInto(r, out, [&](cv::Mat* img, std::string* why) {
+              return r.renderWindows(p, eye, w, img, why);
+            });
           },
-          "rig_pose"_a, "eye"_a, "windows"_a,
-          "Only the pixels inside windows [(x, y, w, h), ...], bit for bit those of render().")
+          "rig_pose"_a, "eye"_a, "windows"_a, "out"_a = py::none(),
+          "Only the pixels inside windows [(x, y, w, h), ...], bit for bit those of render(); "
+          "every other pixel 0.")
       .def("scene", &CameraRenderer::scene);
   py::class_<StereoRenderer>(m, "StereoRenderer", "Both eyes (two OSMesa contexts).")
       .def(py::init([](const Scene& s, std::optional<bool> parallel) {

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "convert.hpp"
+#include "nbv/detect/apriltag_detector.hpp"
 
 namespace nbv::python {
 
@@ -173,6 +174,9 @@ PYBIND11_MODULE(nbv, m) {
       PyErr_SetString(PyExc_OSError, e.what());
     }
   });
+  // As nbv's main does: the detector's per-call buffers stay in the heap (a process-wide glibc
+  // allocator setting; lib/doc/performance.md measured -15% CPU per frame of the loop).
+  nbv::keepDetectorBuffersInTheHeap();
   np::bindCore(m);
   np::bindVision(m);
   np::bindSession(m);

@@ -5,6 +5,8 @@ Shared by test_loop.py (its observations equal nbv run's) and bench_loop.py (its
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
+
 import nbv
 
 
@@ -15,6 +17,8 @@ def python_loop(scene_path, steps, out, parallel_eyes=True, **session_keywords):
     session = nbv.Session(nbv.sessionOptions(scene, out, **session_keywords))
     renderers = {nbv.Eye.Left: nbv.CameraRenderer(scene), nbv.Eye.Right: nbv.CameraRenderer(scene)}
     width, height = scene.rig.image_width, scene.rig.image_height
+    # One image buffer per eye, rendered into frame after frame (as nbv run keeps its own).
+    buffers = {eye: np.zeros((height, width), np.uint8) for eye in renderers}
 
     def sense(eye, pose):
         """One eye: render its tracker's windows only when it has them (or the whole image),
@@ -22,13 +26,13 @@ def python_loop(scene_path, steps, out, parallel_eyes=True, **session_keywords):
         renderer, tracker = renderers[eye], session.tracker(eye)
         windows = tracker.nextWindows(width, height)
         if not windows:
-            image = renderer.render(pose, eye)
+            image = renderer.render(pose, eye, out=buffers[eye])
             return image, session.detectEye(eye, image)
-        image = renderer.renderWindows(pose, eye, windows)
+        image = renderer.renderWindows(pose, eye, windows, out=buffers[eye])
         found = tracker.detectInWindows(image)
         if found is not None:
             return image, found
-        image = renderer.render(pose, eye)
+        image = renderer.render(pose, eye, out=buffers[eye])
         return image, tracker.detectFull(image)
 
     pose = scene.start

@@ -149,3 +149,21 @@ def test_simulate_equals_nbv_simulate(tmp_path):
     # in memory only, without files
     again = nbv.simulate(trials=1, iterations=50, threads=1, methods="centroid")
     assert again.out_dir == "" and again.files == {} and again.summary is None
+
+
+def test_progress_and_its_exceptions(tmp_path, default_scene):
+    seen = []
+    r = nbv.run(default_scene, steps=10, out=tmp_path / "a", progress=seen.append)
+    assert seen and seen[-1].frame == 9 and seen[-1].frames == 10 and r.frames == 10
+
+    def stop(p):
+        raise RuntimeError("stopped by the callback")
+
+    with pytest.raises(RuntimeError, match="stopped by the callback"):
+        nbv.run(default_scene, steps=2000, out=tmp_path / "b", progress=stop)
+    # the loop stopped at once and wrote what it had
+    summary = json.loads((tmp_path / "b" / "summary.json").read_text())
+    assert summary["stopped_early"] and summary["frames"] < 2000
+    done = []
+    nbv.simulate(trials=2, iterations=20, threads=1, progress=lambda d, t: done.append((d, t)))
+    assert done[-1] == (2, 2)

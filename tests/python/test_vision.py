@@ -55,6 +55,15 @@ def test_render_equals_nbv_render(tmp_path, default_scene):
     w = eye.renderWindows((-1.4, 0.05, 0.1), nbv.Eye.Left, windows)
     for x, y, ww, hh in windows:
         assert np.array_equal(w[y:y + hh, x:x + ww], left[y:y + hh, x:x + ww])
+    buf = np.full((768, 1024), 7, np.uint8)
+    assert eye.render((-1.4, 0.05, 0.1), nbv.Eye.Right, out=buf) is buf
+    assert np.array_equal(buf, right)
+    assert eye.renderWindows((-1.4, 0.05, 0.1), nbv.Eye.Left, windows, out=buf) is buf
+    assert np.array_equal(buf, w)
+    with pytest.raises(ValueError, match=r"shape \(768, 1024\)"):
+        eye.render((0, 0, 0), nbv.Eye.Left, out=np.zeros((10, 10), np.uint8))
+    with pytest.raises(ValueError, match="dtype uint8"):
+        eye.render((0, 0, 0), nbv.Eye.Left, out=np.zeros((768, 1024)))
     mask = np.ones_like(w, dtype=bool)
     for x, y, ww, hh in windows:
         mask[y:y + hh, x:x + ww] = False
