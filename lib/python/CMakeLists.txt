@@ -34,16 +34,19 @@ if(NBV_BUILD_TESTS AND NBV_BUILD_APP)
     message(STATUS "nbv: Python tests not registered: pytest not found (Debian: python3-pytest)")
   else()
     file(GLOB nbv_python_tests CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/python/test_*.py)
+    set(nbv_python_env
+        PYTHONPATH=${CMAKE_BINARY_DIR}/python NBV_BINARY=$<TARGET_FILE:nbv>
+        NBV_DATA_DIR=${NBV_DATA_DIR} PYTHONDONTWRITEBYTECODE=1
+        # test_install.py: cmake --install of this build into a scratch prefix
+        NBV_CMAKE=${CMAKE_COMMAND} NBV_BUILD_DIR=${CMAKE_BINARY_DIR}
+        NBV_PYTHON_INSTALL_DIR=${NBV_PYTHON_INSTALL_DIR})
     foreach(test_file ${nbv_python_tests})
       get_filename_component(test_name ${test_file} NAME_WE)
       add_test(NAME python_${test_name}
                COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${test_file}
                WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-      set_tests_properties(
-        python_${test_name}
-        PROPERTIES LABELS python TIMEOUT 900
-                   ENVIRONMENT
-                   "PYTHONPATH=${CMAKE_BINARY_DIR}/python;NBV_BINARY=$<TARGET_FILE:nbv>;NBV_DATA_DIR=${NBV_DATA_DIR};PYTHONDONTWRITEBYTECODE=1")
+      set_tests_properties(python_${test_name} PROPERTIES LABELS python TIMEOUT 900
+                                                          ENVIRONMENT "${nbv_python_env}")
     endforeach()
   endif()
 endif()

@@ -70,8 +70,8 @@ StereoMeasurement measure(const StereoRig& rig, const PixelNoise& noise, const P
   checkRig(rig);
   checkPixelNoise(noise);
   std::string why;
-  const auto m = measureColumns(rig, noise, pose, column(u_left, "u_left"),
-                                column(u_right, "u_right"), &why);
+  const auto m =
+      measureColumns(rig, noise, pose, column(u_left, "u_left"), column(u_right, "u_right"), &why);
   if (!m) throwValueError(why);
   return *m;
 }
@@ -81,7 +81,8 @@ std::vector<TargetEstimate> checkedEstimates(const std::vector<TargetEstimate>& 
   for (const TargetEstimate& t : e) {
     for (int i = 0; i < 2; ++i) finite(t.mean[i], "an estimate's mean");
     for (int i = 0; i < 4; ++i) finite(t.cov.data()[i], "an estimate's covariance");
-    if (!(t.cov(0, 0) > 0.0) || !(t.cov(1, 1) > 0.0) || !(t.cov(0, 0) * t.cov(1, 1) - t.cov(0, 1) * t.cov(1, 0) > 0.0))
+    if (!(t.cov(0, 0) > 0.0) || !(t.cov(1, 1) > 0.0) ||
+        !(t.cov(0, 0) * t.cov(1, 1) - t.cov(0, 1) * t.cov(1, 0) > 0.0))
       throwValueError("an estimate's covariance must be positive definite");
   }
   return e;
@@ -125,19 +126,23 @@ E enumArg(const py::object& o, std::optional<E> (*parse)(const std::string&), co
 template <class E>
 void strEnum(py::module_& m, py::enum_<E>& e) {
   (void)e;
-  m.def("toString", [](E v) { return std::string(toString(v)); }, "value"_a);
+  m.def(
+      "toString", [](E v) { return std::string(toString(v)); }, "value"_a);
 }
 
 }  // namespace
 
 void bindCore(py::module_& m) {
   m.attr("kPi") = kPi;
-  m.def("wrapAngle", [](double a) { return wrapAngle(finite(a, "a")); }, "a"_a,
-        "Normalizes an angle to (-pi, pi].");
-  m.def("rotationCtoG", [](double t) { return rotationCtoG(finite(t, "theta")); }, "theta"_a,
-        "R(theta) = [[sin, cos], [-cos, sin]]: camera frame to global frame.");
+  m.def(
+      "wrapAngle", [](double a) { return wrapAngle(finite(a, "a")); }, "a"_a,
+      "Normalizes an angle to (-pi, pi].");
+  m.def(
+      "rotationCtoG", [](double t) { return rotationCtoG(finite(t, "theta")); }, "theta"_a,
+      "R(theta) = [[sin, cos], [-cos, sin]]: camera frame to global frame.");
 
-  py::class_<Pose2>(m, "Pose2", "Camera pose: position r (m, global frame) and heading theta (rad).")
+  py::class_<Pose2>(m, "Pose2",
+                    "Camera pose: position r (m, global frame) and heading theta (rad).")
       .def(py::init([](double x, double y, double theta) {
              Pose2 p;
              p.r = Vec2(finite(x, "x"), finite(y, "y"));
@@ -159,7 +164,8 @@ void bindCore(py::module_& m) {
           [](Pose2& p, double v) { p.theta = wrapAngle(finite(v, "theta")); })
       .def("R_CtoG", &Pose2::R_CtoG)
       .def(
-          "toGlobal", [](const Pose2& p, const py::object& v) { return p.toGlobal(toVec2(v, "p_cam")); },
+          "toGlobal",
+          [](const Pose2& p, const py::object& v) { return p.toGlobal(toVec2(v, "p_cam")); },
           "p_cam"_a, "Eq. (2): R p_cam + r.")
       .def(
           "toCamera",
@@ -167,7 +173,8 @@ void bindCore(py::module_& m) {
           "x_global"_a)
       .def("__iter__",
            [](const Pose2& p) { return py::iter(py::make_tuple(p.r.x(), p.r.y(), p.theta)); })
-      .def("__eq__", [](const Pose2& a, const Pose2& b) { return a.r == b.r && a.theta == b.theta; })
+      .def("__eq__",
+           [](const Pose2& a, const Pose2& b) { return a.r == b.r && a.theta == b.theta; })
       .def("__repr__", [](const Pose2& p) {
         std::ostringstream os;
         os.precision(17);
@@ -232,14 +239,14 @@ void bindCore(py::module_& m) {
       .def_readwrite("sigma_right", &PixelNoise::sigma_right)
       .def("Q", &PixelNoise::Q);
 
-  m.def("quantize", [](double u) { return quantize(column(u, "u")); }, "u"_a,
-        "floor(u) + 0.5: the centre of the pixel holding column u.");
+  m.def(
+      "quantize", [](double u) { return quantize(column(u, "u")); }, "u"_a,
+      "floor(u) + 0.5: the centre of the pixel holding column u.");
   py::class_<StereoColumns>(m, "StereoColumns")
       .def_readonly("u_left", &StereoColumns::u_left)
       .def_readonly("u_right", &StereoColumns::u_right)
-      .def("__iter__", [](const StereoColumns& c) {
-        return py::iter(py::make_tuple(c.u_left, c.u_right));
-      });
+      .def("__iter__",
+           [](const StereoColumns& c) { return py::iter(py::make_tuple(c.u_left, c.u_right)); });
   m.def(
       "project",
       [](const StereoRig& rig, const py::object& p) {
@@ -365,15 +372,16 @@ void bindCore(py::module_& m) {
   bindParse(fusion_enum, &parseFusion, "fusion");
 
   py::class_<TargetSet>(m, "TargetSet", "A set-membership fusion's set (global frame).")
-      .def_property_readonly("polygon",
-                             [](const TargetSet& s) {
-                               Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> p(
-                                   static_cast<Eigen::Index>(s.polygon.size()), 2);
-                               for (std::size_t i = 0; i < s.polygon.size(); ++i)
-                                 p.row(static_cast<Eigen::Index>(i)) = s.polygon[i].transpose();
-                               return p;
-                             },
-                             "(N, 2) counter-clockwise vertices")
+      .def_property_readonly(
+          "polygon",
+          [](const TargetSet& s) {
+            Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor> p(
+                static_cast<Eigen::Index>(s.polygon.size()), 2);
+            for (std::size_t i = 0; i < s.polygon.size(); ++i)
+              p.row(static_cast<Eigen::Index>(i)) = s.polygon[i].transpose();
+            return p;
+          },
+          "(N, 2) counter-clockwise vertices")
       .def_readonly("area_m2", &TargetSet::area_m2)
       .def_readonly("empty_recoveries", &TargetSet::empty_recoveries)
       .def_readonly("far_bounded", &TargetSet::far_bounded)
@@ -415,8 +423,9 @@ void bindCore(py::module_& m) {
       .def_readwrite("phi_bias", &DetectorNoise::phi_bias)
       .def_readwrite("step_image_px", &DetectorNoise::step_image_px)
       .def_readwrite("clock_half_size_m", &DetectorNoise::clock_half_size_m)
-      .def_static("white", [](double s) { return DetectorNoise::white(finite(s, "sigma_px")); },
-                  "sigma_px"_a)
+      .def_static(
+          "white", [](double s) { return DetectorNoise::white(finite(s, "sigma_px")); },
+          "sigma_px"_a)
       .def_static("libraryEdges", &DetectorNoise::libraryEdges)
       .def("isValid", [](const DetectorNoise& n) { return n.isValid(); });
 

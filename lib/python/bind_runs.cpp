@@ -4,13 +4,13 @@
 // cmd_simulate.cpp), runs on a worker thread without the GIL, and returns its results as Python
 // objects with the paths of the files written. Ctrl-C stops the job as SIGINT stops the command:
 // what was computed is written, then KeyboardInterrupt is raised.
+#include <unistd.h>
 #include <chrono>
 #include <condition_variable>
 #include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <thread>
-#include <unistd.h>
 
 #include "convert.hpp"
 #include "nbv/io/rig_file.hpp"
@@ -147,7 +147,8 @@ Scene sceneFrom(const py::object& o, std::string* path) {
   std::string why;
   auto s = loadScene(*path, &why);
   if (!s) {
-    if (o.is_none()) why += " (the default scene: give scene=, or set NBV_DATA to nbv's data folder)";
+    if (o.is_none())
+      why += " (the default scene: give scene=, or set NBV_DATA to nbv's data folder)";
     std::error_code ec;
     if (!fs::exists(*path, ec)) {
       PyErr_SetString(PyExc_FileNotFoundError, why.c_str());
@@ -186,7 +187,7 @@ struct RunResult {
   std::string out_dir;
   std::map<std::string, std::string> files;
   Fusion fusion = Fusion::Subpixel;
-  std::map<int, TargetEstimate> estimates;                 ///< the driving fusion's
+  std::map<int, TargetEstimate> estimates;                  ///< the driving fusion's
   std::map<Fusion, std::map<int, TargetEstimate>> fusions;  ///< every fusion computed
   std::map<int, TargetSet> sets;                            ///< the cells' sets
   std::map<int, Vec2> truth;
@@ -380,7 +381,8 @@ StudyResult study(const py::object& out_arg, int scenes, int first_scene, int st
   const auto t0 = Clock::now();
   const bool interrupted = runInterruptible([&](const std::atomic<bool>* stop) {
     ok = runRenderedStudy(
-        st, [&](const RenderedProgress& p) { cb(stop, p.runs_done, p.runs, p.frames_done, p.frames); },
+        st,
+        [&](const RenderedProgress& p) { cb(stop, p.runs_done, p.runs, p.frames_done, p.frames); },
         stop, &res.scenes, &why);
   });
   std::error_code ec;
@@ -404,9 +406,9 @@ StudyResult study(const py::object& out_arg, int scenes, int first_scene, int st
     if (written) res.curves = summarizeRenderedStudy(params, res.scenes);
   }
   if (!written) throwOSError(why);
-  res.files = filesIn(out, {"summary.json", "error_vs_frames.csv", "error_vs_distance.csv",
-                            "per_scene.csv", "timing.json", "fig_error_vs_frames.png",
-                            "fig_error_vs_distance.png"});
+  res.files =
+      filesIn(out, {"summary.json", "error_vs_frames.csv", "error_vs_distance.csv", "per_scene.csv",
+                    "timing.json", "fig_error_vs_frames.png", "fig_error_vs_distance.png"});
   if (interrupted) raiseInterrupt();
   return res;
 }
@@ -414,10 +416,10 @@ StudyResult study(const py::object& out_arg, int scenes, int first_scene, int st
 SimulateResult simulate(const py::object& out_arg, int trials, int first_trial, int iterations,
                         std::uint64_t seed, const py::object& methods, const py::object& fusions,
                         double cell_margin_px, int targets, double step_mm, double sigma_px,
-                        std::optional<double> rho, const std::string& oracle_objective,
-                        int threads, const py::object& rig_arg, int width, int height,
-                        double fov_deg, double baseline_m, const std::string& flow,
-                        const std::string& prediction, bool force, const py::object& progress_fn) {
+                        std::optional<double> rho, const std::string& oracle_objective, int threads,
+                        const py::object& rig_arg, int width, int height, double fov_deg,
+                        double baseline_m, const std::string& flow, const std::string& prediction,
+                        bool force, const py::object& progress_fn) {
   StudyOptions so;
   so.trials = trials;
   so.first_trial = first_trial;
@@ -476,7 +478,8 @@ SimulateResult simulate(const py::object& out_arg, int trials, int first_trial, 
   Callback cb{progress_fn, nullptr, {}};
   const auto t0 = Clock::now();
   const bool interrupted = runInterruptible([&](const std::atomic<bool>* stop) {
-    res.trials = runStudy(so, [&](int done, int total) { cb(stop, done, total); }, stop);
+    res.trials = runStudy(
+        so, [&](int done, int total) { cb(stop, done, total); }, stop);
   });
   cb.rethrow();
   res.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -494,10 +497,10 @@ SimulateResult simulate(const py::object& out_arg, int trials, int first_trial, 
   }
   if (!written) throwOSError(why);
   if (!out.empty())
-    res.files = filesIn(out, {"summary.json", "error_vs_distance.csv", "estimates.csv",
-                              "trajectories.csv", "snapshots.csv", "snapshot_sets.csv",
-                              "fig3_trajectories.png", "fig4_error_vs_distance.png",
-                              "fig5_ellipses.png"});
+    res.files =
+        filesIn(out, {"summary.json", "error_vs_distance.csv", "estimates.csv", "trajectories.csv",
+                      "snapshots.csv", "snapshot_sets.csv", "fig3_trajectories.png",
+                      "fig4_error_vs_distance.png", "fig5_ellipses.png"});
   if (interrupted) raiseInterrupt();
   return res;
 }
@@ -519,10 +522,14 @@ void bindRuns(py::module_& m) {
       .def_property_readonly("frames", [](const RunResult& r) { return r.stats.frames; })
       .def_property_readonly("wall_s", [](const RunResult& r) { return r.stats.wall_s; })
       .def_property_readonly("fps", [](const RunResult& r) { return r.stats.fps(); })
-      .def_property_readonly("sense_wall_s", [](const RunResult& r) { return r.stats.sense_wall_s; })
-      .def_property_readonly("render_cpu_s", [](const RunResult& r) { return r.stats.render_cpu_s; })
-      .def_property_readonly("detect_cpu_s", [](const RunResult& r) { return r.stats.detect_cpu_s; })
-      .def_property_readonly("full_renders", [](const RunResult& r) { return r.stats.full_renders; })
+      .def_property_readonly("sense_wall_s",
+                             [](const RunResult& r) { return r.stats.sense_wall_s; })
+      .def_property_readonly("render_cpu_s",
+                             [](const RunResult& r) { return r.stats.render_cpu_s; })
+      .def_property_readonly("detect_cpu_s",
+                             [](const RunResult& r) { return r.stats.detect_cpu_s; })
+      .def_property_readonly("full_renders",
+                             [](const RunResult& r) { return r.stats.full_renders; })
       .def_property_readonly("window_renders",
                              [](const RunResult& r) { return r.stats.window_renders; })
       .def_property_readonly("stopped", [](const RunResult& r) { return r.stats.stopped; })
@@ -541,16 +548,15 @@ void bindRuns(py::module_& m) {
       .def_readonly("last_pose", &RunResult::last_pose)
       .def_readonly("out_dir", &RunResult::out_dir)
       .def_readonly("files", &RunResult::files, "{'summary': path, 'observations': ..., ...}")
-      .def_property_readonly("summary",
-                             [](const RunResult& r) { return loadJson(r.files.at("summary")); },
-                             "summary.json as a dict");
+      .def_property_readonly(
+          "summary", [](const RunResult& r) { return loadJson(r.files.at("summary")); },
+          "summary.json as a dict");
   m.def(
       "run",
       [](const py::object& scene, int steps, const py::object& out, const py::object& rig,
          const py::object& record, bool render_whole, bool force, const py::object& progress,
          py::kwargs kwargs) {
-        return run(scene, steps, out, rig, record, render_whole, force, progress,
-                   py::dict(kwargs));
+        return run(scene, steps, out, rig, record, render_whole, force, progress, py::dict(kwargs));
       },
       "scene"_a = py::none(), "steps"_a = 1500, "out"_a = py::none(), "rig"_a = py::none(),
       "record"_a = py::none(), "render_whole"_a = false, "force"_a = false,
@@ -581,16 +587,18 @@ void bindRuns(py::module_& m) {
       .def_readonly("fusion", &RenderedRun::fusion)
       .def_readonly("baseline_step_m", &RenderedRun::baseline_step_m)
       .def_readonly("frames_with_detections", &RenderedRun::frames_with_detections)
-      .def_property_readonly("poses", [](const RenderedRun& r) { return posesOf(r.poses); },
-                             "(frames, 3): x, y, theta")
+      .def_property_readonly(
+          "poses", [](const RenderedRun& r) { return posesOf(r.poses); },
+          "(frames, 3): x, y, theta")
       .def_property_readonly("distance_m",
                              [](const RenderedRun& r) {
                                return py::array_t<double>(
                                    static_cast<py::ssize_t>(r.distance_m.size()),
                                    r.distance_m.data());
                              })
-      .def_property_readonly("error_m", [](const RenderedRun& r) { return matrixOf(r.error_m); },
-                             "(frames, tags), NaN without an estimate")
+      .def_property_readonly(
+          "error_m", [](const RenderedRun& r) { return matrixOf(r.error_m); },
+          "(frames, tags), NaN without an estimate")
       .def_property_readonly("nees", [](const RenderedRun& r) { return matrixOf(r.nees); })
       .def_readonly("seconds", &RenderedRun::seconds);
   py::class_<RenderedScene>(m, "RenderedScene")
@@ -644,7 +652,8 @@ void bindRuns(py::module_& m) {
       .def_readonly("min_g", &MethodTrial::min_g)
       .def_readonly("max_step_m", &MethodTrial::max_step_m)
       .def_readonly("seconds", &MethodTrial::seconds)
-      .def_property_readonly("trajectory", [](const MethodTrial& t) { return posesOf(t.trajectory); });
+      .def_property_readonly("trajectory",
+                             [](const MethodTrial& t) { return posesOf(t.trajectory); });
   py::class_<TrialResult>(m, "TrialResult")
       .def_readonly("trial", &TrialResult::trial)
       .def_property_readonly("targets",
@@ -691,12 +700,11 @@ void bindRuns(py::module_& m) {
       });
   m.def("simulate", &simulate, "out"_a = py::none(), "trials"_a = 100, "first_trial"_a = 0,
         "iterations"_a = 10000, "seed"_a = 1, "methods"_a = "supremum,centroid,circle,straight",
-        "fusions"_a = "kalman,cells", "cell_margin_px"_a = 0.0, "targets"_a = 4,
-        "step_mm"_a = 0.1, "sigma_px"_a = 0.25, "rho"_a = py::none(),
-        "oracle_objective"_a = "supremum", "threads"_a = 0, "rig"_a = py::none(),
-        "width"_a = 1024, "height"_a = 768, "fov_deg"_a = 70.0, "baseline_m"_a = 0.05,
-        "flow"_a = "paper", "prediction"_a = "fusion", "force"_a = false,
-        "progress"_a = py::none(),
+        "fusions"_a = "kalman,cells", "cell_margin_px"_a = 0.0, "targets"_a = 4, "step_mm"_a = 0.1,
+        "sigma_px"_a = 0.25, "rho"_a = py::none(), "oracle_objective"_a = "supremum",
+        "threads"_a = 0, "rig"_a = py::none(), "width"_a = 1024, "height"_a = 768,
+        "fov_deg"_a = 70.0, "baseline_m"_a = 0.05, "flow"_a = "paper", "prediction"_a = "fusion",
+        "force"_a = false, "progress"_a = py::none(),
         "`nbv simulate`: the paper's Monte-Carlo study on point targets; its files in out when "
         "given. progress(done, total).");
 }

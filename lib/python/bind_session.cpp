@@ -21,7 +21,8 @@ nlohmann::json toJson(const py::object& o) {
 }
 
 /// An image of the session's rig size.
-cv::Mat sessionImage(const StereoRig& rig, const py::object& o, const char* name, py::object* keep) {
+cv::Mat sessionImage(const StereoRig& rig, const py::object& o, const char* name,
+                     py::object* keep) {
   cv::Mat m = toImage(o, name, keep);
   if (m.cols != rig.image_width || m.rows != rig.image_height)
     throwValueError(std::string(name) + " must be the rig's size " +
@@ -41,7 +42,8 @@ struct PySession {
 void bindSession(py::module_& m) {
   py::enum_<Pixels> pixels(m, "Pixels");
   pixels.value("Integer", Pixels::Integer).value("Subpixel", Pixels::Subpixel);
-  m.def("toString", [](Pixels p) { return std::string(toString(p)); }, "value"_a);
+  m.def(
+      "toString", [](Pixels p) { return std::string(toString(p)); }, "value"_a);
   m.attr("kDetectedCellMarginPx") = kDetectedCellMarginPx;
 
   py::class_<TrackerOptions>(m, "TrackerOptions")

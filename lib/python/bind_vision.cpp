@@ -81,8 +81,8 @@ void checkScene(const Scene& scene) {
 /// Both images of a pair: uint8, the same shape.
 void checkPair(const cv::Mat& l, const cv::Mat& r) {
   if (l.size() != r.size() || l.channels() != r.channels())
-    throwValueError("left and right must have the same shape, got " + std::to_string(l.cols) +
-                    "x" + std::to_string(l.rows) + " and " + std::to_string(r.cols) + "x" +
+    throwValueError("left and right must have the same shape, got " + std::to_string(l.cols) + "x" +
+                    std::to_string(l.rows) + " and " + std::to_string(r.cols) + "x" +
                     std::to_string(r.rows));
 }
 
@@ -131,7 +131,8 @@ py::array renderInto(const CameraRenderer& r, const py::object& out, const Draw&
 
 void bindVision(py::module_& m) {
   // --- rig files -------------------------------------------------------------------------------
-  py::class_<RigFile>(m, "RigFile", "A rig as read from a file: the rectified rig and what else it held.")
+  py::class_<RigFile>(m, "RigFile",
+                      "A rig as read from a file: the rectified rig and what else it held.")
       .def(py::init([](const StereoRig& rig) {
              RigFile f;
              f.rig = rig;
@@ -217,13 +218,14 @@ void bindVision(py::module_& m) {
       .def_readwrite("camera_height_m", &Scene::camera_height_m)
       .def_readwrite("ground_seed", &Scene::ground_seed)
       .def_readwrite("background_gray", &Scene::background_gray)
-      .def("truth",
-           [](const Scene& s) {
-             std::map<int, Vec2> t;
-             for (const SceneTag& tag : s.tags) t[tag.id] = tag.position;
-             return t;
-           },
-           "{id: position}");
+      .def(
+          "truth",
+          [](const Scene& s) {
+            std::map<int, Vec2> t;
+            for (const SceneTag& tag : s.tags) t[tag.id] = tag.position;
+            return t;
+          },
+          "{id: position}");
   m.def(
       "loadScene",
       [](const py::object& path) {
@@ -283,8 +285,9 @@ void bindVision(py::module_& m) {
       .def_readwrite("min_border_px", &DetectorOptions::min_border_px)
       .def("isValid", [](const DetectorOptions& o) { return o.isValid(); });
 
-  py::class_<TagDetection>(m, "TagDetection",
-                           "One detected tag: centre (u, v), corners (4, 2), pixel i covers [i, i+1).")
+  py::class_<TagDetection>(
+      m, "TagDetection",
+      "One detected tag: centre (u, v), corners (4, 2), pixel i covers [i, i+1).")
       .def(py::init([](int id, const py::object& centre, const py::object& corners, double margin,
                        int hamming) {
              TagDetection d;
@@ -353,7 +356,8 @@ void bindVision(py::module_& m) {
       .value("LowMargin", RejectReason::LowMargin)
       .value("AtImageBorder", RejectReason::AtImageBorder)
       .value("OverlapsTag", RejectReason::OverlapsTag);
-  m.def("toString", [](RejectReason r) { return std::string(toString(r)); }, "value"_a);
+  m.def(
+      "toString", [](RejectReason r) { return std::string(toString(r)); }, "value"_a);
   py::class_<TagMeasurement>(m, "TagMeasurement", "A tag seen in both eyes, triangulated.")
       .def_readonly("id", &TagMeasurement::id)
       .def_readonly("left", &TagMeasurement::left)
@@ -479,8 +483,8 @@ void bindVision(py::module_& m) {
   // --- the renderer ----------------------------------------------------------------------------
   m.def(
       "projectTagCentre",
-      [](const StereoRig& rig, const py::object& pose, const py::object& p, Eye eye)
-          -> std::optional<Vec2> {
+      [](const StereoRig& rig, const py::object& pose, const py::object& p,
+         Eye eye) -> std::optional<Vec2> {
         checkRigValid(rig);
         const auto c = projectTagCentre(rig, toPose(pose, "rig_pose"), toVec2(p, "p_G"), eye);
         if (!c) return std::nullopt;
@@ -500,9 +504,8 @@ void bindVision(py::module_& m) {
           "render",
           [](CameraRenderer& r, const py::object& pose, Eye eye, const py::object& out) {
             const Pose2 p = toPose(pose, "rig_pose");
-            return renderInto(r, out, [&](cv::Mat* img, std::string* why) {
-              return r.render(p, eye, img, why);
-            });
+            return renderInto(
+                r, out, [&](cv::Mat* img, std::string* why) { return r.render(p, eye, img, why); });
           },
           "rig_pose"_a, "eye"_a, "out"_a = py::none(),
           "The eye's image (H, W) uint8; into `out` (a writable C-contiguous uint8 array of that "

@@ -36,7 +36,8 @@ void takePath(py::dict* kw, const char* key, std::string* value) {
   if (!kw->contains(key)) return;
   const py::object v = (*kw)[key];
   PyDict_DelItemString(kw->ptr(), key);
-  *value = v.is_none() ? std::string() : std::string(py::str(py::module_::import("os").attr("fspath")(v)));
+  *value = v.is_none() ? std::string()
+                       : std::string(py::str(py::module_::import("os").attr("fspath")(v)));
 }
 
 }  // namespace
@@ -106,9 +107,8 @@ SessionOptions sessionOptions(const SessionKeywords& k, const std::string& comma
   // As the app's builtInNoise: renders with the edge fit get DetectorNoise{}, others the
   // library's edges' model (replay reads recorded images).
   const bool rendered = command != "replay";
-  s.detector_noise =
-      rendered && !k.no_fit_edges ? DetectorNoise{} : DetectorNoise::libraryEdges();
-  s.detector_noise_source = !rendered        ? "built-in (recorded images)"
+  s.detector_noise = rendered && !k.no_fit_edges ? DetectorNoise{} : DetectorNoise::libraryEdges();
+  s.detector_noise_source = !rendered         ? "built-in (recorded images)"
                             : !k.no_fit_edges ? "built-in"
                                               : "built-in (library edges)";
   if (!k.noise.empty()) {
