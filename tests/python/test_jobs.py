@@ -167,3 +167,29 @@ def test_progress_and_its_exceptions(tmp_path, default_scene):
     done = []
     nbv.simulate(trials=2, iterations=20, threads=1, progress=lambda d, t: done.append((d, t)))
     assert done[-1] == (2, 2)
+
+
+def test_ctrl_c_stops_a_run_with_its_outputs(tmp_path, default_scene):
+    """SIGINT in the middle of nbv.run: the loop stops after its frame, writes summary.json with
+    stopped_early, then KeyboardInterrupt reaches the caller (as `nbv run` exits with 130)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    out = tmp_path / "run"
+    code = ("import nbv, sys\n"
+            "try:\n"
+            "    nbv.run(sys.argv[1], steps=100000, out=sys.argv[2], progress=lambda p: print("
+            "'frame', p.frame, flush=True))\n"
+            "except KeyboardInterrupt:\n"
+            "    print('interrupted', flush=True)\n")
+    p = subprocess.Popen([sys.executable, "-c", code, default_scene, str(out)],
+                         stdout=subprocess.PIPE, text=True, env=os.environ.copy())
+    assert p.stdout.readline().startswith("frame")  # running
+    time.sleep(0.3)
+    p.send_signal(signal.SIGINT)
+    rest, _ = p.communicate(timeout=60)
+    assert p.returncode == 0 and rest.strip().endswith("interrupted")
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["stopped_early"] and 0 < summary["frames"] < 100000
