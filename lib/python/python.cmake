@@ -19,6 +19,19 @@ elseif(NBV_FUZZ)
   message(STATUS "nbv: Python module left out under NBV_FUZZ")
 else()
   find_package(Python3 3.7 COMPONENTS Interpreter Development.Module NumPy)
+  if(NOT Python3_FOUND AND NOT DEFINED CACHE{Python3_EXECUTABLE} AND EXISTS /usr/bin/python3)
+    # The python3 first on the PATH (pyenv, a virtualenv) lacks the headers or NumPy: try the
+    # system's interpreter, the one Debian's python3-dev and python3-numpy are for.
+    message(STATUS "nbv: ${_Python3_EXECUTABLE} has no headers or NumPy, trying /usr/bin/python3")
+    foreach(var _Python3_EXECUTABLE _Python3_INCLUDE_DIR _Python3_LIBRARY_RELEASE
+                _Python3_NumPy_INCLUDE_DIR _Python3_INTERPRETER_PROPERTIES
+                _Python3_INTERPRETER_SIGNATURE _Python3_DEVELOPMENT_MODULE_SIGNATURE
+                _Python3_NUMPY_SIGNATURE)
+      unset(${var} CACHE)
+    endforeach()
+    set(Python3_EXECUTABLE /usr/bin/python3)
+    find_package(Python3 3.7 COMPONENTS Interpreter Development.Module NumPy)
+  endif()
   if(Python3_FOUND)
     set(PYBIND11_FINDPYTHON ON)  # pybind11 takes the Python3 found above
     find_package(pybind11 2.6 CONFIG QUIET)
