@@ -149,6 +149,7 @@ void bindSession(py::module_& m) {
       .def(py::init([](const SessionOptions& o) {
              std::string why;
              if (!o.isValid(&why)) throwValueError(why);
+             checkDetectorThreads(o.detector);
              if (!checkFrameSize(o.rig, o.detector, &why)) throwValueError(why);
              auto s = Session::create(o, &why);
              if (!s) throwOSError(why);

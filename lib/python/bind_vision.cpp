@@ -82,8 +82,9 @@ void checkScene(const Scene& scene) {
 void checkPair(const cv::Mat& l, const cv::Mat& r) {
   if (l.size() != r.size() || l.channels() != r.channels())
     throwValueError("left and right must have the same shape, got " + std::to_string(l.cols) + "x" +
-                    std::to_string(l.rows) + " and " + std::to_string(r.cols) + "x" +
-                    std::to_string(r.rows));
+                    std::to_string(l.rows) + "x" + std::to_string(l.channels()) + " and " +
+                    std::to_string(r.cols) + "x" + std::to_string(r.rows) + "x" +
+                    std::to_string(r.channels()));
 }
 
 std::vector<cv::Rect> toWindows(const std::vector<std::array<int, 4>>& w) {
@@ -328,6 +329,7 @@ void bindVision(py::module_& m) {
       "width"_a, "height"_a, "decimate"_a = 1.0);
   py::class_<AprilTagDetector>(m, "AprilTagDetector", "The AprilTag 3 library, wrapped once.")
       .def(py::init([](const DetectorOptions& o) {
+             checkDetectorThreads(o);
              std::string why;
              auto d = AprilTagDetector::create(o, &why);
              if (!d) throwValueError(why);

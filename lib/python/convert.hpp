@@ -45,6 +45,16 @@ cv::Mat toImage(const py::handle& o, const char* name, py::object* keep);
 /// A copy of an 8-bit image (CV_8UC1 -> (H, W), CV_8UC3 -> (H, W, 3)) as a numpy array.
 py::array imageToArray(const cv::Mat& image);
 
+/// The most AprilTag worker threads per eye (the app's --detector-threads range).
+constexpr int kMaxDetectorThreads = 64;
+/// ValueError unless options.threads is in [1, kMaxDetectorThreads].
+template <class Options>
+void checkDetectorThreads(const Options& options) {
+  if (options.threads < 1 || options.threads > kMaxDetectorThreads)
+    throwValueError("the detector's threads must be in [1, " + std::to_string(kMaxDetectorThreads) +
+                    "], got " + std::to_string(options.threads));
+}
+
 /// Module sections (one source file each).
 void bindCore(py::module_& m);     // geometry, rig, triangulation, fusions, planner
 void bindVision(py::module_& m);   // rig files, scenes, detector, renderer, pair detection

@@ -86,6 +86,10 @@ def test_invalid_rigs_and_options():
     d.family = "tag99h99"
     with pytest.raises(ValueError, match="tag99h99"):
         nbv.AprilTagDetector(d)
+    d = nbv.DetectorOptions()
+    d.threads = 10**6
+    with pytest.raises(ValueError, match=r"threads must be in \[1, 64\]"):
+        nbv.AprilTagDetector(d)
 
 
 def test_fusion_and_planner_inputs():
