@@ -287,7 +287,9 @@ RunResult run(const py::object& scene_arg, int steps, const py::object& out_arg,
   res.out_dir = s.out_dir;
   res.fusion = s.fusion;
   res.truth = sceneSession(scene, s).truth;
-  opt.on_frame = [&res](int, const Pose2& pose, const Session& session) {
+  // The results after the last frame (a stopped or failed run raises instead of returning).
+  opt.on_frame = [&res, steps](int frame, const Pose2& pose, const Session& session) {
+    if (frame + 1 < steps) return;
     res.estimates = session.estimates();
     res.fusions.clear();
     res.sets.clear();
@@ -316,17 +318,18 @@ RunResult run(const py::object& scene_arg, int steps, const py::object& out_arg,
   return res;
 }
 
-StudyResult study(const py::object& out_arg, int scenes, int first_scene, int steps,
-                  const py::object& methods, const py::object& fusions, int targets,
-                  double tag_size, const py::object& scene_files, int threads, bool force,
+StudyResult study(const py::object& out_arg, std::optional<int> scenes,
+                  std::optional<int> first_scene, int steps, const py::object& methods,
+                  const py::object& fusions, int targets, double tag_size,
+                  const py::object& scene_files, int threads, bool force,
                   const py::object& progress_fn, py::dict kw) {
   const SessionKeywords k = takeSessionKeywords(&kw);
   refuseUnknown(kw, "study");
   if (out_arg.is_none()) throwValueError("out: give the output folder");
   const std::string out = pathOf(out_arg);
   RenderedStudyOptions st;
-  st.scenes = scenes;
-  st.first_scene = first_scene;
+  if (scenes) st.scenes = *scenes;
+  if (first_scene) st.first_scene = *first_scene;
   st.steps = steps;
   st.layout.n_targets = targets;
   st.layout.tag_size_m = finite(tag_size, "tag_size");
@@ -367,6 +370,9 @@ StudyResult study(const py::object& out_arg, int scenes, int first_scene, int st
       st.scene_list.push_back(std::move(*sc));
       st.scene_names.push_back(fs::path(p).filename().string());
     }
+    // As cmd_study: the whole list unless a range is given.
+    if (!first_scene) st.first_scene = 0;
+    if (!scenes) st.scenes = static_cast<int>(st.scene_list.size()) - st.first_scene;
   }
   if (!st.isValid(&why)) throwValueError(why);
   prepareOut(out, force, "out");
@@ -616,17 +622,20 @@ void bindRuns(py::module_& m) {
                              [](const StudyResult& r) { return loadJson(r.files.at("summary")); });
   m.def(
       "study",
-      [](const py::object& out, int scenes, int first_scene, int steps, const py::object& methods,
-         const py::object& fusions, int targets, double tag_size, const py::object& scene_files,
-         int threads, bool force, const py::object& progress, py::kwargs kwargs) {
+      [](const py::object& out, std::optional<int> scenes, std::optional<int> first_scene,
+         int steps, const py::object& methods, const py::object& fusions, int targets,
+         double tag_size, const py::object& scene_files, int threads, bool force,
+         const py::object& progress, py::kwargs kwargs) {
         return study(out, scenes, first_scene, steps, methods, fusions, targets, tag_size,
                      scene_files, threads, force, progress, py::dict(kwargs));
       },
-      "out"_a = py::none(), "scenes"_a = 10, "first_scene"_a = 1, "steps"_a = 1500,
+      "out"_a = py::none(), "scenes"_a = py::none(), "first_scene"_a = py::none(), "steps"_a = 1500,
       "methods"_a = "supremum,centroid,circle,straight", "fusions"_a = "kalman,cells,subpixel",
       "targets"_a = 4, "tag_size"_a = 0.2, "scene_files"_a = py::none(), "threads"_a = 0,
       "force"_a = false, "progress"_a = py::none(),
-      "`nbv study`: the rendered study, its files in out. Session keywords as nbv.run's; "
+      "`nbv study`: the rendered study, its files in out: scenes (default 10) random layouts from "
+      "first_scene (default 1), or the scene_files (default: all of them). Session keywords as "
+      "nbv.run's; "
       "progress(runs_done, runs, frames_done, frames).");
 
   py::class_<CheckpointEstimates>(m, "CheckpointEstimates")

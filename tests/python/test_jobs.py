@@ -126,6 +126,16 @@ def test_study_equals_nbv_study(tmp_path):
     assert run.poses.shape == (5, 3) and run.error_m.shape == (5, 4)
     assert run.distance_m.shape == (5,)
     assert len(s.curves) == 2 and s.summary is not None
+    # scene files instead of random layouts: all of them unless a range is given
+    data = Path(__file__).resolve().parents[2] / "data" / "scenes"
+    files = [data / "random_n4_seed1.yaml", data / "random_n4_seed2.yaml"]
+    run_nbv("study", "--scene", *files, "--steps", 3, "--methods", "centroid", "--fusions",
+            "kalman", "--threads", 1, "--out", tmp_path / "cli2", "--quiet")
+    two = nbv.study(tmp_path / "py2", scene_files=files, steps=3, methods="centroid",
+                    fusions="kalman", threads=1)
+    assert [x.scene for x in two.scenes] == [0, 1]
+    assert (tmp_path / "py2" / "per_scene.csv").read_bytes() == \
+        (tmp_path / "cli2" / "per_scene.csv").read_bytes()
 
 
 def test_simulate_equals_nbv_simulate(tmp_path):
