@@ -169,19 +169,31 @@ void bindVision(py::module_& m) {
       "folder). FileNotFoundError / ValueError with nbv's message.");
   m.def(
       "readRig",
-      [](const py::object& spec, double units, double square) {
+      [](const py::object& spec, double units, double square,
+         std::optional<std::array<int, 2>> size) {
         const std::string p = pathOf(spec);
         RigReadOptions o;
         o.baseline_units_m = finite(units, "baseline_units_m");
         o.square_m = finite(square, "square_m");
+        if (o.baseline_units_m < 0.0 || o.square_m < 0.0)
+          throwValueError("baseline_units_m and square_m must be >= 0 (0: not given)");
+        if (size) {
+          if ((*size)[0] < 1 || (*size)[1] < 1 || (*size)[0] > kMaxImageSide ||
+              (*size)[1] > kMaxImageSide)
+            throwValueError("image_size must be (width, height) in 1.." +
+                            std::to_string(kMaxImageSide) + " px");
+          const cv::Size s((*size)[0], (*size)[1]);
+          o.image_size = [s]() -> std::optional<cv::Size> { return s; };
+        }
         RigReadInfo info;
         std::string why;
         auto rf = readRig(p, o, &info, &why);
         if (!rf) readFailure(p, why);
         return py::make_tuple(*rf, info);
       },
-      "spec"_a, "baseline_units_m"_a = 0.0, "square_m"_a = 0.0,
-      "`nbv rig`'s reader: (RigFile, RigReadInfo) for another tool's calibration.");
+      "spec"_a, "baseline_units_m"_a = 0.0, "square_m"_a = 0.0, "image_size"_a = py::none(),
+      "`nbv rig`'s reader: (RigFile, RigReadInfo) for another tool's calibration (a file, a pair "
+      "'A,B' or a folder); image_size (width, height) for stereo_calib files, which have none.");
   m.def(
       "saveRigFile",
       [](const py::object& path, const RigFile& rf) {

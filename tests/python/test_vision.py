@@ -24,6 +24,15 @@ def test_rig_of_another_tool_as_nbv_rig_reads_it(tmp_path):
     assert rf.hasModel and rf.canRectify and rf.distortion == "radtan"
     # loadRigFile takes any format too
     assert rig_tuple(nbv.loadRigFile(CAMCHAIN).rig) == rig_tuple(rf.rig)
+    with pytest.raises(ValueError, match="image_size"):
+        nbv.readRig(CAMCHAIN, image_size=(0, 480))
+    with pytest.raises(ValueError, match="must be >= 0"):
+        nbv.readRig(CAMCHAIN, baseline_units_m=-1.0)
+    # the folder and pair forms of a spec, as nbv rig takes them
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    nbv.saveRigFile(folder / "rig.yaml", rf)
+    assert rig_tuple(nbv.readRig(folder)[0].rig) == rig_tuple(rf.rig)
     nbv.saveRigFile(tmp_path / "again.yaml", rf)
     assert rig_tuple(nbv.loadRigFile(tmp_path / "again.yaml").rig) == rig_tuple(rf.rig)
 
