@@ -4,7 +4,7 @@ file(GLOB app_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(nbv_cli STATIC ${app_srcs})
 target_include_directories(nbv_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(nbv_cli PUBLIC nbv_pipeline nbv_calib CLI11::CLI11 PRIVATE nbv_options)
+target_link_libraries(nbv_cli PUBLIC nbv_pipeline nbv_study nbv_calib CLI11::CLI11 PRIVATE nbv_options)
 # The data folder relative to the executable's own folder (../share/nbv), never an absolute path.
 target_compile_definitions(nbv_cli PRIVATE NBV_DATA_RELDIR="${NBV_DATA_RELDIR}"
                                            NBV_VERSION="${PROJECT_VERSION}")

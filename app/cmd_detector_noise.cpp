@@ -7,8 +7,8 @@
 
 #include "commands.hpp"
 #include "nbv/io/scene_file.hpp"
-#include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/scene/scene_layout.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 
 namespace nbv::app {
 namespace {

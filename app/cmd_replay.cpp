@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/io/detector_noise_file.hpp"
 #include "nbv/pipeline/replay.hpp"
 
 namespace nbv::app {

@@ -8,7 +8,6 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
-#include "nbv/sim/study.hpp"
 
 namespace nbv::app {
 namespace {
@@ -56,7 +55,7 @@ int runRun(const RunArgs& a) {
   if (!checkFrameSize(s.rig, s.detector, &why))
     return fail("run", (a.rig.empty() ? scene_path : a.rig) + ": " + why, 2);
   if (!checkStepInScene(*scene, s.planner.step_m, &why))
-    return fail("run", nameOptions(why, {{kStudyStep, "--step-mm"}}) + " in " + scene_path, 2);
+    return fail("run", nameOptions(why, {{kPlannerStep, "--step-mm"}}) + " in " + scene_path, 2);
   if (!a.record.empty() && outputHoldsInput("--out", s.out_dir, {a.record}, &why))
     return fail("run", why, 2);
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))

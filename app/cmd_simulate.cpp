@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "nbv/pipeline/study_report.hpp"
+#include "nbv/study/point_study_report.hpp"
 
 namespace nbv::app {
 namespace {
@@ -79,7 +79,7 @@ int configureStudy(SimulateArgs* a) {
                                   {kStudyFirstTrial, "--first-trial"},
                                   {kStudyTargets, "--targets"},
                                   {kStudyIterations, "--iterations"},
-                                  {kStudyStep, "--step-mm"},
+                                  {kPlannerStep, "--step-mm"},
                                   {kStudyThreads, "--threads"},
                                   {kCellMargin, "--cell-margin-px"}}),
                 2);

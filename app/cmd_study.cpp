@@ -13,7 +13,7 @@
 
 #include "commands.hpp"
 #include "nbv/io/scene_file.hpp"
-#include "nbv/pipeline/rendered_study_report.hpp"
+#include "nbv/study/rendered_study_report.hpp"
 
 namespace nbv::app {
 namespace {

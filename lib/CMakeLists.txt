@@ -3,17 +3,29 @@
 # <nbv/module/file.hpp>, in the source tree as installed (include/nbv/<module>/). A module's
 # target is exported as nbv::<export name> (nbv_core -> nbv::core); see install.cmake.
 
-# nbv_module(<target> EXPORT <name> DIRS <folders> [BASE <folder>] PUBLIC ... PRIVATE ...)
+# nbv_module(<target> EXPORT <name> DIRS <folders> [FILES <files>] [EXCLUDE <files>] [BASE <folder>]
+#            PUBLIC ... PRIVATE ...)
+# FILES: sources named one by one (nbv/<folder>/<file>.cpp, with its header); EXCLUDE: files of
+# DIRS that another module builds. A folder may so hold two modules (study/: the point study and
+# the studies of the rendered loop, which depend on different modules).
 function(nbv_module name)
-  cmake_parse_arguments(M "" "EXPORT;BASE" "DIRS;PUBLIC;PRIVATE" ${ARGN})
+  cmake_parse_arguments(M "" "EXPORT;BASE" "DIRS;FILES;EXCLUDE;PUBLIC;PRIVATE" ${ARGN})
   if(NOT M_BASE)
     set(M_BASE ${CMAKE_CURRENT_SOURCE_DIR})
   endif()
   set(srcs)
   foreach(dir ${M_DIRS})
     file(GLOB dir_srcs CONFIGURE_DEPENDS ${M_BASE}/nbv/${dir}/*.cpp)
+    foreach(ex ${M_EXCLUDE})
+      list(REMOVE_ITEM dir_srcs ${M_BASE}/nbv/${ex})
+    endforeach()
     list(APPEND srcs ${dir_srcs})
     set_property(GLOBAL APPEND PROPERTY NBV_HEADER_DIRS ${M_BASE}/nbv/${dir})
+  endforeach()
+  foreach(file ${M_FILES})
+    list(APPEND srcs ${M_BASE}/nbv/${file})
+    string(REGEX REPLACE "\\.cpp$" ".hpp" header ${file})
+    set_property(GLOBAL APPEND PROPERTY NBV_HEADER_FILES ${M_BASE}/nbv/${header})
   endforeach()
   set(includes $<BUILD_INTERFACE:${M_BASE}> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   if(NOT srcs)  # a module still being written: headers only
@@ -36,10 +48,13 @@ function(nbv_module name)
   set_property(GLOBAL APPEND PROPERTY NBV_COMPONENTS ${M_EXPORT})
 endfunction()
 
-# Estimator, controller, planners, the point-target simulator and the scene (its data and layout
-# checks): Eigen only.
+# Estimator, controller, planners, the point-target world (sim/) and the scene (its data and
+# layout checks): Eigen only.
 nbv_module(nbv_core EXPORT core DIRS geometry stereo filter planning sim scene
            PUBLIC Eigen3::Eigen Threads::Threads)
+# The paper's Monte-Carlo study on the point world (Sec. V): trials, their merge key, aggregates.
+# Eigen only, like the core; its reports and figures are nbv_study's.
+nbv_module(nbv_point_study EXPORT point_study FILES study/point_study.cpp PUBLIC nbv_core)
 if(NBV_BUILD_IO)
   # Files: YAML (read by yaml-cpp behind io/yaml_reader, written by OpenCV FileStorage), scenes,
   # sequences, CSV/JSON writers. yaml-cpp is public: io/yaml_reader.hpp hands out its nodes.
@@ -59,4 +74,10 @@ if(NBV_BUILD_RENDER)
   # The closed loop (render/replay -> detect -> estimate -> plan) shared by run and replay.
   nbv_module(nbv_pipeline EXPORT pipeline DIRS pipeline
              PUBLIC nbv_core nbv_io nbv_viz nbv_render nbv_detect opencv_imgcodecs opencv_calib3d)
+  # Every study: the point study's reports, merges and figures; the rendered study (the loop on
+  # random layouts) and its reports; the detector-noise study (fits the noise model of
+  # stereo/detector_noise.hpp, whose file is io/detector_noise_file.hpp). Nothing in the loop
+  # (pipeline/) depends on it.
+  nbv_module(nbv_study EXPORT study DIRS study EXCLUDE study/point_study.cpp
+             PUBLIC nbv_point_study nbv_pipeline nbv_viz nbv_io)
 endif()

@@ -1,14 +1,14 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-set(NBV_TEST_LIBS_core nbv_core)
+set(NBV_TEST_LIBS_core nbv_core nbv_point_study)
 set(NBV_TEST_LIBS_io nbv_io)
 set(NBV_TEST_LIBS_viz nbv_viz)
 set(NBV_TEST_LIBS_render nbv_render nbv_detect nbv_io PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_detect nbv_detect nbv_render PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_calib nbv_calib nbv_detect PkgConfig::APRILTAG)
 # app: nbv's command line itself (nbv_cli), built and parsed in-process, besides the executable.
-set(NBV_TEST_LIBS_app nbv_cli nbv_pipeline nbv_calib)
+set(NBV_TEST_LIBS_app nbv_cli nbv_pipeline nbv_study nbv_calib)
 
 if(NBV_BUILD_IO)
   add_subdirectory(support)
@@ -35,7 +35,7 @@ foreach(dir ${test_dirs})
         foreach(src ${group_srcs})
           get_filename_component(bench ${src} NAME_WE)
           add_executable(${bench} ${src})
-          target_link_libraries(${bench} PRIVATE nbv_options nbv_pipeline nbv_calib
+          target_link_libraries(${bench} PRIVATE nbv_options nbv_pipeline nbv_study nbv_calib
                                 benchmark::benchmark)
           target_compile_definitions(${bench} PRIVATE NBV_DATA_DIR="${NBV_DATA_DIR}")
         endforeach()
@@ -44,7 +44,7 @@ foreach(dir ${test_dirs})
       # Each group links only the modules it tests, so one module's tests build without the rest.
       set(libs ${NBV_TEST_LIBS_${group}})
       if(NOT libs)
-        set(libs nbv_pipeline nbv_calib)
+        set(libs nbv_pipeline nbv_study nbv_calib)
       endif()
       add_executable(test_${group} ${group_srcs})
       target_include_directories(test_${group} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

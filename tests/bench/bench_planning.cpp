@@ -2,7 +2,7 @@
 // paper's set-up. The full study's wall time is reported by `nbv simulate` itself.
 #include <benchmark/benchmark.h>
 
-#include "nbv/sim/study.hpp"
+#include "nbv/study/point_study.hpp"
 
 using namespace nbv;
 

@@ -24,7 +24,7 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/rig_file.hpp"
-#include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 
 using namespace nbv;
 

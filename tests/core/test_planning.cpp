@@ -4,7 +4,7 @@
 #include <random>
 
 #include "nbv/planning/planner.hpp"
-#include "nbv/sim/study.hpp"
+#include "nbv/study/point_study.hpp"
 
 using namespace nbv;
 

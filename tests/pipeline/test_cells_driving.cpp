@@ -11,7 +11,7 @@
 
 #include "nbv/pipeline/session.hpp"
 #include "nbv/planning/planner.hpp"
-#include "nbv/sim/study.hpp"
+#include "nbv/study/point_study.hpp"
 
 using namespace nbv;
 

@@ -22,7 +22,7 @@
 #include "nbv/pipeline/pair_detection.hpp"
 #include "nbv/pipeline/replay.hpp"
 #include "nbv/pipeline/session.hpp"
-#include "nbv/pipeline/study_report.hpp"
+#include "nbv/study/point_study_report.hpp"
 
 namespace nbv {
 namespace {

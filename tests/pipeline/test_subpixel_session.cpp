@@ -8,7 +8,7 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/scene_file.hpp"
-#include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 #include "nbv/pipeline/session.hpp"
 #include "nbv_test/data.hpp"
 

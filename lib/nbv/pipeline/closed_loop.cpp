@@ -9,10 +9,9 @@
 #include <sstream>
 #include <thread>
 
+#include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/sequence.hpp"
-#include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/render/camera_renderer.hpp"
-#include "nbv/sim/study.hpp"
 
 namespace nbv {
 namespace {
@@ -192,10 +191,10 @@ bool checkStepInScene(const Scene& scene, double step_m, std::string* why) {
     farthest = std::max(farthest, (t.position - scene.start.r).norm());
   std::ostringstream msg;
   if (!(step_m > 0.0) || !std::isfinite(step_m))
-    msg << kStudyStep << " must be positive, got " << 1e3 * step_m << " mm";
+    msg << kPlannerStep << " must be positive, got " << 1e3 * step_m << " mm";
   else if (step_m > farthest && !scene.tags.empty())
-    msg << kStudyStep << ", " << 1e3 * step_m << " mm, is larger than the scene (" << 1e3 * farthest
-        << " mm from the start to the farthest tag)";
+    msg << kPlannerStep << ", " << 1e3 * step_m << " mm, is larger than the scene ("
+        << 1e3 * farthest << " mm from the start to the farthest tag)";
   else
     return true;
   if (why) *why = msg.str();

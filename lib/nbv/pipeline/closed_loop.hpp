@@ -61,7 +61,7 @@ bool checkSteps(int steps, std::string* why);
 
 /// The most travel between observations must be positive and at most the distance from the
 /// scene's start to its farthest tag (the same rule as simulate's): false with *why (starting
-/// with kStudyStep, "the step") otherwise.
+/// with kPlannerStep, "the step") otherwise.
 bool checkStepInScene(const Scene& scene, double step_m, std::string* why);
 
 /// The size and sanity layer in front of the renderer and the detector: the rig's image must be

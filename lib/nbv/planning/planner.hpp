@@ -33,6 +33,9 @@ std::optional<std::vector<Method>> parseMethods(const std::string& list, std::st
 
 /// The paper's barrier weight (Sec. V), rho of eq. (13).
 constexpr double kPaperRho = 1e-5;
+/// How messages name PlannerOptions::step_m ("the step, 200 mm, is larger than the scene"): a
+/// phrase an application can follow with the option that sets it.
+constexpr const char* kPlannerStep = "the step";
 /// The default barrier weight when `fusion` drives the planner, chosen by a sweep
 /// (lib/doc/fusions.md, "Barrier weight"): the paper's value lets the barrier dominate psi (units
 /// m^2 against 1/m).

@@ -26,7 +26,6 @@ constexpr const char* kStudyTrials = "the number of trials";
 constexpr const char* kStudyFirstTrial = "the first trial";
 constexpr const char* kStudyTargets = "the number of targets";
 constexpr const char* kStudyIterations = "the number of iterations";
-constexpr const char* kStudyStep = "the step";
 constexpr const char* kStudyThreads = "the number of threads";
 
 struct StudyOptions {

@@ -1,4 +1,4 @@
-#include "nbv/pipeline/rendered_study.hpp"
+#include "nbv/study/rendered_study.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -1,4 +1,4 @@
-#include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -542,90 +542,24 @@ void writeStats(cv::FileStorage& fs, const char* key, const ResidualStats& st) {
 
 bool saveDetectorNoise(const std::string& path, const DetectorNoise& m,
                        const DetectorNoiseReport* report, std::string* why) {
-  try {
-    cv::FileStorage fs(path, cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
-    if (!fs.isOpened()) {
-      if (why) *why = path + ": cannot be written";
-      return false;
-    }
-    fs.writeComment(
-        "Detector noise model: u = pi(x) + mean_px + beta_k + c_k + w_k per eye; beta shared by "
-        "both eyes, AR(1) (phi_bias, sigma_bias_px); c AR(1) per eye (phi, sigma_ar_px); w white "
-        "(sigma_white_px). Pixels; one AR(1) step is step_image_px of the tag's image change "
-        "(centre and scale of a tag of half size clock_half_size_m; 0: a frame).");
-    fs << "sigma_bias_px" << m.sigma_bias_px << "phi_bias" << m.phi_bias << "step_image_px"
-       << m.step_image_px << "clock_half_size_m" << m.clock_half_size_m;
-    for (Eye e : kEyes) {
-      const EyeNoise& n = m.eye(e);
-      fs << toString(e) << "{"
-         << "mean_px" << n.mean_px << "sigma_ar_px" << n.sigma_ar_px << "phi" << n.phi
-         << "sigma_white_px" << n.sigma_white_px << "}";
-    }
-    if (report) {
-      fs << "report"
-         << "{"
-         << "source" << report->source << "frames" << report->frames << "detections"
-         << report->detections << "missed" << report->missed;
-      if (report->random.left.samples > 0) writeStats(fs, "random_poses", report->random);
-      if (report->moving.left.samples > 0) writeStats(fs, "moving_poses", report->moving);
-      if (report->coverage.samples > 0) {
-        fs << "coverage"
-           << "{"
-           << "factor" << report->coverage.factor << "samples" << report->coverage.samples;
-        if (std::isfinite(report->coverage.nees_q95)) fs << "nees_q95" << report->coverage.nees_q95;
-        fs << "}";
-      }
-      fs << "}";
-    }
-    fs.release();
-  } catch (const cv::Exception& e) {
-    if (why) *why = path + ": " + e.what();
-    return false;
-  }
-  return true;
-}
-
-std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::string* why) {
-  auto fail = [&](const std::string& m) -> std::optional<DetectorNoise> {
-    if (why) *why = path + ": " + m;
-    return std::nullopt;
-  };
-  if (!std::ifstream(path).good()) return fail("cannot be read");
-  try {
-    const auto y = readYamlFile(path, why, "noise file");
-    if (!y) return std::nullopt;
-    const YAML::Node& fs = y->root;
-    DetectorNoise m;
-    if (!yamlNumber(yamlChild(fs, "sigma_bias_px"), &m.sigma_bias_px))
-      return fail("missing or non-numeric key sigma_bias_px");
-    if (!yamlNumber(yamlChild(fs, "phi_bias"), &m.phi_bias))
-      return fail("missing or non-numeric key phi_bias");
-    // Optional (files written before the image clock): 0, a clock of frames.
-    m.step_image_px = 0.0;
-    for (const auto& [key, out] :
-         {std::pair<const char*, double*>{"step_image_px", &m.step_image_px},
-          {"clock_half_size_m", &m.clock_half_size_m}})
-      if (yamlChild(fs, key).IsDefined() && !yamlNumber(fs[key], out))
-        return fail(std::string("non-numeric key ") + key);
-    for (Eye e : kEyes) {
-      const std::string name = toString(e);
-      const YAML::Node node = yamlChild(fs, name);
-      if (!node.IsMap()) return fail("missing map " + name);
-      EyeNoise& n = m.eye(e);
-      const std::pair<const char*, double*> keys[] = {{"mean_px", &n.mean_px},
-                                                      {"sigma_ar_px", &n.sigma_ar_px},
-                                                      {"phi", &n.phi},
-                                                      {"sigma_white_px", &n.sigma_white_px}};
-      for (const auto& [key, out] : keys)
-        if (!yamlNumber(yamlChild(node, key), out))
-          return fail("missing or non-numeric key " + name + "." + key);
-    }
-    std::string bad;
-    if (!m.isValid(&bad)) return fail(bad);
-    return m;
-  } catch (const std::exception& e) {
-    return fail(std::string("not a valid noise file: ") + e.what());
-  }
+  if (!report) return saveDetectorNoise(path, m, NoiseFileSection{}, why);
+  return saveDetectorNoise(
+      path, m,
+      [report](cv::FileStorage& fs) {
+        fs << "source" << report->source << "frames" << report->frames << "detections"
+           << report->detections << "missed" << report->missed;
+        if (report->random.left.samples > 0) writeStats(fs, "random_poses", report->random);
+        if (report->moving.left.samples > 0) writeStats(fs, "moving_poses", report->moving);
+        if (report->coverage.samples > 0) {
+          fs << "coverage"
+             << "{"
+             << "factor" << report->coverage.factor << "samples" << report->coverage.samples;
+          if (std::isfinite(report->coverage.nees_q95))
+            fs << "nees_q95" << report->coverage.nees_q95;
+          fs << "}";
+        }
+      },
+      why);
 }
 
 }  // namespace nbv

@@ -1,4 +1,4 @@
-#include "nbv/pipeline/study_report.hpp"
+#include "nbv/study/point_study_report.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "nbv/sim/study.hpp"
+#include "nbv/study/point_study.hpp"
 #include "nbv/viz/plot.hpp"
 
 namespace nbv {

@@ -26,6 +26,7 @@
 
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/tag_tracker.hpp"
+#include "nbv/io/detector_noise_file.hpp"
 #include "nbv/scene/scene.hpp"
 #include "nbv/stereo/detector_noise.hpp"
 
@@ -136,15 +137,9 @@ std::optional<DetectorNoiseReport> studySequenceNoise(
     double outlier_px, const std::function<void(const NoiseStudyProgress&)>& progress,
     const std::atomic<bool>* stop, std::string* why);
 
-/// A recorded sequence's own detector noise model, SEQ/noise.yaml (written by `nbv run --record`;
-/// replay uses it unless given --noise).
-constexpr const char* kSequenceNoiseFile = "noise.yaml";
-
-/// Writes the model (and, when given, the report under `report`). False with *why naming the file.
+/// Writes the model with the report of its measurement under `report` (none when null); the
+/// file is io/detector_noise_file.hpp's. False with *why naming the file.
 bool saveDetectorNoise(const std::string& path, const DetectorNoise& model,
                        const DetectorNoiseReport* report, std::string* why);
-/// Reads a noise file; std::nullopt with *why naming the file and the key when a key is missing,
-/// not a number, or the model is invalid (DetectorNoise::isValid).
-std::optional<DetectorNoise> loadDetectorNoise(const std::string& path, std::string* why);
 
 }  // namespace nbv

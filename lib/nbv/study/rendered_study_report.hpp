@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "nbv/pipeline/rendered_study.hpp"
+#include "nbv/study/rendered_study.hpp"
 
 namespace nbv {
 

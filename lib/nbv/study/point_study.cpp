@@ -1,4 +1,4 @@
-#include "nbv/sim/study.hpp"
+#include "nbv/study/point_study.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -132,11 +132,11 @@ bool StudyOptions::isValid(std::string* why) const {
         << " (every target must be visible from the start; more rarely fit in the field of "
         << "view), got " << targets;
   else if (planner.step_m > start_distance_m + cluster_radius_m)
-    msg << kStudyStep << ", " << 1e3 * planner.step_m << " mm, is larger than the scene ("
+    msg << kPlannerStep << ", " << 1e3 * planner.step_m << " mm, is larger than the scene ("
         << 1e3 * (start_distance_m + cluster_radius_m) << " mm from the start to the farthest "
         << "target)";
   else if (planner.step_m * iterations / grid_m > kMaxGridPoints)
-    msg << kStudyStep << " times " << kStudyIterations << " (" << planner.step_m * iterations
+    msg << kPlannerStep << " times " << kStudyIterations << " (" << planner.step_m * iterations
         << " m of travel) would record more than " << kMaxGridPoints
         << " errors per trial and method (1 mm grid); lower one of them";
   else if (iterations < 1)

@@ -1,4 +1,4 @@
-#include "nbv/pipeline/rendered_study_report.hpp"
+#include "nbv/study/rendered_study_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
-#include "nbv/pipeline/study_report.hpp"
+#include "nbv/study/point_study_report.hpp"
 #include "nbv/viz/draw.hpp"
 #include "nbv/viz/plot.hpp"
 #include "nbv/viz/png.hpp"
