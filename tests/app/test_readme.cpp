@@ -206,3 +206,58 @@ TEST(Readme, QuickCommandsOfTheDocsRunAsWritten) {
 
 }  // namespace
 }  // namespace nbv::testing
+
+namespace nbv::testing {
+namespace {
+
+// The README's first command (`bash .ci/build && build/bin/nbv run`) builds what `nbv run` needs
+// and nothing else: .ci/build's default targets, as make would build them in this build tree
+// (make -n lists each target it visits as "Built target X"), hold the executable and no test or
+// benchmark program. .ci/test builds all.
+TEST(Readme, FirstCommandBuildsOnlyTheExecutable) {
+  const auto lines = shellLines(kSource / "README.md");
+  ASSERT_FALSE(lines.empty());
+  const auto first = commands(lines.front().text);
+  ASSERT_GE(first.size(), 2u) << lines.front().text;
+  EXPECT_EQ(test::splitWords(first[0]), (std::vector<std::string>{"bash", ".ci/build"}));
+  EXPECT_EQ(test::splitWords(first[1]).at(0), "build/bin/nbv");
+
+  const std::string script = test::readText((kSource / ".ci" / "build").string());
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(script, m, std::regex(R"(BUILD_TARGETS:-([A-Za-z0-9_ ]+)\})")))
+      << ".ci/build names no default BUILD_TARGETS";
+  const std::string targets = m[1];
+  EXPECT_NE(test::readText((kSource / ".ci" / "test").string()).find("BUILD_TARGETS=all"),
+            std::string::npos)
+      << ".ci/test must build every target";
+
+  // This build tree (the executable under test lives in <build>/bin/).
+  const fs::path build = fs::path(NBV_BINARY).parent_path().parent_path();
+  ASSERT_TRUE(fs::exists(build / "Makefile")) << build << ": not a Makefile build tree";
+  TempDir dir;
+  const fs::path listing = dir.path() / "make-n.txt";
+  const std::string cmd = "make -n -C '" + build.string() + "' " + targets + " > '" +
+                          listing.string() + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::set<std::string> built;
+  const std::string text = test::readText(listing.string());
+  const std::regex visit(R"(Built target ([A-Za-z0-9_]+))");
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), visit); it != std::sregex_iterator();
+       ++it)
+    built.insert((*it)[1]);
+  EXPECT_TRUE(built.count("nbv")) << "the first command must build nbv";
+  EXPECT_TRUE(built.count("nbv_core"));
+  for (const std::string& t : built) {
+    EXPECT_NE(t.rfind("test_", 0), 0u) << "the first command builds the test program " << t;
+    EXPECT_NE(t.rfind("bench_", 0), 0u) << "the first command builds the benchmark " << t;
+    EXPECT_NE(t, "nbv_test_support") << "the first command builds the tests' support library";
+  }
+  // And the whole build does hold the tests (the check above would pass on an empty listing).
+  const std::string all_cmd =
+      "make -n -C '" + build.string() + "' all > '" + listing.string() + "' 2>&1";
+  ASSERT_EQ(std::system(all_cmd.c_str()), 0) << all_cmd;
+  EXPECT_NE(test::readText(listing.string()).find("Built target test_app"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace nbv::testing

@@ -38,11 +38,16 @@ bool CellOptions::isValid(std::string* why) const {
 CellConstraints cellConstraints(const StereoRig& rig, const Pose2& pose, double u_left,
                                 double u_right, double margin_px, double max_range_m,
                                 const Vec2& origin) {
+  return cellConstraints(rig, pose, pose.R_CtoG(), u_left, u_right, margin_px, max_range_m, origin);
+}
+
+CellConstraints cellConstraints(const StereoRig& rig, const Pose2& pose, const Mat2& R,
+                                double u_left, double u_right, double margin_px, double max_range_m,
+                                const Vec2& origin) {
   const double f = rig.focal_px, hb = 0.5 * rig.baseline_m, cx = rig.cx;
   const double iL = std::floor(u_left), iR = std::floor(u_right);
   const double l0 = iL - margin_px - cx, l1 = iL + 1.0 + margin_px - cx;
   const double r0 = iR - margin_px - cx, r1 = iR + 1.0 + margin_px - cx;
-  const Mat2 R = pose.R_CtoG();
   CellConstraints c;
   c.planes[0] = toGlobal(pose, R, Vec2(-f, l0), f * hb, origin);   // u_L >= iL - m
   c.planes[1] = toGlobal(pose, R, Vec2(f, -l1), -f * hb, origin);  // u_L <= iL + 1 + m
@@ -175,46 +180,65 @@ const TargetEstimate& CellFusion::update(int id, const Observation& obs) {
 }
 
 std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) const {
+  return predictCovarianceAt(id, pose, pose.R_CtoG());
+}
+
+std::optional<Mat2> CellFusion::predictCovarianceAt(int id, const Pose2& pose,
+                                                    const Mat2& R) const {
   const auto it = targets_.find(id);
   if (it == targets_.end() || it->second.poly.empty()) return std::nullopt;
   const Target& t = it->second;
   const TargetEstimate& est = estimates_.at(id);
   // The columns of the set's vertices from `pose`.
   double lo[2], hi[2];
-  if (!columnSpan(rig_, pose, t.poly.vertices(), t.origin, lo, hi)) return std::nullopt;
+  if (!columnSpan(rig_, pose, R, t.poly.vertices(), t.origin, lo, hi)) return std::nullopt;
   const double iL0 = std::floor(lo[0]), iL1 = std::floor(hi[0]);
   const double iR0 = std::floor(lo[1]), iR1 = std::floor(hi[1]);
   // One cell holds the whole set: (C1) has the one term Cov(S), the estimate's covariance.
   if (iL0 == iL1 && iR0 == iR1) return est.cov;
   if (iL1 - iL0 >= kMaxPredictionColumns || iR1 - iR0 >= kMaxPredictionColumns) {
     // The set is wide against the pixels: Lemma 2.1 with a uniform pixel's variance.
-    const Vec2 p = pose.toCamera(est.mean);
+    const Vec2 p = R.transpose() * (est.mean - pose.r);  // Pose2::toCamera
     if (!(p.y() > 0.0)) return std::nullopt;
     const double s = std::sqrt(1.0 / 12.0);
-    const Mat2 R = pose.R_CtoG();
     return fusedCovariance(est.cov, R * covarianceAt(rig_, PixelNoise{s, s}, p) * R.transpose());
   }
   const double area = t.poly.area();
   if (!(area > 0.0)) return est.cov;
   Mat2 expected = Mat2::Zero();
   double weight_sum = 0.0;
-  ConvexPolygon piece, post;
-  for (double iL = iL0; iL <= iL1; iL += 1.0)
+  ConvexPolygon strip, piece, post_strip, post;
+  for (double iL = iL0; iL <= iL1; iL += 1.0) {
+    // The left column's two planes (planes[0], [1]) depend on iL alone: the set is clipped by them
+    // once per column, then by each right column's planes, in the order cellPolygon's planes
+    // have (so every cell's piece is the one clipping the set by all its planes would give).
+    const double uL = iL + 0.5;
+    const CellConstraints cl =
+        cellConstraints(rig_, pose, R, uL, iR0 + 0.5, 0.0, opt_.max_range_m, t.origin);
+    strip = t.poly;
+    for (int k = 0; k < 2 && !strip.empty(); ++k) strip.clip(cl.planes[k], kMergeTol);
+    if (strip.empty()) continue;
+    if (t.margin_px > 0.0) {
+      const CellConstraints clw =
+          cellConstraints(rig_, pose, R, uL, iR0 + 0.5, t.margin_px, opt_.max_range_m, t.origin);
+      post_strip = t.poly;
+      for (int k = 0; k < 2 && !post_strip.empty(); ++k) post_strip.clip(clw.planes[k], kMergeTol);
+    }
     for (double iR = iR0; iR <= iR1; iR += 1.0) {
       // Column centres: the cell of (iL, iR) exactly (margin 0) and widened.
-      const double uL = iL + 0.5, uR = iR + 0.5;
+      const double uR = iR + 0.5;
       const CellConstraints c =
-          cellConstraints(rig_, pose, uL, uR, 0.0, opt_.max_range_m, t.origin);
-      piece = t.poly;
-      for (int k = 0; k < c.count && !piece.empty(); ++k) piece.clip(c.planes[k], kMergeTol);
+          cellConstraints(rig_, pose, R, uL, uR, 0.0, opt_.max_range_m, t.origin);
+      piece = strip;
+      for (int k = 2; k < c.count && !piece.empty(); ++k) piece.clip(c.planes[k], kMergeTol);
       if (piece.empty()) continue;
       const double w = piece.area() / area;
       if (!(w > 0.0)) continue;
       if (t.margin_px > 0.0) {
         const CellConstraints cw =
-            cellConstraints(rig_, pose, uL, uR, t.margin_px, opt_.max_range_m, t.origin);
-        post = t.poly;
-        for (int k = 0; k < cw.count && !post.empty(); ++k) post.clip(cw.planes[k], kMergeTol);
+            cellConstraints(rig_, pose, R, uL, uR, t.margin_px, opt_.max_range_m, t.origin);
+        post = post_strip;
+        for (int k = 2; k < cw.count && !post.empty(); ++k) post.clip(cw.planes[k], kMergeTol);
       } else {
         post = piece;
       }
@@ -224,6 +248,7 @@ std::optional<Mat2> CellFusion::predictCovariance(int id, const Pose2& pose) con
       expected += w * cov;  // (C1)
       weight_sum += w;
     }
+  }
   if (!(weight_sum > 0.0)) return est.cov;
   return Mat2(expected / weight_sum);
 }

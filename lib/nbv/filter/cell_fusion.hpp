@@ -32,6 +32,10 @@ struct CellConstraints {
 CellConstraints cellConstraints(const StereoRig& rig, const Pose2& pose, double u_left,
                                 double u_right, double margin_px, double max_range_m,
                                 const Vec2& origin);
+/// The same with pose.R_CtoG() given (R_CtoG): one rotation for every cell of a view.
+CellConstraints cellConstraints(const StereoRig& rig, const Pose2& pose, const Mat2& R_CtoG,
+                                double u_left, double u_right, double margin_px, double max_range_m,
+                                const Vec2& origin);
 
 /// The cell of one observation alone as a polygon relative to `origin` (empty when the
 /// columns give no positive disparity range).
@@ -62,6 +66,8 @@ class CellFusion final : public FusionMap {
   const TargetEstimate& update(int id, const Observation& obs) override;
   std::optional<TargetSet> setOf(int id) const override;
   std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override;
+  std::optional<Mat2> predictCovarianceAt(int id, const Pose2& pose,
+                                          const Mat2& R_CtoG) const override;
   /// Columns per eye beyond which (C1) falls back to the Gaussian approximation.
   static constexpr int kMaxPredictionColumns = 12;
 

@@ -93,6 +93,12 @@ class FusionMap {
   /// the image change to `pose`. std::nullopt when the target is unknown or its estimate is not
   /// in front of the rig at `pose`.
   virtual std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const = 0;
+  /// predictCovariance with pose.R_CtoG() given (R_CtoG), for many targets at one pose; the
+  /// result is the same. The default ignores R_CtoG.
+  virtual std::optional<Mat2> predictCovarianceAt(int id, const Pose2& pose,
+                                                  const Mat2& /*R_CtoG*/) const {
+    return predictCovariance(id, pose);
+  }
 
  protected:
   std::map<int, TargetEstimate> estimates_;

@@ -571,9 +571,10 @@ std::optional<double> fusionPredictedTrace(Objective objective, const FusionMap&
     const auto P = fusion.predictCovariance(ids.at(worst), pose);
     return P ? std::optional<double>(P->trace()) : std::nullopt;
   }
+  const Mat2 R = pose.R_CtoG();  // one rotation for every target
   double sum = 0.0;
   for (int id : ids) {
-    const auto P = fusion.predictCovariance(id, pose);
+    const auto P = fusion.predictCovarianceAt(id, pose, R);
     if (!P) return std::nullopt;
     sum += P->trace();
   }

@@ -61,9 +61,14 @@ StereoColumns project(const StereoRig& rig, const Vec2& p) {
 
 bool columnSpan(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& points,
                 const Vec2& offset, double lo[2], double hi[2]) {
+  return columnSpan(rig, pose, pose.R_CtoG(), points, offset, lo, hi);
+}
+
+bool columnSpan(const StereoRig& rig, const Pose2& pose, const Mat2& R_CtoG,
+                const std::vector<Vec2>& points, const Vec2& offset, double lo[2], double hi[2]) {
   lo[0] = lo[1] = std::numeric_limits<double>::infinity();
   hi[0] = hi[1] = -std::numeric_limits<double>::infinity();
-  const Mat2 Rt = pose.R_CtoG().transpose();  // Pose2::toCamera, one rotation for all points
+  const Mat2 Rt = R_CtoG.transpose();  // Pose2::toCamera, one rotation for all points
   for (const Vec2& x : points) {
     const Vec2 p = Rt * (x + offset - pose.r);
     if (!(p.y() > 0.0)) return false;

@@ -81,6 +81,9 @@ StereoColumns project(const StereoRig& rig, const Vec2& p_cam);
 /// The columns spanned by global points x + offset seen from `pose`, per eye (0 left, 1 right):
 /// lo[e] and hi[e] the least and greatest u_e of project(). False (lo, hi unspecified) when a
 /// point is not in front of the rig (z <= 0).
+/// The same with pose.R_CtoG() given (R_CtoG): one rotation for many calls at one pose.
+bool columnSpan(const StereoRig& rig, const Pose2& pose, const Mat2& R_CtoG,
+                const std::vector<Vec2>& points, const Vec2& offset, double lo[2], double hi[2]);
 bool columnSpan(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& points,
                 const Vec2& offset, double lo[2], double hi[2]);
 
