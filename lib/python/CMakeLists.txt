@@ -12,7 +12,7 @@ set_target_properties(nbv_python PROPERTIES OUTPUT_NAME nbv
                                             VISIBILITY_INLINES_HIDDEN ON)
 # pybind11's and Python's headers come from imported targets, so they are SYSTEM includes and the
 # project's warnings (-Werror) apply to the bindings only.
-target_link_libraries(nbv_python PRIVATE $<BUILD_INTERFACE:nbv_options> nbv_pipeline)
+target_link_libraries(nbv_python PRIVATE $<BUILD_INTERFACE:nbv_options> nbv_study)
 
 # Debian's interpreter reads <prefix>/lib/python3.X/dist-packages (/usr/local by default); other
 # Pythons the standard lib/python3.X/site-packages.

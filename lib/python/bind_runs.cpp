@@ -16,10 +16,10 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
-#include "nbv/pipeline/rendered_study_report.hpp"
-#include "nbv/pipeline/study_report.hpp"
 #include "nbv/scene/scene_layout.hpp"
-#include "nbv/sim/study.hpp"
+#include "nbv/study/point_study.hpp"
+#include "nbv/study/point_study_report.hpp"
+#include "nbv/study/rendered_study_report.hpp"
 #include "session_args.hpp"
 
 namespace nbv::python {

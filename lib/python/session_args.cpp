@@ -1,7 +1,7 @@
 #include "session_args.hpp"
 
 #include "nbv/detect/tag_family.hpp"
-#include "nbv/pipeline/detector_noise_study.hpp"
+#include "nbv/io/detector_noise_file.hpp"
 
 namespace nbv::python {
 namespace {

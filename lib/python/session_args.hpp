@@ -1,5 +1,5 @@
 // The estimation options of `nbv run` / `nbv study` as Python keyword arguments, turned into the
-// library's SessionOptions exactly as the app's SessionArgs::apply does (app/common.cpp), so that
+// library's SessionOptions exactly as the app's SessionArgs::apply does (app/arg_groups.cpp), so that
 // nbv.run(...) and `nbv run ...` given the same values compute the same.
 #pragma once
 
