@@ -12,8 +12,8 @@ namespace nbv::app {
 namespace {
 
 struct RigCmdArgs {
-  std::string file, file2, out, size;
-  double baseline_units = 0.0, square = 0.0;
+  std::string file, file2, out, size, cams;
+  double baseline_units = 0.0, square = 0.0, fov = 0.0;
 };
 
 // "WxH" -> size; false when malformed.
@@ -28,10 +28,32 @@ bool parseSize(const std::string& text, cv::Size* out) {
   return true;
 }
 
+// "I,J" -> {I, J}; false when malformed.
+bool parseCams(const std::string& text, std::vector<int>* out) {
+  int i = -1, j = -1;
+  char comma = 0, rest = 0;
+  std::istringstream in(text);
+  if (!(in >> i >> comma >> j) || comma != ',' || (in >> rest) || i < 0 || j < 0 || i > 999 ||
+      j > 999 || i == j)
+    return false;
+  *out = {i, j};
+  return true;
+}
+
+const std::vector<std::pair<std::string, std::string>> kRigOptionNames{
+    {kRigNeedsSquareSize, "--square"},  {kRigNeedsUnit, "--baseline-units"},
+    {kRigNeedsImageSize, "--size WxH"}, {kRigNeedsBothFiles, "nbv rig FILE1 FILE2"},
+    {kRigNeedsCams, "--cams I,J"},      {kRigNeedsFov, "--fov DEG"}};
+
 int runRig(const RigCmdArgs& a) {
   RigReadOptions o;
   o.baseline_units_m = a.baseline_units;
   o.square_m = a.square;
+  o.fisheye_fov_deg = a.fov;
+  if (!a.cams.empty() && !parseCams(a.cams, &o.cams))
+    return fail(
+        "rig", "--cams: expected two different camera numbers I,J (e.g. 2,3), got '" + a.cams + "'",
+        2);
   if (!a.size.empty()) {
     cv::Size size;
     if (!parseSize(a.size, &size))
@@ -42,11 +64,7 @@ int runRig(const RigCmdArgs& a) {
   std::string why;
   RigReadInfo info;
   const auto rf = readRig(spec, o, &info, &why);
-  if (!rf)
-    return fail("rig", nameOptions(why, {{kRigNeedsSquareSize, "--square"},
-                                         {kRigNeedsUnit, "--baseline-units"},
-                                         {kRigNeedsImageSize, "--size WxH"},
-                                         {kRigNeedsBothFiles, "nbv rig FILE1 FILE2"}}));
+  if (!rf) return fail("rig", nameOptions(why, kRigOptionNames));
   const StereoRig& r = rf->rig;
   std::printf("format: %s\n", info.format.c_str());
   for (const auto& f : info.files) std::printf("file: %s\n", f.c_str());
@@ -58,7 +76,9 @@ int runRig(const RigCmdArgs& a) {
   std::printf("principal point: (%.4f, %.4f) px (pixel i centred at i + 0.5)\n", r.cx, r.cy);
   std::printf("baseline: %.6f m\n", r.baseline_m);
   std::printf("rotation between the cameras: %.4f deg\n", info.rotation_deg);
-  for (const auto& w : info.warnings) std::fprintf(stderr, "nbv rig: warning: %s\n", w.c_str());
+  for (const auto& n : info.notes) std::printf("%s\n", n.c_str());
+  for (const auto& w : info.warnings)
+    std::fprintf(stderr, "nbv rig: warning: %s\n", nameOptions(w, kRigOptionNames).c_str());
   if (!a.out.empty()) {
     if (!saveRigFile(a.out, *rf, &why)) return fail("rig", why);
     std::printf("wrote %s\n", a.out.c_str());
@@ -84,6 +104,13 @@ void addRigCommand(CLI::App& app, int* exit_code) {
                   "stereo_calib files: the board's square size in metres (their T is in squares)")
       ->check(inRange(0.0, kMaxBoardLengthM, true));
   sub->add_option("--size", a->size, "Image size WxH when the file has none (stereo_calib)");
+  sub->add_option("--cams", a->cams,
+                  "Multi-camera chains (Kalibr): the pair to use, left then right, as I,J (default "
+                  "0,1)");
+  sub->add_option("--fov", a->fov,
+                  "Fisheye rigs: the rectified horizontal field of view in degrees (default: the "
+                  "raw focal length at the image centre)")
+      ->check(inRange(0.0, 179.0, true));
   sub->callback([a, exit_code] { *exit_code = runRig(*a); });
 }
 

@@ -10,6 +10,7 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "nbv/io/fisheye_rectify.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/yaml_reader.hpp"
 
@@ -140,7 +141,10 @@ struct Pair {
   std::vector<std::string> files;
   StereoModel model;  // K1 D1 K2 D2 R T (R1 R2 P1 P2 when given)
   std::optional<cv::Size> size;
-  std::optional<double> bf_baseline;  // ORB-SLAM2's Camera.bf / Camera.fx, cross-checked
+  std::optional<double> bf_baseline;         // ORB-SLAM2's Camera.bf / Camera.fx, cross-checked
+  std::string bf_against = "RIGHT.P";        // what bf_baseline is checked against
+  std::vector<std::string> notes, warnings;  // for RigReadInfo
+  std::string size_keys;  // the keys the image size was looked for under, when none was found
 };
 
 // R, T (x1 = R x0 + T) from a 4x4 homogeneous transform T_10.
@@ -169,14 +173,28 @@ bool isRosCameraInfo(const YAML::Node& r) {
 bool isKalibr(const YAML::Node& r) {
   return yamlHas(r, "cam0") && yamlHas(r, "cam1") && r["cam0"].IsMap() && r["cam1"].IsMap();
 }
+// ORB-SLAM3's layouts: 1.0 (Camera1.*, Stereo.T_c1_c2) and the older one (Camera.type with
+// Camera2.* or Tlr). A KannalaBrandt8 file is ORB-SLAM3's in any case (ORB-SLAM2 has no fisheye),
+// so that one without Camera2 is refused by its missing key, never read as a pinhole rig.
 bool isOrbSlam3(const YAML::Node& r) {
-  return yamlHas(r, "Camera1.fx") || (yamlHas(r, "Camera.type") && yamlHas(r, "Stereo.T_c1_c2"));
+  std::string type;
+  const bool kb = yamlHas(r, "Camera.type") && yamlText(r["Camera.type"], &type) &&
+                  lower(type) == "kannalabrandt8";
+  return yamlHas(r, "Camera1.fx") || kb ||
+         (yamlHas(r, "Camera.type") &&
+          (yamlHas(r, "Stereo.T_c1_c2") || yamlHas(r, "Camera2.fx") || yamlHas(r, "Tlr")));
 }
 bool isOrbSlam2(const YAML::Node& r) {
   return yamlHas(r, "Camera.fx") && (yamlHas(r, "Camera.bf") || yamlHas(r, "LEFT.K"));
 }
 bool isStereoCalibIntrinsics(const YAML::Node& r) {
-  return yamlHas(r, "M1") && yamlHas(r, "D1") && !yamlHas(r, "focal_px");
+  return (yamlHas(r, "M1") || yamlHas(r, "K1")) && yamlHas(r, "D1") && !yamlHas(r, "focal_px");
+}
+// An OpenCV stereo file of another program: the whole model in one file, K1 (or M1) D1 K2 (M2)
+// D2 R T.
+bool isOpenCvStereo(const YAML::Node& r) {
+  return isStereoCalibIntrinsics(r) && (yamlHas(r, "K2") || yamlHas(r, "M2")) && yamlHas(r, "D2") &&
+         yamlHas(r, "R") && yamlHas(r, "T");
 }
 bool isStereoCalibExtrinsics(const YAML::Node& r) {
   // Loose on purpose: a file with some of R T R1 R2 P1 P2 Q is stereo_calib's, and its reader
@@ -236,52 +254,139 @@ std::optional<Pair> readEurocPair(const Yaml& y0, const Yaml& y1, std::string* w
   return p;
 }
 
-// Kalibr: cam0 and cam1 (cam1.T_cn_cnm1 = T_C1C0).
-std::optional<Pair> readKalibr(const Yaml& y, std::string* why) {
+// Kalibr: cam0, cam1, ... each with camera_model, intrinsics [fu fv pu pv], distortion_model,
+// distortion_coeffs, resolution [w h]; camN.T_cn_cnm1 = T_CnCn-1 (p_Cn = T p_Cn-1) and, in a
+// camchain-imucam, camN.T_cam_imu = T_CnI.
+int kalibrCameraCount(const YAML::Node& root) {
+  int n = 0;
+  while (n < 1000 && yamlHas(root, "cam" + std::to_string(n))) ++n;
+  return n;
+}
+
+// One camera of a camchain. camera_model pinhole (or Kalibr's command-line names pinhole-radtan,
+// pinhole-equi); the double-sphere, omni and extended unified models are refused by name.
+bool readKalibrCamera(const Reader& r, int i, cv::Mat* K, cv::Mat* D, DistortionModel* model,
+                      cv::Size* size) {
+  const std::string cam = "cam" + std::to_string(i);
+  const YAML::Node c = r.root()[cam];
+  if (!c.IsMap()) return r.fail("'" + cam + "' is not a map");
+  std::string camera_model;
+  if (!r.text(c, "camera_model", &camera_model)) return false;
+  const std::string cm = lower(camera_model);
+  if (cm != "pinhole" && cm != "pinhole-radtan" && cm != "pinhole-equi")
+    return r.fail(cam + ".camera_model '" + camera_model +
+                  "' is not supported (pinhole with radtan or equidistant distortion only; "
+                  "Kalibr's omni, ds and eucm models have no rectification in nbv)");
+  cv::Mat intr, res;
+  if (!r.matrix(c, "intrinsics", 1, 4, &intr, cam + ".intrinsics")) return false;
+  std::string dm;
+  if (yamlHas(c, "distortion_model") && yamlText(c["distortion_model"], &dm) &&
+      lower(dm) == "none") {
+    *model = DistortionModel::RadTan;  // Kalibr's "none": no distortion
+    *D = cv::Mat::zeros(1, 4, CV_64F);
+  } else {
+    if (!yamlHas(c, "distortion_model") && cm != "pinhole")
+      *model = cm == "pinhole-equi" ? DistortionModel::Equidistant : DistortionModel::RadTan;
+    else if (!r.distortionModel(c, "distortion_model", model))
+      return false;
+    if (!r.matrix(c, "distortion_coeffs", 0, 0, D, cam + ".distortion_coeffs")) return false;
+  }
+  if (!r.matrix(c, "resolution", 1, 2, &res, cam + ".resolution")) return false;
+  *K = cameraMatrix(intr.at<double>(0), intr.at<double>(1), intr.at<double>(2), intr.at<double>(3));
+  const double w = res.at<double>(0), h = res.at<double>(1);
+  if (!(w >= 1 && h >= 1 && w <= 1e6 && h <= 1e6))
+    return r.fail(cam + ".resolution must be two positive numbers of pixels");
+  *size = cv::Size(static_cast<int>(w), static_cast<int>(h));
+  return true;
+}
+
+// T_CjCi (p_Cj = T p_Ci): the product of the T_cn_cnm1 links between the two cameras when every
+// one is given, else T_Cj_imu T_Ci_imu^-1 from both cameras' T_cam_imu; *source says which.
+bool kalibrTransform(const Reader& r, int i, int j, cv::Mat* T_ji, std::string* source) {
+  const int lo = std::min(i, j), hi = std::max(i, j);
+  auto camKey = [](int n, const char* key) { return "cam" + std::to_string(n) + "." + key; };
+  bool links = true;
+  for (int n = lo + 1; n <= hi; ++n)
+    links = links && yamlHas(r.root()["cam" + std::to_string(n)], "T_cn_cnm1");
+  const bool imu = yamlHas(r.root()["cam" + std::to_string(i)], "T_cam_imu") &&
+                   yamlHas(r.root()["cam" + std::to_string(j)], "T_cam_imu");
+  if (links || !imu) {
+    cv::Mat T = cv::Mat::eye(4, 4, CV_64F);  // T_{C hi, C lo}
+    for (int n = lo + 1; n <= hi; ++n) {
+      cv::Mat link;
+      if (!yamlHas(r.root()["cam" + std::to_string(n)], "T_cn_cnm1"))
+        return r.fail("missing or non-numeric key '" + camKey(n, "T_cn_cnm1") + "' (and no " +
+                      camKey(i, "T_cam_imu") + " and " + camKey(j, "T_cam_imu") +
+                      " to derive the stereo transform from)");
+      if (!r.matrix(r.root()["cam" + std::to_string(n)], "T_cn_cnm1", 4, 4, &link,
+                    camKey(n, "T_cn_cnm1")))
+        return false;
+      T = link * T;
+    }
+    *T_ji = j > i ? T : cv::Mat(T.inv());
+    *source = hi == lo + 1 ? camKey(hi, "T_cn_cnm1")
+                           : "the T_cn_cnm1 of cam" + std::to_string(lo + 1) + " .. cam" +
+                                 std::to_string(hi);
+    return true;
+  }
+  cv::Mat Ti, Tj;
+  if (!r.matrix(r.root()["cam" + std::to_string(i)], "T_cam_imu", 4, 4, &Ti,
+                camKey(i, "T_cam_imu")) ||
+      !r.matrix(r.root()["cam" + std::to_string(j)], "T_cam_imu", 4, 4, &Tj,
+                camKey(j, "T_cam_imu")))
+    return false;
+  // p_Cj = T_CjI p_I = T_CjI T_CiI^-1 p_Ci.
+  *T_ji = Tj * Ti.inv();
+  *source = camKey(j, "T_cam_imu") + " T_cam_imu^-1 of cam" + std::to_string(i) +
+            " (the file has no " + camKey(hi, "T_cn_cnm1") + ")";
+  return true;
+}
+
+std::optional<Pair> readKalibr(const Yaml& y, const RigReadOptions& o, std::string* why) {
   const Reader r(y, why);
   Pair p("Kalibr camchain", {y.path});
   StereoModel& m = p.model;
+  const int n = kalibrCameraCount(r.root());
+  int cams[2] = {0, 1};
+  if (!o.cams.empty()) {
+    if (o.cams.size() != 2 || o.cams[0] == o.cams[1] || o.cams[0] < 0 || o.cams[1] < 0 ||
+        o.cams[0] >= n || o.cams[1] >= n) {
+      std::string asked;
+      for (int c : o.cams) asked += (asked.empty() ? "" : ",") + std::to_string(c);
+      r.fail("cameras " + asked + ": " + kRigNeedsCams +
+             " as two different cameras of cam0 .. cam" + std::to_string(n - 1));
+      return std::nullopt;
+    }
+    cams[0] = o.cams[0];
+    cams[1] = o.cams[1];
+  }
   cv::Size sizes[2];
   DistortionModel models[2]{};
   for (Eye eye : kEyes) {
-    const int i = eyeIndex(eye);  // Kalibr's cam0 is the left camera
-    const std::string cam = "cam" + std::to_string(i);
-    const YAML::Node c = r.root()[cam];
-    if (!c.IsMap()) {
-      r.fail("'" + cam + "' is not a map");
+    const int i = eyeIndex(eye);
+    if (!readKalibrCamera(r, cams[i], eye == Eye::Left ? &m.K1 : &m.K2,
+                          eye == Eye::Left ? &m.D1 : &m.D2, &models[i], &sizes[i]))
       return std::nullopt;
-    }
-    std::string camera_model;
-    if (!r.text(c, "camera_model", &camera_model)) return std::nullopt;
-    if (lower(camera_model) != "pinhole") {
-      r.fail(cam + ".camera_model '" + camera_model + "' is not supported (pinhole only)");
-      return std::nullopt;
-    }
-    cv::Mat intr, res, D;
-    if (!r.matrix(c, "intrinsics", 1, 4, &intr, cam + ".intrinsics") ||
-        !r.distortionModel(c, "distortion_model", &models[i]) ||
-        !r.matrix(c, "distortion_coeffs", 0, 0, &D, cam + ".distortion_coeffs") ||
-        !r.matrix(c, "resolution", 1, 2, &res, cam + ".resolution"))
-      return std::nullopt;
-    (eye == Eye::Left ? m.K1 : m.K2) = cameraMatrix(intr.at<double>(0), intr.at<double>(1),
-                                                    intr.at<double>(2), intr.at<double>(3));
-    (eye == Eye::Left ? m.D1 : m.D2) = D;
-    const double w = res.at<double>(0), h = res.at<double>(1);
-    if (!(w >= 1 && h >= 1 && w <= 1e6 && h <= 1e6)) {
-      r.fail(cam + ".resolution must be two positive numbers of pixels");
-      return std::nullopt;
-    }
-    sizes[i] = cv::Size(static_cast<int>(w), static_cast<int>(h));
   }
+  const std::string c0 = "cam" + std::to_string(cams[0]), c1 = "cam" + std::to_string(cams[1]);
   if (models[0] != models[1] || sizes[0] != sizes[1]) {
-    r.fail("cam0 and cam1 differ in distortion model or resolution");
+    r.fail(c0 + " and " + c1 + " differ in distortion model or resolution");
     return std::nullopt;
   }
   cv::Mat T10;
-  if (!r.matrix(r.root()["cam1"], "T_cn_cnm1", 4, 4, &T10, "cam1.T_cn_cnm1")) return std::nullopt;
+  std::string source;
+  if (!kalibrTransform(r, cams[0], cams[1], &T10, &source)) return std::nullopt;
   fromTransform(T10, &m);
   m.distortion = models[0];
   p.size = sizes[0];
+  if (n > 2 || !o.cams.empty())
+    p.notes.push_back("cameras: " + c0 + " (left) and " + c1 + " (right) of " + std::to_string(n) +
+                      " in the chain (cam0 .. cam" + std::to_string(n - 1) + ")");
+  if (n > 2 && o.cams.empty())
+    p.warnings.push_back("the camchain has " + std::to_string(n) +
+                         " cameras: cam0 and cam1 are used; to use another pair, " + kRigNeedsCams);
+  if (source != "cam1.T_cn_cnm1" || !o.cams.empty())
+    p.notes.push_back("stereo transform: " + source);
   return p;
 }
 
@@ -381,12 +486,93 @@ std::optional<Pair> readOrbSlam2(const Yaml& y, std::string* why) {
   return p;
 }
 
-// ORB-SLAM3: Camera.type PinHole (k1 k2 p1 p2 [k3]) or KannalaBrandt8 (k1..k4), Camera1.* and
-// Camera2.*, Stereo.T_c1_c2 = T_C0C1 (so T_C1C0 is its inverse); Camera.type Rectified: Camera1.*
-// and Stereo.b.
+// The image size under the first pair of keys the file has (e.g. Camera.width, Camera.height);
+// none: std::nullopt with *looked listing them (the message of a refusal when nothing else gives
+// the size). False (the file refused) when a key is there but not a whole number of pixels.
+bool sizeFromKeys(const Reader& r, const std::vector<std::pair<std::string, std::string>>& keys,
+                  std::optional<cv::Size>* out, std::string* looked) {
+  for (const auto& [wk, hk] : keys) {
+    if (!yamlHas(r.root(), wk) && !yamlHas(r.root(), hk)) continue;
+    int w = 0, h = 0;
+    if (!r.integer(r.root(), wk, &w) || !r.integer(r.root(), hk, &h)) return false;
+    *out = cv::Size(w, h);
+    return true;
+  }
+  looked->clear();
+  for (const auto& [wk, hk] : keys) *looked += (looked->empty() ? "" : ", ") + wk + "/" + hk;
+  return true;
+}
+
+// The image-size keys of OpenCV stereo files: image_width/image_height, width/height, and the
+// pairs [w, h] under imageSize, image_size, ImageSize, size.
+bool openCvImageSize(const Reader& r, std::optional<cv::Size>* out, std::string* looked) {
+  if (!sizeFromKeys(r, {{"image_width", "image_height"}, {"width", "height"}}, out, looked))
+    return false;
+  if (*out) return true;
+  for (const char* key : {"imageSize", "image_size", "ImageSize", "size"}) {
+    if (!yamlHas(r.root(), key)) continue;
+    cv::Mat wh;
+    if (!r.matrix(r.root(), key, 1, 2, &wh)) return false;
+    const double w = wh.at<double>(0), h = wh.at<double>(1);
+    if (!(w >= 1 && h >= 1 && w <= 1e6 && h <= 1e6) || w != std::floor(w) || h != std::floor(h))
+      return r.fail(std::string("'") + key + "' must be two whole numbers of pixels [w, h]");
+    *out = cv::Size(static_cast<int>(w), static_cast<int>(h));
+    return true;
+  }
+  *looked += ", imageSize, image_size";
+  return true;
+}
+
+// One OpenCV stereo file (cv::stereoCalibrate's results as another program saves them): K1 (or
+// M1) D1 K2 (M2) D2 R (3x3 or a Rodrigues vector) T, optionally R1 R2 P1 P2 (used as given when all
+// four are there), distortion_model, and an image size (openCvImageSize).
+std::optional<Pair> readOpenCvStereo(const Yaml& y, std::string* why) {
+  const Reader r(y, why);
+  Pair p("OpenCV stereo file (K1 D1 K2 D2 R T)", {y.path});
+  StereoModel& m = p.model;
+  const char* k1 = yamlHas(r.root(), "K1") ? "K1" : "M1";
+  const char* k2 = yamlHas(r.root(), "K2") ? "K2" : "M2";
+  if (!r.matrix(r.root(), k1, 3, 3, &m.K1) || !r.matrix(r.root(), "D1", 0, 0, &m.D1) ||
+      !r.matrix(r.root(), k2, 3, 3, &m.K2) || !r.matrix(r.root(), "D2", 0, 0, &m.D2) ||
+      !r.matrix(r.root(), "R", 0, 0, &m.R) || !r.matrix(r.root(), "T", 0, 0, &m.T))
+    return std::nullopt;
+  if (m.R.total() == 9)
+    m.R = m.R.reshape(1, 3);
+  else if (m.R.total() != 3) {
+    r.fail("'R' must hold 9 numbers (3x3) or 3 (a Rodrigues vector), got " +
+           std::to_string(m.R.total()));
+    return std::nullopt;
+  }
+  if (m.T.total() != 3) {
+    r.fail("'T' must hold 3 numbers, got " + std::to_string(m.T.total()));
+    return std::nullopt;
+  }
+  m.T = m.T.reshape(1, 3);
+  if (yamlHas(r.root(), "distortion_model") &&
+      !r.distortionModel(r.root(), "distortion_model", &m.distortion))
+    return std::nullopt;
+  if (yamlHas(r.root(), "R1") && yamlHas(r.root(), "R2") && yamlHas(r.root(), "P1") &&
+      yamlHas(r.root(), "P2")) {
+    if (!r.matrix(r.root(), "R1", 3, 3, &m.R1) || !r.matrix(r.root(), "R2", 3, 3, &m.R2) ||
+        !r.matrix(r.root(), "P1", 3, 4, &m.P1) || !r.matrix(r.root(), "P2", 3, 4, &m.P2))
+      return std::nullopt;
+    p.notes.push_back("rectification: R1 R2 P1 P2 of the file, as given");
+  }
+  if (!openCvImageSize(r, &p.size, &p.size_keys)) return std::nullopt;
+  return p;
+}
+
+// ORB-SLAM3: Camera.type PinHole (k1 k2 p1 p2 [k3]) or KannalaBrandt8 (k1..k4).
+//  - Version 1.0 (File.version "1.0"): Camera1.* and Camera2.*, Stereo.T_c1_c2 = T_C0C1 (so
+//    T_C1C0 is its inverse); Camera.type Rectified: Camera1.* and Stereo.b.
+//  - The older layout (ORB-SLAM3 before 1.0): Camera.* (left) and Camera2.* (right), Tlr = T_C0C1
+//    (3x4 or 4x4; "the transformation from the right camera to the left one") and Camera.bf.
+// The image size: Camera.width / Camera.height (both layouts), else LEFT.width / LEFT.height.
 std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
   const Reader r(y, why);
-  Pair p("ORB-SLAM3 stereo settings", {y.path});
+  const bool v1 = yamlHas(r.root(), "Camera1.fx");
+  Pair p(v1 ? "ORB-SLAM3 stereo settings" : "ORB-SLAM3 stereo settings (layout before 1.0)",
+         {y.path});
   std::string type;
   if (!r.text(r.root(), "Camera.type", &type)) return std::nullopt;
   const std::string t = lower(type);
@@ -394,15 +580,19 @@ std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
     r.fail("unknown Camera.type '" + type + "' (supported: PinHole, KannalaBrandt8, Rectified)");
     return std::nullopt;
   }
-  int w = 0, h = 0;
-  if (!r.integer(r.root(), "Camera.width", &w) || !r.integer(r.root(), "Camera.height", &h))
+  if (!v1 && t == "rectified") {
+    r.fail("Camera.type Rectified needs Camera1.fx (ORB-SLAM3 1.0 layout)");
     return std::nullopt;
-  p.size = cv::Size(w, h);
+  }
+  if (!sizeFromKeys(r, {{"Camera.width", "Camera.height"}, {"LEFT.width", "LEFT.height"}}, &p.size,
+                    &p.size_keys))
+    return std::nullopt;
   StereoModel& m = p.model;
   m.distortion = t == "kannalabrandt8" ? DistortionModel::Equidistant : DistortionModel::RadTan;
   for (Eye eye : kEyes) {
     if (t == "rectified" && eye == Eye::Right) break;  // one camera: Camera1 (left) only
-    const std::string c = "Camera" + std::to_string(eyeIndex(eye) + 1) + ".";
+    const std::string c = v1 ? "Camera" + std::to_string(eyeIndex(eye) + 1) + "."
+                             : (eye == Eye::Left ? "Camera." : "Camera2.");
     double fx = 0, fy = 0, cx = 0, cy = 0;
     if (!r.number(r.root(), c + "fx", &fx) || !r.number(r.root(), c + "fy", &fy) ||
         !r.number(r.root(), c + "cx", &cx) || !r.number(r.root(), c + "cy", &cy))
@@ -439,7 +629,28 @@ std::optional<Pair> readOrbSlam3(const Yaml& y, std::string* why) {
     return p;
   }
   cv::Mat T01;
-  if (!r.matrix(r.root(), "Stereo.T_c1_c2", 4, 4, &T01)) return std::nullopt;
+  if (v1) {
+    if (!r.matrix(r.root(), "Stereo.T_c1_c2", 4, 4, &T01)) return std::nullopt;
+  } else {
+    std::vector<double> v;
+    if (!yamlHas(r.root(), "Tlr") || !numbers(r.root()["Tlr"], &v)) {
+      r.fail("missing or non-numeric key 'Tlr' (the transform between the cameras)");
+      return std::nullopt;
+    }
+    if (v.size() != 12 && v.size() != 16) {
+      r.fail("'Tlr' must hold 12 (3x4) or 16 (4x4) numbers, got " + std::to_string(v.size()));
+      return std::nullopt;
+    }
+    v.resize(12);
+    for (double e : {0.0, 0.0, 0.0, 1.0}) v.push_back(e);
+    T01 = cv::Mat(v, true).reshape(1, 4);
+    if (yamlHas(r.root(), "Camera.bf")) {
+      double bf = 0;
+      if (!r.number(r.root(), "Camera.bf", &bf)) return std::nullopt;
+      p.bf_baseline = bf / m.K1.at<double>(0, 0);
+      p.bf_against = "Tlr";
+    }
+  }
   fromTransform(T01.inv(), &m);
   return p;
 }
@@ -529,13 +740,40 @@ void fillInfo(const RigFile& rf, const std::string& format, const std::vector<st
   }
 }
 
+// A rectified principal point outside the image (a pinhole pair with a large rotation between
+// the eyes, which stereoRectify turns towards each other): both rectified cameras are moved to
+// the image centre, cx' = (w - 1) / 2, cy' = (h - 1) / 2 (OpenCV's convention). The rectified
+// principal point is a free choice (a shift of both rectified images): rows stay aligned and the
+// disparities unchanged.
+bool recentre(StereoModel* m, cv::Size size) {
+  const double cx = m->P1.at<double>(0, 2), cy = m->P1.at<double>(1, 2);
+  if (cx + 0.5 >= 0.0 && cx + 0.5 <= size.width && cy + 0.5 >= 0.0 && cy + 0.5 <= size.height)
+    return false;
+  for (cv::Mat* P : {&m->P1, &m->P2}) {
+    P->at<double>(0, 2) = 0.5 * (size.width - 1);
+    P->at<double>(1, 2) = 0.5 * (size.height - 1);
+  }
+  return true;
+}
+
+std::string point(double x, double y) {
+  return "(" + fmt(x) + ", " + fmt(y) + ")";
+}
+
 // Rectifies a pair, checks it and makes it nbv's rig.
 std::optional<RigFile> finish(Pair p, const RigReadOptions& o, RigReadInfo* info,
                               std::string* why) {
   const std::string files = join(p.files);
+  if (!o.cams.empty() && p.format != "Kalibr camchain" &&
+      !(o.cams.size() == 2 && o.cams[0] == 0 && o.cams[1] == 1))
+    return fail(
+        files + ": a pair of cameras was chosen, but a " + p.format + " describes two cameras only",
+        why);
   if (!p.size && o.image_size) p.size = o.image_size();
   if (!p.size)
-    return fail(files + ": the file gives no image size (and no image of a sequence gives it)",
+    return fail(files + ": the file gives no image size" +
+                    (p.size_keys.empty() ? "" : " (looked for " + p.size_keys + ")") +
+                    " (and no image of a sequence gives it); " + kRigNeedsImageSize,
                 why);
   StereoModel& m = p.model;
   m.image_size = *p.size;
@@ -544,13 +782,36 @@ std::optional<RigFile> finish(Pair p, const RigReadOptions& o, RigReadInfo* info
     scaleTranslation(&m, o.baseline_units_m);
     if (p.bf_baseline) *p.bf_baseline *= o.baseline_units_m;
   }
+  const bool given = !m.R1.empty() && !m.R2.empty() && !m.P1.empty() && !m.P2.empty();
   std::string bad;
-  const auto rect = Rectifier::create(m, *p.size, &bad);
+  if (m.distortion == DistortionModel::Equidistant && !given && m.canRectify() &&
+      m.D1.total() == 4 && m.D2.total() == 4) {
+    FisheyeRectification fr;
+    if (!fisheyeRectification(m.K1, m.D1, m.K2, m.D2, m.R, m.T, *p.size, o.fisheye_fov_deg, &fr,
+                              &bad))
+      return fail(files + ": " + bad + "; " + kRigNeedsFov, why);
+    m.R1 = fr.R1;
+    m.R2 = fr.R2;
+    m.P1 = fr.P1;
+    m.P2 = fr.P2;
+    p.notes.push_back("fisheye rectification: focal length " + fmt(fr.focal_px) + " px (raw " +
+                      fmt(fr.raw_focal_px) + " px at the image centre), horizontal field of view " +
+                      fmt(fr.fov_deg) + " deg" + (o.fisheye_fov_deg > 0.0 ? " (as asked)" : ""));
+  }
+  auto rect = Rectifier::create(m, *p.size, &bad);
   if (!rect) return fail(files + ": " + bad, why);
   m.R1 = rect->R1().clone();
   m.R2 = rect->R2().clone();
   m.P1 = rect->P1().clone();
   m.P2 = rect->P2().clone();
+  if (!given && recentre(&m, *p.size)) {
+    const StereoRig before = rect->rectifiedRig();
+    rect = Rectifier::create(m, *p.size, &bad);
+    if (!rect) return fail(files + ": " + bad, why);
+    p.notes.push_back("rectified principal point " + point(before.cx, before.cy) +
+                      " px fell outside the image: moved to its centre " +
+                      point(rect->rectifiedRig().cx, rect->rectifiedRig().cy) + " px");
+  }
   RigFile out;
   out.rig = rect->rectifiedRig();
   out.model = m;
@@ -560,7 +821,20 @@ std::optional<RigFile> finish(Pair p, const RigReadOptions& o, RigReadInfo* info
   if (info && p.bf_baseline &&
       std::abs(*p.bf_baseline - out.rig.baseline_m) > 0.01 * out.rig.baseline_m)
     info->warnings.push_back("Camera.bf / Camera.fx = " + fmt(*p.bf_baseline) +
-                             " differs from the baseline of RIGHT.P, " + fmt(out.rig.baseline_m));
+                             " differs from the baseline of " + p.bf_against + ", " +
+                             fmt(out.rig.baseline_m));
+  if (info) {
+    for (const auto& w : p.warnings) info->warnings.push_back(w);
+    info->notes = p.notes;
+    if (!p.notes.empty() && !m.K1.empty()) {
+      cv::Mat K;
+      m.K1.convertTo(K, CV_64F);
+      info->notes.push_back("principal point of the raw left image: " +
+                            point(K.at<double>(0, 2) + 0.5, K.at<double>(1, 2) + 0.5) +
+                            " px (nbv's convention); rectified: " + point(out.rig.cx, out.rig.cy) +
+                            " px");
+    }
+  }
   return out;
 }
 
@@ -571,8 +845,14 @@ std::optional<RigFile> readStereoCalib(const std::string& intr, const std::strin
       (yi && yamlHas(yi->root, "image_width")) || (ye && yamlHas(ye->root, "image_width"));
   cv::Size size;
   if (!sized) {
+    // Another image-size key of either file (imageSize, width/height, ...).
     std::optional<cv::Size> s;
-    if (o.image_size) s = o.image_size();
+    std::string looked;
+    for (const Yaml* yf : {yi, ye}) {
+      if (!yf || s) continue;
+      if (!openCvImageSize(Reader(*yf, why), &s, &looked)) return std::nullopt;
+    }
+    if (!s && o.image_size) s = o.image_size();
     if (!s)
       return fail(intr + " + " + extr + ": OpenCV stereo_calib files hold no image size; " +
                       kRigNeedsImageSize +
@@ -616,6 +896,8 @@ std::optional<RigFile> readPair(const std::string& a, const std::string& b, cons
     auto p = readRosPair(*ya, *yb, why);
     return p ? finish(*p, o, info, why) : std::nullopt;
   }
+  if (isOpenCvStereo(ya->root) && !isOpenCvStereo(yb->root))
+    return fail(a + "," + b + ": " + a + " holds the whole stereo model; give it alone", why);
   if (isStereoCalibIntrinsics(ya->root) && isStereoCalibExtrinsics(yb->root))
     return readStereoCalib(a, b, &*ya, &*yb, o, info, why);
   if (isStereoCalibExtrinsics(ya->root) && isStereoCalibIntrinsics(yb->root))
@@ -656,7 +938,7 @@ std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o,
   const YAML::Node& r = y->root;
   if (isOwn(r)) return readOwn(path, o, info, why);
   if (isKalibr(r)) {
-    auto p = readKalibr(*y, why);
+    auto p = readKalibr(*y, o, why);
     return p ? finish(*p, o, info, why) : std::nullopt;
   }
   if (isOrbSlam3(r)) {
@@ -665,6 +947,10 @@ std::optional<RigFile> readOne(const std::string& path, const RigReadOptions& o,
   }
   if (isOrbSlam2(r)) {
     auto p = readOrbSlam2(*y, why);
+    return p ? finish(*p, o, info, why) : std::nullopt;
+  }
+  if (isOpenCvStereo(r)) {
+    auto p = readOpenCvStereo(*y, why);
     return p ? finish(*p, o, info, why) : std::nullopt;
   }
   if (isStereoCalibIntrinsics(r) || isStereoCalibExtrinsics(r))
@@ -720,8 +1006,9 @@ std::optional<RigFile> readFolder(const std::string& dir, const RigReadOptions& 
 
 std::string supportedRigFormats() {
   return "nbv rig file (rig.yaml), EuRoC sensor.yaml pair (cam0,cam1), Kalibr camchain, ROS "
-         "camera_info pair (left,right), ORB-SLAM2 stereo settings, ORB-SLAM3 stereo settings, "
-         "OpenCV stereo_calib intrinsics.yml + extrinsics.yml";
+         "camera_info pair (left,right), ORB-SLAM2 stereo settings, ORB-SLAM3 stereo settings (1.0 "
+         "and older layouts), OpenCV stereo file (K1 D1 K2 D2 R T), OpenCV stereo_calib "
+         "intrinsics.yml + extrinsics.yml";
 }
 
 double rotationAngleDeg(const cv::Mat& R) {

@@ -73,8 +73,12 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
     const YAML::Node& fi = yi->root;
     const YAML::Node& fe = ye->root;
     StereoModel m;
-    const std::pair<const char*, cv::Mat*> in[] = {
-        {"M1", &m.K1}, {"D1", &m.D1}, {"M2", &m.K2}, {"D2", &m.D2}};
+    // stereo_calib writes M1 M2; other programs name the camera matrices K1 K2.
+    const bool k_names = !yamlHas(fi, "M1") && yamlHas(fi, "K1");
+    const std::pair<const char*, cv::Mat*> in[] = {{k_names ? "K1" : "M1", &m.K1},
+                                                   {"D1", &m.D1},
+                                                   {k_names ? "K2" : "M2", &m.K2},
+                                                   {"D2", &m.D2}};
     for (const auto& [key, mat] : in)
       if (!readMat(fi, key, mat))
         return fail(intrinsics_path, std::string("missing matrix '") + key + "'");
@@ -86,7 +90,8 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
         return fail(extrinsics_path, std::string("missing matrix '") + key + "'");
     if (m.P1.rows != 3 || m.P1.cols != 4 || m.P2.rows != 3 || m.P2.cols != 4)
       return fail(extrinsics_path, "P1 and P2 must be 3x4");
-    if (m.K1.rows != 3 || m.K1.cols != 3) return fail(intrinsics_path, "M1 must be 3x3");
+    if (m.K1.rows != 3 || m.K1.cols != 3)
+      return fail(intrinsics_path, std::string(k_names ? "K1" : "M1") + " must be 3x3");
     cv::Mat P1, P2;
     m.P1.convertTo(P1, CV_64F);
     m.P2.convertTo(P2, CV_64F);
