@@ -2,6 +2,7 @@
 // covariance per fusion out (CSV on stdout, or JSON); --mono lists the tags of single images.
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -212,9 +213,33 @@ int runDetect(const DetectArgs& a) {
   else
     printCsv(*p);
   if (p->tags.empty()) {
-    std::cerr << "nbv detect: no tag found in both images (tried " << tagsTried(d) << "; left "
-              << p->detections_left.size() << ", right " << p->detections_right.size()
-              << " detections)\n";
+    // Tags seen in both images but every one rejected: say so, with the reasons counted, rather
+    // than "no tag found" (the same image given twice has zero disparity everywhere).
+    std::map<std::string, int> both;
+    for (const Rejection& r : p->result.rejections)
+      if (r.reason != RejectReason::OneImageOnly) ++both[toString(r.reason)];
+    if (both.empty()) {
+      std::cerr << "nbv detect: no tag found in both images (tried " << tagsTried(d) << "; left "
+                << p->detections_left.size() << ", right " << p->detections_right.size()
+                << " detections)\n";
+    } else {
+      std::cerr << "nbv detect: no tag localized: " << p->detections_left.size() << " left and "
+                << p->detections_right.size() << " right detections, every tag rejected (";
+      bool first = true;
+      for (const auto& [reason, n] : both) {
+        std::cerr << (first ? "" : ", ") << n << " " << reason;
+        first = false;
+      }
+      std::cerr << ")";
+      if (both.count(toString(RejectReason::NonPositiveDisparity))) {
+        const bool same = left->size() == right->size() && left->type() == right->type() &&
+                          cv::norm(*left, *right, cv::NORM_INF) == 0.0;
+        std::cerr << (same ? "; the two images are identical (zero disparity): give the left and "
+                             "the right image of one pair"
+                           : "; a disparity <= 0: are the left and right images swapped?");
+      }
+      std::cerr << "\n";
+    }
     return kExitNoDetection;
   }
   return 0;
