@@ -55,6 +55,11 @@ if(NBV_BUILD_IO)
   find_package(nlohmann_json 3 REQUIRED)
   find_package(yaml-cpp REQUIRED)
 endif()
+# ROS 1 bags (nbv replay RUN.bag) with Debian's rosbag_storage and message headers, without a ROS
+# install: on when they are found (cmake/rosbag.cmake), off (and said) otherwise.
+if(NBV_BUILD_IO)
+  include(cmake/rosbag.cmake)
+endif()
 if(NBV_BUILD_RENDER)
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag)

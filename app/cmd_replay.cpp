@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "nbv/io/rosbag_sequence.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/pipeline/replay.hpp"
 
@@ -14,6 +15,8 @@ namespace {
 struct ReplayArgs {
   std::string sequence;
   std::string rig;
+  std::string left_topic, right_topic;
+  double pair_tolerance_ms = 1.0;
   SessionArgs session;
 };
 
@@ -22,6 +25,9 @@ int runReplay(const ReplayArgs& a) {
   ReplayOptions opt;
   opt.sequence_dir = a.sequence;
   opt.rig_path = a.rig;
+  opt.bag.left_topic = a.left_topic;
+  opt.bag.right_topic = a.right_topic;
+  opt.bag.pair_tolerance_s = a.pair_tolerance_ms * 1e-3;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
@@ -37,7 +43,18 @@ int runReplay(const ReplayArgs& a) {
   // The input before the output: a missing SEQ is reported as such, not as an output folder that
   // cannot be made (and no empty output folder is left behind).
   std::error_code ec;
-  if (!std::filesystem::is_directory(a.sequence, ec))
+  const bool bag = looksLikeRosBag(a.sequence);
+  if (bag && !rosbagSupported())
+    return fail("replay", a.sequence +
+                              ": a ROS 1 bag, but this nbv was built without bag support: "
+                              "install Debian's " +
+                              kRosbagPackages + " and build nbv again");
+  if (!bag && (!a.left_topic.empty() || !a.right_topic.empty()))
+    return fail(
+        "replay",
+        "--left and --right name the image topics of a ROS 1 bag; " + a.sequence + " is not one",
+        2);
+  if (!bag && !std::filesystem::is_directory(a.sequence, ec))
     return fail("replay", a.sequence + (std::filesystem::exists(a.sequence, ec)
                                             ? ": not a folder"
                                             : ": no such sequence folder"));
@@ -67,7 +84,10 @@ int runReplay(const ReplayArgs& a) {
       },
       &interrupt.flag(), &stats, &why);
   progress.finish();
-  if (!ok) return fail("replay", nameRigOptions(why));
+  if (!ok)
+    return fail("replay", nameOptions(nameRigOptions(why), {{"give the left and right image topics",
+                                                             "--left TOPIC --right TOPIC"},
+                                                            {"give a rig file", "--rig"}}));
   if (!video.finish(&why)) return fail("replay", why);
   if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
@@ -89,8 +109,18 @@ int runReplay(const ReplayArgs& a) {
 void addReplayCommand(CLI::App& app, int* exit_code) {
   auto a = std::make_shared<ReplayArgs>();
   auto* sub = app.add_subcommand(
-      "replay", "Localize the tags of a recorded stereo sequence (nbv's own or EuRoC/ASL layout)");
-  sub->add_option("SEQ", a->sequence, "Sequence folder")->required();
+      "replay",
+      "Localize the tags of a recorded stereo sequence (nbv's own or EuRoC/ASL layout, or a ROS 1 "
+      "bag)");
+  sub->add_option("SEQ", a->sequence, "Sequence folder, or a ROS 1 bag (RUN.bag)")->required();
+  sub->add_option("--left", a->left_topic,
+                  "ROS 1 bags: the left image topic (default: found by the usual names, "
+                  "/cam0 + /cam1 or left + right)");
+  sub->add_option("--right", a->right_topic, "ROS 1 bags: the right image topic");
+  sub->add_option("--pair-tolerance-ms", a->pair_tolerance_ms,
+                  "ROS 1 bags: largest difference of header stamps between a left and a right "
+                  "image of one pair, milliseconds")
+      ->check(inRange(0.0, 1000.0));
   sub->add_option("--rig", a->rig,
                   "Rig: a file, a pair A,B or a folder, any format nbv rig reads (default: "
                   "SEQ/rig.yaml, else SEQ/mav0/cam0+cam1/sensor.yaml)");

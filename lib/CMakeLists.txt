@@ -45,6 +45,13 @@ if(NBV_BUILD_IO)
   # sequences, CSV/JSON writers. yaml-cpp is public: io/yaml_reader.hpp hands out its nodes.
   nbv_module(nbv_io EXPORT io DIRS io PUBLIC nbv_core opencv_core opencv_imgcodecs opencv_imgproc
              opencv_calib3d nlohmann_json::nlohmann_json yaml-cpp)
+  if(NBV_WITH_ROSBAG)
+    # io/rosbag_sequence.cpp compiles its bag code only with NBV_WITH_ROSBAG (the ROS headers are
+    # system headers: their warnings are not nbv's).
+    target_compile_definitions(nbv_io PRIVATE NBV_WITH_ROSBAG=1)
+    target_include_directories(nbv_io SYSTEM PRIVATE ${NBV_ROSBAG_INCLUDE_DIRS})
+    target_link_libraries(nbv_io PRIVATE ${NBV_ROSBAG_LIBRARIES})
+  endif()
   # Annotated frames, top-down maps, plots and videos (OpenCV drawing, PNG and MP4 output).
   nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core nbv_io opencv_core opencv_imgproc
              opencv_imgcodecs opencv_videoio)

@@ -1020,6 +1020,53 @@ double rotationAngleDeg(const cv::Mat& R) {
   return cv::norm(r) * 180.0 / kPi;
 }
 
+std::optional<RigFile> rigFromCameraInfo(const CameraInfoValues& left,
+                                         const CameraInfoValues& right,
+                                         const std::vector<std::string>& source,
+                                         const RigReadOptions& options, RigReadInfo* info,
+                                         std::string* why) {
+  const std::string files = join(source);
+  Pair p("ROS CameraInfo pair (bag)", source);
+  StereoModel& m = p.model;
+  const CameraInfoValues* cams[2] = {&left, &right};
+  for (int i = 0; i < 2; ++i) {
+    const CameraInfoValues& c = *cams[i];
+    const std::string which = i == 0 ? "left" : "right";
+    if (c.K[0] == 0.0 && c.K[4] == 0.0)
+      return fail(files + ": the " + which + " CameraInfo holds no calibration (K is zero)", why);
+    if (c.width <= 0 || c.height <= 0)
+      return fail(files + ": the " + which + " CameraInfo has no image size", why);
+    (i == 0 ? m.K1 : m.K2) = cv::Mat(3, 3, CV_64F, const_cast<double*>(c.K)).clone();
+    (i == 0 ? m.R1 : m.R2) = cv::Mat(3, 3, CV_64F, const_cast<double*>(c.R)).clone();
+    (i == 0 ? m.P1 : m.P2) = cv::Mat(3, 4, CV_64F, const_cast<double*>(c.P)).clone();
+    cv::Mat D = c.D.empty() ? cv::Mat::zeros(1, 5, CV_64F) : cv::Mat(c.D, true).reshape(1, 1);
+    (i == 0 ? m.D1 : m.D2) = D;
+  }
+  DistortionModel d[2] = {DistortionModel::RadTan, DistortionModel::RadTan};
+  for (int i = 0; i < 2; ++i) {
+    const std::string& name = cams[i]->distortion_model;
+    if (name.empty()) continue;
+    const auto dm = parseDistortionModel(name);
+    if (!dm)
+      return fail(files + ": unknown distortion model '" + name +
+                      "' (supported: plumb_bob, rational_polynomial, equidistant)",
+                  why);
+    d[i] = *dm;
+  }
+  if (d[0] != d[1]) return fail(files + ": the two cameras' distortion models differ", why);
+  if (left.width != right.width || left.height != right.height)
+    return fail(files + ": the two cameras' image sizes differ", why);
+  m.distortion = d[0];
+  if (std::abs(m.P2.at<double>(0, 3)) < std::abs(m.P1.at<double>(0, 3)))
+    return fail(files + ": the left CameraInfo's P has the larger Tx: left and right swapped?",
+                why);
+  if (!(m.P2.at<double>(0, 0) > 0.0) || !(m.P2.at<double>(1, 1) > 0.0))
+    return fail(files + ": the right CameraInfo's P has no focal length", why);
+  p.size = cv::Size(left.width, left.height);
+  fromRectification(&m);
+  return finish(p, options, info, why);
+}
+
 bool isNbvRigFile(const std::string& path) {
   if (!isFile(path)) return false;
   const auto y = loadYaml(path, nullptr);

@@ -104,6 +104,25 @@ std::string supportedRigFormats();
 std::optional<RigFile> readRig(const std::string& spec, const RigReadOptions& options,
                                RigReadInfo* info, std::string* why);
 
+/// One camera's sensor_msgs/CameraInfo (a bag's, or a camera_info YAML's values): the raw K, D,
+/// the rectification R and projection P of ROS's stereo calibration.
+struct CameraInfoValues {
+  int width = 0, height = 0;
+  std::string distortion_model;  ///< plumb_bob, rational_polynomial, equidistant, ...
+  std::vector<double> D;
+  double K[9] = {}, R[9] = {}, P[12] = {};
+};
+
+/// The rig of a left/right CameraInfo pair, read as a ROS camera_info pair (the rectification used
+/// as given; with P2's Tx = -f' B, R = R2^T R1, T = R2^T (Tx / f', Ty / f', 0)). `source` names
+/// where the values came from (e.g. "RUN.bag /cam0/camera_info + /cam1/camera_info") in messages
+/// and RigReadInfo::files. A CameraInfo without a calibration (K all zero) is refused.
+std::optional<RigFile> rigFromCameraInfo(const CameraInfoValues& left,
+                                         const CameraInfoValues& right,
+                                         const std::vector<std::string>& source,
+                                         const RigReadOptions& options, RigReadInfo* info,
+                                         std::string* why);
+
 /// True when `path` is a file in nbv's own rig format (a YAML map with focal_px): the files
 /// loadRigFile reads itself rather than through readRig.
 bool isNbvRigFile(const std::string& path);

@@ -504,6 +504,13 @@ bool SequenceReader::readGroundTruth(std::string* why) {
 std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
                                                      const std::string& rig_path,
                                                      std::string* why) {
+  return open(dir, rig_path, BagOptions{}, why);
+}
+
+std::unique_ptr<SequenceReader> SequenceReader::open(const std::string& dir,
+                                                     const std::string& rig_path,
+                                                     const BagOptions& bag, std::string* why) {
+  if (looksLikeRosBag(dir)) return openRosBag(dir, rig_path, bag, why);
   auto fail = [&](const std::string& what) -> std::unique_ptr<SequenceReader> {
     if (why) *why = what;
     return nullptr;
@@ -534,6 +541,7 @@ std::optional<Pose2> SequenceReader::poseOf(int index) const {
 
 ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
   if (next_ >= entries_.size()) return ReadStatus::End;
+  if (bag_) return nextFromBag(next_++, out, why);
   const Entry& e = entries_[next_++];
   out->index = e.index;
   out->name = e.left.empty() ? e.right : e.left;

@@ -25,6 +25,7 @@
 #include "nbv/geometry/pose2.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv/io/rosbag_sequence.hpp"
 
 namespace nbv {
 
@@ -50,7 +51,7 @@ struct SequenceFrame {
 };
 
 /// Sequence layouts SequenceReader understands.
-enum class SequenceLayout { Design, Asl };
+enum class SequenceLayout { Design, Asl, RosBag };
 
 /// Result of SequenceReader::next().
 enum class ReadStatus {
@@ -72,6 +73,10 @@ class SequenceReader {
   /// poses.csv or targets.csv that cannot be parsed (malformed row, NaN, duplicate key).
   static std::unique_ptr<SequenceReader> open(const std::string& dir, const std::string& rig_path,
                                               std::string* why);
+  /// As above; a ROS 1 bag (looksLikeRosBag) is read with `bag` (rosbag_sequence.hpp): its image
+  /// topics, the pairing tolerance. Without bag support a bag is refused naming the packages.
+  static std::unique_ptr<SequenceReader> open(const std::string& dir, const std::string& rig_path,
+                                              const BagOptions& bag, std::string* why);
   ~SequenceReader();
   SequenceReader(const SequenceReader&) = delete;
   SequenceReader& operator=(const SequenceReader&) = delete;
@@ -117,6 +122,13 @@ class SequenceReader {
   bool listAsl(std::string* why);
   bool readSequenceRig(const std::string& rig_path, std::string* why);
   bool readGroundTruth(std::string* why);
+  // A ROS 1 bag (rosbag_sequence.cpp): the listing, the rig and next()'s images.
+  static std::unique_ptr<SequenceReader> openRosBag(const std::string& path,
+                                                    const std::string& rig_path,
+                                                    const BagOptions& options, std::string* why);
+  ReadStatus nextFromBag(std::size_t entry, SequenceFrame* out, std::string* why);
+  struct Bag;
+  std::shared_ptr<Bag> bag_;
   std::string dir_;
   RigFile rig_;
   RigReadInfo rig_info_;

@@ -93,7 +93,9 @@ bool replayFrames(SequenceReader& reader, const std::optional<Rectifier>& rectif
 nlohmann::json replaySummary(const ReplayOptions& opt, const SequenceReader& reader,
                              const StereoRig& rig, const ReplayStats& st) {
   nlohmann::json extra{{"sequence", opt.sequence_dir},
-                       {"layout", reader.layout() == SequenceLayout::Asl ? "asl" : "design"},
+                       {"layout", reader.layout() == SequenceLayout::Asl      ? "asl"
+                                  : reader.layout() == SequenceLayout::RosBag ? "rosbag"
+                                                                              : "design"},
                        {"frames_in_sequence", reader.size()},
                        {"frames_skipped", st.skipped},
                        {"rectified", st.rectified},
@@ -120,7 +122,7 @@ bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
   std::string local_why;
   if (!why) why = &local_why;
   const auto t0 = Clock::now();
-  auto reader = SequenceReader::open(opt.sequence_dir, opt.rig_path, why);
+  auto reader = SequenceReader::open(opt.sequence_dir, opt.rig_path, opt.bag, why);
   if (!reader) return false;
   SessionOptions so = opt.session;
   std::optional<Rectifier> rectifier;

@@ -2,6 +2,8 @@
 // the controller's recommendation of where to move next at every frame.
 #pragma once
 
+#include "nbv/io/rosbag_sequence.hpp"
+
 #include <atomic>
 #include <functional>
 #include <map>
@@ -15,6 +17,7 @@ struct ReplayOptions {
   std::string sequence_dir;
   std::string rig_path;    ///< "" = SEQ/rig.yaml
   SessionOptions session;  ///< rig, truth and known ids come from the sequence
+  BagOptions bag;          ///< a ROS 1 bag's image topics and pairing (sequence_dir a .bag)
 };
 
 struct ReplayProgress {
