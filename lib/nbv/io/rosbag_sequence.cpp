@@ -346,6 +346,12 @@ std::unique_ptr<SequenceReader> SequenceReader::openRosBag(const std::string& pa
   try {
     const auto topics = imageTopics(b->bag);
     std::string left = options.left_topic, right = options.right_topic;
+    for (const auto& [which, topic] :
+         {std::pair<std::string, std::string>{"left", left}, {"right", right}})
+      if (!topic.empty() && !topics.count(topic))
+        return fail(which + " image topic '" + topic +
+                    "' is not an image topic of the bag (image topics: " + listTopics(topics) +
+                    ")");
     if (left.empty() || right.empty()) {
       const auto pairs = usualPairs(topics);
       std::vector<std::pair<std::string, std::string> > fitting;

@@ -1,0 +1,97 @@
+// `nbv replay RUN.bag`: a recording of `nbv run` written as a ROS 1 bag (sensor_msgs/Image mono8
+// on /cam0/image_raw and /cam1/image_raw, the frames' clock as header stamps) replays to the same
+// estimates as the same images in a folder: observations.csv byte for byte. Also: the bag's
+// frames per second are reported beside the folder's (summary.json), and a bag without bag
+// support, or with topics nbv cannot choose, is refused with what to do.
+#include <chrono>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+
+#include "nbv/io/rosbag_sequence.hpp"
+#include "nbv_test/data.hpp"
+#include "pipeline/replay_fixture.hpp"
+
+namespace nbv::replay_test {
+namespace {
+
+[[maybe_unused]] auto* const kCleanup = ::testing::AddGlobalTestEnvironment(new ReplayCleanup);
+
+constexpr int kFrames = 12;
+constexpr std::int64_t kT0 = 1700000000000000000LL, kPeriod = 50000000LL;
+
+std::string frameName(int k) {
+  char name[16];
+  std::snprintf(name, sizeof name, "%06d.png", k);
+  return name;
+}
+
+TEST(RosBagReplay, ABagReplaysToTheSameObservationsAsItsFolder) {
+  if (!rosbagSupported()) GTEST_SKIP() << "nbv built without ROS 1 bag support";
+  TempDir scratch;
+  const fs::path rec = scratch.path() / "rec", live = scratch.path() / "live";
+  CommandResult c =
+      runNbv({"run", "--scene", nbv::test::defaultScenePath(), "--steps", std::to_string(kFrames),
+              "--step-mm", "2", "--out", live.string(), "--record", rec.string()},
+             scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  // The folder: the recording's images, rig and clock (times.csv), no poses (a bag has none).
+  const fs::path folder = scratch.path() / "folder";
+  fs::create_directories(folder);
+  fs::copy(rec / "left", folder / "left");
+  fs::copy(rec / "right", folder / "right");
+  fs::copy_file(rec / "rig.yaml", folder / "rig.yaml");
+  std::string times = "frame,timestamp_ns\n";
+  for (int k = 0; k < kFrames; ++k)
+    times += std::to_string(k) + "," + std::to_string(kT0 + k * kPeriod) + "\n";
+  writeText((folder / "times.csv").string(), times);
+  // The bag: the same images, stamped with the same clock.
+  const std::string bag = (scratch.path() / "run.bag").string();
+  {
+    std::string why;
+    auto w = BagWriter::create(bag, &why);
+    ASSERT_TRUE(w) << why;
+    for (int k = 0; k < kFrames; ++k)
+      for (int cam = 0; cam < 2; ++cam) {
+        const cv::Mat image = cv::imread((rec / (cam ? "right" : "left") / frameName(k)).string(),
+                                         cv::IMREAD_UNCHANGED);
+        ASSERT_EQ(image.type(), CV_8UC1);
+        ASSERT_TRUE(w->writeImage("/cam" + std::to_string(cam) + "/image_raw", kT0 + k * kPeriod,
+                                  "cam" + std::to_string(cam), image, "mono8", &why))
+            << why;
+      }
+    ASSERT_TRUE(w->close(&why)) << why;
+  }
+  const std::string rig = (rec / "rig.yaml").string(), noise = (rec / "noise.yaml").string();
+  const std::string out_folder = scratch / "out_folder", out_bag = scratch / "out_bag";
+  c = runNbv({"replay", folder.string(), "--noise", noise, "--out", out_folder, "--step-mm", "2"},
+             scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  c = runNbv({"replay", bag, "--rig", rig, "--noise", noise, "--out", out_bag, "--step-mm", "2"},
+             scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  const std::string a = readText(out_folder + "/observations.csv");
+  const std::string b = readText(out_bag + "/observations.csv");
+  ASSERT_GT(a.size(), 100u);
+  EXPECT_EQ(a, b) << "observations.csv differs between the folder and the bag";
+  EXPECT_EQ(readText(out_folder + "/trajectory.csv"), readText(out_bag + "/trajectory.csv"));
+  const auto sf = readJson(out_folder + "/summary.json");
+  const auto sb = readJson(out_bag + "/summary.json");
+  EXPECT_EQ(sb["layout"], "rosbag");
+  EXPECT_EQ(sb["frames"], kFrames);
+  EXPECT_EQ(sb["frames_skipped"], 0);
+  // Frames per second, in one run each (printed for the record; the bag's images need no PNG
+  // decoding).
+  std::printf("replay fps: folder %.2f, bag %.2f\n", sf["frames_per_second"].get<double>(),
+              sb["frames_per_second"].get<double>());
+  // Topics the defaults cannot choose: refused, naming the options and the topics.
+  c = runNbv(
+      {"replay", bag, "--rig", rig, "--left", "/cam9/image_raw", "--out", scratch / "out_bad"},
+      scratch.path());
+  EXPECT_NE(c.exit_code, 0);
+  EXPECT_NE(c.err.find("'/cam9/image_raw' is not an image topic"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("/cam0/image_raw (sensor_msgs/Image, 12 messages)"), std::string::npos)
+      << c.err;
+}
+
+}  // namespace
+}  // namespace nbv::replay_test
