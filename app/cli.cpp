@@ -100,6 +100,7 @@ void addCommands(CLI::App& app, int* exit_code) {
   addDetectorNoiseCommand(app, exit_code);
   addStudyCommand(app, exit_code);
   addDetectCommand(app, exit_code);
+  addBagCommand(app, exit_code);
 }
 
 int reportUsageError(const CLI::ParseError& e, const CLI::App& app,

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "nbv/io/bag_export.hpp"
 #include "nbv/io/rosbag_sequence.hpp"
 #include "nbv/pipeline/detector_noise_study.hpp"
 #include "nbv/pipeline/replay.hpp"
@@ -15,7 +16,7 @@ namespace {
 struct ReplayArgs {
   std::string sequence;
   std::string rig;
-  std::string left_topic, right_topic;
+  std::string left_topic, right_topic, tags_bag;
   double pair_tolerance_ms = 1.0;
   SessionArgs session;
 };
@@ -49,6 +50,12 @@ int runReplay(const ReplayArgs& a) {
                               ": a ROS 1 bag, but this nbv was built without bag support: "
                               "install Debian's " +
                               kRosbagPackages + " and build nbv again");
+  if (!a.tags_bag.empty() && !rosbagSupported())
+    return fail("replay",
+                std::string("--tags-bag: this nbv was built without ROS 1 bag support: "
+                            "install Debian's ") +
+                    kRosbagPackages + " and build nbv again",
+                2);
   if (!bag && (!a.left_topic.empty() || !a.right_topic.empty()))
     return fail(
         "replay",
@@ -89,6 +96,13 @@ int runReplay(const ReplayArgs& a) {
                                                              "--left TOPIC --right TOPIC"},
                                                             {"give a rig file", "--rig"}}));
   if (!video.finish(&why)) return fail("replay", why);
+  if (!a.tags_bag.empty()) {
+    int poses = 0;
+    if (!writeTagsBag(s.out_dir + "/observations.csv", a.tags_bag, &poses, &why))
+      return fail("replay", "--tags-bag " + why);
+    std::fprintf(stderr, "nbv replay: %d tag positions with covariance -> %s\n", poses,
+                 a.tags_bag.c_str());
+  }
   if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
@@ -117,6 +131,10 @@ void addReplayCommand(CLI::App& app, int* exit_code) {
                   "ROS 1 bags: the left image topic (default: found by the usual names, "
                   "/cam0 + /cam1 or left + right)");
   sub->add_option("--right", a->right_topic, "ROS 1 bags: the right image topic");
+  sub->add_option("--tags-bag", a->tags_bag,
+                  "Also write the tags' positions with covariance as a ROS 1 bag "
+                  "(geometry_msgs/PoseWithCovarianceStamped on /nbv/tag_<id>)")
+      ->check(kNonEmptyPath);
   sub->add_option("--pair-tolerance-ms", a->pair_tolerance_ms,
                   "ROS 1 bags: largest difference of header stamps between a left and a right "
                   "image of one pair, milliseconds")

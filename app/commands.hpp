@@ -40,6 +40,7 @@ void addRenderBoardCommand(CLI::App& app, int* exit_code);
 void addRigCommand(CLI::App& app, int* exit_code);
 void addVideoCommand(CLI::App& app, int* exit_code);
 void addDetectCommand(CLI::App& app, int* exit_code);
+void addBagCommand(CLI::App& app, int* exit_code);
 
 /// Exit code of a command that ran to the end but found nothing (replay: no frame with a tag).
 constexpr int kExitNoDetection = 3;
