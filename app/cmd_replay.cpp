@@ -16,7 +16,7 @@ namespace {
 struct ReplayArgs {
   std::string sequence;
   std::string rig;
-  std::string left_topic, right_topic, tags_bag;
+  std::string left_topic, right_topic, tags_bag, poses_topic, poses_frame;
   double pair_tolerance_ms = 1.0;
   SessionArgs session;
 };
@@ -29,6 +29,8 @@ int runReplay(const ReplayArgs& a) {
   opt.bag.left_topic = a.left_topic;
   opt.bag.right_topic = a.right_topic;
   opt.bag.pair_tolerance_s = a.pair_tolerance_ms * 1e-3;
+  opt.bag.poses_topic = a.poses_topic;
+  opt.bag.poses_frame = a.poses_frame;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
@@ -131,6 +133,12 @@ void addReplayCommand(CLI::App& app, int* exit_code) {
                   "ROS 1 bags: the left image topic (default: found by the usual names, "
                   "/cam0 + /cam1 or left + right)");
   sub->add_option("--right", a->right_topic, "ROS 1 bags: the right image topic");
+  sub->add_option("--poses", a->poses_topic,
+                  "ROS 1 bags: the rig's poses, a geometry_msgs/PoseStamped, nav_msgs/Odometry or "
+                  "tf2_msgs/TFMessage topic (x, y and the yaw of the body's x axis, interpolated "
+                  "at each frame; default: the rig stays at the origin)");
+  sub->add_option("--poses-frame", a->poses_frame,
+                  "ROS 1 bags, --poses /tf: the child frame whose transform is the rig's pose");
   sub->add_option("--tags-bag", a->tags_bag,
                   "Also write the tags' positions with covariance as a ROS 1 bag "
                   "(geometry_msgs/PoseWithCovarianceStamped on /nbv/tag_<id>)")

@@ -7,7 +7,8 @@
 set(nbv_rosbag_missing)
 set(NBV_ROSBAG_INCLUDE_DIRS)
 foreach(hdr rosbag/bag.h sensor_msgs/Image.h sensor_msgs/CompressedImage.h
-            sensor_msgs/CameraInfo.h geometry_msgs/PoseWithCovarianceStamped.h)
+            sensor_msgs/CameraInfo.h geometry_msgs/PoseWithCovarianceStamped.h
+            geometry_msgs/PoseStamped.h nav_msgs/Odometry.h tf2_msgs/TFMessage.h)
   string(MAKE_C_IDENTIFIER ${hdr} var)
   find_path(NBV_ROSBAG_INC_${var} ${hdr})
   if(NBV_ROSBAG_INC_${var})

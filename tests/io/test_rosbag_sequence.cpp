@@ -5,6 +5,8 @@
 // refused naming the packages.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <opencv2/imgproc.hpp>
 
@@ -251,6 +253,100 @@ TEST(RosBagSequence, TruncatedBagIsRefused) {
     EXPECT_NE(why.find(dir / "cut.bag"), std::string::npos) << why;
     EXPECT_NE(why.find("not a readable ROS 1 bag"), std::string::npos) << keep << ": " << why;
   }
+}
+
+TEST(RosBagSequence, PosesFromPoseStampedOdometryAndTfAreInterpolatedAtEachFrame) {
+  SKIP_WITHOUT_BAGS();
+  TempDir dir;
+  // The rig moves along x at 1 m/s and turns at 0.5 rad/s; poses at 40 ms, images at 50 ms.
+  auto truth = [](std::int64_t t) {
+    const double s = static_cast<double>(t - kT0) * 1e-9;
+    return std::array<double, 3>{-1.5 + s, 0.2 - 0.5 * s,
+                                 3.12 + 0.5 * s};  // crosses pi at 40 .. 80 ms
+  };
+  for (const BagPoseKind kind :
+       {BagPoseKind::PoseStamped, BagPoseKind::Odometry, BagPoseKind::Tf}) {
+    const std::string path = dir / ("poses" + std::to_string(static_cast<int>(kind)) + ".bag");
+    {
+      std::string why;
+      auto w = BagWriter::create(path, &why);
+      ASSERT_TRUE(w) << why;
+      for (int cam = 0; cam < 2; ++cam)
+        ASSERT_TRUE(w->writeCameraInfo("/cam" + std::to_string(cam) + "/camera_info", kT0, "cam",
+                                       cameraInfo(cam), &why));
+      for (int k = 0; k < 3; ++k)
+        for (int eye = 0; eye < 2; ++eye)
+          ASSERT_TRUE(w->writeImage(eye ? kRight : kLeft, kT0 + k * kPeriod, "cam", grey(eye, k),
+                                    "mono8", &why));
+      for (int j = 0; j <= 3; ++j) {  // 0, 40, 80, 120 ms: frame 2 (100 ms) is inside
+        const std::int64_t t = kT0 + j * 40000000LL;
+        const auto p = truth(t);
+        if (kind == BagPoseKind::Tf) {  // another frame's transform on the same topic
+          ASSERT_TRUE(w->writePose("/tf", kind, t, "world", "imu", 9.0, 9.0, 0.0, &why));
+        }
+        ASSERT_TRUE(w->writePose(kind == BagPoseKind::Tf ? "/tf" : "/rig/pose", kind, t, "world",
+                                 "base_link", p[0], p[1], p[2], &why))
+            << why;
+      }
+      ASSERT_TRUE(w->close(&why)) << why;
+    }
+    BagOptions o;
+    o.poses_topic = kind == BagPoseKind::Tf ? "/tf" : "/rig/pose";
+    o.poses_frame = kind == BagPoseKind::Tf ? "base_link" : "";
+    std::string why;
+    auto seq = SequenceReader::open(path, "", o, &why);
+    ASSERT_TRUE(seq) << why;
+    EXPECT_TRUE(seq->hasPoses());
+    SequenceFrame f;
+    for (int k = 0; k < 3; ++k) {
+      ASSERT_EQ(seq->next(&f, &why), ReadStatus::Ok) << why;
+      ASSERT_TRUE(f.pose);
+      const auto p = truth(kT0 + k * kPeriod);
+      EXPECT_NEAR(f.pose->r.x(), p[0], 1e-9) << "frame " << k;
+      EXPECT_NEAR(f.pose->r.y(), p[1], 1e-9) << "frame " << k;
+      // The heading along the shorter arc (the truth crosses pi between 40 and 80 ms).
+      EXPECT_NEAR(std::remainder(f.pose->theta - p[2], 2.0 * kPi), 0.0, 1e-9) << "frame " << k;
+    }
+    // A tf topic without the child frame is refused with the remedy.
+    if (kind == BagPoseKind::Tf) {
+      o.poses_frame.clear();
+      EXPECT_FALSE(SequenceReader::open(path, "", o, &why));
+      EXPECT_NE(why.find("give the child frame of the pose"), std::string::npos) << why;
+    }
+  }
+  // A frame outside the poses' span is skipped, naming the span.
+  std::string why;
+  {
+    auto w = BagWriter::create(dir / "short.bag", &why);
+    ASSERT_TRUE(w) << why;
+    for (int cam = 0; cam < 2; ++cam)
+      ASSERT_TRUE(w->writeCameraInfo("/cam" + std::to_string(cam) + "/camera_info", kT0, "cam",
+                                     cameraInfo(cam), &why));
+    for (int k = 0; k < 3; ++k)
+      for (int eye = 0; eye < 2; ++eye)
+        ASSERT_TRUE(w->writeImage(eye ? kRight : kLeft, kT0 + k * kPeriod, "cam", grey(eye, k),
+                                  "mono8", &why));
+    for (const std::int64_t t : {kT0, kT0 + std::int64_t{60000000}})
+      ASSERT_TRUE(
+          w->writePose("/odom", BagPoseKind::Odometry, t, "odom", "base_link", 1, 2, 0, &why));
+    ASSERT_TRUE(w->close(&why)) << why;
+  }
+  BagOptions o;
+  o.poses_topic = "/odom";
+  auto seq = SequenceReader::open(dir / "short.bag", "", o, &why);
+  ASSERT_TRUE(seq) << why;
+  SequenceFrame f;
+  EXPECT_EQ(seq->next(&f, &why), ReadStatus::Ok) << why;
+  EXPECT_EQ(seq->next(&f, &why), ReadStatus::Ok) << why;
+  EXPECT_EQ(seq->next(&f, &why), ReadStatus::Skipped);
+  EXPECT_NE(why.find("no pose at its stamp"), std::string::npos) << why;
+  // A poses topic not in the bag is named, with the pose topics there are.
+  o.poses_topic = "/rig/pose";
+  EXPECT_FALSE(SequenceReader::open(dir / "short.bag", "", o, &why));
+  EXPECT_NE(why.find("poses topic '/rig/pose' is not in the bag (pose topics: /odom "
+                     "(nav_msgs/Odometry))"),
+            std::string::npos)
+      << why;
 }
 
 TEST(RosBagSequence, WithoutBagSupportABagIsRefusedNamingThePackages) {

@@ -13,12 +13,15 @@
 #include "nbv/io/sequence.hpp"
 
 #if NBV_WITH_ROSBAG
+#include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <nav_msgs/Odometry.h>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
+#include <tf2_msgs/TFMessage.h>
 #endif
 
 namespace nbv {
@@ -76,6 +79,11 @@ bool BagWriter::writeCameraInfo(const std::string&, std::int64_t, const std::str
 }
 bool BagWriter::writePoseWithCovariance(const std::string&, std::int64_t, const std::string&,
                                         const double*, const double*, std::string* why) {
+  if (why) *why = notBuilt();
+  return false;
+}
+bool BagWriter::writePose(const std::string&, BagPoseKind, std::int64_t, const std::string&,
+                          const std::string&, double, double, double, std::string* why) {
   if (why) *why = notBuilt();
   return false;
 }
@@ -299,6 +307,96 @@ bool firstCameraInfo(rosbag::Bag& bag, const std::string& topic, CameraInfoValue
   return false;
 }
 
+// nbv's Pose2 of a ROS pose: (x, y) and the yaw of the body's x axis (nbv's heading: the optical
+// axis, counter-clockwise from the world x axis),
+//   yaw = atan2(2 (w z + x y), 1 - 2 (y^2 + z^2))  (the quaternion's rotation about the world z).
+Pose2 poseOf(const geometry_msgs::Point& p, const geometry_msgs::Quaternion& q) {
+  const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+  Pose2 pose;
+  pose.r = Vec2(p.x, p.y);
+  pose.theta = yaw;
+  return pose;
+}
+
+// The poses of a topic with their stamps, sorted by stamp; false with *why naming the topic.
+bool readPoses(rosbag::Bag& bag, const std::string& topic, const std::string& child,
+               std::vector<std::pair<std::int64_t, Pose2> >* out, std::string* why) {
+  std::string type;
+  rosbag::View conns(bag);
+  std::string types;
+  for (const rosbag::ConnectionInfo* c : conns.getConnections()) {
+    if (c->topic == topic) type = c->datatype;
+    if (c->datatype == "geometry_msgs/PoseStamped" || c->datatype == "nav_msgs/Odometry" ||
+        c->datatype == "tf2_msgs/TFMessage")
+      types += (types.empty() ? "" : ", ") + c->topic + " (" + c->datatype + ")";
+  }
+  if (type.empty()) {
+    *why = "poses topic '" + topic +
+           "' is not in the bag (pose topics: " + (types.empty() ? "none" : types) + ")";
+    return false;
+  }
+  if (type == "tf2_msgs/TFMessage" && child.empty()) {
+    *why = "poses topic '" + topic + "' is a tf2_msgs/TFMessage: give the child frame of the pose";
+    return false;
+  }
+  rosbag::View view(bag, rosbag::TopicQuery(topic));
+  for (const rosbag::MessageInstance& m : view) {
+    if (type == "geometry_msgs/PoseStamped") {
+      const auto p = m.instantiate<geometry_msgs::PoseStamped>();
+      if (p)
+        out->emplace_back(nanoseconds(p->header.stamp),
+                          poseOf(p->pose.position, p->pose.orientation));
+    } else if (type == "nav_msgs/Odometry") {
+      const auto o = m.instantiate<nav_msgs::Odometry>();
+      if (o)
+        out->emplace_back(nanoseconds(o->header.stamp),
+                          poseOf(o->pose.pose.position, o->pose.pose.orientation));
+    } else if (type == "tf2_msgs/TFMessage") {
+      const auto tf = m.instantiate<tf2_msgs::TFMessage>();
+      if (!tf) continue;
+      for (const auto& t : tf->transforms)
+        if (t.child_frame_id == child) {
+          geometry_msgs::Point p;
+          p.x = t.transform.translation.x;
+          p.y = t.transform.translation.y;
+          p.z = t.transform.translation.z;
+          out->emplace_back(nanoseconds(t.header.stamp), poseOf(p, t.transform.rotation));
+        }
+    } else {
+      *why = "poses topic '" + topic + "' is a " + type +
+             " (supported: geometry_msgs/PoseStamped, nav_msgs/Odometry, tf2_msgs/TFMessage)";
+      return false;
+    }
+  }
+  if (out->empty()) {
+    *why = "poses topic '" + topic + "' holds no pose" +
+           (type == "tf2_msgs/TFMessage" ? " of child frame '" + child + "'" : std::string());
+    return false;
+  }
+  std::stable_sort(out->begin(), out->end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  return true;
+}
+
+// The pose at stamp t, linear between the two poses around it (the heading along the shorter
+// arc): p = p0 + s (p1 - p0), s = (t - t0) / (t1 - t0). std::nullopt outside the poses' span.
+std::optional<Pose2> poseAt(const std::vector<std::pair<std::int64_t, Pose2> >& poses,
+                            std::int64_t t) {
+  if (poses.empty() || t < poses.front().first || t > poses.back().first) return std::nullopt;
+  auto hi = std::lower_bound(poses.begin(), poses.end(), t,
+                             [](const auto& a, std::int64_t v) { return a.first < v; });
+  if (hi->first == t) return hi->second;
+  const auto lo = hi - 1;
+  const double s = static_cast<double>(t - lo->first) / static_cast<double>(hi->first - lo->first);
+  const Pose2& a = lo->second;
+  const Pose2& b = hi->second;
+  const double dth = std::remainder(b.theta - a.theta, 2.0 * 3.14159265358979323846);
+  Pose2 pose;
+  pose.r = a.r + s * (b.r - a.r);
+  pose.theta = a.theta + s * dth;
+  return pose;
+}
+
 }  // namespace
 
 bool rosbagSupported() {
@@ -308,6 +406,7 @@ bool rosbagSupported() {
 struct SequenceReader::Bag {
   rosbag::Bag bag;
   TopicMessages left, right;
+  std::vector<std::pair<std::int64_t, Pose2> > poses;  // sorted by stamp; empty: none
   std::vector<std::pair<int, int> > pairs;  // per entry: message index in left / right, or -1
 };
 
@@ -420,6 +519,11 @@ std::unique_ptr<SequenceReader> SequenceReader::openRosBag(const std::string& pa
       b->pairs.push_back(lr);
     }
     if (seq->entries_.empty()) return fail("no images on " + left + " and " + right);
+    if (!options.poses_topic.empty()) {
+      if (!readPoses(b->bag, options.poses_topic, options.poses_frame, &b->poses, &bad))
+        return fail(bad);
+      seq->has_poses_ = true;
+    }
     // The rig: the given file, else the CameraInfo beside each image topic.
     if (!rig_path.empty()) {
       RigReadOptions o;
@@ -519,7 +623,15 @@ ReadStatus SequenceReader::nextFromBag(std::size_t entry, SequenceFrame* out, st
   if (!left8) return skip(e.left + ": " + note);
   auto right8 = toGray8(images[1], &right_note);
   if (!right8) return skip(e.right + ": " + right_note);
-  out->pose = Pose2{};
+  if (has_poses_) {
+    out->pose = e.timestamp_ns ? poseAt(bag_->poses, *e.timestamp_ns) : std::nullopt;
+    if (!out->pose)
+      return skip(e.left + ": no pose at its stamp (the poses on the poses topic span " +
+                  std::to_string(bag_->poses.front().first) + " .. " +
+                  std::to_string(bag_->poses.back().first) + " ns)");
+  } else {
+    out->pose = Pose2{};
+  }
   out->left = std::move(*left8);
   out->right = std::move(*right8);
   out->conversion = !notes[0].empty() ? notes[0] : note;
@@ -643,6 +755,46 @@ bool BagWriter::writePoseWithCovariance(const std::string& topic, std::int64_t s
   m.pose.pose.orientation.w = 1.0;
   std::copy(covariance, covariance + 36, m.pose.covariance.begin());
   return writeMessage(impl_->bag, impl_->path, topic, stamp_ns, m, why);
+}
+
+bool BagWriter::writePose(const std::string& topic, BagPoseKind kind, std::int64_t stamp_ns,
+                          const std::string& frame_id, const std::string& child, double x, double y,
+                          double theta, std::string* why) {
+  geometry_msgs::Pose pose;
+  pose.position.x = x;
+  pose.position.y = y;
+  pose.orientation.w = std::cos(0.5 * theta);
+  pose.orientation.z = std::sin(0.5 * theta);
+  std_msgs::Header header;
+  header.stamp = rosTime(stamp_ns);
+  header.frame_id = frame_id;
+  switch (kind) {
+    case BagPoseKind::PoseStamped: {
+      geometry_msgs::PoseStamped m;
+      m.header = header;
+      m.pose = pose;
+      return writeMessage(impl_->bag, impl_->path, topic, stamp_ns, m, why);
+    }
+    case BagPoseKind::Odometry: {
+      nav_msgs::Odometry m;
+      m.header = header;
+      m.child_frame_id = child;
+      m.pose.pose = pose;
+      return writeMessage(impl_->bag, impl_->path, topic, stamp_ns, m, why);
+    }
+    case BagPoseKind::Tf: {
+      tf2_msgs::TFMessage m;
+      geometry_msgs::TransformStamped t;
+      t.header = header;
+      t.child_frame_id = child;
+      t.transform.translation.x = x;
+      t.transform.translation.y = y;
+      t.transform.rotation = pose.orientation;
+      m.transforms.push_back(t);
+      return writeMessage(impl_->bag, impl_->path, topic, stamp_ns, m, why);
+    }
+  }
+  return false;
 }
 
 bool BagWriter::close(std::string* why) {

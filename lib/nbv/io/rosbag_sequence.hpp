@@ -11,7 +11,13 @@
 //     BagOptions::pair_tolerance_s (an image without a partner is reported and skipped); frames
 //     numbered 0, 1, ... in stamp order, the left stamp being the frame's clock (timestamp_ns);
 //   - the rig: the given rig file, else the sensor_msgs/CameraInfo beside each image topic
-//     (<namespace>/camera_info), read as a ROS camera_info pair (rigFromCameraInfo).
+//     (<namespace>/camera_info), read as a ROS camera_info pair (rigFromCameraInfo);
+//   - poses, when BagOptions::poses_topic names a geometry_msgs/PoseStamped, nav_msgs/Odometry
+//     or tf2_msgs/TFMessage (/tf, the transform whose child_frame_id is poses_frame) topic: the
+//     rig's body pose in a z-up world (REP 103: body x forward), nbv's Pose2 = (x, y, yaw of the
+//     body's x axis), interpolated linearly (the yaw along the shorter arc) at each frame's stamp;
+//     a frame outside the poses' time span is skipped. Without a poses topic the rig stays at the
+//     origin.
 // Written (BagWriter): the same messages, for tests and recordings.
 #pragma once
 
@@ -40,7 +46,14 @@ struct BagOptions {
   std::string left_topic, right_topic;  ///< "": found from the bag's connections
   /// Largest difference of header stamps between a left and a right image of one pair, seconds.
   double pair_tolerance_s = 0.001;
+  /// The rig's poses: a PoseStamped, Odometry or TFMessage topic; "": none (the origin).
+  std::string poses_topic;
+  /// TFMessage topics: the child_frame_id of the transform that is the rig's pose.
+  std::string poses_frame;
 };
+
+/// A ROS pose message's kind, for BagWriter::writePose.
+enum class BagPoseKind { PoseStamped, Odometry, Tf };
 
 /// The image topics of a bag with their message type and count, for messages and `nbv replay`:
 /// "/cam0/image_raw (sensor_msgs/Image, 120 messages)". Empty with *why when the bag cannot be
@@ -73,6 +86,12 @@ class BagWriter {
   bool writePoseWithCovariance(const std::string& topic, std::int64_t stamp_ns,
                                const std::string& frame_id, const double position[3],
                                const double covariance[36], std::string* why);
+  /// The rig's pose (x, y, heading theta about z; z = 0) as a geometry_msgs/PoseStamped, a
+  /// nav_msgs/Odometry (child_frame_id `child`) or a tf2_msgs/TFMessage with one transform
+  /// frame_id -> child.
+  bool writePose(const std::string& topic, BagPoseKind kind, std::int64_t stamp_ns,
+                 const std::string& frame_id, const std::string& child, double x, double y,
+                 double theta, std::string* why);
   /// Writes the index and closes the file; false with *why when that fails.
   bool close(std::string* why);
 
