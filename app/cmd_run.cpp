@@ -5,13 +5,17 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "nbv/io/bag_export.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv/io/rosbag_sequence.hpp"
 #include "nbv/io/scene_file.hpp"
+#include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 #include "nbv/sim/study.hpp"
 
 namespace nbv::app {
 namespace {
+namespace fs = std::filesystem;
 
 struct RunArgs {
   std::string scene;
@@ -39,7 +43,20 @@ int runRun(const RunArgs& a) {
   RunOptions opt;
   opt.scene = *scene;
   opt.steps = a.steps;
-  opt.record_dir = a.record;
+  // --record RUN.bag: the pairs go to a folder beside it first, then into the bag (nbv bag's
+  // layout), and the folder is removed.
+  const bool record_bag = fs::path(a.record).extension() == ".bag";
+  if (record_bag && !rosbagSupported())
+    return fail("run",
+                std::string("--record ") + a.record +
+                    ": this nbv was built without ROS 1 bag support: install Debian's " +
+                    kRosbagPackages + " and build nbv again",
+                2);
+  const std::string record_dir = record_bag ? a.record + ".frames" : a.record;
+  std::error_code bag_ec;
+  if (record_bag && fs::exists(a.record, bag_ec) && !a.session.force)
+    return fail("run", "--record " + a.record + ": the file exists (--force replaces it)", 2);
+  opt.record_dir = record_dir;
   opt.window_render = !a.render_whole;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
@@ -57,12 +74,13 @@ int runRun(const RunArgs& a) {
     return fail("run", (a.rig.empty() ? scene_path : a.rig) + ": " + why, 2);
   if (!checkStepInScene(*scene, s.planner.step_m, &why))
     return fail("run", nameOptions(why, {{kStudyStep, "--step-mm"}}) + " in " + scene_path, 2);
-  if (!a.record.empty() && outputHoldsInput("--out", s.out_dir, {a.record}, &why))
+  if (!a.record.empty() && outputHoldsInput("--out", s.out_dir, {record_dir}, &why))
     return fail("run", why, 2);
   if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
     return fail("run", why, c);
   if (!a.record.empty())
-    if (const int c = prepareOutputDir("--record", a.record, a.session.force, kRecordOutputs, &why))
+    if (const int c =
+            prepareOutputDir("--record", record_dir, a.session.force, kRecordOutputs, &why))
       return fail("run", why, c);
   bool any_visible = false;
   for (const SceneTag& t : scene->tags)
@@ -94,6 +112,15 @@ int runRun(const RunArgs& a) {
   if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
   if (!video.finish(&why)) return fail("run", why);
   if (!video.describe().empty()) std::cerr << "nbv run: video " << video.describe() << "\n";
+  if (record_bag) {
+    auto rec = SequenceReader::open(record_dir, "", &why);
+    int frames = 0, skipped = 0;
+    if (!rec || !writeSequenceBag(*rec, a.record, &frames, &skipped, &why))
+      return fail("run", "--record " + why + " (the pairs are in " + record_dir + ")");
+    rec.reset();
+    fs::remove_all(record_dir, bag_ec);
+    std::cerr << "nbv run: recorded " << frames << " pairs -> " << a.record << "\n";
+  }
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");
@@ -117,7 +144,9 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--steps", a->steps, "Observations (frames)")
       ->capture_default_str()
       ->check(inIntRange(1, kMaxCount));
-  sub->add_option("--record", a->record, "Save the raw pairs as a replayable sequence folder")
+  sub->add_option("--record", a->record,
+                  "Save the raw pairs as a replayable sequence folder, or as a ROS 1 bag when the "
+                  "name ends in .bag (images, CameraInfo and the poses on /nbv/rig_pose)")
       ->check(kNonEmptyPath);
   a->session.tag_defaults = " (default: the scene's family and border_bits)";
   sub->add_flag("--render-whole", a->render_whole,

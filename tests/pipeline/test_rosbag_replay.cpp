@@ -93,5 +93,27 @@ TEST(RosBagReplay, ABagReplaysToTheSameObservationsAsItsFolder) {
       << c.err;
 }
 
+TEST(RosBagReplay, RunRecordsABagWhosePosesReplay) {
+  if (!rosbagSupported()) GTEST_SKIP() << "nbv built without ROS 1 bag support";
+  TempDir scratch;
+  const std::string bag = scratch / "rec.bag", live = scratch / "live";
+  CommandResult c = runNbv({"run", "--scene", nbv::test::defaultScenePath(), "--steps", "4",
+                            "--step-mm", "2", "--out", live, "--record", bag},
+                           scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  EXPECT_TRUE(fs::is_regular_file(bag));
+  EXPECT_FALSE(fs::exists(bag + ".frames")) << "the temporary folder is removed";
+  const std::string out = scratch / "out";
+  c = runNbv({"replay", bag, "--poses", "/nbv/rig_pose", "--out", out, "--step-mm", "2"},
+             scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  // The run's poses come back from the bag's PoseStamped, frame by frame.
+  const Table a = readTable(live + "/trajectory.csv"), b = readTable(out + "/trajectory.csv");
+  ASSERT_EQ(a.rows.size(), 4u);
+  ASSERT_EQ(b.rows.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i)
+    for (const char* k : {"x", "y", "theta"}) EXPECT_NEAR(a.num(i, k), b.num(i, k), 1e-12) << k;
+}
+
 }  // namespace
 }  // namespace nbv::replay_test

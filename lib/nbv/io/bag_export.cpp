@@ -85,6 +85,10 @@ bool writeSequenceBag(SequenceReader& reader, const std::string& out, int* frame
     }
     const std::int64_t stamp =
         f.timestamp_ns ? *f.timestamp_ns : kSyntheticStampStartNs + f.index * kSyntheticPeriodNs;
+    if (reader.hasPoses() && f.pose &&
+        !w->writePose(kRigPoseTopic, BagPoseKind::PoseStamped, stamp, "nbv_world", "",
+                      f.pose->r.x(), f.pose->r.y(), f.pose->theta, why))
+      return false;
     for (int cam = 0; cam < 2; ++cam) {
       const std::string ns = "/cam" + std::to_string(cam);
       const std::string frame_id = "cam" + std::to_string(cam);

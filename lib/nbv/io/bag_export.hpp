@@ -3,7 +3,8 @@
 //   - a recorded sequence (any layout SequenceReader reads) as sensor_msgs/Image mono8 on
 //     /cam0/image_raw and /cam1/image_raw with a sensor_msgs/CameraInfo per image on
 //     /cam0/camera_info and /cam1/camera_info (the rig's raw K, D and its rectification R, P as
-//     ROS's stereo calibration writes them), stamped with the sequence's clock;
+//     ROS's stereo calibration writes them), stamped with the sequence's clock, and the rig's
+//     poses (poses.csv) as geometry_msgs/PoseStamped on /nbv/rig_pose;
 //   - the tags' positions of a run or replay (its observations.csv) as
 //     geometry_msgs/PoseWithCovarianceStamped on /nbv/tag_<id>.
 #pragma once
@@ -17,6 +18,9 @@
 namespace nbv {
 
 class SequenceReader;
+
+/// The topic of the rig's poses in a bag nbv writes (replay reads it with --poses /nbv/rig_pose).
+inline constexpr char kRigPoseTopic[] = "/nbv/rig_pose";
 
 /// Stamps of a sequence without a clock: frame k at kSyntheticStampStartNs + k kSyntheticPeriodNs
 /// (ROS time 0 is not a valid bag time).
