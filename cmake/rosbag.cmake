@@ -57,6 +57,8 @@ if(NBV_WITH_ROSBAG AND NOT NBV_ROSBAG_FOUND)
 endif()
 if(NBV_WITH_ROSBAG)
   message(STATUS "nbv: ROS 1 bags on (rosbag_storage and the message headers found)")
+elseif(NBV_ROSBAG_FOUND)
+  message(STATUS "nbv: ROS 1 bags off (NBV_WITH_ROSBAG=OFF): nbv replay refuses bags")
 else()
   message(STATUS "nbv: ROS 1 bags off (not found: ${nbv_rosbag_missing}); to read bags install "
                  "Debian's librosbag-storage-dev libsensor-msgs-dev libgeometry-msgs-dev "
