@@ -42,6 +42,17 @@ int runBag(const BagArgs& a) {
   if (!reader) return fail("bag", nameRigOptions(why));
   int frames = 0, skipped = 0;
   if (!writeSequenceBag(*reader, a.out, &frames, &skipped, &why)) return fail("bag", why);
+  // The truth and the noise model of nbv's layout beside the bag (RUN.targets.csv,
+  // RUN.noise.yaml), where replay and detector-noise look for them.
+  for (const auto& [name, suffix] :
+       {std::pair<std::string, std::string>{"targets.csv", ".targets.csv"},
+        {"noise.yaml", ".noise.yaml"}})
+    if (fs::is_directory(a.sequence, ec) && fs::exists(fs::path(a.sequence) / name, ec)) {
+      fs::copy_file(fs::path(a.sequence) / name, bagCompanion(a.out, suffix),
+                    fs::copy_options::overwrite_existing, ec);
+      if (ec)
+        return fail("bag", bagCompanion(a.out, suffix) + ": cannot write (" + ec.message() + ")");
+    }
   std::fprintf(stderr, "nbv bag: %d frames (%d skipped) -> %s\n", frames, skipped, a.out.c_str());
   std::cout << a.out << "\n";
   return frames > 0 ? 0 : fail("bag", a.sequence + ": no usable frame");

@@ -34,7 +34,10 @@ int runReplay(const ReplayArgs& a) {
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
-  const auto own = std::filesystem::path(a.sequence) / kSequenceNoiseFile;
+  // (a bag's: RUN.noise.yaml beside it)
+  const auto own = looksLikeRosBag(a.sequence)
+                       ? std::filesystem::path(bagCompanion(a.sequence, ".noise.yaml"))
+                       : std::filesystem::path(a.sequence) / kSequenceNoiseFile;
   std::error_code own_ec;
   if (a.session.noise.empty() && std::filesystem::exists(own, own_ec)) {
     const auto model = loadDetectorNoise(own.string(), &why);

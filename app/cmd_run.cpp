@@ -118,6 +118,13 @@ int runRun(const RunArgs& a) {
     if (!rec || !writeSequenceBag(*rec, a.record, &frames, &skipped, &why))
       return fail("run", "--record " + why + " (the pairs are in " + record_dir + ")");
     rec.reset();
+    // The truth and the noise model beside the bag (RUN.targets.csv, RUN.noise.yaml).
+    for (const auto& [name, suffix] :
+         {std::pair<std::string, std::string>{"targets.csv", ".targets.csv"},
+          {"noise.yaml", ".noise.yaml"}})
+      if (fs::exists(fs::path(record_dir) / name, bag_ec))
+        fs::copy_file(fs::path(record_dir) / name, bagCompanion(a.record, suffix),
+                      fs::copy_options::overwrite_existing, bag_ec);
     fs::remove_all(record_dir, bag_ec);
     std::cerr << "nbv run: recorded " << frames << " pairs -> " << a.record << "\n";
   }

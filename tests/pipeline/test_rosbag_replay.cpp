@@ -104,9 +104,27 @@ TEST(RosBagReplay, RunRecordsABagWhosePosesReplay) {
   EXPECT_TRUE(fs::is_regular_file(bag));
   EXPECT_FALSE(fs::exists(bag + ".frames")) << "the temporary folder is removed";
   const std::string out = scratch / "out";
-  c = runNbv({"replay", bag, "--poses", "/nbv/rig_pose", "--out", out, "--step-mm", "2"},
-             scratch.path());
+  EXPECT_TRUE(fs::is_regular_file(scratch / "rec.targets.csv"));
+  EXPECT_TRUE(fs::is_regular_file(scratch / "rec.noise.yaml"));
+  // No option needed: the poses topic /nbv/rig_pose, the truth and the noise model beside the bag.
+  c = runNbv({"replay", bag, "--out", out, "--step-mm", "2"}, scratch.path());
   ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  const auto s = readJson(out + "/summary.json");
+  EXPECT_EQ(
+      s["detector_noise"]["source"].get<std::string>().find("rec.noise.yaml") != std::string::npos,
+      true)
+      << s["detector_noise"];
+  const auto ls = readJson(live + "/summary.json");
+  for (const auto& [id, t] : ls["targets"].items()) {
+    ASSERT_TRUE(s["targets"].contains(id)) << id;
+    EXPECT_TRUE(s["targets"][id].contains("error_m")) << "the truth beside the bag is read";
+  }
+  // The detector-noise study reads the bag as a sequence with poses and truth (4 frames are too
+  // few for its fit: it gets as far as that).
+  c = runNbv({"detector-noise", "--sequence", bag, "--out", scratch / "noise.yaml"},
+             scratch.path());
+  EXPECT_EQ(c.err.find("needs poses.csv and targets.csv"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("too few residual series"), std::string::npos) << c.err;
   // The run's poses come back from the bag's PoseStamped, frame by frame.
   const Table a = readTable(live + "/trajectory.csv"), b = readTable(out + "/trajectory.csv");
   ASSERT_EQ(a.rows.size(), 4u);

@@ -14,13 +14,11 @@
 
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv/io/rosbag_sequence.hpp"
 
 namespace nbv {
 
 class SequenceReader;
-
-/// The topic of the rig's poses in a bag nbv writes (replay reads it with --poses /nbv/rig_pose).
-inline constexpr char kRigPoseTopic[] = "/nbv/rig_pose";
 
 /// Stamps of a sequence without a clock: frame k at kSyntheticStampStartNs + k kSyntheticPeriodNs
 /// (ROS time 0 is not a valid bag time).

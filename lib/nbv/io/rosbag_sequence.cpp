@@ -35,6 +35,12 @@ namespace fs = std::filesystem;
 
 }  // namespace
 
+std::string bagCompanion(const std::string& bag_path, const std::string& suffix) {
+  fs::path p(bag_path);
+  if (p.extension() == ".bag") p.replace_extension();
+  return p.string() + suffix;
+}
+
 bool looksLikeRosBag(const std::string& path) {
   std::error_code ec;
   if (!fs::is_regular_file(path, ec)) return false;
@@ -519,10 +525,24 @@ std::unique_ptr<SequenceReader> SequenceReader::openRosBag(const std::string& pa
       b->pairs.push_back(lr);
     }
     if (seq->entries_.empty()) return fail("no images on " + left + " and " + right);
-    if (!options.poses_topic.empty()) {
-      if (!readPoses(b->bag, options.poses_topic, options.poses_frame, &b->poses, &bad))
-        return fail(bad);
+    std::string poses_topic = options.poses_topic;
+    if (poses_topic.empty()) {
+      rosbag::View conns(b->bag);
+      for (const rosbag::ConnectionInfo* c : conns.getConnections())
+        if (c->topic == kRigPoseTopic && c->datatype == "geometry_msgs/PoseStamped")
+          poses_topic = kRigPoseTopic;
+    }
+    if (!poses_topic.empty()) {
+      if (!readPoses(b->bag, poses_topic, options.poses_frame, &b->poses, &bad)) return fail(bad);
       seq->has_poses_ = true;
+    }
+    // Ground truth beside the bag: RUN.targets.csv.
+    const std::string targets = bagCompanion(path, ".targets.csv");
+    std::error_code ec;
+    if (fs::exists(targets, ec)) {
+      auto t = readTargetsCsv(targets, why, &seq->warnings_);
+      if (!t) return nullptr;
+      seq->targets_ = std::move(*t);
     }
     // The rig: the given file, else the CameraInfo beside each image topic.
     if (!rig_path.empty()) {

@@ -31,6 +31,15 @@
 
 namespace nbv {
 
+/// The topic of the rig's poses in a bag nbv writes (nbv bag, nbv run --record RUN.bag): read by
+/// default when BagOptions::poses_topic is empty and the bag has it.
+inline constexpr char kRigPoseTopic[] = "/nbv/rig_pose";
+
+/// A bag's companion files beside it, named after it: RUN.bag -> RUN.targets.csv (ground truth,
+/// id,x,y; read by SequenceReader as a folder's targets.csv) and RUN.noise.yaml (the detector
+/// noise model of its images, as a folder's noise.yaml).
+std::string bagCompanion(const std::string& bag_path, const std::string& suffix);
+
 /// True when nbv was built with the bag reader and writer.
 bool rosbagSupported();
 /// The Debian packages the bag support needs, for messages.
@@ -46,7 +55,8 @@ struct BagOptions {
   std::string left_topic, right_topic;  ///< "": found from the bag's connections
   /// Largest difference of header stamps between a left and a right image of one pair, seconds.
   double pair_tolerance_s = 0.001;
-  /// The rig's poses: a PoseStamped, Odometry or TFMessage topic; "": none (the origin).
+  /// The rig's poses: a PoseStamped, Odometry or TFMessage topic; "": kRigPoseTopic when the bag
+  /// has it, else none (the origin).
   std::string poses_topic;
   /// TFMessage topics: the child_frame_id of the transform that is the rig's pose.
   std::string poses_frame;
