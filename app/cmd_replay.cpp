@@ -5,7 +5,9 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "nbv/io/bag_export.hpp"
 #include "nbv/io/detector_noise_file.hpp"
+#include "nbv/io/rosbag_sequence.hpp"
 #include "nbv/pipeline/replay.hpp"
 
 namespace nbv::app {
@@ -14,6 +16,8 @@ namespace {
 struct ReplayArgs {
   std::string sequence;
   std::string rig;
+  std::string left_topic, right_topic, tags_bag, poses_topic, poses_frame;
+  double pair_tolerance_ms = 1.0;
   SessionArgs session;
 };
 
@@ -22,10 +26,18 @@ int runReplay(const ReplayArgs& a) {
   ReplayOptions opt;
   opt.sequence_dir = a.sequence;
   opt.rig_path = a.rig;
+  opt.bag.left_topic = a.left_topic;
+  opt.bag.right_topic = a.right_topic;
+  opt.bag.pair_tolerance_s = a.pair_tolerance_ms * 1e-3;
+  opt.bag.poses_topic = a.poses_topic;
+  opt.bag.poses_frame = a.poses_frame;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
-  const auto own = std::filesystem::path(a.sequence) / kSequenceNoiseFile;
+  // (a bag's: RUN.noise.yaml beside it)
+  const auto own = looksLikeRosBag(a.sequence)
+                       ? std::filesystem::path(bagCompanion(a.sequence, ".noise.yaml"))
+                       : std::filesystem::path(a.sequence) / kSequenceNoiseFile;
   std::error_code own_ec;
   if (a.session.noise.empty() && std::filesystem::exists(own, own_ec)) {
     const auto model = loadDetectorNoise(own.string(), &why);
@@ -37,7 +49,24 @@ int runReplay(const ReplayArgs& a) {
   // The input before the output: a missing SEQ is reported as such, not as an output folder that
   // cannot be made (and no empty output folder is left behind).
   std::error_code ec;
-  if (!std::filesystem::is_directory(a.sequence, ec))
+  const bool bag = looksLikeRosBag(a.sequence);
+  if (bag && !rosbagSupported())
+    return fail("replay", a.sequence +
+                              ": a ROS 1 bag, but this nbv was built without bag support: "
+                              "install Debian's " +
+                              kRosbagPackages + " and build nbv again");
+  if (!a.tags_bag.empty() && !rosbagSupported())
+    return fail("replay",
+                std::string("--tags-bag: this nbv was built without ROS 1 bag support: "
+                            "install Debian's ") +
+                    kRosbagPackages + " and build nbv again",
+                2);
+  if (!bag && (!a.left_topic.empty() || !a.right_topic.empty()))
+    return fail(
+        "replay",
+        "--left and --right name the image topics of a ROS 1 bag; " + a.sequence + " is not one",
+        2);
+  if (!bag && !std::filesystem::is_directory(a.sequence, ec))
     return fail("replay", a.sequence + (std::filesystem::exists(a.sequence, ec)
                                             ? ": not a folder"
                                             : ": no such sequence folder"));
@@ -67,8 +96,18 @@ int runReplay(const ReplayArgs& a) {
       },
       &interrupt.flag(), &stats, &why);
   progress.finish();
-  if (!ok) return fail("replay", nameRigOptions(why));
+  if (!ok)
+    return fail("replay", nameOptions(nameRigOptions(why), {{"give the left and right image topics",
+                                                             "--left TOPIC --right TOPIC"},
+                                                            {"give a rig file", "--rig"}}));
   if (!video.finish(&why)) return fail("replay", why);
+  if (!a.tags_bag.empty()) {
+    int poses = 0;
+    if (!writeTagsBag(s.out_dir + "/observations.csv", a.tags_bag, &poses, &why))
+      return fail("replay", "--tags-bag " + why);
+    std::fprintf(stderr, "nbv replay: %d tag positions with covariance -> %s\n", poses,
+                 a.tags_bag.c_str());
+  }
   if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
@@ -89,8 +128,28 @@ int runReplay(const ReplayArgs& a) {
 void addReplayCommand(CLI::App& app, int* exit_code) {
   auto a = std::make_shared<ReplayArgs>();
   auto* sub = app.add_subcommand(
-      "replay", "Localize the tags of a recorded stereo sequence (nbv's own or EuRoC/ASL layout)");
-  sub->add_option("SEQ", a->sequence, "Sequence folder")->required();
+      "replay",
+      "Localize the tags of a recorded stereo sequence (nbv's own or EuRoC/ASL layout, or a ROS 1 "
+      "bag)");
+  sub->add_option("SEQ", a->sequence, "Sequence folder, or a ROS 1 bag (RUN.bag)")->required();
+  sub->add_option("--left", a->left_topic,
+                  "ROS 1 bags: the left image topic (default: found by the usual names, "
+                  "/cam0 + /cam1 or left + right)");
+  sub->add_option("--right", a->right_topic, "ROS 1 bags: the right image topic");
+  sub->add_option("--poses", a->poses_topic,
+                  "ROS 1 bags: the rig's poses, a geometry_msgs/PoseStamped, nav_msgs/Odometry or "
+                  "tf2_msgs/TFMessage topic (x, y and the yaw of the body's x axis, interpolated "
+                  "at each frame; default: the rig stays at the origin)");
+  sub->add_option("--poses-frame", a->poses_frame,
+                  "ROS 1 bags, --poses /tf: the child frame whose transform is the rig's pose");
+  sub->add_option("--tags-bag", a->tags_bag,
+                  "Also write the tags' positions with covariance as a ROS 1 bag "
+                  "(geometry_msgs/PoseWithCovarianceStamped on /nbv/tag_<id>)")
+      ->check(kNonEmptyPath);
+  sub->add_option("--pair-tolerance-ms", a->pair_tolerance_ms,
+                  "ROS 1 bags: largest difference of header stamps between a left and a right "
+                  "image of one pair, milliseconds")
+      ->check(inRange(0.0, 1000.0));
   sub->add_option("--rig", a->rig,
                   "Rig: a file, a pair A,B or a folder, any format nbv rig reads (default: "
                   "SEQ/rig.yaml, else SEQ/mav0/cam0+cam1/sensor.yaml)");
