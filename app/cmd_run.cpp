@@ -8,6 +8,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "world_args.hpp"
 
 namespace nbv::app {
 namespace {
@@ -18,6 +19,7 @@ struct RunArgs {
   int steps = 1500;
   std::string record;
   bool render_whole = false;
+  std::string world = "ideal";
   SessionArgs session;
 };
 
@@ -40,12 +42,15 @@ int runRun(const RunArgs& a) {
   opt.steps = a.steps;
   opt.record_dir = a.record;
   opt.window_render = !a.render_whole;
+  if (const int c = resolveWorldOption("run", a.world, &opt.world)) return c;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
   if (!a.session.tags.resolve(&scene->family, &scene->border_bits, &why))
     return fail("run", scene_path + ": " + why, 2);
   opt.scene = *scene;
+  if (!opt.world.isIdeal() && !a.session.quiet)
+    std::cerr << "nbv run: world " << opt.world.name << " (seed " << opt.world.seed << ")\n";
   s.detector.family = scene->family;
   s.detector.border_bits = scene->border_bits;
   if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);
@@ -122,6 +127,7 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_flag("--render-whole", a->render_whole,
                 "Render every image whole (default: only the windows the tag tracker reads when "
                 "it has them; the observations are the same)");
+  addWorldOption(sub, &a->world);
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });
 }

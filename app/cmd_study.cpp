@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/study/rendered_study_report.hpp"
+#include "world_args.hpp"
 
 namespace nbv::app {
 namespace {
@@ -27,11 +28,13 @@ struct StudyArgs {
   std::vector<std::string> merge;
   std::vector<std::string> scene_files;  ///< --scene: instead of random layouts
   bool first_scene_given = false, scenes_given = false;
+  std::string world = "ideal";
 };
 
 const std::vector<std::string> kRenderedStudyOutputs{
-    "error_vs_frames.csv", "error_vs_distance.csv", "per_scene.csv", "summary.json",
-    "timing.json",         "fig_error_vs_*.png",    "raw/*.csv",     "raw/study.json"};
+    "error_vs_frames.csv", "error_vs_distance.csv", "per_scene.csv",
+    "summary.json",        "timing.json",           "fig_error_vs_*.png",
+    "raw/*.csv",           "raw/study.json",        "raw/world.json"};
 
 int mergeSlices(const StudyArgs& a, const std::string& out) {
   std::string why;
@@ -80,6 +83,7 @@ int configureStudy(StudyArgs* a, const std::string& scratch) {
                     "--pixels subpixel)",
                 2);
   a->study.scratch_dir = scratch;
+  if (const int c = resolveWorldOption("study", a->world, &a->study.world)) return c;
   a->study.scene_list.clear();
   a->study.scene_names.clear();
   for (const std::string& path : a->scene_files) {
@@ -275,6 +279,7 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
                   "one loop alone renders them in parallel")
       ->capture_default_str()
       ->check(inIntRange(0, kMaxWorkerThreads));
+  addWorldOption(sub, &args->world);
   sub->add_option("--out", se.out, "Output folder (default: a new folder under out/)");
   sub->add_flag("--force", se.force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");

@@ -61,7 +61,7 @@ bool ensureWritableDir(const std::string& dir, std::string* why) {
 }
 
 const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.csv", "summary.json",
-                                               "frames/[0-9]*.png"};
+                                               "world_trajectory.csv", "frames/[0-9]*.png"};
 const std::vector<std::string> kRecordOutputs{"rig.yaml",   "poses.csv",       "targets.csv",
                                               "noise.yaml", "left/[0-9]*.png", "right/[0-9]*.png"};
 const std::vector<std::string> kStudyOutputs{

@@ -9,9 +9,12 @@
 #include <sstream>
 #include <thread>
 
+#include "nbv/io/csv.hpp"
 #include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/io/world_file.hpp"
 #include "nbv/render/camera_renderer.hpp"
+#include "nbv/render/image_model.hpp"
 
 namespace nbv {
 namespace {
@@ -24,6 +27,7 @@ double since(Clock::time_point t0) {
 /// buffer is reused from frame to frame.
 struct EyeResult {
   cv::Mat image;
+  cv::Mat render;  ///< the render before the world's image model (not the ideal world's)
   std::vector<TagDetection> detections;
   double render_s = 0, detect_s = 0;
   int full_renders = 0, window_renders = 0;
@@ -39,13 +43,41 @@ struct EyeResult {
   }
 };
 
-/// Renders the whole image of one eye into out->image (timed).
-bool renderFull(CameraRenderer& renderer, const Pose2& pose, Eye eye, EyeResult* out) {
+/// What the world adds to one eye's frame: the image model at a frame (nullptr: none).
+struct EyeWorld {
+  const ImageModel* model = nullptr;
+  std::uint64_t frame = 0;
+};
+
+/// Renders the whole image of one eye into out->image (timed), through the image model if any.
+bool renderFull(CameraRenderer& renderer, const Pose2& pose, Eye eye, const EyeWorld& world,
+                EyeResult* out) {
   const auto t0 = Clock::now();
-  out->ok = renderer.render(pose, eye, &out->image, &out->why);
+  if (!world.model) {
+    out->ok = renderer.render(pose, eye, &out->image, &out->why);
+  } else {
+    out->ok = renderer.render(pose, eye, &out->render, &out->why);
+    if (out->ok) applyImageModel(*world.model, world.frame, out->render, {}, &out->image);
+  }
   out->render_s += since(t0);
   ++out->full_renders;
   return out->ok;
+}
+
+/// Renders the windows of one eye into out->image. Through an image model, the windows are
+/// rendered grown by its margin and the model fills the windows: their pixels are those of
+/// renderFull, bit for bit, and every other pixel is 0 as without a model.
+bool renderWindowed(CameraRenderer& renderer, const Pose2& pose, Eye eye,
+                    const std::vector<cv::Rect>& windows, const EyeWorld& world, EyeResult* out) {
+  if (!world.model) return renderer.renderWindows(pose, eye, windows, &out->image, &out->why);
+  const cv::Size size(renderer.scene().rig.image_width, renderer.scene().rig.image_height);
+  const int m = world.model->margin(size.width, size.height);
+  std::vector<cv::Rect> grown;
+  for (const cv::Rect& w : windows)
+    grown.push_back(cv::Rect(w.x - m, w.y - m, w.width + 2 * m, w.height + 2 * m));
+  if (!renderer.renderWindows(pose, eye, grown, &out->render, &out->why)) return false;
+  applyImageModel(*world.model, world.frame, out->render, windows, &out->image);
+  return true;
 }
 
 /// Renders and detects one eye. windowed: when the eye's tracker will read windows only, only
@@ -53,20 +85,20 @@ bool renderFull(CameraRenderer& renderer, const Pose2& pose, Eye eye, EyeResult*
 /// exactly as TagTracker::detect() does on a whole image. Both paths make the same detector calls
 /// on the same pixels, so the detections are the same.
 void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye eye, bool windowed,
-              EyeResult* out) {
+              const EyeWorld& world, EyeResult* out) {
   TagTracker& tracker = session.tracker(eye);
   const cv::Size size(renderer.scene().rig.image_width, renderer.scene().rig.image_height);
   const std::vector<cv::Rect> windows =
       windowed ? tracker.nextWindows(size) : std::vector<cv::Rect>();
   if (windows.empty()) {
-    if (!renderFull(renderer, pose, eye, out)) return;
+    if (!renderFull(renderer, pose, eye, world, out)) return;
     const auto t0 = Clock::now();
     out->detections = session.detectEye(eye, out->image);
     out->detect_s += since(t0);
     return;
   }
   auto t0 = Clock::now();
-  out->ok = renderer.renderWindows(pose, eye, windows, &out->image, &out->why);
+  out->ok = renderWindowed(renderer, pose, eye, windows, world, out);
   out->render_s += since(t0);
   ++out->window_renders;
   if (!out->ok) return;
@@ -77,7 +109,7 @@ void senseEye(CameraRenderer& renderer, Session& session, const Pose2& pose, Eye
     out->detections = std::move(*found);
     return;
   }
-  if (!renderFull(renderer, pose, eye, out)) return;  // a lost tag: look everywhere
+  if (!renderFull(renderer, pose, eye, world, out)) return;  // a lost tag: look everywhere
   t0 = Clock::now();
   out->detections = tracker.detectFull(out->image);
   out->detect_s += since(t0);
@@ -110,11 +142,44 @@ struct LoopIo {
   EyeResult left_frame, right_frame;
 };
 
-bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
-  io->left = CameraRenderer::create(opt.scene, why);
+/// The world of a loop that is not ideal: the scene's draw, the image models, the odometry and
+/// the true pose beside the odometry's.
+struct LoopWorld {
+  WorldRealization realization;
+  ImageModel left, right;
+  bool images = false;                       ///< the image models do something
+  std::optional<OdometryExecutor> odometry;  ///< empty: the motion is executed exactly
+  Pose2 true_pose;
+  std::unique_ptr<csv::Writer> trajectory;  ///< world_trajectory.csv
+};
+
+std::unique_ptr<LoopWorld> openLoopWorld(const RunOptions& opt, std::string* why) {
+  if (opt.world.isIdeal()) return nullptr;
+  auto w = std::make_unique<LoopWorld>();
+  w->realization = realizeWorld(opt.world, opt.scene.rig, opt.world_scene_seed);
+  w->left = imageModelOf(opt.world, w->realization, Eye::Left);
+  w->right = imageModelOf(opt.world, w->realization, Eye::Right);
+  w->images = !w->left.isIdentity();
+  if (!opt.world.odometryIdeal()) w->odometry.emplace(opt.world.odometry, w->realization);
+  w->true_pose = opt.scene.start;
+  w->trajectory = csv::Writer::create(
+      (std::filesystem::path(opt.session.out_dir) / "world_trajectory.csv").string(), false, why);
+  if (!w->trajectory) return nullptr;
+  w->trajectory->row({"frame", "x", "y", "theta", "true_x", "true_y", "true_theta"});
+  return w;
+}
+
+bool openLoopIo(const RunOptions& opt, const LoopWorld* world, LoopIo* io, std::string* why) {
+  // The renderers draw the true rig; the session keeps the scene's (the believed one).
+  Scene drawn = opt.scene;
+  if (world) drawn.rig = world->realization.truth;
+  io->left = CameraRenderer::create(drawn, why);
   if (!io->left) return false;
-  io->right = CameraRenderer::create(opt.scene, why);
+  io->right = CameraRenderer::create(drawn, why);
   if (!io->right) return false;
+  if (world)
+    io->right->setEyeRotation(Eye::Right, world->realization.rig.right_pitch_rad,
+                              world->realization.rig.right_yaw_rad);
   if (opt.record_dir.empty()) return true;
   std::vector<std::pair<int, Vec2>> targets;
   for (const SceneTag& t : opt.scene.tags) targets.emplace_back(t.id, t.position);
@@ -128,20 +193,25 @@ bool openLoopIo(const RunOptions& opt, LoopIo* io, std::string* why) {
 }
 
 /// One frame at *pose: both eyes rendered and detected (in parallel unless told otherwise),
-/// recorded, fused and planned; *pose becomes the next best view.
+/// recorded, fused and planned; *pose becomes the next best view. With a world, *pose is the
+/// odometry's: the eyes render at world->true_pose, which then follows the executed command.
 bool loopFrame(int frame, const RunOptions& opt, LoopIo& io, Session& session, bool windowed,
-               Pose2* pose, RunStats* st, std::string* why) {
+               LoopWorld* world, Pose2* pose, RunStats* st, std::string* why) {
   const auto t_sense = Clock::now();
   EyeResult &left = io.left_frame, &right = io.right_frame;
   left.reset();
   right.reset();
+  const Pose2& at = world ? world->true_pose : *pose;
+  const auto f = static_cast<std::uint64_t>(frame);
+  const EyeWorld wl{world && world->images ? &world->left : nullptr, f};
+  const EyeWorld wr{world && world->images ? &world->right : nullptr, f};
   if (opt.parallel_eyes) {
-    std::thread worker([&] { senseEye(*io.right, session, *pose, Eye::Right, windowed, &right); });
-    senseEye(*io.left, session, *pose, Eye::Left, windowed, &left);
+    std::thread worker([&] { senseEye(*io.right, session, at, Eye::Right, windowed, wr, &right); });
+    senseEye(*io.left, session, at, Eye::Left, windowed, wl, &left);
     worker.join();
   } else {
-    senseEye(*io.left, session, *pose, Eye::Left, windowed, &left);
-    senseEye(*io.right, session, *pose, Eye::Right, windowed, &right);
+    senseEye(*io.left, session, at, Eye::Left, windowed, wl, &left);
+    senseEye(*io.right, session, at, Eye::Right, windowed, wr, &right);
   }
   st->sense_wall_s += since(t_sense);
   st->render_cpu_s += left.render_s + right.render_s;
@@ -160,9 +230,30 @@ bool loopFrame(int frame, const RunOptions& opt, LoopIo& io, Session& session, b
                             right.detections, &rep, why))
     return false;
   if (opt.on_frame) opt.on_frame(frame, *pose, session);
+  if (world) {
+    csv::Writer& tr = *world->trajectory;
+    tr.field(frame).field(pose->r.x()).field(pose->r.y()).field(pose->theta);
+    tr.field(world->true_pose.r.x()).field(world->true_pose.r.y()).field(world->true_pose.theta);
+    tr.endRow();
+    if (!tr.flush(why)) return false;
+    world->true_pose = world->odometry
+                           ? world->odometry->execute(world->true_pose, *pose, rep.plan.pose)
+                           : rep.plan.pose;
+  }
   *pose = rep.plan.pose;
   ++st->frames;
   return true;
+}
+
+/// summary.json's "world" of a loop that is not ideal: the world, the scene's draw and the
+/// odometry's error at the end (the last pose reached, the true one against the odometry's).
+nlohmann::json worldSummary(const RunOptions& opt, const LoopWorld& w, const Pose2& odom) {
+  nlohmann::json j = worldJson(opt.world);
+  j["scene_seed"] = opt.world_scene_seed;
+  j["realization"] = realizationJson(w.realization);
+  j["final_pose_error"] = {{"position_m", (w.true_pose.r - odom.r).norm()},
+                           {"heading_rad", wrapAngle(w.true_pose.theta - odom.theta)}};
+  return j;
 }
 
 /// run's fields of summary.json: the loop's speed and whether it was stopped.
@@ -219,8 +310,14 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   if (!checkStepInScene(opt.scene, opt.session.planner.step_m, why)) return false;
   auto session = Session::create(sceneSessionOptions(opt), why);
   if (!session) return false;
+  std::unique_ptr<LoopWorld> world;
+  if (!opt.world.isIdeal()) {
+    if (!opt.world.isValid(why)) return false;
+    world = openLoopWorld(opt, why);
+    if (!world) return false;
+  }
   LoopIo io;
-  if (!openLoopIo(opt, &io, why)) return false;
+  if (!openLoopIo(opt, world.get(), &io, why)) return false;
   RunStats st;
   Pose2 pose = opt.scene.start;
   bool ok = true;
@@ -231,7 +328,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
       st.stopped = true;
       break;
     }
-    ok = loopFrame(frame, opt, io, *session, windowed, &pose, &st, why);
+    ok = loopFrame(frame, opt, io, *session, windowed, world.get(), &pose, &st, why);
     const double elapsed = since(t_start);
     if (ok && progress && (elapsed - last_progress >= 0.5 || frame + 1 == opt.steps)) {
       last_progress = elapsed;
@@ -244,7 +341,9 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   st.rejections = session->rejectionsWithFusion();
   session->times().render = st.render_cpu_s;
   session->times().detect = st.detect_cpu_s;
-  ok = endSession(*session, loopSummary(st), ok, why);
+  nlohmann::json extra = loopSummary(st);
+  if (world) extra["world"] = worldSummary(opt, *world, pose);
+  ok = endSession(*session, extra, ok, why);
   if (stats) *stats = st;
   return ok;
 }

@@ -10,6 +10,7 @@
 
 #include "nbv/pipeline/session.hpp"
 #include "nbv/scene/scene.hpp"
+#include "nbv/sim/world.hpp"
 
 namespace nbv {
 
@@ -30,6 +31,12 @@ struct RunOptions {
   /// images are an output (record_dir, session.dump_every, session.frame_sink). The observations
   /// are the same either way: the windows' pixels are the whole frame's.
   bool window_render = true;
+  /// The world's error sources (lib/doc/world.md): the scene's rig is the believed rig (the
+  /// session's); the renderers draw the true rig of the scene's draw, at the true pose the noisy
+  /// odometry reaches, through the image model. The ideal world (the default) is today's loop,
+  /// bit for bit; any other adds "world" to summary.json and writes world_trajectory.csv.
+  World world;
+  std::uint64_t world_scene_seed = 0;  ///< the scene's draw of the world (the study: its index)
 };
 
 struct RunProgress {

@@ -140,6 +140,30 @@ std::array<double, 16> viewMatrix(const StereoRig& rig, const Pose2& rig_pose, E
           xr[2], yu[2], zb[2], 0, -dot(xr), -dot(yu), -dot(zb), 1};
 }
 
+// An eye turned by pitch about its x axis and yaw about its y axis: eye coordinates
+// p' = Rx Ry p with, for a point at depth Z = -z_e,
+//   Ry: x' = cos(yaw) x - sin(yaw) z_e   (u grows by about f yaw),
+//   Rx: y' = cos(pitch) y + sin(pitch) z_e (v grows by about f pitch).
+std::array<double, 16> rotateEye(const std::array<double, 16>& V, double pitch, double yaw) {
+  const double cp = std::cos(pitch), sp = std::sin(pitch), cy = std::cos(yaw), sy = std::sin(yaw);
+  const double Ry[3][3] = {{cy, 0, -sy}, {0, 1, 0}, {sy, 0, cy}};
+  const double Rx[3][3] = {{1, 0, 0}, {0, cp, sp}, {0, -sp, cp}};
+  double R[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      R[i][j] = 0;
+      for (int k = 0; k < 3; ++k) R[i][j] += Rx[i][k] * Ry[k][j];
+    }
+  std::array<double, 16> out = V;  // column-major: element (row i, column j) at 4 j + i
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 3; ++i) {
+      double v = 0;
+      for (int k = 0; k < 3; ++k) v += R[i][k] * V[4 * j + k];
+      out[4 * j + i] = v;
+    }
+  return out;
+}
+
 // Ground plane z = 0, 60 m square around the eye at (ex, ey), texture period 2 m.
 void drawGround(GLuint texture, double ex, double ey) {
   glDisable(GL_CULL_FACE);
@@ -348,6 +372,12 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
   return std::unique_ptr<CameraRenderer>(new CameraRenderer(std::move(impl), scene));
 }
 
+void CameraRenderer::setEyeRotation(Eye eye, double pitch_rad, double yaw_rad) {
+  const int i = eye == Eye::Left ? 0 : 1;
+  pitch_[i] = pitch_rad;
+  yaw_[i] = yaw_rad;
+}
+
 bool CameraRenderer::render(const Pose2& rig_pose, Eye eye, cv::Mat* gray, std::string* why) {
   return draw(rig_pose, eye, nullptr, gray, why);
 }
@@ -379,7 +409,9 @@ bool CameraRenderer::draw(const Pose2& rig_pose, Eye eye, const std::vector<cv::
   std::array<double, 16> P = projectionMatrix(scene_.rig, m.width, m.height);
   for (int col = 0; col < 4; ++col) P[4 * col + 1] = -P[4 * col + 1];
   Vec2 eye_G;
-  const std::array<double, 16> V = viewMatrix(scene_.rig, rig_pose, eye, h, &eye_G);
+  std::array<double, 16> V = viewMatrix(scene_.rig, rig_pose, eye, h, &eye_G);
+  const int ei = eye == Eye::Left ? 0 : 1;
+  if (pitch_[ei] != 0.0 || yaw_[ei] != 0.0) V = rotateEye(V, pitch_[ei], yaw_[ei]);
 
   glViewport(0, 0, m.width, m.height);
   const auto bg = static_cast<GLclampf>(scene_.background_gray);

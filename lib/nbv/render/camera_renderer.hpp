@@ -54,6 +54,12 @@ class CameraRenderer {
 
   const Scene& scene() const { return scene_; }
 
+  /// A small rotation of one eye relative to the rig (a calibration error, lib/doc/world.md),
+  /// applied to the eye's view: pitch about the eye's x axis (the baseline; positive moves the
+  /// image down by about f pitch rows), yaw about its vertical axis (positive moves the image
+  /// right by about f yaw columns). Zero, the default, renders exactly as without it.
+  void setEyeRotation(Eye eye, double pitch_rad, double yaw_rad);
+
  private:
   struct Impl;
   explicit CameraRenderer(std::unique_ptr<Impl> impl, const Scene& scene);
@@ -62,6 +68,7 @@ class CameraRenderer {
             std::string* why);
   std::unique_ptr<Impl> impl_;
   Scene scene_;
+  double pitch_[2] = {0, 0}, yaw_[2] = {0, 0};  ///< setEyeRotation, per eye (left, right)
 };
 
 /// The default for StereoRenderer::create: false. Measured with bench_render_detect on the

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <thread>
 
+#include "nbv/io/world_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 
 namespace nbv {
@@ -67,6 +68,8 @@ bool runLoop(const LoopContext& ctx, const Scene& scene, int scene_index, Method
   ro.scene = scene;
   ro.steps = ctx.opt.steps;
   ro.parallel_eyes = ctx.parallel_eyes;
+  ro.world = ctx.opt.world;
+  ro.world_scene_seed = static_cast<std::uint64_t>(scene_index);
   ro.session = ctx.opt.sessionFor(f);
   ro.session.method = m;
   ro.session.fusion = f;
@@ -136,6 +139,8 @@ bool RenderedStudyOptions::isValid(std::string* why) const {
     msg << "every scene of the list needs a name";
   else if (scratch_dir.empty())
     msg << "no scratch folder given";
+  else if (!world.isValid(&sub))
+    msg << "world " << world.name << ": " << sub;
   else {
     for (Fusion f : fusions) {
       SessionOptions s = sessionFor(f);
@@ -189,6 +194,7 @@ nlohmann::json RenderedStudyOptions::parameters() const {
                    {"fusions", fusions_j},
                    {"steps", steps},
                    {"sessions", per_fusion}};
+  if (!world.isIdeal()) p["error_world"] = worldJson(world);
   if (scene_list.empty()) {
     p["targets"] = layout.n_targets;
     p["tag_size_m"] = layout.tag_size_m;
@@ -231,6 +237,9 @@ bool runRenderedStudy(const RenderedStudyOptions& opt,
     if (!scene) return false;
     out[s].scene = opt.first_scene + s;
     out[s].tags = scene->tags;
+    if (!opt.world.isIdeal())
+      out[s].world = realizationJson(
+          realizeWorld(opt.world, scene->rig, static_cast<std::uint64_t>(opt.first_scene + s)));
     out[s].runs.resize(nf * nm);
     scenes.push_back(std::move(*scene));
   }

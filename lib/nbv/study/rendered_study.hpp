@@ -13,6 +13,7 @@
 
 #include "nbv/pipeline/session.hpp"
 #include "nbv/scene/scene_layout.hpp"
+#include "nbv/sim/world.hpp"
 
 namespace nbv {
 
@@ -50,6 +51,10 @@ struct RenderedStudyOptions {
   int threads = 0;
   /// The sessions' own files go to a subfolder of this per run, removed when the run ends.
   std::string scratch_dir;
+  /// The world's error sources (lib/doc/world.md), drawn per scene from (world seed, scene
+  /// index); the ideal world (the default) is the study of before, file for file. Any other is
+  /// recorded in parameters() as "error_world" and per scene in raw/world.json.
+  World world;
   bool isValid(std::string* why = nullptr) const;
   /// Everything that makes two runs parts of one study (not the scene range, threads or folders):
   /// what trials/study.json records and a merge compares.
@@ -76,6 +81,8 @@ struct RenderedRun {
 struct RenderedScene {
   int scene = 0;
   std::vector<SceneTag> tags;  ///< ground truth
+  /// The scene's draw of a world that is not ideal (realizationJson), null otherwise.
+  nlohmann::json world;
   /// For each fusion (options order) each method (options order): fusion_index * methods + i.
   std::vector<RenderedRun> runs;
 };

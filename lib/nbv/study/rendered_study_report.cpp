@@ -509,6 +509,19 @@ std::vector<RenderedCurveSummary> summarizeRenderedStudy(const json& params,
   return out;
 }
 
+namespace {
+/// raw/world.json: the world of a study that is not ideal and each scene's draw of it (written
+/// only then; a merge recomputes nothing from it: the draws follow from the world and the scene).
+bool writeWorldDraws(const std::string& dir, const json& params,
+                     const std::vector<RenderedScene>& scenes, std::string* why) {
+  if (!params.contains("error_world")) return true;
+  json draws = json::array();
+  for (const RenderedScene& s : scenes) draws.push_back({{"scene", s.scene}, {"draw", s.world}});
+  const json j{{"world", params["error_world"]}, {"scenes", draws}};
+  return writeFileAtomic((fs::path(dir) / "raw" / "world.json").string(), j.dump(2) + "\n", why);
+}
+}  // namespace
+
 bool writeRenderedStudy(const std::string& dir, const json& params,
                         const std::vector<RenderedScene>& scenes, double wall_seconds,
                         std::string* why, bool stopped_early) {
@@ -521,8 +534,8 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
     return false;
   }
   const std::vector<Curve> curves = curvesOf(sh, scenes);
-  return writeRaw(dir, params, sh, scenes, why) && writeCurves(dir, curves, why) &&
-         writePerScene(dir, sh, scenes, why) &&
+  return writeRaw(dir, params, sh, scenes, why) && writeWorldDraws(dir, params, scenes, why) &&
+         writeCurves(dir, curves, why) && writePerScene(dir, sh, scenes, why) &&
          writeFileAtomic(
              (fs::path(dir) / "summary.json").string(),
              summaryJson(params, sh, curves, scenes.size(), stopped_early).dump(2) + "\n", why) &&
