@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <opencv2/core.hpp>
 #include <set>
 #include <sstream>
@@ -146,7 +147,11 @@ bool saveWorld(const std::string& path, const World& world, std::string* why) {
     }
     fs.writeComment("nbv world (lib/doc/world.md): the error sources of the loop's world");
     fs << "name" << world.name;
-    fs << "seed" << static_cast<double>(world.seed);
+    // FileStorage writes int, not 64-bit integers: a larger seed as a double (exact to 2^53).
+    if (world.seed <= static_cast<std::uint64_t>(std::numeric_limits<int>::max()))
+      fs << "seed" << static_cast<int>(world.seed);
+    else
+      fs << "seed" << static_cast<double>(world.seed);
     World w = world;
     const std::vector<Field> f = fields(w);
     for (const char* section : kSections) {
