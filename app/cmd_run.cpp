@@ -11,6 +11,7 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "world_args.hpp"
 
 namespace nbv::app {
 namespace {
@@ -22,6 +23,7 @@ struct RunArgs {
   int steps = 1500;
   std::string record;
   bool render_whole = false;
+  std::string world = "ideal";
   SessionArgs session;
 };
 
@@ -57,12 +59,15 @@ int runRun(const RunArgs& a) {
     return fail("run", "--record " + a.record + ": the file exists (--force replaces it)", 2);
   opt.record_dir = record_dir;
   opt.window_render = !a.render_whole;
+  if (const int c = resolveWorldOption("run", a.world, &opt.world)) return c;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
   if (!a.session.tags.resolve(&scene->family, &scene->border_bits, &why))
     return fail("run", scene_path + ": " + why, 2);
   opt.scene = *scene;
+  if (!opt.world.isIdeal() && !a.session.quiet)
+    std::cerr << "nbv run: world " << opt.world.name << " (seed " << opt.world.seed << ")\n";
   s.detector.family = scene->family;
   s.detector.border_bits = scene->border_bits;
   if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);
@@ -158,6 +163,7 @@ void addRunCommand(CLI::App& app, int* exit_code) {
   sub->add_flag("--render-whole", a->render_whole,
                 "Render every image whole (default: only the windows the tag tracker reads when "
                 "it has them; the observations are the same)");
+  addWorldOption(sub, &a->world);
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });
 }
