@@ -236,14 +236,14 @@ TEST(Readme, FirstCommandBuildsOnlyTheExecutable) {
   ASSERT_TRUE(fs::exists(build / "Makefile")) << build << ": not a Makefile build tree";
   TempDir dir;
   const fs::path listing = dir.path() / "make-n.txt";
-  const std::string cmd = "make -n -C '" + build.string() + "' " + targets + " > '" +
-                          listing.string() + "' 2>&1";
+  const std::string cmd =
+      "make -n -C '" + build.string() + "' " + targets + " > '" + listing.string() + "' 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::set<std::string> built;
   const std::string text = test::readText(listing.string());
   const std::regex visit(R"(Built target ([A-Za-z0-9_]+))");
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), visit); it != std::sregex_iterator();
-       ++it)
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), visit);
+       it != std::sregex_iterator(); ++it)
     built.insert((*it)[1]);
   EXPECT_TRUE(built.count("nbv")) << "the first command must build nbv";
   EXPECT_TRUE(built.count("nbv_core"));

@@ -10,8 +10,8 @@
 #include "app/cli_fixture.hpp"
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/scene_file.hpp"
-#include "nbv/study/detector_noise_study.hpp"
 #include "nbv/scene/scene_layout.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 #include "nbv_test/data.hpp"
 
 using namespace nbv;

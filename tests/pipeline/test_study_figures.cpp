@@ -4,8 +4,8 @@
 #include <map>
 
 #include "app/cli_fixture.hpp"
-#include "nbv/study/point_study_report.hpp"
 #include "nbv/study/point_study.hpp"
+#include "nbv/study/point_study_report.hpp"
 #include "nbv/viz/draw.hpp"
 #include "viz/layout_check.hpp"
 

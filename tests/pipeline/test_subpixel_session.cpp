@@ -8,8 +8,8 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/scene_file.hpp"
-#include "nbv/study/detector_noise_study.hpp"
 #include "nbv/pipeline/session.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 #include "nbv_test/data.hpp"
 
 using namespace nbv;
