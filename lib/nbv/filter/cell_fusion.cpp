@@ -125,15 +125,24 @@ int CellFusion::rebuild(Target& t) const {
   return static_cast<int>(t.history.size()) - std::max(kept_new, kept_old);
 }
 
+const Mat2& CellFusion::rotationOf(const Pose2& pose) {
+  if (!rotation_valid_ || pose.theta != rotation_theta_) {
+    rotation_ = pose.R_CtoG();
+    rotation_theta_ = pose.theta;
+    rotation_valid_ = true;
+  }
+  return rotation_;
+}
+
 const TargetEstimate& CellFusion::update(int id, const Observation& obs) {
   auto [it, is_new] = targets_.try_emplace(id);
   Target& t = it->second;
   const Record rec{obs.pose, obs.m.u_left, obs.m.u_right};
   TargetEstimate& est = estimates_[id];
   bool changed = true;
-  const CellConstraints c = cellConstraints(rig_, rec.pose, rec.u_left, rec.u_right,
-                                            is_new ? opt_.margin_px : t.margin_px, opt_.max_range_m,
-                                            is_new ? obs.m.x_G : t.origin);
+  const CellConstraints c = cellConstraints(rig_, rec.pose, rotationOf(rec.pose), rec.u_left,
+                                            rec.u_right, is_new ? opt_.margin_px : t.margin_px,
+                                            opt_.max_range_m, is_new ? obs.m.x_G : t.origin);
   if (c.far_bounded) ++t.far_bounded;
   t.history.push_back(rec);
   if (static_cast<int>(t.history.size()) > opt_.history) t.history.pop_front();

@@ -85,9 +85,14 @@ class CellFusion final : public FusionMap {
   };
   bool cut(Target& t, const Record& r, ConvexPolygon* poly) const;
   int rebuild(Target& t) const;  // returns the cells it had to skip
+  /// pose.R_CtoG() of the last update's pose: the targets of one frame share it.
+  const Mat2& rotationOf(const Pose2& pose);
   StereoRig rig_;
   CellOptions opt_;
   std::map<int, Target> targets_;
+  double rotation_theta_ = 0.0;
+  bool rotation_valid_ = false;
+  Mat2 rotation_ = Mat2::Identity();
 };
 
 }  // namespace nbv

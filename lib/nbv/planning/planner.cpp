@@ -17,7 +17,8 @@ double headingTowards(const Vec2& from, const Vec2& to) {
 double minConstraint(const StereoRig& rig, const Pose2& pose,
                      const std::vector<TargetEstimate>& estimates) {
   double gmin = std::numeric_limits<double>::infinity();
-  for (const auto& e : estimates) gmin = std::min(gmin, signedFovConstraint(rig, pose, e.mean));
+  const Mat2 R = pose.R_CtoG();  // one rotation for every target
+  for (const auto& e : estimates) gmin = std::min(gmin, signedFovConstraint(rig, pose, R, e.mean));
   return gmin;
 }
 

@@ -23,8 +23,13 @@ double fovConstraint(const StereoRig& rig, const Vec2& r, const Mat2& R, const V
 }
 
 double signedFovConstraint(const StereoRig& rig, const Pose2& pose, const Vec2& x_i) {
-  const double g = fovConstraint(rig, pose.r, pose.R_CtoG(), x_i);
-  return inCommonView(rig, pose.toCamera(x_i)) ? g : -std::abs(g);
+  return signedFovConstraint(rig, pose, pose.R_CtoG(), x_i);
+}
+
+double signedFovConstraint(const StereoRig& rig, const Pose2& pose, const Mat2& R,
+                           const Vec2& x_i) {
+  const double g = fovConstraint(rig, pose.r, R, x_i);
+  return inCommonView(rig, R.transpose() * (x_i - pose.r)) ? g : -std::abs(g);  // toCamera
 }
 
 double viewPotential(const StereoRig& rig, const ViewGoal& goal, double rho, const Vec2& r,

@@ -23,6 +23,9 @@ double fovConstraint(const StereoRig& rig, const Vec2& r, const Mat2& R, const V
 /// elsewhere: on the branch behind the apex g_i is positive too, so its sign alone would call
 /// a target behind the rig seen. The minimum over targets is the FOV barrier's margin.
 double signedFovConstraint(const StereoRig& rig, const Pose2& pose, const Vec2& x_i);
+/// The same with pose.R_CtoG() given (R_CtoG): one rotation for every target at one pose.
+double signedFovConstraint(const StereoRig& rig, const Pose2& pose, const Mat2& R_CtoG,
+                           const Vec2& x_i);
 
 /// The next best view to realize and the targets that must stay in view.
 struct ViewGoal {

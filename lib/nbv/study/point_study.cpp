@@ -18,7 +18,8 @@ bool isGradient(Method m) {
 
 double minTrueConstraint(const StereoRig& rig, const Pose2& pose, const std::vector<Vec2>& xs) {
   double gmin = std::numeric_limits<double>::infinity();
-  for (const Vec2& x : xs) gmin = std::min(gmin, signedFovConstraint(rig, pose, x));
+  const Mat2 R = pose.R_CtoG();  // one rotation for every target
+  for (const Vec2& x : xs) gmin = std::min(gmin, signedFovConstraint(rig, pose, R, x));
   return gmin;
 }
 
