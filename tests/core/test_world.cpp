@@ -203,6 +203,8 @@ TEST(World, PixelNoiseHash) {
   const std::uint64_t k = noiseRowKey(11, 3, 0, 40);
   EXPECT_EQ(pixelHash(k, 17), pixelHash(noiseRowKey(11, 3, 0, 40), 17));
   EXPECT_NE(pixelHash(k, 17), pixelHash(k, 18));
+  EXPECT_NE(pixelNormal(k, 16), pixelNormal(k, 17));  // one group, other bits
+  EXPECT_EQ(pixelNormal(k, 17), normalQuantiles()[(pixelHash(k, 4) >> 16) & 0xFFFF]);
   EXPECT_NE(k, noiseRowKey(11, 3, 1, 40));
   EXPECT_NE(k, noiseRowKey(11, 4, 0, 40));
   EXPECT_NE(k, noiseRowKey(12, 3, 0, 40));
@@ -210,9 +212,9 @@ TEST(World, PixelNoiseHash) {
   std::vector<double> v;
   for (int y = 0; y < 200; ++y) {
     const std::uint64_t row = noiseRowKey(5, 0, 1, y);
-    for (int x = 0; x < 500; ++x) v.push_back(hashNormal(pixelHash(row, x)));
+    for (int x = 0; x < 500; ++x) v.push_back(pixelNormal(row, x));
   }
-  expectSd(v, 1.0, "hashNormal");
+  expectSd(v, 1.0, "pixelNormal");
   double lag = 0;  // neighbours uncorrelated
   for (std::size_t i = 1; i < v.size(); ++i) lag += v[i] * v[i - 1];
   EXPECT_NEAR(lag / static_cast<double>(v.size()), 0.0, 0.02);

@@ -37,6 +37,16 @@ WarpEntry warpEntry(const ImageModel& m, int W, int H, int x, int y) {
   return e;
 }
 
+/// The render at pixel (x, y)'s sampling e: bilinear in 1/256, exact in integers.
+inline float sample(const std::uint8_t* base, std::ptrdiff_t step, int x, int y, WarpEntry e) {
+  const std::uint8_t* p = base + (y + e.dv) * step + (x + e.du);
+  const std::ptrdiff_t right = e.au ? 1 : 0, down = e.av ? step : 0;
+  const int au = e.au, av = e.av;
+  const int top = (256 - au) * p[0] + au * p[right];
+  const int bot = (256 - au) * p[down] + au * p[down + right];
+  return static_cast<float>((256 - av) * top + av * bot) * (1.0f / 65536.0f);
+}
+
 /// At least n elements (never shrinks: the memory stays for the next frame).
 void grow(std::vector<float>* v, std::size_t n) {
   if (v->size() < n) v->resize(n);
@@ -75,18 +85,12 @@ void applyRect(const ImageModel& m, std::uint64_t frame, const cv::Mat& render, 
     if (m.k1 == 0.0) {
       const std::uint8_t* row = render.ptr<std::uint8_t>(y);
       for (int x = gx0; x < gx1; ++x) dst[x - gx0] = row[x];
+    } else if (table) {
+      const WarpEntry* __restrict row = table->entries.data() + static_cast<std::size_t>(y) * W;
+      for (int x = gx0; x < gx1; ++x) dst[x - gx0] = sample(base, step, x, y, row[x]);
     } else {
-      const WarpEntry* row =
-          table ? table->entries.data() + static_cast<std::size_t>(y) * W : nullptr;
-      for (int x = gx0; x < gx1; ++x) {
-        const WarpEntry e = row ? row[x] : warpEntry(m, W, H, x, y);
-        const std::uint8_t* p = base + (y + e.dv) * step + (x + e.du);
-        const std::ptrdiff_t right = e.au ? 1 : 0, down = e.av ? step : 0;
-        const int au = e.au, av = e.av;
-        const int top = (256 - au) * p[0] + au * p[right];
-        const int bot = (256 - au) * p[down] + au * p[down + right];
-        dst[x - gx0] = static_cast<float>((256 - av) * top + av * bot) * (1.0f / 65536.0f);
-      }
+      for (int x = gx0; x < gx1; ++x)
+        dst[x - gx0] = sample(base, step, x, y, warpEntry(m, W, H, x, y));
     }
     for (int i = 1; i <= pad_left; ++i) dst[-i] = dst[0];  // the image's left border
     for (int i = 0; i < pad_right; ++i) dst[gw + i] = dst[gw - 1];
@@ -101,8 +105,8 @@ void applyRect(const ImageModel& m, std::uint64_t frame, const cv::Mat& render, 
     const std::vector<float> k = gaussianKernel(m.sensor.defocus_sigma_px, R);
     grow(&horizontal, static_cast<std::size_t>(gy1 - gy0) * r.width);
     for (int y = 0; y < gy1 - gy0; ++y) {
-      const float* src = warped.data() + static_cast<std::size_t>(y) * pw;
-      float* dst = horizontal.data() + static_cast<std::size_t>(y) * r.width;
+      const float* __restrict src = warped.data() + static_cast<std::size_t>(y) * pw;
+      float* __restrict dst = horizontal.data() + static_cast<std::size_t>(y) * r.width;
       for (int x = 0; x < r.width; ++x) dst[x] = k[0] * src[x];
       for (int i = 1; i <= 2 * R; ++i) {
         const float ki = k[i];
@@ -110,10 +114,11 @@ void applyRect(const ImageModel& m, std::uint64_t frame, const cv::Mat& render, 
       }
     }
     for (int y = r.y; y < r.y + r.height; ++y) {
-      float* dst = blurred.data() + static_cast<std::size_t>(y - r.y) * r.width;
+      float* __restrict dst = blurred.data() + static_cast<std::size_t>(y - r.y) * r.width;
       for (int i = -R; i <= R; ++i) {
         const int ys = std::clamp(y + i, 0, H - 1);
-        const float* src = horizontal.data() + static_cast<std::size_t>(ys - gy0) * r.width;
+        const float* __restrict src =
+            horizontal.data() + static_cast<std::size_t>(ys - gy0) * r.width;
         const float ki = k[i + R];
         if (i == -R)
           for (int x = 0; x < r.width; ++x) dst[x] = ki * src[x];
@@ -127,14 +132,36 @@ void applyRect(const ImageModel& m, std::uint64_t frame, const cv::Mat& render, 
   const auto shot = static_cast<float>(m.sensor.shot_noise_dn2_per_dn);
   const auto read2 = static_cast<float>(m.sensor.read_noise_sd_dn * m.sensor.read_noise_sd_dn);
   const bool noisy = shot > 0.0f || read2 > 0.0f;
+  const float* quantiles = normalQuantiles();
+  thread_local std::vector<float> noise;
+  grow(&noise, static_cast<std::size_t>(r.width));
+  float* __restrict n = noise.data();
+  if (!noisy) std::fill_n(n, r.width, 0.0f);
   for (int y = r.y; y < r.y + r.height; ++y) {
-    const float* src = blurred.data() + static_cast<std::size_t>(y - r.y) * r.width;
-    std::uint8_t* dst = out->ptr<std::uint8_t>(y) + r.x;
-    const std::uint64_t key = noiseRowKey(m.seed, frame, m.eye, y);
+    const float* __restrict src = blurred.data() + static_cast<std::size_t>(y - r.y) * r.width;
+    std::uint8_t* __restrict dst = out->ptr<std::uint8_t>(y) + r.x;
+    if (noisy) {
+      // The noise of the row's pixels: sd sqrt(shot v + read^2) times pixelNormal(key, X), one
+      // hash per group of four.
+      const std::uint64_t key = noiseRowKey(m.seed, frame, m.eye, y);
+      const int X0 = r.x, X1 = r.x + r.width;
+      for (int gx = X0 >> 2; 4 * gx < X1; ++gx) {
+        const std::uint64_t h = pixelHash(key, gx);
+        for (int lane = 0; lane < 4; ++lane) {
+          const int X = 4 * gx + lane;
+          if (X < X0 || X >= X1) continue;
+          float v = g * src[X - X0];
+          v = v > 0.0f ? v : 0.0f;
+          n[X - X0] = std::sqrt(shot * v + read2) * quantiles[(h >> (16 * lane)) & 0xFFFF];
+        }
+      }
+    }
+    // A loop the compiler vectorizes: exposure, noise, 8 bits.
     for (int x = 0; x < r.width; ++x) {
-      float v = std::max(g * src[x], 0.0f);
-      if (noisy) v += std::sqrt(shot * v + read2) * hashNormal(pixelHash(key, r.x + x));
-      dst[x] = static_cast<std::uint8_t>(std::min(std::max(v, 0.0f) + 0.5f, 255.0f));
+      float v = g * src[x];
+      v = (v > 0.0f ? v : 0.0f) + n[x];
+      v = (v > 0.0f ? v : 0.0f) + 0.5f;
+      dst[x] = static_cast<std::uint8_t>(static_cast<int>(v < 255.0f ? v : 255.0f));
     }
   }
 }

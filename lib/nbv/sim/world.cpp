@@ -242,8 +242,17 @@ std::uint64_t pixelHash(std::uint64_t row_key, int x) {
                static_cast<std::uint64_t>(static_cast<std::uint32_t>(x)) * 0x9E3779B97F4A7C15ull);
 }
 
+const float* normalQuantiles() {
+  return normalTable().data();
+}
+
 float hashNormal(std::uint64_t h) {
   return normalTable()[h >> 48];
+}
+
+float pixelNormal(std::uint64_t row_key, int x) {
+  const std::uint64_t h = pixelHash(row_key, x >> 2);
+  return normalTable()[(h >> (16 * (x & 3))) & 0xFFFF];
 }
 
 }  // namespace nbv

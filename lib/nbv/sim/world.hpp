@@ -124,13 +124,19 @@ class OdometryExecutor {
   SplitMix64 rng_;
 };
 
-/// The counter-based hash of the sensor noise: a key per (seed, frame, eye, image row) and a
-/// 64-bit value per pixel of that row, the same whatever order or subset of pixels asks (the
-/// windowed loop sees a whole render's noise).
+/// The sensor noise, counter-based: a key per (seed, frame, eye, image row), a 64-bit hash per
+/// group of four pixels of that row (x / 4) and, for pixel x, the normal quantile of its 16 bits
+/// (x % 4) of that hash. The same whatever order or subset of pixels asks, so the windowed loop
+/// sees a whole render's noise.
 std::uint64_t noiseRowKey(std::uint64_t seed, std::uint64_t frame, int eye, int y);
-std::uint64_t pixelHash(std::uint64_t row_key, int x);
-/// A standard normal number from a hash: the normal quantile of its top 16 bits (65536 equally
-/// likely values, rescaled to unit variance; tails at 4.3 sigma).
+/// The hash of group g (pixels 4 g .. 4 g + 3) of a row.
+std::uint64_t pixelHash(std::uint64_t row_key, int g);
+/// 65536 equally likely values of a standard normal: the quantiles at (i + 0.5) / 65536,
+/// rescaled to unit variance (tails at 4.3 sigma).
+const float* normalQuantiles();
+/// The standard normal number of the top 16 bits of a hash.
 float hashNormal(std::uint64_t h);
+/// The noise of pixel x of a row: normalQuantiles()[bits 16 (x % 4) .. of pixelHash(key, x / 4)].
+float pixelNormal(std::uint64_t row_key, int x);
 
 }  // namespace nbv
