@@ -158,7 +158,8 @@ std::unique_ptr<LoopWorld> openLoopWorld(const RunOptions& opt, std::string* why
   auto w = std::make_unique<LoopWorld>();
   w->realization = realizeWorld(opt.world, opt.scene.rig, opt.world_scene_seed);
   w->left = imageModelOf(opt.world, w->realization, Eye::Left);
-  w->right = imageModelOf(opt.world, w->realization, Eye::Right);
+  w->right = w->left;  // the same optics (and warp table) with the right eye's noise
+  w->right.eye = 1;
   w->images = !w->left.isIdentity();
   if (!opt.world.odometryIdeal()) w->odometry.emplace(opt.world.odometry, w->realization);
   w->true_pose = opt.scene.start;
