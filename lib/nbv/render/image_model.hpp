@@ -33,7 +33,7 @@ struct WarpTable {
 /// render at c + (u - c)(1 + k1 r^2), r = |u - c| / f, sampled bilinearly.
 struct ImageModel {
   SensorModel sensor;
-  double k1 = 0;  ///< u_d = c + (u - c)(1 + k1 r^2), r = |u - c| / f
+  double k1 = 0;  ///< see the struct: the render seen at c + (u - c)(1 + k1 r^2)
   double focal_px = 1, cx = 0, cy = 0;
   std::uint64_t seed = 0;  ///< the noise's (WorldRealization::noise_seed)
   int eye = 0;             ///< 0 left, 1 right: each eye its own noise

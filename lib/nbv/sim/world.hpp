@@ -86,7 +86,7 @@ struct RigErrors {
   Vec2 principal_point_px = Vec2::Zero();
   double right_pitch_rad = 0;  ///< about the baseline: positive moves the right image down
   double right_yaw_rad = 0;    ///< about the vertical: positive moves the right image right
-  double k1 = 0;               ///< u_d = c + (u - c)(1 + k1 r^2), r normalized by f
+  double k1 = 0;  ///< the image at u shows the render at c + (u - c)(1 + k1 r^2), r = |u - c| / f
 };
 
 /// One scene's draw of a world: the true rig beside the believed one, the odometry's drift, and
