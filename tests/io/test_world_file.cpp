@@ -72,6 +72,13 @@ TEST(WorldFile, RoundTripOfThePresetsAndAFullFile) {
   EXPECT_EQ(full->sensor.exposure_gain, 1.2);
   ASSERT_TRUE(saveWorld(tmp / "again.yaml", *full, &why)) << why;
   expectSame(*loadWorld(tmp / "again.yaml", &why), *full);
+  // A seed beyond int is written as a double, exact up to 2^53.
+  World big = World::realistic();
+  big.seed = (1ull << 53) - 12345;
+  ASSERT_TRUE(saveWorld(tmp / "big.yaml", big, &why)) << why;
+  const auto big_back = loadWorld(tmp / "big.yaml", &why);
+  ASSERT_TRUE(big_back.has_value()) << why;
+  EXPECT_EQ(big_back->seed, big.seed);
 }
 
 TEST(WorldFile, ABaseFillsTheKeysLeftOut) {
