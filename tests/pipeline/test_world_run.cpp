@@ -5,6 +5,7 @@
 // study take --world and refuse a bad one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
@@ -189,4 +190,36 @@ TEST(WorldRun, RunAndStudyTakeWorld) {
   r = runNbv(tiny + "--world nowhere.yaml --out " + tmp / "s_bad", tmp);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--world"), std::string::npos) << r.err;
+}
+
+// A realistic run's recording (its images through the world, the odometry poses, the believed rig)
+// replays to the run's detected columns and estimates.
+TEST(WorldRun, ARealisticRecordingReplaysToTheRunsEstimates) {
+  TempDir tmp;
+  auto r = runNbv(
+      "run --steps 20 --quiet --world realistic --record " + tmp / "seq" + " --out " + tmp / "run",
+      tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = runNbv("replay " + tmp / "seq" + " --quiet --out " + tmp / "replay", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto columns = [](const std::string& path) {
+    std::vector<std::vector<std::string>> out;
+    auto rd = csv::Reader::open(path, nullptr);
+    EXPECT_TRUE(rd) << path;
+    if (!rd) return out;
+    csv::Row row;
+    std::vector<std::size_t> at;
+    if (rd->next(&row))
+      for (const char* c : {"frame", "tag_id", "u_left", "u_right", "est_x", "est_y", "cov_xx"})
+        at.push_back(std::find(row.fields.begin(), row.fields.end(), c) - row.fields.begin());
+    while (rd->next(&row)) {
+      std::vector<std::string> v;
+      for (std::size_t i : at) v.push_back(i < row.fields.size() ? row.fields[i] : "?");
+      out.push_back(v);
+    }
+    return out;
+  };
+  const auto run_rows = columns(tmp / "run/observations.csv");
+  EXPECT_GT(run_rows.size(), 40u);
+  EXPECT_EQ(run_rows, columns(tmp / "replay/observations.csv"));
 }
