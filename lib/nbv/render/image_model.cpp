@@ -133,6 +133,7 @@ void applyRect(const ImageModel& m, std::uint64_t frame, const cv::Mat& render, 
   const auto read2 = static_cast<float>(m.sensor.read_noise_sd_dn * m.sensor.read_noise_sd_dn);
   const bool noisy = shot > 0.0f || read2 > 0.0f;
   const float* quantiles = normalQuantiles();
+  const int width = r.width;
   thread_local std::vector<float> noise;
   grow(&noise, static_cast<std::size_t>(r.width));
   float* __restrict n = noise.data();
@@ -156,12 +157,11 @@ void applyRect(const ImageModel& m, std::uint64_t frame, const cv::Mat& render, 
         }
       }
     }
-    // A loop the compiler vectorizes: exposure, noise, 8 bits.
-    for (int x = 0; x < r.width; ++x) {
-      float v = g * src[x];
-      v = (v > 0.0f ? v : 0.0f) + n[x];
-      v = (v > 0.0f ? v : 0.0f) + 0.5f;
-      dst[x] = static_cast<std::uint8_t>(static_cast<int>(v < 255.0f ? v : 255.0f));
+    // Exposure, noise, 8 bits, rounding half up and clipping in integers (g src >= 0: the render
+    // and the blur's weights are): a loop the compiler vectorizes.
+    for (int x = 0; x < width; ++x) {
+      const int i = static_cast<int>(g * src[x] + n[x] + 0.5f);
+      dst[x] = static_cast<std::uint8_t>(std::min(std::max(i, 0), 255));
     }
   }
 }
