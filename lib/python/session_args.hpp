@@ -1,6 +1,6 @@
 // The estimation options of `nbv run` / `nbv study` as Python keyword arguments, turned into the
-// library's SessionOptions exactly as the app's SessionArgs::apply does (app/arg_groups.cpp), so that
-// nbv.run(...) and `nbv run ...` given the same values compute the same.
+// library's SessionOptions exactly as the app's SessionArgs::apply does (app/arg_groups.cpp), so
+// that nbv.run(...) and `nbv run ...` given the same values compute the same.
 #pragma once
 
 #include <optional>
