@@ -261,3 +261,30 @@ TEST(Readme, FirstCommandBuildsOnlyTheExecutable) {
 
 }  // namespace
 }  // namespace nbv::testing
+
+namespace nbv::testing {
+namespace {
+
+// The layout of lib/doc/development.md: the loop and replay (lib/nbv/pipeline/) include nothing
+// from the studies (lib/nbv/study/), which sit on top of them, and the point world (sim/)
+// nothing of either.
+TEST(Layout, TheLoopIncludesNothingFromTheStudies) {
+  const std::regex include(R"(#include\s+[<"]nbv/([a-z_]+)/)");
+  int files = 0;
+  for (const auto& [folder, forbidden] : std::vector<std::pair<std::string, std::set<std::string>>>{
+           {"pipeline", {"study"}},
+           {"sim", {"study", "pipeline", "io", "viz", "render", "detect"}}}) {
+    for (const auto& e : fs::directory_iterator(kSource / "lib" / "nbv" / folder)) {
+      const std::string text = test::readText(e.path().string());
+      ++files;
+      for (auto it = std::sregex_iterator(text.begin(), text.end(), include);
+           it != std::sregex_iterator(); ++it)
+        EXPECT_EQ(forbidden.count((*it)[1]), 0u)
+            << e.path().filename() << " (" << folder << "/) includes " << (*it)[0];
+    }
+  }
+  EXPECT_GE(files, 8);
+}
+
+}  // namespace
+}  // namespace nbv::testing
