@@ -349,13 +349,18 @@ TEST(RosBagSequence, PosesFromPoseStampedOdometryAndTfAreInterpolatedAtEachFrame
       << why;
 }
 
-TEST(RosBagSequence, WithoutBagSupportABagIsRefusedNamingThePackages) {
-  if (rosbagSupported()) GTEST_SKIP() << "nbv built with bag support";
+// A file that is no whole bag is refused naming it, in either build: without bag support the
+// message names the Debian packages to install, with it the reader's own reason.
+TEST(RosBagSequence, ABagIsRefusedNamingTheFileAndWithoutBagSupportThePackages) {
   TempDir dir;
   test::write(dir / "run.bag", "#ROSBAG V2.0\n");
   std::string why;
   EXPECT_FALSE(SequenceReader::open(dir / "run.bag", "", &why));
-  EXPECT_NE(why.find("librosbag-storage-dev"), std::string::npos) << why;
+  EXPECT_NE(why.find("run.bag"), std::string::npos) << why;
+  if (rosbagSupported())
+    EXPECT_EQ(why.find("librosbag-storage-dev"), std::string::npos) << why;
+  else
+    EXPECT_NE(why.find("librosbag-storage-dev"), std::string::npos) << why;
 }
 
 }  // namespace
