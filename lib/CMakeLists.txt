@@ -80,4 +80,6 @@ if(NBV_BUILD_RENDER)
   # (pipeline/) depends on it.
   nbv_module(nbv_study EXPORT study DIRS study EXCLUDE study/point_study.cpp
              PUBLIC nbv_point_study nbv_pipeline nbv_viz nbv_io)
+  # The version that made a slice is part of its merge key (slices of other builds are refused).
+  target_compile_definitions(nbv_study PRIVATE NBV_VERSION="${PROJECT_VERSION}")
 endif()

@@ -54,6 +54,11 @@ bool readSceneSettings(const YAML::Node& root, Scene* s, std::string* err) {
   if (!readOptionalString(root, "name", &s->name, err) ||
       !readOptionalString(root, "family", &s->family, err))
     return false;
+  if (tagFamilyCodes(s->family) == 0)
+    return fail("family '" + s->family +
+                "' is not an AprilTag family (tag36h11, tag36h10, tag25h9, tag16h5, "
+                "tagCircle21h7, tagCircle49h12, tagCustom48h12, tagStandard41h12, "
+                "tagStandard52h13)");
   double seed = s->ground_seed, border_bits = s->border_bits;
   if (!readOptional(root, "border_bits", "", &border_bits, err)) return false;
   // The family and border together are checked where the tags are drawn or detected.
@@ -145,17 +150,32 @@ bool readSceneTag(const YAML::Node& t, const std::string& where, double default_
 bool readSceneTags(const YAML::Node& root, Scene* s, std::string* err) {
   double default_size = SceneTag{}.size_m;
   if (!readOptional(root, "tag_size_m", "", &default_size, err)) return false;
+  if (!(default_size > 0.0)) {
+    *err = "key 'tag_size_m' must be > 0";
+    return false;
+  }
   const YAML::Node tags = yamlChild(root, "tags");
   if (!tags.IsSequence()) {
     *err = "missing sequence 'tags'";
     return false;
   }
+  if (tags.size() > static_cast<std::size_t>(kMaxSceneTags)) {
+    *err = "'tags' has " + std::to_string(tags.size()) + " tags, more than the " +
+           std::to_string(kMaxSceneTags) + " a scene may hold (the renderer's memory)";
+    return false;
+  }
+  const int codes = tagFamilyCodes(s->family);
   std::set<int> ids;
   int k = 0;
   for (auto it = tags.begin(); it != tags.end(); ++it, ++k) {
     const std::string where = "tags[" + std::to_string(k) + "].";
     SceneTag tag;
     if (!readSceneTag(*it, where, default_size, s->start, &ids, &tag, err)) return false;
+    if (tag.id >= codes) {
+      *err = "key '" + where + "id' is " + std::to_string(tag.id) + ", outside family " +
+             s->family + " (ids 0.." + std::to_string(codes - 1) + ")";
+      return false;
+    }
     s->tags.push_back(tag);
   }
   return true;

@@ -307,7 +307,7 @@ std::unique_ptr<CameraRenderer> CameraRenderer::create(const Scene& scene, std::
   for (const SceneTag& t : scene.tags) {
     if (t.id < 0 || t.id >= fam->count())
       return fail("tag id " + std::to_string(t.id) + " is outside family " + scene.family +
-                  " (0.." + std::to_string(fam->count()) + ")");
+                  " (0.." + std::to_string(fam->count() - 1) + ")");
     cv::Mat big;
     cv::resize(fam->bitmap(t.id), big, cv::Size(), kTexelsPerBit, kTexelsPerBit, cv::INTER_NEAREST);
     bitmaps.push_back(big);

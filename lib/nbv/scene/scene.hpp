@@ -42,6 +42,28 @@ struct Scene {
   }
 };
 
+/// The most tags a scene may hold: the renderer keeps a texture of about 2 MB per tag, so a
+/// scene's memory stays below about 1 GB (scene files with more are refused when read).
+constexpr int kMaxSceneTags = 256;
+
+/// The number of codes (valid ids 0..n-1) of an AprilTag family the library ships, 0 for an
+/// unknown name: what the scene reader checks ids against (the detector's TagFamily::count()
+/// gives the same, tested).
+inline int tagFamilyCodes(const std::string& family) {
+  struct Entry {
+    const char* name;
+    int codes;
+  };
+  static constexpr Entry kCodes[] = {{"tag36h11", 587},         {"tag36h10", 2320},
+                                     {"tag25h9", 35},           {"tag16h5", 30},
+                                     {"tagCircle21h7", 38},     {"tagCircle49h12", 65535},
+                                     {"tagCustom48h12", 42211}, {"tagStandard41h12", 2115},
+                                     {"tagStandard52h13", 48714}};
+  for (const Entry& e : kCodes)
+    if (family == e.name) return e.codes;
+  return 0;
+}
+
 /// The yaw of a tag at `tag_position` whose face looks at `target`: atan2 of target - position.
 inline double facingYaw(const Vec2& tag_position, const Vec2& target) {
   const Vec2 to = target - tag_position;

@@ -48,7 +48,8 @@ json parametersJson(const StudyOptions& o) {
     rho[toString(f)] = o.rhoFor(f);
   }
   const StereoRig& rig = o.planner.rig;
-  json p = {{"trials", o.trials},
+  json p = {{"nbv_version", NBV_VERSION},
+            {"trials", o.trials},
             {"first_trial", o.first_trial},
             {"iterations", o.iterations},
             {"targets", o.targets},
@@ -539,6 +540,32 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
 
 namespace {
 
+/// A slice's JSON file, at most 1 MiB (its parameters are a few hundred bytes).
+bool readSliceJson(const std::string& path, json* out, std::string* why) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec || !fs::is_regular_file(path)) {
+    if (why) *why = path + ": cannot open";
+    return false;
+  }
+  if (size > (1u << 20)) {
+    if (why) *why = path + ": too large for a study's parameters (over 1 MiB)";
+    return false;
+  }
+  std::ifstream in(path);
+  if (!in) {
+    if (why) *why = path + ": cannot open";
+    return false;
+  }
+  try {
+    in >> *out;
+  } catch (const std::exception& e) {
+    if (why) *why = path + ": corrupt JSON: " + e.what();
+    return false;
+  }
+  return true;
+}
+
 /// Reads one CSV of a slice, calling row(fields, reader, csvrow) for each data row.
 template <typename F>
 bool readRows(const std::string& path, std::size_t columns, std::string* why, F&& on_row) {
@@ -555,6 +582,11 @@ bool readRows(const std::string& path, std::size_t columns, std::string* why, F&
     }
     if (!on_row(*r, row)) return false;
   }
+  // A last row cut short (no newline) is dropped by the reader: a slice missing data.
+  if (!r->truncation().empty()) {
+    if (why) *why = r->truncation();
+    return false;
+  }
   return true;
 }
 
@@ -562,14 +594,22 @@ bool readRows(const std::string& path, std::size_t columns, std::string* why, F&
 class SliceReader {
  public:
   SliceReader(const StudyOptions& o, std::string* why)
-      : methods_(o.methods), fusions_(o.fusions), why_(why) {}
+      : methods_(o.methods),
+        fusions_(o.fusions),
+        first_(o.first_trial),
+        count_(o.trials),
+        targets_(o.targets),
+        why_(why) {}
 
-  /// Reads every raw file of the slice in `dir`; false with *why naming the file and line.
+  /// Reads every raw file of the slice in `dir`; false with *why naming the file and line, or
+  /// the (trial, method, fusion) rows or targets a file lacks.
   bool read(const std::string& dir) {
     const fs::path tdir = fs::path(dir) / "trials";
     const fs::path top(dir);
     return rows(tdir / "targets.csv", 4, &SliceReader::targetRow) &&
+           complete((tdir / "targets.csv").string(), (tdir / "methods.csv").string(), false) &&
            rows(tdir / "methods.csv", 10, &SliceReader::methodRow) &&
+           complete((tdir / "targets.csv").string(), (tdir / "methods.csv").string(), true) &&
            rows(tdir / "errors.csv", 5, &SliceReader::errorRow) &&
            rows(top / "trajectories.csv", 7, &SliceReader::trajectoryRow) &&
            rows(top / "snapshots.csv", 10, &SliceReader::snapshotRow) &&
@@ -611,6 +651,40 @@ class SliceReader {
     return -1;
   }
 
+  /// Every trial of the slice's range (study.json) has its `targets` targets (targets.csv)
+  /// and, when `methods`, its row of every (method, fusion) (methods.csv).
+  bool complete(const std::string& targets_csv, const std::string& methods_csv, bool methods) {
+    const std::size_t nm = methods_.size();
+    for (int t = first_; t < first_ + count_; ++t) {
+      const auto it = trials_.find(t);
+      const int have = it == trials_.end() ? 0 : targets_seen_[t];
+      if (have != targets_)
+        return fail(targets_csv + ": trial " + std::to_string(t) + " has " +
+                    std::to_string(have) + " of its " + std::to_string(targets_) +
+                    " targets (a slice cut short or edited?)");
+      if (!methods) continue;
+      for (std::size_t i = 0; i < it->second.methods.size(); ++i)
+        if (!methods_seen_.count({t, static_cast<int>(i)}))
+          return fail(methods_csv + ": no row for trial " + std::to_string(t) + ", " +
+                      toString(methods_[i % nm]) + " with " + toString(fusions_[i / nm]) +
+                      " (a slice cut short or edited?)");
+    }
+    return true;
+  }
+
+  bool trialInRange(const csv::Reader& r, const csv::Row& row, int t) {
+    if (t >= first_ && t - first_ < count_) return true;
+    return fail(r.at(row, 0).str() + ": trial " + std::to_string(t) +
+                " is outside the slice's trials " + std::to_string(first_) + ".." +
+                std::to_string(first_ + count_ - 1) + " (study.json)");
+  }
+  bool targetInRange(const csv::Reader& r, const csv::Row& row, std::size_t c, int i) {
+    if (i >= 0 && i < targets_) return true;
+    return fail(r.at(row, c).str() + ": target index " + std::to_string(i) +
+                " is outside 0.." + std::to_string(targets_ - 1) + " (the study has " +
+                std::to_string(targets_) + " targets)");
+  }
+
   TrialResult& trialOf(int t) {
     const std::size_t nm = methods_.size();
     TrialResult& r = trials_[t];
@@ -626,19 +700,30 @@ class SliceReader {
   /// The (trial, method, fusion) of columns 0..2.
   MethodTrial* rowOf(const csv::Reader& r, const csv::Row& row) {
     int t;
-    if (!integer(r, row, 0, &t)) return nullptr;
+    if (!integer(r, row, 0, &t) || !trialInRange(r, row, t)) return nullptr;
+    const auto it = trials_.find(t);
+    if (it == trials_.end()) {
+      fail(r.at(row, 0).str() + ": trial " + std::to_string(t) + " has no targets in targets.csv");
+      return nullptr;
+    }
     const int m = methodIndex(r, row);
-    return m < 0 ? nullptr : &trialOf(t).methods[m];
+    last_trial_ = t;
+    last_method_ = m;
+    return m < 0 ? nullptr : &it->second.methods[m];
   }
 
   bool targetRow(const csv::Reader& r, const csv::Row& row) {
     int t, i;
     double x, y;
     if (!integer(r, row, 0, &t) || !integer(r, row, 1, &i) || !num(r, row, 2, &x) ||
-        !num(r, row, 3, &y))
+        !num(r, row, 3, &y) || !trialInRange(r, row, t) || !targetInRange(r, row, 1, i))
       return false;
     auto& tg = trialOf(t).targets;
-    if (static_cast<int>(tg.size()) <= i) tg.resize(i + 1);
+    if (static_cast<int>(tg.size()) <= i) tg.resize(static_cast<std::size_t>(i) + 1);
+    if (!seen_target_.insert({t, i}).second)
+      return fail(r.at(row, 1).str() + ": target " + std::to_string(i) + " of trial " +
+                  std::to_string(t) + " given twice");
+    ++targets_seen_[t];
     tg[i] = Vec2(x, y);
     return true;
   }
@@ -646,6 +731,9 @@ class SliceReader {
   bool methodRow(const csv::Reader& r, const csv::Row& row) {
     MethodTrial* mt = rowOf(r, row);
     std::int64_t oov;
+    if (mt && !methods_seen_.insert({last_trial_, last_method_}).second)
+      return fail(r.at(row, 0).str() + ": the row of trial " + row.fields[0] + ", " +
+                  row.fields[1] + " with " + row.fields[2] + " is given twice");
     if (!mt || !num(r, row, 3, &mt->distance_m) || !num(r, row, 4, &mt->final_error_m) ||
         !csv::parseInt64(row.fields[5], r.at(row, 5), &oov, why_))
       return false;
@@ -685,6 +773,7 @@ class SliceReader {
         !num(r, row, 6, &e.mean.y()) || !num(r, row, 7, &e.cov(0, 0)) || !num(r, row, 8, &xy) ||
         !num(r, row, 9, &e.cov(1, 1)))
       return false;
+    if (!targetInRange(r, row, 4, i)) return false;
     e.cov(0, 1) = e.cov(1, 0) = xy;
     auto& snaps = mt->snapshots;
     if (snaps.empty() || snaps.back().first != k)
@@ -707,6 +796,7 @@ class SliceReader {
     while (s < mt->snapshots.size() && mt->snapshots[s].first != k) ++s;
     if (s == mt->snapshots.size() || i < 0 || v < 0)
       return fail(r.at(row, 3).str() + ": no such snapshot or target");
+    if (!targetInRange(r, row, 4, i)) return false;
     auto& sets = mt->snapshot_sets;
     if (sets.size() < mt->snapshots.size()) sets.resize(mt->snapshots.size());
     if (static_cast<int>(sets[s].size()) <= i) sets[s].resize(i + 1);
@@ -733,7 +823,7 @@ class SliceReader {
       cps.back().distance_m = d;
     }
     CheckpointEstimates& c = cps.back();
-    if (i < 0) return fail(r.at(row, 5).str() + ": negative target index");
+    if (!targetInRange(r, row, 5, i)) return false;
     const auto n = static_cast<std::size_t>(i) + 1;
     if (c.targets.size() < n) {
       c.targets.resize(n);
@@ -748,8 +838,12 @@ class SliceReader {
 
   const std::vector<Method> methods_;
   const std::vector<Fusion> fusions_;
+  const int first_, count_, targets_;
   std::string* why_;
   std::map<int, TrialResult> trials_;
+  std::map<int, int> targets_seen_;
+  std::set<std::pair<int, int>> seen_target_, methods_seen_;
+  int last_trial_ = -1, last_method_ = -1;  ///< of the last rowOf
 };
 
 /// Reads the parameters of the slice in `dir` (trials/study.json): the first slice's become
@@ -758,31 +852,52 @@ class SliceReader {
 bool readSliceParameters(const std::string& dir, const std::string& first_dir, json* reference,
                          StudyOptions* merged, double* wall, std::string* why) {
   const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
-  std::ifstream in(meta);
-  if (!in) {
-    if (why) *why = meta + ": cannot open; " + kNotAStudyFolder;
-    return false;
-  }
   json p;
-  try {
-    in >> p;
-  } catch (const std::exception& e) {
-    if (why) *why = meta + ": corrupt JSON: " + e.what();
+  if (!readSliceJson(meta, &p, why)) {
+    if (why && why->find("cannot open") != std::string::npos)
+      *why = meta + ": cannot open; " + kNotAStudyFolder;
     return false;
   }
-  *wall += p.value("wall_seconds", 0.0);
+  if (!p.is_object()) {
+    if (why) *why = meta + ": not a JSON object; " + kNotAStudyFolder;
+    return false;
+  }
+  // The build that wrote the slice: planners and fusions change between versions.
+  const std::string version =
+      p.contains("nbv_version") && p["nbv_version"].is_string() ? p["nbv_version"].get<std::string>()
+                                                                 : "";
+  if (version != NBV_VERSION) {
+    if (why)
+      *why = meta + ": written by " +
+             (version.empty() ? std::string("an nbv without a version key (before 0.1.0's merge key)")
+                              : "nbv " + version) +
+             ", this is nbv " + NBV_VERSION + "; merge only slices of one build (run them again)";
+    return false;
+  }
+  // The slice's own trials, checked as on the command line before anything is allocated.
+  StudyOptions slice;
+  if (!optionsFromJson(p, &slice, why) || !slice.isValid(why) ||
+      !checkPlausibleRig(slice.planner.rig, why)) {
+    if (why) *why = meta + ": " + *why;
+    return false;
+  }
+  const double slice_wall = p.value("wall_seconds", 0.0);
+  if (!std::isfinite(slice_wall) || slice_wall < 0.0) {
+    if (why) *why = meta + ": wall_seconds must be finite and >= 0";
+    return false;
+  }
+  *wall += slice_wall;
   json key = p;
   for (const char* k : {"trials", "first_trial", "wall_seconds"}) key.erase(k);
   if (reference->is_null()) {
     *reference = key;
-    if (!optionsFromJson(p, merged, why)) {
-      if (why) *why = meta + ": " + *why;
-      return false;
-    }
+    *merged = slice;
   } else if (key != *reference) {
     if (why) *why = meta + ": parameters differ from those of " + first_dir;
     return false;
   }
+  merged->first_trial = slice.first_trial;
+  merged->trials = slice.trials;
   return true;
 }
 

@@ -184,7 +184,8 @@ nlohmann::json RenderedStudyOptions::parameters() const {
         {"detector_noise_phi_bias", s.detector_noise.phi_bias},
         {"oracle_objective", toString(s.planner.oracle_objective)}};
   }
-  nlohmann::json p{{"world", "rendered"},
+  nlohmann::json p{{"nbv_version", NBV_VERSION},
+                   {"world", "rendered"},
                    {"methods", methods_j},
                    {"fusions", fusions_j},
                    {"steps", steps},

@@ -538,6 +538,13 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
 namespace {
 
 bool readJsonFile(const std::string& path, json* out, std::string* why) {
+  // A slice's JSON files are a few kB (timing.json grows with the runs): at most 16 MiB.
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > (16u << 20)) {
+    if (why) *why = path + ": too large for a study's JSON file (over 16 MiB)";
+    return false;
+  }
   std::ifstream in(path);
   if (!in) {
     if (why) *why = path + ": cannot open";
@@ -710,6 +717,21 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
       return false;
     }
     if (!readJsonFile(meta, &p, why)) return false;
+    if (!p.is_object()) {
+      if (why) *why = meta + ": not a JSON object; " + kNotARenderedStudyFolder;
+      return false;
+    }
+    const std::string version = p.contains("nbv_version") && p["nbv_version"].is_string()
+                                    ? p["nbv_version"].get<std::string>()
+                                    : "";
+    if (version != NBV_VERSION) {
+      if (why)
+        *why = meta + ": written by " +
+               (version.empty() ? std::string("an nbv without a version key") : "nbv " + version) +
+               ", this is nbv " + NBV_VERSION +
+               "; merge only slices of one build (run them again)";
+      return false;
+    }
     if (reference.is_null())
       reference = sliceKey(p);
     else if (sliceKey(p) != reference) {
@@ -727,6 +749,32 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
     }
     if (!shapeOf(p, &sh, why)) {
       if (why) *why = meta + ": " + *why;
+      return false;
+    }
+    // Checked before anything is allocated for them: each scene has at least one row of
+    // raw/scenes.csv (its tags), so a slice claims no more scenes than that file has lines.
+    const std::string scenes_csv = (fs::path(dir) / "raw" / "scenes.csv").string();
+    std::size_t lines = 0;
+    {
+      std::ifstream sc(scenes_csv);
+      for (std::string line; std::getline(sc, line);) ++lines;
+    }
+    std::string bad;
+    if (first < 0)
+      bad = "first_scene must be >= 0, got " + std::to_string(first);
+    else if (count < 1 || static_cast<std::size_t>(count) + 1 > lines)
+      bad = "scenes is " + std::to_string(count) + ", but raw/scenes.csv has rows for at most " +
+            std::to_string(lines > 0 ? lines - 1 : 0) + " scenes";
+    else if (first > std::numeric_limits<int>::max() - count)
+      bad = "first_scene + scenes must stay below " +
+            std::to_string(std::numeric_limits<int>::max());
+    else if (!checkSteps(sh.steps, nullptr))
+      bad = "steps must be in the range of --steps, got " + std::to_string(sh.steps);
+    else if (sh.targets < 1 || sh.targets > kMaxSceneTags)
+      bad = "targets must be in [1, " + std::to_string(kMaxSceneTags) + "], got " +
+            std::to_string(sh.targets);
+    if (!bad.empty()) {
+      if (why) *why = meta + ": " + bad;
       return false;
     }
     SliceReader slice(sh, first, count, why);
