@@ -100,6 +100,17 @@ void addCommands(CLI::App& app, int* exit_code) {
   addDetectorNoiseCommand(app, exit_code);
   addStudyCommand(app, exit_code);
   addDetectCommand(app, exit_code);
+  // One rule for every command: an option or argument given an empty value ('') is a usage
+  // error naming it, never taken as "not given" (flags take no value and are not concerned).
+  static const CLI::Validator kNonEmptyValue(
+      [](std::string& value) {
+        return value.empty() ? std::string("an empty value (give one, or leave the option out)")
+                             : std::string();
+      },
+      "");
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+    for (CLI::Option* opt : sub->get_options())
+      if (opt->get_type_size() != 0 && opt->get_name() != "--help") opt->check(kNonEmptyValue);
 }
 
 int reportUsageError(const CLI::ParseError& e, const CLI::App& app,

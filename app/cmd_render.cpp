@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "nbv/io/scene_file.hpp"
+#include "nbv/io/sequence.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/viz/png.hpp"
 
@@ -35,6 +36,15 @@ bool parsePose(const std::string& text, Pose2* pose, std::string* why) {
       *why = "--pose values must be finite, got '" + text + "'";
       return false;
     }
+  // The bounds of poses.csv: a pose 1e300 m away renders the background only.
+  if (std::abs(v[0]) > kMaxCoordinateM || std::abs(v[1]) > kMaxCoordinateM ||
+      std::abs(v[2]) > kMaxHeadingRad) {
+    std::ostringstream msg;
+    msg << "--pose: |x| and |y| must be at most " << kMaxCoordinateM << " m and |theta| at most "
+        << kMaxHeadingRad << " rad (the bounds of poses.csv), got '" << text << "'";
+    *why = msg.str();
+    return false;
+  }
   pose->r = Vec2(v[0], v[1]);
   pose->theta = wrapAngle(v[2]);
   return true;
@@ -53,7 +63,8 @@ int runRender(const RenderArgs& a) {
     std::cerr << "nbv render: " << why << "\n";
     return 2;
   }
-  if (const int c = prepareOutputDir("--out", a.out, a.force, kRenderOutputs, &why))
+  OutputFolder folder;  // written into a temporary sibling, moved into place at the end
+  if (const int c = folder.open("--out", a.out, a.force, kRenderOutputs, &why))
     return fail("render", why, c);
   auto renderer = StereoRenderer::create(*scene, defaultParallelEyes(), &why);
   if (!renderer) {
@@ -67,8 +78,10 @@ int runRender(const RenderArgs& a) {
   }
   const std::string lp = (std::filesystem::path(a.out) / "left.png").string();
   const std::string rp = (std::filesystem::path(a.out) / "right.png").string();
-  if (!viz::writePng(lp, left, &why) || !viz::writePng(rp, right, &why)) {
-    std::cerr << "nbv render: error: " << why << "\n";
+  const std::filesystem::path tmp(folder.path());
+  if (!viz::writePng((tmp / "left.png").string(), left, &why) ||
+      !viz::writePng((tmp / "right.png").string(), right, &why) || !folder.commit(&why)) {
+    std::cerr << "nbv render: error: " << folder.named(why) << "\n";
     return 1;
   }
   std::cout << "wrote " << lp << " and " << rp << " (" << left.cols << "x" << left.rows

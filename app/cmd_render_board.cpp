@@ -55,7 +55,8 @@ int runRenderBoard(const RenderBoardArgs& a) {
               << " needs a canvas of more than 400 Mpx; lower --supersample\n";
     return 2;
   }
-  if (const int c = prepareOutputDir("--out", a.out, a.force, kRenderBoardOutputs, &why))
+  OutputFolder folder;  // written into a temporary sibling, moved into place at the end
+  if (const int c = folder.open("--out", a.out, a.force, kRenderBoardOutputs, &why))
     return fail("render-board", why, c);
   calib::PoseSamplerOptions sampler;
   sampler.max_tilt_deg = a.max_tilt;
@@ -70,10 +71,10 @@ int runRenderBoard(const RenderBoardArgs& a) {
       const cv::Mat img = calib::renderBoardEye(rig, board, poses[i], eye, ro);
       std::ostringstream name;
       name << toString(eye) << "_" << std::setw(2) << std::setfill('0') << i << ".png";
-      const std::string path = (std::filesystem::path(a.out) / name.str()).string();
+      const std::string path = (std::filesystem::path(folder.path()) / name.str()).string();
       std::string write_why;
       if (!viz::writePng(path, img, &write_why)) {
-        std::cerr << "nbv render-board: error: " << write_why << "\n";
+        std::cerr << "nbv render-board: error: " << folder.named(write_why) << "\n";
         return 1;
       }
     }
@@ -82,8 +83,10 @@ int runRenderBoard(const RenderBoardArgs& a) {
   RigFile truth;
   truth.rig = rig;
   const std::string truth_path = (std::filesystem::path(a.out) / "truth_rig.yaml").string();
-  if (!saveRigFile(truth_path, truth, &why)) {
-    std::cerr << "nbv render-board: error: " << why << "\n";
+  if (!saveRigFile((std::filesystem::path(folder.path()) / "truth_rig.yaml").string(), truth,
+                   &why) ||
+      !folder.commit(&why)) {
+    std::cerr << "nbv render-board: error: " << folder.named(why) << "\n";
     return 1;
   }
   std::cerr << "wrote " << poses.size() << " stereo pairs of a " << board.describe() << " to "

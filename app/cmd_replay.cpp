@@ -41,9 +41,14 @@ int runReplay(const ReplayArgs& a) {
     return fail("replay", a.sequence + (std::filesystem::exists(a.sequence, ec)
                                             ? ": not a folder"
                                             : ": no such sequence folder"));
-  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+  // Written into a temporary sibling and moved into place at the end: a sequence or rig refused
+  // while reading, or an error, leaves the previous --out as it was.
+  const std::string out = s.out_dir;
+  OutputFolder folder;
+  if (const int c = folder.open("--out", out, a.session.force, kSessionOutputs, &why))
     return fail("replay", why, c);
-  if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
+  s.out_dir = folder.path();
+  if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << out << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("replay", why, c);
   InterruptGuard interrupt;
@@ -67,13 +72,14 @@ int runReplay(const ReplayArgs& a) {
       },
       &interrupt.flag(), &stats, &why);
   progress.finish();
-  if (!ok) return fail("replay", nameRigOptions(why));
+  if (!ok) return fail("replay", folder.named(nameRigOptions(why)));
   if (!video.finish(&why)) return fail("replay", why);
+  if (!folder.commit(&why)) return fail("replay", why);
   if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
                stats.stopped ? ", interrupted" : "");
-  std::cout << s.out_dir << "\n";
+  std::cout << out << "\n";
   if (!stats.conversion.empty())
     std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
   if (stats.stopped) return kExitInterrupted;

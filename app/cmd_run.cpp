@@ -58,11 +58,17 @@ int runRun(const RunArgs& a) {
     return fail("run", nameOptions(why, {{kPlannerStep, "--step-mm"}}) + " in " + scene_path, 2);
   if (!a.record.empty() && outputHoldsInput("--out", s.out_dir, {a.record}, &why))
     return fail("run", why, 2);
-  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+  // Both folders written into temporary siblings and moved into place at the end.
+  const std::string out = s.out_dir;
+  OutputFolder folder, record;
+  if (const int c = folder.open("--out", out, a.session.force, kSessionOutputs, &why))
     return fail("run", why, c);
-  if (!a.record.empty())
-    if (const int c = prepareOutputDir("--record", a.record, a.session.force, kRecordOutputs, &why))
+  s.out_dir = folder.path();
+  if (!a.record.empty()) {
+    if (const int c = record.open("--record", a.record, a.session.force, kRecordOutputs, &why))
       return fail("run", why, c);
+    opt.record_dir = record.path();
+  }
   bool any_visible = false;
   for (const SceneTag& t : scene->tags)
     any_visible = any_visible || inCommonView(s.rig, scene->start.toCamera(t.position));
@@ -71,7 +77,7 @@ int runRun(const RunArgs& a) {
               << ": no tag is in both cameras' field of view from the start pose\n";
   if (!a.session.quiet)
     std::cerr << "nbv run: " << scene_path << ", " << a.session.method << ", " << a.steps
-              << " frames -> " << s.out_dir << "\n";
+              << " frames -> " << out << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("run", why, c);
   InterruptGuard interrupt;
@@ -90,13 +96,17 @@ int runRun(const RunArgs& a) {
       },
       &interrupt.flag(), &stats, &why);
   progress.finish();
-  if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
+  if (!ok)
+    return fail("run", record.named(folder.named(why)) + " (nothing written to " + out +
+                           (a.record.empty() ? "" : " or " + a.record) + ")");
   if (!video.finish(&why)) return fail("run", why);
+  if (!folder.commit(&why) || (!a.record.empty() && !record.commit(&why)))
+    return fail("run", why);
   if (!video.describe().empty()) std::cerr << "nbv run: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");
-  std::cout << s.out_dir << "\n";
+  std::cout << out << "\n";
   if (stats.stopped) return kExitInterrupted;
   if (warnNothingLocalized("run", scene_path, stats.frames, stats.frames_with_detections,
                            stats.targets_localized, stats.rejections, s.detector))

@@ -30,12 +30,21 @@ int mergeSlices(const SimulateArgs& a, const std::string& out) {
   std::string why;
   // Checked before --force cleans anything: merging a slice into itself would delete it.
   if (outputHoldsInput("--out", out, a.merge, &why)) return fail("simulate", why, 2);
-  if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
+  // Written into a temporary sibling, moved into place when complete: a refused slice, an error
+  // or a signal leaves the previous --out as it was.
+  OutputFolder folder;
+  if (const int c = folder.open("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
-  if (!mergeStudies(a.merge, out, &why))
+  InterruptGuard interrupt;
+  if (!mergeStudies(a.merge, folder.path(), &why))
     return fail("simulate", nameOptions(why, {{kNotAStudyFolder,
                                                "--merge takes the --out folders of nbv "
                                                "simulate"}}));
+  if (interrupt.flag()) {
+    std::cerr << "nbv simulate: interrupted; nothing merged, " << out << " left as it was\n";
+    return kExitInterrupted;
+  }
+  if (!folder.commit(&why)) return fail("simulate", why);
   std::cerr << "nbv simulate: merged " << a.merge.size() << " slices into " << out << "\n";
   std::cout << out << "\n";
   return 0;
@@ -134,7 +143,8 @@ int runSimulate(SimulateArgs a) {
   const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
   if (!a.merge.empty()) return mergeSlices(a, out);
   if (const int c = configureStudy(&a)) return c;
-  if (const int c = prepareOutputDir("--out", out, a.force, kStudyOutputs, &why))
+  OutputFolder folder;
+  if (const int c = folder.open("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
   InterruptGuard interrupt;  // also over the writing: a signal then does not cut it short
   double wall = 0.0;
@@ -149,7 +159,8 @@ int runSimulate(SimulateArgs a) {
     }
     a.study.trials = static_cast<int>(results.size());  // the slice actually run
   }
-  if (!writeStudy(out, a.study, results, wall, &why, stopped)) return fail("simulate", why);
+  if (!writeStudy(folder.path(), a.study, results, wall, &why, stopped) || !folder.commit(&why))
+    return fail("simulate", why);
   printCurves(aggregate(results, a.study), a.study.grid_m);
   std::fprintf(stderr, "nbv simulate: %d trials in %.2f s, results in %s\n", a.study.trials, wall,
                out.c_str());

@@ -35,11 +35,20 @@ const std::vector<std::string> kRenderedStudyOutputs{
 
 int mergeSlices(const StudyArgs& a, const std::string& out) {
   std::string why;
-  if (const int c = prepareOutputDir("--out", out, a.session.force, kRenderedStudyOutputs, &why))
+  // Checked before anything is written: merging a slice into itself would replace it.
+  if (outputHoldsInput("--out", out, a.merge, &why)) return fail("study", why, 2);
+  OutputFolder folder;
+  if (const int c = folder.open("--out", out, a.session.force, kRenderedStudyOutputs, &why))
     return fail("study", why, c);
-  if (!mergeRenderedStudies(a.merge, out, &why))
+  InterruptGuard interrupt;
+  if (!mergeRenderedStudies(a.merge, folder.path(), &why))
     return fail("study", nameOptions(why, {{kNotARenderedStudyFolder,
                                             "--merge takes the --out folders of nbv study"}}));
+  if (interrupt.flag()) {
+    std::cerr << "nbv study: interrupted; nothing merged, " << out << " left as it was\n";
+    return kExitInterrupted;
+  }
+  if (!folder.commit(&why)) return fail("study", why);
   std::cerr << "nbv study: merged " << a.merge.size() << " slices into " << out << "\n";
   std::cout << out << "\n";
   return 0;
@@ -140,7 +149,8 @@ int runStudy(StudyArgs a) {
   if (!a.merge.empty()) return mergeSlices(a, out);
   const fs::path scratch = fs::temp_directory_path() / ("nbv-study-" + std::to_string(::getpid()));
   if (const int c = configureStudy(&a, scratch.string())) return c;
-  if (const int c = prepareOutputDir("--out", out, a.session.force, kRenderedStudyOutputs, &why))
+  OutputFolder folder;
+  if (const int c = folder.open("--out", out, a.session.force, kRenderedStudyOutputs, &why))
     return fail("study", why, c);
   // Several loops side by side: llvmpipe rasterizes on the calling thread (LP_NUM_THREADS=0)
   // unless the user set it. Debian 12's llvmpipe (Mesa 22.3) crashed, rarely, with its rasterizer
@@ -194,7 +204,9 @@ int runStudy(StudyArgs a) {
   nlohmann::json params = a.study.parameters();
   params["first_scene"] = a.study.first_scene;
   params["scenes"] = a.study.scenes;
-  if (!writeRenderedStudy(out, params, scenes, wall, &why, stopped)) return fail("study", why);
+  if (!writeRenderedStudy(folder.path(), params, scenes, wall, &why, stopped) ||
+      !folder.commit(&why))
+    return fail("study", why);
   printCurves(summarizeRenderedStudy(params, scenes), a.study.steps);
   std::fprintf(stderr, "nbv study: %d scenes in %.1f s, results in %s\n", a.study.scenes, wall,
                out.c_str());
@@ -275,7 +287,8 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
                   "one loop alone renders them in parallel")
       ->capture_default_str()
       ->check(inIntRange(0, kMaxWorkerThreads));
-  sub->add_option("--out", se.out, "Output folder (default: a new folder under out/)");
+  sub->add_option("--out", se.out, "Output folder (default: a new folder under out/)")
+      ->check(kNonEmptyPath);
   sub->add_flag("--force", se.force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_flag("--quiet", se.quiet, "No progress line");

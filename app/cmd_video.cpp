@@ -30,15 +30,35 @@ int runVideo(const VideoArgs& a) {
     if (e.is_regular_file() && e.path().extension() == ".png") images.push_back(e.path().string());
   if (ec) return fail("video", a.frames_dir + ": cannot list the folder (" + ec.message() + ")");
   if (images.empty()) return fail("video", a.frames_dir + ": no .png frame in the folder");
+  // An --out in FRAMES_DIR (one of the frames, by a slip of tab completion) would be replaced.
+  {
+    const fs::path frames = fs::weakly_canonical(fs::absolute(a.frames_dir, ec), ec);
+    const fs::path out = fs::weakly_canonical(fs::absolute(a.out, ec), ec);
+    const auto rel = out.lexically_relative(frames);
+    if (!rel.empty() && *rel.begin() != "..")
+      return fail("video",
+                  "--out " + a.out + ": lies in FRAMES_DIR " + a.frames_dir +
+                      " (it would replace or join the frames); write the video elsewhere",
+                  2);
+  }
   std::sort(images.begin(), images.end());  // NNNNNN.png: the frame order
   const fs::path parent = fs::path(a.out).parent_path();
   if (!parent.empty() && !fs::create_directories(parent, ec) && ec)
     return fail("video", a.out + ": cannot create its folder (" + ec.message() + ")");
   ProgressLine progress(a.quiet);
-  const int n = viz::writeVideo(images, a.out, a.fps, &why, [&progress](int done, int total) {
-    progress.update("nbv video: " + std::to_string(done) + "/" + std::to_string(total) + " frames");
-  });
+  InterruptGuard interrupt;  // a signal leaves the previous --out as it was (exit 130)
+  const int n = viz::writeVideo(
+      images, a.out, a.fps, &why,
+      [&progress](int done, int total) {
+        progress.update("nbv video: " + std::to_string(done) + "/" + std::to_string(total) +
+                        " frames");
+      },
+      &interrupt.flag());
   progress.finish();
+  if (n == -2) {
+    std::cerr << "nbv video: " << why << "\n";
+    return kExitInterrupted;
+  }
   if (n < 0) return fail("video", why);
   std::cerr << "nbv video: " << n << " frames at " << a.fps << " fps\n";
   std::cout << a.out << "\n";

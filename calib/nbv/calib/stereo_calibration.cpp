@@ -1,5 +1,6 @@
 #include "nbv/calib/stereo_calibration.hpp"
 
+#include "nbv/io/image_file.hpp"
 #include "nbv/io/rectify.hpp"
 
 #include <glob.h>
@@ -110,14 +111,11 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
     v.right_name = right[i];
     for (Eye eye : kEyes) {
       const std::string& name = eye == Eye::Left ? left[i] : right[i];
-      cv::Mat img;
-      try {
-        img = cv::imread(name, cv::IMREAD_GRAYSCALE);
-      } catch (const cv::Exception&) {
-        img.release();
-      }
-      if (img.empty())
-        return fail(name + ": cannot read image (missing, unreadable or not an image)");
+      // The one image reader: header checked (any name) against the detection limit first.
+      std::string bad;
+      const auto read = readImage(name, &bad, cv::IMREAD_GRAYSCALE);
+      if (!read) return fail(bad);
+      const cv::Mat& img = *read;
       if (img.cols < kMinImageSide || img.rows < kMinImageSide)
         return fail(name + ": image " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                     " px is below the minimum of " + std::to_string(kMinImageSide) +

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 
+#include "nbv/io/image_file.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
 
@@ -15,23 +16,13 @@ Pose2 rigFramePose() {
 }
 
 std::optional<cv::Mat> readDetectionImage(const std::string& path, std::string* why) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".png") return readPng(path, why);
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    if (why) *why = path + ": no such file";
-    return std::nullopt;
-  }
+  // The one image reader: the header (any name) is checked against kMaxFramePixels first.
+  const auto header = readImageHeader(path, why);
+  if (!header) return std::nullopt;
   // A JPEG is decoded to its luma (Y) channel directly, as the AprilTag library's own reader
   // does, rather than to colour and back (which rounds twice and moves corners by 0.1-0.2 px).
-  const bool jpeg = ext == ".jpg" || ext == ".jpeg";
-  cv::Mat image = cv::imread(path, jpeg ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
-  if (image.empty()) {
-    if (why) *why = path + ": not an image OpenCV can read";
-    return std::nullopt;
-  }
-  return image;
+  const bool jpeg = header->format == "JPEG";
+  return readImage(path, why, jpeg ? cv::IMREAD_GRAYSCALE : cv::IMREAD_UNCHANGED);
 }
 
 namespace {

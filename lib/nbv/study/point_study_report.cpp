@@ -11,6 +11,7 @@
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
+#include "nbv/stereo/stereo_rig.hpp"
 #include "nbv/viz/map.hpp"
 #include "nbv/viz/plot.hpp"
 #include "nbv/viz/png.hpp"

@@ -10,6 +10,7 @@
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
+#include "nbv/scene/scene.hpp"
 #include "nbv/study/point_study_report.hpp"
 #include "nbv/viz/draw.hpp"
 #include "nbv/viz/plot.hpp"
@@ -768,8 +769,8 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
     else if (first > std::numeric_limits<int>::max() - count)
       bad = "first_scene + scenes must stay below " +
             std::to_string(std::numeric_limits<int>::max());
-    else if (!checkSteps(sh.steps, nullptr))
-      bad = "steps must be in the range of --steps, got " + std::to_string(sh.steps);
+    else if (sh.steps < 1)
+      bad = "steps must be >= 1, got " + std::to_string(sh.steps);
     else if (sh.targets < 1 || sh.targets > kMaxSceneTags)
       bad = "targets must be in [1, " + std::to_string(kMaxSceneTags) + "], got " +
             std::to_string(sh.targets);

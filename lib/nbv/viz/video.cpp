@@ -1,7 +1,14 @@
 #include "nbv/viz/video.hpp"
 
 #include "nbv/io/atomic_file.hpp"
+#include "nbv/io/image_file.hpp"
 
+#include <stdlib.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -60,7 +67,15 @@ bool VideoWriter::write(const cv::Mat& image, std::string* why) {
     } catch (const cv::Exception& e) {
       return fail(why, path_ + ": cannot open the video file (" + e.what() + ")");
     }
-    if (!opened) return fail(why, path_ + ": cannot open the video file for writing");
+    if (!opened) {
+      // The folder was writable (the caller checked or created it): what failed is the encoder.
+      const std::string dir = std::filesystem::path(path_).parent_path().string();
+      if (::access(dir.empty() ? "." : dir.c_str(), W_OK) == 0)
+        return fail(why, path_ + ": the MPEG-4 encoder refuses frames of " +
+                             std::to_string(size_.width) + "x" + std::to_string(size_.height) +
+                             " px (it takes sides of 16..8190 px)");
+      return fail(why, path_ + ": cannot open the video file for writing");
+    }
   }
   if (bgr.size() != size_) {
     cv::Mat scaled;
@@ -79,27 +94,85 @@ bool VideoWriter::close(std::string* why) {
 }
 
 int writeVideo(const std::vector<std::string>& images, const std::string& path, double fps,
-               std::string* why, const std::function<void(int, int)>& progress) {
-  auto w = VideoWriter::create(path, fps, why);
-  if (!w) return -1;
+               std::string* why, const std::function<void(int, int)>& progress,
+               const std::atomic<bool>* stop) {
+  namespace fs = std::filesystem;
+  if (!checkReplaceable(path, why)) return -1;
+  // Written to a unique temporary sibling (same extension: it picks the container) and renamed
+  // over `path` only when complete: an error or a signal leaves the previous file as it was.
+  const fs::path target(path);
+  const fs::path dir = target.parent_path().empty() ? fs::path(".") : target.parent_path();
+  std::string tmpl = (dir / ("." + target.stem().string() + ".part-XXXXXX")).string();
+  std::vector<char> name(tmpl.begin(), tmpl.end());
+  name.push_back('\0');
+  const int fd = ::mkstemp(name.data());
+  if (fd < 0) {
+    fail(why, path + ": cannot create a temporary file next to it (" + std::strerror(errno) + ")");
+    return -1;
+  }
+  ::close(fd);
+  const std::string part_base(name.data());
+  const std::string part = part_base + target.extension().string();
+  std::error_code ec;
+  fs::rename(part_base, part, ec);
+  const std::string& tmp = ec ? part_base : part;
+  auto discard = [&] {
+    std::error_code rm;
+    fs::remove(tmp, rm);
+    fs::remove(part_base, rm);
+    return -1;
+  };
+  auto w = VideoWriter::create(tmp, fps, why);
+  if (!w) return discard();
   const int total = static_cast<int>(images.size());
+  cv::Size first;
   for (int i = 0; i < total; ++i) {
+    if (stop && stop->load()) {
+      fail(why, path + ": interrupted after " + std::to_string(i) + " of " +
+                    std::to_string(total) + " frames; nothing written");
+      w.reset();
+      return discard() - 1;  // -2: interrupted
+    }
     const std::string& file = images[static_cast<std::size_t>(i)];
-    cv::Mat img;
-    try {
-      img = cv::imread(file, cv::IMREAD_COLOR);
-    } catch (const cv::Exception&) {
-      img.release();
+    std::string bad;
+    const auto read = readImage(file, &bad, cv::IMREAD_COLOR);
+    if (!read) {
+      fail(why, bad);
+      w.reset();
+      return discard();
     }
-    if (img.empty()) {
-      fail(why, file + ": cannot read the image");
-      return -1;
+    const cv::Mat& img = *read;
+    if (i == 0) first = img.size();
+    if (img.size() != first) {
+      fail(why, file + ": the frame is " + std::to_string(img.cols) + "x" +
+                    std::to_string(img.rows) + " px, the first frame (" + images.front() + ") " +
+                    std::to_string(first.width) + "x" + std::to_string(first.height) +
+                    "; a video's frames must have one size");
+      w.reset();
+      return discard();
     }
-    if (!w->write(img, why)) return -1;
+    if (!w->write(img, why)) {
+      if (why) {
+        const std::size_t at = why->find(tmp);
+        if (at != std::string::npos) why->replace(at, tmp.size(), path);
+      }
+      w.reset();
+      return discard();
+    }
     if (progress) progress(i + 1, total);
   }
-  if (!w->close(why)) return -1;
-  return w->frames();
+  if (!w->close(why)) {
+    w.reset();
+    return discard();
+  }
+  const int frames = w->frames();
+  w.reset();
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fail(why, path + ": cannot move the finished video into place (" + ec.message() + ")");
+    return discard();
+  }
+  return frames;
 }
 
 }  // namespace nbv::viz

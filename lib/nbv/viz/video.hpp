@@ -1,6 +1,7 @@
 // Video output of the annotated frames (OpenCV VideoWriter, MPEG-4 in an .mp4 container).
 #pragma once
 
+#include <atomic>
 #include <functional>
 #include <memory>
 #include <opencv2/core.hpp>
@@ -42,10 +43,14 @@ class VideoWriter {
   cv::Size size_;
 };
 
-/// Encodes the images (in the given order) into a video; returns the frames written, or -1 with
-/// *why naming the image or video file at fault. progress (optional) gets (done, total).
+/// Encodes the images (in the given order, read by the one image reader) into a video; returns
+/// the frames written, or -1 with *why naming the image or video file at fault (a frame whose
+/// size differs from the first's is refused), -2 when *stop was set. The video is written to a
+/// unique temporary sibling renamed over `path` at the end: on any failure or stop `path` is
+/// left as it was. progress (optional) gets (done, total).
 int writeVideo(const std::vector<std::string>& images, const std::string& path, double fps,
                std::string* why = nullptr,
-               const std::function<void(int done, int total)>& progress = {});
+               const std::function<void(int done, int total)>& progress = {},
+               const std::atomic<bool>* stop = nullptr);
 
 }  // namespace nbv::viz
