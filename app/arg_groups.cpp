@@ -190,6 +190,7 @@ bool SessionArgs::apply(const std::string& command, SessionOptions* s, std::stri
     }
     const auto model = loadDetectorNoise(noise, why);
     if (!model) {
+      file_error = true;
       *why = "--noise " + *why;
       return false;
     }

@@ -61,6 +61,8 @@ struct TagArgs {
 /// Options shared by run and replay: the planning method, estimator and detector settings, the
 /// outputs.
 struct SessionArgs {
+  /// Set by apply() when what failed is a file (--noise): exit class 1, not a usage error.
+  mutable bool file_error = false;
   std::string method = "centroid";  ///< --method (alias --objective): a planning Method
   std::string fusion = "subpixel";
   std::string pixels = "subpixel";

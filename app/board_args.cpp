@@ -47,6 +47,7 @@ std::optional<calib::BoardSpec> BoardArgs::spec(std::string* why) const {
     }
     const auto t = calib::readKalibrTarget(target, why);
     if (!t) {
+      file_error = true;
       *why = "--target " + *why;
       return std::nullopt;
     }

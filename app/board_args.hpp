@@ -11,6 +11,8 @@
 namespace nbv::app {
 
 struct BoardArgs {
+  /// Set by spec() when what failed is a file (--target): exit class 1, not a usage error.
+  mutable bool file_error = false;
   std::string board = "chessboard";
   int cols = 9, rows = 6;
   double square = 0.025, tag_size = 0.04, tag_spacing = 0.012;

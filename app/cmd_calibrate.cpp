@@ -1,9 +1,13 @@
 // nbv calibrate: stereo calibration from board pairs -> rig file (lib/CONVENTIONS.md format).
+#include <unistd.h>
+
+#include <filesystem>
 #include <iostream>
 
 #include "board_args.hpp"
 #include "commands.hpp"
 #include "nbv/calib/stereo_calibration.hpp"
+#include "nbv/io/atomic_file.hpp"
 #include "nbv/io/rig_file.hpp"
 
 namespace nbv::app {
@@ -20,7 +24,7 @@ struct CalibrateArgs {
 int runCalibrate(const CalibrateArgs& a) {
   std::string why;
   const auto spec = a.board.spec(&why);
-  if (!spec) return fail("calibrate", why, 2);
+  if (!spec) return fail("calibrate", why, a.board.file_error ? 1 : 2);
   const calib::BoardSpec& board = *spec;
   if (!a.options.isValid(&why))
     return fail("calibrate",
@@ -38,6 +42,26 @@ int runCalibrate(const CalibrateArgs& a) {
     std::cerr << "nbv calibrate: error: --right: " << why << "\n";
     return 2;
   }
+  // The output before the work: a rig file that cannot be written is found out now, not after
+  // the calibration (its folder is created, as run --out's is).
+  {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    if (!checkReplaceable(a.out, &why)) return fail("calibrate", "--out " + why, 2);
+    const fs::path parent = fs::path(a.out).parent_path();
+    if (!parent.empty() && !fs::create_directories(parent, ec) && ec)
+      return fail("calibrate", "--out " + a.out + ": cannot create its folder (" + ec.message() +
+                                   ")");
+    if (::access(parent.empty() ? "." : parent.c_str(), W_OK) != 0)
+      return fail("calibrate", "--out " + a.out + ": its folder is not writable");
+  }
+  if (left->size() > calib::kMaxCalibrationPairs)
+    return fail("calibrate",
+                "--left/--right: " + std::to_string(left->size()) +
+                    " pairs given; a calibration takes at most " +
+                    std::to_string(calib::kMaxCalibrationPairs) +
+                    " (its cost grows with the cube of the views): give a spread subset",
+                2);
   auto views = calib::loadStereoPairs(*left, *right, &why);
   if (!views) {
     std::cerr << "nbv calibrate: error: " << why << "\n";
@@ -57,6 +81,14 @@ int runCalibrate(const CalibrateArgs& a) {
     return 1;
   }
   std::cerr << calib::formatReport(*result);
+  // The plausibility check every reader applies, before the file is written: a board size typed
+  // in centimetres (--square 2.5) gives a rig of a 5 m baseline no reader would take.
+  if (!checkPlausibleRig(result->rig.rig, &why)) {
+    std::cerr << "nbv calibrate: error: the calibrated rig is implausible: " << why
+              << " (is the board's size in metres? --square, --tag-size or the Kalibr target's "
+                 "tagSize); no rig file written\n";
+    return 1;
+  }
   if (!saveRigFile(a.out, result->rig, &why)) {
     std::cerr << "nbv calibrate: error: " << why << "\n";
     return 1;

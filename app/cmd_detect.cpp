@@ -185,14 +185,14 @@ int runDetect(const DetectArgs& a) {
                 2);
   if (a.rig.empty()) return fail("detect", "--rig is required for a stereo pair", 2);
   const auto rig = loadRigFile(a.rig, &why);
-  if (!rig) return fail("detect", "--rig " + nameRigOptions(why), 2);
+  if (!rig) return fail("detect", "--rig " + nameRigOptions(why));  // a file fault: 1
   PairDetectionOptions o;
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
   o.detector_noise = builtInNoise(false, d.fit_edges);
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
-    if (!model) return fail("detect", "--noise " + why, 2);
+    if (!model) return fail("detect", "--noise " + why);
     o.detector_noise = *model;
   }
   const auto left = readDetectionImage(a.images[0], &why);

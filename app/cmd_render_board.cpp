@@ -40,7 +40,7 @@ int runRenderBoard(const RenderBoardArgs& a) {
     rig = rf->rig;
   }
   const auto spec = a.board.spec(&why);
-  if (!spec) return fail("render-board", why, 2);
+  if (!spec) return fail("render-board", why, a.board.file_error ? 1 : 2);
   const calib::BoardSpec& board = *spec;
   if (!a.render.isValid(&why)) {
     std::cerr << "nbv render-board: error: " << why << "\n";

@@ -23,13 +23,14 @@ int runReplay(const ReplayArgs& a) {
   opt.sequence_dir = a.sequence;
   opt.rig_path = a.rig;
   SessionOptions& s = opt.session;
-  if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
+  if (!a.session.apply("replay", &s, &why))
+    return fail("replay", why, a.session.file_error ? 1 : 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
   const auto own = std::filesystem::path(a.sequence) / kSequenceNoiseFile;
   std::error_code own_ec;
   if (a.session.noise.empty() && std::filesystem::exists(own, own_ec)) {
     const auto model = loadDetectorNoise(own.string(), &why);
-    if (!model) return fail("replay", why, 2);
+    if (!model) return fail("replay", why);  // a file fault: exit class 1
     s.detector_noise = *model;
     s.detector_noise_source = own.string();
   }

@@ -41,7 +41,8 @@ int runRun(const RunArgs& a) {
   opt.record_dir = a.record;
   opt.window_render = !a.render_whole;
   SessionOptions& s = opt.session;
-  if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
+  if (!a.session.apply("run", &s, &why))
+    return fail("run", why, a.session.file_error ? 1 : 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
   if (!a.session.tags.resolve(&scene->family, &scene->border_bits, &why))
     return fail("run", scene_path + ": " + why, 2);

@@ -32,10 +32,10 @@ int mergeSlices(const SimulateArgs& a, const std::string& out) {
   if (outputHoldsInput("--out", out, a.merge, &why)) return fail("simulate", why, 2);
   // Written into a temporary sibling, moved into place when complete: a refused slice, an error
   // or a signal leaves the previous --out as it was.
+  InterruptGuard interrupt;  // a signal from here on leaves --out as it was (exit 130)
   OutputFolder folder;
   if (const int c = folder.open("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
-  InterruptGuard interrupt;
   if (!mergeStudies(a.merge, folder.path(), &why))
     return fail("simulate", nameOptions(why, {{kNotAStudyFolder,
                                                "--merge takes the --out folders of nbv "
@@ -72,7 +72,8 @@ int configureStudy(SimulateArgs* a) {
   for (Fusion f : a->study.fusions)
     a->study.rho_by_fusion[f] = a->rho_given ? a->study.planner.flow.rho : defaultRho(f);
   const auto rig = a->rig.resolve(&why);
-  if (!rig) return fail("simulate", why, 2);
+  // A rig file that cannot be read is a file fault (1); implausible --width etc. a usage error.
+  if (!rig) return fail("simulate", why, a->rig.file.empty() ? 2 : 1);
   a->study.planner.rig = *rig;
   a->study.planner.step_m = a->step_mm * 1e-3;
   a->study.planner.noise = PixelNoise{a->sigma_px, a->sigma_px};

@@ -37,10 +37,10 @@ int mergeSlices(const StudyArgs& a, const std::string& out) {
   std::string why;
   // Checked before anything is written: merging a slice into itself would replace it.
   if (outputHoldsInput("--out", out, a.merge, &why)) return fail("study", why, 2);
+  InterruptGuard interrupt;  // a signal from here on leaves --out as it was (exit 130)
   OutputFolder folder;
   if (const int c = folder.open("--out", out, a.session.force, kRenderedStudyOutputs, &why))
     return fail("study", why, c);
-  InterruptGuard interrupt;
   if (!mergeRenderedStudies(a.merge, folder.path(), &why))
     return fail("study", nameOptions(why, {{kNotARenderedStudyFolder,
                                             "--merge takes the --out folders of nbv study"}}));
@@ -78,7 +78,7 @@ int configureStudy(StudyArgs* a, const std::string& scratch) {
     noise_used = noise_used || !s.noise.empty();
     s.out = scratch;  // replaced per run
     SessionOptions so;
-    if (!s.apply("study", &so, &why)) return fail("study", why, 2);
+    if (!s.apply("study", &so, &why)) return fail("study", why, s.file_error ? 1 : 2);
     so.rig = paperBaseScene().rig;
     a->study.sessions[f] = so;
   }

@@ -206,6 +206,10 @@ int OutputFolder::open(const std::string& option, const std::string& dir, bool f
     unlock();
     return 1;
   }
+  // mkdtemp makes it 0700: the folder gets the mode a plain mkdir would give it.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(tmpl.c_str(), static_cast<mode_t>(0777 & ~mask));
   tmp_ = tmpl;
   return 0;
 }

@@ -1,11 +1,14 @@
 #include "nbv/calib/board.hpp"
 
+#include "nbv/io/yaml_reader.hpp"
+
 #include "nbv/detect/apriltag_detector.hpp"
 #include "nbv/detect/tag_family.hpp"
 
 #include <yaml-cpp/yaml.h>
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -387,14 +390,11 @@ std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* 
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    return fail("cannot read the file");
-  } catch (const YAML::Exception& e) {
-    return fail("not a YAML file (" + e.msg + ", line " + std::to_string(e.mark.line + 1) + ")");
-  }
+  // The one YAML reader (8 MiB, one document, bounded nesting and values), as for every file.
+  if (!std::ifstream(path).good()) return fail("cannot read the file");
+  const auto file = readYamlFile(path, why, "Kalibr target file");
+  if (!file) return std::nullopt;
+  const YAML::Node root = file->root;
   if (!root.IsMap()) return fail("not a Kalibr target file (no key: value map)");
   std::string key;
   const YAML::Node type = findKey(root, {"target_type", "targetType"}, &key);
@@ -438,6 +438,12 @@ std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* 
       *f.d = v;
     }
   }
+  // The range of --tag-size: a tagSize of 30 (centimetres typed for metres) is refused here,
+  // not found out from a rig of a 50 m baseline.
+  if (size > kMaxKalibrTagSizeM)
+    return fail("tagSize must be at most " + std::to_string(static_cast<int>(kMaxKalibrTagSizeM)) +
+                " m (the range of --tag-size; Kalibr's tagSize is in metres), got " +
+                std::to_string(size));
   b.tag_size_m = size;
   b.spacing_m = size * spacing;
   std::string bad;

@@ -97,7 +97,11 @@ struct DetectOptions {
 /// snake_case spellings tag_cols, tag_rows, tag_size, tag_spacing. The board is a KalibrGrid of
 /// tag36h11 with a 2-bit border, spacing_m = tagSize * tagSpacing. std::nullopt with *why naming
 /// the file and key otherwise (another target_type, a missing or bad value).
+/// The file is read by the one YAML reader (readYamlFile: 8 MiB, one document, ...), and tagSize
+/// must lie in (0, kMaxKalibrTagSizeM], the range of --tag-size.
 std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* why);
+/// Largest tagSize of a Kalibr target file, metres (the range of calibrate's --tag-size).
+constexpr double kMaxKalibrTagSizeM = 10.0;
 
 /// Finds the board in an 8-bit gray (or BGR) image. std::nullopt with *why when it is not found
 /// (a chessboard must be seen whole; an AprilTag grid counts with any min_tags tags of its ids).

@@ -104,6 +104,15 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
   if (left.size() != right.size())
     return fail("unmatched left and right lists: " + std::to_string(left.size()) +
                 " left image(s) but " + std::to_string(right.size()) + " right image(s)");
+  if (left.size() > kMaxCalibrationPairs)
+    return fail(std::to_string(left.size()) + " stereo pairs given; a calibration takes at most " +
+                std::to_string(kMaxCalibrationPairs) +
+                " (its cost grows with the cube of the views): give a spread subset");
+  // Every header first (nothing decoded): a bomb or an oversized image among the last pairs is
+  // refused before the first is read.
+  for (const auto* list : {&left, &right})
+    for (const std::string& name : *list)
+      if (!readImageHeader(name, why)) return std::nullopt;
   std::vector<StereoImages> out;
   for (size_t i = 0; i < left.size(); ++i) {
     StereoImages v;

@@ -26,9 +26,15 @@ struct StereoImages {
   cv::Mat left, right;
 };
 
+/// Most stereo pairs a calibration takes: OpenCV's calibration costs grow with the cube of the
+/// views (200 pairs ran for minutes inside one library call, where a signal cannot stop it) and
+/// every image is held in memory. More are refused (give a spread subset).
+constexpr std::size_t kMaxCalibrationPairs = 100;
+
 /// Pairs the i-th left file with the i-th right file and reads them (8-bit gray). Errors (with
 /// *why): lists of different lengths, an empty list, an unreadable image or one smaller than
-/// kMinImageSide px per side (naming it).
+/// kMinImageSide px per side (naming it), more than kMaxCalibrationPairs
+/// pairs; every image through the one image reader (readImage: its header checked first).
 std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::string>& left,
                                                          const std::vector<std::string>& right,
                                                          std::string* why);

@@ -9,8 +9,10 @@
 #include <apriltag/apriltag.h>
 
 #include "nbv/detect/tag_family.hpp"
+#include "nbv/scene/scene.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -40,6 +42,22 @@ bool checkDetectableSize(int width, int height, double decimate, std::string* wh
   return false;
 }
 
+double decodeTableBytes(const std::string& family, int max_hamming) {
+  // The AprilTag library's quick-decode table: every code with up to max_hamming bits flipped,
+  // in a hash table three times that size of 16-byte entries. The code length is the number
+  // before the 'h' of the family's name (tag36h11: 36 bits).
+  const std::size_t h = family.rfind('h');
+  std::size_t start = h;
+  while (start > 0 && std::isdigit(static_cast<unsigned char>(family[start - 1]))) --start;
+  if (h == std::string::npos || start == h) return 0.0;
+  const double bits = std::stod(family.substr(start, h - start));
+  double variants = 1.0;
+  if (max_hamming >= 1) variants += bits;
+  if (max_hamming >= 2) variants += bits * (bits - 1.0) / 2.0;
+  if (max_hamming >= 3) variants += bits * (bits - 1.0) * (bits - 2.0) / 6.0;
+  return static_cast<double>(tagFamilyCodes(family)) * variants * 3.0 * 16.0;
+}
+
 bool DetectorOptions::isValid(std::string* why) const {
   std::ostringstream msg;
   std::string border_why;
@@ -57,6 +75,11 @@ bool DetectorOptions::isValid(std::string* why) const {
     msg << "blur_sigma must be >= 0, got " << blur_sigma;
   else if (max_hamming < 0 || max_hamming > 2)
     msg << "max_hamming must be 0, 1 or 2, got " << max_hamming;
+  else if (const double bytes = decodeTableBytes(family, max_hamming); bytes > kMaxDecodeTableBytes)
+    msg << "max_hamming " << max_hamming << " with family " << family
+        << " needs a decode table of about " << std::lround(bytes / (1 << 20)) << " MiB (nbv's "
+        << "limit is " << (kMaxDecodeTableBytes >> 20) << " MiB); give max_hamming "
+        << max_hamming - 1 << " or less with this family";
   else if (!(min_decision_margin >= 0.0) || !std::isfinite(min_decision_margin))
     msg << "min_decision_margin must be >= 0, got " << min_decision_margin;
   else if (!(min_border_px >= 0.0) || !std::isfinite(min_border_px))

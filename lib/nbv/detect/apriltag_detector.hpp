@@ -36,6 +36,13 @@ constexpr int kMinDetectSide = 16;
 /// 16 px per side after decimation by 1").
 bool checkDetectableSize(int width, int height, double decimate, std::string* why = nullptr);
 
+/// Largest quick-decode table the detector builds (bytes): tagStandard52h13, tagCircle49h12 and
+/// tagCustom48h12 at max_hamming 2 would need 2.4 to 3.9 GB; DetectorOptions::isValid refuses them.
+constexpr long long kMaxDecodeTableBytes = 512LL << 20;
+/// The approximate size (bytes) of the AprilTag library's decode table of `family` at
+/// `max_hamming`: codes x variants within max_hamming bits x 3 (hash load) x 16 bytes.
+double decodeTableBytes(const std::string& family, int max_hamming);
+
 /// Detector parameters (defaults chosen for accuracy on full-resolution rectified images).
 struct DetectorOptions {
   std::string family = "tag36h11";  ///< any family the AprilTag library ships (tag_family.hpp)

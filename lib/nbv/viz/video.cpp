@@ -4,6 +4,7 @@
 #include "nbv/io/image_file.hpp"
 
 #include <stdlib.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -167,6 +168,10 @@ int writeVideo(const std::vector<std::string>& images, const std::string& path, 
   }
   const int frames = w->frames();
   w.reset();
+  // mkstemp makes it 0600: the video gets the mode a plain new file would have.
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  ::chmod(tmp.c_str(), static_cast<mode_t>(0666 & ~mask));
   fs::rename(tmp, path, ec);
   if (ec) {
     fail(why, path + ": cannot move the finished video into place (" + ec.message() + ")");
