@@ -144,6 +144,16 @@ int runSimulate(SimulateArgs a) {
   const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
   if (!a.merge.empty()) return mergeSlices(a, out);
   if (const int c = configureStudy(&a)) return c;
+  // Every trial is held until the reports are written: a study past the stated memory limit is
+  // refused now, not after hours of trials.
+  if (const double bytes = a.study.estimatedBytes(a.study.trials); bytes > kMaxStudyBytes)
+    return fail("simulate",
+                "--trials " + std::to_string(a.study.trials) + ": the study would hold about " +
+                    std::to_string(static_cast<long long>(bytes / 1e6)) +
+                    " MB of trials in memory, more than nbv's limit of " +
+                    std::to_string(static_cast<long long>(kMaxStudyBytes / 1e6)) +
+                    " MB; run fewer trials (slices of one study: --first-trial)",
+                2);
   OutputFolder folder;
   if (const int c = folder.open("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);

@@ -97,6 +97,7 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
       }
     }
   }
+  out.error_on_grid.shrink_to_fit();  // kept until the reports: no reserve left over per trial
   out.distance_m = s;
   out.final_error_m = world.meanError(est);
   out.checkpoints.push_back(checkpoint(checkpoints.back().label, s, world, *fusion, est));
@@ -173,6 +174,16 @@ bool StudyOptions::isValid(std::string* why) const {
     return true;
   if (why) *why = msg.str();
   return false;
+}
+
+double StudyOptions::estimatedBytes(int trial_count) const {
+  // Per trial and (method, fusion): the errors on the grid (the travel over grid_m, at most
+  // step_m per iteration), the checkpoints' estimates of every target and the row's own data;
+  // measured about 0.85 kB per row at 4 targets and 10 iterations (this errs high).
+  const double rows = static_cast<double>(methods.size() * fusions.size());
+  const double grid = std::min(planner.step_m * iterations / grid_m, double{kMaxGridPoints}) + 2.0;
+  const double per_row = 8.0 * grid + 200.0 * targets + 512.0;
+  return static_cast<double>(trial_count) * rows * per_row;
 }
 
 TrialResult runTrial(const StudyOptions& opt, int trial, bool details) {

@@ -19,6 +19,10 @@ namespace nbv {
 constexpr int kMaxStudyTargets = 200;
 /// Most grid points (error_on_grid entries) a trial's method may record: bounds trials/errors.csv.
 constexpr double kMaxGridPoints = 1e5;
+/// Most memory (bytes, StudyOptions::estimatedBytes) a study's trials may take: simulate and
+/// --merge refuse a larger study up front rather than grow past it (about 140000 trials of the
+/// default configuration; larger studies are summarized from separate merges).
+constexpr double kMaxStudyBytes = 1.5e9;
 
 /// How StudyOptions::isValid names its values in messages ("the number of trials must be >= 1,
 /// got 0"): phrases an application can follow with the option that sets each value.
@@ -51,6 +55,9 @@ struct StudyOptions {
   double grid_m = 1e-3;           ///< error_vs_distance grid (1 mm)
   int snapshot_every = 750;       ///< estimates kept for Fig. 5 every this many observations
   bool isValid(std::string* why = nullptr) const;
+  /// About the memory (bytes) `trial_count` trials of these options hold until their reports
+  /// are written (simulate and --merge keep every trial: the figures and quantiles need them).
+  double estimatedBytes(int trial_count) const;
 };
 
 /// Checkpoints of the consistency report (metres traveled; "end" after the last observation).

@@ -914,8 +914,19 @@ bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
   json reference;
   double wall = 0.0;
   std::map<int, TrialResult> trials;
+  long long total_trials = 0;
   for (const std::string& dir : dirs) {
     if (!readSliceParameters(dir, dirs.front(), &reference, &merged, &wall, why)) return false;
+    total_trials += merged.trials;
+    if (merged.estimatedBytes(static_cast<int>(std::min<long long>(total_trials, 1LL << 30))) >
+        kMaxStudyBytes) {
+      if (why)
+        *why = dir + ": the merged study would hold " + std::to_string(total_trials) +
+               " trials in memory, more than nbv's limit of " +
+               std::to_string(static_cast<long long>(kMaxStudyBytes / 1e6)) +
+               " MB (merge fewer slices)";
+      return false;
+    }
     SliceReader slice(merged, why);
     if (!slice.read(dir)) return false;
     for (auto& [t, r] : slice.trials()) {
