@@ -1,5 +1,6 @@
 // nbv detect: one stereo pair in, each tag's rectified columns, position in the rig frame and
 // covariance per fusion out (CSV on stdout, or JSON); --mono lists the tags of single images.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -114,7 +115,7 @@ void printJson(const PairDetection& p, const DetectorOptions& d) {
       {"detections", {{"left", p.detections_left.size()}, {"right", p.detections_right.size()}}},
       {"tags", tags},
       {"rejected", rejected}};
-  std::cout << out.dump(2) << "\n";
+  std::cout << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
 bool writeAnnotated(const std::string& path, const PairDetection& p, std::string* why) {
@@ -127,6 +128,14 @@ bool writeAnnotated(const std::string& path, const PairDetection& p, std::string
       viz::annotateImage(p.right, tagAnnotations(p.detections_right, p.result, p.rig)), cv::Mat(),
       caption);
   return viz::writePng(path, frame, why);
+}
+
+// A CSV field as RFC 4180 quotes it (a comma, quote or line break in a path).
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
 }
 
 // --mono: the tags of each image, in the library's pixel convention.
@@ -145,7 +154,7 @@ int runMono(const DetectArgs& a, const DetectorOptions& d) {
     if (!gray) return fail("detect", path + ": " + note);
     for (const TagDetection& t : detector->detect(*gray)) {
       ++found;
-      os << path << "," << t.id << "," << t.hamming << "," << num(t.decision_margin) << ","
+      os << csvField(path) << "," << t.id << "," << t.hamming << "," << num(t.decision_margin) << ","
          << num(t.centre.x) << "," << num(t.centre.y);
       for (const auto& c : t.corners) os << "," << num(c.x) << "," << num(c.y);
       os << "\n";
@@ -215,6 +224,16 @@ int runDetect(const DetectArgs& a) {
     std::cerr << "nbv detect: no tag found in both images (tried " << tagsTried(d) << "; left "
               << p->detections_left.size() << ", right " << p->detections_right.size()
               << " detections)\n";
+    // Tags found in both images but every one rejected for its disparity: the diagnosis run and
+    // replay give.
+    const bool all_disparity =
+        !p->result.rejections.empty() &&
+        std::all_of(p->result.rejections.begin(), p->result.rejections.end(), [](const auto& r) {
+          return std::string(toString(r.reason)) == "non_positive_disparity";
+        });
+    if (all_disparity)
+      std::cerr << "nbv detect: every tag had a disparity <= 0: are the left and right images "
+                   "swapped, or the same image twice?\n";
     return kExitNoDetection;
   }
   return 0;

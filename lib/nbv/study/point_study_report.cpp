@@ -365,7 +365,7 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
   summary["methods"] = methods;
   summary["methods_fusion"] = toString(o.fusions.front());
   summary["fusions"] = fusions;
-  if (!writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump(2) + "\n", why))
+  if (!writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why))
     return false;
   return writeFigures(dir, o, results, curves, why);
 }
@@ -533,7 +533,7 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
   if (!writeRawFiles(dir, results, why)) return false;
   json params = parametersJson(o);
   params["wall_seconds"] = wall_seconds;
-  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2) + "\n",
+  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
   return writeReports(dir, o, results, wall_seconds, why, stopped_early);

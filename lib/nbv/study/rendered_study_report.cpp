@@ -462,7 +462,7 @@ bool writeRaw(const std::string& dir, const json& params, const Shape& sh,
     }
   }
   return ws->commit(why) && wr->commit(why) && wf->commit(why) &&
-         writeFileAtomic((raw / "study.json").string(), params.dump(2) + "\n", why);
+         writeFileAtomic((raw / "study.json").string(), params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
 }
 
 bool writeTiming(const std::string& dir, double wall, const std::vector<RenderedScene>& scenes,
@@ -475,7 +475,7 @@ bool writeTiming(const std::string& dir, double wall, const std::vector<Rendered
                       {"fusion", toString(r.fusion)},
                       {"seconds", r.seconds}});
   const json t{{"wall_seconds", wall}, {"runs", runs}};
-  return writeFileAtomic((fs::path(dir) / "timing.json").string(), t.dump(2) + "\n", why);
+  return writeFileAtomic((fs::path(dir) / "timing.json").string(), t.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
 }
 
 }  // namespace
@@ -526,7 +526,7 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
          writePerScene(dir, sh, scenes, why) &&
          writeFileAtomic(
              (fs::path(dir) / "summary.json").string(),
-             summaryJson(params, sh, curves, scenes.size(), stopped_early).dump(2) + "\n", why) &&
+             summaryJson(params, sh, curves, scenes.size(), stopped_early).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_frames.png").string(), sh, curves,
                      scenes.size(), false, why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_distance.png").string(), sh, curves,
