@@ -50,8 +50,8 @@ int runCalibrate(const CalibrateArgs& a) {
     if (!checkReplaceable(a.out, &why)) return fail("calibrate", "--out " + why, 2);
     const fs::path parent = fs::path(a.out).parent_path();
     if (!parent.empty() && !fs::create_directories(parent, ec) && ec)
-      return fail("calibrate", "--out " + a.out + ": cannot create its folder (" + ec.message() +
-                                   ")");
+      return fail("calibrate",
+                  "--out " + a.out + ": cannot create its folder (" + ec.message() + ")");
     if (::access(parent.empty() ? "." : parent.c_str(), W_OK) != 0)
       return fail("calibrate", "--out " + a.out + ": its folder is not writable");
   }

@@ -154,8 +154,8 @@ int runMono(const DetectArgs& a, const DetectorOptions& d) {
     if (!gray) return fail("detect", path + ": " + note);
     for (const TagDetection& t : detector->detect(*gray)) {
       ++found;
-      os << csvField(path) << "," << t.id << "," << t.hamming << "," << num(t.decision_margin) << ","
-         << num(t.centre.x) << "," << num(t.centre.y);
+      os << csvField(path) << "," << t.id << "," << t.hamming << "," << num(t.decision_margin)
+         << "," << num(t.centre.x) << "," << num(t.centre.y);
       for (const auto& c : t.corners) os << "," << num(c.x) << "," << num(c.y);
       os << "\n";
     }

@@ -2,6 +2,7 @@
 // writes nbv's rig file (the rectified rig and the full model).
 #include <cstdio>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "commands.hpp"
@@ -21,9 +22,7 @@ bool parseSize(const std::string& text, cv::Size* out) {
   int w = 0, h = 0;
   char x = 0, rest = 0;
   std::istringstream in(text);
-  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> rest) || w <= 0 || h <= 0 ||
-      w > 100000 || h > 100000)
-    return false;
+  if (!(in >> w >> x >> h) || (x != 'x' && x != 'X') || (in >> rest)) return false;
   *out = cv::Size(w, h);
   return true;
 }
@@ -32,11 +31,22 @@ int runRig(const RigCmdArgs& a) {
   RigReadOptions o;
   o.baseline_units_m = a.baseline_units;
   o.square_m = a.square;
+  const auto size_used = std::make_shared<bool>(false);
   if (!a.size.empty()) {
     cv::Size size;
     if (!parseSize(a.size, &size))
       return fail("rig", "--size: expected WxH in pixels (e.g. 1280x720), got '" + a.size + "'", 2);
-    o.image_size = [size] { return std::optional<cv::Size>(size); };
+    // The range every rig reader applies, checked here so that the option is named, not a file.
+    if (size.width < kMinImageSide || size.height < kMinImageSide || size.width > kMaxImageSide ||
+        size.height > kMaxImageSide)
+      return fail("rig",
+                  "--size " + a.size + ": each side must be in [" + std::to_string(kMinImageSide) +
+                      ", " + std::to_string(kMaxImageSide) + "] px",
+                  2);
+    o.image_size = [size, used = size_used] {
+      *used = true;
+      return std::optional<cv::Size>(size);
+    };
   }
   const std::string spec = a.file2.empty() ? a.file : a.file + "," + a.file2;
   std::string why;
@@ -48,6 +58,11 @@ int runRig(const RigCmdArgs& a) {
                                          {kRigNeedsImageSize, "--size WxH"},
                                          {kRigNeedsBothFiles, "nbv rig FILE1 FILE2"}}));
   const StereoRig& r = rf->rig;
+  if (!a.size.empty() && !*size_used)
+    std::fprintf(stderr,
+                 "nbv rig: warning: --size %s not used: the file gives its own image size "
+                 "(%dx%d)\n",
+                 a.size.c_str(), r.image_width, r.image_height);
   std::printf("format: %s\n", info.format.c_str());
   for (const auto& f : info.files) std::printf("file: %s\n", f.c_str());
   std::printf("image: %dx%d\n", r.image_width, r.image_height);

@@ -8,6 +8,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "nbv/scene/scene_layout.hpp"
 
 namespace nbv::app {
 namespace {
@@ -41,8 +42,7 @@ int runRun(const RunArgs& a) {
   opt.record_dir = a.record;
   opt.window_render = !a.render_whole;
   SessionOptions& s = opt.session;
-  if (!a.session.apply("run", &s, &why))
-    return fail("run", why, a.session.file_error ? 1 : 2);
+  if (!a.session.apply("run", &s, &why)) return fail("run", why, a.session.file_error ? 1 : 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
   if (!a.session.tags.resolve(&scene->family, &scene->border_bits, &why))
     return fail("run", scene_path + ": " + why, 2);
@@ -76,6 +76,9 @@ int runRun(const RunArgs& a) {
   if (!any_visible)
     std::cerr << "nbv run: warning: " << scene_path
               << ": no tag is in both cameras' field of view from the start pose\n";
+  else if (std::string layout; !checkLayout(*scene, scene->start, &layout))
+    std::cerr << "nbv run: warning: " << scene_path << ": from the start pose, " << layout
+              << "\n";  // the layout warning of nbv scene
   if (!a.session.quiet)
     std::cerr << "nbv run: " << scene_path << ", " << a.session.method << ", " << a.steps
               << " frames -> " << out << "\n";
@@ -101,14 +104,17 @@ int runRun(const RunArgs& a) {
     return fail("run", record.named(folder.named(why)) + " (nothing written to " + out +
                            (a.record.empty() ? "" : " or " + a.record) + ")");
   if (!video.finish(&why)) return fail("run", why);
-  if (!folder.commit(&why) || (!a.record.empty() && !record.commit(&why)))
-    return fail("run", why);
+  if (!folder.commit(&why) || (!a.record.empty() && !record.commit(&why))) return fail("run", why);
   if (!video.describe().empty()) std::cerr << "nbv run: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");
   std::cout << out << "\n";
   if (stats.stopped) return kExitInterrupted;
+  if (stats.targets_localized > 0 && stats.targets_localized < static_cast<int>(scene->tags.size()))
+    std::cerr << "nbv run: warning: " << stats.targets_localized << " of the scene's "
+              << scene->tags.size() << " tags localized; the others were never seen in both "
+              << "images\n";
   if (warnNothingLocalized("run", scene_path, stats.frames, stats.frames_with_detections,
                            stats.targets_localized, stats.rejections, s.detector))
     return kExitNoDetection;

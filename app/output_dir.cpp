@@ -174,7 +174,8 @@ int OutputFolder::open(const std::string& option, const std::string& dir, bool f
     }
     // The holder before us may have removed the lock file after we opened it: lock the file
     // that is there now.
-    struct stat held {}, now {};
+    struct stat held {
+    }, now{};
     if (::fstat(fd, &held) != 0 || ::lstat(lock_path_.c_str(), &now) != 0 ||
         held.st_ino != now.st_ino || held.st_dev != now.st_dev) {
       ::close(fd);
@@ -201,8 +202,7 @@ int OutputFolder::open(const std::string& option, const std::string& dir, bool f
   }
   std::string tmpl = (parent / ("." + name + ".tmp-XXXXXX")).string();
   if (!::mkdtemp(tmpl.data())) {
-    *why = option + " " + dir + ": cannot create the output folder (" + std::strerror(errno) +
-           ")";
+    *why = option + " " + dir + ": cannot create the output folder (" + std::strerror(errno) + ")";
     unlock();
     return 1;
   }

@@ -188,4 +188,37 @@ TEST(OptionRanges, ValuesOutsideTheRangeOrNotNumbersExit2NamingTheOptionAsTyped)
   }
 }
 
+// Issue 32: one rule for every command. Every option of every command that takes a value refuses
+// an empty one (exit 2 naming the option as typed) instead of taking it as "not given"; flags
+// take no value. Walks nbv's own command line like the tests above.
+TEST(OptionRanges, EveryOptionWithAValueRefusesAnEmptyOneNamingIt) {
+  Cli all;
+  int checked = 0;
+  for (CLI::App* sub : all.commands()) {
+    for (const CLI::Option* o : sub->get_options()) {
+      if (o->get_type_size() == 0 || o->get_name() == "--help") continue;
+      const std::vector<std::string> names = typedNames(o);
+      for (const std::string& name : names) {
+        if (name.rfind("--", 0) != 0) continue;
+        Cli cli;
+        const std::string line = sub->get_name() + " " + name + "= --help";
+        try {
+          cli.app.parse(line, false);
+          ADD_FAILURE() << "nbv " << line << ": parsed without error";
+        } catch (const CLI::CallForHelp&) {
+          ADD_FAILURE() << "nbv " << line << ": an empty value accepted";
+        } catch (const CLI::ParseError& e) {
+          std::ostringstream err;
+          EXPECT_EQ(nbv::app::reportUsageError(e, cli.app, {sub->get_name(), name + "="}, err), 2)
+              << line;
+          EXPECT_NE(firstLine(err.str()).find(name), std::string::npos)
+              << "nbv " << line << ": " << err.str();
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 100) << "the walk found the options";
+}
+
 }  // namespace

@@ -42,8 +42,8 @@ bool jpegSize(const Bytes& d, long long* w, long long* h) {
     if (marker == 0xD9 || marker == 0xDA) return false;  // end or scan before any frame header
     const std::uint32_t len = d.be16(at + 2);
     if (len < 2) return false;
-    const bool sof = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 &&
-                     marker != 0xCC;
+    const bool sof =
+        marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
     if (sof) {
       if (!d.has(at + 4, 5)) return false;
       *h = d.be16(at + 5);
@@ -67,8 +67,8 @@ bool tiffSize(const Bytes& d, long long* w, long long* h) {
     const std::size_t e = ifd + 2 + 12 * static_cast<std::size_t>(k);
     if (!d.has(e, 12)) return false;
     const std::uint32_t tag = u16(e), type = u16(e + 2);
-    const long long v = type == 3 ? static_cast<long long>(u16(e + 8))
-                                  : static_cast<long long>(u32(e + 8));
+    const long long v =
+        type == 3 ? static_cast<long long>(u16(e + 8)) : static_cast<long long>(u32(e + 8));
     if (tag == 256) *w = v;
     if (tag == 257) *h = v;
   }
@@ -172,8 +172,8 @@ std::optional<cv::Mat> readImage(const std::string& path, std::string* why, int 
   if (static_cast<long long>(img.cols) * img.rows > max_pixels) {
     if (why)
       *why = path + ": the " + h->format + " image decodes to " + std::to_string(img.cols) + "x" +
-             std::to_string(img.rows) + " px, more than its header's " +
-             std::to_string(h->width) + "x" + std::to_string(h->height);
+             std::to_string(img.rows) + " px, more than its header's " + std::to_string(h->width) +
+             "x" + std::to_string(h->height);
     return std::nullopt;
   }
   return img;

@@ -4,8 +4,8 @@
 // gigabytes whatever it is called.
 #pragma once
 
-#include <optional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "nbv/stereo/stereo_rig.hpp"

@@ -370,11 +370,24 @@ std::optional<std::map<int, std::int64_t>> readTimesCsv(const std::string& path,
   const auto rows = readKeyedCsv<std::int64_t>(
       path, header, "frame", true,
       [&](const csv::Reader& r, const csv::Row& row, std::int64_t* t, std::string* w) {
-        return csv::parseInt64(row.fields[1], r.at(row, 1, &header), t, w);
+        if (!csv::parseInt64(row.fields[1], r.at(row, 1, &header), t, w)) return false;
+        if (*t >= 0) return true;
+        if (w) *w = r.at(row, 1, &header).str() + ": a negative timestamp (" + row.fields[1] + ")";
+        return false;
       },
       why, warnings);
   if (!rows) return std::nullopt;
-  return std::map<int, std::int64_t>(rows->begin(), rows->end());
+  std::map<int, std::int64_t> times(rows->begin(), rows->end());
+  // The frames' clock must run forward, as the ASL reader requires of data.csv.
+  for (auto it = times.begin(), prev = it; it != times.end(); prev = it++)
+    if (it != prev && it->second <= prev->second) {
+      if (why)
+        *why = path + ": frame " + std::to_string(it->first) + "'s timestamp " +
+               std::to_string(it->second) + " is not after frame " + std::to_string(prev->first) +
+               "'s " + std::to_string(prev->second) + " (timestamps must increase with the frames)";
+      return std::nullopt;
+    }
+  return times;
 }
 
 bool writeTargetsCsv(const std::string& path, const std::vector<std::pair<int, Vec2>>& targets,

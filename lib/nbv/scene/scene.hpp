@@ -54,11 +54,10 @@ inline int tagFamilyCodes(const std::string& family) {
     const char* name;
     int codes;
   };
-  static constexpr Entry kCodes[] = {{"tag36h11", 587},         {"tag36h10", 2320},
-                                     {"tag25h9", 35},           {"tag16h5", 30},
-                                     {"tagCircle21h7", 38},     {"tagCircle49h12", 65535},
-                                     {"tagCustom48h12", 42211}, {"tagStandard41h12", 2115},
-                                     {"tagStandard52h13", 48714}};
+  static constexpr Entry kCodes[] = {
+      {"tag36h11", 587},         {"tag36h10", 2320},         {"tag25h9", 35},
+      {"tag16h5", 30},           {"tagCircle21h7", 38},      {"tagCircle49h12", 65535},
+      {"tagCustom48h12", 42211}, {"tagStandard41h12", 2115}, {"tagStandard52h13", 48714}};
   for (const Entry& e : kCodes)
     if (family == e.name) return e.codes;
   return 0;

@@ -365,7 +365,9 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
   summary["methods"] = methods;
   summary["methods_fusion"] = toString(o.fusions.front());
   summary["fusions"] = fusions;
-  if (!writeFileAtomic((fs::path(dir) / "summary.json").string(), summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why))
+  if (!writeFileAtomic((fs::path(dir) / "summary.json").string(),
+                       summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                       why))
     return false;
   return writeFigures(dir, o, results, curves, why);
 }
@@ -533,7 +535,8 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
   if (!writeRawFiles(dir, results, why)) return false;
   json params = parametersJson(o);
   params["wall_seconds"] = wall_seconds;
-  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(), params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(),
+                       params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
   return writeReports(dir, o, results, wall_seconds, why, stopped_early);
@@ -660,8 +663,8 @@ class SliceReader {
       const auto it = trials_.find(t);
       const int have = it == trials_.end() ? 0 : targets_seen_[t];
       if (have != targets_)
-        return fail(targets_csv + ": trial " + std::to_string(t) + " has " +
-                    std::to_string(have) + " of its " + std::to_string(targets_) +
+        return fail(targets_csv + ": trial " + std::to_string(t) + " has " + std::to_string(have) +
+                    " of its " + std::to_string(targets_) +
                     " targets (a slice cut short or edited?)");
       if (!methods) continue;
       for (std::size_t i = 0; i < it->second.methods.size(); ++i)
@@ -681,9 +684,9 @@ class SliceReader {
   }
   bool targetInRange(const csv::Reader& r, const csv::Row& row, std::size_t c, int i) {
     if (i >= 0 && i < targets_) return true;
-    return fail(r.at(row, c).str() + ": target index " + std::to_string(i) +
-                " is outside 0.." + std::to_string(targets_ - 1) + " (the study has " +
-                std::to_string(targets_) + " targets)");
+    return fail(r.at(row, c).str() + ": target index " + std::to_string(i) + " is outside 0.." +
+                std::to_string(targets_ - 1) + " (the study has " + std::to_string(targets_) +
+                " targets)");
   }
 
   TrialResult& trialOf(int t) {
@@ -864,15 +867,16 @@ bool readSliceParameters(const std::string& dir, const std::string& first_dir, j
     return false;
   }
   // The build that wrote the slice: planners and fusions change between versions.
-  const std::string version =
-      p.contains("nbv_version") && p["nbv_version"].is_string() ? p["nbv_version"].get<std::string>()
-                                                                 : "";
+  const std::string version = p.contains("nbv_version") && p["nbv_version"].is_string()
+                                  ? p["nbv_version"].get<std::string>()
+                                  : "";
   if (version != NBV_VERSION) {
     if (why)
-      *why = meta + ": written by " +
-             (version.empty() ? std::string("an nbv without a version key (before 0.1.0's merge key)")
-                              : "nbv " + version) +
-             ", this is nbv " + NBV_VERSION + "; merge only slices of one build (run them again)";
+      *why =
+          meta + ": written by " +
+          (version.empty() ? std::string("an nbv without a version key (before 0.1.0's merge key)")
+                           : "nbv " + version) +
+          ", this is nbv " + NBV_VERSION + "; merge only slices of one build (run them again)";
     return false;
   }
   // The slice's own trials, checked as on the command line before anything is allocated.

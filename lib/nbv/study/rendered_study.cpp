@@ -184,12 +184,8 @@ nlohmann::json RenderedStudyOptions::parameters() const {
         {"detector_noise_phi_bias", s.detector_noise.phi_bias},
         {"oracle_objective", toString(s.planner.oracle_objective)}};
   }
-  nlohmann::json p{{"nbv_version", NBV_VERSION},
-                   {"world", "rendered"},
-                   {"methods", methods_j},
-                   {"fusions", fusions_j},
-                   {"steps", steps},
-                   {"sessions", per_fusion}};
+  nlohmann::json p{{"nbv_version", NBV_VERSION}, {"world", "rendered"}, {"methods", methods_j},
+                   {"fusions", fusions_j},       {"steps", steps},      {"sessions", per_fusion}};
   if (scene_list.empty()) {
     p["targets"] = layout.n_targets;
     p["tag_size_m"] = layout.tag_size_m;

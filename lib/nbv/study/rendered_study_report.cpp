@@ -462,7 +462,9 @@ bool writeRaw(const std::string& dir, const json& params, const Shape& sh,
     }
   }
   return ws->commit(why) && wr->commit(why) && wf->commit(why) &&
-         writeFileAtomic((raw / "study.json").string(), params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
+         writeFileAtomic(
+             (raw / "study.json").string(),
+             params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
 }
 
 bool writeTiming(const std::string& dir, double wall, const std::vector<RenderedScene>& scenes,
@@ -475,7 +477,9 @@ bool writeTiming(const std::string& dir, double wall, const std::vector<Rendered
                       {"fusion", toString(r.fusion)},
                       {"seconds", r.seconds}});
   const json t{{"wall_seconds", wall}, {"runs", runs}};
-  return writeFileAtomic((fs::path(dir) / "timing.json").string(), t.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
+  return writeFileAtomic((fs::path(dir) / "timing.json").string(),
+                         t.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                         why);
 }
 
 }  // namespace
@@ -524,9 +528,11 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
   const std::vector<Curve> curves = curvesOf(sh, scenes);
   return writeRaw(dir, params, sh, scenes, why) && writeCurves(dir, curves, why) &&
          writePerScene(dir, sh, scenes, why) &&
-         writeFileAtomic(
-             (fs::path(dir) / "summary.json").string(),
-             summaryJson(params, sh, curves, scenes.size(), stopped_early).dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why) &&
+         writeFileAtomic((fs::path(dir) / "summary.json").string(),
+                         summaryJson(params, sh, curves, scenes.size(), stopped_early)
+                                 .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
+                             "\n",
+                         why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_frames.png").string(), sh, curves,
                      scenes.size(), false, why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_distance.png").string(), sh, curves,
@@ -729,8 +735,7 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
       if (why)
         *why = meta + ": written by " +
                (version.empty() ? std::string("an nbv without a version key") : "nbv " + version) +
-               ", this is nbv " + NBV_VERSION +
-               "; merge only slices of one build (run them again)";
+               ", this is nbv " + NBV_VERSION + "; merge only slices of one build (run them again)";
       return false;
     }
     if (reference.is_null())
@@ -767,8 +772,8 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
       bad = "scenes is " + std::to_string(count) + ", but raw/scenes.csv has rows for at most " +
             std::to_string(lines > 0 ? lines - 1 : 0) + " scenes";
     else if (first > std::numeric_limits<int>::max() - count)
-      bad = "first_scene + scenes must stay below " +
-            std::to_string(std::numeric_limits<int>::max());
+      bad =
+          "first_scene + scenes must stay below " + std::to_string(std::numeric_limits<int>::max());
     else if (sh.steps < 1)
       bad = "steps must be >= 1, got " + std::to_string(sh.steps);
     else if (sh.targets < 1 || sh.targets > kMaxSceneTags)

@@ -129,8 +129,8 @@ int writeVideo(const std::vector<std::string>& images, const std::string& path, 
   cv::Size first;
   for (int i = 0; i < total; ++i) {
     if (stop && stop->load()) {
-      fail(why, path + ": interrupted after " + std::to_string(i) + " of " +
-                    std::to_string(total) + " frames; nothing written");
+      fail(why, path + ": interrupted after " + std::to_string(i) + " of " + std::to_string(total) +
+                    " frames; nothing written");
       w.reset();
       return discard() - 1;  // -2: interrupted
     }
