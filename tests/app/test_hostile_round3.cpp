@@ -144,7 +144,7 @@ TEST_F(SliceFixture, MissingRowsOrACutLastRowAreRefusedNotMergedAsZeros) {
 
 TEST_F(SliceFixture, StudyJsonValuesAreValidatedAsOnTheCommandLine) {
   const std::vector<std::pair<std::string, std::string>> edits{
-      {"\"grid_m\": 0.0001", "\"grid_m\": 0"},
+      {"\"grid_m\": 0.001", "\"grid_m\": 0"},
       {"\"image_width\": 1024", "\"image_width\": -5"},
       {"\"targets\": 4", "\"targets\": 0"}};
   int k = 0;
@@ -223,8 +223,9 @@ TEST(HostileRound3, TwoWritersOfOneFolderTheSecondIsRefusedNamingTheHolder) {
   ASSERT_TRUE(WIFEXITED(status));
   const int rc = WEXITSTATUS(status);
   EXPECT_TRUE(rc == 130 || rc == 0) << rc;
-  if (fs::exists(out + "/trials/study.json"))
+  if (fs::exists(out + "/trials/study.json")) {
     EXPECT_EQ(readJson(out + "/trials/study.json")["seed"], 1);
+  }
   EXPECT_FALSE(fs::exists(lock)) << "the lock is released at the end";
 }
 

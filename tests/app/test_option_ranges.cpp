@@ -8,6 +8,7 @@
 // must parse, as a control.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <sstream>
@@ -196,14 +197,20 @@ TEST(OptionRanges, EveryOptionWithAValueRefusesAnEmptyOneNamingIt) {
   int checked = 0;
   for (CLI::App* sub : all.commands()) {
     for (const CLI::Option* o : sub->get_options()) {
-      if (o->get_type_size() == 0 || o->get_name() == "--help") continue;
+      // Flags take no value; an option whose value may be left out (--dump-frames) takes an
+      // empty word as "left out", which is what it means there.
+      if (o->get_type_size() == 0 || o->get_expected_min() == 0 || o->get_name() == "--help")
+        continue;
       const std::vector<std::string> names = typedNames(o);
       for (const std::string& name : names) {
         if (name.rfind("--", 0) != 0) continue;
         Cli cli;
-        const std::string line = sub->get_name() + " " + name + "= --help";
+        const std::string line = sub->get_name() + " " + name + " '' --help";
+        // The words as given (no shell splitting, which would drop the empty one); CLI11 takes
+        // them last first.
+        std::vector<std::string> words{"--help", "", name, sub->get_name()};
         try {
-          cli.app.parse(line, false);
+          cli.app.parse(words);
           ADD_FAILURE() << "nbv " << line << ": parsed without error";
         } catch (const CLI::CallForHelp&) {
           ADD_FAILURE() << "nbv " << line << ": an empty value accepted";
@@ -211,7 +218,11 @@ TEST(OptionRanges, EveryOptionWithAValueRefusesAnEmptyOneNamingIt) {
           std::ostringstream err;
           EXPECT_EQ(nbv::app::reportUsageError(e, cli.app, {sub->get_name(), name + "="}, err), 2)
               << line;
-          EXPECT_NE(firstLine(err.str()).find(name), std::string::npos)
+          // One of its names (an alias such as --objective is reported as --method).
+          const std::string message = firstLine(err.str());
+          EXPECT_TRUE(std::any_of(
+              names.begin(), names.end(),
+              [&](const std::string& n) { return message.find(n + ":") != std::string::npos; }))
               << "nbv " << line << ": " << err.str();
           ++checked;
         }
