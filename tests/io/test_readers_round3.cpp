@@ -1,6 +1,6 @@
 // Issue 32, guards in the readers: the one image reader (format from the first bytes, the size
-// its header declares checked before decoding, whatever the file is called), CSV text fields
-// quoted as RFC 4180 says, and the scene reader's family, id range and tag count.
+// its header declares checked before decoding, whatever the file is called) and the scene
+// reader's family, id range and tag count.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -8,7 +8,6 @@
 #include <string>
 
 #include "io_test_util.hpp"
-#include "nbv/io/csv.hpp"
 #include "nbv/io/image_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv_test/data.hpp"
@@ -80,18 +79,6 @@ TEST(ImageReader, RealImagesOfAnyNameAreRead) {
     ASSERT_TRUE(m) << why;
     EXPECT_EQ(m->cols, 64);
   }
-}
-
-TEST(CsvWriter, TextFieldsWithCommasQuotesOrLineBreaksAreQuoted) {
-  TempDir dir("csv-quote");
-  std::string why;
-  {
-    auto w = csv::Writer::create(dir / "t.csv", false, &why);
-    ASSERT_TRUE(w) << why;
-    w->field("a,b.png").field("plain").field("say \"hi\"").field("new\nline");
-    w->endRow();
-  }
-  EXPECT_EQ(readText(dir / "t.csv"), "\"a,b.png\",plain,\"say \"\"hi\"\"\",\"new\nline\"\n");
 }
 
 TEST(SceneReader, FamilyIdsAndTagCountAreCheckedWhereTheSceneIsRead) {

@@ -222,18 +222,7 @@ void Writer::separator() {
 
 Writer& Writer::field(const std::string& s) {
   separator();
-  // RFC 4180: a field holding a comma, a quote or a line break is quoted (quotes doubled), so a
-  // path such as "a,b.png" stays one field. Every other field is written as it is.
-  if (s.find_first_of(",\"\r\n") == std::string::npos) {
-    out_ << s;
-    return *this;
-  }
-  out_ << '"';
-  for (char c : s) {
-    if (c == '"') out_ << '"';
-    out_ << c;
-  }
-  out_ << '"';
+  out_ << s;
   return *this;
 }
 

@@ -99,7 +99,6 @@ class Writer {
   Writer(const Writer&) = delete;
   Writer& operator=(const Writer&) = delete;
 
-  /// A text field, quoted as RFC 4180 says when it holds a comma, a quote or a line break.
   Writer& field(const std::string& s);
   Writer& field(double v);
   Writer& field(int v);
