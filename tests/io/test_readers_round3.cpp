@@ -6,9 +6,12 @@
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <string>
+#include <tuple>
+#include <vector>
 
 #include "io_test_util.hpp"
 #include "nbv/io/image_file.hpp"
+#include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv_test/data.hpp"
 #include "nbv_test/png_header.hpp"
@@ -109,6 +112,43 @@ TEST(SceneReader, FamilyIdsAndTagCountAreCheckedWhereTheSceneIsRead) {
   std::string why;
   writeText(dir / "ok.yaml", text.substr(0, tags) + "tags:\n  - { id: 586, x: 0, y: 0 }\n");
   EXPECT_TRUE(loadScene(dir / "ok.yaml", &why)) << why;
+}
+
+TEST(RigReader, AFullModelWhoseRotationOrTranslationIsImplausibleIsRefused) {
+  TempDir dir("rig-model");
+  RigFile rf;
+  rf.rig.image_width = 640;
+  rf.rig.image_height = 480;
+  rf.rig.focal_px = 500;
+  rf.rig.cx = 320;
+  rf.rig.cy = 240;
+  rf.rig.baseline_m = 0.05;
+  StereoModel m;
+  m.K1 = m.K2 = (cv::Mat_<double>(3, 3) << 500, 0, 319.5, 0, 500, 239.5, 0, 0, 1);
+  m.D1 = m.D2 = cv::Mat::zeros(1, 5, CV_64F);
+  m.image_size = cv::Size(640, 480);
+  const cv::Mat along_x = (cv::Mat_<double>(3, 1) << -0.05, 0, 0);
+  const cv::Mat rot90 = (cv::Mat_<double>(3, 3) << 0, -1, 0, 1, 0, 0, 0, 0, 1);
+  const std::vector<std::tuple<std::string, cv::Mat, cv::Mat, std::string>> cases{
+      {"ok", cv::Mat::eye(3, 3, CV_64F), along_x, ""},
+      {"twice", 2 * cv::Mat::eye(3, 3, CV_64F), along_x, "R is not a rotation"},
+      {"rot90", rot90, along_x, "R turns one camera by 90"},
+      {"vertical", cv::Mat::eye(3, 3, CV_64F), (cv::Mat_<double>(3, 1) << 0, -0.05, 0),
+       "T is not along the cameras' x axis"}};
+  for (const auto& [name, R, T, message] : cases) {
+    m.R = R;
+    m.T = T;
+    rf.model = m;
+    std::string why;
+    ASSERT_TRUE(saveRigFile(dir / (name + ".yaml"), rf, &why)) << why;
+    const auto back = loadRigFile(dir / (name + ".yaml"), &why);
+    if (message.empty()) {
+      EXPECT_TRUE(back) << why;
+    } else {
+      EXPECT_FALSE(back) << name;
+      EXPECT_TRUE(contains(why, message)) << name << ": " << why;
+    }
+  }
 }
 
 }  // namespace

@@ -128,16 +128,15 @@ bool checkPlausibleModel(const StereoModel& m, double baseline_m, std::string* w
     return false;
   };
   if (!m.canRectify()) return true;
-  if (m.R.rows != 3 || m.R.cols != 3 || m.T.total() != 3)
-    return fail("R must be 3x3 and T 3x1");
+  if (m.R.rows != 3 || m.R.cols != 3 || m.T.total() != 3) return fail("R must be 3x3 and T 3x1");
   cv::Mat R, T;
   m.R.convertTo(R, CV_64F);
   m.T.convertTo(T, CV_64F);
   T = T.reshape(1, 3);
   const double orth = cv::norm(R.t() * R - cv::Mat::eye(3, 3, CV_64F), cv::NORM_INF);
   if (!(orth < 1e-3) || !(cv::determinant(R) > 0.0))
-    return fail("R is not a rotation (R^T R differs from I by " + std::to_string(orth) +
-                ", det " + std::to_string(cv::determinant(R)) + ")");
+    return fail("R is not a rotation (R^T R differs from I by " + std::to_string(orth) + ", det " +
+                std::to_string(cv::determinant(R)) + ")");
   const double angle_deg =
       std::acos(std::clamp((cv::trace(R)[0] - 1.0) / 2.0, -1.0, 1.0)) * 180.0 / kPi;
   if (angle_deg > kMaxRigRotationDeg)
@@ -149,9 +148,7 @@ bool checkPlausibleModel(const StereoModel& m, double baseline_m, std::string* w
     return fail("T is not along the cameras' x axis (T = [" + std::to_string(T.at<double>(0)) +
                 ", " + std::to_string(T.at<double>(1)) + ", " + std::to_string(T.at<double>(2)) +
                 "]); nbv needs a horizontal rig");
-  if (baseline_m > 0.0 && std::abs(t - baseline_m) > 0.05 * baseline_m)
-    return fail("|T| = " + std::to_string(t) + " contradicts baseline_m " +
-                std::to_string(baseline_m) + " (R1, R2, P2 and baseline_m come from R and T)");
+  (void)baseline_m;  // the units of T may differ from the rectified baseline's (stereo_calib)
   return true;
 }
 

@@ -67,8 +67,8 @@ std::optional<RigFile> loadStereoCalibFiles(const std::string& intrinsics_path,
 /// Largest rotation between the two cameras of a full stereo model (degrees).
 constexpr double kMaxRigRotationDeg = 30.0;
 /// The plausibility of a full model's R and T (when it has them): R a rotation (R^T R = I,
-/// det +1) of at most kMaxRigRotationDeg, T mostly along x (|T_x| >= 0.9 |T|) and |T| within 5%
-/// of baseline_m (when > 0; the rectified baseline is |T|). False with *why naming the key.
+/// det +1) of at most kMaxRigRotationDeg and T mostly along x (|T_x| >= 0.9 |T|); baseline_m is
+/// not compared (T may be in other units). False with *why naming the key.
 bool checkPlausibleModel(const StereoModel& model, double baseline_m, std::string* why);
 
 /// Writes a rig file (YAML). On failure returns false and *why names the file.
