@@ -80,7 +80,10 @@ TEST(Interrupt, SigtermStopsRunWithSummaryStoppedEarly) {
   const std::string out = tmp / "run";
   const pid_t pid =
       spawnNbv({"run", "--rig", writeSmallRig(tmp), "--steps", "100000", "--out", out}, tmp);
-  const int code = terminateWhen(pid, [&] { return lineCount(out + "/trajectory.csv") > 5; });
+  // The outputs are written into a temporary sibling until the end (issue 32): the first
+  // progress line says the frames are running.
+  const int code = terminateWhen(
+      pid, [&] { return readText(tmp / "bg_stderr.txt").find("frame 1/") != std::string::npos; });
   EXPECT_EQ(code, kInterrupted) << readText(tmp / "bg_stderr.txt");
   const auto summary = readJson(out + "/summary.json");
   ASSERT_FALSE(summary.is_discarded()) << readText(out + "/summary.json");
@@ -109,7 +112,13 @@ TEST(Interrupt, SigtermStopsReplayWithSummaryStoppedEarly) {
   std::ofstream(seq + "/poses.csv") << poses;
   const std::string out = tmp / "replay";
   const pid_t pid = spawnNbv({"replay", seq, "--out", out}, tmp);
-  const int code = terminateWhen(pid, [&] { return lineCount(out + "/trajectory.csv") > 5; });
+  // The outputs are written into a temporary sibling until the end (issue 32): watch it.
+  const int code = terminateWhen(pid, [&] {
+    for (const auto& e : fs::directory_iterator(tmp.path()))
+      if (e.path().filename().string().rfind(".replay.tmp-", 0) == 0)
+        return lineCount((e.path() / "trajectory.csv").string()) > 5;
+    return false;
+  });
   EXPECT_EQ(code, kInterrupted) << readText(tmp / "bg_stderr.txt");
   const auto summary = readJson(out + "/summary.json");
   ASSERT_FALSE(summary.is_discarded()) << readText(out + "/summary.json");
@@ -121,13 +130,13 @@ TEST(Interrupt, SigtermStopsCalibrateWithoutARigFile) {
   const std::string set = tmp / "set", rig = tmp / "rig.yaml";
   const auto boards = runNbv("render-board --views 3 --seed 4 --out " + set, tmp);
   ASSERT_EQ(boards.exit_code, 0) << boards.err;
-  // 300 pairs (copies of the three), so that the board detection is still running when the
-  // signal comes.
+  // 100 pairs (copies of the three; the most a calibration takes), so that the board detection
+  // is still running when the signal comes.
   std::vector<std::string> lefts;
   for (const auto& e : fs::directory_iterator(set))
     if (e.path().filename().string().rfind("left_", 0) == 0) lefts.push_back(e.path().string());
   ASSERT_EQ(lefts.size(), 3u);
-  for (int k = 0; k < 300; ++k) {
+  for (int k = 0; k < 97; ++k) {
     const std::string l = lefts[k % 3], r = set + "/right_" + l.substr(l.rfind("left_") + 5);
     fs::copy_file(l, set + "/left_c" + std::to_string(1000 + k) + ".png");
     fs::copy_file(r, set + "/right_c" + std::to_string(1000 + k) + ".png");
@@ -202,8 +211,12 @@ TEST(FullDisk, RunFailsAndLeavesNoHalfFileUnderAFinalName) {
       runLimited(8, "run --rig " + writeSmallRig(tmp) + " --steps 400 --out " + out, tmp);
   EXPECT_NE(r.exit_code, 0);
   EXPECT_TRUE(contains(r.err, "write failed")) << r.err;
-  for (const auto& e : fs::recursive_directory_iterator(out)) {
-    if (!e.is_regular_file()) continue;
+  // The output folder is moved into place only when complete (issue 32): a failed run leaves
+  // none, nor its temporary.
+  EXPECT_FALSE(fs::exists(out));
+  for (const auto& e : fs::recursive_directory_iterator(tmp.path())) {
+    EXPECT_FALSE(contains(e.path().filename().string(), ".run.tmp-")) << e.path();
+    if (!e.is_regular_file() || e.path().parent_path() == tmp.path()) continue;  // inputs, logs
     const std::string name = e.path().string();
     EXPECT_FALSE(contains(name, ".part")) << name;
     const std::string text = readText(name);
@@ -223,10 +236,10 @@ TEST(FullDisk, SimulateFailsNamingTheFileAndLeavesNoHalfFile) {
   const auto r = runLimited(4, "simulate --trials 2 --iterations 300 --out " + out, tmp);
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_TRUE(contains(r.err, "write failed")) << r.err;
-  for (const auto& e : fs::recursive_directory_iterator(out)) {
-    if (!e.is_regular_file()) continue;
+  EXPECT_FALSE(fs::exists(out)) << "moved into place only when complete";
+  for (const auto& e : fs::recursive_directory_iterator(tmp.path())) {
+    EXPECT_FALSE(contains(e.path().filename().string(), ".sim.tmp-")) << e.path();
     EXPECT_FALSE(contains(e.path().string(), ".part")) << e.path();
-    EXPECT_FALSE(readText(e.path().string()).empty()) << e.path();
   }
 }
 
@@ -539,7 +552,7 @@ TEST(Plausibility, ANoiseFileWithAnAbsurdMeanIsRefused) {
   const std::string noise = writeNoiseFile(tmp / "noise.yaml", "1e300", "0");
   const auto r =
       runNbv("run --steps 1 --pixels subpixel --noise " + noise + " --out " + (tmp / "o"), tmp);
-  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(r.exit_code, 1) << r.err;  // a file that cannot be used: exit class 1 (issue 32)
   EXPECT_TRUE(contains(r.err, "--noise " + noise)) << r.err;
   EXPECT_TRUE(contains(r.err, "mean_px, sigma_ar_px and sigma_white_px must be within 10 px"))
       << r.err;

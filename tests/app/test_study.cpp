@@ -120,7 +120,7 @@ TEST(StudyCommand, BadOptionsExitWithUsageErrors) {
       {"--threads -2", "--threads"},
       {"--targets 0", "--targets"},
       {"--tag-size -1", "--tag-size"},
-      {"--fusions kalman --noise some.yaml", "--noise"},
+      {"--fusions kalman --pixels integer --noise some.yaml", "--noise"},  // unused: 2
   };
   for (const Case& c : cases) {
     const auto r = runNbv("study " + c.args + " --out " + tmp / "x", tmp);
