@@ -293,7 +293,8 @@ TEST(HostileRound3, ImagesAreCheckedFromTheirHeaderWhateverTheirName) {
                                  "--board", "chessboard", "--out", dir / "r.yaml", "--quiet"}}) {
     const auto r = runNbv(args, dir.path());
     EXPECT_EQ(r.exit_code, 1) << args[0] << ": " << r.err;
-    EXPECT_TRUE(contains(r.err, "bomb.tif: PNG image of 16384x16384 px")) << r.err;
+    EXPECT_TRUE(contains(r.err, "bomb.tif: ")) << r.err;
+    EXPECT_TRUE(contains(r.err, "PNG image of 16384x16384 px")) << r.err;
     EXPECT_LT(r.max_rss_kb, 600 * 1024);
   }
   // A JPEG header declaring 20000 x 20000 (SOF0) named .png.

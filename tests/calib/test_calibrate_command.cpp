@@ -84,7 +84,7 @@ TEST(CalibrateCommand, KalibrTargetAndTagOptionsAreChecked) {
   std::ofstream(target) << "target_type: 'aprilgrid'\ntag_cols: 6\ntag_rows: 4\n";
   CmdResult r = nbv(
       "render-board --board aprilgrid --target '" + target + "' --out '" + dir / "o" + "'", dir);
-  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(r.code, 1) << r.output;  // a file that cannot be used: exit class 1 (issue 32)
   EXPECT_NE(r.output.find("--target"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("tagSize"), std::string::npos) << r.output;
   r = nbv("render-board --board apriltag --target '" + target + "' --out '" + dir / "o" + "'", dir);

@@ -392,8 +392,15 @@ std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* 
   };
   // The one YAML reader (8 MiB, one document, bounded nesting and values), as for every file.
   if (!std::ifstream(path).good()) return fail("cannot read the file");
-  const auto file = readYamlFile(path, why, "Kalibr target file");
-  if (!file) return std::nullopt;
+  std::string bad;
+  const auto file = readYamlFile(path, &bad, "Kalibr target file");
+  if (!file) {
+    if (why)
+      *why = bad.find(" map") != std::string::npos
+                 ? path + ": not a Kalibr target file (" + bad + ")"
+                 : bad;
+    return std::nullopt;
+  }
   const YAML::Node root = file->root;
   if (!root.IsMap()) return fail("not a Kalibr target file (no key: value map)");
   std::string key;

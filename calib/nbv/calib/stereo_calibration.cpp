@@ -110,9 +110,16 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
                 " (its cost grows with the cube of the views): give a spread subset");
   // Every header first (nothing decoded): a bomb or an oversized image among the last pairs is
   // refused before the first is read.
+  // "<name>: cannot read image (<the reader's reason>)".
+  auto unreadable = [&](const std::string& name, std::string bad) {
+    if (bad.rfind(name + ": ", 0) == 0) bad = bad.substr(name.size() + 2);
+    return fail(name + ": cannot read image (" + bad + ")");
+  };
   for (const auto* list : {&left, &right})
-    for (const std::string& name : *list)
-      if (!readImageHeader(name, why)) return std::nullopt;
+    for (const std::string& name : *list) {
+      std::string bad;
+      if (!readImageHeader(name, &bad)) return unreadable(name, bad);
+    }
   std::vector<StereoImages> out;
   for (size_t i = 0; i < left.size(); ++i) {
     StereoImages v;
@@ -123,7 +130,7 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
       // The one image reader: header checked (any name) against the detection limit first.
       std::string bad;
       const auto read = readImage(name, &bad, cv::IMREAD_GRAYSCALE);
-      if (!read) return fail(bad);
+      if (!read) return unreadable(name, bad);
       const cv::Mat& img = *read;
       if (img.cols < kMinImageSide || img.rows < kMinImageSide)
         return fail(name + ": image " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
