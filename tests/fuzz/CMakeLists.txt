@@ -19,6 +19,9 @@ foreach(src ${fuzz_srcs})
   endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE nbv_options nbv_io)
+  if(short STREQUAL "point_slice")  # the merge reader of simulate --merge (issue 32)
+    target_link_libraries(${name} PRIVATE nbv_study)
+  endif()
   add_test(NAME Fuzz.${short}.SeedsAndRegressions
            COMMAND ${name} ${replay_args} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${short}
                    ${NBV_FUZZ_SEEDS_${short}})

@@ -392,13 +392,13 @@ std::optional<BoardSpec> readKalibrTarget(const std::string& path, std::string* 
   };
   // The one YAML reader (8 MiB, one document, bounded nesting and values), as for every file.
   if (!std::ifstream(path).good()) return fail("cannot read the file");
-  std::string bad;
-  const auto file = readYamlFile(path, &bad, "Kalibr target file");
+  std::string yaml_bad;
+  const auto file = readYamlFile(path, &yaml_bad, "Kalibr target file");
   if (!file) {
     if (why)
-      *why = bad.find(" map") != std::string::npos
-                 ? path + ": not a Kalibr target file (" + bad + ")"
-                 : bad;
+      *why = yaml_bad.find(" map") != std::string::npos
+                 ? path + ": not a Kalibr target file (" + yaml_bad + ")"
+                 : yaml_bad;
     return std::nullopt;
   }
   const YAML::Node root = file->root;
