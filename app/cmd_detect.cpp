@@ -1,5 +1,6 @@
 // nbv detect: one stereo pair in, each tag's rectified columns, position in the rig frame and
 // covariance per fusion out (CSV on stdout, or JSON); --mono lists the tags of single images.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <map>
@@ -115,7 +116,7 @@ void printJson(const PairDetection& p, const DetectorOptions& d) {
       {"detections", {{"left", p.detections_left.size()}, {"right", p.detections_right.size()}}},
       {"tags", tags},
       {"rejected", rejected}};
-  std::cout << out.dump(2) << "\n";
+  std::cout << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
 bool writeAnnotated(const std::string& path, const PairDetection& p, std::string* why) {
@@ -128,6 +129,14 @@ bool writeAnnotated(const std::string& path, const PairDetection& p, std::string
       viz::annotateImage(p.right, tagAnnotations(p.detections_right, p.result, p.rig)), cv::Mat(),
       caption);
   return viz::writePng(path, frame, why);
+}
+
+// A CSV field as RFC 4180 quotes it (a comma, quote or line break in a path).
+std::string csvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
 }
 
 // --mono: the tags of each image, in the library's pixel convention.
@@ -146,8 +155,8 @@ int runMono(const DetectArgs& a, const DetectorOptions& d) {
     if (!gray) return fail("detect", path + ": " + note);
     for (const TagDetection& t : detector->detect(*gray)) {
       ++found;
-      os << path << "," << t.id << "," << t.hamming << "," << num(t.decision_margin) << ","
-         << num(t.centre.x) << "," << num(t.centre.y);
+      os << csvField(path) << "," << t.id << "," << t.hamming << "," << num(t.decision_margin)
+         << "," << num(t.centre.x) << "," << num(t.centre.y);
       for (const auto& c : t.corners) os << "," << num(c.x) << "," << num(c.y);
       os << "\n";
     }
@@ -186,14 +195,14 @@ int runDetect(const DetectArgs& a) {
                 2);
   if (a.rig.empty()) return fail("detect", "--rig is required for a stereo pair", 2);
   const auto rig = loadRigFile(a.rig, &why);
-  if (!rig) return fail("detect", "--rig " + nameRigOptions(why), 2);
+  if (!rig) return fail("detect", "--rig " + nameRigOptions(why));  // a file fault: 1
   PairDetectionOptions o;
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
   o.detector_noise = builtInNoise(false, d.fit_edges);
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
-    if (!model) return fail("detect", "--noise " + why, 2);
+    if (!model) return fail("detect", "--noise " + why);
     o.detector_noise = *model;
   }
   const auto left = readDetectionImage(a.images[0], &why);

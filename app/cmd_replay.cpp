@@ -32,7 +32,8 @@ int runReplay(const ReplayArgs& a) {
   opt.bag.poses_topic = a.poses_topic;
   opt.bag.poses_frame = a.poses_frame;
   SessionOptions& s = opt.session;
-  if (!a.session.apply("replay", &s, &why)) return fail("replay", why, 2);
+  if (!a.session.apply("replay", &s, &why))
+    return fail("replay", why, a.session.file_error ? 1 : 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
   // (a bag's: RUN.noise.yaml beside it)
   const auto own = looksLikeRosBag(a.sequence)
@@ -41,7 +42,7 @@ int runReplay(const ReplayArgs& a) {
   std::error_code own_ec;
   if (a.session.noise.empty() && std::filesystem::exists(own, own_ec)) {
     const auto model = loadDetectorNoise(own.string(), &why);
-    if (!model) return fail("replay", why, 2);
+    if (!model) return fail("replay", why);  // a file fault: exit class 1
     s.detector_noise = *model;
     s.detector_noise_source = own.string();
   }
@@ -70,9 +71,14 @@ int runReplay(const ReplayArgs& a) {
     return fail("replay", a.sequence + (std::filesystem::exists(a.sequence, ec)
                                             ? ": not a folder"
                                             : ": no such sequence folder"));
-  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+  // Written into a temporary sibling and moved into place at the end: a sequence or rig refused
+  // while reading, or an error, leaves the previous --out as it was.
+  const std::string out = s.out_dir;
+  OutputFolder folder;
+  if (const int c = folder.open("--out", out, a.session.force, kSessionOutputs, &why))
     return fail("replay", why, c);
-  if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << s.out_dir << "\n";
+  s.out_dir = folder.path();
+  if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << out << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("replay", why, c);
   InterruptGuard interrupt;
@@ -97,9 +103,10 @@ int runReplay(const ReplayArgs& a) {
       &interrupt.flag(), &stats, &why);
   progress.finish();
   if (!ok)
-    return fail("replay", nameOptions(nameRigOptions(why), {{"give the left and right image topics",
-                                                             "--left TOPIC --right TOPIC"},
-                                                            {"give a rig file", "--rig"}}));
+    return fail("replay", folder.named(nameOptions(nameRigOptions(why),
+                                                   {{"give the left and right image topics",
+                                                     "--left TOPIC --right TOPIC"},
+                                                    {"give a rig file", "--rig"}})));
   if (!video.finish(&why)) return fail("replay", why);
   if (!a.tags_bag.empty()) {
     int poses = 0;
@@ -108,11 +115,12 @@ int runReplay(const ReplayArgs& a) {
     std::fprintf(stderr, "nbv replay: %d tag positions with covariance -> %s\n", poses,
                  a.tags_bag.c_str());
   }
+  if (!folder.commit(&why)) return fail("replay", why);
   if (!video.describe().empty()) std::cerr << "nbv replay: video " << video.describe() << "\n";
   std::fprintf(stderr, "nbv replay: %d frames used, %d skipped, %.2f s%s%s\n", stats.frames,
                stats.skipped, stats.wall_s, stats.rectified ? ", rectified" : "",
                stats.stopped ? ", interrupted" : "");
-  std::cout << s.out_dir << "\n";
+  std::cout << out << "\n";
   if (!stats.conversion.empty())
     std::fprintf(stderr, "nbv replay: note: %s\n", stats.conversion.c_str());
   if (stats.stopped) return kExitInterrupted;

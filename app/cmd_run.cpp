@@ -11,6 +11,7 @@
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "nbv/scene/scene_layout.hpp"
 #include "world_args.hpp"
 
 namespace nbv::app {
@@ -61,7 +62,7 @@ int runRun(const RunArgs& a) {
   opt.window_render = !a.render_whole;
   if (const int c = resolveWorldOption("run", a.world, &opt.world)) return c;
   SessionOptions& s = opt.session;
-  if (!a.session.apply("run", &s, &why)) return fail("run", why, 2);
+  if (!a.session.apply("run", &s, &why)) return fail("run", why, a.session.file_error ? 1 : 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
   if (!a.session.tags.resolve(&scene->family, &scene->border_bits, &why))
     return fail("run", scene_path + ": " + why, 2);
@@ -80,21 +81,29 @@ int runRun(const RunArgs& a) {
     return fail("run", nameOptions(why, {{kPlannerStep, "--step-mm"}}) + " in " + scene_path, 2);
   if (!a.record.empty() && outputHoldsInput("--out", s.out_dir, {record_dir}, &why))
     return fail("run", why, 2);
-  if (const int c = prepareOutputDir("--out", s.out_dir, a.session.force, kSessionOutputs, &why))
+  // Both folders written into temporary siblings and moved into place at the end.
+  const std::string out = s.out_dir;
+  OutputFolder folder, record;
+  if (const int c = folder.open("--out", out, a.session.force, kSessionOutputs, &why))
     return fail("run", why, c);
-  if (!a.record.empty())
-    if (const int c =
-            prepareOutputDir("--record", record_dir, a.session.force, kRecordOutputs, &why))
+  s.out_dir = folder.path();
+  if (!a.record.empty()) {
+    if (const int c = record.open("--record", record_dir, a.session.force, kRecordOutputs, &why))
       return fail("run", why, c);
+    opt.record_dir = record.path();
+  }
   bool any_visible = false;
   for (const SceneTag& t : scene->tags)
     any_visible = any_visible || inCommonView(s.rig, scene->start.toCamera(t.position));
   if (!any_visible)
     std::cerr << "nbv run: warning: " << scene_path
               << ": no tag is in both cameras' field of view from the start pose\n";
+  else if (std::string layout; !checkLayout(*scene, scene->start, &layout))
+    std::cerr << "nbv run: warning: " << scene_path << ": from the start pose, " << layout
+              << "\n";  // the layout warning of nbv scene
   if (!a.session.quiet)
     std::cerr << "nbv run: " << scene_path << ", " << a.session.method << ", " << a.steps
-              << " frames -> " << s.out_dir << "\n";
+              << " frames -> " << out << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("run", why, c);
   InterruptGuard interrupt;
@@ -113,8 +122,11 @@ int runRun(const RunArgs& a) {
       },
       &interrupt.flag(), &stats, &why);
   progress.finish();
-  if (!ok) return fail("run", why + " (outputs so far are in " + s.out_dir + ")");
+  if (!ok)
+    return fail("run", record.named(folder.named(why)) + " (nothing written to " + out +
+                           (a.record.empty() ? "" : " or " + a.record) + ")");
   if (!video.finish(&why)) return fail("run", why);
+  if (!folder.commit(&why) || (!a.record.empty() && !record.commit(&why))) return fail("run", why);
   if (!video.describe().empty()) std::cerr << "nbv run: video " << video.describe() << "\n";
   if (record_bag) {
     auto rec = SequenceReader::open(record_dir, "", &why);
@@ -135,8 +147,12 @@ int runRun(const RunArgs& a) {
   std::fprintf(stderr, "nbv run: %d frames in %.2f s (%.1f fps; render+detect %.2f s wall)%s\n",
                stats.frames, stats.wall_s, stats.fps(), stats.sense_wall_s,
                stats.stopped ? ", interrupted" : "");
-  std::cout << s.out_dir << "\n";
+  std::cout << out << "\n";
   if (stats.stopped) return kExitInterrupted;
+  if (stats.targets_localized > 0 && stats.targets_localized < static_cast<int>(scene->tags.size()))
+    std::cerr << "nbv run: warning: " << stats.targets_localized << " of the scene's "
+              << scene->tags.size() << " tags localized; the others were never seen in both "
+              << "images\n";
   if (warnNothingLocalized("run", scene_path, stats.frames, stats.frames_with_detections,
                            stats.targets_localized, stats.rejections, s.detector))
     return kExitNoDetection;

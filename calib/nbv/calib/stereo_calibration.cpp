@@ -1,5 +1,6 @@
 #include "nbv/calib/stereo_calibration.hpp"
 
+#include "nbv/io/image_file.hpp"
 #include "nbv/io/rectify.hpp"
 
 #include <glob.h>
@@ -103,6 +104,22 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
   if (left.size() != right.size())
     return fail("unmatched left and right lists: " + std::to_string(left.size()) +
                 " left image(s) but " + std::to_string(right.size()) + " right image(s)");
+  if (left.size() > kMaxCalibrationPairs)
+    return fail(std::to_string(left.size()) + " stereo pairs given; a calibration takes at most " +
+                std::to_string(kMaxCalibrationPairs) +
+                " (its cost grows with the cube of the views): give a spread subset");
+  // Every header first (nothing decoded): a bomb or an oversized image among the last pairs is
+  // refused before the first is read.
+  // "<name>: cannot read image (<the reader's reason>)".
+  auto unreadable = [&](const std::string& name, std::string bad) {
+    if (bad.rfind(name + ": ", 0) == 0) bad = bad.substr(name.size() + 2);
+    return fail(name + ": cannot read image (" + bad + ")");
+  };
+  for (const auto* list : {&left, &right})
+    for (const std::string& name : *list) {
+      std::string bad;
+      if (!readImageHeader(name, &bad)) return unreadable(name, bad);
+    }
   std::vector<StereoImages> out;
   for (size_t i = 0; i < left.size(); ++i) {
     StereoImages v;
@@ -110,14 +127,11 @@ std::optional<std::vector<StereoImages>> loadStereoPairs(const std::vector<std::
     v.right_name = right[i];
     for (Eye eye : kEyes) {
       const std::string& name = eye == Eye::Left ? left[i] : right[i];
-      cv::Mat img;
-      try {
-        img = cv::imread(name, cv::IMREAD_GRAYSCALE);
-      } catch (const cv::Exception&) {
-        img.release();
-      }
-      if (img.empty())
-        return fail(name + ": cannot read image (missing, unreadable or not an image)");
+      // The one image reader: header checked (any name) against the detection limit first.
+      std::string bad;
+      const auto read = readImage(name, &bad, cv::IMREAD_GRAYSCALE);
+      if (!read) return unreadable(name, bad);
+      const cv::Mat& img = *read;
       if (img.cols < kMinImageSide || img.rows < kMinImageSide)
         return fail(name + ": image " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
                     " px is below the minimum of " + std::to_string(kMinImageSide) +

@@ -10,6 +10,7 @@
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
+#include "nbv/scene/scene.hpp"
 #include "nbv/study/point_study_report.hpp"
 #include "nbv/viz/draw.hpp"
 #include "nbv/viz/plot.hpp"
@@ -461,7 +462,9 @@ bool writeRaw(const std::string& dir, const json& params, const Shape& sh,
     }
   }
   return ws->commit(why) && wr->commit(why) && wf->commit(why) &&
-         writeFileAtomic((raw / "study.json").string(), params.dump(2) + "\n", why);
+         writeFileAtomic(
+             (raw / "study.json").string(),
+             params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
 }
 
 bool writeTiming(const std::string& dir, double wall, const std::vector<RenderedScene>& scenes,
@@ -474,7 +477,9 @@ bool writeTiming(const std::string& dir, double wall, const std::vector<Rendered
                       {"fusion", toString(r.fusion)},
                       {"seconds", r.seconds}});
   const json t{{"wall_seconds", wall}, {"runs", runs}};
-  return writeFileAtomic((fs::path(dir) / "timing.json").string(), t.dump(2) + "\n", why);
+  return writeFileAtomic((fs::path(dir) / "timing.json").string(),
+                         t.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                         why);
 }
 
 }  // namespace
@@ -536,9 +541,11 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
   const std::vector<Curve> curves = curvesOf(sh, scenes);
   return writeRaw(dir, params, sh, scenes, why) && writeWorldDraws(dir, params, scenes, why) &&
          writeCurves(dir, curves, why) && writePerScene(dir, sh, scenes, why) &&
-         writeFileAtomic(
-             (fs::path(dir) / "summary.json").string(),
-             summaryJson(params, sh, curves, scenes.size(), stopped_early).dump(2) + "\n", why) &&
+         writeFileAtomic((fs::path(dir) / "summary.json").string(),
+                         summaryJson(params, sh, curves, scenes.size(), stopped_early)
+                                 .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
+                             "\n",
+                         why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_frames.png").string(), sh, curves,
                      scenes.size(), false, why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_distance.png").string(), sh, curves,
@@ -551,6 +558,13 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
 namespace {
 
 bool readJsonFile(const std::string& path, json* out, std::string* why) {
+  // A slice's JSON files are a few kB (timing.json grows with the runs): at most 16 MiB.
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (!ec && size > (16u << 20)) {
+    if (why) *why = path + ": too large for a study's JSON file (over 16 MiB)";
+    return false;
+  }
   std::ifstream in(path);
   if (!in) {
     if (why) *why = path + ": cannot open";
@@ -723,6 +737,20 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
       return false;
     }
     if (!readJsonFile(meta, &p, why)) return false;
+    if (!p.is_object()) {
+      if (why) *why = meta + ": not a JSON object; " + kNotARenderedStudyFolder;
+      return false;
+    }
+    const std::string version = p.contains("nbv_version") && p["nbv_version"].is_string()
+                                    ? p["nbv_version"].get<std::string>()
+                                    : "";
+    if (version != NBV_VERSION) {
+      if (why)
+        *why = meta + ": written by " +
+               (version.empty() ? std::string("an nbv without a version key") : "nbv " + version) +
+               ", this is nbv " + NBV_VERSION + "; merge only slices of one build (run them again)";
+      return false;
+    }
     if (reference.is_null())
       reference = sliceKey(p);
     else if (sliceKey(p) != reference) {
@@ -740,6 +768,32 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
     }
     if (!shapeOf(p, &sh, why)) {
       if (why) *why = meta + ": " + *why;
+      return false;
+    }
+    // Checked before anything is allocated for them: each scene has at least one row of
+    // raw/scenes.csv (its tags), so a slice claims no more scenes than that file has lines.
+    const std::string scenes_csv = (fs::path(dir) / "raw" / "scenes.csv").string();
+    std::size_t lines = 0;
+    {
+      std::ifstream sc(scenes_csv);
+      for (std::string line; std::getline(sc, line);) ++lines;
+    }
+    std::string bad;
+    if (first < 0)
+      bad = "first_scene must be >= 0, got " + std::to_string(first);
+    else if (count < 1 || static_cast<std::size_t>(count) + 1 > lines)
+      bad = "scenes is " + std::to_string(count) + ", but raw/scenes.csv has rows for at most " +
+            std::to_string(lines > 0 ? lines - 1 : 0) + " scenes";
+    else if (first > std::numeric_limits<int>::max() - count)
+      bad =
+          "first_scene + scenes must stay below " + std::to_string(std::numeric_limits<int>::max());
+    else if (sh.steps < 1)
+      bad = "steps must be >= 1, got " + std::to_string(sh.steps);
+    else if (sh.targets < 1 || sh.targets > kMaxSceneTags)
+      bad = "targets must be in [1, " + std::to_string(kMaxSceneTags) + "], got " +
+            std::to_string(sh.targets);
+    if (!bad.empty()) {
+      if (why) *why = meta + ": " + bad;
       return false;
     }
     SliceReader slice(sh, first, count, why);
