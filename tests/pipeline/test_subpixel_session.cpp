@@ -8,8 +8,8 @@
 #include "nbv/filter/subpixel_fusion.hpp"
 #include "nbv/io/observation_log.hpp"
 #include "nbv/io/scene_file.hpp"
-#include "nbv/study/detector_noise_study.hpp"
 #include "nbv/pipeline/session.hpp"
+#include "nbv/study/detector_noise_study.hpp"
 #include "nbv_test/data.hpp"
 
 using namespace nbv;
@@ -158,10 +158,12 @@ TEST(SubpixelRun, NoFitEdgesUsesTheLibraryEdgesAndTheirNoiseModel) {
   for (const auto& [id, t] : f["targets"].items())
     EXPECT_NE(t["estimate"], l["targets"][id]["estimate"]) << id;
   const auto n = runNbv(common + tmp / "n --no-fit-edges --noise " + tmp / "missing.yaml", tmp);
-  EXPECT_EQ(n.exit_code, 2) << "an explicit --noise still wins, and is still checked";
+  // A --noise file that cannot be read is exit class 1, as every file (issue 32).
+  EXPECT_EQ(n.exit_code, 1) << "an explicit --noise still wins, and is still checked";
 }
 
-// Option errors: usage errors (exit 2) naming the option or the file; nothing run.
+// Option errors: usage errors (exit 2) naming the option; a --noise file that cannot be read or
+// used: exit 1 naming it (one exit class for files, issue 32); nothing run.
 TEST(SubpixelRun, BadOptionsAreClearErrors) {
   TempDir tmp;
   {
@@ -180,14 +182,14 @@ TEST(SubpixelRun, BadOptionsAreClearErrors) {
   {
     const auto r = runNbv(
         "run --steps 2 --pixels subpixel --noise " + tmp / "none.yaml --out " + tmp / "c", tmp);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(r.exit_code, 1) << r.err;
     EXPECT_NE(r.err.find(tmp / "none.yaml"), std::string::npos) << r.err;
   }
   {
     std::ofstream(tmp / "corrupt.yaml") << "%YAML:1.0\nsigma_bias_px: abc\nphi_bias: [1, 2\n";
     const auto r = runNbv(
         "run --steps 2 --pixels subpixel --noise " + tmp / "corrupt.yaml --out " + tmp / "d", tmp);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(r.exit_code, 1) << r.err;
     EXPECT_NE(r.err.find(tmp / "corrupt.yaml"), std::string::npos) << r.err;
   }
   {
@@ -198,7 +200,7 @@ TEST(SubpixelRun, BadOptionsAreClearErrors) {
     ASSERT_TRUE(saveDetectorNoise(tmp / "invalid.yaml", bad, nullptr, &why)) << why;
     const auto r = runNbv(
         "run --steps 2 --pixels subpixel --noise " + tmp / "invalid.yaml --out " + tmp / "e", tmp);
-    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_EQ(r.exit_code, 1) << r.err;
     EXPECT_NE(r.err.find(tmp / "invalid.yaml"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("phi"), std::string::npos) << r.err;
   }
