@@ -83,6 +83,12 @@ int runCalibrate(const CalibrateArgs& a) {
   std::cerr << calib::formatReport(*result);
   // The plausibility check every reader applies, before the file is written: a board size typed
   // in centimetres (--square 2.5) gives a rig of a 5 m baseline no reader would take.
+  if (!(result->rig.rig.baseline_m >= kMinBaselineM)) {
+    std::cerr << "nbv calibrate: error: the calibrated baseline is " << result->rig.rig.baseline_m
+              << " m, no distance between the cameras: are --left and --right the same images? "
+              << "no rig file written\n";
+    return 1;
+  }
   if (!checkPlausibleRig(result->rig.rig, &why)) {
     std::cerr << "nbv calibrate: error: the calibrated rig is implausible: " << why
               << " (is the board's size in metres? --square, --tag-size or the Kalibr target's "

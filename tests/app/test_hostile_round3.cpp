@@ -518,5 +518,26 @@ TEST(HostileRound3, AStoppedVideoLeavesThePreviousFile) {
   EXPECT_EQ(entries, 1u) << "no temporary left";
 }
 
+TEST(HostileRound3, CalibrateChecksItsRigBeforeWritingIt) {
+  TempDir dir("round3-calibrate-rig");
+  const std::string set = dir / "set";
+  const auto boards = runNbv({"render-board", "--views", "8", "--out", set}, dir.path());
+  ASSERT_EQ(boards.exit_code, 0) << boards.err;
+  // Centimetres typed for metres: a 5 m baseline no reader would take.
+  auto r = runNbv({"calibrate", "--left", set + "/left_*.png", "--right", set + "/right_*.png",
+                   "--square", "2.5", "--out", dir / "cm.yaml", "--quiet"},
+                  dir.path());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "--square")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "cm.yaml"));
+  // The same images for both eyes: named as such, not as a vertical or implausible rig.
+  r = runNbv({"calibrate", "--left", set + "/left_*.png", "--right", set + "/left_*.png", "--out",
+              dir / "same.yaml", "--quiet"},
+             dir.path());
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "the same images")) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "same.yaml"));
+}
+
 }  // namespace
 }  // namespace nbv
