@@ -146,9 +146,9 @@ def test_files(tmp_path):
     bad.write_text("%YAML:1.0\nimage_width: 1024\nfocal_px: [\n")
     with pytest.raises(ValueError) as e:
         nbv.loadRigFile(bad)
-    # the same message as the nbv executable's
+    # the same message as the nbv executable's (a file it cannot use: exit 1, its one class)
     cli = run_nbv("detect", bad, bad, "--rig", bad, check=False)
-    assert cli.returncode == 2 and str(e.value) in cli.stderr
+    assert cli.returncode == 1 and str(e.value) in cli.stderr
     scene = tmp_path / "scene.yaml"
     scene.write_text("%YAML:1.0\nname: x\ntags: 3\n")
     with pytest.raises(ValueError, match="scene.yaml"):
