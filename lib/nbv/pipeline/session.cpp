@@ -465,7 +465,9 @@ bool Session::finish(const nlohmann::json& extra, std::string* why) {
                   {"output", times_.frame_io}};
   if (extra.is_object()) s.update(extra);
   if (!s.contains("frames_per_second")) s["frames_per_second"] = total > 0 ? frames_ / total : 0.0;
-  return writeFileAtomic((fs::path(opt_.out_dir) / "summary.json").string(), s.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why);
+  return writeFileAtomic((fs::path(opt_.out_dir) / "summary.json").string(),
+                         s.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                         why);
 }
 
 bool endSession(Session& session, const nlohmann::json& extra, bool ok, std::string* why) {
