@@ -349,6 +349,21 @@ TEST(RosBagSequence, PosesFromPoseStampedOdometryAndTfAreInterpolatedAtEachFrame
       << why;
 }
 
+// A record whose length runs past the file (a header or data length of gigabytes, as a corrupt
+// or hostile bag has) is refused from its offset before the bag library allocates for it.
+TEST(RosBagSequence, ALengthPastTheFileIsRefusedBeforeTheLibraryReadsIt) {
+  TempDir dir;
+  std::string bag = "#ROSBAG V2.0\n";
+  bag += std::string("\xf0\xff\xff\x7f", 4);  // header_len 2 GiB
+  bag += std::string(64, 'x');
+  test::write(dir / "huge.bag", bag);
+  std::string why;
+  EXPECT_FALSE(SequenceReader::open(dir / "huge.bag", "", &why));
+  EXPECT_NE(why.find("huge.bag"), std::string::npos) << why;
+  if (rosbagSupported())  // without bag support every bag is refused naming the packages
+    EXPECT_NE(why.find("byte 13 runs past its end"), std::string::npos) << why;
+}
+
 // A file that is no whole bag is refused naming it, in either build: without bag support the
 // message names the Debian packages to install, with it the reader's own reason.
 TEST(RosBagSequence, ABagIsRefusedNamingTheFileAndWithoutBagSupportThePackages) {

@@ -118,6 +118,158 @@ namespace {
 
 constexpr const char* kImageType = "sensor_msgs/Image";
 constexpr const char* kCompressedType = "sensor_msgs/CompressedImage";
+
+/// The most a bag's chunk may hold once decompressed (rosbag writes 768 KiB chunks).
+constexpr std::uint64_t kMaxBagChunkBytes = 256ull << 20;
+
+std::uint32_t le32(const std::string& b, std::size_t at) {
+  std::uint32_t v = 0;
+  for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(b[at + i]);
+  return v;
+}
+std::uint64_t le64(const std::string& b, std::size_t at) {
+  std::uint64_t v = 0;
+  for (int i = 7; i >= 0; --i) v = (v << 8) | static_cast<unsigned char>(b[at + i]);
+  return v;
+}
+
+/// The most a record's header may hold (rosbag's are well under a kilobyte).
+constexpr std::size_t kMaxBagHeaderBytes = 1u << 20;
+
+/// n bytes of the file at `at` (n small: headers, lengths, indexes).
+bool readBytes(std::ifstream& in, std::size_t at, std::size_t n, std::string* out) {
+  out->assign(n, '\0');
+  in.clear();
+  in.seekg(static_cast<std::streamoff>(at));
+  return static_cast<bool>(in.read(out->data(), static_cast<std::streamsize>(n)));
+}
+
+/// A record of the ROS bag 2.0 format: header_len, header (fields len, name=value), data_len,
+/// data; begin is the offset of header_len.
+struct BagRecord {
+  std::size_t begin = 0, data = 0, data_len = 0;
+  std::map<std::string, std::string> fields;
+};
+
+/// The records of the file's bytes [from, to), each within it (headers read, data skipped);
+/// false with *why naming the offset otherwise.
+bool bagRecords(std::ifstream& in, std::size_t from, std::size_t to, std::vector<BagRecord>* out,
+                std::string* why) {
+  std::string len, header;
+  for (std::size_t at = from; at < to;) {
+    BagRecord r;
+    r.begin = at;
+    if (to - at < 4 || !readBytes(in, at, 4, &len) || le32(len, 0) > to - at - 4 ||
+        le32(len, 0) > kMaxBagHeaderBytes || !readBytes(in, at + 4, le32(len, 0), &header)) {
+      *why = "a record at byte " + std::to_string(at) + " runs past its end";
+      return false;
+    }
+    const std::size_t after_header = at + 4 + header.size();
+    if (to - after_header < 4 || !readBytes(in, after_header, 4, &len) ||
+        le32(len, 0) > to - after_header - 4) {
+      *why = "the data of the record at byte " + std::to_string(at) + " runs past its end";
+      return false;
+    }
+    r.data = after_header + 4;
+    r.data_len = le32(len, 0);
+    for (std::size_t f = 0; f < header.size();) {
+      if (header.size() - f < 4 || le32(header, f) > header.size() - f - 4) {
+        *why = "a header field of the record at byte " + std::to_string(at) + " runs past it";
+        return false;
+      }
+      const std::string field = header.substr(f + 4, le32(header, f));
+      const auto eq = field.find('=');
+      if (eq != std::string::npos) r.fields[field.substr(0, eq)] = field.substr(eq + 1);
+      f += 4 + field.size();
+    }
+    at = r.data + r.data_len;
+    out->push_back(std::move(r));
+  }
+  return true;
+}
+
+/// Every length and offset the bag library will follow, checked against the file before it
+/// reads them (a corrupt bag could otherwise make it allocate gigabytes): records tile the file;
+/// the index position, each chunk position and each message offset of an index land on a record;
+/// uncompressed chunks tile themselves; a chunk holds at most kMaxBagChunkBytes.
+bool checkBagStructure(const std::string& path, std::string* why) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) {
+    *why = "cannot be read";
+    return false;
+  }
+  const auto size = static_cast<std::size_t>(in.tellg());
+  const std::string magic = "#ROSBAG V2.0\n";
+  std::string head;
+  if (size < magic.size() || !readBytes(in, 0, magic.size(), &head) || head != magic) {
+    *why = "not a ROS bag of version 2.0";
+    return false;
+  }
+  std::vector<BagRecord> top;
+  if (!bagRecords(in, magic.size(), size, &top, why)) return false;
+  std::map<std::uint64_t, const BagRecord*> at;
+  for (const BagRecord& r : top) at[r.begin] = &r;
+  auto field64 = [](const BagRecord& r, const char* name, std::uint64_t* v) {
+    const auto it = r.fields.find(name);
+    if (it == r.fields.end() || it->second.size() != 8) return false;
+    *v = le64(it->second, 0);
+    return true;
+  };
+  const BagRecord* chunk = nullptr;
+  std::vector<BagRecord> inner;
+  std::map<std::uint64_t, bool> inner_at;
+  for (const BagRecord& r : top) {
+    const auto op = r.fields.find("op");
+    if (op == r.fields.end() || op->second.size() != 1) continue;
+    const char code = op->second[0];
+    std::uint64_t pos = 0;
+    if (code == 0x03 && field64(r, "index_pos", &pos) && pos != 0 && !at.count(pos)) {
+      *why = "its index position " + std::to_string(pos) + " is not a record";
+      return false;
+    }
+    if (code == 0x06 && field64(r, "chunk_pos", &pos) && !at.count(pos)) {
+      *why = "a chunk position " + std::to_string(pos) + " is not a record";
+      return false;
+    }
+    if (code == 0x05) {  // a chunk
+      chunk = &r;
+      inner.clear();
+      inner_at.clear();
+      const auto chunk_size = r.fields.find("size");
+      const auto comp = r.fields.find("compression");
+      if (chunk_size == r.fields.end() || chunk_size->second.size() != 4 ||
+          le32(chunk_size->second, 0) > kMaxBagChunkBytes) {
+        *why = "a chunk at byte " + std::to_string(r.begin) + " has no size or one over 256 MiB";
+        return false;
+      }
+      if (comp != r.fields.end() && comp->second == "none") {
+        if (le32(chunk_size->second, 0) != r.data_len ||
+            !bagRecords(in, r.data, r.data + r.data_len, &inner, why))
+          return false;
+        for (const BagRecord& m : inner) inner_at[m.begin - r.data] = true;
+      }
+    }
+    if (code == 0x04 && chunk && !inner_at.empty()) {  // index data of the chunk before it
+      const auto count = r.fields.find("count");
+      if (count == r.fields.end() || count->second.size() != 4 ||
+          static_cast<std::uint64_t>(le32(count->second, 0)) * 12 > r.data_len) {
+        *why = "an index at byte " + std::to_string(r.begin) + " claims more entries than it has";
+        return false;
+      }
+      std::string entries;
+      if (!readBytes(in, r.data, 12 * static_cast<std::size_t>(le32(count->second, 0)), &entries)) {
+        *why = "an index at byte " + std::to_string(r.begin) + " cannot be read";
+        return false;
+      }
+      for (std::uint32_t k = 0; k < le32(count->second, 0); ++k)
+        if (!inner_at.count(le32(entries, 12 * k + 8))) {
+          *why = "an index at byte " + std::to_string(r.begin) + " points inside a message";
+          return false;
+        }
+    }
+  }
+  return true;
+}
 constexpr const char* kCameraInfoType = "sensor_msgs/CameraInfo";
 
 ros::Time rosTime(std::int64_t ns) {
@@ -418,6 +570,10 @@ struct SequenceReader::Bag {
 
 std::vector<std::string> bagImageTopics(const std::string& path, std::string* why) {
   try {
+    if (std::string bad; !checkBagStructure(path, &bad)) {
+      if (why) *why = path + ": not a readable ROS 1 bag: " + bad;
+      return {};
+    }
     rosbag::Bag bag(path, rosbag::bagmode::Read);
     std::vector<std::string> out;
     for (const auto& [topic, tc] : imageTopics(bag))
@@ -441,6 +597,8 @@ std::unique_ptr<SequenceReader> SequenceReader::openRosBag(const std::string& pa
   seq->dir_ = path;
   seq->layout_ = SequenceLayout::RosBag;
   auto b = std::make_shared<Bag>();
+  if (std::string bad; !checkBagStructure(path, &bad))
+    return fail("not a readable ROS 1 bag: " + bad);
   try {
     b->bag.open(path, rosbag::bagmode::Read);
   } catch (const std::exception& e) {
