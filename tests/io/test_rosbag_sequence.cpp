@@ -360,8 +360,9 @@ TEST(RosBagSequence, ALengthPastTheFileIsRefusedBeforeTheLibraryReadsIt) {
   std::string why;
   EXPECT_FALSE(SequenceReader::open(dir / "huge.bag", "", &why));
   EXPECT_NE(why.find("huge.bag"), std::string::npos) << why;
-  if (rosbagSupported())  // without bag support every bag is refused naming the packages
+  if (rosbagSupported()) {  // without bag support every bag is refused naming the packages
     EXPECT_NE(why.find("byte 13 runs past its end"), std::string::npos) << why;
+  }
 }
 
 // A file that is no whole bag is refused naming it, in either build: without bag support the
