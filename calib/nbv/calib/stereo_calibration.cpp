@@ -381,6 +381,12 @@ bool rectifiedModel(const Calibration& c, cv::Size size, double alpha, StereoMod
     return failWith(why, std::string("OpenCV stereoRectify failed: ") + e.what());
   }
   const cv::Mat& T = c.T;
+  // No distance between the cameras (the same images for both eyes): its direction is noise, so
+  // this comes before the direction's checks.
+  if (cv::norm(T) < kMinBaselineM)
+    return failWith(why, "the calibrated baseline |T| = " + fixed(cv::norm(T), 6) +
+                             " m: no distance between the cameras; are the left and right images "
+                             "the same images?");
   if (std::abs(m->P2.at<double>(1, 3)) > std::abs(m->P2.at<double>(0, 3)))
     return failWith(why, "the cameras are stacked vertically (T = " + fixed(T.at<double>(0), 4) +
                              ", " + fixed(T.at<double>(1), 4) + ", " + fixed(T.at<double>(2), 4) +
