@@ -754,14 +754,7 @@ std::unique_ptr<SequenceReader> SequenceReader::openRosBag(const std::string& pa
 ReadStatus SequenceReader::nextFromBag(std::size_t entry, SequenceFrame* out, std::string* why) {
   const Entry& e = entries_[entry];
   const auto [li, ri] = bag_->pairs[entry];
-  out->index = e.index;
-  out->name = e.left.empty() ? e.right : e.left;
-  out->timestamp_s = e.timestamp_s;
-  out->timestamp_ns = e.timestamp_ns;
-  out->left.release();
-  out->right.release();
-  out->pose.reset();
-  out->conversion.clear();
+  startFrame(e, out);
   auto skip = [&](const std::string& what) {
     if (why) *why = dir_ + ": " + what;
     return ReadStatus::Skipped;

@@ -552,10 +552,7 @@ std::optional<Pose2> SequenceReader::poseOf(int index) const {
   return it->second;
 }
 
-ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
-  if (next_ >= entries_.size()) return ReadStatus::End;
-  if (bag_) return nextFromBag(next_++, out, why);
-  const Entry& e = entries_[next_++];
+void SequenceReader::startFrame(const Entry& e, SequenceFrame* out) {
   out->index = e.index;
   out->name = e.left.empty() ? e.right : e.left;
   out->timestamp_s = e.timestamp_s;
@@ -564,6 +561,13 @@ ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
   out->right.release();
   out->pose.reset();
   out->conversion.clear();
+}
+
+ReadStatus SequenceReader::next(SequenceFrame* out, std::string* why) {
+  if (next_ >= entries_.size()) return ReadStatus::End;
+  if (bag_) return nextFromBag(next_++, out, why);
+  const Entry& e = entries_[next_++];
+  startFrame(e, out);
   auto skip = [&](const std::string& what) {
     if (why) *why = what;
     return ReadStatus::Skipped;

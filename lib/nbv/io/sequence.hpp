@@ -127,6 +127,8 @@ class SequenceReader {
                                                     const std::string& rig_path,
                                                     const BagOptions& options, std::string* why);
   ReadStatus nextFromBag(std::size_t entry, SequenceFrame* out, std::string* why);
+  /// *out set to entry e's name, index and stamps, with no images, pose or conversion yet.
+  static void startFrame(const Entry& e, SequenceFrame* out);
   struct Bag;
   std::shared_ptr<Bag> bag_;
   std::string dir_;
