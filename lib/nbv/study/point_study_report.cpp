@@ -542,18 +542,18 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
   return writeReports(dir, o, results, wall_seconds, why, stopped_early);
 }
 
-namespace {
-
-/// A slice's JSON file, at most 1 MiB (its parameters are a few hundred bytes).
-bool readSliceJson(const std::string& path, json* out, std::string* why) {
+bool readStudyJson(const std::string& path, std::uintmax_t max_bytes, const std::string& what,
+                   json* out, std::string* why) {
   std::error_code ec;
   const auto size = fs::file_size(path, ec);
   if (ec || !fs::is_regular_file(path)) {
     if (why) *why = path + ": cannot open";
     return false;
   }
-  if (size > (1u << 20)) {
-    if (why) *why = path + ": too large for a study's parameters (over 1 MiB)";
+  if (size > max_bytes) {
+    if (why)
+      *why =
+          path + ": too large for " + what + " (over " + std::to_string(max_bytes >> 20) + " MiB)";
     return false;
   }
   std::ifstream in(path);
@@ -569,6 +569,8 @@ bool readSliceJson(const std::string& path, json* out, std::string* why) {
   }
   return true;
 }
+
+namespace {
 
 /// Reads one CSV of a slice, calling row(fields, reader, csvrow) for each data row.
 template <typename F>
@@ -857,7 +859,7 @@ bool readSliceParameters(const std::string& dir, const std::string& first_dir, j
                          StudyOptions* merged, double* wall, std::string* why) {
   const std::string meta = (fs::path(dir) / "trials" / "study.json").string();
   json p;
-  if (!readSliceJson(meta, &p, why)) {
+  if (!readStudyJson(meta, 1u << 20, "a study's parameters", &p, why)) {
     if (why && why->find("cannot open") != std::string::npos)
       *why = meta + ": cannot open; " + kNotAStudyFolder;
     return false;

@@ -3,6 +3,8 @@
 // paper's figures (Fig. 3, 4, 5).
 #pragma once
 
+#include <cstdint>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -55,5 +57,11 @@ bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
 /// The hint of mergeStudies' message for a folder without trials/study.json (the app adds which
 /// of its options writes such a folder).
 inline constexpr char kNotAStudyFolder[] = "not the output folder of a study?";
+
+/// A study's JSON file (a slice's parameters, timing.json), parsed: false with *why naming the
+/// file when it is not a regular file, is larger than max_bytes ("too large for <what>") or is
+/// not JSON.
+bool readStudyJson(const std::string& path, std::uintmax_t max_bytes, const std::string& what,
+                   nlohmann::json* out, std::string* why);
 
 }  // namespace nbv

@@ -557,26 +557,9 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
 
 namespace {
 
+// A slice's JSON files are a few kB (timing.json grows with the runs): at most 16 MiB.
 bool readJsonFile(const std::string& path, json* out, std::string* why) {
-  // A slice's JSON files are a few kB (timing.json grows with the runs): at most 16 MiB.
-  std::error_code ec;
-  const auto size = fs::file_size(path, ec);
-  if (!ec && size > (16u << 20)) {
-    if (why) *why = path + ": too large for a study's JSON file (over 16 MiB)";
-    return false;
-  }
-  std::ifstream in(path);
-  if (!in) {
-    if (why) *why = path + ": cannot open";
-    return false;
-  }
-  try {
-    in >> *out;
-  } catch (const std::exception& e) {
-    if (why) *why = path + ": corrupt JSON: " + e.what();
-    return false;
-  }
-  return true;
+  return readStudyJson(path, 16u << 20, "a study's JSON file", out, why);
 }
 
 /// The scenes of one slice, read back from its raw files.
