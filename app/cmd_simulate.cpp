@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "nbv/study/point_study_report.hpp"
+#include "world_args.hpp"
 
 namespace nbv::app {
 namespace {
@@ -23,6 +24,7 @@ struct SimulateArgs {
   std::string oracle_objective = "supremum";
   bool force = false, quiet = false;
   bool rho_given = false;  ///< --rho: one barrier weight for every fusion
+  std::string world = "ideal";
 };
 
 /// --merge: the slices' trials written as one study.
@@ -83,6 +85,7 @@ int configureStudy(SimulateArgs* a) {
         "simulate",
         "--oracle-objective must be supremum or centroid, got '" + a->oracle_objective + "'", 2);
   a->study.planner.oracle_objective = *oracle_objective;
+  if (const int c = resolveWorldOption("simulate", a->world, &a->study.world)) return c;
   if (!a->study.isValid(&why))
     return fail("simulate",
                 nameOptions(why, {{kStudyTrials, "--trials"},
@@ -144,6 +147,10 @@ int runSimulate(SimulateArgs a) {
   const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
   if (!a.merge.empty()) return mergeSlices(a, out);
   if (const int c = configureStudy(&a)) return c;
+  if (!a.study.world.isIdeal() && !a.quiet)
+    std::cerr << "nbv simulate: world " << a.study.world.name << " (seed " << a.study.world.seed
+              << "): its calibration and odometry errors; its sensor model needs images (run, "
+                 "study)\n";
   // Every trial is held until the reports are written: a study past the stated memory limit is
   // refused now, not after hours of trials.
   if (const double bytes = a.study.estimatedBytes(a.study.trials); bytes > kMaxStudyBytes)
@@ -242,6 +249,7 @@ void addSimulateCommand(CLI::App& app, int* exit_code) {
   sub->add_flag("--force", args->force,
                 "Write into an existing non-empty --out, removing nbv's earlier outputs there");
   sub->add_flag("--quiet", args->quiet, "No progress line");
+  addWorldOption(sub, &args->world);
   sub->add_option("--merge", args->merge,
                   "Merge the outputs of slices (folders written by --out) instead of running")
       ->expected(1, -1);

@@ -267,9 +267,9 @@ const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.c
 const std::vector<std::string> kRecordOutputs{"rig.yaml",   "poses.csv",       "targets.csv",
                                               "noise.yaml", "left/[0-9]*.png", "right/[0-9]*.png"};
 const std::vector<std::string> kStudyOutputs{
-    "error_vs_distance.csv", "summary.json",      "trajectories.csv",
-    "snapshots.csv",         "snapshot_sets.csv", "estimates.csv",
-    "fig[0-9]*_*.png",       "trials/*.csv",      "trials/study.json"};
+    "error_vs_distance.csv", "summary.json",     "trajectories.csv", "snapshots.csv",
+    "snapshot_sets.csv",     "estimates.csv",    "fig[0-9]*_*.png",  "trials/*.csv",
+    "trials/study.json",     "trials/world.json"};
 const std::vector<std::string> kRenderBoardOutputs{"left_[0-9]*.png", "right_[0-9]*.png",
                                                    "truth_rig.yaml"};
 const std::vector<std::string> kRenderOutputs{"left.png", "right.png"};

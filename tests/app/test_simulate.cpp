@@ -149,3 +149,36 @@ TEST(Simulate, BadOptionsExitNonZeroWithAClearMessage) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("file/sub"), std::string::npos) << r.err;
 }
+
+// --world (lib/doc/world.md): a world with errors is recorded in the parameters (error_world)
+// and each trial's draw in trials/world.json; the ideal world writes neither; slices of a world
+// merge to the single run's draws; an unknown world is a usage error naming --world.
+TEST(Simulate, WorldRecordedAndMerged) {
+  TempDir tmp;
+  const std::string common = " --iterations 300 --methods circle --fusions kalman --quiet";
+  auto r = runNbv("simulate --trials 2 --world realistic --out " + tmp / "w" + common, tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = readJson(tmp / "w/summary.json");
+  EXPECT_EQ(j["parameters"]["error_world"]["name"], "realistic");
+  const auto draws = readJson(tmp / "w/trials/world.json");
+  ASSERT_EQ(draws["trials"].size(), 2u);
+  EXPECT_NE(draws["trials"][0]["draw"]["true_rig"]["baseline_m"],
+            draws["trials"][1]["draw"]["true_rig"]["baseline_m"]);
+  r = runNbv("simulate --trials 1 --world realistic --out " + tmp / "a" + common, tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = runNbv("simulate --trials 1 --first-trial 1 --world realistic --out " + tmp / "b" + common,
+             tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = runNbv("simulate --merge " + tmp / "a" + " " + tmp / "b" + " --out " + tmp / "m", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(readText(tmp / "m/trials/world.json"), readText(tmp / "w/trials/world.json"));
+  r = runNbv("simulate --trials 1 --first-trial 1 --out " + tmp / "i" + common, tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(readJson(tmp / "i/summary.json")["parameters"].contains("error_world"));
+  EXPECT_FALSE(std::ifstream(tmp / "i/trials/world.json").good());
+  r = runNbv("simulate --merge " + tmp / "a" + " " + tmp / "i" + " --out " + tmp / "x", tmp);
+  EXPECT_NE(r.exit_code, 0) << "slices of different worlds do not merge";
+  r = runNbv("simulate --trials 1 --world nowhere --out " + tmp / "n" + common, tmp);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--world"), std::string::npos) << r.err;
+}

@@ -11,8 +11,10 @@ static void BM_Iteration(benchmark::State& state) {
   StudyOptions opt;
   SplitMix64 rng(trialSeed(opt.seed, 0));
   const Pose2 start{Vec2(-1.5, 0.0), 0.0};
-  PointWorld world{opt.planner.rig, opt.planner.noise,
-                   drawTargets(rng, 4, Vec2::Zero(), 1.0, opt.planner.rig, start)};
+  PointWorld world{opt.planner.rig,
+                   opt.planner.noise,
+                   drawTargets(rng, 4, Vec2::Zero(), 1.0, opt.planner.rig, start),
+                   {}};
   auto planner = makePlanner(method, opt.planner);
   std::vector<TargetEstimate> est(4);
   Pose2 pose = start;

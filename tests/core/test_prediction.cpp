@@ -174,7 +174,7 @@ TEST(Prediction, SubpixelRepeatedViewIsWorthLittle) {
 // next best view is below h at the current view, for both objectives and both fusions.
 TEST(Prediction, FusionNextBestViewDescendsThePrediction) {
   const StereoRig rig;
-  PointWorld world{rig, PixelNoise{}, {Vec2(0.1, 0.2), Vec2(-0.2, 0.4), Vec2(0.3, -0.1)}};
+  PointWorld world{rig, PixelNoise{}, {Vec2(0.1, 0.2), Vec2(-0.2, 0.4), Vec2(0.3, -0.1)}, {}};
   for (Fusion kind : {Fusion::Cells, Fusion::Subpixel})
     for (Method m : {Method::Supremum, Method::Centroid}) {
       auto fusion = makeFusion(kind, rig, CellOptions{});
@@ -329,7 +329,7 @@ TEST(HeadingTrim, EveryTrialWithinTenTimesTheMedianAt5cm) {
 // realized goals alone after 1500 observations.
 TEST(HeadingTrim, PredictedCutsAreRealCuts) {
   const StereoRig rig;
-  PointWorld world{rig, PixelNoise{}, {Vec2(0.1, 0.2), Vec2(-0.2, 0.4), Vec2(0.3, -0.1)}};
+  PointWorld world{rig, PixelNoise{}, {Vec2(0.1, 0.2), Vec2(-0.2, 0.4), Vec2(0.3, -0.1)}, {}};
   int cuts_by_mode[2] = {0, 0};
   double worst_by_mode[2] = {0.0, 0.0};
   for (const bool trim : {false, true}) {

@@ -175,6 +175,29 @@ nlohmann::json worldJson(const World& world) {
   return j;
 }
 
+std::optional<World> worldFromJson(const nlohmann::json& j, std::string* why) {
+  auto fail = [&](const std::string& m) -> std::optional<World> {
+    if (why) *why = "error_world: " + m;
+    return std::nullopt;
+  };
+  if (!j.is_object()) return fail("not an object");
+  World w;
+  if (!j.contains("name") || !j["name"].is_string() || j["name"].get<std::string>().empty())
+    return fail("missing name");
+  w.name = j["name"].get<std::string>();
+  if (!j.contains("seed") || !j["seed"].is_number_unsigned()) return fail("missing or bad seed");
+  w.seed = j["seed"].get<std::uint64_t>();
+  for (const Field& f : fields(w)) {
+    if (!j.contains(f.section) || !j[f.section].is_object() || !j[f.section].contains(f.key) ||
+        !j[f.section][f.key].is_number())
+      return fail(std::string("missing or non-numeric ") + f.section + "." + f.key);
+    *f.value = j[f.section][f.key].get<double>();
+  }
+  std::string bad;
+  if (!w.isValid(&bad)) return fail(bad);
+  return w;
+}
+
 nlohmann::json realizationJson(const WorldRealization& r) {
   const StereoRig& t = r.truth;
   return {{"true_rig",

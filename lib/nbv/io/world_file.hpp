@@ -25,6 +25,9 @@ bool saveWorld(const std::string& path, const World& world, std::string* why);
 /// The world's description: {name, seed, calibration{...}, odometry{...}, sensor{...}} with the
 /// keys of the world file.
 nlohmann::json worldJson(const World& world);
+/// The inverse of worldJson (a study's parameters read back by a merge): every key required,
+/// the world valid; std::nullopt with *why naming the key otherwise.
+std::optional<World> worldFromJson(const nlohmann::json& j, std::string* why);
 /// One scene's draw: the true rig and its errors, the odometry's drift.
 nlohmann::json realizationJson(const WorldRealization& realization);
 

@@ -49,6 +49,11 @@ void recordSets(const FusionMap& fusion, std::size_t n, MethodTrial* out) {
 
 MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Pose2& start,
                       Method method, Fusion fusion_kind, double baseline_step, bool details) {
+  // The estimator and the planner see `pose`, the odometry's; the targets are imaged from
+  // `true_pose`, where the commanded motion really took the rig (the same without a world).
+  std::optional<OdometryExecutor> odometry;
+  if (world.realization && !opt.world.odometryIdeal())
+    odometry.emplace(opt.world.odometry, *world.realization);
   const auto t0 = std::chrono::steady_clock::now();
   PlannerOptions popt = opt.planner;
   popt.baseline_step_m = baseline_step;
@@ -61,11 +66,11 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
   out.fusion = fusion_kind;
   const std::size_t n = world.targets.size();
   std::vector<TargetEstimate> est(n);
-  Pose2 pose = start;
+  Pose2 pose = start, true_pose = start;
   const auto& checkpoints = studyCheckpoints();
   std::size_t next_checkpoint = 0;
-  out.out_of_view += world.observeAndFuse(pose, fusion.get(), &est);
-  out.min_g = minTrueConstraint(world.rig, pose, world.targets);
+  out.out_of_view += world.observeAndFuse(true_pose, pose, fusion.get(), &est);
+  out.min_g = minTrueConstraint(world.imagingRig(), true_pose, world.targets);
   double s = 0.0;
   out.error_on_grid.reserve(256);
   out.error_on_grid.push_back(world.meanError(est));
@@ -79,14 +84,16 @@ MethodTrial runMethod(const StudyOptions& opt, const PointWorld& world, const Po
     const PlanResult plan = planner->plan(pose, est, fusion.get());
     const double travel = (plan.pose.r - pose.r).norm();
     out.max_step_m = std::max(out.max_step_m, travel);
+    true_pose = odometry ? odometry->execute(true_pose, pose, plan.pose) : plan.pose;
     pose = plan.pose;
     s += travel;
-    out.out_of_view += world.observeAndFuse(pose, fusion.get(), &est);
+    out.out_of_view += world.observeAndFuse(true_pose, pose, fusion.get(), &est);
     for (; next_checkpoint + 1 < checkpoints.size() && s >= checkpoints[next_checkpoint].distance_m;
          ++next_checkpoint)
       out.checkpoints.push_back(
           checkpoint(checkpoints[next_checkpoint].label, s, world, *fusion, est));
-    out.min_g = std::min(out.min_g, minTrueConstraint(world.rig, pose, world.targets));
+    out.min_g =
+        std::min(out.min_g, minTrueConstraint(world.imagingRig(), true_pose, world.targets));
     const double err = world.meanError(est);
     while (static_cast<double>(out.error_on_grid.size()) * opt.grid_m <= s)
       out.error_on_grid.push_back(err);
@@ -169,6 +176,8 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "snapshot interval must be >= 1";
   else if (!planner.isValid(&sub))
     msg << sub;
+  else if (!world.isValid(&sub))
+    msg << "world " << world.name << ": " << sub;
   else if (start_distance_m - cluster_radius_m <= planner.rig.fovApexDepth())
     msg << "the cluster must lie in front of the rig at the start";
   else
@@ -187,13 +196,18 @@ double StudyOptions::estimatedBytes(int trial_count) const {
   return static_cast<double>(trial_count) * rows * per_row;
 }
 
+std::optional<WorldRealization> trialWorld(const StudyOptions& opt, int trial) {
+  if (opt.world.isIdeal()) return std::nullopt;
+  return realizeWorld(opt.world, opt.planner.rig, static_cast<std::uint64_t>(trial));
+}
+
 TrialResult runTrial(const StudyOptions& opt, int trial, bool details) {
   TrialResult out;
   out.trial = trial;
   SplitMix64 rng(trialSeed(opt.seed, trial));
   const Vec2 centre = Vec2::Zero();
   const Pose2 start{centre - Vec2(opt.start_distance_m, 0.0), 0.0};
-  PointWorld world{opt.planner.rig, opt.planner.noise, {}};
+  PointWorld world{opt.planner.rig, opt.planner.noise, {}, trialWorld(opt, trial)};
   world.targets = drawTargets(rng, opt.targets, centre, opt.cluster_radius_m, world.rig, start);
   out.targets = world.targets;
   const std::size_t nm = opt.methods.size();

@@ -54,6 +54,9 @@ struct StudyOptions {
   int threads = 0;                ///< 0: all cores
   double grid_m = 1e-3;           ///< error_vs_distance grid (1 mm)
   int snapshot_every = 750;       ///< estimates kept for Fig. 5 every this many observations
+  /// The world's error sources (lib/doc/world.md): each trial draws its true rig and odometry
+  /// drift from it (scene seed = trial index). Ideal: the paper's world, today's outputs.
+  World world;
   bool isValid(std::string* why = nullptr) const;
   /// About the memory (bytes) `trial_count` trials of these options hold until their reports
   /// are written (simulate and --merge keep every trial: the figures and quantiles need them).
@@ -103,6 +106,10 @@ struct TrialResult {
   /// index fusion_index * methods.size() + method_index.
   std::vector<MethodTrial> methods;
 };
+
+/// Trial `trial`'s draw of options.world around the planner's rig (deterministic in the world's
+/// seed and the trial index); std::nullopt for the ideal world.
+std::optional<WorldRealization> trialWorld(const StudyOptions& options, int trial);
 
 /// Runs one trial. The baselines travel, per observation, the farther gradient method's total
 /// distance (with the same fusion) divided by the iterations (Sec. V); without a gradient method,

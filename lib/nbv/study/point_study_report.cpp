@@ -11,6 +11,7 @@
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
+#include "nbv/io/world_file.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 #include "nbv/viz/map.hpp"
 #include "nbv/viz/plot.hpp"
@@ -85,6 +86,7 @@ json parametersJson(const StudyOptions& o) {
       std::any_of(o.fusions.begin(), o.fusions.end(), [](Fusion f) { return f != Fusion::Kalman; });
   if (any_predicting && o.planner.prediction != Prediction::Paper)
     p["prediction"] = toString(o.planner.prediction);
+  if (!o.world.isIdeal()) p["error_world"] = worldJson(o.world);
   return p;
 }
 
@@ -124,6 +126,12 @@ bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
     o->planner.oracle_objective = parseObjective(p.at("oracle_objective")).value();
     o->planner.flow_mode = parseFlowMode(p.value("flow", "paper")).value();
     o->planner.prediction = parsePrediction(p.value("prediction", "paper")).value();
+    o->world = World::ideal();
+    if (p.contains("error_world")) {
+      const auto w = worldFromJson(p["error_world"], why);
+      if (!w) return false;
+      o->world = *w;
+    }
     return true;
   } catch (const std::exception& e) {
     if (why) *why = std::string("bad study parameters: ") + e.what();
@@ -521,6 +529,19 @@ bool writeRawFiles(const std::string& dir, const std::vector<TrialResult>& resul
   return true;
 }
 
+/// trials/world.json: the world of a study that is not ideal and each trial's draw of it (written
+/// only then; the draws follow from the world and the trial index, so a merge writes them again).
+bool writeWorldDraws(const std::string& dir, const StudyOptions& o,
+                     const std::vector<TrialResult>& results, std::string* why) {
+  if (o.world.isIdeal()) return true;
+  json draws = json::array();
+  for (const TrialResult& r : results)
+    if (const auto w = trialWorld(o, r.trial))
+      draws.push_back({{"trial", r.trial}, {"draw", realizationJson(*w)}});
+  const json j{{"world", worldJson(o.world)}, {"trials", draws}};
+  return writeFileAtomic((fs::path(dir) / "trials" / "world.json").string(), j.dump(2) + "\n", why);
+}
+
 }  // namespace
 
 bool writeStudy(const std::string& dir, const StudyOptions& o,
@@ -539,6 +560,7 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
                        params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
+  if (!writeWorldDraws(dir, o, results, why)) return false;
   return writeReports(dir, o, results, wall_seconds, why, stopped_early);
 }
 
