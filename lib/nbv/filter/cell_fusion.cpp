@@ -91,9 +91,71 @@ ConvexPolygon cellPolygon(const StereoRig& rig, const Pose2& pose, double u_left
   return poly;
 }
 
+CellConstraints sharedCellConstraints(const StereoRig& rig, const Pose2& pose, const Mat2& R,
+                                      double u_left, double u_right, double m, const Mat2& C,
+                                      double max_range_m, const Vec2& origin) {
+  const double f = rig.focal_px, hb = 0.5 * rig.baseline_m, cx = rig.cx;
+  const double iL = std::floor(u_left), iR = std::floor(u_right);
+  const double L0 = iL - m, L1 = iL + 1.0 + m, R0 = iR - m, R1 = iR + 1.0 + m;
+  // (C2): h(n) = max over the widened pixel square of n.u, plus the ellipse's support.
+  auto support = [&](double a, double c) {
+    const double square = (a > 0 ? a * L1 : a * L0) + (c > 0 ? c * R1 : c * R0);
+    const double e = a * a * C(0, 0) + 2.0 * a * c * C(0, 1) + c * c * C(1, 1);
+    return square + std::sqrt(std::max(e, 0.0));
+  };
+  static constexpr double kDirs[8][2] = {{-1, 0}, {1, 0},   {0, -1}, {0, 1},
+                                         {1, 1},  {-1, -1}, {1, -1}, {-1, 1}};
+  CellConstraints out;
+  out.count = 0;
+  for (const auto& d : kDirs) {
+    const double a = d[0], c = d[1];
+    out.planes[out.count++] = toGlobal(pose, R, Vec2(f * (a + c), (a + c) * cx - support(a, c)),
+                                       -f * hb * (a - c), origin);
+  }
+  const double d_max = support(1, -1), d_min = -support(-1, 1);
+  out.z_near = d_max > 0.0 ? 2.0 * f * hb / d_max : 0.0;
+  if (d_min > 0.0) {
+    out.z_far = 2.0 * f * hb / d_min;
+  } else {
+    out.z_far = max_range_m;
+    out.far_bounded = true;
+    out.planes[out.count++] = toGlobal(pose, R, Vec2(0.0, 1.0), max_range_m, origin);
+  }
+  return out;
+}
+
+ConvexPolygon sharedCellPolygon(const StereoRig& rig, const Pose2& pose, double u_left,
+                                double u_right, double margin_px, const Mat2& C, double max_range_m,
+                                const Vec2& origin) {
+  const CellConstraints c = sharedCellConstraints(rig, pose, pose.R_CtoG(), u_left, u_right,
+                                                  margin_px, C, max_range_m, origin);
+  if (!(c.z_near > 0.0) || !(c.z_far > c.z_near)) return ConvexPolygon();
+  const double f = rig.focal_px, b = rig.baseline_m;
+  // The left wedge's columns (planes 0 and 1) between the near and far depths, cut by the rest.
+  const double iL = std::floor(u_left);
+  const double l0 = iL - margin_px - std::sqrt(C(0, 0)) - rig.cx;
+  const double l1 = iL + 1.0 + margin_px + std::sqrt(C(0, 0)) - rig.cx;
+  auto at = [&](double z, double l) {
+    return Vec2(pose.toGlobal(Vec2(z * l / f - 0.5 * b, z)) - origin);
+  };
+  ConvexPolygon poly({at(c.z_near, l0), at(c.z_near, l1), at(c.z_far, l1), at(c.z_far, l0)});
+  for (int i = 2; i < c.count && !poly.empty(); ++i) poly.clip(c.planes[i], kMergeTol);
+  return poly;
+}
+
+ConvexPolygon CellFusion::recordPolygon(const Target& t, const Record& r) const {
+  if (r.shared)
+    return sharedCellPolygon(rig_, r.pose, r.u_left, r.u_right, t.margin_px, r.C, opt_.max_range_m,
+                             t.origin);
+  return cellPolygon(rig_, r.pose, r.u_left, r.u_right, t.margin_px, opt_.max_range_m, t.origin);
+}
+
 bool CellFusion::cut(Target& t, const Record& r, ConvexPolygon* poly) const {
   const CellConstraints c =
-      cellConstraints(rig_, r.pose, r.u_left, r.u_right, t.margin_px, opt_.max_range_m, t.origin);
+      r.shared ? sharedCellConstraints(rig_, r.pose, r.pose.R_CtoG(), r.u_left, r.u_right,
+                                       t.margin_px, r.C, opt_.max_range_m, t.origin)
+               : cellConstraints(rig_, r.pose, r.u_left, r.u_right, t.margin_px, opt_.max_range_m,
+                                 t.origin);
   for (int i = 0; i < c.count; ++i) {
     poly->clip(c.planes[i], kMergeTol);
     if (poly->empty()) return false;
@@ -105,8 +167,7 @@ int CellFusion::rebuild(Target& t) const {
   // Greedy, in both orders: newest first and oldest first; each cell that would empty the set
   // is skipped. The order that keeps more cells wins (a single outlier, old or new, is dropped).
   auto greedy = [&](auto first, auto last, ConvexPolygon* out) {
-    ConvexPolygon poly = cellPolygon(rig_, first->pose, first->u_left, first->u_right, t.margin_px,
-                                     opt_.max_range_m, t.origin);
+    ConvexPolygon poly = recordPolygon(t, *first);
     int kept = poly.empty() ? 0 : 1;
     for (auto it = std::next(first); it != last && !poly.empty(); ++it) {
       ConvexPolygon trial = poly;
@@ -137,20 +198,32 @@ const Mat2& CellFusion::rotationOf(const Pose2& pose) {
 const TargetEstimate& CellFusion::update(int id, const Observation& obs) {
   auto [it, is_new] = targets_.try_emplace(id);
   Target& t = it->second;
-  const Record rec{obs.pose, obs.m.u_left, obs.m.u_right};
+  Record rec{obs.pose, obs.m.u_left, obs.m.u_right};
+  if (shared_ && obs.shared) {
+    // (C2): C = k^2 H Sigma_c H^T, the k-sigma ellipse of the shared column shift.
+    const double k = shared_errors_.cell_sigma;
+    rec.shared = true;
+    rec.C = k * k * sharedCovariance(obs.H_shared, shared_var_);
+    rec.C = 0.5 * (rec.C + rec.C.transpose());
+    t.shared = true;
+    t.C = rec.C;
+  }
   TargetEstimate& est = estimates_[id];
   bool changed = true;
-  const CellConstraints c = cellConstraints(rig_, rec.pose, rotationOf(rec.pose), rec.u_left,
-                                            rec.u_right, is_new ? opt_.margin_px : t.margin_px,
-                                            opt_.max_range_m, is_new ? obs.m.x_G : t.origin);
+  const double margin = is_new ? opt_.margin_px : t.margin_px;
+  const Vec2& origin = is_new ? obs.m.x_G : t.origin;
+  const CellConstraints c =
+      rec.shared ? sharedCellConstraints(rig_, rec.pose, rotationOf(rec.pose), rec.u_left,
+                                         rec.u_right, margin, rec.C, opt_.max_range_m, origin)
+                 : cellConstraints(rig_, rec.pose, rotationOf(rec.pose), rec.u_left, rec.u_right,
+                                   margin, opt_.max_range_m, origin);
   if (c.far_bounded) ++t.far_bounded;
   t.history.push_back(rec);
   if (static_cast<int>(t.history.size()) > opt_.history) t.history.pop_front();
   if (is_new) {
     t.origin = obs.m.x_G;
     t.margin_px = opt_.margin_px;
-    t.poly = cellPolygon(rig_, rec.pose, rec.u_left, rec.u_right, t.margin_px, opt_.max_range_m,
-                         t.origin);
+    t.poly = recordPolygon(t, rec);
   } else {
     changed = false;
     for (int i = 0; i < c.count && !t.poly.empty(); ++i)
@@ -227,9 +300,13 @@ std::optional<Mat2> CellFusion::predictCovarianceAt(int id, const Pose2& pose,
     strip = t.poly;
     for (int k = 0; k < 2 && !strip.empty(); ++k) strip.clip(cl.planes[k], kMergeTol);
     if (strip.empty()) continue;
-    if (t.margin_px > 0.0) {
+    const bool widen = t.margin_px > 0.0 || t.shared;
+    if (widen) {
       const CellConstraints clw =
-          cellConstraints(rig_, pose, R, uL, iR0 + 0.5, t.margin_px, opt_.max_range_m, t.origin);
+          t.shared ? sharedCellConstraints(rig_, pose, R, uL, iR0 + 0.5, t.margin_px, t.C,
+                                           opt_.max_range_m, t.origin)
+                   : cellConstraints(rig_, pose, R, uL, iR0 + 0.5, t.margin_px, opt_.max_range_m,
+                                     t.origin);
       post_strip = t.poly;
       for (int k = 0; k < 2 && !post_strip.empty(); ++k) post_strip.clip(clw.planes[k], kMergeTol);
     }
@@ -243,9 +320,12 @@ std::optional<Mat2> CellFusion::predictCovarianceAt(int id, const Pose2& pose,
       if (piece.empty()) continue;
       const double w = piece.area() / area;
       if (!(w > 0.0)) continue;
-      if (t.margin_px > 0.0) {
+      if (widen) {
         const CellConstraints cw =
-            cellConstraints(rig_, pose, R, uL, uR, t.margin_px, opt_.max_range_m, t.origin);
+            t.shared
+                ? sharedCellConstraints(rig_, pose, R, uL, uR, t.margin_px, t.C, opt_.max_range_m,
+                                        t.origin)
+                : cellConstraints(rig_, pose, R, uL, uR, t.margin_px, opt_.max_range_m, t.origin);
         post = post_strip;
         for (int k = 2; k < cw.count && !post.empty(); ++k) post.clip(cw.planes[k], kMergeTol);
       } else {

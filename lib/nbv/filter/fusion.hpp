@@ -13,6 +13,7 @@
 
 #include "nbv/filter/target_estimate.hpp"
 #include "nbv/stereo/detector_noise.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -34,6 +35,10 @@ struct Observation {
   /// Frame number (increasing per target; the sub-pixel fusion's noise decorrelates over the
   /// gap). -1: one frame after the target's previous observation.
   int frame = -1;
+  /// With shared errors (FusionMap::setSharedErrors): H = d(u_L, u_R)/dc of this observation
+  /// (columnSensitivity), used only when `shared` is true.
+  bool shared = false;
+  SharedJacobian H_shared = SharedJacobian::Zero();
 };
 
 /// The set of a set-membership fusion, in global coordinates.
@@ -99,8 +104,34 @@ class FusionMap {
                                                   const Mat2& /*R_CtoG*/) const {
     return predictCovariance(id, pose);
   }
+  /// Considers the shared errors (stereo/shared_errors.hpp) from now on: observations with
+  /// `shared` set carry their H, and every estimate's covariance is P + S Sigma_c S^T. Without
+  /// a call (or with none active) the fusion is today's, bit for bit.
+  void setSharedErrors(const SharedErrors& shared, const StereoRig& rig) {
+    shared_rig_ = rig;
+    shared_ = shared.active();
+    shared_errors_ = shared;
+    shared_var_ = shared.variances();
+  }
+  bool considersShared() const { return shared_; }
+  /// The odometry pose's sensitivity at `pose`, the pose of the latest observations: the
+  /// predictions from a candidate pose advance it by the step to the candidate.
+  void setPoseSensitivity(const Pose2& pose, const PoseSensitivity& G) {
+    sens_pose_ = pose;
+    sens_ = G;
+  }
 
  protected:
+  /// H of a candidate view of the global point x from `pose` (R its rotation); false when x is
+  /// not in front of it.
+  bool candidateSensitivity(const Pose2& pose, const Mat2& R, const Vec2& x,
+                            SharedJacobian* H) const;
+  bool shared_ = false;
+  StereoRig shared_rig_;
+  SharedErrors shared_errors_;
+  SharedVec shared_var_ = SharedVec::Zero();
+  Pose2 sens_pose_;
+  PoseSensitivity sens_;
   std::map<int, TargetEstimate> estimates_;
   int rejected_ = 0;
   std::string last_rejection_;
@@ -109,6 +140,14 @@ class FusionMap {
 /// The paper's filter: eq. (3)-(6) on (x_G, U_G), exactly as fuse(). Its prediction is eq. (8):
 /// (U^-1 + (R U_cam(p) R^T)^-1)^-1 with U_cam of eq. (7) at the estimate's camera-frame position
 /// p, for the rig and pixel noise it was made with.
+///
+/// With shared errors (K1, K2 of lib/doc/fusions.md) it keeps per target the pixel-noise
+/// covariance P (eq. 3-6 as above) and the sensitivity S = d x_hat / dc (2 x kSharedParams):
+///   first observation:  P = U_G,  S = J_c;   then, with W = P (P + U_G)^-1,
+///   S <- (I - W) S + W J_c,   J_c = R J_p_x H (the measurement's position sensitivity),   (K1)
+/// and reports U = P + S Sigma_c S^T. The prediction is eq. (8) for P and (K1) with J_c of the
+/// candidate view at the estimate (the odometry's G advanced to the candidate):             (K2)
+///   U+ = (P^-1 + U_m^-1)^-1 + S+ Sigma_c S+^T.
 class KalmanFusion final : public FusionMap {
  public:
   KalmanFusion() = default;
@@ -118,8 +157,13 @@ class KalmanFusion final : public FusionMap {
   std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override;
 
  private:
+  struct Shared {
+    Mat2 P = Mat2::Zero();
+    SharedJacobian S = SharedJacobian::Zero();
+  };
   StereoRig rig_;
   PixelNoise noise_;
+  std::map<int, Shared> shared_state_;
 };
 
 /// Normalized estimation error squared, e^T P^-1 e (2 DOF: chi-square mean 2, 97.5% bound

@@ -82,6 +82,7 @@ bool SubpixelFusion::initialize(Track* t, const Pose2& pose, const Vec2& z,
   t->P(2, 2) = sb2;
   t->P.block<2, 2>(3, 3) = sc2.asDiagonal();
   t->P.block<3, 2>(2, 0) = t->P.block<2, 3>(0, 2).transpose();
+  t->S.setZero();
   return true;
 }
 
@@ -96,6 +97,7 @@ void SubpixelFusion::predict(Track* t, double steps) const {
     t->P.row(i) *= a;
     t->P.col(i) *= a;
     t->P(i, i) += sd[j] * sd[j] * (1.0 - a * a);
+    if (shared_) t->S.row(i) *= a;  // S <- F S
   }
 }
 
@@ -134,7 +136,8 @@ SubpixelFusion::Cov SubpixelFusion::joseph(const Cov& P, const Eigen::Matrix<dou
   return 0.5 * (Pn + Pn.transpose());
 }
 
-bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const {
+bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why,
+                             const SharedJacobian* H_c) const {
   using Mat25 = Eigen::Matrix<double, 2, 5>;
   using Mat52 = Eigen::Matrix<double, 5, 2>;
   const State s_prior = t->s;
@@ -162,10 +165,12 @@ bool SubpixelFusion::correct(Track* t, const Pose2& pose, const Vec2& z, std::st
   // Joseph form with the last linearization.
   t->s = s;
   t->P = joseph(P, H, K);
+  if (H_c) t->S = (Cov::Identity() - K * H) * t->S + K * *H_c;  // (S5)
   return true;
 }
 
-std::optional<Mat2> SubpixelFusion::predictCovariance(int id, const Pose2& pose) const {
+std::optional<Mat2> SubpixelFusion::predictCovariance(int id, const Pose2& pose,
+                                                      const SharedJacobian* H_c) const {
   const auto it = tracks_.find(id);
   if (it == tracks_.end()) return std::nullopt;
   Track t = it->second;
@@ -176,11 +181,20 @@ std::optional<Mat2> SubpixelFusion::predictCovariance(int id, const Pose2& pose)
   Eigen::Matrix<double, 2, 5> H;
   if (!linearize(t.s, pose, &H, nullptr)) return std::nullopt;
   // (S4)
-  return Mat2(joseph(t.P, H, gain(t.P, H)).topLeftCorner<2, 2>());
+  const Eigen::Matrix<double, 5, 2> K = gain(t.P, H);
+  const Mat2 P = joseph(t.P, H, K).topLeftCorner<2, 2>();
+  if (!shared_ || !H_c) return P;
+  // (S5) at the candidate.
+  const Eigen::Matrix<double, 2, kSharedParams> Sx =
+      ((Cov::Identity() - K * H) * t.S + K * *H_c).topRows<2>();
+  const Mat2 U = P + sharedCovariance(Sx, shared_var_);
+  return Mat2(0.5 * (U + U.transpose()));
 }
 
 const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pose, double u_left,
-                                             double u_right, std::string* why) {
+                                             double u_right, std::string* why,
+                                             const SharedJacobian* H_c) {
+  if (!shared_) H_c = nullptr;
   if (!std::isfinite(u_left) || !std::isfinite(u_right) || !pose.r.allFinite() ||
       !std::isfinite(pose.theta)) {
     setWhy(why, "target " + std::to_string(id) + ": observation not finite");
@@ -191,6 +205,11 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
   if (it == tracks_.end()) {
     Track t;
     if (!initialize(&t, pose, z, why)) return nullptr;
+    if (H_c) {
+      Mat2 J_p_x;
+      triangulate(rig_, z.x() - rig_.cx, z.y() - rig_.cx, &J_p_x);
+      t.S.topRows<2>() = pose.R_CtoG() * J_p_x * *H_c;  // (S5) at (S3)
+    }
     t.last_frame = frame;
     t.last_pose = pose;
     it = tracks_.emplace(id, t).first;
@@ -208,7 +227,7 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
         imageChangePx(rig_, t.last_pose, pose, t.s.head<2>(), noise_.clock_half_size_m);
     // A target behind either pose has no image to compare: count the frames.
     predict(&t, change ? noise_.steps(*change, frames) : static_cast<double>(frames));
-    if (!correct(&t, pose, z, why)) return nullptr;
+    if (!correct(&t, pose, z, why, H_c)) return nullptr;
     t.last_frame = frame;
     t.last_pose = pose;
     it->second = t;
@@ -216,15 +235,21 @@ const TargetEstimate* SubpixelFusion::update(int id, int frame, const Pose2& pos
   TargetEstimate& e = estimates_[id];
   e.mean = it->second.s.head<2>();
   e.cov = it->second.P.topLeftCorner<2, 2>();
+  if (shared_) {
+    const Mat2 C = sharedCovariance(it->second.S.topRows<2>(), shared_var_);
+    e.cov_shared = 0.5 * (C + C.transpose());
+    e.cov += e.cov_shared;
+  }
   ++e.updates;
   return &e;
 }
 
 const TargetEstimate* SubpixelFusion::update(int id, const Pose2& pose, double u_left,
-                                             double u_right, std::string* why) {
+                                             double u_right, std::string* why,
+                                             const SharedJacobian* H_c) {
   auto it = tracks_.find(id);
   const int frame = it == tracks_.end() ? 0 : it->second.last_frame + 1;
-  return update(id, frame, pose, u_left, u_right, why);
+  return update(id, frame, pose, u_left, u_right, why, H_c);
 }
 
 const TargetEstimate* SubpixelFusion::find(int id) const {
@@ -242,11 +267,24 @@ const SubpixelFusion::Cov* SubpixelFusion::stateCovariance(int id) const {
   return it == tracks_.end() ? nullptr : &it->second.P;
 }
 
+std::optional<Mat2> SubpixelFusionMap::predictCovariance(int id, const Pose2& pose) const {
+  if (!shared_) return fusion_.predictCovariance(id, pose);
+  const TargetEstimate* e = fusion_.find(id);
+  SharedJacobian H;
+  if (!e || !candidateSensitivity(pose, pose.R_CtoG(), e->mean, &H)) return std::nullopt;
+  return fusion_.predictCovariance(id, pose, &H);
+}
+
 const TargetEstimate& SubpixelFusionMap::update(int id, const Observation& obs) {
   std::string why;
+  if (shared_ && !considering_) {
+    fusion_.considerShared(shared_var_);
+    considering_ = true;
+  }
+  const SharedJacobian* H = shared_ && obs.shared ? &obs.H_shared : nullptr;
   const TargetEstimate* e =
-      obs.frame < 0 ? fusion_.update(id, obs.pose, obs.m.u_left, obs.m.u_right, &why)
-                    : fusion_.update(id, obs.frame, obs.pose, obs.m.u_left, obs.m.u_right, &why);
+      obs.frame < 0 ? fusion_.update(id, obs.pose, obs.m.u_left, obs.m.u_right, &why, H)
+                    : fusion_.update(id, obs.frame, obs.pose, obs.m.u_left, obs.m.u_right, &why, H);
   if (!e) {
     ++rejected_;
     last_rejection_ = why;

@@ -44,6 +44,16 @@
 // so a view whose image barely differs from the last one is worth little: its correlated noise
 // states beta, c_e are already known and the new columns carry only the white part's news.
 //
+// Shared errors (lib/doc/fusions.md, "Shared errors"; stereo/shared_errors.hpp), a Schmidt
+// consider treatment: the shared parameters c ~ N(0, Sigma_c) enter the measurement as
+// z = h(s) + H_c c + ..., with H_c = d(u_L, u_R)/dc of the observation. They are not estimated;
+// the sensitivity of the state's error to them, S = d(s_hat - s)/dc (5 x kSharedParams), follows
+//   initialization (S3):  S_x = A H_c,  S_beta = S_c = 0,
+//   prediction:           S <- F S,
+//   update (S2):          S <- (I - K H) S + K H_c   (the last iterate's K and H),        (S5)
+// and the reported covariance is P_xx + S_x Sigma_c S_x^T. The prediction (S4) adds the same
+// with K of the candidate view and H_c of the candidate at the estimate.
+//
 // Cost: fixed-size 5x5 algebra, a few iterations per observation: O(1), no growing batch.
 #pragma once
 
@@ -97,16 +107,25 @@ class SubpixelFusion {
   /// or nullptr with *why (the estimate, if any, unchanged) when the observation cannot be used:
   /// a value not finite, a frame not after the target's previous one, a first observation with
   /// disparity <= 0, or a target behind the rig.
+  /// H_c (optional): the observation's shared sensitivity, considered when considerShared was
+  /// called with an active variance (S5).
   const TargetEstimate* update(int id, int frame, const Pose2& pose, double u_left, double u_right,
-                               std::string* why = nullptr);
+                               std::string* why = nullptr, const SharedJacobian* H_c = nullptr);
   /// As above with the frame one after the target's previous observation.
   const TargetEstimate* update(int id, const Pose2& pose, double u_left, double u_right,
-                               std::string* why = nullptr);
+                               std::string* why = nullptr, const SharedJacobian* H_c = nullptr);
 
   const TargetEstimate* find(int id) const;
   /// (S4): the position covariance target `id` would have after one more observation (the next
   /// frame) from `pose`. std::nullopt when the target is unseen or not in front of the rig.
-  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const;
+  /// With H_c (the candidate's shared sensitivity at the estimate) the consider part of (S5).
+  std::optional<Mat2> predictCovariance(int id, const Pose2& pose,
+                                        const SharedJacobian* H_c = nullptr) const;
+  /// Considers the shared errors of variances diag(Sigma_c) (S5).
+  void considerShared(const SharedVec& variances) {
+    shared_ = true;
+    shared_var_ = variances;
+  }
   const std::map<int, TargetEstimate>& estimates() const { return estimates_; }
   /// The full state and covariance of a target (nullptr when unseen), for diagnostics.
   const State* state(int id) const;
@@ -122,9 +141,11 @@ class SubpixelFusion {
     Cov P = Cov::Zero();
     int last_frame = 0;
     Pose2 last_pose;  ///< the rig's pose at the previous observation
+    Eigen::Matrix<double, 5, kSharedParams> S = Eigen::Matrix<double, 5, kSharedParams>::Zero();
   };
   bool initialize(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
-  bool correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why) const;
+  bool correct(Track* t, const Pose2& pose, const Vec2& z, std::string* why,
+               const SharedJacobian* H_c) const;
   void predict(Track* t, double steps) const;
   /// H of (S1) at the state s seen from pose; false when s is not in front of the rig.
   bool linearize(const State& s, const Pose2& pose, Eigen::Matrix<double, 2, 5>* H, Vec2* h) const;
@@ -140,6 +161,8 @@ class SubpixelFusion {
   SubpixelOptions opt_;
   std::map<int, Track> tracks_;
   std::map<int, TargetEstimate> estimates_;
+  bool shared_ = false;
+  SharedVec shared_var_ = SharedVec::Zero();
 };
 
 /// SubpixelFusion behind the FusionMap interface (Fusion::Subpixel): each Observation's frame
@@ -152,13 +175,12 @@ class SubpixelFusionMap final : public FusionMap {
       : fusion_(rig, noise, options) {}
   Fusion kind() const override { return Fusion::Subpixel; }
   const TargetEstimate& update(int id, const Observation& obs) override;
-  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override {
-    return fusion_.predictCovariance(id, pose);
-  }
+  std::optional<Mat2> predictCovariance(int id, const Pose2& pose) const override;
   const SubpixelFusion& fusion() const { return fusion_; }
 
  private:
   SubpixelFusion fusion_;
+  bool considering_ = false;  ///< fusion_ told of the shared errors
 };
 
 }  // namespace nbv

@@ -15,6 +15,9 @@ struct TargetEstimate {
   Vec2 mean = Vec2::Zero();  ///< x_hat_{i,k|k}, metres
   Mat2 cov = Mat2::Zero();   ///< U_{i,k|k}, m^2, symmetric positive definite
   int updates = 0;           ///< measurements fused so far
+  /// The part of cov the shared errors make, S Sigma_c S^T (stereo/shared_errors.hpp): cov minus
+  /// it is the pixel noise's part. Zero when the fusion considers no shared error.
+  Mat2 cov_shared = Mat2::Zero();
 };
 
 /// Eq. (3)-(6) for a fixed target (prediction = previous estimate):

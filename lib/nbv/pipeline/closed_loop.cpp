@@ -132,6 +132,13 @@ SessionOptions sceneSessionOptions(const RunOptions& opt) {
     ids.push_back(t.id);
   }
   so.known_ids = ids;
+  // The rule of lib/doc/fusions.md ("Shared errors: where the uncertainty comes from"): in a
+  // rendered world the world draws the true rig and odometry, so the fusions consider the world's
+  // stated deviations; the ideal world has none and its session is today's, bit for bit.
+  if (!so.shared.active() && !opt.world.isIdeal()) {
+    so.shared = sharedErrorsOf(opt.world);
+    so.shared_source = "world " + opt.world.name;
+  }
   return so;
 }
 

@@ -62,6 +62,14 @@ bool SessionOptions::isValid(std::string* why) const {
   if (!rig.isValid(why) || !detector.isValid(why)) return false;
   if (!cells.isValid(why)) return false;
   if (!checkFusionPixels(fusion, pixels, why)) return false;
+  if (!shared.calibration.isValid("calibration_sd.", why)) return false;
+  if (!(std::isfinite(shared.cell_sigma) && shared.cell_sigma > 0.0) ||
+      !(std::isfinite(shared.odometry.scale_drift) && shared.odometry.scale_drift >= 0.0) ||
+      !(std::isfinite(shared.odometry.heading_drift_deg_per_m) &&
+        shared.odometry.heading_drift_deg_per_m >= 0.0)) {
+    *why = "the shared errors' cell_sigma must be > 0 and the odometry deviations >= 0";
+    return false;
+  }
   std::string noise_why;
   if (!detector_noise.isValid(&noise_why)) {
     *why = detector_noise_source + ": " + noise_why;
@@ -95,6 +103,7 @@ std::unique_ptr<Session> Session::create(const SessionOptions& options, std::str
     if (f == options.fusion) s->active_ = s->fusions_.size();
     s->fusions_.push_back(
         makeFusion(f, options.rig, options.cells, options.detector_noise, options.noise));
+    if (options.shared.active()) s->fusions_.back()->setSharedErrors(options.shared, options.rig);
   }
   std::error_code ec;
   fs::create_directories(options.out_dir, ec);
@@ -208,14 +217,27 @@ std::vector<TargetEstimate> Session::fuse(int frame, const Pose2& pose,
   for (const Rejection& r : rep->result.rejections) ++rejected_[toString(r.reason)];
   if (rep->result.measurements.empty()) ++frames_without_detections_;
   if (last_pose_) distance_ += (pose.r - last_pose_->r).norm();
+  const bool shared = opt_.shared.active();
+  const bool odometry = shared && !opt_.shared.odometry.isZero();
+  if (odometry && last_pose_) pose_sensitivity_.advance(*last_pose_, pose);
   last_pose_ = pose;
   path_.push_back(pose);
   ++frames_;
   // Every fusion on the same observations; the estimate of the one in use after each.
   std::vector<TargetEstimate> fused;
   fused.reserve(rep->result.measurements.size());
+  const Mat2 R = shared ? pose.R_CtoG() : Mat2::Identity();
+  if (odometry)
+    for (auto& fm : fusions_) fm->setPoseSensitivity(pose, pose_sensitivity_);
   for (const TagMeasurement& m : rep->result.measurements) {
-    const Observation obs{pose, m.m, frame};
+    Observation obs{pose, m.m, frame};
+    if (shared) {
+      // The shared errors' column sensitivity of this observation (stereo/shared_errors.hpp).
+      const double row = 0.5 * (m.left.centre.y + m.right.centre.y);
+      obs.shared = true;
+      obs.H_shared = columnSensitivity(opt_.rig, R, m.m.p_cam, m.m.u_left, m.m.u_right, row,
+                                       odometry ? &pose_sensitivity_ : nullptr);
+    }
     for (std::size_t f = 0; f < fusions_.size(); ++f)
       if (f != active_) fusions_[f]->update(m.id, obs);
     fused.push_back(fusions_[active_]->update(m.id, obs));
@@ -339,6 +361,23 @@ json detectorNoiseJson(const SessionOptions& o) {
           {"clock_half_size_m", dn.clock_half_size_m}};
 }
 
+/// summary.json's "shared_errors": what the fusions considered and where it came from.
+json sharedErrorsJson(const SessionOptions& o) {
+  const CalibrationUncertainty& c = o.shared.calibration;
+  return {{"source", o.shared_source},
+          {"calibration_sd",
+           {{"baseline_rel", c.baseline_rel},
+            {"focal_rel", c.focal_rel},
+            {"principal_point_px", c.principal_point_px},
+            {"vertical_misalignment_px", c.vertical_misalignment_px},
+            {"horizontal_misalignment_px", c.horizontal_misalignment_px},
+            {"residual_distortion_px", c.residual_distortion_px}}},
+          {"odometry_sd",
+           {{"scale_drift", o.shared.odometry.scale_drift},
+            {"heading_drift_deg_per_m", o.shared.odometry.heading_drift_deg_per_m}}},
+          {"cell_sigma", o.shared.cell_sigma}};
+}
+
 /// Per target, the fusion in use: estimate, covariance, trace, updates and (with truth) the
 /// error.
 json targetsJson(const std::map<int, TargetEstimate>& estimates, const std::map<int, Vec2>& truth) {
@@ -360,8 +399,8 @@ json targetsJson(const std::map<int, TargetEstimate>& estimates, const std::map<
 
 /// The sums over one fusion's targets with truth behind its means in summary.json.
 struct FusionTally {
-  double err_sum = 0, q = 0, area = 0, above = 0, sqrt_trace = 0;
-  int n = 0, nq = 0, nsets = 0, inside = 0, recoveries = 0;
+  double err_sum = 0, q = 0, area = 0, above = 0, sqrt_trace = 0, sqrt_trace_shared = 0;
+  int n = 0, nq = 0, nsets = 0, inside = 0, recoveries = 0, inside95 = 0;
 
   /// One target of the fusion: estimate, covariance, error, NEES and (sets) area, vertices,
   /// contains_truth, empty-set recoveries; truth may be null.
@@ -388,8 +427,10 @@ struct FusionTally {
     if (!std::isnan(v)) {
       q += v;
       above += v > kNeesBound ? 1 : 0;
+      inside95 += v <= kNees95 ? 1 : 0;
       ++nq;
     }
+    sqrt_trace_shared += std::sqrt(std::max(e.cov_shared.trace(), 0.0));
     if (set) {
       const bool in = set->contains(*truth);
       t["contains_truth"] = in;
@@ -401,13 +442,18 @@ struct FusionTally {
   }
 
   /// The means over the targets with truth (NaN-free: null where there is none).
-  json means(Fusion kind, int rejected, double margin_px) const {
+  json means(Fusion kind, int rejected, double margin_px, bool shared) const {
     json m{{"targets_with_truth", n},
            {"mean_error_m", n ? json(err_sum / n) : json(nullptr)},
            {"mean_sqrt_trace_m", n ? json(sqrt_trace / n) : json(nullptr)},
            {"mean_nees", nq ? json(q / nq) : json(nullptr)},
            {"frac_nees_above_7.38", nq ? json(above / nq) : json(nullptr)}};
     if (kind == Fusion::Subpixel) m["rejected_observations"] = rejected;
+    if (shared) {
+      // Only with shared errors, so that a session without them writes today's summary.
+      m["frac_inside_95"] = nq ? json(static_cast<double>(inside95) / nq) : json(nullptr);
+      m["mean_sqrt_trace_shared_m"] = n ? json(sqrt_trace_shared / n) : json(nullptr);
+    }
     if (kind == Fusion::Cells) {
       m["frac_contains_truth"] = nsets ? json(static_cast<double>(inside) / nsets) : json(nullptr);
       m["mean_area_m2"] = nsets ? json(area / nsets) : json(nullptr);
@@ -444,8 +490,10 @@ bool Session::finish(const nlohmann::json& extra, std::string* why) {
       targets[std::to_string(id)]["fusions"][name] =
           tally.target(e, fm->setOf(id), tr != opt_.truth.end() ? &tr->second : nullptr);
     }
-    fusion_means[name] = tally.means(fm->kind(), fm->rejected(), opt_.cells.margin_px);
+    fusion_means[name] =
+        tally.means(fm->kind(), fm->rejected(), opt_.cells.margin_px, opt_.shared.active());
   }
+  if (opt_.shared.active()) s["shared_errors"] = sharedErrorsJson(opt_);
   s["fusion_means"] = fusion_means;
   s["targets"] = targets;
   json rej = json::object();

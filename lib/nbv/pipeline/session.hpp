@@ -56,6 +56,12 @@ struct SessionOptions {
     o.flow.rho = defaultRho(Fusion::Subpixel);
     return o;
   }();
+  /// The errors shared by every frame and tag (calibration, odometry drift) every fusion
+  /// considers (stereo/shared_errors.hpp, lib/doc/fusions.md "Shared errors"); none by default,
+  /// which is today's session bit for bit. `shared_source` says where they came from
+  /// (summary.json's shared_errors.source).
+  SharedErrors shared;
+  std::string shared_source;
   std::optional<std::vector<int>> known_ids;  ///< tag ids of the scene, when known
   std::map<int, Vec2> truth;                  ///< ground truth per tag id (may be empty)
   std::string out_dir;
@@ -180,6 +186,7 @@ class Session {
   std::map<std::string, int> rejected_;
   double distance_ = 0;
   std::optional<Pose2> last_pose_;
+  PoseSensitivity pose_sensitivity_;  ///< the odometry pose's G (with shared odometry errors)
   std::vector<Pose2> path_;
   double min_g_ = 1e300;
   std::optional<std::int64_t> timestamp_ns_;

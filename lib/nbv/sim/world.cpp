@@ -122,6 +122,20 @@ bool World::isValid(std::string* why) const {
   return false;
 }
 
+SharedErrors sharedErrorsOf(const World& world) {
+  SharedErrors s;
+  const CalibrationErrors& c = world.calibration;
+  s.calibration.baseline_rel = c.baseline_rel_sd;
+  s.calibration.focal_rel = c.focal_rel_sd;
+  s.calibration.principal_point_px = c.principal_point_sd_px;
+  s.calibration.vertical_misalignment_px = c.vertical_misalignment_sd_px;
+  s.calibration.horizontal_misalignment_px = c.horizontal_misalignment_sd_px;
+  s.calibration.residual_distortion_px = c.residual_distortion_sd_px;
+  s.odometry.scale_drift = world.odometry.scale_drift_sd;
+  s.odometry.heading_drift_deg_per_m = world.odometry.heading_drift_sd_deg_per_m;
+  return s;
+}
+
 double cornerDisplacementPx(const StereoRig& rig, double k1) {
   const double rx = std::max(rig.cx, rig.image_width - rig.cx) / rig.focal_px;
   const double ry = std::max(rig.cy, rig.image_height - rig.cy) / rig.focal_px;

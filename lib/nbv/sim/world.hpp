@@ -13,6 +13,7 @@
 
 #include "nbv/geometry/pose2.hpp"
 #include "nbv/sim/split_mix64.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -79,6 +80,11 @@ struct World {
   /// naming the key as the world file spells it ("calibration.baseline_rel_sd must be ...").
   bool isValid(std::string* why = nullptr) const;
 };
+
+/// What an estimator in `world` considers (stereo/shared_errors.hpp): its calibration deviations
+/// and its odometry's drift deviations, as stated (the per-step odometry noise is not a shared
+/// error). None for a world without calibration and odometry errors.
+SharedErrors sharedErrorsOf(const World& world);
 
 /// The rig's errors one scene draws.
 struct RigErrors {
