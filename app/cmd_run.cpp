@@ -37,10 +37,12 @@ int runRun(const RunArgs& a) {
   if (!scene && a.scene.empty())
     why += " (the default scene: give --scene, or set NBV_DATA to nbv's data folder)";
   if (!scene) return fail("run", why);
+  std::optional<CalibrationUncertainty> rig_sd;
   if (!a.rig.empty()) {
     const auto rf = loadRigFile(a.rig, &why);
     if (!rf) return fail("run", why);
     scene->rig = rf->rig;
+    rig_sd = rf->calibration_sd;
   }
   RunOptions opt;
   opt.scene = *scene;
@@ -69,6 +71,17 @@ int runRun(const RunArgs& a) {
   opt.scene = *scene;
   if (!opt.world.isIdeal() && !a.session.quiet)
     std::cerr << "nbv run: world " << opt.world.name << " (seed " << opt.world.seed << ")\n";
+  // The shared errors the fusions consider (lib/doc/fusions.md, "Where the uncertainty comes
+  // from"): the world's deviations, the calibration's replaced by the rig file's when it states
+  // them; the ideal world renders the believed rig exactly, so it considers none.
+  if (rig_sd && !opt.world.isIdeal()) {
+    s.shared = sharedErrorsOf(opt.world);
+    s.shared.calibration = *rig_sd;
+    s.shared_source = a.rig + " (calibration_sd) and world " + opt.world.name + " (odometry)";
+  } else if (rig_sd && !rig_sd->isZero() && !a.session.quiet) {
+    std::cerr << "nbv run: " << a.rig
+              << ": calibration_sd not considered: the ideal world renders the rig exactly\n";
+  }
   s.detector.family = scene->family;
   s.detector.border_bits = scene->border_bits;
   if (!checkSteps(a.steps, &why)) return fail("run", "--steps: " + why, 2);

@@ -191,6 +191,11 @@ std::optional<RigFile> loadRigFile(const std::string& path, std::string* why) {
     if (m.canRectify()) out.model = m;
     double rms = 0;
     if (yamlNumber(yamlChild(fs, "rms_px"), &rms)) out.rms_px = rms;
+    if (yamlHas(fs, "calibration_sd")) {
+      CalibrationUncertainty c;
+      if (!readCalibrationSd(yamlChild(fs, "calibration_sd"), &c, &bad)) return fail(bad);
+      out.calibration_sd = c;
+    }
     return out;
   } catch (const std::exception& e) {
     return fail(std::string("corrupt YAML: ") + e.what());
@@ -210,6 +215,9 @@ bool saveRigFile(const std::string& path, const RigFile& in, std::string* why) {
       fs << "distortion_model" << distortionModelName(m.distortion);
     }
     if (in.rms_px) fs << "rms_px" << *in.rms_px;
+    if (in.calibration_sd) {
+      writeCalibrationSd(fs, *in.calibration_sd);
+    }
     return writeFileAtomic(path, fs.releaseAndGetString(), why);
   } catch (const cv::Exception& e) {
     if (why) *why = path + ": " + e.what();

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "nbv/stereo/shared_errors.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -42,6 +43,8 @@ struct RigFile {
   StereoRig rig;                     ///< the rectified model the pipeline uses
   std::optional<StereoModel> model;  ///< present when the file holds K1 D1 K2 D2 R T
   std::optional<double> rms_px;      ///< calibration RMS reprojection error, when known
+  /// The calibration's standard deviations (the `calibration_sd` map), when the file states them.
+  std::optional<CalibrationUncertainty> calibration_sd;
 };
 
 /// Reads a rig file. On failure returns std::nullopt and *why names the file and the problem.

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "nbv/io/yaml_reader.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -23,5 +24,13 @@ bool readFiniteKey(const YAML::Node& node, const std::string& key, const std::st
 
 /// Writes the same six keys, in that order, into the open map of `fs`.
 void writeRigKeys(cv::FileStorage& fs, const StereoRig& rig);
+
+/// Reads a rig file's `calibration_sd` map `node` (lib/CONVENTIONS.md; every key required, no
+/// other key): false with *err naming the key as "calibration_sd.KEY" and what is wrong
+/// (missing, not a number, negative, too large).
+bool readCalibrationSd(const YAML::Node& node, CalibrationUncertainty* out, std::string* err);
+
+/// Writes the `calibration_sd` map into the open map of `fs`.
+void writeCalibrationSd(cv::FileStorage& fs, const CalibrationUncertainty& c);
 
 }  // namespace nbv
