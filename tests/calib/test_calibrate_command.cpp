@@ -56,6 +56,17 @@ void roundTrip(const std::string& board_args, double tol = 0.005, double rms_px 
               100 * (got->rig.baseline_m / truth->rig.baseline_m - 1));
   ASSERT_TRUE(got->rms_px);
   EXPECT_LT(*got->rms_px, rms_px);
+  // The fit's standard deviations are written (calibration_sd) and printed: positive, small for
+  // rendered boards, and the true rig's baseline and focal length within 5 sigma of the fit's
+  // (plus the rendering's own bias, tol).
+  ASSERT_TRUE(got->calibration_sd) << "no calibration_sd in " << rig;
+  const CalibrationUncertainty& sd = *got->calibration_sd;
+  EXPECT_GT(sd.focal_rel, 0.0);
+  EXPECT_GT(sd.baseline_rel, 0.0);
+  EXPECT_GT(sd.principal_point_px, 0.0);
+  EXPECT_LT(sd.focal_rel, 0.01);
+  EXPECT_LT(sd.baseline_rel, 0.01);
+  EXPECT_NE(r.output.find("standard deviations"), std::string::npos) << r.output;
   // The report prints the f written to the file.
   char f_text[64];
   std::snprintf(f_text, sizeof f_text, "f = %.3f px", got->rig.focal_px);

@@ -183,8 +183,7 @@ TEST(SharedErrors, KalmanSharedPartDoesNotShrinkWhilePixelPartFallsAsOneOverN) {
   }
   // The pixel part falls as 1/N: N times it stays at the first measurement's.
   for (int n : {10, 100, 400})
-    EXPECT_NEAR(n * t.pixel[n - 1].trace(), t.pixel.front().trace(),
-                0.05 * t.pixel.front().trace())
+    EXPECT_NEAR(n * t.pixel[n - 1].trace(), t.pixel.front().trace(), 0.05 * t.pixel.front().trace())
         << n;
   // And the total is dominated by the shared part once N is large.
   EXPECT_GT(t.shared.back().trace(), 10 * t.pixel.back().trace());

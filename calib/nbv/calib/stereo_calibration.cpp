@@ -271,6 +271,7 @@ bool detectViews(const std::vector<StereoImages>& views, const BoardSpec& board,
 // Both cameras' intrinsics and their relative pose.
 struct Calibration {
   cv::Mat K[2], D[2], R, T, E, F;
+  cv::Mat sd_intrinsics[2];  // calibrateCamera's standard deviations (fx fy cx cy k1 k2 p1 p2 k3)
   double rms = 0.0;
   std::vector<double> view_rms;  // per used pair
 };
@@ -293,8 +294,10 @@ bool calibrateOnce(const Detections& det, cv::Size size, const CalibrationOption
       std::vector<cv::Mat> rv, tv;
       c->K[k] = cv::Mat();
       c->D[k] = cv::Mat();
-      const double mono = cv::calibrateCamera(det.mono_obj[k], det.mono_img[k], size, c->K[k],
-                                              c->D[k], rv, tv, flags, crit);
+      cv::Mat sd_extrinsics, mono_per_view;
+      const double mono =
+          cv::calibrateCamera(det.mono_obj[k], det.mono_img[k], size, c->K[k], c->D[k], rv, tv,
+                              c->sd_intrinsics[k], sd_extrinsics, mono_per_view, flags, crit);
       (k == 0 ? result->rms_left_px : result->rms_right_px) = mono;
     }
     c->R = cv::Mat();
@@ -397,6 +400,66 @@ bool rectifiedModel(const Calibration& c, cv::Size size, double alpha, StereoMod
   return true;
 }
 
+// 6. The fit's standard deviations in the rectified rig's terms (lib/doc/commands.md, "nbv
+// calibrate"): the intrinsics' from calibrateCamera's stdDeviationsIntrinsics (the inverse of its
+// Gauss-Newton normal matrix scaled by the residual variance), conservatively the larger
+// relative deviation of the two eyes (not averaged down); the extrinsics' from the spread of the
+// per-pair relative poses (each pair's board pose in each eye by solvePnP with the final
+// intrinsics, R_i = R_R R_L^T, T_i = t_R - R_i t_L), the standard error of their mean: the sample
+// standard deviation over the n pairs divided by sqrt(n), for |T_i| (baseline) and for the angles
+// of R_i R^T about x (pitch: vertical misalignment) and y (yaw: horizontal), as px at f.
+CalibrationUncertainty fitUncertainty(const std::vector<PairPoints>& pairs, const Calibration& c,
+                                      const StereoRig& rect) {
+  CalibrationUncertainty u;
+  auto sd = [&](int k, int i) {
+    const cv::Mat& m = c.sd_intrinsics[k];
+    return m.total() > static_cast<size_t>(i) ? m.at<double>(i) : 0.0;
+  };
+  for (int k = 0; k < 2; ++k) {
+    const double fx = c.K[k].at<double>(0, 0), fy = c.K[k].at<double>(1, 1);
+    u.focal_rel = std::max({u.focal_rel, sd(k, 0) / fx, sd(k, 1) / fy});
+    u.principal_point_px = std::max({u.principal_point_px, sd(k, 2), sd(k, 3)});
+    u.residual_distortion_px =
+        std::max(u.residual_distortion_px, sd(k, 4) * cornerShiftPerK1(rect));
+  }
+  std::vector<double> base, pitch, yaw;
+  cv::Mat R;
+  c.R.convertTo(R, CV_64F);
+  for (const PairPoints& p : pairs) {
+    cv::Mat rl, tl, rr, tr, Rl, Rr;
+    if (!cv::solvePnP(p.object, p.left, c.K[0], c.D[0], rl, tl) ||
+        !cv::solvePnP(p.object, p.right, c.K[1], c.D[1], rr, tr))
+      continue;
+    cv::Rodrigues(rl, Rl);
+    cv::Rodrigues(rr, Rr);
+    const cv::Mat Ri = Rr * Rl.t();
+    const cv::Mat Ti = tr - Ri * tl;
+    cv::Mat w;
+    cv::Rodrigues(Ri * R.t(), w);
+    base.push_back(cv::norm(Ti));
+    pitch.push_back(w.at<double>(0));
+    yaw.push_back(w.at<double>(1));
+  }
+  auto standardError = [](const std::vector<double>& v) {
+    if (v.size() < 2) return 0.0;
+    double mean = 0, ss = 0;
+    for (double x : v) mean += x;
+    mean /= static_cast<double>(v.size());
+    for (double x : v) ss += (x - mean) * (x - mean);
+    return std::sqrt(ss / static_cast<double>(v.size() - 1)) / std::sqrt(v.size());
+  };
+  const double t = cv::norm(c.T);
+  u.baseline_rel = t > 0 ? standardError(base) / t : 0.0;
+  u.vertical_misalignment_px = standardError(pitch) * rect.focal_px;
+  u.horizontal_misalignment_px = standardError(yaw) * rect.focal_px;
+  // Within what a rig file accepts (a fit that poor is reported, not refused by its reader).
+  for (double* rel : {&u.baseline_rel, &u.focal_rel}) *rel = std::min(*rel, 0.1);
+  for (double* px : {&u.principal_point_px, &u.vertical_misalignment_px,
+                     &u.horizontal_misalignment_px, &u.residual_distortion_px})
+    *px = std::min(*px, 50.0);
+  return u;
+}
+
 }  // namespace
 
 std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>& views,
@@ -441,6 +504,7 @@ std::optional<CalibrationResult> calibrateStereo(const std::vector<StereoImages>
   rf.model = m;
   rf.rms_px = cal.rms;
   if (!rf.rig.isValid(&bad)) return fail("calibrated rig is not valid: " + bad);
+  rf.calibration_sd = fitUncertainty(det.pairs, cal, rf.rig);
   say(progress, "calibrated " + std::to_string(result.views_used) + " views, RMS " +
                     fixed(cal.rms, 3) + " px");
   return result;
@@ -460,6 +524,15 @@ std::string formatReport(const CalibrationResult& r) {
       o << "used, " << v.points << " points, RMS " << fixed(v.rms_px, 3) << " px\n";
     else
       o << "REJECTED: " << v.reason << "\n";
+  }
+  if (r.rig.calibration_sd) {
+    const CalibrationUncertainty& u = *r.rig.calibration_sd;
+    o << "standard deviations (rig file's calibration_sd): baseline "
+      << fixed(100 * u.baseline_rel, 3) << " %, focal length " << fixed(100 * u.focal_rel, 3)
+      << " %, principal point " << fixed(u.principal_point_px, 3) << " px, misalignment vertical "
+      << fixed(u.vertical_misalignment_px, 3) << " px, horizontal "
+      << fixed(u.horizontal_misalignment_px, 3) << " px, distortion at the corner "
+      << fixed(u.residual_distortion_px, 3) << " px\n";
   }
   o << "RMS reprojection error: " << fixed(r.rms_px, 4) << " px (stereo), left "
     << fixed(r.rms_left_px, 4) << " px, right " << fixed(r.rms_right_px, 4) << " px (mono)\n";
