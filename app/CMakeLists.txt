@@ -5,6 +5,13 @@ list(REMOVE_ITEM app_srcs ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
 add_library(nbv_cli STATIC ${app_srcs})
 target_include_directories(nbv_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nbv_cli PUBLIC nbv_pipeline nbv_study nbv_calib CLI11::CLI11 PRIVATE nbv_options)
+# --bundle (app/bundle_args.cpp) when the bundle adjustment is built (cmake/ceres.cmake).
+if(NBV_BUNDLE)
+  target_link_libraries(nbv_cli PUBLIC nbv_bundle)
+  target_compile_definitions(nbv_cli PRIVATE NBV_WITH_BUNDLE=1)
+else()
+  target_compile_definitions(nbv_cli PRIVATE NBV_WITH_BUNDLE=0)
+endif()
 # The data folder relative to the executable's own folder (../share/nbv), never an absolute path.
 target_compile_definitions(nbv_cli PRIVATE NBV_DATA_RELDIR="${NBV_DATA_RELDIR}"
                                            NBV_VERSION="${PROJECT_VERSION}")

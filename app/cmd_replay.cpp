@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "bundle_args.hpp"
 #include "commands.hpp"
 #include "nbv/io/bag_export.hpp"
 #include "nbv/io/detector_noise_file.hpp"
@@ -19,6 +20,7 @@ struct ReplayArgs {
   std::string left_topic, right_topic, tags_bag, poses_topic, poses_frame;
   double pair_tolerance_ms = 1.0;
   SessionArgs session;
+  BundleArgs bundle;
 };
 
 int runReplay(const ReplayArgs& a) {
@@ -34,6 +36,9 @@ int runReplay(const ReplayArgs& a) {
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why))
     return fail("replay", why, a.session.file_error ? 1 : 2);
+  if (const int c = a.bundle.check("replay")) return c;
+  if (a.bundle.tag_size_m > 0 && !a.bundle.enabled)
+    return fail("replay", "--tag-size-m is the bundle adjustment's: give --bundle too", 2);
   // Without --noise, the sequence's own model (a recording of nbv run) replaces the built-in one.
   // (a bag's: RUN.noise.yaml beside it)
   const auto own = looksLikeRosBag(a.sequence)
@@ -81,6 +86,21 @@ int runReplay(const ReplayArgs& a) {
   if (!a.session.quiet) std::cerr << "nbv replay: " << a.sequence << " -> " << out << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("replay", why, c);
+  std::shared_ptr<BundleRun> bundle;
+  if (a.bundle.enabled) {
+    // The corners of every associated tag and the sequence's poses when it has them.
+    bundle = std::make_shared<BundleRun>("replay", a.bundle, a.session.quiet);
+    bundle->setFamily(s.detector.family, s.detector.border_bits);
+    opt.on_report = [bundle](int frame, const Pose2& pose, bool has_pose, const FrameReport& rep) {
+      bundle->add(frame, has_pose ? &pose : nullptr, nullptr, rep);
+    };
+    opt.before_summary = [bundle, dir = s.out_dir](const SessionOptions& so,
+                                                   nlohmann::json* extra, std::string* w) {
+      bundle->setRig(so.rig);
+      bundle->setTruth(so.truth);
+      return bundle->finish(dir, extra, w);
+    };
+  }
   InterruptGuard interrupt;
   ReplayStats stats;
   ProgressLine progress(a.session.quiet);
@@ -161,6 +181,7 @@ void addReplayCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--rig", a->rig,
                   "Rig: a file, a pair A,B or a folder, any format nbv rig reads (default: "
                   "SEQ/rig.yaml, else SEQ/mav0/cam0+cam1/sensor.yaml)");
+  a->bundle.add(sub, true);
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runReplay(*a); });
 }

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "bundle_args.hpp"
 #include "commands.hpp"
 #include "nbv/io/bag_export.hpp"
 #include "nbv/io/rig_file.hpp"
@@ -26,6 +27,7 @@ struct RunArgs {
   bool render_whole = false;
   std::string world = "ideal";
   SessionArgs session;
+  BundleArgs bundle;
 };
 
 int runRun(const RunArgs& a) {
@@ -61,6 +63,7 @@ int runRun(const RunArgs& a) {
   opt.record_dir = record_dir;
   opt.window_render = !a.render_whole;
   if (const int c = resolveWorldOption("run", a.world, &opt.world)) return c;
+  if (const int c = a.bundle.check("run")) return c;
   SessionOptions& s = opt.session;
   if (!a.session.apply("run", &s, &why)) return fail("run", why, a.session.file_error ? 1 : 2);
   // The scene's family and border unless given: the renderer draws them, the detector decodes.
@@ -106,6 +109,23 @@ int runRun(const RunArgs& a) {
               << " frames -> " << out << "\n";
   VideoOutput video;
   if (const int c = video.attach(a.session, &s, &why)) return fail("run", why, c);
+  std::shared_ptr<BundleRun> bundle;
+  if (a.bundle.enabled) {
+    // The corners of every associated tag, the odometry and, in a world, the true pose.
+    bundle = std::make_shared<BundleRun>("run", a.bundle, a.session.quiet);
+    bundle->setRig(s.rig);
+    bundle->setScene(*scene);
+    std::map<int, Vec2> truth;
+    for (const SceneTag& t : scene->tags) truth[t.id] = t.position;
+    bundle->setTruth(truth);
+    opt.on_report = [bundle](int frame, const Pose2& pose, const Pose2* true_pose,
+                             const FrameReport& rep) {
+      bundle->add(frame, &pose, true_pose ? true_pose : &pose, rep);
+    };
+    opt.before_summary = [bundle, dir = s.out_dir](nlohmann::json* extra, std::string* w) {
+      return bundle->finish(dir, extra, w);
+    };
+  }
   InterruptGuard interrupt;
   RunStats stats;
   ProgressLine progress(a.session.quiet);
@@ -180,6 +200,7 @@ void addRunCommand(CLI::App& app, int* exit_code) {
                 "Render every image whole (default: only the windows the tag tracker reads when "
                 "it has them; the observations are the same)");
   addWorldOption(sub, &a->world);
+  a->bundle.add(sub, false);
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runRun(*a); });
 }

@@ -67,6 +67,11 @@ if(NBV_BUILD_IO)
     target_include_directories(nbv_io SYSTEM PRIVATE ${NBV_ROSBAG_INCLUDE_DIRS})
     target_link_libraries(nbv_io PRIVATE ${NBV_ROSBAG_LIBRARIES})
   endif()
+  if(NBV_BUNDLE)
+    # The joint estimator of tags, rig poses and rig correction (bundle adjustment with Ceres,
+    # lib/doc/bundle.md) and its output files: an optional component (cmake/ceres.cmake).
+    nbv_module(nbv_bundle EXPORT bundle DIRS bundle PUBLIC nbv_core nbv_io PRIVATE Ceres::ceres)
+  endif()
   # Annotated frames, top-down maps, plots and videos (OpenCV drawing, PNG and MP4 output).
   nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core nbv_io opencv_core opencv_imgproc
              opencv_imgcodecs opencv_videoio)

@@ -231,6 +231,7 @@ bool loopFrame(int frame, const RunOptions& opt, LoopIo& io, Session& session, b
                             right.detections, &rep, why))
     return false;
   if (opt.on_frame) opt.on_frame(frame, *pose, session);
+  if (opt.on_report) opt.on_report(frame, *pose, world ? &world->true_pose : nullptr, rep);
   if (world) {
     csv::Writer& tr = *world->trajectory;
     tr.field(frame).field(pose->r.x()).field(pose->r.y()).field(pose->theta);
@@ -344,6 +345,7 @@ bool runClosedLoop(const RunOptions& opt, const std::function<void(const RunProg
   session->times().detect = st.detect_cpu_s;
   nlohmann::json extra = loopSummary(st);
   if (world) extra["world"] = worldSummary(opt, *world, pose);
+  if (ok && opt.before_summary) ok = opt.before_summary(&extra, why);
   ok = endSession(*session, extra, ok, why);
   if (stats) *stats = st;
   return ok;

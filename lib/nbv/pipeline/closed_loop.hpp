@@ -26,6 +26,14 @@ struct RunOptions {
   /// When set, called after each frame is processed, with the pose it was observed from (the
   /// session's estimates then include it).
   std::function<void(int frame, const Pose2& pose, const Session& session)> on_frame;
+  /// When set, called after each frame is processed with its report (the associated detections,
+  /// their corners) and, in a world that is not ideal, the true pose it was rendered at (else
+  /// nullptr: the pose is the true one): what the bundle adjustment collects.
+  std::function<void(int frame, const Pose2& pose, const Pose2* true_pose, const FrameReport&)>
+      on_report;
+  /// When set, called once before summary.json is written; its members join summary.json's (the
+  /// bundle adjustment's figures). False with *why fails the run like a failed write.
+  std::function<bool(nlohmann::json* extra, std::string* why)> before_summary;
   /// Render only the windows the tag tracker will read when it has them (lib/doc/performance.md);
   /// false renders every frame whole (`--render-whole`). Whole frames are rendered anyway when the
   /// images are an output (record_dir, session.dump_every, session.frame_sink). The observations

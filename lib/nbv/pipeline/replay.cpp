@@ -42,9 +42,10 @@ void replayTruth(const SequenceReader& reader, SessionOptions* so) {
 
 /// Streams the frames through the session until the end, a stop (st->stopped) or an error
 /// (false).
-bool replayFrames(SequenceReader& reader, const std::optional<Rectifier>& rectifier,
-                  Session& session, const ProgressFn& progress, const std::atomic<bool>* stop,
-                  Clock::time_point t0, ReplayStats* st, std::string* why) {
+bool replayFrames(const ReplayOptions& opt, SequenceReader& reader,
+                  const std::optional<Rectifier>& rectifier, Session& session,
+                  const ProgressFn& progress, const std::atomic<bool>* stop, Clock::time_point t0,
+                  ReplayStats* st, std::string* why) {
   SequenceFrame frame;
   cv::Mat left, right;
   std::vector<TagDetection> dl, dr;
@@ -75,8 +76,11 @@ bool replayFrames(SequenceReader& reader, const std::optional<Rectifier>& rectif
     session.detectPair(left, right, &dl, &dr);
     session.setFrameTimestamp(frame.timestamp_ns);
     if (!dl.empty() || !dr.empty()) ++st->frames_with_detections;
-    if (!session.processFrame(frame.index, *frame.pose, left, right, dl, dr, nullptr, why))
+    FrameReport rep;
+    if (!session.processFrame(frame.index, *frame.pose, left, right, dl, dr,
+                              opt.on_report ? &rep : nullptr, why))
       return false;
+    if (opt.on_report) opt.on_report(frame.index, *frame.pose, reader.hasPoses(), rep);
     ++st->frames;
     const double s = since(t0);
     if (progress && (s - last_progress >= 0.5 || reader.position() == reader.size())) {
@@ -92,6 +96,8 @@ bool replayFrames(SequenceReader& reader, const std::optional<Rectifier>& rectif
 /// replay's fields of summary.json: the sequence, its rig and how its frames went.
 nlohmann::json replaySummary(const ReplayOptions& opt, const SequenceReader& reader,
                              const StereoRig& rig, const ReplayStats& st) {
+  std::vector<std::string> warnings = reader.warnings();
+  if (!reader.hasPoses()) warnings.push_back(noPosesWarning(opt.sequence_dir));
   nlohmann::json extra{{"sequence", opt.sequence_dir},
                        {"layout", reader.layout() == SequenceLayout::Asl      ? "asl"
                                   : reader.layout() == SequenceLayout::RosBag ? "rosbag"
@@ -109,13 +115,20 @@ nlohmann::json replaySummary(const ReplayOptions& opt, const SequenceReader& rea
                          {"warnings", reader.rigInfo().warnings}}},
                        {"stopped_early", st.stopped},
                        {"frames_with_detections", st.frames_with_detections},
-                       {"warnings", reader.warnings()},
+                       {"warnings", warnings},
                        {"frames_per_second", st.wall_s > 0 ? st.frames / st.wall_s : 0.0}};
   if (!st.conversion.empty()) extra["image_conversion"] = st.conversion;
   return extra;
 }
 
 }  // namespace
+
+std::string noPosesWarning(const std::string& sequence) {
+  return sequence +
+         " has no poses (no poses.csv, no poses topic): every frame is taken from the origin, as "
+         "a rig that never moves; if it moved, the fused estimates are wrong (--bundle estimates "
+         "the trajectory from the tags)";
+}
 
 bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
                     const std::atomic<bool>* stop, ReplayStats* stats, std::string* why) {
@@ -140,16 +153,20 @@ bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
   if (!session) return false;
   ReplayStats st;
   st.rectified = rectifier.has_value();
-  for (const std::string& w : reader->warnings()) {
+  std::vector<std::string> warnings = reader->warnings();
+  if (!reader->hasPoses()) warnings.push_back(noPosesWarning(opt.sequence_dir));
+  for (const std::string& w : warnings) {
     ReplayProgress p;
     p.warning = w;
     if (progress) progress(p);
   }
-  bool ok = replayFrames(*reader, rectifier, *session, progress, stop, t0, &st, why);
+  bool ok = replayFrames(opt, *reader, rectifier, *session, progress, stop, t0, &st, why);
   st.wall_s = since(t0);
   st.targets_localized = static_cast<int>(session->estimates().size());
   st.rejections = session->rejectionsWithFusion();
-  ok = endSession(*session, replaySummary(opt, *reader, so.rig, st), ok, why);
+  nlohmann::json extra = replaySummary(opt, *reader, so.rig, st);
+  if (ok && opt.before_summary) ok = opt.before_summary(so, &extra, why);
+  ok = endSession(*session, extra, ok, why);
   if (stats) *stats = st;
   return ok;
 }

@@ -18,7 +18,20 @@ struct ReplayOptions {
   std::string rig_path;    ///< "" = SEQ/rig.yaml
   SessionOptions session;  ///< rig, truth and known ids come from the sequence
   BagOptions bag;          ///< a ROS 1 bag's image topics and pairing (sequence_dir a .bag)
+  /// When set, called after each frame is processed with its report (the associated detections
+  /// and their corners); has_pose is false when the sequence has no poses (the pose is then the
+  /// origin): what the bundle adjustment collects.
+  std::function<void(int frame, const Pose2& pose, bool has_pose, const FrameReport&)> on_report;
+  /// When set, called once before summary.json is written with the options the session ran
+  /// with (the sequence's rig, rectified, and its truth); the members it adds to *extra join
+  /// summary.json's. False with *why fails the replay like a failed write.
+  std::function<bool(const SessionOptions& session, nlohmann::json* extra, std::string* why)>
+      before_summary;
 };
+
+/// The warning of a sequence without poses (`sequence` named): every frame is taken from the
+/// origin, as a rig that never moves.
+std::string noPosesWarning(const std::string& sequence);
 
 struct ReplayProgress {
   std::size_t frame = 0, frames = 0;

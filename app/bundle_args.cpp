@@ -1,0 +1,191 @@
+#include "bundle_args.hpp"
+
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "nbv/detect/tag_family.hpp"
+#include "option_checks.hpp"
+#if NBV_WITH_BUNDLE
+#include "nbv/bundle/bundle_adjustment.hpp"
+#include "nbv/bundle/bundle_report.hpp"
+#endif
+
+namespace nbv::app {
+
+bool bundleSupported() {
+  return NBV_WITH_BUNDLE != 0;
+}
+
+void BundleArgs::add(CLI::App* sub, bool replay) {
+  sub->add_flag("--bundle", enabled,
+                "At the end, estimate the tags, the rig's poses and the rig's correction jointly "
+                "(bundle adjustment on the tag corners, lib/doc/bundle.md): bundle.json, "
+                "bundle_estimates.csv, bundle_trajectory.csv and summary.json's \"bundle\"" +
+                    std::string(replay ? "; without poses it estimates the trajectory" : ""));
+  sub->add_option("--bundle-corner-px", corner_px,
+                  "--bundle: the detector's corner noise, px (each coordinate)")
+      ->capture_default_str()
+      ->check(inRange(1e-4, 100.0));
+  sub->add_option("--bundle-keyframe-px", keyframe_px,
+                  "--bundle: image motion of a tag's corners that makes a new keyframe, px")
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0));
+  if (replay)
+    sub->add_option("--tag-size-m", tag_size_m,
+                    "--bundle: the tags' printed size including the white border, metres "
+                    "(default: estimated, one size for every tag, the scale then from the "
+                    "baseline alone)")
+        ->check(inRange(1e-3, 100.0));
+}
+
+int BundleArgs::check(const std::string& command) const {
+  if (!enabled || bundleSupported()) return 0;
+  std::cerr << "nbv " << command
+            << ": error: --bundle: this nbv was built without the bundle adjustment: install "
+               "Debian's libceres-dev and build nbv again\n";
+  return 2;
+}
+
+struct BundleRun::Impl {
+  std::string command;
+  BundleArgs args;
+  bool quiet = false;
+  StereoRig rig;
+  std::optional<Scene> scene;
+  std::map<int, Vec2> truth;
+  std::string family = "tag36h11";
+  int border_bits = 1;
+#if NBV_WITH_BUNDLE
+  std::vector<BundleFrame> frames;
+#endif
+};
+
+BundleRun::BundleRun(const std::string& command, const BundleArgs& args, bool quiet)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->command = command;
+  impl_->args = args;
+  impl_->quiet = quiet;
+}
+
+BundleRun::~BundleRun() = default;
+
+void BundleRun::setRig(const StereoRig& rig) {
+  impl_->rig = rig;
+}
+
+void BundleRun::setScene(const Scene& scene) {
+  impl_->scene = scene;
+}
+
+void BundleRun::setTruth(const std::map<int, Vec2>& truth) {
+  impl_->truth = truth;
+}
+
+void BundleRun::setFamily(const std::string& family, int border_bits) {
+  impl_->family = family;
+  impl_->border_bits = border_bits;
+}
+
+#if NBV_WITH_BUNDLE
+namespace {
+/// The half side of a tag's black square: the printed size (white ring included) times the
+/// black square's share of the bitmap's bits.
+double blackHalfSide(const std::string& family, int border_bits, double printed_m) {
+  auto fam = TagFamily::create(family, border_bits, nullptr);
+  if (!fam) return 0.0;
+  return 0.5 * printed_m * fam->widthAtBorder() / fam->totalWidth();
+}
+
+TagCornerPixels cornersOf(const TagDetection& d) {
+  TagCornerPixels c;
+  for (int k = 0; k < 4; ++k) c[k] = Vec2(d.corners[k].x, d.corners[k].y);
+  return c;
+}
+}  // namespace
+#endif
+
+void BundleRun::add(int frame, const Pose2* odometry, const Pose2* truth,
+                    const FrameReport& report) {
+#if NBV_WITH_BUNDLE
+  BundleFrame f;
+  f.frame = frame;
+  if (odometry) f.odometry = *odometry;
+  if (truth) f.truth = *truth;
+  for (const TagMeasurement& m : report.result.measurements)
+    f.tags.push_back({m.id, cornersOf(m.left), cornersOf(m.right)});
+  impl_->frames.push_back(std::move(f));
+#else
+  (void)frame, (void)odometry, (void)truth, (void)report;
+#endif
+}
+
+bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::string* why) {
+#if NBV_WITH_BUNDLE
+  Impl& m = *impl_;
+  BundleOptions o;
+  o.rig = m.rig;
+  o.corner_sigma_px = m.args.corner_px;
+  o.keyframe_px = m.args.keyframe_px;
+  o.threads = 2;
+  if (m.scene) {
+    // The scene's tags: their size, yaw and height (their centres at the optical centres').
+    for (const SceneTag& t : m.scene->tags) {
+      BundleTagPrior p;
+      p.half_side_m = blackHalfSide(m.scene->family, m.scene->border_bits, t.size_m);
+      p.yaw = t.yaw;
+      p.height_m = 0.0;
+      o.tags[t.id] = p;
+    }
+  } else if (m.args.tag_size_m > 0) {
+    o.default_tag.half_side_m = blackHalfSide(m.family, m.border_bits, m.args.tag_size_m);
+  }
+  bool any_odometry = false;
+  for (const BundleFrame& f : m.frames) any_odometry = any_odometry || f.odometry.has_value();
+  const std::string tag = "nbv " + m.command + ": bundle adjustment: ";
+  BundleResult r;
+  int last_iter = -1;
+  const bool ok = bundleAdjust(
+      m.frames, o, &r,
+      [&](const BundleProgress& p) {
+        if (m.quiet) return;
+        if (p.stage == "solve" && p.iteration != last_iter && p.iteration % 5 == 0) {
+          last_iter = p.iteration;
+          std::fprintf(stderr, "%siteration %d, cost %.6g\n", tag.c_str(), p.iteration, p.cost);
+        } else if (p.stage != "solve") {
+          std::fprintf(stderr, "%s%s\n", tag.c_str(), p.stage.c_str());
+        }
+      },
+      why);
+  if (!ok) {
+    if (why) *why = "--bundle: " + *why;
+    return false;
+  }
+  const bool align = !any_odometry;
+  std::optional<BundleEvaluation> ev;
+  if (!m.truth.empty()) ev = evaluateBundle(r, m.truth, align);
+  const nlohmann::json j = bundleJson(r, o, m.truth, ev);
+  if (!writeBundleFiles(dir, r, m.truth, j, ev, why)) return false;
+  nlohmann::json s = j;
+  s.erase("targets");  // in bundle.json and bundle_estimates.csv
+  (*extra)["bundle"] = s;
+  if (!m.quiet) {
+    std::fprintf(stderr,
+                 "%s%d keyframes of %d frames, %d iterations, %.2f s + %.2f s covariance; "
+                 "reprojection RMS %.3f px; baseline %+.3f%% focal %+.3f%%\n",
+                 tag.c_str(), r.keyframes, r.frames, r.iterations, r.solve_s, r.covariance_s,
+                 r.final_rms_px, 100 * r.rig.baseline_rel, 100 * r.rig.focal_rel);
+    if (ev)
+      std::fprintf(stderr, "%smean error %.3f mm, mean NEES %.2f, %.0f%% inside 95%%%s\n",
+                   tag.c_str(), 1e3 * ev->mean_error_m, ev->mean_nees, 100 * ev->inside_95,
+                   ev->aligned ? " (aligned to the truth: the sequence has no poses)" : "");
+  }
+  return true;
+#else
+  (void)dir, (void)extra;
+  if (why) *why = "--bundle: this nbv was built without the bundle adjustment";
+  return false;
+#endif
+}
+
+}  // namespace nbv::app
