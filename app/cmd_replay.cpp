@@ -94,8 +94,8 @@ int runReplay(const ReplayArgs& a) {
     opt.on_report = [bundle](int frame, const Pose2& pose, bool has_pose, const FrameReport& rep) {
       bundle->add(frame, has_pose ? &pose : nullptr, nullptr, rep);
     };
-    opt.before_summary = [bundle, dir = s.out_dir](const SessionOptions& so,
-                                                   nlohmann::json* extra, std::string* w) {
+    opt.before_summary = [bundle, dir = s.out_dir](const SessionOptions& so, nlohmann::json* extra,
+                                                   std::string* w) {
       bundle->setRig(so.rig);
       bundle->setTruth(so.truth);
       return bundle->finish(dir, extra, w);

@@ -262,10 +262,9 @@ bool OutputFolder::commit(std::string* why) {
   return true;
 }
 
-const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.csv", "summary.json",
-                                               "world_trajectory.csv", "frames/[0-9]*.png",
-                                               "bundle.json", "bundle_estimates.csv",
-                                               "bundle_trajectory.csv"};
+const std::vector<std::string> kSessionOutputs{
+    "observations.csv",  "trajectory.csv", "summary.json",         "world_trajectory.csv",
+    "frames/[0-9]*.png", "bundle.json",    "bundle_estimates.csv", "bundle_trajectory.csv"};
 const std::vector<std::string> kRecordOutputs{"rig.yaml",   "poses.csv",       "targets.csv",
                                               "noise.yaml", "left/[0-9]*.png", "right/[0-9]*.png"};
 const std::vector<std::string> kStudyOutputs{

@@ -63,8 +63,9 @@ bool projectModel(const Camera& cam, const T* pose, const T* pos, const T* shape
   const T ur = f * X / Z + cx, vr = cy - f * Y / Z;
   const T k1 = c[6] / cam.distortion_unit;
   const T r2 = ((ur - cx) * (ur - cx) + (vr - cy) * (vr - cy)) / (f * f);
-  *u = cx + (ur - cx) * (1.0 - k1 * r2);
-  *v = cy + (vr - cy) * (1.0 - k1 * r2);
+  // The detector's edge bias: every corner of the black square found c[7] px outside it.
+  *u = cx + (ur - cx) * (1.0 - k1 * r2) + kSigma[j] * c[7];
+  *v = cy + (vr - cy) * (1.0 - k1 * r2) - kTau[j] * c[7];
   return true;
 }
 
@@ -203,9 +204,9 @@ double sdOr(double sd, double held) {
 
 }  // namespace
 
-std::array<const char*, 7> RigCorrection::names() {
-  return {"baseline_rel", "focal_rel",         "cx_px",        "cy_px",
-          "right_yaw_px", "right_pitch_px", "distortion_px"};
+std::array<const char*, 8> RigCorrection::names() {
+  return {"baseline_rel", "focal_rel",      "cx_px",         "cy_px",
+          "right_yaw_px", "right_pitch_px", "distortion_px", "edge_bias_px"};
 }
 
 StereoRig RigCorrection::apply(const StereoRig& rig) const {
@@ -245,6 +246,8 @@ bool BundleOptions::isValid(std::string* why) const {
     msg << "the iterations must be >= 1, got " << max_iterations;
   else if (threads < 1)
     msg << "the threads must be >= 1, got " << threads;
+  else if (!(edge_bias_sd_px >= 0.0 && std::isfinite(edge_bias_sd_px)))
+    msg << "the edge bias deviation must be >= 0 px, got " << edge_bias_sd_px;
   else if (!(o.floor_m > 0.0 && o.floor_rad > 0.0))
     msg << "the odometry's floors must be positive";
   else if (!std::all_of(std::begin(sds), std::end(sds),
@@ -276,10 +279,9 @@ bool projectTagCorner(const StereoRig& rig, const RigCorrection& corr, const Pos
   const double p[3] = {pose.r.x(), pose.r.y(), pose.theta};
   const double pos[2] = {centre.x(), centre.y()};
   const double shape[2] = {height_m, yaw};
-  const std::array<double, 7> c = corr.values();
+  const std::array<double, 8> c = corr.values();
   double u = 0, v = 0;
-  if (!projectModel(cam, p, pos, shape, &half_side_m, c.data(), corner, baselineSign(eye), &u,
-                    &v))
+  if (!projectModel(cam, p, pos, shape, &half_side_m, c.data(), corner, baselineSign(eye), &u, &v))
     return false;
   *uv = Vec2(u, v);
   return true;
@@ -405,7 +407,7 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
   if (shared_half_n > 0) shared_half /= shared_half_n;
 
   ceres::Problem problem;
-  std::array<double, 7> corr{};
+  std::array<double, 8> corr{};
   std::array<double, 2> drift{};
   // One loss shared by every reprojection block (the problem owns it and deletes it once).
   ceres::LossFunction* loss = opt.huber > 0 ? new ceres::HuberLoss(opt.huber) : nullptr;
@@ -416,7 +418,7 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
       if (it == tags.end()) continue;
       TagBlock& t = it->second;
       double* half = t.half > 0 ? &t.half : &shared_half;
-      auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 16, 3, 2, 2, 1, 7>(
+      auto* cost = new ceres::AutoDiffCostFunction<CornerCost, 16, 3, 2, 2, 1, 8>(
           new CornerCost{cam, o.left, o.right, 1.0 / opt.corner_sigma_px});
       problem.AddResidualBlock(cost, loss, poses[k].data(), t.pos.data(), t.shape.data(), half,
                                corr.data());
@@ -440,11 +442,12 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
   {
     const CalibrationUncertainty& c = opt.calibration;
     const double held = 1e-9;
-    auto* prior = new ceres::AutoDiffCostFunction<PriorCost<7>, 7, 7>(new PriorCost<7>{
+    auto* prior = new ceres::AutoDiffCostFunction<PriorCost<8>, 8, 8>(new PriorCost<8>{
         {1.0 / sdOr(c.baseline_rel_sd, held), 1.0 / sdOr(c.focal_rel_sd, held),
          1.0 / sdOr(c.principal_point_sd_px, held), 1.0 / sdOr(c.principal_point_sd_px, held),
          1.0 / sdOr(c.horizontal_misalignment_sd_px, held),
-         1.0 / sdOr(c.vertical_misalignment_sd_px, held), 1.0 / sdOr(c.distortion_sd_px, held)}});
+         1.0 / sdOr(c.vertical_misalignment_sd_px, held), 1.0 / sdOr(c.distortion_sd_px, held),
+         1.0 / sdOr(opt.edge_bias_sd_px, held)}});
     problem.AddResidualBlock(prior, nullptr, corr.data());
   }
   const OdometryUncertainty& ou = opt.odometry;
@@ -455,9 +458,8 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
       const Vec2 p_o = oi.toCamera(oj.r);
       const double dth = wrapAngle(oj.theta - oi.theta), d = p_o.norm();
       const double sd_t = std::max(ou.translation_rel_sd * d, ou.floor_m);
-      const double sd_h = std::max(std::hypot(ou.heading_sd_deg_per_m * kDegToRad * d,
-                                              ou.turn_rel_sd * dth),
-                                   ou.floor_rad);
+      const double sd_h = std::max(
+          std::hypot(ou.heading_sd_deg_per_m * kDegToRad * d, ou.turn_rel_sd * dth), ou.floor_rad);
       auto* cost = new ceres::AutoDiffCostFunction<OdometryCost, 3, 3, 3, 2>(
           new OdometryCost{p_o, dth, d, 1.0 / sd_t, 1.0 / sd_h});
       problem.AddResidualBlock(cost, nullptr, poses[k - 1].data(), poses[k].data(), drift.data());
@@ -509,7 +511,9 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
   reprojectionSquares(&sq);
 
   // Marginal covariances.
-  if (progress) progress({"covariance", summary.iterations.empty() ? 0 : summary.iterations.back().iteration, summary.final_cost});
+  if (progress)
+    progress({"covariance", summary.iterations.empty() ? 0 : summary.iterations.back().iteration,
+              summary.final_cost});
   const auto t1 = Clock::now();
   ceres::Covariance::Options copt;
   copt.algorithm_type = ceres::SPARSE_QR;
@@ -524,10 +528,12 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
   blocks.emplace_back(corr.data(), corr.data());
   if (odometry && keys.size() > 1) blocks.emplace_back(drift.data(), drift.data());
   if (any_unknown_size) blocks.emplace_back(&shared_half, &shared_half);
-  for (std::size_t k = 1; k < keys.size(); ++k) blocks.emplace_back(poses[k].data(), poses[k].data());
+  for (std::size_t k = 1; k < keys.size(); ++k)
+    blocks.emplace_back(poses[k].data(), poses[k].data());
   if (!covariance.Compute(blocks, &problem)) {
-    *why = "the bundle adjustment's covariance could not be computed (a rank-deficient problem: "
-           "too few views of the tags)";
+    *why =
+        "the bundle adjustment's covariance could not be computed (a rank-deficient problem: "
+        "too few views of the tags)";
     return false;
   }
   const double cov_s = std::chrono::duration<double>(Clock::now() - t1).count();
@@ -572,8 +578,9 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
   out.rig.right_yaw_px = corr[4];
   out.rig.right_pitch_px = corr[5];
   out.rig.distortion_px = corr[6];
+  out.rig.edge_bias_px = corr[7];
   {
-    Eigen::Matrix<double, 7, 7, Eigen::RowMajor> c;
+    Eigen::Matrix<double, 8, 8, Eigen::RowMajor> c;
     covariance.GetCovarianceBlock(corr.data(), corr.data(), c.data());
     out.rig.covariance = s2 * c;
   }

@@ -11,7 +11,7 @@
 //             centres and yaw psi_t (the direction its face looks at), each known (held) or
 //             estimated; half side a_t of its black square, known or one shared unknown;
 //   frame k:  the rig's pose (x_k, y_k, theta_k), the first keyframe's held (the gauge);
-//   rig:      c = (kb, kf, dcx, dcy, wR, pR, k1c): the rig that made the images has
+//   rig:      c = (kb, kf, dcx, dcy, wR, pR, k1c, e): the rig that made the images has
 //             b' = b (1 + kb), f' = f (1 + kf), (cx', cy') = (cx + dcx, cy + dcy) (both eyes),
 //             the right eye turned by yaw wR / f' about its vertical and pitch pR / f' about its
 //             x axis (a disparity bias and a vertical disparity of about wR and pR px), and a
@@ -23,7 +23,8 @@
 //   in eye e (s_e = -1 left, +1 right): (X, Y, Z) = (p_x - s_e b'/2, y, p_z), the right eye's
 //   turned by its yaw then pitch (as the renderer turns it); the ideal image point
 //   u_r = f' X / Z + cx', v_r = cy' - f' Y / Z, and the distorted one
-//   u = c' + (u_r - c')(1 - k1 |u_r - c'|^2 / f'^2) (the image model's W to first order).
+//   u = c' + (u_r - c')(1 - k1 |u_r - c'|^2 / f'^2) (the image model's W to first order),
+//   plus the edge bias (sigma_j e, -tau_j e).
 // Residuals: (u - u_meas) / sigma_px for both coordinates of every corner of every tag in both
 // eyes of every keyframe (a Huber loss at `huber` sigmas); the odometry between consecutive
 // keyframes i, j, with p_o = odom_i^-1 odom_j (translation in i's body frame, length d) and
@@ -91,10 +92,10 @@ struct CalibrationUncertainty {
 
 /// The odometry's uncertainty (the realistic world's levels by default).
 struct OdometryUncertainty {
-  double translation_rel_sd = 0.01;   ///< per unit of travel, along and across
-  double heading_sd_deg_per_m = 0.5;  ///< heading noise per metre of travel
-  double turn_rel_sd = 0.01;          ///< heading noise per radian turned
-  double scale_drift_sd = 0.01;       ///< prior of the scale drift s
+  double translation_rel_sd = 0.01;         ///< per unit of travel, along and across
+  double heading_sd_deg_per_m = 0.5;        ///< heading noise per metre of travel
+  double turn_rel_sd = 0.01;                ///< heading noise per radian turned
+  double scale_drift_sd = 0.01;             ///< prior of the scale drift s
   double heading_drift_sd_deg_per_m = 0.5;  ///< prior of the heading drift rate hd
   double floor_m = 1e-5;                    ///< least translation deviation between keyframes
   double floor_rad = 1e-5;                  ///< least heading deviation between keyframes
@@ -106,9 +107,15 @@ struct BundleOptions {
   OdometryUncertainty odometry;
   std::map<int, BundleTagPrior> tags;  ///< per tag id; ids without an entry: default_tag
   BundleTagPrior default_tag;
-  double corner_sigma_px = 0.1;  ///< the detector's corner noise, px (each coordinate)
-  double keyframe_px = 0.5;      ///< image motion that makes a keyframe, px
-  double huber = 3.0;            ///< Huber loss threshold, in sigmas (0: plain least squares)
+  /// The detector's corner noise, px (each coordinate): 0.03, 1.7 times the RMS residual on
+  /// renders (0.018 px), for errors that keyframes apart still share.
+  double corner_sigma_px = 0.03;
+  /// Prior deviation of the detector's edge bias e, px: every detected corner of a black square
+  /// is taken as found e px outside the square along both image axes (blur and thresholding
+  /// shift the square's edges; a 0.01 px bias on an 80 px tag is a 0.025% error of scale).
+  double edge_bias_sd_px = 0.1;
+  double keyframe_px = 0.5;  ///< image motion that makes a keyframe, px
+  double huber = 3.0;        ///< Huber loss threshold, in sigmas (0: plain least squares)
   int max_iterations = 100;
   int threads = 1;
   /// The covariances scaled by the reprojection residuals' variance factor when it is above 1
@@ -119,15 +126,17 @@ struct BundleOptions {
   bool isValid(std::string* why) const;
 };
 
-/// The rig correction c of the model above and its covariance (order as in values()).
+/// The rig correction c of the model above and its covariance (order as in values()), with the
+/// detector's edge bias (not the rig's, but as shared by every frame and tag).
 struct RigCorrection {
   double baseline_rel = 0, focal_rel = 0, cx_px = 0, cy_px = 0;
-  double right_yaw_px = 0, right_pitch_px = 0, distortion_px = 0;
-  Eigen::Matrix<double, 7, 7> covariance = Eigen::Matrix<double, 7, 7>::Zero();
-  std::array<double, 7> values() const {
-    return {baseline_rel, focal_rel, cx_px, cy_px, right_yaw_px, right_pitch_px, distortion_px};
+  double right_yaw_px = 0, right_pitch_px = 0, distortion_px = 0, edge_bias_px = 0;
+  Eigen::Matrix<double, 8, 8> covariance = Eigen::Matrix<double, 8, 8>::Zero();
+  std::array<double, 8> values() const {
+    return {baseline_rel, focal_rel,      cx_px,         cy_px,
+            right_yaw_px, right_pitch_px, distortion_px, edge_bias_px};
   }
-  static std::array<const char*, 7> names();
+  static std::array<const char*, 8> names();
   /// The believed rig with the correction's baseline, focal length and principal point.
   StereoRig apply(const StereoRig& rig) const;
 };
@@ -150,7 +159,7 @@ struct BundlePose {
 };
 
 struct BundleResult {
-  std::vector<BundleTag> tags;  ///< sorted by id
+  std::vector<BundleTag> tags;         ///< sorted by id
   std::vector<BundlePose> trajectory;  ///< the keyframes
   RigCorrection rig;
   bool odometry_used = false;

@@ -102,6 +102,7 @@ nlohmann::json bundleJson(const BundleResult& r, const BundleOptions& o,
   j["settings"] = {{"corner_sigma_px", o.corner_sigma_px},
                    {"keyframe_px", o.keyframe_px},
                    {"huber_sigmas", o.huber},
+                   {"edge_bias_sd_px", o.edge_bias_sd_px},
                    {"calibration_uncertainty",
                     {{"baseline_rel_sd", c.baseline_rel_sd},
                      {"focal_rel_sd", c.focal_rel_sd},
@@ -112,7 +113,7 @@ nlohmann::json bundleJson(const BundleResult& r, const BundleOptions& o,
   json rig = json::object();
   const auto names = RigCorrection::names();
   const auto values = r.rig.values();
-  for (int i = 0; i < 7; ++i)
+  for (int i = 0; i < 8; ++i)
     rig[names[i]] = {{"value", values[i]}, {"sd", sdOf(r.rig.covariance(i, i))}};
   j["rig_correction"] = rig;
   const StereoRig corrected = r.rig.apply(o.rig);
@@ -121,11 +122,11 @@ nlohmann::json bundleJson(const BundleResult& r, const BundleOptions& o,
                         {"cx", corrected.cx},
                         {"cy", corrected.cy}};
   if (r.odometry_used)
-    j["odometry_drift"] = {{"scale_drift", r.scale_drift},
-                           {"scale_drift_sd", sdOf(r.drift_covariance(0, 0))},
-                           {"heading_drift_deg_per_m", r.heading_drift_rad_per_m * 180.0 / kPi},
-                           {"heading_drift_sd_deg_per_m",
-                            sdOf(r.drift_covariance(1, 1)) * 180.0 / kPi}};
+    j["odometry_drift"] = {
+        {"scale_drift", r.scale_drift},
+        {"scale_drift_sd", sdOf(r.drift_covariance(0, 0))},
+        {"heading_drift_deg_per_m", r.heading_drift_rad_per_m * 180.0 / kPi},
+        {"heading_drift_sd_deg_per_m", sdOf(r.drift_covariance(1, 1)) * 180.0 / kPi}};
   if (r.half_side_estimated)
     j["tag_half_side"] = {{"value_m", r.half_side_m}, {"sd_m", r.half_side_sd_m}};
   j["frames"] = r.frames;
@@ -206,8 +207,8 @@ bool writeBundleFiles(const std::string& dir, const BundleResult& r,
   if (!est->commit(why)) return false;
   auto tr = csv::Writer::createAtomic((fs::path(dir) / "bundle_trajectory.csv").string(), why);
   if (!tr) return false;
-  tr->row({"frame", "x", "y", "theta", "sd_x", "sd_y", "sd_theta", "odom_x", "odom_y",
-           "odom_theta", "true_x", "true_y", "true_theta"});
+  tr->row({"frame", "x", "y", "theta", "sd_x", "sd_y", "sd_theta", "odom_x", "odom_y", "odom_theta",
+           "true_x", "true_y", "true_theta"});
   for (const BundlePose& p : r.trajectory) {
     tr->field(p.frame).field(p.pose.r.x()).field(p.pose.r.y()).field(p.pose.theta);
     tr->field(sdOf(p.covariance(0, 0))).field(sdOf(p.covariance(1, 1)));
