@@ -9,6 +9,9 @@ set(NBV_TEST_LIBS_detect nbv_detect nbv_render PkgConfig::APRILTAG)
 set(NBV_TEST_LIBS_calib nbv_calib nbv_detect PkgConfig::APRILTAG)
 # app: nbv's command line itself (nbv_cli), built and parsed in-process, besides the executable.
 set(NBV_TEST_LIBS_app nbv_cli nbv_pipeline nbv_study nbv_calib)
+# bundle: the bundle adjustment (an optional component: left out without Ceres) and, end to
+# end, run and replay --bundle.
+set(NBV_TEST_LIBS_bundle nbv_bundle nbv_pipeline)
 
 if(NBV_BUILD_IO)
   add_subdirectory(support)
@@ -23,7 +26,8 @@ foreach(dir ${test_dirs})
     # support/ the nbv_test_support library the groups link (above); a
     # group whose modules are not built (NBV_BUILD_IO/RENDER/APP OFF) is left out.
     if(group MATCHES "^(consumer|support)$" OR (NOT group STREQUAL "core" AND NOT NBV_BUILD_IO)
-       OR (NOT group MATCHES "^(core|io|viz)$" AND NOT NBV_BUILD_APP))
+       OR (NOT group MATCHES "^(core|io|viz)$" AND NOT NBV_BUILD_APP)
+       OR (group STREQUAL "bundle" AND NOT NBV_BUNDLE))
       continue()
     endif()
     file(GLOB group_srcs CONFIGURE_DEPENDS ${dir}/*.cpp)
@@ -53,7 +57,7 @@ foreach(dir ${test_dirs})
         target_link_libraries(test_${group} PRIVATE nbv_test_support)
       endif()
       target_compile_definitions(test_${group} PRIVATE NBV_DATA_DIR="${NBV_DATA_DIR}")
-      if(group MATCHES "^(app|pipeline|calib|study)$")
+      if(group MATCHES "^(app|pipeline|calib|study|bundle)$")
         # End-to-end tests run the built executable.
         target_compile_definitions(test_${group} PRIVATE NBV_BINARY="$<TARGET_FILE:nbv>")
         add_dependencies(test_${group} nbv)
