@@ -68,8 +68,8 @@ std::vector<BundleFrame> synthFrames(const StereoRig& rig, const RigCorrection& 
       for (int j = 0; j < 4 && ok; ++j)
         for (Eye e : kEyes) {
           Vec2 uv;
-          ok = ok && projectTagCorner(rig, truth, path[k], t.centre, t.height, t.yaw, kHalf, j,
-                                      e, &uv);
+          ok = ok &&
+               projectTagCorner(rig, truth, path[k], t.centre, t.height, t.yaw, kHalf, j, e, &uv);
           uv += sigma * Vec2(rng.normal(), rng.normal());
           // The library's corner order is not the model's: hand them over rotated.
           (e == Eye::Left ? o.left : o.right)[(j + 1) % 4] = uv;
@@ -103,10 +103,10 @@ TEST(BundleModel, ProjectionMatchesTheRigsProjectionAndTheCornerLayout) {
     const StereoColumns u = project(rig, p);
     const double v = rig.cy - rig.focal_px * (h + tau * kHalf) / p.y();
     Vec2 l, r;
-    ASSERT_TRUE(projectTagCorner(rig, RigCorrection{}, pose, centre, h, yaw, kHalf, j, Eye::Left,
-                                 &l));
-    ASSERT_TRUE(projectTagCorner(rig, RigCorrection{}, pose, centre, h, yaw, kHalf, j,
-                                 Eye::Right, &r));
+    ASSERT_TRUE(
+        projectTagCorner(rig, RigCorrection{}, pose, centre, h, yaw, kHalf, j, Eye::Left, &l));
+    ASSERT_TRUE(
+        projectTagCorner(rig, RigCorrection{}, pose, centre, h, yaw, kHalf, j, Eye::Right, &r));
     EXPECT_NEAR(l.x(), u.u_left, 1e-9);
     EXPECT_NEAR(r.x(), u.u_right, 1e-9);
     EXPECT_NEAR(l.y(), v, 1e-9);
@@ -134,9 +134,8 @@ TEST(BundleModel, CorrectionTermsAreTheRigsTheyName) {
   for (int j = 0; j < 4; ++j) {
     Vec2 l, l0;
     ASSERT_TRUE(projectTagCorner(rig, c, pose, centre, 0.0, kPi, kHalf, j, Eye::Left, &l));
-    ASSERT_TRUE(
-        projectTagCorner(corrected, RigCorrection{}, pose, centre, 0.0, kPi, kHalf, j, Eye::Left,
-                         &l0));
+    ASSERT_TRUE(projectTagCorner(corrected, RigCorrection{}, pose, centre, 0.0, kPi, kHalf, j,
+                                 Eye::Left, &l0));
     EXPECT_NEAR(l.x(), l0.x(), 1e-9);
     EXPECT_NEAR(l.y(), l0.y(), 1e-9);
   }

@@ -1,0 +1,156 @@
+// run and replay --bundle end to end through the built binary, on short rendered runs: on the
+// realistic world the bundle-corrected tags are far better than the fusion's and their NEES is in
+// its chi-square band, the disparity bias and a 0.3 % baseline error are recovered within their
+// sigmas, and a recording replayed without poses.csv is warned about and gets its trajectory
+// from the tags.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "nbv/io/sequence.hpp"
+#include "nbv_test/data.hpp"
+#include "nbv_test/run_nbv.hpp"
+#include "nbv_test/temp_dir.hpp"
+
+namespace nbv {
+namespace {
+
+namespace fs = std::filesystem;
+using nbv::test::runNbv;
+using nbv::test::TempDir;
+
+nlohmann::json readJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in, nullptr, false);
+}
+
+TEST(BundleRun, RealisticRunTagsCorrectedWithNeesInBand) {
+  TempDir dir;
+  const auto r = runNbv({"run", "--world", "realistic", "--steps", "300", "--bundle", "--out",
+                         dir / "out", "--quiet"},
+                        dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto s = readJson(dir / "out/summary.json");
+  ASSERT_TRUE(s.contains("bundle")) << s.dump();
+  const auto& e = s["bundle"]["evaluation"];
+  const double fused = s["fusion_means"]["subpixel"]["mean_error_m"].get<double>();
+  const double ba = e["mean_error_m"].get<double>();
+  EXPECT_GT(fused, 5e-3);  // the calibration error: about 12.7 mm
+  EXPECT_LT(ba, fused / 5);
+  // 4 tags: 4 x mean NEES is chi-square with 8 dof when the covariance is right; its 1 % and
+  // 99 % quantiles are 1.65 and 20.1.
+  const double nees = e["mean_nees"].get<double>();
+  EXPECT_GT(nees, 1.65 / 4);
+  EXPECT_LT(nees, 20.1 / 4);
+  // The disparity bias (the right eye's yaw) recovered within 3 sigma, and to a tenth of its
+  // prior's deviation (0.1 px).
+  const auto& yaw = s["bundle"]["rig_correction"]["right_yaw_px"];
+  const double truth =
+      s["world"]["realization"]["true_rig"]["horizontal_misalignment_px"].get<double>();
+  EXPECT_NEAR(yaw["value"].get<double>(), truth, 3 * yaw["sd"].get<double>());
+  EXPECT_LT(yaw["sd"].get<double>(), 0.04);
+  // The files.
+  EXPECT_TRUE(fs::exists(dir / "out/bundle.json"));
+  std::ifstream est(dir / "out/bundle_estimates.csv");
+  std::string header;
+  std::getline(est, header);
+  EXPECT_EQ(header.rfind("tag_id,est_x,est_y,cov_xx,cov_xy,cov_yy", 0), 0u) << header;
+  int rows = 0;
+  for (std::string line; std::getline(est, line);) ++rows;
+  EXPECT_EQ(rows, 4);
+}
+
+TEST(BundleRun, RecoversAKnownBaselineErrorOnARenderedRun) {
+  TempDir dir;
+  // A world whose only error is the baseline: drawn with a 0.3 % deviation (seed 3 draws about
+  // -0.4 %), three times the estimator's prior of 0.1 %.
+  test::writeText(dir / "world.yaml",
+                  "%YAML:1.0\nname: baseline\nseed: 3\nbase: ideal\ncalibration:\n"
+                  "  baseline_rel_sd: 0.003\n");
+  const auto r = runNbv({"run", "--world", dir / "world.yaml", "--steps", "200", "--step-mm", "1",
+                         "--bundle", "--out", dir / "out", "--quiet"},
+                        dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto s = readJson(dir / "out/summary.json");
+  const auto& real = s["world"]["realization"];
+  const double truth = real["true_rig"]["baseline_m"].get<double>() /
+                           real["believed_rig"]["baseline_m"].get<double>() -
+                       1.0;
+  ASSERT_GT(std::abs(truth), 0.002) << "the seed's draw is too small to test";
+  const auto& b = s["bundle"]["rig_correction"]["baseline_rel"];
+  const double sd = b["sd"].get<double>();
+  EXPECT_NEAR(b["value"].get<double>(), truth, 3 * sd);
+  EXPECT_LT(sd, 0.001);
+  EXPECT_LT(s["bundle"]["evaluation"]["mean_error_m"].get<double>(),
+            s["fusion_means"]["subpixel"]["mean_error_m"].get<double>() / 3);
+}
+
+TEST(BundleRun, ReplayWithoutPosesWarnsAndEstimatesTheTrajectory) {
+  TempDir dir;
+  const auto rec = runNbv({"run", "--world", "realistic", "--steps", "80", "--step-mm", "2",
+                           "--record", dir / "rec", "--out", dir / "live", "--quiet"},
+                          dir.path());
+  ASSERT_EQ(rec.exit_code, 0) << rec.err;
+  // The same recording without poses.csv.
+  fs::create_directories(dir / "nop");
+  for (const char* f : {"left", "right", "rig.yaml", "targets.csv", "noise.yaml"})
+    fs::copy(dir / ("rec/" + std::string(f)), dir / ("nop/" + std::string(f)),
+             fs::copy_options::recursive);
+  const auto plain = runNbv({"replay", dir / "nop", "--out", dir / "plain"}, dir.path());
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_NE(plain.err.find("has no poses"), std::string::npos) << plain.err;
+  const auto ps = readJson(dir / "plain/summary.json");
+  EXPECT_NE(ps["warnings"].dump().find("has no poses"), std::string::npos);
+  const auto r = runNbv(
+      {"replay", dir / "nop", "--bundle", "--tag-size-m", "0.2", "--out", dir / "ba"}, dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto s = readJson(dir / "ba/summary.json");
+  const auto& e = s["bundle"]["evaluation"];
+  EXPECT_TRUE(e["aligned_to_truth"].get<bool>());
+  EXPECT_LT(e["mean_error_m"].get<double>(), 3e-3);
+  // Without poses the fusion is a rig at the origin: a metre off.
+  EXPECT_GT(ps["fusion_means"]["subpixel"]["mean_error_m"].get<double>(), 0.1);
+  // The trajectory against the recorded poses, through the alignment the evaluation found.
+  std::map<int, Pose2> truth;
+  {
+    std::ifstream in(dir / "rec/poses.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      Pose2 p;
+      int f = 0;
+      char c = 0;
+      std::istringstream row(line);
+      row >> f >> c >> p.r.x() >> c >> p.r.y() >> c >> p.theta;
+      truth[f] = p;
+    }
+  }
+  const double a = e["alignment"]["rotation_rad"].get<double>();
+  const Vec2 t(e["alignment"]["translation_m"][0].get<double>(),
+               e["alignment"]["translation_m"][1].get<double>());
+  Mat2 R;
+  R << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
+  std::ifstream tr(dir / "ba/bundle_trajectory.csv");
+  std::string line;
+  std::getline(tr, line);
+  int n = 0;
+  double worst = 0;
+  while (std::getline(tr, line)) {
+    std::istringstream row(line);
+    Pose2 p;
+    int f = 0;
+    char c = 0;
+    row >> f >> c >> p.r.x() >> c >> p.r.y() >> c >> p.theta;
+    ASSERT_TRUE(truth.count(f)) << line;
+    worst = std::max(worst, (R * p.r + t - truth[f].r).norm());
+    ++n;
+  }
+  EXPECT_GT(n, 10);  // keyframes along 16 cm of travel
+  EXPECT_LT(worst, 5e-3);
+}
+
+}  // namespace
+}  // namespace nbv
