@@ -122,6 +122,8 @@ void BundleRun::add(int frame, const Pose2* odometry, const Pose2* truth,
 
 bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::string* why) {
 #if NBV_WITH_BUNDLE
+  std::string local_why;
+  if (!why) why = &local_why;
   Impl& m = *impl_;
   BundleOptions o;
   o.rig = m.rig;
@@ -158,8 +160,11 @@ bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::strin
       },
       why);
   if (!ok) {
-    if (why) *why = "--bundle: " + *why;
-    return false;
+    // Nothing to estimate (no tag seen in both eyes) is the run's own warning, not a failure:
+    // the rest of the outputs stand, and summary.json says why there is no bundle estimate.
+    std::fprintf(stderr, "%swarning: no estimate: %s\n", tag.c_str(), why->c_str());
+    (*extra)["bundle"] = {{"error", *why}};
+    return true;
   }
   const bool align = !any_odometry;
   std::optional<BundleEvaluation> ev;

@@ -45,7 +45,9 @@ class BundleRun {
   /// (nullptr: unknown).
   void add(int frame, const Pose2* odometry, const Pose2* truth, const FrameReport& report);
   /// Runs the estimator, writes bundle.json, bundle_estimates.csv, bundle_trajectory.csv into
-  /// `dir` and sets (*extra)["bundle"]. False with *why.
+  /// `dir` and sets (*extra)["bundle"]. When there is nothing to estimate (no tag seen in both
+  /// eyes), warns on stderr and sets (*extra)["bundle"] = {"error": why}. False with *why when a
+  /// file cannot be written.
   bool finish(const std::string& dir, nlohmann::json* extra, std::string* why);
 
  private:

@@ -154,3 +154,28 @@ TEST(BundleRun, ReplayWithoutPosesWarnsAndEstimatesTheTrajectory) {
 
 }  // namespace
 }  // namespace nbv
+
+namespace nbv {
+namespace {
+
+TEST(BundleRun, NothingToEstimateIsAWarningNotAFailure) {
+  TempDir dir;
+  // The default scene with the camera turned away from every tag.
+  std::ifstream in(test::defaultScenePath());
+  std::string scene((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string start = "start: { x: -1.5, y: 0.0, theta: 0.0 }";
+  ASSERT_NE(scene.find(start), std::string::npos);
+  scene.replace(scene.find(start), start.size(), "start: { x: -1.5, y: 0.0, theta: 3.14159 }");
+  test::writeText(dir / "away.yaml", scene);
+  const auto r = runNbv(
+      {"run", "--scene", dir / "away.yaml", "--steps", "2", "--bundle", "--out", dir / "out"},
+      dir.path());
+  EXPECT_NE(r.exit_code, 1) << r.err;  // the run's own no-detection code, not a failure
+  EXPECT_NE(r.err.find("bundle adjustment: warning: no estimate"), std::string::npos) << r.err;
+  const auto s = readJson(dir / "out/summary.json");
+  EXPECT_NE(s["bundle"]["error"].get<std::string>().find("no frame sees a tag"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "out/bundle.json"));
+}
+
+}  // namespace
+}  // namespace nbv
