@@ -107,9 +107,10 @@ struct BundleOptions {
   OdometryUncertainty odometry;
   std::map<int, BundleTagPrior> tags;  ///< per tag id; ids without an entry: default_tag
   BundleTagPrior default_tag;
-  /// The detector's corner noise, px (each coordinate): 0.03, 1.7 times the RMS residual on
-  /// renders (0.018 px), for errors that keyframes apart still share.
-  double corner_sigma_px = 0.03;
+  /// The detector's corner noise, px (each coordinate): 0.05, 2.8 times the RMS residual on
+  /// renders (0.018 px), for the errors keyframes apart still share (chosen on the default
+  /// scene's realistic draws, lib/doc/bundle.md).
+  double corner_sigma_px = 0.05;
   /// Prior deviation of the detector's edge bias e, px: every detected corner of a black square
   /// is taken as found e px outside the square along both image axes (blur and thresholding
   /// shift the square's edges; a 0.01 px bias on an 80 px tag is a 0.025% error of scale).
