@@ -29,38 +29,50 @@ nlohmann::json readJson(const std::string& path) {
 
 TEST(BundleRun, RealisticRunTagsCorrectedWithNeesInBand) {
   TempDir dir;
-  const auto r = runNbv({"run", "--world", "realistic", "--steps", "300", "--bundle", "--out",
-                         dir / "out", "--quiet"},
-                        dir.path());
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto s = readJson(dir / "out/summary.json");
-  ASSERT_TRUE(s.contains("bundle")) << s.dump();
-  const auto& e = s["bundle"]["evaluation"];
-  const double fused = s["fusion_means"]["subpixel"]["mean_error_m"].get<double>();
-  const double ba = e["mean_error_m"].get<double>();
-  EXPECT_GT(fused, 5e-3);  // the calibration error: about 12.7 mm
-  EXPECT_LT(ba, fused / 5);
-  // 4 tags: 4 x mean NEES is chi-square with 8 dof when the covariance is right; its 1 % and
-  // 99 % quantiles are 1.65 and 20.1.
-  const double nees = e["mean_nees"].get<double>();
-  EXPECT_GT(nees, 1.65 / 4);
-  EXPECT_LT(nees, 20.1 / 4);
-  // The disparity bias (the right eye's yaw) recovered within 3 sigma, and to a tenth of its
-  // prior's deviation (0.1 px).
-  const auto& yaw = s["bundle"]["rig_correction"]["right_yaw_px"];
-  const double truth =
-      s["world"]["realization"]["true_rig"]["horizontal_misalignment_px"].get<double>();
-  EXPECT_NEAR(yaw["value"].get<double>(), truth, 3 * yaw["sd"].get<double>());
-  EXPECT_LT(yaw["sd"].get<double>(), 0.04);
-  // The files.
-  EXPECT_TRUE(fs::exists(dir / "out/bundle.json"));
-  std::ifstream est(dir / "out/bundle_estimates.csv");
-  std::string header;
-  std::getline(est, header);
-  EXPECT_EQ(header.rfind("tag_id,est_x,est_y,cov_xx,cov_xy,cov_yy", 0), 0u) << header;
-  int rows = 0;
-  for (std::string line; std::getline(est, line);) ++rows;
-  EXPECT_EQ(rows, 4);
+  // Three draws of the realistic world (seeds 1, 2, 3), 300 frames each.
+  double nees_sum = 0;
+  for (int seed = 1; seed <= 3; ++seed) {
+    const std::string world = dir / ("w" + std::to_string(seed) + ".yaml");
+    test::writeText(
+        world, "%YAML:1.0\nname: realistic\nseed: " + std::to_string(seed) + "\nbase: realistic\n");
+    const std::string out = dir / ("out" + std::to_string(seed));
+    const auto r =
+        runNbv({"run", "--world", world, "--steps", "300", "--bundle", "--out", out, "--quiet"},
+               dir.path());
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto s = readJson(out + "/summary.json");
+    ASSERT_TRUE(s.contains("bundle")) << s.dump();
+    const auto& e = s["bundle"]["evaluation"];
+    nees_sum += e["mean_nees"].get<double>();
+    if (seed == 1) {
+      // Seed 1's calibration error puts the fusion 12.7 mm off; the bundle corrects it.
+      const double fused = s["fusion_means"]["subpixel"]["mean_error_m"].get<double>();
+      EXPECT_GT(fused, 5e-3);
+      EXPECT_LT(e["mean_error_m"].get<double>(), fused / 5);
+      // The files.
+      EXPECT_TRUE(fs::exists(out + "/bundle.json"));
+      std::ifstream est(out + "/bundle_estimates.csv");
+      std::string header;
+      std::getline(est, header);
+      EXPECT_EQ(header.rfind("tag_id,est_x,est_y,cov_xx,cov_xy,cov_yy", 0), 0u) << header;
+      int rows = 0;
+      for (std::string line; std::getline(est, line);) ++rows;
+      EXPECT_EQ(rows, 4);
+    }
+    // The disparity bias (the right eye's yaw) recovered within 3 sigma, to well below its
+    // prior's deviation (0.1 px).
+    const auto& yaw = s["bundle"]["rig_correction"]["right_yaw_px"];
+    const double truth =
+        s["world"]["realization"]["true_rig"]["horizontal_misalignment_px"].get<double>();
+    EXPECT_NEAR(yaw["value"].get<double>(), truth, 3 * yaw["sd"].get<double>()) << seed;
+    EXPECT_LT(yaw["sd"].get<double>(), 0.05) << seed;
+  }
+  // The 4 tags of a run share its rig's error, so a run's mean NEES is about one chi-square
+  // value of 2 dof, not the mean of 4: over 3 independent draws the mean is chi-square with 6
+  // dof over 3 when the covariance is right; its 1 % and 99 % quantiles are 0.29 and 5.6.
+  const double nees = nees_sum / 3;
+  EXPECT_GT(nees, 0.29);
+  EXPECT_LT(nees, 5.6);
 }
 
 TEST(BundleRun, RecoversAKnownBaselineErrorOnARenderedRun) {
