@@ -56,6 +56,7 @@ struct BundleRun::Impl {
   std::map<int, Vec2> truth;
   std::string family = "tag36h11";
   int border_bits = 1;
+  std::optional<CalibrationUncertainty> calibration;
 #if NBV_WITH_BUNDLE
   std::vector<BundleFrame> frames;
 #endif
@@ -72,6 +73,10 @@ BundleRun::~BundleRun() = default;
 
 void BundleRun::setRig(const StereoRig& rig) {
   impl_->rig = rig;
+}
+
+void BundleRun::setCalibrationUncertainty(const CalibrationUncertainty& sd) {
+  impl_->calibration = sd;
 }
 
 void BundleRun::setScene(const Scene& scene) {
@@ -127,6 +132,7 @@ bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::strin
   Impl& m = *impl_;
   BundleOptions o;
   o.rig = m.rig;
+  if (m.calibration) o.calibration = *m.calibration;
   o.corner_sigma_px = m.args.corner_px;
   o.keyframe_px = m.args.keyframe_px;
   o.threads = 2;

@@ -13,6 +13,7 @@
 
 #include "nbv/pipeline/session.hpp"
 #include "nbv/scene/scene.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 
 namespace nbv::app {
 
@@ -41,6 +42,9 @@ class BundleRun {
   void setTruth(const std::map<int, Vec2>& truth);
   /// The tags' family and black border (replay: the detector's), for --tag-size-m.
   void setFamily(const std::string& family, int border_bits);
+  /// The calibration's uncertainty the session considers (a rig file's calibration_sd or the
+  /// world's): the rig correction's prior. Not set: the stated default.
+  void setCalibrationUncertainty(const CalibrationUncertainty& sd);
   /// One processed frame: odometry (nullptr: none, a sequence without poses), true pose
   /// (nullptr: unknown).
   void add(int frame, const Pose2* odometry, const Pose2* truth, const FrameReport& report);

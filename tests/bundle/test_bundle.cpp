@@ -263,7 +263,7 @@ TEST(BundleAdjustment, NeesOfTheTagsOverManyDrawsIsChiSquare) {
     const auto path = synthPath(15);
     const auto frames = synthFrames(rig, truth, path, 0.05, true, 100 + draw);
     BundleOptions o = synthOptions(rig);
-    o.calibration.distortion_sd_px = 0;  // not drawn
+    o.calibration.residual_distortion_px = 0;  // not drawn
     o.edge_bias_sd_px = 0;
     o.scale_by_variance_factor = false;
     BundleResult r;

@@ -221,13 +221,13 @@ StereoRig RigCorrection::apply(const StereoRig& rig) const {
 bool BundleOptions::isValid(std::string* why) const {
   std::ostringstream msg;
   const CalibrationUncertainty& c = calibration;
-  const OdometryUncertainty& o = odometry;
-  const double sds[] = {c.baseline_rel_sd,
-                        c.focal_rel_sd,
-                        c.principal_point_sd_px,
-                        c.horizontal_misalignment_sd_px,
-                        c.vertical_misalignment_sd_px,
-                        c.distortion_sd_px,
+  const BundleOdometryPrior& o = odometry;
+  const double sds[] = {c.baseline_rel,
+                        c.focal_rel,
+                        c.principal_point_px,
+                        c.horizontal_misalignment_px,
+                        c.vertical_misalignment_px,
+                        c.residual_distortion_px,
                         o.translation_rel_sd,
                         o.heading_sd_deg_per_m,
                         o.turn_rel_sd,
@@ -443,14 +443,14 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
     const CalibrationUncertainty& c = opt.calibration;
     const double held = 1e-9;
     auto* prior = new ceres::AutoDiffCostFunction<PriorCost<8>, 8, 8>(new PriorCost<8>{
-        {1.0 / sdOr(c.baseline_rel_sd, held), 1.0 / sdOr(c.focal_rel_sd, held),
-         1.0 / sdOr(c.principal_point_sd_px, held), 1.0 / sdOr(c.principal_point_sd_px, held),
-         1.0 / sdOr(c.horizontal_misalignment_sd_px, held),
-         1.0 / sdOr(c.vertical_misalignment_sd_px, held), 1.0 / sdOr(c.distortion_sd_px, held),
+        {1.0 / sdOr(c.baseline_rel, held), 1.0 / sdOr(c.focal_rel, held),
+         1.0 / sdOr(c.principal_point_px, held), 1.0 / sdOr(c.principal_point_px, held),
+         1.0 / sdOr(c.horizontal_misalignment_px, held),
+         1.0 / sdOr(c.vertical_misalignment_px, held), 1.0 / sdOr(c.residual_distortion_px, held),
          1.0 / sdOr(opt.edge_bias_sd_px, held)}});
     problem.AddResidualBlock(prior, nullptr, corr.data());
   }
-  const OdometryUncertainty& ou = opt.odometry;
+  const BundleOdometryPrior& ou = opt.odometry;
   if (odometry && keys.size() > 1) {
     for (std::size_t k = 1; k < keys.size(); ++k) {
       const Pose2& oi = *keys[k - 1].frame->odometry;

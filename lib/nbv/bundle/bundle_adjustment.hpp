@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "nbv/geometry/pose2.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 #include "nbv/stereo/stereo_rig.hpp"
 
 namespace nbv {
@@ -78,20 +79,9 @@ struct BundleTagPrior {
   std::optional<double> height_m;
 };
 
-/// The calibration's uncertainty: standard deviations of the rig correction's prior. The
-/// defaults are the realistic world's (lib/doc/world.md), the levels of real calibrations; a rig
-/// file's own deviations replace them when it has them. A zero holds that component at zero.
-struct CalibrationUncertainty {
-  double baseline_rel_sd = 0.001;
-  double focal_rel_sd = 0.001;
-  double principal_point_sd_px = 0.3;
-  double horizontal_misalignment_sd_px = 0.1;  ///< the right eye's yaw, px
-  double vertical_misalignment_sd_px = 0.1;    ///< the right eye's pitch, px
-  double distortion_sd_px = 0.2;               ///< radial distortion at the image corner, px
-};
-
-/// The odometry's uncertainty (the realistic world's levels by default).
-struct OdometryUncertainty {
+/// The odometry's noise and drift priors between keyframes (the realistic world's levels by
+/// default).
+struct BundleOdometryPrior {
   double translation_rel_sd = 0.01;         ///< per unit of travel, along and across
   double heading_sd_deg_per_m = 0.5;        ///< heading noise per metre of travel
   double turn_rel_sd = 0.01;                ///< heading noise per radian turned
@@ -103,8 +93,11 @@ struct OdometryUncertainty {
 
 struct BundleOptions {
   StereoRig rig;  ///< the believed (rectified) rig
-  CalibrationUncertainty calibration;
-  OdometryUncertainty odometry;
+  /// The calibration's uncertainty: the rig correction's prior (nbv/stereo/shared_errors.hpp; a
+  /// rig file's `calibration_sd`, default the stated one: the levels of real calibrations). A
+  /// zero holds that component at zero.
+  CalibrationUncertainty calibration = defaultCalibrationUncertainty();
+  BundleOdometryPrior odometry;
   std::map<int, BundleTagPrior> tags;  ///< per tag id; ids without an entry: default_tag
   BundleTagPrior default_tag;
   /// The detector's corner noise, px (each coordinate): 0.05, 2.8 times the RMS residual on

@@ -104,12 +104,12 @@ nlohmann::json bundleJson(const BundleResult& r, const BundleOptions& o,
                    {"huber_sigmas", o.huber},
                    {"edge_bias_sd_px", o.edge_bias_sd_px},
                    {"calibration_uncertainty",
-                    {{"baseline_rel_sd", c.baseline_rel_sd},
-                     {"focal_rel_sd", c.focal_rel_sd},
-                     {"principal_point_sd_px", c.principal_point_sd_px},
-                     {"horizontal_misalignment_sd_px", c.horizontal_misalignment_sd_px},
-                     {"vertical_misalignment_sd_px", c.vertical_misalignment_sd_px},
-                     {"distortion_sd_px", c.distortion_sd_px}}}};
+                    {{"baseline_rel_sd", c.baseline_rel},
+                     {"focal_rel_sd", c.focal_rel},
+                     {"principal_point_sd_px", c.principal_point_px},
+                     {"horizontal_misalignment_sd_px", c.horizontal_misalignment_px},
+                     {"vertical_misalignment_sd_px", c.vertical_misalignment_px},
+                     {"distortion_sd_px", c.residual_distortion_px}}}};
   json rig = json::object();
   const auto names = RigCorrection::names();
   const auto values = r.rig.values();
