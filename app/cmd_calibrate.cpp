@@ -70,7 +70,15 @@ int runCalibrate(const CalibrateArgs& a) {
   calib::ProgressFn progress;
   if (!a.quiet) progress = [](const std::string& msg) { std::cerr << "  " << msg << "\n"; };
   InterruptGuard interrupt;
-  auto result = calib::calibrateStereo(*views, board, a.options, &why, progress, &interrupt.flag());
+  // On a worker thread: OpenCV's calibrateCamera and stereoCalibrate poll no flag (minutes with
+  // many views), so an interrupt inside them ends the command from here, before any file is
+  // written (the rig file is written below, from the result).
+  auto result = runInterruptibly(
+      interrupt.flag(),
+      [&] {
+        return calib::calibrateStereo(*views, board, a.options, &why, progress, &interrupt.flag());
+      },
+      "nbv calibrate: interrupted during the calibration; no rig file written");
   if (!result && interrupt.flag()) {
     std::cerr << "nbv calibrate: " << why << "; no rig file written\n";
     return kExitInterrupted;

@@ -1,7 +1,11 @@
 #include "interrupt.hpp"
 
 #include <csignal>
+#include <cstdlib>
 #include <filesystem>
+#include <iostream>
+
+#include "commands.hpp"
 
 namespace nbv::app {
 namespace fs = std::filesystem;
@@ -31,6 +35,13 @@ InterruptGuard::~InterruptGuard() {
 }
 const std::atomic<bool>& InterruptGuard::flag() const {
   return g_interrupted;
+}
+
+void exitInterrupted(const std::string& message) {
+  std::cout.flush();
+  std::cerr << message << "\n";
+  std::cerr.flush();
+  std::_Exit(kExitInterrupted);
 }
 
 }  // namespace nbv::app

@@ -3,6 +3,12 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
+#include <exception>
+#include <future>
+#include <memory>
+#include <string>
+#include <thread>
 
 namespace nbv::app {
 
@@ -15,5 +21,35 @@ class InterruptGuard {
   ~InterruptGuard();
   const std::atomic<bool>& flag() const;
 };
+
+/// Ends the process now with kExitInterrupted after `message` on stderr (stdout flushed), without
+/// unwinding: for an interrupt that arrives while a worker thread is inside a library call that
+/// cannot be stopped (it is abandoned, never joined, and no destructor runs).
+[[noreturn]] void exitInterrupted(const std::string& message);
+
+/// Runs work() on a worker thread and returns its result (or rethrows its exception), the calling
+/// thread watching `stop` meanwhile: a library call that polls no flag (OpenCV's calibrateCamera
+/// runs for minutes on many views) still ends the command within a fraction of a second of
+/// Ctrl-C or SIGTERM: exitInterrupted(on_interrupt). work() must not write outputs (the caller
+/// writes them once it has the result, so an interrupt leaves the previous ones as they were)
+/// and must only use what lives until the process ends (the caller's frame is never unwound).
+template <typename F>
+auto runInterruptibly(const std::atomic<bool>& stop, F work, const std::string& on_interrupt)
+    -> decltype(work()) {
+  using Result = decltype(work());
+  auto done = std::make_shared<std::promise<Result>>();
+  std::future<Result> result = done->get_future();
+  std::thread worker([done, work = std::move(work)]() mutable {
+    try {
+      done->set_value(work());
+    } catch (...) {
+      done->set_exception(std::current_exception());
+    }
+  });
+  while (result.wait_for(std::chrono::milliseconds(20)) != std::future_status::ready)
+    if (stop.load()) exitInterrupted(on_interrupt);
+  worker.join();
+  return result.get();
+}
 
 }  // namespace nbv::app

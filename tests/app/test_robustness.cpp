@@ -153,6 +153,41 @@ TEST(Interrupt, SigtermStopsCalibrateWithoutARigFile) {
   EXPECT_FALSE(fs::exists(rig));
 }
 
+TEST(Interrupt, SigtermInsideOpenCvsCalibrationEndsCalibrateWithinASecond) {
+  TempDir tmp;
+  const std::string set = tmp / "set", rig = tmp / "rig.yaml";
+  // A dense board (176 corners) in 100 pairs (the most a calibration takes): OpenCV's first
+  // calibrateCamera alone then runs for seconds, polling no flag.
+  const auto boards =
+      runNbv("render-board --views 8 --cols 16 --rows 11 --square 0.012 --out " + set, tmp);
+  ASSERT_EQ(boards.exit_code, 0) << boards.err;
+  std::vector<std::string> args{"calibrate", "--cols", "16",    "--rows", "11",
+                                "--square",  "0.012",  "--out", rig,      "--left"};
+  for (int k = 0; k < 100; ++k) args.push_back(set + "/left_0" + std::to_string(k % 8) + ".png");
+  args.push_back("--right");
+  for (int k = 0; k < 100; ++k) args.push_back(set + "/right_0" + std::to_string(k % 8) + ".png");
+  test::writeText(rig, "the previous rig file\n");
+  const pid_t pid = spawnNbv(args, tmp);
+  // The last pair's detection reported: the calibration proper has begun.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!contains(readText(tmp / "bg_stderr.txt"), "pair 100/100") &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto signalled = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  const double latency =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  const std::string err = readText(tmp / "bg_stderr.txt");
+  ASSERT_TRUE(WIFEXITED(status)) << err;
+  EXPECT_EQ(WEXITSTATUS(status), kInterrupted) << err;
+  EXPECT_LT(latency, 1.0) << "the signal waited for OpenCV's calibration to end\n" << err;
+  EXPECT_TRUE(contains(err, "interrupted during the calibration; no rig file written")) << err;
+  EXPECT_EQ(readText(rig), "the previous rig file\n");
+}
+
 TEST(Interrupt, SigtermStopsSimulateWithTrialsThatMergeWithTheRest) {
   TempDir tmp;
   const std::string a = tmp / "a", b = tmp / "b", merged = tmp / "m";
