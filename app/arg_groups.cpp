@@ -9,8 +9,10 @@
 #include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv/io/yaml_reader.hpp"
 #include "option_checks.hpp"
 #include "output_dir.hpp"
+#include "stream_input.hpp"
 
 namespace nbv::app {
 namespace fs = std::filesystem;
@@ -275,7 +277,10 @@ void RigArgs::add(CLI::App* sub) {
 std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
   StereoRig rig;
   if (!file.empty()) {
-    const auto rf = loadRigFile(file, why);
+    StreamInput input;  // --rig /dev/stdin or <(...): read once (stream_input.hpp)
+    if (!input.open(file, kMaxYamlBytes, "rig file", why)) return std::nullopt;
+    const auto rf = loadRigFile(input.path(), why);
+    if (!rf && why) *why = input.named(*why);
     if (!rf) return std::nullopt;
     return rf->rig;
   }

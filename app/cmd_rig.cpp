@@ -8,6 +8,8 @@
 #include "commands.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
+#include "nbv/io/yaml_reader.hpp"
+#include "stream_input.hpp"
 
 namespace nbv::app {
 namespace {
@@ -70,11 +72,21 @@ int runRig(const RigCmdArgs& a) {
       return std::optional<cv::Size>(size);
     };
   }
-  const std::string spec = a.file2.empty() ? a.file : a.file + "," + a.file2;
   std::string why;
+  // A pipe or FIFO (nbv rig /dev/stdin < rig.yaml) is read once, into a temporary the readers
+  // can open as often as they need; messages name it as given.
+  StreamInput file, file2;
+  if (!file.open(a.file, kMaxYamlBytes, "rig file", &why) ||
+      (!a.file2.empty() && !file2.open(a.file2, kMaxYamlBytes, "rig file", &why)))
+    return fail("rig", why);
+  auto named = [&](std::string text) { return file2.named(file.named(std::move(text))); };
+  const std::string spec = a.file2.empty() ? file.path() : file.path() + "," + file2.path();
   RigReadInfo info;
   const auto rf = readRig(spec, o, &info, &why);
-  if (!rf) return fail("rig", nameOptions(why, kRigOptionNames));
+  if (!rf) return fail("rig", named(nameOptions(why, kRigOptionNames)));
+  for (auto& f : info.files) f = named(f);
+  for (auto& n : info.notes) n = named(n);
+  for (auto& w : info.warnings) w = named(w);
   const StereoRig& r = rf->rig;
   if (!a.size.empty() && !*size_used)
     std::fprintf(stderr,

@@ -6,8 +6,10 @@
 // work (decode tables, trials, calibration pairs, tags per scene); one rule for every command
 // (empty values, exit class 1 for files, the bounds of --pose). Each case takes well under a few
 // seconds: memory cases use small files that declare huge sizes.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,6 +27,7 @@
 
 #include "app/cli_fixture.hpp"
 #include "nbv/detect/tag_family.hpp"
+#include "nbv/io/rig_file.hpp"
 #include "nbv/scene/scene.hpp"
 #include "nbv/viz/video.hpp"
 #include "nbv_test/data.hpp"
@@ -537,6 +540,62 @@ TEST(HostileRound3, CalibrateChecksItsRigBeforeWritingIt) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_TRUE(contains(r.err, "the same images")) << r.err;
   EXPECT_FALSE(fs::exists(dir / "same.yaml"));
+}
+
+/// Writes `text` into the FIFO `path` once a reader has opened it (gives up after 20 s without
+/// one, so that a reader that never opens it fails the test instead of hanging it).
+void feedFifo(const std::string& path, const std::string& text) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int fd = -1;
+  while ((fd = ::open(path.c_str(), O_WRONLY | O_NONBLOCK)) < 0 &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (fd < 0) return;
+  ::fcntl(fd, F_SETFL, 0);
+  for (std::size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+}
+
+TEST(HostileRound3, RigFilesAreReadFromPipesAndFifos) {
+  TempDir dir("round3-rig-fifo");
+  RigFile rf;
+  rf.rig.image_width = 640;
+  rf.rig.image_height = 480;
+  rf.rig.focal_px = 500;
+  rf.rig.cx = 320;
+  rf.rig.cy = 240;
+  rf.rig.baseline_m = 0.07;
+  std::string why;
+  ASSERT_TRUE(saveRigFile(dir / "rig.yaml", rf, &why)) << why;
+  const std::string text = readText(dir / "rig.yaml");
+  const std::string fifo = dir / "rig.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // nbv rig: the format is recognised from the content, then read: two reads of one stream.
+  std::thread writer(feedFifo, fifo, text);
+  auto r = runNbv({"rig", fifo}, dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "file: " + fifo)) << "named as given: " << r.out;
+  EXPECT_TRUE(contains(r.out, "baseline: 0.070000 m")) << r.out;
+  // Any --rig: the same.
+  writer = std::thread(feedFifo, fifo, text);
+  r = runNbv({"simulate", "--rig", fifo, "--trials", "1", "--iterations", "5", "--quiet", "--out",
+              dir / "sim"},
+             dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(readJson(dir / "sim/trials/study.json")["baseline_m"], 0.07);
+  // A corrupt stream is named as given, with its line; no temporary left behind in the message.
+  writer = std::thread(feedFifo, fifo, std::string("a: [\n"));
+  r = runNbv({"rig", fifo}, dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, fifo + ": corrupt YAML")) << r.err;
+  EXPECT_FALSE(contains(r.err, "nbv-input-")) << r.err;
 }
 
 }  // namespace
