@@ -96,16 +96,18 @@ int configureStudy(SimulateArgs* a) {
   return 0;
 }
 
-/// The trials, with a progress line; fewer than asked when *stop is raised. *wall: their time.
-std::vector<TrialResult> runTrials(const SimulateArgs& a, const std::atomic<bool>* stop,
-                                   double* wall) {
+/// The trials, with a progress line, each written by `writer` as it finishes (nothing of them
+/// is kept but the curves' sums); fewer than asked when *stop is raised or a write fails.
+/// Returns how many ran; *wall: their time.
+int runTrials(const SimulateArgs& a, StudyWriter* writer, const std::atomic<bool>* stop,
+              double* wall) {
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   ProgressLine progress(a.quiet);
-  auto results = runStudy(
-      a.study,
+  const int ran = runStudy(
+      a.study, [writer](TrialResult&& t) { return writer->add(t); },
       [&](int done, int total) {
         const double s = elapsed();
         char line[160];
@@ -116,7 +118,7 @@ std::vector<TrialResult> runTrials(const SimulateArgs& a, const std::atomic<bool
       stop);
   progress.finish();
   *wall = elapsed();
-  return results;
+  return ran;
 }
 
 /// The table of the curves on stderr: errors at 2.5, 5, 15 cm and at the end, NEES, sets.
@@ -144,35 +146,29 @@ int runSimulate(SimulateArgs a) {
   const std::string out = a.out.empty() ? newOutputDir("simulate") : a.out;
   if (!a.merge.empty()) return mergeSlices(a, out);
   if (const int c = configureStudy(&a)) return c;
-  // Every trial is held until the reports are written: a study past the stated memory limit is
-  // refused now, not after hours of trials.
-  if (const double bytes = a.study.estimatedBytes(a.study.trials); bytes > kMaxStudyBytes)
-    return fail("simulate",
-                "--trials " + std::to_string(a.study.trials) + ": the study would hold about " +
-                    std::to_string(static_cast<long long>(bytes / 1e6)) +
-                    " MB of trials in memory, more than nbv's limit of " +
-                    std::to_string(static_cast<long long>(kMaxStudyBytes / 1e6)) +
-                    " MB; run fewer trials (slices of one study: --first-trial)",
-                2);
+  // The trials are streamed to the files as they finish (StudyWriter): memory does not grow
+  // with --trials.
   OutputFolder folder;
   if (const int c = folder.open("--out", out, a.force, kStudyOutputs, &why))
     return fail("simulate", why, c);
   InterruptGuard interrupt;  // also over the writing: a signal then does not cut it short
+  StudyWriter writer(folder.path(), a.study);
+  if (!writer.open(&why)) return fail("simulate", why);
   double wall = 0.0;
-  const auto results = runTrials(a, &interrupt.flag(), &wall);
-  const bool stopped = static_cast<int>(results.size()) < a.study.trials;
-  if (stopped) {
-    std::fprintf(stderr, "\nnbv simulate: interrupted after %zu of %d trials; writing them\n",
-                 results.size(), a.study.trials);
-    if (results.empty()) {
+  const int ran = runTrials(a, &writer, &interrupt.flag(), &wall);
+  const bool stopped = ran < a.study.trials;
+  if (stopped && interrupt.flag()) {
+    std::fprintf(stderr, "\nnbv simulate: interrupted after %d of %d trials; writing them\n", ran,
+                 a.study.trials);
+    if (ran == 0) {
       std::fprintf(stderr, "nbv simulate: no trial finished, nothing written\n");
       return kExitInterrupted;
     }
-    a.study.trials = static_cast<int>(results.size());  // the slice actually run
   }
-  if (!writeStudy(folder.path(), a.study, results, wall, &why, stopped) || !folder.commit(&why))
+  if (stopped) a.study.trials = ran;  // the slice actually run
+  if (!writer.finish(a.study, wall, stopped, &why) || !folder.commit(&why))
     return fail("simulate", why);
-  printCurves(aggregate(results, a.study), a.study.grid_m);
+  printCurves(writer.curves(), a.study.grid_m);
   std::fprintf(stderr, "nbv simulate: %d trials in %.2f s, results in %s\n", a.study.trials, wall,
                out.c_str());
   if (stopped)

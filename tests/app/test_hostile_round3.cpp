@@ -370,13 +370,35 @@ TEST(HostileRound3, MemoryIsBoundedBeforeTheWork) {
   EXPECT_TRUE(contains(r.err, "--max-hamming")) << r.err;
   EXPECT_TRUE(contains(r.err, "tagStandard52h13")) << r.err;
   EXPECT_LT(r.max_rss_kb, 600 * 1024);
-  // A study whose trials would not fit: refused up front, not after hours.
-  r = runNbv(
-      {"simulate", "--trials", "1000000", "--iterations", "10", "--quiet", "--out", dir / "s"},
-      dir.path());
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(contains(r.err, "--trials 1000000")) << r.err;
-  EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
+TEST(HostileRound3, SimulateStreamsItsTrialsMemoryDoesNotGrowWithTrials) {
+  TempDir dir("round3-stream");
+  // 50 times the trials: the finished trials go to the files, only the curves' sums stay (about
+  // 5.5 kB a trial were held before: 43 MB more here).
+  const auto peak = [&](int trials, const std::string& out) {
+    const auto r = runNbv({"simulate", "--trials", std::to_string(trials), "--iterations", "10",
+                           "--threads", "2", "--quiet", "--out", dir / out},
+                          dir.path(), true);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(readJson(dir / (out + "/summary.json"))["trials_run"], trials);
+    return r.max_rss_kb;
+  };
+  const long small = peak(160, "small"), large = peak(8000, "large");
+  EXPECT_LT(large - small, 12 * 1024)
+      << "peak RSS " << small << " kB for 160 trials, " << large << " kB for 8000";
+  // The streamed files are those of a study written whole: --merge of the run (which reads every
+  // trial back and writes them at once) gives the same bytes, timings aside.
+  const auto m =
+      runNbv({"simulate", "--merge", dir / "small", "--out", dir / "merged"}, dir.path());
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  for (const char* f :
+       {"trials/targets.csv", "trials/errors.csv", "estimates.csv", "trajectories.csv",
+        "snapshots.csv", "snapshot_sets.csv", "error_vs_distance.csv", "fig3_trajectories.png",
+        "fig4_error_vs_distance.png", "fig5_ellipses.png", "fig5_cells.png"})
+    EXPECT_EQ(readText(dir / (std::string("small/") + f)),
+              readText(dir / (std::string("merged/") + f)))
+        << f;
 }
 
 TEST(HostileRound3, ScenesWithTooManyTagsOrIdsOutsideTheFamilyAreRefusedBeforeAnyOutput) {

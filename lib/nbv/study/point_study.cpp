@@ -4,7 +4,9 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <thread>
@@ -216,31 +218,61 @@ TrialResult runTrial(const StudyOptions& opt, int trial, bool details) {
   return out;
 }
 
-std::vector<TrialResult> runStudy(const StudyOptions& opt,
-                                  const std::function<void(int, int)>& progress,
-                                  const std::atomic<bool>* stop) {
-  std::vector<TrialResult> results(opt.trials);
-  std::atomic<int> next{0};
-  std::mutex progress_mutex;
-  int done = 0;
-  auto worker = [&] {
-    for (int i; !(stop && stop->load()) && (i = next.fetch_add(1)) < opt.trials;) {
-      const int trial = opt.first_trial + i;
-      results[i] = runTrial(opt, trial, trial == 0);
-      if (progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        progress(++done, opt.trials);
-      }
-    }
-  };
+int runStudy(const StudyOptions& opt, const std::function<bool(TrialResult&&)>& on_trial,
+             const std::function<void(int, int)>& progress, const std::atomic<bool>* stop) {
   unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const int threads = std::min(opt.trials, opt.threads > 0 ? opt.threads : static_cast<int>(hw));
+  // Finished trials wait here for the earlier ones still running, then go to on_trial in order.
+  // A worker does not start a trial more than `window` past the first not yet handed over, so
+  // what waits stays a few trials per thread.
+  const int window = 4 * std::max(threads, 1);
+  std::map<int, TrialResult> waiting;
+  std::mutex mutex;
+  std::condition_variable handed_over;
+  int next = 0, emitted = 0, done = 0;
+  bool refused = false;  // on_trial returned false: no new trial starts
+  auto worker = [&] {
+    for (;;) {
+      int i = 0;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        if ((stop && stop->load()) || refused || next >= opt.trials) return;
+        i = next++;
+        // Every index handed out runs to the end (the trials that ran are a prefix); the first
+        // not handed over is running, so this wait ends.
+        handed_over.wait(lock, [&] { return i < emitted + window; });
+      }
+      const int trial = opt.first_trial + i;
+      TrialResult result = runTrial(opt, trial, trial == 0);
+      std::lock_guard<std::mutex> lock(mutex);
+      waiting.emplace(i, std::move(result));
+      for (auto it = waiting.begin(); it != waiting.end() && it->first == emitted;
+           it = waiting.erase(it)) {
+        if (!refused && !on_trial(std::move(it->second))) refused = true;
+        ++emitted;
+      }
+      handed_over.notify_all();
+      if (progress) progress(++done, opt.trials);
+    }
+  };
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
-  // Every trial index handed out ran to the end: the finished ones are a prefix.
-  results.resize(static_cast<std::size_t>(std::min(next.load(), opt.trials)));
+  return emitted;
+}
+
+std::vector<TrialResult> runStudy(const StudyOptions& opt,
+                                  const std::function<void(int, int)>& progress,
+                                  const std::atomic<bool>* stop) {
+  std::vector<TrialResult> results;
+  runStudy(
+      opt,
+      [&results](TrialResult&& t) {
+        results.push_back(std::move(t));
+        return true;
+      },
+      progress, stop);
   return results;
 }
 
@@ -251,13 +283,6 @@ double MethodCurve::errorAt(double distance_m, double grid_m) const {
 }
 
 namespace {
-
-// The closed-set counts of one curve's checkpoints (cells only), studyCheckpoints() order.
-struct CheckpointSets {
-  std::vector<int> with_sets, contained;
-  std::vector<double> area;
-  explicit CheckpointSets(std::size_t n) : with_sets(n, 0), contained(n, 0), area(n, 0.0) {}
-};
 
 // Adds one trial's checkpoint estimates (errors, NEES, set containment) against its truth.
 void addCheckpoints(const MethodTrial& r, const std::vector<Vec2>& truth, MethodCurve* c,
@@ -311,47 +336,66 @@ void finishCheckpoints(const CheckpointSets& sets, MethodCurve* c) {
 
 }  // namespace
 
-std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
-                                   const StudyOptions& opt) {
-  const std::size_t nm = opt.methods.size();
-  std::vector<MethodCurve> curves(opt.fusions.size() * nm);
-  for (std::size_t m = 0; m < curves.size(); ++m) {
-    MethodCurve& c = curves[m];
-    c.method = opt.methods[m % nm];
-    c.fusion = opt.fusions[m / nm];
-    const auto& labels = studyCheckpoints();
+CurveAccumulator::CurveAccumulator(const StudyOptions& opt) : methods_(opt.methods.size()) {
+  const auto& labels = studyCheckpoints();
+  curves_.resize(opt.fusions.size() * methods_);
+  sums_.resize(curves_.size());
+  for (std::size_t m = 0; m < curves_.size(); ++m) {
+    MethodCurve& c = curves_[m];
+    c.method = opt.methods[m % methods_];
+    c.fusion = opt.fusions[m / methods_];
     c.checkpoints.resize(labels.size());
-    CheckpointSets sets(labels.size());
     for (std::size_t k = 0; k < labels.size(); ++k) c.checkpoints[k].label = labels[k].label;
     c.min_g = std::numeric_limits<double>::infinity();
-    std::vector<double> sum;
-    for (const TrialResult& t : trials) {
-      const MethodTrial& r = t.methods.at(m);
-      if (r.error_on_grid.size() > sum.size()) {
-        sum.resize(r.error_on_grid.size(), 0.0);
-        c.trials.resize(r.error_on_grid.size(), 0);
-      }
-      for (std::size_t j = 0; j < r.error_on_grid.size(); ++j) {
-        sum[j] += r.error_on_grid[j];
-        ++c.trials[j];
-      }
-      c.mean_distance_m += r.distance_m;
-      c.mean_final_error_m += r.final_error_m;
-      c.out_of_view += r.out_of_view;
-      c.min_g = std::min(c.min_g, r.min_g);
-      c.max_step_m = std::max(c.max_step_m, r.max_step_m);
-      c.seconds += r.seconds;
-      c.empty_recoveries += r.empty_recoveries;
-      addCheckpoints(r, t.targets, &c, &sets);
+    sets_.emplace_back(labels.size());
+  }
+}
+
+void CurveAccumulator::add(const TrialResult& t) {
+  ++trials_;
+  for (std::size_t m = 0; m < curves_.size(); ++m) {
+    MethodCurve& c = curves_[m];
+    std::vector<double>& sum = sums_[m];
+    const MethodTrial& r = t.methods.at(m);
+    if (r.error_on_grid.size() > sum.size()) {
+      sum.resize(r.error_on_grid.size(), 0.0);
+      c.trials.resize(r.error_on_grid.size(), 0);
     }
-    finishCheckpoints(sets, &c);
+    for (std::size_t j = 0; j < r.error_on_grid.size(); ++j) {
+      sum[j] += r.error_on_grid[j];
+      ++c.trials[j];
+    }
+    c.mean_distance_m += r.distance_m;
+    c.mean_final_error_m += r.final_error_m;
+    c.out_of_view += r.out_of_view;
+    c.min_g = std::min(c.min_g, r.min_g);
+    c.max_step_m = std::max(c.max_step_m, r.max_step_m);
+    c.seconds += r.seconds;
+    c.empty_recoveries += r.empty_recoveries;
+    addCheckpoints(r, t.targets, &c, &sets_[m]);
+  }
+}
+
+std::vector<MethodCurve> CurveAccumulator::curves() const {
+  std::vector<MethodCurve> curves = curves_;
+  for (std::size_t m = 0; m < curves.size(); ++m) {
+    MethodCurve& c = curves[m];
+    const std::vector<double>& sum = sums_[m];
+    finishCheckpoints(sets_[m], &c);
     c.mean_error.resize(sum.size());
     for (std::size_t j = 0; j < sum.size(); ++j) c.mean_error[j] = sum[j] / c.trials[j];
-    const double n = static_cast<double>(std::max<std::size_t>(trials.size(), 1));
+    const double n = static_cast<double>(std::max<std::size_t>(trials_, 1));
     c.mean_distance_m /= n;
     c.mean_final_error_m /= n;
   }
   return curves;
+}
+
+std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
+                                   const StudyOptions& opt) {
+  CurveAccumulator acc(opt);
+  for (const TrialResult& t : trials) acc.add(t);
+  return acc.curves();
 }
 
 }  // namespace nbv

@@ -19,9 +19,10 @@ namespace nbv {
 constexpr int kMaxStudyTargets = 200;
 /// Most grid points (error_on_grid entries) a trial's method may record: bounds trials/errors.csv.
 constexpr double kMaxGridPoints = 1e5;
-/// Most memory (bytes, StudyOptions::estimatedBytes) a study's trials may take: simulate and
-/// --merge refuse a larger study up front rather than grow past it (about 140000 trials of the
-/// default configuration; larger studies are summarized from separate merges).
+/// Most memory (bytes, StudyOptions::estimatedBytes) the trials of a --merge may take (it reads
+/// every slice's trials back before writing them): a larger merge is refused up front rather
+/// than grow past it (about 140000 trials of the default configuration). A run of simulate
+/// streams its trials (StudyWriter) and has no such limit.
 constexpr double kMaxStudyBytes = 1.5e9;
 
 /// How StudyOptions::isValid names its values in messages ("the number of trials must be >= 1,
@@ -55,8 +56,8 @@ struct StudyOptions {
   double grid_m = 1e-3;           ///< error_vs_distance grid (1 mm)
   int snapshot_every = 750;       ///< estimates kept for Fig. 5 every this many observations
   bool isValid(std::string* why = nullptr) const;
-  /// About the memory (bytes) `trial_count` trials of these options hold until their reports
-  /// are written (simulate and --merge keep every trial: the figures and quantiles need them).
+  /// About the memory (bytes) `trial_count` trials of these options hold when kept until their
+  /// reports are written (--merge keeps every trial it reads; simulate streams them).
   double estimatedBytes(int trial_count) const;
 };
 
@@ -117,6 +118,12 @@ TrialResult runTrial(const StudyOptions& options, int trial, bool details);
 std::vector<TrialResult> runStudy(const StudyOptions& options,
                                   const std::function<void(int, int)>& progress = {},
                                   const std::atomic<bool>* stop = nullptr);
+/// The same, each finished trial handed to on_trial in trial order (serialized, from the worker
+/// that completes it) instead of kept: memory independent of the number of trials (at most a
+/// few trials per thread wait for an earlier one). Returns how many trials ran (a prefix, as
+/// above); stops starting trials once on_trial returns false.
+int runStudy(const StudyOptions& options, const std::function<bool(TrialResult&&)>& on_trial,
+             const std::function<void(int, int)>& progress, const std::atomic<bool>* stop);
 
 /// Consistency of one method and fusion at one checkpoint, over the trials' targets.
 struct CheckpointStats {
@@ -144,6 +151,31 @@ struct MethodCurve {
   /// Mean error at a distance (the grid point at or below it); NaN where no trial got there.
   double errorAt(double distance_m, double grid_m) const;
 };
+/// The closed-set counts of one curve's checkpoints (cells only), studyCheckpoints() order.
+struct CheckpointSets {
+  std::vector<int> with_sets, contained;
+  std::vector<double> area;
+  explicit CheckpointSets(std::size_t n) : with_sets(n, 0), contained(n, 0), area(n, 0.0) {}
+};
+
+/// The curves of a study built one trial at a time, in trial order (the sums run in the same
+/// order as over a vector of every trial, so the curves are bit for bit aggregate()'s): what a
+/// study that streams its trials to disk keeps of them.
+class CurveAccumulator {
+ public:
+  explicit CurveAccumulator(const StudyOptions& options);
+  void add(const TrialResult& trial);
+  std::size_t trials() const { return trials_; }
+  /// One curve per (fusion, method), TrialResult::methods order, over the trials added so far.
+  std::vector<MethodCurve> curves() const;
+
+ private:
+  std::size_t methods_ = 0, trials_ = 0;
+  std::vector<MethodCurve> curves_;        ///< sums until curves()
+  std::vector<std::vector<double>> sums_;  ///< per curve: error sums on the grid
+  std::vector<CheckpointSets> sets_;       ///< per curve
+};
+
 /// One curve per (fusion, method), TrialResult::methods order.
 std::vector<MethodCurve> aggregate(const std::vector<TrialResult>& trials,
                                    const StudyOptions& options);

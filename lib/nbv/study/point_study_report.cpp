@@ -213,15 +213,15 @@ std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves, cons
 
 namespace {
 
-bool writeFigures(const std::string& dir, const StudyOptions& o,
-                  const std::vector<TrialResult>& results, const std::vector<MethodCurve>& curves,
+bool writeFigures(const std::string& dir, const StudyOptions& o, std::size_t trials_run,
+                  const TrialResult* first, const std::vector<MethodCurve>& curves,
                   std::string* why) {
   // Fig. 4: mean error against distance over the first 15 cm; solid = the first fusion (the
   // paper's filter by default), dashed = the others. The fusions' errors differ by orders of
   // magnitude: a log error axis.
-  const std::vector<viz::Series> series = fig4Series(curves, o, results.size(), false);
+  const std::vector<viz::Series> series = fig4Series(curves, o, trials_run, false);
   viz::PlotOptions po;
-  po.title = "Mean target error vs distance (" + std::to_string(results.size()) + " trials)";
+  po.title = "Mean target error vs distance (" + std::to_string(trials_run) + " trials)";
   po.x_label = "distance traveled [cm]";
   po.y_label = "mean error per target [mm], log scale";
   po.x_scale = 100.0;
@@ -240,7 +240,7 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   pt.legend = false;
   pt.height = 260;
   const cv::Mat errors = viz::linePlot(series, po);
-  const cv::Mat shares = viz::linePlot(fig4Series(curves, o, results.size(), true), pt);
+  const cv::Mat shares = viz::linePlot(fig4Series(curves, o, trials_run, true), pt);
   cv::Mat fig4;
   cv::vconcat(errors, shares, fig4);
   viz::relocateText(errors, fig4, {0, 0});
@@ -248,10 +248,7 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(), fig4, why))
     return false;
 
-  const auto first = std::find_if(results.begin(), results.end(),
-                                  [](const TrialResult& t) { return t.trial == 0; });
-  if (first == results.end() || first->methods.empty() || first->methods[0].trajectory.empty())
-    return true;
+  if (!first || first->methods.empty() || first->methods[0].trajectory.empty()) return true;
   const TrialResult& t0 = *first;
   // Fig. 3: the camera trajectories of the first trial and the true targets.
   std::vector<Vec2> pts(t0.targets);
@@ -328,10 +325,9 @@ json consistencyJson(const MethodCurve& c) {
 }
 
 /// Everything but the raw files: curves, summary and figures from sorted results.
-bool writeReports(const std::string& dir, const StudyOptions& o,
-                  const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
-                  bool stopped_early = false) {
-  const std::vector<MethodCurve> curves = aggregate(results, o);
+bool writeReports(const std::string& dir, const StudyOptions& o, std::size_t trials_run,
+                  const TrialResult* first, const std::vector<MethodCurve>& curves,
+                  double wall_seconds, std::string* why, bool stopped_early) {
   Files files{dir, why};
   {
     auto w = files.open("error_vs_distance.csv",
@@ -349,14 +345,14 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
   }
   json summary;
   summary["parameters"] = parametersJson(o);
-  summary["trials_run"] = results.size();
+  summary["trials_run"] = trials_run;
   summary["stopped_early"] = stopped_early;
   summary["wall_seconds"] = wall_seconds;
   // "methods": the first fusion's (the paper's filter by default), as before fusions existed;
   // "fusions": every fusion's, with the consistency report per checkpoint.
   json methods = json::object(), fusions = json::object();
   for (const MethodCurve& c : curves) {
-    json m = methodJson(c, o, results.size());
+    json m = methodJson(c, o, trials_run);
     if (c.fusion == o.fusions.front()) methods[toString(c.method)] = m;
     m["consistency"] = consistencyJson(c);
     m["empty_set_recoveries"] = c.empty_recoveries;
@@ -369,177 +365,220 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
                        summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
-  return writeFigures(dir, o, results, curves, why);
+  return writeFigures(dir, o, trials_run, first, curves, why);
 }
 
 /// trials/targets.csv: trial,target,x,y.
-void writeTargetRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (std::size_t i = 0; i < t.targets.size(); ++i)
-      w->field(t.trial)
-          .field(static_cast<int>(i))
-          .field(t.targets[i].x())
-          .field(t.targets[i].y())
-          .endRow();
+void writeTargetRows(const TrialResult& t, csv::Writer* w) {
+  for (std::size_t i = 0; i < t.targets.size(); ++i)
+    w->field(t.trial)
+        .field(static_cast<int>(i))
+        .field(t.targets[i].x())
+        .field(t.targets[i].y())
+        .endRow();
 }
 
 /// trials/methods.csv: one row per trial, method and fusion.
-void writeMethodRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      w->field(t.trial)
-          .field(toString(m.method))
-          .field(toString(m.fusion))
-          .field(m.distance_m)
-          .field(m.final_error_m)
-          .field(static_cast<std::int64_t>(m.out_of_view))
-          .field(m.min_g)
-          .field(m.max_step_m)
-          .field(m.seconds)
-          .field(m.empty_recoveries)
-          .endRow();
+void writeMethodRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    w->field(t.trial)
+        .field(toString(m.method))
+        .field(toString(m.fusion))
+        .field(m.distance_m)
+        .field(m.final_error_m)
+        .field(static_cast<std::int64_t>(m.out_of_view))
+        .field(m.min_g)
+        .field(m.max_step_m)
+        .field(m.seconds)
+        .field(m.empty_recoveries)
+        .endRow();
 }
 
 /// trials/errors.csv: the error on the distance grid.
-void writeErrorRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
-        w->field(t.trial)
-            .field(toString(m.method))
-            .field(toString(m.fusion))
-            .field(static_cast<int>(j))
-            .field(m.error_on_grid[j])
-            .endRow();
+void writeErrorRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
+      w->field(t.trial)
+          .field(toString(m.method))
+          .field(toString(m.fusion))
+          .field(static_cast<int>(j))
+          .field(m.error_on_grid[j])
+          .endRow();
 }
 
 /// trajectories.csv: trial,method,fusion,k,x,y,theta.
-void writeTrajectoryRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (std::size_t k = 0; k < m.trajectory.size(); ++k)
-        w->field(t.trial)
-            .field(toString(m.method))
-            .field(toString(m.fusion))
-            .field(static_cast<int>(k))
-            .field(m.trajectory[k].r.x())
-            .field(m.trajectory[k].r.y())
-            .field(m.trajectory[k].theta)
-            .endRow();
+void writeTrajectoryRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    for (std::size_t k = 0; k < m.trajectory.size(); ++k)
+      w->field(t.trial)
+          .field(toString(m.method))
+          .field(toString(m.fusion))
+          .field(static_cast<int>(k))
+          .field(m.trajectory[k].r.x())
+          .field(m.trajectory[k].r.y())
+          .field(m.trajectory[k].theta)
+          .endRow();
 }
 
 /// snapshots.csv (the estimates every snapshot_every observations) and snapshot_sets.csv (the
 /// sets' vertices at the same observations).
-void writeSnapshotRows(const std::vector<TrialResult>& results, csv::Writer* ts, csv::Writer* tv) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (std::size_t s = 0; s < m.snapshots.size(); ++s) {
-        const char* name = toString(m.method);
-        const char* fusion = toString(m.fusion);
-        const auto& [k, est] = m.snapshots[s];
-        for (std::size_t i = 0; i < est.size(); ++i)
-          ts->field(t.trial)
-              .field(name)
-              .field(fusion)
-              .field(k)
-              .field(static_cast<int>(i))
-              .field(est[i].mean.x())
-              .field(est[i].mean.y())
-              .field(est[i].cov(0, 0))
-              .field(est[i].cov(0, 1))
-              .field(est[i].cov(1, 1))
-              .endRow();
-        if (s < m.snapshot_sets.size())
-          for (std::size_t i = 0; i < m.snapshot_sets[s].size(); ++i)
-            for (std::size_t v = 0; v < m.snapshot_sets[s][i].size(); ++v)
-              tv->field(t.trial)
-                  .field(name)
-                  .field(fusion)
-                  .field(k)
-                  .field(static_cast<int>(i))
-                  .field(static_cast<int>(v))
-                  .field(m.snapshot_sets[s][i][v].x())
-                  .field(m.snapshot_sets[s][i][v].y())
-                  .endRow();
-      }
+void writeSnapshotRows(const TrialResult& t, csv::Writer* ts, csv::Writer* tv) {
+  for (const MethodTrial& m : t.methods)
+    for (std::size_t s = 0; s < m.snapshots.size(); ++s) {
+      const char* name = toString(m.method);
+      const char* fusion = toString(m.fusion);
+      const auto& [k, est] = m.snapshots[s];
+      for (std::size_t i = 0; i < est.size(); ++i)
+        ts->field(t.trial)
+            .field(name)
+            .field(fusion)
+            .field(k)
+            .field(static_cast<int>(i))
+            .field(est[i].mean.x())
+            .field(est[i].mean.y())
+            .field(est[i].cov(0, 0))
+            .field(est[i].cov(0, 1))
+            .field(est[i].cov(1, 1))
+            .endRow();
+      if (s < m.snapshot_sets.size())
+        for (std::size_t i = 0; i < m.snapshot_sets[s].size(); ++i)
+          for (std::size_t v = 0; v < m.snapshot_sets[s][i].size(); ++v)
+            tv->field(t.trial)
+                .field(name)
+                .field(fusion)
+                .field(k)
+                .field(static_cast<int>(i))
+                .field(static_cast<int>(v))
+                .field(m.snapshot_sets[s][i][v].x())
+                .field(m.snapshot_sets[s][i][v].y())
+                .endRow();
+    }
 }
 
 /// estimates.csv: every target's estimate at every checkpoint, with its truth.
-void writeEstimateRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (const CheckpointEstimates& c : m.checkpoints)
-        for (std::size_t i = 0; i < c.targets.size() && i < t.targets.size(); ++i) {
-          const TargetEstimate& e = c.targets[i];
-          w->field(t.trial)
-              .field(toString(m.method))
-              .field(toString(m.fusion))
-              .field(c.label)
-              .field(c.distance_m)
-              .field(static_cast<int>(i))
-              .field(t.targets[i].x())
-              .field(t.targets[i].y())
-              .field(e.mean.x())
-              .field(e.mean.y())
-              .field(e.cov(0, 0))
-              .field(e.cov(0, 1))
-              .field(e.cov(1, 1));
-          if (c.contains_truth[i] >= 0)
-            w->field(c.area_m2[i]).field(c.contains_truth[i]);
-          else
-            w->empty().empty();
-          w->endRow();
-        }
-}
-
-/// The raw per-trial files (all opened before any is written, all committed at the end).
-bool writeRawFiles(const std::string& dir, const std::vector<TrialResult>& results,
-                   std::string* why) {
-  Files files{dir, why};
-  auto tm = files.open("trials/methods.csv",
-                       {"trial", "method", "fusion", "distance_m", "final_error_m", "out_of_view",
-                        "min_g", "max_step_m", "seconds", "empty_set_recoveries"});
-  auto te = files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
-  auto tt = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
-  auto tr = files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
-  auto ts = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
-                                         "est_y", "cov_xx", "cov_xy", "cov_yy"});
-  auto tv = files.open("snapshot_sets.csv",
-                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
-  auto tc = files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
-                                         "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
-                                         "cov_xy", "cov_yy", "area_m2", "contains_truth"});
-  if (!tm || !te || !tt || !tr || !ts || !tv || !tc) return false;
-  writeTargetRows(results, tt.get());
-  writeMethodRows(results, tm.get());
-  writeErrorRows(results, te.get());
-  writeTrajectoryRows(results, tr.get());
-  writeSnapshotRows(results, ts.get(), tv.get());
-  writeEstimateRows(results, tc.get());
-  for (auto* w : {tm.get(), te.get(), tt.get(), tr.get(), ts.get(), tv.get(), tc.get()})
-    if (!w->commit(why)) return false;
-  return true;
+void writeEstimateRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    for (const CheckpointEstimates& c : m.checkpoints)
+      for (std::size_t i = 0; i < c.targets.size() && i < t.targets.size(); ++i) {
+        const TargetEstimate& e = c.targets[i];
+        w->field(t.trial)
+            .field(toString(m.method))
+            .field(toString(m.fusion))
+            .field(c.label)
+            .field(c.distance_m)
+            .field(static_cast<int>(i))
+            .field(t.targets[i].x())
+            .field(t.targets[i].y())
+            .field(e.mean.x())
+            .field(e.mean.y())
+            .field(e.cov(0, 0))
+            .field(e.cov(0, 1))
+            .field(e.cov(1, 1));
+        if (c.contains_truth[i] >= 0)
+          w->field(c.area_m2[i]).field(c.contains_truth[i]);
+        else
+          w->empty().empty();
+        w->endRow();
+      }
 }
 
 }  // namespace
 
-bool writeStudy(const std::string& dir, const StudyOptions& o,
-                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
-                bool stopped_early) {
+struct StudyWriter::RawFiles {
+  // The per-trial files, opened before any is written, committed at the end.
+  std::unique_ptr<csv::Writer> methods, errors, targets, trajectories, snapshots, sets, estimates;
+  std::vector<csv::Writer*> all() const {
+    return {methods.get(),   errors.get(), targets.get(),  trajectories.get(),
+            snapshots.get(), sets.get(),   estimates.get()};
+  }
+};
+
+StudyWriter::StudyWriter(std::string dir, const StudyOptions& options)
+    : dir_(std::move(dir)), options_(options), curves_(options) {}
+StudyWriter::~StudyWriter() = default;
+
+bool StudyWriter::open(std::string* why) {
   std::error_code ec;
-  fs::create_directories(fs::path(dir) / "trials", ec);
+  fs::create_directories(fs::path(dir_) / "trials", ec);
   if (ec) {
-    if (why) *why = dir + ": cannot create the output folder (" + ec.message() + ")";
+    if (why) *why = dir_ + ": cannot create the output folder (" + ec.message() + ")";
     return false;
   }
-  if (!writeRawFiles(dir, results, why)) return false;
+  Files files{dir_, why};
+  auto f = std::make_unique<RawFiles>();
+  f->methods = files.open("trials/methods.csv", {"trial", "method", "fusion", "distance_m",
+                                                 "final_error_m", "out_of_view", "min_g",
+                                                 "max_step_m", "seconds", "empty_set_recoveries"});
+  f->errors =
+      files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
+  f->targets = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
+  f->trajectories =
+      files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
+  f->snapshots = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
+                                              "est_y", "cov_xx", "cov_xy", "cov_yy"});
+  f->sets = files.open("snapshot_sets.csv",
+                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
+  f->estimates =
+      files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
+                                   "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
+                                   "cov_xy", "cov_yy", "area_m2", "contains_truth"});
+  for (csv::Writer* w : f->all())
+    if (!w) return false;
+  files_ = std::move(f);
+  return true;
+}
+
+bool StudyWriter::add(const TrialResult& t) {
+  if (!files_ || !error_.empty()) return false;
+  writeTargetRows(t, files_->targets.get());
+  writeMethodRows(t, files_->methods.get());
+  writeErrorRows(t, files_->errors.get());
+  writeTrajectoryRows(t, files_->trajectories.get());
+  writeSnapshotRows(t, files_->snapshots.get(), files_->sets.get());
+  writeEstimateRows(t, files_->estimates.get());
+  curves_.add(t);
+  if (t.trial == 0) first_ = std::make_unique<TrialResult>(t);  // the figures' trial
+  // A full disk is found within a few hundred trials, not after all of them.
+  if (curves_.trials() % 256 == 0)
+    for (csv::Writer* w : files_->all())
+      if (!w->flush(&error_)) return false;
+  return true;
+}
+
+bool StudyWriter::finish(const StudyOptions& o, double wall_seconds, bool stopped_early,
+                         std::string* why) {
+  if (!files_) {
+    if (why) *why = dir_ + ": the study's files were not opened";
+    return false;
+  }
+  if (!error_.empty()) {
+    if (why) *why = error_;
+    return false;
+  }
+  for (csv::Writer* w : files_->all())
+    if (!w->commit(why)) return false;
   json params = parametersJson(o);
   params["wall_seconds"] = wall_seconds;
-  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(),
+  if (!writeFileAtomic((fs::path(dir_) / "trials" / "study.json").string(),
                        params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
-  return writeReports(dir, o, results, wall_seconds, why, stopped_early);
+  return writeReports(dir_, o, curves_.trials(), first_.get(), curves_.curves(), wall_seconds, why,
+                      stopped_early);
+}
+
+std::vector<MethodCurve> StudyWriter::curves() const {
+  return curves_.curves();
+}
+
+bool writeStudy(const std::string& dir, const StudyOptions& o,
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early) {
+  StudyWriter writer(dir, o);
+  if (!writer.open(why)) return false;
+  for (const TrialResult& t : results)
+    if (!writer.add(t)) break;
+  return writer.finish(o, wall_seconds, stopped_early, why);
 }
 
 bool readStudyJson(const std::string& path, std::uintmax_t max_bytes, const std::string& what,

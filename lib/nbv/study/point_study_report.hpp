@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -35,6 +36,39 @@ namespace nbv {
 bool writeStudy(const std::string& dir, const StudyOptions& options,
                 const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
                 bool stopped_early = false);
+
+/// writeStudy one trial at a time, for a study that streams its trials (simulate: memory
+/// independent of --trials): open() creates `dir` and the per-trial files (trials/*.csv,
+/// estimates.csv, trajectories.csv, snapshots.csv, snapshot_sets.csv, under temporary names),
+/// add() writes a trial's rows (trials in order) and adds it to the curves, keeping only trial 0
+/// (the figures' details), finish() commits them and writes study.json, the curves, summary.json
+/// and the figures. The files are byte for byte writeStudy's for the same trials.
+class StudyWriter {
+ public:
+  StudyWriter(std::string dir, const StudyOptions& options);
+  ~StudyWriter();
+  StudyWriter(const StudyWriter&) = delete;
+  StudyWriter& operator=(const StudyWriter&) = delete;
+  /// False with *why naming the folder or file that cannot be written.
+  bool open(std::string* why);
+  /// False once a write failed (finish() then says which).
+  bool add(const TrialResult& trial);
+  /// `options` as the files record them (trials: the number added, when stopped early); false
+  /// with *why naming the file at fault.
+  bool finish(const StudyOptions& options, double wall_seconds, bool stopped_early,
+              std::string* why);
+  /// The curves of the trials added so far.
+  std::vector<MethodCurve> curves() const;
+
+ private:
+  struct RawFiles;
+  std::string dir_;
+  StudyOptions options_;
+  CurveAccumulator curves_;
+  std::unique_ptr<RawFiles> files_;
+  std::unique_ptr<TrialResult> first_;
+  std::string error_;
+};
 
 /// Fig. 4's curves (one per fusion and method, dashed for fusions after the first) against
 /// distance up to 15 cm, as far as any trial reached: the mean error over the trials that got
