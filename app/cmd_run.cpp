@@ -12,10 +12,29 @@
 #include "nbv/io/sequence.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 #include "nbv/scene/scene_layout.hpp"
+#include "nbv/study/point_study_report.hpp"
 #include "world_args.hpp"
 
 namespace nbv::app {
 namespace {
+
+/// The scene's tags without an estimate in the run's summary.json ("tag 1 was", "tags 1 and 4
+/// were"), or "the others were" when the summary cannot be read.
+std::string neverLocalized(const Scene& scene, const std::string& summary_path) {
+  nlohmann::json summary;
+  std::string why;
+  if (!readStudyJson(summary_path, 64u << 20, "a run's summary", &summary, &why) ||
+      !summary.contains("targets") || !summary["targets"].is_object())
+    return "the others were";
+  std::vector<int> missing;
+  for (const SceneTag& t : scene.tags)
+    if (!summary["targets"].contains(std::to_string(t.id))) missing.push_back(t.id);
+  if (missing.empty()) return "the others were";
+  std::string list;
+  for (std::size_t i = 0; i < missing.size(); ++i)
+    list += (i == 0 ? "" : i + 1 == missing.size() ? " and " : ", ") + std::to_string(missing[i]);
+  return (missing.size() == 1 ? "tag " + list + " was" : "tags " + list + " were");
+}
 namespace fs = std::filesystem;
 
 struct RunArgs {
@@ -151,8 +170,9 @@ int runRun(const RunArgs& a) {
   if (stats.stopped) return kExitInterrupted;
   if (stats.targets_localized > 0 && stats.targets_localized < static_cast<int>(scene->tags.size()))
     std::cerr << "nbv run: warning: " << stats.targets_localized << " of the scene's "
-              << scene->tags.size() << " tags localized; the others were never seen in both "
-              << "images\n";
+              << scene->tags.size() << " tags localized; "
+              << neverLocalized(*scene, (fs::path(out) / "summary.json").string())
+              << " never seen in both images\n";
   if (warnNothingLocalized("run", scene_path, stats.frames, stats.frames_with_detections,
                            stats.targets_localized, stats.rejections, s.detector))
     return kExitNoDetection;

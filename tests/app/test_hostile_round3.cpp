@@ -20,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include <map>
@@ -146,17 +147,20 @@ TEST_F(SliceFixture, MissingRowsOrACutLastRowAreRefusedNotMergedAsZeros) {
 }
 
 TEST_F(SliceFixture, StudyJsonValuesAreValidatedAsOnTheCommandLine) {
-  const std::vector<std::pair<std::string, std::string>> edits{
-      {"\"grid_m\": 0.001", "\"grid_m\": 0"},
-      {"\"image_width\": 1024", "\"image_width\": -5"},
-      {"\"targets\": 4", "\"targets\": 0"}};
+  // Each refusal names the file and the value at fault (grid_m 0 was blamed on the step and the
+  // iterations, which divided by it).
+  const std::vector<std::tuple<std::string, std::string, std::string>> edits{
+      {"\"grid_m\": 0.001", "\"grid_m\": 0", "grid_m"},
+      {"\"image_width\": 1024", "\"image_width\": -5", "-5x768"},
+      {"\"targets\": 4", "\"targets\": 0", "targets"}};
   int k = 0;
-  for (const auto& [from, to] : edits) {
+  for (const auto& [from, to, named] : edits) {
     const std::string s1 = copySlice("s1", "s1_json" + std::to_string(k++));
     edit(s1 + "/trials/study.json", from, to);
     const auto r = merge({s1}, (*dir_) / "m_json");
     EXPECT_EQ(r.exit_code, 1) << to << ": " << r.err;
     EXPECT_TRUE(contains(r.err, "trials/study.json")) << r.err;
+    EXPECT_TRUE(contains(r.err, named)) << r.err;
   }
 }
 
@@ -618,6 +622,26 @@ TEST(HostileRound3, RigFilesAreReadFromPipesAndFifos) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_TRUE(contains(r.err, fifo + ": corrupt YAML")) << r.err;
   EXPECT_FALSE(contains(r.err, "nbv-input-")) << r.err;
+}
+
+TEST(HostileRound3, RunNamesTheSceneTagsItNeverLocalized) {
+  TempDir dir("round3-hidden-tag");
+  // Tags 3 and 7 at one place: one hides the other for the whole run.
+  writeText(dir / "scene.yaml",
+            "name: hidden\nfamily: tag36h11\ncamera_height_m: 0.5\ntag_size_m: 0.2\n"
+            "start: { x: -1.5, y: 0.0, theta: 0.0 }\ntags:\n  - { id: 3, x: 0.0, y: 0.0 }\n"
+            "  - { id: 7, x: 0.0, y: 0.0 }\n");
+  const auto r = runNbv(
+      {"run", "--scene", dir / "scene.yaml", "--steps", "5", "--out", dir / "run", "--quiet"},
+      dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "tags 3 and 7 overlap or occlude each other")) << r.err;
+  const auto targets = readJson(dir / "run/summary.json")["targets"];
+  ASSERT_EQ(targets.size(), 1u) << targets.dump();
+  const std::string hidden = targets.contains("3") ? "7" : "3";
+  EXPECT_TRUE(contains(
+      r.err, "1 of the scene's 2 tags localized; tag " + hidden + " was never seen in both images"))
+      << r.err;
 }
 
 }  // namespace

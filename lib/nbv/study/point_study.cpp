@@ -139,6 +139,8 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << kPlannerStep << ", " << 1e3 * planner.step_m << " mm, is larger than the scene ("
         << 1e3 * (start_distance_m + cluster_radius_m) << " mm from the start to the farthest "
         << "target)";
+  else if (!(grid_m > 0.0) || !std::isfinite(grid_m))
+    msg << "the error grid (grid_m) must be positive, got " << grid_m;
   else if (planner.step_m * iterations / grid_m > kMaxGridPoints)
     msg << kPlannerStep << " times " << kStudyIterations << " (" << planner.step_m * iterations
         << " m of travel) would record more than " << kMaxGridPoints
@@ -165,8 +167,6 @@ bool StudyOptions::isValid(std::string* why) const {
     msg << "start distance must be positive";
   else if (!(cluster_radius_m > 0.0))
     msg << "cluster radius must be positive";
-  else if (!(grid_m > 0.0))
-    msg << "grid must be positive";
   else if (snapshot_every < 1)
     msg << "snapshot interval must be >= 1";
   else if (!planner.isValid(&sub))
