@@ -152,7 +152,12 @@ TEST_F(SliceFixture, StudyJsonValuesAreValidatedAsOnTheCommandLine) {
   const std::vector<std::tuple<std::string, std::string, std::string>> edits{
       {"\"grid_m\": 0.001", "\"grid_m\": 0", "grid_m"},
       {"\"image_width\": 1024", "\"image_width\": -5", "-5x768"},
-      {"\"targets\": 4", "\"targets\": 0", "targets"}};
+      {"\"targets\": 4", "\"targets\": 0", "targets"},
+      // Numbers no int holds (nlohmann's conversion is undefined) and values of the wrong type.
+      {"\"trials\": 2", "\"trials\": 1e300", "'trials' must be an integer"},
+      {"\"iterations\": 20", "\"iterations\": 4294967296", "'iterations' must be an integer"},
+      {"\"grid_m\": 0.001", "\"grid_m\": true", "'grid_m' must be a number"},
+      {"\"wall_seconds\"", "\"wall_seconds\": \"long\", \"x\"", "wall_seconds"}};
   int k = 0;
   for (const auto& [from, to, named] : edits) {
     const std::string s1 = copySlice("s1", "s1_json" + std::to_string(k++));
@@ -642,6 +647,37 @@ TEST(HostileRound3, RunNamesTheSceneTagsItNeverLocalized) {
   EXPECT_TRUE(contains(
       r.err, "1 of the scene's 2 tags localized; tag " + hidden + " was never seen in both images"))
       << r.err;
+}
+
+TEST(HostileRound3, RenderedSliceJsonOfTheWrongTypeOrRangeIsRefusedNamingTheFile) {
+  TempDir dir("round3-rendered-json");
+  const auto made = runNbv({"study", "--scenes", "1", "--steps", "2", "--methods", "straight",
+                            "--fusions", "kalman", "--quiet", "--out", dir / "s"},
+                           dir.path());
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  const std::string study = readText(dir / "s/raw/study.json"),
+                    timing = readText(dir / "s/timing.json");
+  struct Case {
+    std::string file, from, to, named;
+  } cases[] = {
+      {"raw/study.json", "\"scenes\": 1", "\"scenes\": 1e300", "'scenes' must be an integer"},
+      {"raw/study.json", "\"steps\": 2", "\"steps\": 2.5", "'steps' must be an integer"},
+      {"timing.json", "\"wall_seconds\":", "\"wall_seconds\": \"x\", \"w\":", "timing.json"},
+      {"timing.json", "\"runs\":", "\"runs\": 5, \"r\":", "timing.json"}};
+  for (const Case& c : cases) {
+    writeText(dir / "s/raw/study.json", study);
+    writeText(dir / "s/timing.json", timing);
+    std::string text = readText(dir / ("s/" + c.file));
+    const auto at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.file << ": no " << c.from << " in " << text;
+    text.replace(at, c.from.size(), c.to);
+    writeText(dir / ("s/" + c.file), text);
+    const auto r = runNbv({"study", "--merge", dir / "s", "--out", dir / "m"}, dir.path());
+    EXPECT_EQ(r.exit_code, 1) << c.to << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, dir / ("s/" + c.file))) << r.err;
+    EXPECT_TRUE(contains(r.err, c.named)) << r.err;
+    EXPECT_FALSE(contains(r.err, "json.exception")) << r.err;
+  }
 }
 
 }  // namespace

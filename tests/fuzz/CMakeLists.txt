@@ -19,7 +19,8 @@ foreach(src ${fuzz_srcs})
   endif()
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE nbv_options nbv_io)
-  if(short STREQUAL "point_slice")  # the merge reader of simulate --merge (issue 32)
+  # The merge readers of simulate --merge and study --merge and the JSON readers (issue 32).
+  if(short MATCHES "^(point_slice|rendered_slice|study_json)$")
     target_link_libraries(${name} PRIVATE nbv_study)
   endif()
   add_test(NAME Fuzz.${short}.SeedsAndRegressions

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 namespace nbv::fuzz {
 
@@ -56,6 +57,43 @@ inline void splitInput(const std::uint8_t* data, std::size_t size, const std::st
   const std::size_t at = all.find(sep);
   *first = all.substr(0, at);
   *second = at == std::string::npos ? std::string() : all.substr(at + sep.size());
+}
+
+/// Writes the input's parts, separated by lines "====", as the files `names` of folder `dir`
+/// (emptied first; a part missing at the end leaves its file out).
+inline void writeParts(const std::uint8_t* data, std::size_t size, const std::filesystem::path& dir,
+                       const std::vector<std::string>& names) {
+  const std::string input(reinterpret_cast<const char*>(data), size);
+  std::error_code ec;
+  std::filesystem::remove_all(dir, ec);
+  std::size_t at = 0;
+  for (const std::string& name : names) {
+    const std::size_t end = input.find("\n====\n", at);
+    const std::filesystem::path path = dir / name;
+    std::filesystem::create_directories(path.parent_path());
+    writeFile(path, input.substr(at, end == std::string::npos ? end : end - at));
+    if (end == std::string::npos) break;
+    at = end + 6;
+  }
+}
+
+/// A merge harness: the input's parts as the files `names` of a slice folder, merged by `merger`
+/// (mergeStudies, mergeRenderedStudies) into a fresh folder. Aborts when a refusal names nothing
+/// or an accepted slice left no summary.json.
+template <typename Merger>
+int mergeParts(const std::uint8_t* data, std::size_t size, const std::vector<std::string>& names,
+               Merger merger) {
+  namespace fs = std::filesystem;
+  const fs::path slice = scratchDir() / "slice", out = scratchDir() / "out";
+  writeParts(data, size, slice, names);
+  std::error_code ec;
+  fs::remove_all(out, ec);
+  fs::create_directories(out);
+  std::string why;
+  const bool ok = merger(std::vector<std::string>{slice.string()}, out.string(), &why);
+  if (!ok && why.empty()) std::abort();
+  if (ok && !fs::exists(out / "summary.json")) std::abort();
+  return 0;
 }
 
 }  // namespace nbv::fuzz

@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <stdexcept>
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
@@ -90,10 +91,10 @@ json parametersJson(const StudyOptions& o) {
 
 bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
   try {
-    o->trials = p.at("trials");
-    o->first_trial = p.at("first_trial");
-    o->iterations = p.at("iterations");
-    o->targets = p.at("targets");
+    o->trials = jsonInt(p, "trials");
+    o->first_trial = jsonInt(p, "first_trial");
+    o->iterations = jsonInt(p, "iterations");
+    o->targets = jsonInt(p, "targets");
     o->seed = p.at("seed");
     o->methods.clear();
     for (const auto& m : p.at("methods")) o->methods.push_back(parseMethod(m).value());
@@ -101,26 +102,26 @@ bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
     for (const auto& f : p.at("fusions")) o->fusions.push_back(parseFusion(f).value());
     o->rho_by_fusion.clear();
     for (const auto& [name, v] : p.at("rho_by_fusion").items())
-      o->rho_by_fusion[parseFusion(name).value()] = v.get<double>();
-    o->cells.margin_px = p.at("cell_margin_px");
-    o->cells.max_range_m = p.at("cell_max_range_m");
-    o->cells.max_vertices = p.at("cell_max_vertices");
-    o->cells.history = p.at("cell_history");
-    o->cells.recovery_widen_px = p.at("cell_recovery_widen_px");
-    o->planner.step_m = p.at("step_m");
-    o->planner.noise.sigma_left = p.at("sigma_left_px");
-    o->planner.noise.sigma_right = p.at("sigma_right_px");
-    o->planner.flow.rho = p.at("rho");
-    o->planner.rig.image_width = p.at("image_width");
-    o->planner.rig.image_height = p.at("image_height");
-    o->planner.rig.focal_px = p.at("focal_px");
-    o->planner.rig.cx = p.at("cx");
-    o->planner.rig.cy = p.at("cy");
-    o->planner.rig.baseline_m = p.at("baseline_m");
-    o->start_distance_m = p.at("start_distance_m");
-    o->cluster_radius_m = p.at("cluster_radius_m");
-    o->grid_m = p.at("grid_m");
-    o->snapshot_every = p.at("snapshot_every");
+      o->rho_by_fusion[parseFusion(name).value()] = jsonNumber(p["rho_by_fusion"], name.c_str());
+    o->cells.margin_px = jsonNumber(p, "cell_margin_px");
+    o->cells.max_range_m = jsonNumber(p, "cell_max_range_m");
+    o->cells.max_vertices = jsonInt(p, "cell_max_vertices");
+    o->cells.history = jsonInt(p, "cell_history");
+    o->cells.recovery_widen_px = jsonNumber(p, "cell_recovery_widen_px");
+    o->planner.step_m = jsonNumber(p, "step_m");
+    o->planner.noise.sigma_left = jsonNumber(p, "sigma_left_px");
+    o->planner.noise.sigma_right = jsonNumber(p, "sigma_right_px");
+    o->planner.flow.rho = jsonNumber(p, "rho");
+    o->planner.rig.image_width = jsonInt(p, "image_width");
+    o->planner.rig.image_height = jsonInt(p, "image_height");
+    o->planner.rig.focal_px = jsonNumber(p, "focal_px");
+    o->planner.rig.cx = jsonNumber(p, "cx");
+    o->planner.rig.cy = jsonNumber(p, "cy");
+    o->planner.rig.baseline_m = jsonNumber(p, "baseline_m");
+    o->start_distance_m = jsonNumber(p, "start_distance_m");
+    o->cluster_radius_m = jsonNumber(p, "cluster_radius_m");
+    o->grid_m = jsonNumber(p, "grid_m");
+    o->snapshot_every = jsonInt(p, "snapshot_every");
     o->planner.oracle_objective = parseObjective(p.at("oracle_objective")).value();
     o->planner.flow_mode = parseFlowMode(p.value("flow", "paper")).value();
     o->planner.prediction = parsePrediction(p.value("prediction", "paper")).value();
@@ -581,6 +582,32 @@ bool writeStudy(const std::string& dir, const StudyOptions& o,
   return writer.finish(o, wall_seconds, stopped_early, why);
 }
 
+int jsonInt(const json& p, const char* key) {
+  const json& v = p.at(key);
+  if (v.is_number_integer() && v.get<long long>() >= std::numeric_limits<int>::min() &&
+      v.get<long long>() <= std::numeric_limits<int>::max() &&
+      !(v.is_number_unsigned() && v.get<unsigned long long>() > std::numeric_limits<int>::max()))
+    return v.get<int>();
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (d == std::floor(d) && d >= std::numeric_limits<int>::min() &&
+        d <= std::numeric_limits<int>::max())
+      return static_cast<int>(d);
+  }
+  throw std::runtime_error(std::string("'") + key + "' must be an integer in [" +
+                           std::to_string(std::numeric_limits<int>::min()) + ", " +
+                           std::to_string(std::numeric_limits<int>::max()) + "], got " +
+                           v.dump(-1, ' ', false, json::error_handler_t::replace));
+}
+
+double jsonNumber(const json& p, const char* key) {
+  const json& v = p.at(key);
+  if (!v.is_number())
+    throw std::runtime_error(std::string("'") + key + "' must be a number, got " +
+                             v.dump(-1, ' ', false, json::error_handler_t::replace));
+  return v.get<double>();
+}
+
 bool readStudyJson(const std::string& path, std::uintmax_t max_bytes, const std::string& what,
                    json* out, std::string* why) {
   std::error_code ec;
@@ -927,7 +954,10 @@ bool readSliceParameters(const std::string& dir, const std::string& first_dir, j
     if (why) *why = meta + ": " + *why;
     return false;
   }
-  const double slice_wall = p.value("wall_seconds", 0.0);
+  const double slice_wall = p.contains("wall_seconds") && p["wall_seconds"].is_number()
+                                ? p["wall_seconds"].get<double>()
+                            : p.contains("wall_seconds") ? -1.0
+                                                         : 0.0;
   if (!std::isfinite(slice_wall) || slice_wall < 0.0) {
     if (why) *why = meta + ": wall_seconds must be finite and >= 0";
     return false;

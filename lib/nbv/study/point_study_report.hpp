@@ -92,6 +92,14 @@ bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
 /// of its options writes such a folder).
 inline constexpr char kNotAStudyFolder[] = "not the output folder of a study?";
 
+/// p[key] of a study's JSON file as an int: a JSON integer, or a number of integral value, within
+/// int's range. Throws std::runtime_error naming the key otherwise (nlohmann's own conversion
+/// of 1e300 or 2^40 to int is undefined or wraps).
+int jsonInt(const nlohmann::json& p, const char* key);
+/// p[key] as a double: a JSON number; throws std::runtime_error naming the key otherwise (a
+/// boolean would convert silently).
+double jsonNumber(const nlohmann::json& p, const char* key);
+
 /// A study's JSON file (a slice's parameters, timing.json), parsed: false with *why naming the
 /// file when it is not a regular file, is larger than max_bytes ("too large for <what>") or is
 /// not JSON.

@@ -38,8 +38,8 @@ bool shapeOf(const json& p, Shape* s, std::string* why) {
     s->fusions.clear();
     for (const auto& m : p.at("methods")) s->methods.push_back(parseMethod(m).value());
     for (const auto& f : p.at("fusions")) s->fusions.push_back(parseFusion(f).value());
-    s->steps = p.at("steps");
-    s->targets = p.at("targets");
+    s->steps = jsonInt(p, "steps");
+    s->targets = jsonInt(p, "targets");
     return true;
   } catch (const std::exception& e) {
     if (why) *why = std::string("bad study parameters: ") + e.what();
@@ -701,6 +701,31 @@ json sliceKey(json p) {
   return p;
 }
 
+/// A slice's timing.json: its wall time added to *wall, each run's seconds set; false when its
+/// values are not of the types nbv writes.
+bool readTiming(const json& timing, std::vector<RenderedScene>* scenes, double* wall) {
+  if (!timing.is_object()) return false;
+  try {
+    if (timing.contains("wall_seconds")) *wall += jsonNumber(timing, "wall_seconds");
+    if (!timing.contains("runs")) return true;
+    if (!timing["runs"].is_array()) return false;
+    for (const json& t : timing["runs"]) {
+      if (!t.is_object()) return false;
+      const int scene = jsonInt(t, "scene");
+      const double seconds = jsonNumber(t, "seconds");
+      const std::string method = t.at("method").get<std::string>();
+      const std::string fusion = t.at("fusion").get<std::string>();
+      for (RenderedScene& s : *scenes)
+        for (RenderedRun& r : s.runs)
+          if (scene == s.scene && method == toString(r.method) && fusion == toString(r.fusion))
+            r.seconds = seconds;
+    }
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
 }  // namespace
 
 bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::string& out_dir,
@@ -743,8 +768,8 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
     Shape sh;
     int first = 0, count = 0;
     try {
-      first = p.at("first_scene");
-      count = p.at("scenes");
+      first = jsonInt(p, "first_scene");
+      count = jsonInt(p, "scenes");
     } catch (const std::exception& e) {
       if (why) *why = meta + ": " + e.what();
       return false;
@@ -782,14 +807,11 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
     SliceReader slice(sh, first, count, why);
     if (!slice.read(fs::path(dir) / "raw")) return false;
     json timing;  // the wall times, when the slice has them (they are not part of the study)
-    if (readJsonFile((fs::path(dir) / "timing.json").string(), &timing, nullptr)) {
-      wall += timing.value("wall_seconds", 0.0);
-      for (const json& t : timing.value("runs", json::array()))
-        for (RenderedScene& s : slice.scenes())
-          for (RenderedRun& r : s.runs)
-            if (t.value("scene", -1) == s.scene && t.value("method", "") == toString(r.method) &&
-                t.value("fusion", "") == toString(r.fusion))
-              r.seconds = t.value("seconds", 0.0);
+    const std::string timing_path = (fs::path(dir) / "timing.json").string();
+    if (readJsonFile(timing_path, &timing, nullptr) &&
+        !readTiming(timing, &slice.scenes(), &wall)) {
+      if (why) *why = timing_path + ": not the wall times nbv study writes";
+      return false;
     }
     for (RenderedScene& s : slice.scenes()) {
       const auto it = all.find(s.scene);
