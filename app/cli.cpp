@@ -109,15 +109,44 @@ void addCommands(CLI::App& app, int* exit_code) {
                              : std::string();
       },
       "");
+  // ... and a value longer than any path (PATH_MAX) is refused as such: a 100 KB --methods or
+  // --pose was echoed whole in its message, a 100 KB --out failed only when written.
+  static const CLI::Validator kBoundedValue(
+      [](std::string& value) {
+        return value.size() > kMaxValueBytes
+                   ? "a value of " + std::to_string(value.size()) + " bytes; nbv takes at most " +
+                         std::to_string(kMaxValueBytes) + " (the longest path)"
+                   : std::string();
+      },
+      "");
   for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
     for (CLI::Option* opt : sub->get_options())
-      if (opt->get_type_size() != 0 && opt->get_name() != "--help") opt->check(kNonEmptyValue);
+      if (opt->get_type_size() != 0 && opt->get_name() != "--help")
+        opt->check(kNonEmptyValue)->check(kBoundedValue);
 }
+
+namespace {
+/// `message` with every long word of the command line in it shortened to its start and its
+/// length: a value of 100 KB is named, not echoed whole.
+std::string abbreviateValues(std::string message, const std::vector<std::string>& args) {
+  constexpr std::size_t kShown = 48;
+  for (const std::string& a : args) {
+    if (a.size() <= 2 * kShown) continue;
+    const std::string shortened =
+        a.substr(0, kShown) + "... (" + std::to_string(a.size()) + " bytes)";
+    for (std::size_t at = message.find(a); at != std::string::npos;
+         at = message.find(a, at + shortened.size()))
+      message.replace(at, a.size(), shortened);
+  }
+  return message;
+}
+}  // namespace
 
 int reportUsageError(const CLI::ParseError& e, const CLI::App& app,
                      const std::vector<std::string>& args, std::ostream& err) {
   const CLI::App* cmd = givenCommand(app);
-  err << commandPath(app, cmd) << ": error: " << describe(e, app, cmd, args) << "\n";
+  err << commandPath(app, cmd) << ": error: " << abbreviateValues(describe(e, app, cmd, args), args)
+      << "\n";
   printUsage(app, cmd, err);
   return 2;
 }

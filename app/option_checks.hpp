@@ -36,6 +36,8 @@ constexpr int kMaxTagId = 100000;
 constexpr int kMaxSceneTargets = 1000;
 /// Largest --detector-threads / --threads of the AprilTag worker pool.
 constexpr int kMaxDetectorThreads = 64;
+/// Longest value of any option or argument (bytes): PATH_MAX, the longest path Linux takes.
+constexpr std::size_t kMaxValueBytes = 4096;
 /// Largest --step-mm of run, replay and simulate (the scene may allow less: see checkStepInScene).
 constexpr double kMaxStepMm = 1000.0;
 

@@ -232,4 +232,60 @@ TEST(OptionRanges, EveryOptionWithAValueRefusesAnEmptyOneNamingIt) {
   EXPECT_GT(checked, 100) << "the walk found the options";
 }
 
+// Issue 32, text options' bounds: every option and argument that takes a value, text ones
+// included (--methods, --pose, --family, paths, SEQ), refuses a value longer than any path
+// (kMaxValueBytes) as a usage error naming it, at parse time, whatever it would have done with it
+// (echo it whole in a message, fail when writing it); the message gives its length, not the
+// value. Numeric options refuse it as not a number, with the same shortened value.
+TEST(OptionRanges, EveryOptionWithAValueRefusesOneLongerThanAnyPathNamingIt) {
+  Cli all;
+  int checked = 0;
+  const std::string too_long(nbv::app::kMaxValueBytes + 1, 'a');
+  for (CLI::App* sub : all.commands()) {
+    for (const CLI::Option* o : sub->get_options()) {
+      // Flags take no value; --dump-frames's may be left out (the empty-value walk's rule).
+      if (o->get_type_size() == 0 || o->get_expected_min() == 0 || o->get_name() == "--help")
+        continue;
+      std::vector<std::string> names = typedNames(o);
+      const bool positional = names.empty();
+      if (positional) names.push_back(o->get_name());
+      for (const std::string& name : names) {
+        if (!positional && name.rfind("--", 0) != 0) continue;
+        Cli cli;
+        // The words as given, last first (CLI11's order); a positional takes the bare value.
+        std::vector<std::string> words{"--help", too_long};
+        if (!positional) words.push_back(name);
+        words.push_back(sub->get_name());
+        const std::string line = sub->get_name() + " " + (positional ? "" : name + " ") + "a*" +
+                                 std::to_string(too_long.size()) + " --help";
+        try {
+          cli.app.parse(words);
+          ADD_FAILURE() << "nbv " << line << ": parsed without error";
+        } catch (const CLI::CallForHelp&) {
+          ADD_FAILURE() << "nbv " << line << ": a value of " << too_long.size()
+                        << " bytes accepted";
+        } catch (const CLI::ParseError& e) {
+          std::ostringstream err;
+          std::vector<std::string> typed{sub->get_name()};
+          if (!positional) typed.push_back(name);
+          typed.push_back(too_long);
+          EXPECT_EQ(nbv::app::reportUsageError(e, cli.app, typed, err), 2) << line;
+          const std::string message = firstLine(err.str());
+          EXPECT_NE(message.find(std::to_string(too_long.size()) + " bytes"), std::string::npos)
+              << "nbv " << line << ": " << message.substr(0, 300);
+          if (!positional) {
+            EXPECT_TRUE(std::any_of(
+                names.begin(), names.end(),
+                [&](const std::string& n) { return message.find(n + ":") != std::string::npos; }))
+                << "nbv " << line << ": " << message.substr(0, 300);
+          }
+          EXPECT_LT(message.size(), 400u) << "the value is not echoed whole";
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 100) << "the walk found the options";
+}
+
 }  // namespace
