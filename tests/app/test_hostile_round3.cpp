@@ -680,5 +680,33 @@ TEST(HostileRound3, RenderedSliceJsonOfTheWrongTypeOrRangeIsRefusedNamingTheFile
   }
 }
 
+TEST(HostileRound3, VideoNamesAFrameSizeMpeg4CannotEncodeNotTheOutput) {
+  TempDir dir("round3-video-size");
+  // Too wide (MPEG-4's 13-bit sides) and too small: the frame and its size are named, before
+  // the encoder (whose own failure says nothing of the cause); an odd size is encoded.
+  for (const auto& [name, size] : {std::pair<std::string, cv::Size>{"wide", {8192, 20}},
+                                   {"tiny", {1, 1}},
+                                   {"odd", {401, 301}}}) {
+    fs::create_directories(dir / name);
+    for (int i = 0; i < 2; ++i)
+      cv::imwrite(dir / (name + "/00000" + std::to_string(i) + ".png"),
+                  cv::Mat(size, CV_8UC3, cv::Scalar(40, 80, 120)));
+    const auto r =
+        runNbv({"video", dir / name, "--out", dir / (name + ".mp4"), "--quiet"}, dir.path());
+    if (name == "odd") {
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+      continue;
+    }
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    const std::string frame = dir / (name + "/000000.png");
+    EXPECT_TRUE(contains(r.err, frame + ": a frame of " + std::to_string(size.width) + "x" +
+                                    std::to_string(size.height) +
+                                    " px; MPEG-4 encodes frames of "
+                                    "2..8191 px per side"))
+        << r.err;
+    EXPECT_FALSE(fs::exists(dir / (name + ".mp4")));
+  }
+}
+
 }  // namespace
 }  // namespace nbv

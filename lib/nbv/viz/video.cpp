@@ -59,6 +59,8 @@ bool VideoWriter::write(const cv::Mat& image, std::string* why) {
   else
     bgr = image;
   if (frames_ == 0) {
+    std::string bad;
+    if (!checkVideoFrameSize(bgr.size(), &bad)) return fail(why, path_ + ": " + bad);
     // Even dimensions: the encoder's 4:2:0 chroma needs them.
     size_ = cv::Size(bgr.cols & ~1, bgr.rows & ~1);
     bool opened = false;
@@ -72,9 +74,9 @@ bool VideoWriter::write(const cv::Mat& image, std::string* why) {
       // The folder was writable (the caller checked or created it): what failed is the encoder.
       const std::string dir = std::filesystem::path(path_).parent_path().string();
       if (::access(dir.empty() ? "." : dir.c_str(), W_OK) == 0)
-        return fail(why, path_ + ": the MPEG-4 encoder refuses frames of " +
+        return fail(why, path_ + ": the MPEG-4 encoder could not be opened for frames of " +
                              std::to_string(size_.width) + "x" + std::to_string(size_.height) +
-                             " px (it takes sides of 16..8190 px)");
+                             " px (FFmpeg's message above says why)");
       return fail(why, path_ + ": cannot open the video file for writing");
     }
   }
@@ -86,6 +88,15 @@ bool VideoWriter::write(const cv::Mat& image, std::string* why) {
   impl_->writer.write(bgr);
   ++frames_;
   return true;
+}
+
+bool checkVideoFrameSize(cv::Size size, std::string* why) {
+  if (size.width >= kMinVideoSide && size.height >= kMinVideoSide && size.width <= kMaxVideoSide &&
+      size.height <= kMaxVideoSide)
+    return true;
+  return fail(why, "a frame of " + std::to_string(size.width) + "x" + std::to_string(size.height) +
+                       " px; MPEG-4 encodes frames of " + std::to_string(kMinVideoSide) + ".." +
+                       std::to_string(kMaxVideoSide) + " px per side");
 }
 
 bool VideoWriter::close(std::string* why) {
@@ -143,7 +154,16 @@ int writeVideo(const std::vector<std::string>& images, const std::string& path, 
       return discard();
     }
     const cv::Mat& img = *read;
-    if (i == 0) first = img.size();
+    if (i == 0) {
+      first = img.size();
+      // The first frame's size is the video's: named here, with the frame, before the encoder.
+      std::string size_bad;
+      if (!checkVideoFrameSize(first, &size_bad)) {
+        fail(why, file + ": " + size_bad + " (the video's size is the first frame's)");
+        w.reset();
+        return discard();
+      }
+    }
     if (img.size() != first) {
       fail(why, file + ": the frame is " + std::to_string(img.cols) + "x" +
                     std::to_string(img.rows) + " px, the first frame (" + images.front() + ") " +

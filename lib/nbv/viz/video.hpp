@@ -10,6 +10,13 @@
 
 namespace nbv::viz {
 
+/// Frame sides MPEG-4 Part 2 encodes (FFmpeg's mpeg4: 13-bit dimensions; nbv writes even sides,
+/// an odd last row or column is dropped, so 2..8191 px per side are taken).
+constexpr int kMinVideoSide = 2, kMaxVideoSide = 8191;
+/// False with *why = "a frame of WxH px ...: MPEG-4 encodes ..." when a frame of `size` cannot
+/// be encoded (checked before the encoder is opened: its own failure names no cause).
+bool checkVideoFrameSize(cv::Size size, std::string* why);
+
 /// Writes frames to a video file at a fixed frame rate. The file is opened at the first frame,
 /// whose size every later frame is scaled to. The codec is MPEG-4 Part 2 ('mp4v'), which
 /// OpenCV's FFmpeg backend always has; the container follows the extension (.mp4, .avi, ...).
