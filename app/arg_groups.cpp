@@ -9,7 +9,6 @@
 #include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/foreign_rig.hpp"
 #include "nbv/io/rig_file.hpp"
-#include "nbv/io/yaml_reader.hpp"
 #include "option_checks.hpp"
 #include "output_dir.hpp"
 #include "stream_input.hpp"
@@ -277,10 +276,7 @@ void RigArgs::add(CLI::App* sub) {
 std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
   StereoRig rig;
   if (!file.empty()) {
-    StreamInput input;  // --rig /dev/stdin or <(...): read once (stream_input.hpp)
-    if (!input.open(file, kMaxYamlBytes, "rig file", why)) return std::nullopt;
-    const auto rf = loadRigFile(input.path(), why);
-    if (!rf && why) *why = input.named(*why);
+    const auto rf = loadRigFileOrStream(file, why);  // --rig <(...) too
     if (!rf) return std::nullopt;
     return rf->rig;
   }

@@ -17,6 +17,7 @@
 #include "nbv/pipeline/session_frame.hpp"
 #include "nbv/viz/frame.hpp"
 #include "nbv/viz/png.hpp"
+#include "stream_input.hpp"
 
 namespace nbv::app {
 namespace {
@@ -194,7 +195,7 @@ int runDetect(const DetectArgs& a) {
                     "; --mono lists the tags of single images)",
                 2);
   if (a.rig.empty()) return fail("detect", "--rig is required for a stereo pair", 2);
-  const auto rig = loadRigFile(a.rig, &why);
+  const auto rig = loadRigFileOrStream(a.rig, &why);
   if (!rig) return fail("detect", "--rig " + nameRigOptions(why));  // a file fault: 1
   PairDetectionOptions o;
   o.detector = d;

@@ -12,6 +12,7 @@
 #include "nbv/calib/board_render.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/viz/png.hpp"
+#include "stream_input.hpp"
 
 namespace nbv::app {
 namespace {
@@ -32,7 +33,7 @@ int runRenderBoard(const RenderBoardArgs& a) {
   std::string why;
   StereoRig rig;
   if (a.rig != "defaults") {
-    auto rf = loadRigFile(a.rig, &why);
+    auto rf = loadRigFileOrStream(a.rig, &why);
     if (!rf) {
       std::cerr << "nbv render-board: error: " << why << "\n";
       return 1;

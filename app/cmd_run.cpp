@@ -13,6 +13,7 @@
 #include "nbv/pipeline/closed_loop.hpp"
 #include "nbv/scene/scene_layout.hpp"
 #include "nbv/study/point_study_report.hpp"
+#include "stream_input.hpp"
 #include "world_args.hpp"
 
 namespace nbv::app {
@@ -57,7 +58,7 @@ int runRun(const RunArgs& a) {
     why += " (the default scene: give --scene, or set NBV_DATA to nbv's data folder)";
   if (!scene) return fail("run", why);
   if (!a.rig.empty()) {
-    const auto rf = loadRigFile(a.rig, &why);
+    const auto rf = loadRigFileOrStream(a.rig, &why);
     if (!rf) return fail("run", why);
     scene->rig = rf->rig;
   }

@@ -11,6 +11,8 @@
 #include <fstream>
 #include <vector>
 
+#include "nbv/io/yaml_reader.hpp"
+
 namespace nbv::app {
 namespace fs = std::filesystem;
 
@@ -75,6 +77,14 @@ std::string StreamInput::named(std::string text) const {
        at = text.find(path_, at + given_.size()))
     text.replace(at, path_.size(), given_);
   return text;
+}
+
+std::optional<RigFile> loadRigFileOrStream(const std::string& path, std::string* why) {
+  StreamInput input;
+  if (!input.open(path, kMaxYamlBytes, "rig file", why)) return std::nullopt;
+  auto rf = loadRigFile(input.path(), why);
+  if (!rf && why) *why = input.named(*why);
+  return rf;
 }
 
 }  // namespace nbv::app

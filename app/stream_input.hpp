@@ -3,7 +3,10 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
+
+#include "nbv/io/rig_file.hpp"
 
 namespace nbv::app {
 
@@ -30,5 +33,8 @@ class StreamInput {
  private:
   std::string given_, path_, temp_dir_;
 };
+
+/// loadRigFile of a path that may also be a pipe or FIFO (--rig /dev/stdin, --rig <(...)).
+std::optional<RigFile> loadRigFileOrStream(const std::string& path, std::string* why);
 
 }  // namespace nbv::app

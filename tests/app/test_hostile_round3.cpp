@@ -620,6 +620,10 @@ TEST(HostileRound3, RigFilesAreReadFromPipesAndFifos) {
   writer.join();
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(readJson(dir / "sim/trials/study.json")["baseline_m"], 0.07);
+  writer = std::thread(feedFifo, fifo, text);
+  r = runNbv({"run", "--rig", fifo, "--steps", "1", "--quiet", "--out", dir / "run"}, dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
   // A corrupt stream is named as given, with its line; no temporary left behind in the message.
   writer = std::thread(feedFifo, fifo, std::string("a: [\n"));
   r = runNbv({"rig", fifo}, dir.path());
