@@ -11,6 +11,7 @@
 #include "nbv/io/rig_file.hpp"
 #include "option_checks.hpp"
 #include "output_dir.hpp"
+#include "stream_input.hpp"
 
 namespace nbv::app {
 namespace fs = std::filesystem;
@@ -275,7 +276,7 @@ void RigArgs::add(CLI::App* sub) {
 std::optional<StereoRig> RigArgs::resolve(std::string* why) const {
   StereoRig rig;
   if (!file.empty()) {
-    const auto rf = loadRigFile(file, why);
+    const auto rf = loadRigFileOrStream(file, why);  // --rig <(...) too
     if (!rf) return std::nullopt;
     return rf->rig;
   }

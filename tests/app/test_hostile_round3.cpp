@@ -6,8 +6,10 @@
 // work (decode tables, trials, calibration pairs, tags per scene); one rule for every command
 // (empty values, exit class 1 for files, the bounds of --pose). Each case takes well under a few
 // seconds: memory cases use small files that declare huge sizes.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +20,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include <map>
@@ -25,6 +28,7 @@
 
 #include "app/cli_fixture.hpp"
 #include "nbv/detect/tag_family.hpp"
+#include "nbv/io/rig_file.hpp"
 #include "nbv/scene/scene.hpp"
 #include "nbv/viz/video.hpp"
 #include "nbv_test/data.hpp"
@@ -143,17 +147,25 @@ TEST_F(SliceFixture, MissingRowsOrACutLastRowAreRefusedNotMergedAsZeros) {
 }
 
 TEST_F(SliceFixture, StudyJsonValuesAreValidatedAsOnTheCommandLine) {
-  const std::vector<std::pair<std::string, std::string>> edits{
-      {"\"grid_m\": 0.001", "\"grid_m\": 0"},
-      {"\"image_width\": 1024", "\"image_width\": -5"},
-      {"\"targets\": 4", "\"targets\": 0"}};
+  // Each refusal names the file and the value at fault (grid_m 0 was blamed on the step and the
+  // iterations, which divided by it).
+  const std::vector<std::tuple<std::string, std::string, std::string>> edits{
+      {"\"grid_m\": 0.001", "\"grid_m\": 0", "grid_m"},
+      {"\"image_width\": 1024", "\"image_width\": -5", "-5x768"},
+      {"\"targets\": 4", "\"targets\": 0", "targets"},
+      // Numbers no int holds (nlohmann's conversion is undefined) and values of the wrong type.
+      {"\"trials\": 2", "\"trials\": 1e300", "'trials' must be an integer"},
+      {"\"iterations\": 20", "\"iterations\": 4294967296", "'iterations' must be an integer"},
+      {"\"grid_m\": 0.001", "\"grid_m\": true", "'grid_m' must be a number"},
+      {"\"wall_seconds\"", "\"wall_seconds\": \"long\", \"x\"", "wall_seconds"}};
   int k = 0;
-  for (const auto& [from, to] : edits) {
+  for (const auto& [from, to, named] : edits) {
     const std::string s1 = copySlice("s1", "s1_json" + std::to_string(k++));
     edit(s1 + "/trials/study.json", from, to);
     const auto r = merge({s1}, (*dir_) / "m_json");
     EXPECT_EQ(r.exit_code, 1) << to << ": " << r.err;
     EXPECT_TRUE(contains(r.err, "trials/study.json")) << r.err;
+    EXPECT_TRUE(contains(r.err, named)) << r.err;
   }
 }
 
@@ -367,13 +379,35 @@ TEST(HostileRound3, MemoryIsBoundedBeforeTheWork) {
   EXPECT_TRUE(contains(r.err, "--max-hamming")) << r.err;
   EXPECT_TRUE(contains(r.err, "tagStandard52h13")) << r.err;
   EXPECT_LT(r.max_rss_kb, 600 * 1024);
-  // A study whose trials would not fit: refused up front, not after hours.
-  r = runNbv(
-      {"simulate", "--trials", "1000000", "--iterations", "10", "--quiet", "--out", dir / "s"},
-      dir.path());
-  EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_TRUE(contains(r.err, "--trials 1000000")) << r.err;
-  EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
+TEST(HostileRound3, SimulateStreamsItsTrialsMemoryDoesNotGrowWithTrials) {
+  TempDir dir("round3-stream");
+  // 50 times the trials: the finished trials go to the files, only the curves' sums stay (about
+  // 5.5 kB a trial were held before: 43 MB more here).
+  const auto peak = [&](int trials, const std::string& out) {
+    const auto r = runNbv({"simulate", "--trials", std::to_string(trials), "--iterations", "10",
+                           "--threads", "2", "--quiet", "--out", dir / out},
+                          dir.path(), true);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(readJson(dir / (out + "/summary.json"))["trials_run"], trials);
+    return r.max_rss_kb;
+  };
+  const long small = peak(160, "small"), large = peak(8000, "large");
+  EXPECT_LT(large - small, 12 * 1024)
+      << "peak RSS " << small << " kB for 160 trials, " << large << " kB for 8000";
+  // The streamed files are those of a study written whole: --merge of the run (which reads every
+  // trial back and writes them at once) gives the same bytes, timings aside.
+  const auto m =
+      runNbv({"simulate", "--merge", dir / "small", "--out", dir / "merged"}, dir.path());
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  for (const char* f :
+       {"trials/targets.csv", "trials/errors.csv", "estimates.csv", "trajectories.csv",
+        "snapshots.csv", "snapshot_sets.csv", "error_vs_distance.csv", "fig3_trajectories.png",
+        "fig4_error_vs_distance.png", "fig5_ellipses.png", "fig5_cells.png"})
+    EXPECT_EQ(readText(dir / (std::string("small/") + f)),
+              readText(dir / (std::string("merged/") + f)))
+        << f;
 }
 
 TEST(HostileRound3, ScenesWithTooManyTagsOrIdsOutsideTheFamilyAreRefusedBeforeAnyOutput) {
@@ -537,6 +571,145 @@ TEST(HostileRound3, CalibrateChecksItsRigBeforeWritingIt) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_TRUE(contains(r.err, "the same images")) << r.err;
   EXPECT_FALSE(fs::exists(dir / "same.yaml"));
+}
+
+/// Writes `text` into the FIFO `path` once a reader has opened it (gives up after 20 s without
+/// one, so that a reader that never opens it fails the test instead of hanging it).
+void feedFifo(const std::string& path, const std::string& text) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int fd = -1;
+  while ((fd = ::open(path.c_str(), O_WRONLY | O_NONBLOCK)) < 0 &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20))
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  if (fd < 0) return;
+  ::fcntl(fd, F_SETFL, 0);
+  for (std::size_t done = 0; done < text.size();) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+}
+
+TEST(HostileRound3, RigFilesAreReadFromPipesAndFifos) {
+  TempDir dir("round3-rig-fifo");
+  RigFile rf;
+  rf.rig.image_width = 640;
+  rf.rig.image_height = 480;
+  rf.rig.focal_px = 500;
+  rf.rig.cx = 320;
+  rf.rig.cy = 240;
+  rf.rig.baseline_m = 0.07;
+  std::string why;
+  ASSERT_TRUE(saveRigFile(dir / "rig.yaml", rf, &why)) << why;
+  const std::string text = readText(dir / "rig.yaml");
+  const std::string fifo = dir / "rig.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // nbv rig: the format is recognised from the content, then read: two reads of one stream.
+  std::thread writer(feedFifo, fifo, text);
+  auto r = runNbv({"rig", fifo}, dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "file: " + fifo)) << "named as given: " << r.out;
+  EXPECT_TRUE(contains(r.out, "baseline: 0.070000 m")) << r.out;
+  // Any --rig: the same.
+  writer = std::thread(feedFifo, fifo, text);
+  r = runNbv({"simulate", "--rig", fifo, "--trials", "1", "--iterations", "5", "--quiet", "--out",
+              dir / "sim"},
+             dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(readJson(dir / "sim/trials/study.json")["baseline_m"], 0.07);
+  writer = std::thread(feedFifo, fifo, text);
+  r = runNbv({"run", "--rig", fifo, "--steps", "1", "--quiet", "--out", dir / "run"}, dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  // A corrupt stream is named as given, with its line; no temporary left behind in the message.
+  writer = std::thread(feedFifo, fifo, std::string("a: [\n"));
+  r = runNbv({"rig", fifo}, dir.path());
+  writer.join();
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, fifo + ": corrupt YAML")) << r.err;
+  EXPECT_FALSE(contains(r.err, "nbv-input-")) << r.err;
+}
+
+TEST(HostileRound3, RunNamesTheSceneTagsItNeverLocalized) {
+  TempDir dir("round3-hidden-tag");
+  // Tags 3 and 7 at one place: one hides the other for the whole run.
+  writeText(dir / "scene.yaml",
+            "name: hidden\nfamily: tag36h11\ncamera_height_m: 0.5\ntag_size_m: 0.2\n"
+            "start: { x: -1.5, y: 0.0, theta: 0.0 }\ntags:\n  - { id: 3, x: 0.0, y: 0.0 }\n"
+            "  - { id: 7, x: 0.0, y: 0.0 }\n");
+  const auto r = runNbv(
+      {"run", "--scene", dir / "scene.yaml", "--steps", "5", "--out", dir / "run", "--quiet"},
+      dir.path());
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.err, "tags 3 and 7 overlap or occlude each other")) << r.err;
+  const auto targets = readJson(dir / "run/summary.json")["targets"];
+  ASSERT_EQ(targets.size(), 1u) << targets.dump();
+  const std::string hidden = targets.contains("3") ? "7" : "3";
+  EXPECT_TRUE(contains(
+      r.err, "1 of the scene's 2 tags localized; tag " + hidden + " was never seen in both images"))
+      << r.err;
+}
+
+TEST(HostileRound3, RenderedSliceJsonOfTheWrongTypeOrRangeIsRefusedNamingTheFile) {
+  TempDir dir("round3-rendered-json");
+  const auto made = runNbv({"study", "--scenes", "1", "--steps", "2", "--methods", "straight",
+                            "--fusions", "kalman", "--quiet", "--out", dir / "s"},
+                           dir.path());
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  const std::string study = readText(dir / "s/raw/study.json"),
+                    timing = readText(dir / "s/timing.json");
+  struct Case {
+    std::string file, from, to, named;
+  } cases[] = {
+      {"raw/study.json", "\"scenes\": 1", "\"scenes\": 1e300", "'scenes' must be an integer"},
+      {"raw/study.json", "\"steps\": 2", "\"steps\": 2.5", "'steps' must be an integer"},
+      {"timing.json", "\"wall_seconds\":", "\"wall_seconds\": \"x\", \"w\":", "timing.json"},
+      {"timing.json", "\"runs\":", "\"runs\": 5, \"r\":", "timing.json"}};
+  for (const Case& c : cases) {
+    writeText(dir / "s/raw/study.json", study);
+    writeText(dir / "s/timing.json", timing);
+    std::string text = readText(dir / ("s/" + c.file));
+    const auto at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.file << ": no " << c.from << " in " << text;
+    text.replace(at, c.from.size(), c.to);
+    writeText(dir / ("s/" + c.file), text);
+    const auto r = runNbv({"study", "--merge", dir / "s", "--out", dir / "m"}, dir.path());
+    EXPECT_EQ(r.exit_code, 1) << c.to << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, dir / ("s/" + c.file))) << r.err;
+    EXPECT_TRUE(contains(r.err, c.named)) << r.err;
+    EXPECT_FALSE(contains(r.err, "json.exception")) << r.err;
+  }
+}
+
+TEST(HostileRound3, VideoNamesAFrameSizeMpeg4CannotEncodeNotTheOutput) {
+  TempDir dir("round3-video-size");
+  // Too wide (MPEG-4's 13-bit sides) and too small: the frame and its size are named, before
+  // the encoder (whose own failure says nothing of the cause); an odd size is encoded.
+  for (const auto& [name, size] : {std::pair<std::string, cv::Size>{"wide", {8192, 20}},
+                                   {"tiny", {1, 1}},
+                                   {"odd", {401, 301}}}) {
+    fs::create_directories(dir / name);
+    for (int i = 0; i < 2; ++i)
+      cv::imwrite(dir / (name + "/00000" + std::to_string(i) + ".png"),
+                  cv::Mat(size, CV_8UC3, cv::Scalar(40, 80, 120)));
+    const auto r =
+        runNbv({"video", dir / name, "--out", dir / (name + ".mp4"), "--quiet"}, dir.path());
+    if (name == "odd") {
+      EXPECT_EQ(r.exit_code, 0) << r.err;
+      continue;
+    }
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    const std::string frame = dir / (name + "/000000.png");
+    EXPECT_TRUE(contains(r.err, frame + ": a frame of " + std::to_string(size.width) + "x" +
+                                    std::to_string(size.height) +
+                                    " px; MPEG-4 encodes frames of "
+                                    "2..8191 px per side"))
+        << r.err;
+    EXPECT_FALSE(fs::exists(dir / (name + ".mp4")));
+  }
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // End-to-end tests of `nbv simulate`.
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "app/cli_fixture.hpp"
 
@@ -151,7 +152,7 @@ TEST(Simulate, BadOptionsExitNonZeroWithAClearMessage) {
 }
 
 // --world (lib/doc/world.md): a world with errors is recorded in the parameters (error_world)
-// and each trial's draw in trials/world.json; the ideal world writes neither; slices of a world
+// and each trial's draw in trials/world.csv; the ideal world writes neither; slices of a world
 // merge to the single run's draws; an unknown world is a usage error naming --world.
 TEST(Simulate, WorldRecordedAndMerged) {
   TempDir tmp;
@@ -160,10 +161,17 @@ TEST(Simulate, WorldRecordedAndMerged) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = readJson(tmp / "w/summary.json");
   EXPECT_EQ(j["parameters"]["error_world"]["name"], "realistic");
-  const auto draws = readJson(tmp / "w/trials/world.json");
-  ASSERT_EQ(draws["trials"].size(), 2u);
-  EXPECT_NE(draws["trials"][0]["draw"]["true_rig"]["baseline_m"],
-            draws["trials"][1]["draw"]["true_rig"]["baseline_m"]);
+  // A header and a row per trial, each with its own draw of the true rig.
+  std::istringstream draws(readText(tmp / "w/trials/world.csv"));
+  std::string header, row0, row1, more;
+  std::getline(draws, header);
+  std::getline(draws, row0);
+  std::getline(draws, row1);
+  EXPECT_EQ(header.rfind("trial,true_baseline_m,", 0), 0u) << header;
+  EXPECT_EQ(row0.rfind("0,", 0), 0u);
+  EXPECT_EQ(row1.rfind("1,", 0), 0u);
+  EXPECT_NE(row0.substr(row0.find(',')), row1.substr(row1.find(',')));
+  EXPECT_FALSE(std::getline(draws, more)) << "one row per trial";
   r = runNbv("simulate --trials 1 --world realistic --out " + tmp / "a" + common, tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = runNbv("simulate --trials 1 --first-trial 1 --world realistic --out " + tmp / "b" + common,
@@ -171,11 +179,11 @@ TEST(Simulate, WorldRecordedAndMerged) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = runNbv("simulate --merge " + tmp / "a" + " " + tmp / "b" + " --out " + tmp / "m", tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(readText(tmp / "m/trials/world.json"), readText(tmp / "w/trials/world.json"));
+  EXPECT_EQ(readText(tmp / "m/trials/world.csv"), readText(tmp / "w/trials/world.csv"));
   r = runNbv("simulate --trials 1 --first-trial 1 --out " + tmp / "i" + common, tmp);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(readJson(tmp / "i/summary.json")["parameters"].contains("error_world"));
-  EXPECT_FALSE(std::ifstream(tmp / "i/trials/world.json").good());
+  EXPECT_FALSE(std::ifstream(tmp / "i/trials/world.csv").good());
   r = runNbv("simulate --merge " + tmp / "a" + " " + tmp / "i" + " --out " + tmp / "x", tmp);
   EXPECT_NE(r.exit_code, 0) << "slices of different worlds do not merge";
   r = runNbv("simulate --trials 1 --world nowhere --out " + tmp / "n" + common, tmp);

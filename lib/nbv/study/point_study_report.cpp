@@ -8,6 +8,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <stdexcept>
 
 #include "nbv/io/atomic_file.hpp"
 #include "nbv/io/csv.hpp"
@@ -92,10 +93,10 @@ json parametersJson(const StudyOptions& o) {
 
 bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
   try {
-    o->trials = p.at("trials");
-    o->first_trial = p.at("first_trial");
-    o->iterations = p.at("iterations");
-    o->targets = p.at("targets");
+    o->trials = jsonInt(p, "trials");
+    o->first_trial = jsonInt(p, "first_trial");
+    o->iterations = jsonInt(p, "iterations");
+    o->targets = jsonInt(p, "targets");
     o->seed = p.at("seed");
     o->methods.clear();
     for (const auto& m : p.at("methods")) o->methods.push_back(parseMethod(m).value());
@@ -103,26 +104,26 @@ bool optionsFromJson(const json& p, StudyOptions* o, std::string* why) {
     for (const auto& f : p.at("fusions")) o->fusions.push_back(parseFusion(f).value());
     o->rho_by_fusion.clear();
     for (const auto& [name, v] : p.at("rho_by_fusion").items())
-      o->rho_by_fusion[parseFusion(name).value()] = v.get<double>();
-    o->cells.margin_px = p.at("cell_margin_px");
-    o->cells.max_range_m = p.at("cell_max_range_m");
-    o->cells.max_vertices = p.at("cell_max_vertices");
-    o->cells.history = p.at("cell_history");
-    o->cells.recovery_widen_px = p.at("cell_recovery_widen_px");
-    o->planner.step_m = p.at("step_m");
-    o->planner.noise.sigma_left = p.at("sigma_left_px");
-    o->planner.noise.sigma_right = p.at("sigma_right_px");
-    o->planner.flow.rho = p.at("rho");
-    o->planner.rig.image_width = p.at("image_width");
-    o->planner.rig.image_height = p.at("image_height");
-    o->planner.rig.focal_px = p.at("focal_px");
-    o->planner.rig.cx = p.at("cx");
-    o->planner.rig.cy = p.at("cy");
-    o->planner.rig.baseline_m = p.at("baseline_m");
-    o->start_distance_m = p.at("start_distance_m");
-    o->cluster_radius_m = p.at("cluster_radius_m");
-    o->grid_m = p.at("grid_m");
-    o->snapshot_every = p.at("snapshot_every");
+      o->rho_by_fusion[parseFusion(name).value()] = jsonNumber(p["rho_by_fusion"], name.c_str());
+    o->cells.margin_px = jsonNumber(p, "cell_margin_px");
+    o->cells.max_range_m = jsonNumber(p, "cell_max_range_m");
+    o->cells.max_vertices = jsonInt(p, "cell_max_vertices");
+    o->cells.history = jsonInt(p, "cell_history");
+    o->cells.recovery_widen_px = jsonNumber(p, "cell_recovery_widen_px");
+    o->planner.step_m = jsonNumber(p, "step_m");
+    o->planner.noise.sigma_left = jsonNumber(p, "sigma_left_px");
+    o->planner.noise.sigma_right = jsonNumber(p, "sigma_right_px");
+    o->planner.flow.rho = jsonNumber(p, "rho");
+    o->planner.rig.image_width = jsonInt(p, "image_width");
+    o->planner.rig.image_height = jsonInt(p, "image_height");
+    o->planner.rig.focal_px = jsonNumber(p, "focal_px");
+    o->planner.rig.cx = jsonNumber(p, "cx");
+    o->planner.rig.cy = jsonNumber(p, "cy");
+    o->planner.rig.baseline_m = jsonNumber(p, "baseline_m");
+    o->start_distance_m = jsonNumber(p, "start_distance_m");
+    o->cluster_radius_m = jsonNumber(p, "cluster_radius_m");
+    o->grid_m = jsonNumber(p, "grid_m");
+    o->snapshot_every = jsonInt(p, "snapshot_every");
     o->planner.oracle_objective = parseObjective(p.at("oracle_objective")).value();
     o->planner.flow_mode = parseFlowMode(p.value("flow", "paper")).value();
     o->planner.prediction = parsePrediction(p.value("prediction", "paper")).value();
@@ -221,15 +222,15 @@ std::vector<viz::Series> fig4Series(const std::vector<MethodCurve>& curves, cons
 
 namespace {
 
-bool writeFigures(const std::string& dir, const StudyOptions& o,
-                  const std::vector<TrialResult>& results, const std::vector<MethodCurve>& curves,
+bool writeFigures(const std::string& dir, const StudyOptions& o, std::size_t trials_run,
+                  const TrialResult* first, const std::vector<MethodCurve>& curves,
                   std::string* why) {
   // Fig. 4: mean error against distance over the first 15 cm; solid = the first fusion (the
   // paper's filter by default), dashed = the others. The fusions' errors differ by orders of
   // magnitude: a log error axis.
-  const std::vector<viz::Series> series = fig4Series(curves, o, results.size(), false);
+  const std::vector<viz::Series> series = fig4Series(curves, o, trials_run, false);
   viz::PlotOptions po;
-  po.title = "Mean target error vs distance (" + std::to_string(results.size()) + " trials)";
+  po.title = "Mean target error vs distance (" + std::to_string(trials_run) + " trials)";
   po.x_label = "distance traveled [cm]";
   po.y_label = "mean error per target [mm], log scale";
   po.x_scale = 100.0;
@@ -248,7 +249,7 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   pt.legend = false;
   pt.height = 260;
   const cv::Mat errors = viz::linePlot(series, po);
-  const cv::Mat shares = viz::linePlot(fig4Series(curves, o, results.size(), true), pt);
+  const cv::Mat shares = viz::linePlot(fig4Series(curves, o, trials_run, true), pt);
   cv::Mat fig4;
   cv::vconcat(errors, shares, fig4);
   viz::relocateText(errors, fig4, {0, 0});
@@ -256,10 +257,7 @@ bool writeFigures(const std::string& dir, const StudyOptions& o,
   if (!viz::writePng((fs::path(dir) / "fig4_error_vs_distance.png").string(), fig4, why))
     return false;
 
-  const auto first = std::find_if(results.begin(), results.end(),
-                                  [](const TrialResult& t) { return t.trial == 0; });
-  if (first == results.end() || first->methods.empty() || first->methods[0].trajectory.empty())
-    return true;
+  if (!first || first->methods.empty() || first->methods[0].trajectory.empty()) return true;
   const TrialResult& t0 = *first;
   // Fig. 3: the camera trajectories of the first trial and the true targets.
   std::vector<Vec2> pts(t0.targets);
@@ -336,10 +334,9 @@ json consistencyJson(const MethodCurve& c) {
 }
 
 /// Everything but the raw files: curves, summary and figures from sorted results.
-bool writeReports(const std::string& dir, const StudyOptions& o,
-                  const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
-                  bool stopped_early = false) {
-  const std::vector<MethodCurve> curves = aggregate(results, o);
+bool writeReports(const std::string& dir, const StudyOptions& o, std::size_t trials_run,
+                  const TrialResult* first, const std::vector<MethodCurve>& curves,
+                  double wall_seconds, std::string* why, bool stopped_early) {
   Files files{dir, why};
   {
     auto w = files.open("error_vs_distance.csv",
@@ -357,14 +354,14 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
   }
   json summary;
   summary["parameters"] = parametersJson(o);
-  summary["trials_run"] = results.size();
+  summary["trials_run"] = trials_run;
   summary["stopped_early"] = stopped_early;
   summary["wall_seconds"] = wall_seconds;
   // "methods": the first fusion's (the paper's filter by default), as before fusions existed;
   // "fusions": every fusion's, with the consistency report per checkpoint.
   json methods = json::object(), fusions = json::object();
   for (const MethodCurve& c : curves) {
-    json m = methodJson(c, o, results.size());
+    json m = methodJson(c, o, trials_run);
     if (c.fusion == o.fusions.front()) methods[toString(c.method)] = m;
     m["consistency"] = consistencyJson(c);
     m["empty_set_recoveries"] = c.empty_recoveries;
@@ -377,191 +374,276 @@ bool writeReports(const std::string& dir, const StudyOptions& o,
                        summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
-  return writeFigures(dir, o, results, curves, why);
+  return writeFigures(dir, o, trials_run, first, curves, why);
 }
 
 /// trials/targets.csv: trial,target,x,y.
-void writeTargetRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (std::size_t i = 0; i < t.targets.size(); ++i)
-      w->field(t.trial)
-          .field(static_cast<int>(i))
-          .field(t.targets[i].x())
-          .field(t.targets[i].y())
-          .endRow();
+void writeTargetRows(const TrialResult& t, csv::Writer* w) {
+  for (std::size_t i = 0; i < t.targets.size(); ++i)
+    w->field(t.trial)
+        .field(static_cast<int>(i))
+        .field(t.targets[i].x())
+        .field(t.targets[i].y())
+        .endRow();
 }
 
 /// trials/methods.csv: one row per trial, method and fusion.
-void writeMethodRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      w->field(t.trial)
-          .field(toString(m.method))
-          .field(toString(m.fusion))
-          .field(m.distance_m)
-          .field(m.final_error_m)
-          .field(static_cast<std::int64_t>(m.out_of_view))
-          .field(m.min_g)
-          .field(m.max_step_m)
-          .field(m.seconds)
-          .field(m.empty_recoveries)
-          .endRow();
+void writeMethodRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    w->field(t.trial)
+        .field(toString(m.method))
+        .field(toString(m.fusion))
+        .field(m.distance_m)
+        .field(m.final_error_m)
+        .field(static_cast<std::int64_t>(m.out_of_view))
+        .field(m.min_g)
+        .field(m.max_step_m)
+        .field(m.seconds)
+        .field(m.empty_recoveries)
+        .endRow();
 }
 
 /// trials/errors.csv: the error on the distance grid.
-void writeErrorRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
-        w->field(t.trial)
-            .field(toString(m.method))
-            .field(toString(m.fusion))
-            .field(static_cast<int>(j))
-            .field(m.error_on_grid[j])
-            .endRow();
+void writeErrorRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    for (std::size_t j = 0; j < m.error_on_grid.size(); ++j)
+      w->field(t.trial)
+          .field(toString(m.method))
+          .field(toString(m.fusion))
+          .field(static_cast<int>(j))
+          .field(m.error_on_grid[j])
+          .endRow();
 }
 
 /// trajectories.csv: trial,method,fusion,k,x,y,theta.
-void writeTrajectoryRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (std::size_t k = 0; k < m.trajectory.size(); ++k)
-        w->field(t.trial)
-            .field(toString(m.method))
-            .field(toString(m.fusion))
-            .field(static_cast<int>(k))
-            .field(m.trajectory[k].r.x())
-            .field(m.trajectory[k].r.y())
-            .field(m.trajectory[k].theta)
-            .endRow();
+void writeTrajectoryRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    for (std::size_t k = 0; k < m.trajectory.size(); ++k)
+      w->field(t.trial)
+          .field(toString(m.method))
+          .field(toString(m.fusion))
+          .field(static_cast<int>(k))
+          .field(m.trajectory[k].r.x())
+          .field(m.trajectory[k].r.y())
+          .field(m.trajectory[k].theta)
+          .endRow();
 }
 
 /// snapshots.csv (the estimates every snapshot_every observations) and snapshot_sets.csv (the
 /// sets' vertices at the same observations).
-void writeSnapshotRows(const std::vector<TrialResult>& results, csv::Writer* ts, csv::Writer* tv) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (std::size_t s = 0; s < m.snapshots.size(); ++s) {
-        const char* name = toString(m.method);
-        const char* fusion = toString(m.fusion);
-        const auto& [k, est] = m.snapshots[s];
-        for (std::size_t i = 0; i < est.size(); ++i)
-          ts->field(t.trial)
-              .field(name)
-              .field(fusion)
-              .field(k)
-              .field(static_cast<int>(i))
-              .field(est[i].mean.x())
-              .field(est[i].mean.y())
-              .field(est[i].cov(0, 0))
-              .field(est[i].cov(0, 1))
-              .field(est[i].cov(1, 1))
-              .endRow();
-        if (s < m.snapshot_sets.size())
-          for (std::size_t i = 0; i < m.snapshot_sets[s].size(); ++i)
-            for (std::size_t v = 0; v < m.snapshot_sets[s][i].size(); ++v)
-              tv->field(t.trial)
-                  .field(name)
-                  .field(fusion)
-                  .field(k)
-                  .field(static_cast<int>(i))
-                  .field(static_cast<int>(v))
-                  .field(m.snapshot_sets[s][i][v].x())
-                  .field(m.snapshot_sets[s][i][v].y())
-                  .endRow();
-      }
+void writeSnapshotRows(const TrialResult& t, csv::Writer* ts, csv::Writer* tv) {
+  for (const MethodTrial& m : t.methods)
+    for (std::size_t s = 0; s < m.snapshots.size(); ++s) {
+      const char* name = toString(m.method);
+      const char* fusion = toString(m.fusion);
+      const auto& [k, est] = m.snapshots[s];
+      for (std::size_t i = 0; i < est.size(); ++i)
+        ts->field(t.trial)
+            .field(name)
+            .field(fusion)
+            .field(k)
+            .field(static_cast<int>(i))
+            .field(est[i].mean.x())
+            .field(est[i].mean.y())
+            .field(est[i].cov(0, 0))
+            .field(est[i].cov(0, 1))
+            .field(est[i].cov(1, 1))
+            .endRow();
+      if (s < m.snapshot_sets.size())
+        for (std::size_t i = 0; i < m.snapshot_sets[s].size(); ++i)
+          for (std::size_t v = 0; v < m.snapshot_sets[s][i].size(); ++v)
+            tv->field(t.trial)
+                .field(name)
+                .field(fusion)
+                .field(k)
+                .field(static_cast<int>(i))
+                .field(static_cast<int>(v))
+                .field(m.snapshot_sets[s][i][v].x())
+                .field(m.snapshot_sets[s][i][v].y())
+                .endRow();
+    }
 }
 
 /// estimates.csv: every target's estimate at every checkpoint, with its truth.
-void writeEstimateRows(const std::vector<TrialResult>& results, csv::Writer* w) {
-  for (const TrialResult& t : results)
-    for (const MethodTrial& m : t.methods)
-      for (const CheckpointEstimates& c : m.checkpoints)
-        for (std::size_t i = 0; i < c.targets.size() && i < t.targets.size(); ++i) {
-          const TargetEstimate& e = c.targets[i];
-          w->field(t.trial)
-              .field(toString(m.method))
-              .field(toString(m.fusion))
-              .field(c.label)
-              .field(c.distance_m)
-              .field(static_cast<int>(i))
-              .field(t.targets[i].x())
-              .field(t.targets[i].y())
-              .field(e.mean.x())
-              .field(e.mean.y())
-              .field(e.cov(0, 0))
-              .field(e.cov(0, 1))
-              .field(e.cov(1, 1));
-          if (c.contains_truth[i] >= 0)
-            w->field(c.area_m2[i]).field(c.contains_truth[i]);
-          else
-            w->empty().empty();
-          w->endRow();
-        }
+void writeEstimateRows(const TrialResult& t, csv::Writer* w) {
+  for (const MethodTrial& m : t.methods)
+    for (const CheckpointEstimates& c : m.checkpoints)
+      for (std::size_t i = 0; i < c.targets.size() && i < t.targets.size(); ++i) {
+        const TargetEstimate& e = c.targets[i];
+        w->field(t.trial)
+            .field(toString(m.method))
+            .field(toString(m.fusion))
+            .field(c.label)
+            .field(c.distance_m)
+            .field(static_cast<int>(i))
+            .field(t.targets[i].x())
+            .field(t.targets[i].y())
+            .field(e.mean.x())
+            .field(e.mean.y())
+            .field(e.cov(0, 0))
+            .field(e.cov(0, 1))
+            .field(e.cov(1, 1));
+        if (c.contains_truth[i] >= 0)
+          w->field(c.area_m2[i]).field(c.contains_truth[i]);
+        else
+          w->empty().empty();
+        w->endRow();
+      }
 }
 
-/// The raw per-trial files (all opened before any is written, all committed at the end).
-bool writeRawFiles(const std::string& dir, const std::vector<TrialResult>& results,
-                   std::string* why) {
-  Files files{dir, why};
-  auto tm = files.open("trials/methods.csv",
-                       {"trial", "method", "fusion", "distance_m", "final_error_m", "out_of_view",
-                        "min_g", "max_step_m", "seconds", "empty_set_recoveries"});
-  auto te = files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
-  auto tt = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
-  auto tr = files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
-  auto ts = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
-                                         "est_y", "cov_xx", "cov_xy", "cov_yy"});
-  auto tv = files.open("snapshot_sets.csv",
-                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
-  auto tc = files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
-                                         "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
-                                         "cov_xy", "cov_yy", "area_m2", "contains_truth"});
-  if (!tm || !te || !tt || !tr || !ts || !tv || !tc) return false;
-  writeTargetRows(results, tt.get());
-  writeMethodRows(results, tm.get());
-  writeErrorRows(results, te.get());
-  writeTrajectoryRows(results, tr.get());
-  writeSnapshotRows(results, ts.get(), tv.get());
-  writeEstimateRows(results, tc.get());
-  for (auto* w : {tm.get(), te.get(), tt.get(), tr.get(), ts.get(), tv.get(), tc.get()})
-    if (!w->commit(why)) return false;
-  return true;
-}
-
-/// trials/world.json: the world of a study that is not ideal and each trial's draw of it (written
-/// only then; the draws follow from the world and the trial index, so a merge writes them again).
-bool writeWorldDraws(const std::string& dir, const StudyOptions& o,
-                     const std::vector<TrialResult>& results, std::string* why) {
-  if (o.world.isIdeal()) return true;
-  json draws = json::array();
-  for (const TrialResult& r : results)
-    if (const auto w = trialWorld(o, r.trial))
-      draws.push_back({{"trial", r.trial}, {"draw", realizationJson(*w)}});
-  const json j{{"world", worldJson(o.world)}, {"trials", draws}};
-  return writeFileAtomic((fs::path(dir) / "trials" / "world.json").string(), j.dump(2) + "\n", why);
+/// A row of trials/world.csv: trial t's draw of the world (the true rig, its eye rotations and
+/// distortion, the odometry's drift).
+void writeWorldRow(const StudyOptions& o, int trial, csv::Writer* w) {
+  const auto d = trialWorld(o, trial);
+  if (!d) return;
+  const StereoRig& r = d->truth;
+  w->field(trial)
+      .field(r.baseline_m)
+      .field(r.focal_px)
+      .field(r.cx)
+      .field(r.cy)
+      .field(d->rig.right_pitch_rad)
+      .field(d->rig.right_yaw_rad)
+      .field(d->rig.k1)
+      .field(d->scale_drift)
+      .field(d->heading_drift_rad_per_m * 180.0 / kPi)
+      .endRow();
 }
 
 }  // namespace
 
-bool writeStudy(const std::string& dir, const StudyOptions& o,
-                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
-                bool stopped_early) {
+struct StudyWriter::RawFiles {
+  // The per-trial files, opened before any is written, committed at the end.
+  std::unique_ptr<csv::Writer> methods, errors, targets, trajectories, snapshots, sets, estimates;
+  std::unique_ptr<csv::Writer> world;  ///< trials/world.csv, in a world that is not ideal
+  std::vector<csv::Writer*> all() const {
+    std::vector<csv::Writer*> w{methods.get(),   errors.get(), targets.get(),  trajectories.get(),
+                                snapshots.get(), sets.get(),   estimates.get()};
+    if (world) w.push_back(world.get());
+    return w;
+  }
+};
+
+StudyWriter::StudyWriter(std::string dir, const StudyOptions& options)
+    : dir_(std::move(dir)), options_(options), curves_(options) {}
+StudyWriter::~StudyWriter() = default;
+
+bool StudyWriter::open(std::string* why) {
   std::error_code ec;
-  fs::create_directories(fs::path(dir) / "trials", ec);
+  fs::create_directories(fs::path(dir_) / "trials", ec);
   if (ec) {
-    if (why) *why = dir + ": cannot create the output folder (" + ec.message() + ")";
+    if (why) *why = dir_ + ": cannot create the output folder (" + ec.message() + ")";
     return false;
   }
-  if (!writeRawFiles(dir, results, why)) return false;
+  Files files{dir_, why};
+  auto f = std::make_unique<RawFiles>();
+  f->methods = files.open("trials/methods.csv", {"trial", "method", "fusion", "distance_m",
+                                                 "final_error_m", "out_of_view", "min_g",
+                                                 "max_step_m", "seconds", "empty_set_recoveries"});
+  f->errors =
+      files.open("trials/errors.csv", {"trial", "method", "fusion", "grid_index", "error_m"});
+  f->targets = files.open("trials/targets.csv", {"trial", "target", "x", "y"});
+  f->trajectories =
+      files.open("trajectories.csv", {"trial", "method", "fusion", "k", "x", "y", "theta"});
+  f->snapshots = files.open("snapshots.csv", {"trial", "method", "fusion", "k", "target", "est_x",
+                                              "est_y", "cov_xx", "cov_xy", "cov_yy"});
+  f->sets = files.open("snapshot_sets.csv",
+                       {"trial", "method", "fusion", "k", "target", "vertex", "x", "y"});
+  f->estimates =
+      files.open("estimates.csv", {"trial", "method", "fusion", "checkpoint", "distance_m",
+                                   "target", "true_x", "true_y", "est_x", "est_y", "cov_xx",
+                                   "cov_xy", "cov_yy", "area_m2", "contains_truth"});
+  for (csv::Writer* w : f->all())
+    if (!w) return false;
+  if (!options_.world.isIdeal()) {
+    f->world =
+        files.open("trials/world.csv", {"trial", "true_baseline_m", "true_focal_px", "true_cx",
+                                        "true_cy", "right_pitch_rad", "right_yaw_rad", "k1",
+                                        "scale_drift", "heading_drift_deg_per_m"});
+    if (!f->world) return false;
+  }
+  files_ = std::move(f);
+  return true;
+}
+
+bool StudyWriter::add(const TrialResult& t) {
+  if (!files_ || !error_.empty()) return false;
+  writeTargetRows(t, files_->targets.get());
+  writeMethodRows(t, files_->methods.get());
+  writeErrorRows(t, files_->errors.get());
+  writeTrajectoryRows(t, files_->trajectories.get());
+  writeSnapshotRows(t, files_->snapshots.get(), files_->sets.get());
+  writeEstimateRows(t, files_->estimates.get());
+  if (files_->world) writeWorldRow(options_, t.trial, files_->world.get());
+  curves_.add(t);
+  if (t.trial == 0) first_ = std::make_unique<TrialResult>(t);  // the figures' trial
+  // A full disk is found within a few hundred trials, not after all of them.
+  if (curves_.trials() % 256 == 0)
+    for (csv::Writer* w : files_->all())
+      if (!w->flush(&error_)) return false;
+  return true;
+}
+
+bool StudyWriter::finish(const StudyOptions& o, double wall_seconds, bool stopped_early,
+                         std::string* why) {
+  if (!files_) {
+    if (why) *why = dir_ + ": the study's files were not opened";
+    return false;
+  }
+  if (!error_.empty()) {
+    if (why) *why = error_;
+    return false;
+  }
+  for (csv::Writer* w : files_->all())
+    if (!w->commit(why)) return false;
   json params = parametersJson(o);
   params["wall_seconds"] = wall_seconds;
-  if (!writeFileAtomic((fs::path(dir) / "trials" / "study.json").string(),
+  if (!writeFileAtomic((fs::path(dir_) / "trials" / "study.json").string(),
                        params.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                        why))
     return false;
-  if (!writeWorldDraws(dir, o, results, why)) return false;
-  return writeReports(dir, o, results, wall_seconds, why, stopped_early);
+  return writeReports(dir_, o, curves_.trials(), first_.get(), curves_.curves(), wall_seconds, why,
+                      stopped_early);
+}
+
+std::vector<MethodCurve> StudyWriter::curves() const {
+  return curves_.curves();
+}
+
+bool writeStudy(const std::string& dir, const StudyOptions& o,
+                const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
+                bool stopped_early) {
+  StudyWriter writer(dir, o);
+  if (!writer.open(why)) return false;
+  for (const TrialResult& t : results)
+    if (!writer.add(t)) break;
+  return writer.finish(o, wall_seconds, stopped_early, why);
+}
+
+int jsonInt(const json& p, const char* key) {
+  const json& v = p.at(key);
+  if (v.is_number_integer() && v.get<long long>() >= std::numeric_limits<int>::min() &&
+      v.get<long long>() <= std::numeric_limits<int>::max() &&
+      !(v.is_number_unsigned() && v.get<unsigned long long>() > std::numeric_limits<int>::max()))
+    return v.get<int>();
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    if (d == std::floor(d) && d >= std::numeric_limits<int>::min() &&
+        d <= std::numeric_limits<int>::max())
+      return static_cast<int>(d);
+  }
+  throw std::runtime_error(std::string("'") + key + "' must be an integer in [" +
+                           std::to_string(std::numeric_limits<int>::min()) + ", " +
+                           std::to_string(std::numeric_limits<int>::max()) + "], got " +
+                           v.dump(-1, ' ', false, json::error_handler_t::replace));
+}
+
+double jsonNumber(const json& p, const char* key) {
+  const json& v = p.at(key);
+  if (!v.is_number())
+    throw std::runtime_error(std::string("'") + key + "' must be a number, got " +
+                             v.dump(-1, ' ', false, json::error_handler_t::replace));
+  return v.get<double>();
 }
 
 bool readStudyJson(const std::string& path, std::uintmax_t max_bytes, const std::string& what,
@@ -910,7 +992,10 @@ bool readSliceParameters(const std::string& dir, const std::string& first_dir, j
     if (why) *why = meta + ": " + *why;
     return false;
   }
-  const double slice_wall = p.value("wall_seconds", 0.0);
+  const double slice_wall = p.contains("wall_seconds") && p["wall_seconds"].is_number()
+                                ? p["wall_seconds"].get<double>()
+                            : p.contains("wall_seconds") ? -1.0
+                                                         : 0.0;
   if (!std::isfinite(slice_wall) || slice_wall < 0.0) {
     if (why) *why = meta + ": wall_seconds must be finite and >= 0";
     return false;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -36,6 +37,39 @@ bool writeStudy(const std::string& dir, const StudyOptions& options,
                 const std::vector<TrialResult>& results, double wall_seconds, std::string* why,
                 bool stopped_early = false);
 
+/// writeStudy one trial at a time, for a study that streams its trials (simulate: memory
+/// independent of --trials): open() creates `dir` and the per-trial files (trials/*.csv,
+/// estimates.csv, trajectories.csv, snapshots.csv, snapshot_sets.csv, under temporary names),
+/// add() writes a trial's rows (trials in order) and adds it to the curves, keeping only trial 0
+/// (the figures' details), finish() commits them and writes study.json, the curves, summary.json
+/// and the figures. The files are byte for byte writeStudy's for the same trials.
+class StudyWriter {
+ public:
+  StudyWriter(std::string dir, const StudyOptions& options);
+  ~StudyWriter();
+  StudyWriter(const StudyWriter&) = delete;
+  StudyWriter& operator=(const StudyWriter&) = delete;
+  /// False with *why naming the folder or file that cannot be written.
+  bool open(std::string* why);
+  /// False once a write failed (finish() then says which).
+  bool add(const TrialResult& trial);
+  /// `options` as the files record them (trials: the number added, when stopped early); false
+  /// with *why naming the file at fault.
+  bool finish(const StudyOptions& options, double wall_seconds, bool stopped_early,
+              std::string* why);
+  /// The curves of the trials added so far.
+  std::vector<MethodCurve> curves() const;
+
+ private:
+  struct RawFiles;
+  std::string dir_;
+  StudyOptions options_;
+  CurveAccumulator curves_;
+  std::unique_ptr<RawFiles> files_;
+  std::unique_ptr<TrialResult> first_;
+  std::string error_;
+};
+
 /// Fig. 4's curves (one per fusion and method, dashed for fusions after the first) against
 /// distance up to 15 cm, as far as any trial reached: the mean error over the trials that got
 /// there, or (trials_panel) the percentage of the `trials_run` trials it averages, drawn below
@@ -57,6 +91,14 @@ bool mergeStudies(const std::vector<std::string>& dirs, const std::string& out_d
 /// The hint of mergeStudies' message for a folder without trials/study.json (the app adds which
 /// of its options writes such a folder).
 inline constexpr char kNotAStudyFolder[] = "not the output folder of a study?";
+
+/// p[key] of a study's JSON file as an int: a JSON integer, or a number of integral value, within
+/// int's range. Throws std::runtime_error naming the key otherwise (nlohmann's own conversion
+/// of 1e300 or 2^40 to int is undefined or wraps).
+int jsonInt(const nlohmann::json& p, const char* key);
+/// p[key] as a double: a JSON number; throws std::runtime_error naming the key otherwise (a
+/// boolean would convert silently).
+double jsonNumber(const nlohmann::json& p, const char* key);
 
 /// A study's JSON file (a slice's parameters, timing.json), parsed: false with *why naming the
 /// file when it is not a regular file, is larger than max_bytes ("too large for <what>") or is
