@@ -30,9 +30,10 @@ class InterruptGuard {
 /// Runs work() on a worker thread and returns its result (or rethrows its exception), the calling
 /// thread watching `stop` meanwhile: a library call that polls no flag (OpenCV's calibrateCamera
 /// runs for minutes on many views) still ends the command within a fraction of a second of
-/// Ctrl-C or SIGTERM: exitInterrupted(on_interrupt). work() must not write outputs (the caller
-/// writes them once it has the result, so an interrupt leaves the previous ones as they were)
-/// and must only use what lives until the process ends (the caller's frame is never unwound).
+/// Ctrl-C or SIGTERM: work() is given 250 ms to return by itself (a call that polls the flag
+/// returns with its own message), then exitInterrupted(on_interrupt). work() must not write outputs
+/// (the caller writes them once it has the result, so an interrupt leaves the previous ones as they
+/// were) and must only use what lives until the process ends (the caller's frame is never unwound).
 template <typename F>
 auto runInterruptibly(const std::atomic<bool>& stop, F work, const std::string& on_interrupt)
     -> decltype(work()) {
@@ -47,7 +48,10 @@ auto runInterruptibly(const std::atomic<bool>& stop, F work, const std::string& 
     }
   });
   while (result.wait_for(std::chrono::milliseconds(20)) != std::future_status::ready)
-    if (stop.load()) exitInterrupted(on_interrupt);
+    // A library call that polls the flag itself (between images, between passes) returns with
+    // its own message within this grace; one inside OpenCV does not.
+    if (stop.load() && result.wait_for(std::chrono::milliseconds(250)) != std::future_status::ready)
+      exitInterrupted(on_interrupt);
   worker.join();
   return result.get();
 }
