@@ -8,6 +8,7 @@
 #include "nbv/io/bag_export.hpp"
 #include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/rosbag_sequence.hpp"
+#include "nbv/io/shared_errors_file.hpp"
 #include "nbv/pipeline/replay.hpp"
 
 namespace nbv::app {
@@ -18,8 +19,31 @@ struct ReplayArgs {
   std::string rig;
   std::string left_topic, right_topic, tags_bag, poses_topic, poses_frame;
   double pair_tolerance_ms = 1.0;
+  std::string calibration_sd, odometry_sd;
   SessionArgs session;
 };
+
+/// --calibration-sd and --odometry-sd into `shared`: 0, or the exit code of a refused value
+/// (2: a malformed value; 1: a file that cannot be read or holds no valid map).
+int parseSharedOptions(const ReplayArgs& a, ReplayShared* shared) {
+  std::string why;
+  bool file_error = false;
+  if (!a.calibration_sd.empty()) {
+    CalibrationUncertainty c;
+    if (!parseCalibrationSdText(a.calibration_sd, &c, &why, &file_error))
+      return fail("replay", "--calibration-sd " + a.calibration_sd + ": " + why, file_error ? 1 : 2);
+    shared->calibration = c;
+    shared->calibration_text = a.calibration_sd;
+  }
+  if (!a.odometry_sd.empty()) {
+    OdometryUncertainty o;
+    if (!parseOdometrySdText(a.odometry_sd, &o, &why, &file_error))
+      return fail("replay", "--odometry-sd " + a.odometry_sd + ": " + why, file_error ? 1 : 2);
+    shared->odometry = o;
+    shared->odometry_text = a.odometry_sd;
+  }
+  return 0;
+}
 
 int runReplay(const ReplayArgs& a) {
   std::string why;
@@ -31,6 +55,8 @@ int runReplay(const ReplayArgs& a) {
   opt.bag.pair_tolerance_s = a.pair_tolerance_ms * 1e-3;
   opt.bag.poses_topic = a.poses_topic;
   opt.bag.poses_frame = a.poses_frame;
+  // The shared errors to consider instead of the sequence's (replay_shared.hpp).
+  if (const int c = parseSharedOptions(a, &opt.shared)) return c;
   SessionOptions& s = opt.session;
   if (!a.session.apply("replay", &s, &why))
     return fail("replay", why, a.session.file_error ? 1 : 2);
@@ -161,6 +187,15 @@ void addReplayCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--rig", a->rig,
                   "Rig: a file, a pair A,B or a folder, any format nbv rig reads (default: "
                   "SEQ/rig.yaml, else SEQ/mav0/cam0+cam1/sensor.yaml)");
+  sub->add_option("--calibration-sd", a->calibration_sd,
+                  "The calibration's standard deviations the fusions consider: none (or 0), "
+                  "default, KEY=VALUE,... (calibration_sd keys, others 0) or a YAML file with a "
+                  "calibration_sd map (default: the rig file's calibration_sd; none for a "
+                  "recording of nbv run without it; else the stated default)");
+  sub->add_option("--odometry-sd", a->odometry_sd,
+                  "The drift deviations of the odometry that gave the poses: none (or 0), "
+                  "scale_drift=S,heading_drift_deg_per_m=H or a file with an odometry_sd map "
+                  "(default: SEQ/odometry.yaml, else none: the poses taken as exact)");
   a->session.add(sub);
   sub->callback([a, exit_code] { *exit_code = runReplay(*a); });
 }

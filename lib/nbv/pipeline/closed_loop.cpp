@@ -12,6 +12,7 @@
 #include "nbv/io/csv.hpp"
 #include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/io/shared_errors_file.hpp"
 #include "nbv/io/world_file.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/render/image_model.hpp"
@@ -193,10 +194,20 @@ bool openLoopIo(const RunOptions& opt, const LoopWorld* world, LoopIo* io, std::
   for (const SceneTag& t : opt.scene.tags) targets.emplace_back(t.id, t.position);
   RigFile rf;
   rf.rig = opt.scene.rig;
+  // What the run considers goes with the recording, so that its replay considers the same
+  // (replay_shared.hpp): the calibration's deviations in rig.yaml, the odometry's drift in
+  // odometry.yaml. A run that considers nothing (the ideal world) writes neither: its recording
+  // is today's, and a recording of nbv run without calibration_sd declares itself exact.
+  const SharedErrors shared = sceneSessionOptions(opt).shared;
+  if (shared.active()) rf.calibration_sd = shared.calibration;
   io->recorder = SequenceWriter::create(opt.record_dir, rf, &targets, why);
+  if (!io->recorder) return false;
+  if (shared.active() &&
+      !saveOdometrySd((std::filesystem::path(opt.record_dir) / kSequenceOdometryFile).string(),
+                      shared.odometry, why))
+    return false;
   // The detector noise model of the run, so that a replay of these renders uses it too.
-  return io->recorder != nullptr &&
-         saveDetectorNoise((std::filesystem::path(opt.record_dir) / kSequenceNoiseFile).string(),
+  return saveDetectorNoise((std::filesystem::path(opt.record_dir) / kSequenceNoiseFile).string(),
                            opt.session.detector_noise, nullptr, why);
 }
 

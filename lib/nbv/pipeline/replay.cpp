@@ -134,6 +134,8 @@ bool replaySequence(const ReplayOptions& opt, const ProgressFn& progress,
     return false;
   }
   replayTruth(*reader, &so);
+  if (!resolveReplayShared(opt.shared, opt.sequence_dir, opt.rig_path, *reader, &so, why))
+    return false;
   so.recommend_columns = true;
   so.timestamp_column = true;
   auto session = Session::create(so, why);

@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "nbv/pipeline/replay_shared.hpp"
 #include "nbv/pipeline/session.hpp"
 
 namespace nbv {
@@ -18,6 +19,8 @@ struct ReplayOptions {
   std::string rig_path;    ///< "" = SEQ/rig.yaml
   SessionOptions session;  ///< rig, truth and known ids come from the sequence
   BagOptions bag;          ///< a ROS 1 bag's image topics and pairing (sequence_dir a .bag)
+  /// The shared errors given instead of the sequence's (replay_shared.hpp has the rules).
+  ReplayShared shared;
 };
 
 struct ReplayProgress {
