@@ -31,7 +31,8 @@ int parseSharedOptions(const ReplayArgs& a, ReplayShared* shared) {
   if (!a.calibration_sd.empty()) {
     CalibrationUncertainty c;
     if (!parseCalibrationSdText(a.calibration_sd, &c, &why, &file_error))
-      return fail("replay", "--calibration-sd " + a.calibration_sd + ": " + why, file_error ? 1 : 2);
+      return fail("replay", "--calibration-sd " + a.calibration_sd + ": " + why,
+                  file_error ? 1 : 2);
     shared->calibration = c;
     shared->calibration_text = a.calibration_sd;
   }

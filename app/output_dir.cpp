@@ -264,9 +264,9 @@ bool OutputFolder::commit(std::string* why) {
 
 const std::vector<std::string> kSessionOutputs{"observations.csv", "trajectory.csv", "summary.json",
                                                "world_trajectory.csv", "frames/[0-9]*.png"};
-const std::vector<std::string> kRecordOutputs{
-    "rig.yaml",   "poses.csv",     "targets.csv",     "noise.yaml",
-    "odometry.yaml", "left/[0-9]*.png", "right/[0-9]*.png"};
+const std::vector<std::string> kRecordOutputs{"rig.yaml",        "poses.csv",     "targets.csv",
+                                              "noise.yaml",      "odometry.yaml", "left/[0-9]*.png",
+                                              "right/[0-9]*.png"};
 const std::vector<std::string> kStudyOutputs{
     "error_vs_distance.csv", "summary.json",     "trajectories.csv", "snapshots.csv",
     "snapshot_sets.csv",     "estimates.csv",    "fig[0-9]*_*.png",  "trials/*.csv",

@@ -39,8 +39,7 @@ std::string keyList(const std::vector<Field>& fields) {
 
 /// KEY=VALUE[,KEY=VALUE...] into `fields` (each named at most once, unnamed ones left as they
 /// are). False with *why naming the item.
-bool parseAssignments(const std::string& text, const std::vector<Field>& fields,
-                      std::string* why) {
+bool parseAssignments(const std::string& text, const std::vector<Field>& fields, std::string* why) {
   std::vector<std::string> seen;
   std::stringstream items(text);
   std::string item;
@@ -139,8 +138,8 @@ bool readOdometryMap(const YAML::Node& node, OdometryUncertainty* out, std::stri
 
 }  // namespace
 
-bool parseCalibrationSdText(const std::string& text, CalibrationUncertainty* out,
-                            std::string* why, bool* file_error) {
+bool parseCalibrationSdText(const std::string& text, CalibrationUncertainty* out, std::string* why,
+                            bool* file_error) {
   std::string local;
   if (!why) why = &local;
   bool fe_local = false;

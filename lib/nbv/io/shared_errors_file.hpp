@@ -23,8 +23,8 @@ constexpr const char* kSequenceOdometryFile = "odometry.yaml";
 ///  - otherwise a file: a YAML file (a rig file, for one) with a `calibration_sd` map.
 /// False with *why naming the key or the file; *file_error tells a file that cannot be read or
 /// holds no valid map (true) from a malformed value (false: a usage error).
-bool parseCalibrationSdText(const std::string& text, CalibrationUncertainty* out,
-                            std::string* why, bool* file_error);
+bool parseCalibrationSdText(const std::string& text, CalibrationUncertainty* out, std::string* why,
+                            bool* file_error);
 
 /// The same for the odometry drift: "none" or "0"; KEY=VALUE[,...] with keys scale_drift
 /// (relative, 0 .. 0.5) and heading_drift_deg_per_m (0 .. 90), unnamed keys 0; otherwise a file
@@ -36,7 +36,6 @@ bool parseOdometrySdText(const std::string& text, OdometryUncertainty* out, std:
 /// naming the file and the key.
 std::optional<OdometryUncertainty> loadOdometrySd(const std::string& path, std::string* why);
 /// Writes an odometry.yaml. False with *why naming the file.
-bool saveOdometrySd(const std::string& path, const OdometryUncertainty& odometry,
-                    std::string* why);
+bool saveOdometrySd(const std::string& path, const OdometryUncertainty& odometry, std::string* why);
 
 }  // namespace nbv

@@ -65,8 +65,10 @@ bool resolveReplayShared(const ReplayShared& given, const std::string& sequence,
   }
   so->shared_source.clear();
   if (!so->shared.active()) return true;
-  so->shared_source = calibration_source.empty() ? "calibration: none" : "calibration: " + calibration_source;
-  so->shared_source += odometry_source.empty() ? "; odometry: none" : "; odometry: " + odometry_source;
+  so->shared_source =
+      calibration_source.empty() ? "calibration: none" : "calibration: " + calibration_source;
+  so->shared_source +=
+      odometry_source.empty() ? "; odometry: none" : "; odometry: " + odometry_source;
   return true;
 }
 
