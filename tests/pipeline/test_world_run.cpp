@@ -192,8 +192,9 @@ TEST(WorldRun, RunAndStudyTakeWorld) {
   EXPECT_NE(r.err.find("--world"), std::string::npos) << r.err;
 }
 
-// A realistic run's recording (its images through the world, the odometry poses, the believed rig)
-// replays to the run's detected columns and estimates.
+// A realistic run's recording (its images through the world, the odometry poses, the believed rig
+// with the calibration's deviations, the odometry's drift deviations) replays to the run's
+// detected columns, estimates and covariances.
 TEST(WorldRun, ARealisticRecordingReplaysToTheRunsEstimates) {
   TempDir tmp;
   auto r = runNbv(
@@ -210,9 +211,10 @@ TEST(WorldRun, ARealisticRecordingReplaysToTheRunsEstimates) {
     csv::Row row;
     std::vector<std::size_t> at;
     if (rd->next(&row))
-      // The covariance is not compared: the run considers the world's shared errors
-      // (lib/doc/fusions.md, "Shared errors"), which a replay does not know of yet.
-      for (const char* c : {"frame", "tag_id", "u_left", "u_right", "est_x", "est_y"})
+      // The covariance too: the recording carries what the run considered (rig.yaml's
+      // calibration_sd, odometry.yaml), and the replay considers exactly that.
+      for (const char* c : {"frame", "tag_id", "u_left", "u_right", "est_x", "est_y", "cov_xx",
+                            "cov_xy", "cov_yy"})
         at.push_back(std::find(row.fields.begin(), row.fields.end(), c) - row.fields.begin());
     while (rd->next(&row)) {
       std::vector<std::string> v;
