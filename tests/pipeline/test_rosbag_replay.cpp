@@ -63,10 +63,14 @@ TEST(RosBagReplay, ABagReplaysToTheSameObservationsAsItsFolder) {
   }
   const std::string rig = (rec / "rig.yaml").string(), noise = (rec / "noise.yaml").string();
   const std::string out_folder = scratch / "out_folder", out_bag = scratch / "out_bag";
-  c = runNbv({"replay", folder.string(), "--noise", noise, "--out", out_folder, "--step-mm", "2"},
+  // The same shared errors for both (the folder's copied rig.yaml, away from its recording,
+  // would get the stated default; the recording's own rig declares itself exact).
+  c = runNbv({"replay", folder.string(), "--noise", noise, "--out", out_folder, "--step-mm", "2",
+              "--calibration-sd", "default"},
              scratch.path());
   ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
-  c = runNbv({"replay", bag, "--rig", rig, "--noise", noise, "--out", out_bag, "--step-mm", "2"},
+  c = runNbv({"replay", bag, "--rig", rig, "--noise", noise, "--out", out_bag, "--step-mm", "2",
+              "--calibration-sd", "default"},
              scratch.path());
   ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
   const std::string a = readText(out_folder + "/observations.csv");

@@ -16,18 +16,18 @@ bool present(const fs::path& p) {
   return fs::exists(p, ec);
 }
 
-/// A recording of nbv run read with its own rig: the files nbv run --record always writes beside
-/// the rig (a folder's noise.yaml and targets.csv, or a bag's RUN.noise.yaml and
-/// RUN.targets.csv).
-bool runRecording(const std::string& sequence, const std::string& rig_path,
-                  const SequenceReader& reader) {
-  if (!rig_path.empty()) return false;
-  if (reader.layout() == SequenceLayout::RosBag)
+/// A rig written by nbv run --record: nbv's own rig file in a folder holding the noise.yaml and
+/// targets.csv that the recording always writes beside it (SEQ/rig.yaml, or given with --rig), or
+/// a bag's CameraInfo read without --rig beside RUN.noise.yaml and RUN.targets.csv.
+bool runRecordingRig(const std::string& sequence, const std::string& rig_path,
+                     const SequenceReader& reader) {
+  const RigReadInfo& info = reader.rigInfo();
+  if (reader.layout() == SequenceLayout::RosBag && rig_path.empty())
     return present(bagCompanion(sequence, ".noise.yaml")) &&
            present(bagCompanion(sequence, ".targets.csv"));
-  const fs::path seq(sequence);
-  return reader.layout() == SequenceLayout::Design && present(seq / kSequenceNoiseFile) &&
-         present(seq / "targets.csv");
+  if (info.format != "nbv rig file" || info.files.size() != 1) return false;
+  const fs::path folder = fs::path(info.files.front()).parent_path();
+  return present(folder / kSequenceNoiseFile) && present(folder / "targets.csv");
 }
 
 }  // namespace
@@ -44,7 +44,7 @@ bool resolveReplayShared(const ReplayShared& given, const std::string& sequence,
   } else if (reader.rig().calibration_sd) {
     so->shared.calibration = *reader.rig().calibration_sd;
     calibration_source = rig_name + " (calibration_sd)";
-  } else if (runRecording(sequence, rig_path, reader)) {
+  } else if (runRecordingRig(sequence, rig_path, reader)) {
     so->shared.calibration = CalibrationUncertainty{};
   } else {
     so->shared.calibration = defaultCalibrationUncertainty();

@@ -2,10 +2,11 @@
 // from"; lib/CONVENTIONS.md, "Shared errors of a replay"). The calibration's, first found of:
 //  1. ReplayShared::calibration (replay's --calibration-sd);
 //  2. the rig file's calibration_sd (SEQ/rig.yaml, --rig, or a recording of a non-ideal run);
-//  3. nothing, for a recording of nbv run (the rig file SEQ/rig.yaml, or a bag's CameraInfo,
-//     beside the recording's noise.yaml and targets.csv, which nbv run --record always writes):
-//     a rendered recording declares itself exact unless its rig.yaml says otherwise, as the run
-//     of the ideal world considered nothing;
+//  3. nothing, for the rig of a recording of nbv run (nbv's rig file in a folder beside the
+//     noise.yaml and targets.csv that nbv run --record always writes with it, as SEQ/rig.yaml or
+//     given with --rig; or a bag's CameraInfo beside RUN.noise.yaml and RUN.targets.csv): a
+//     rendered recording declares itself exact unless its rig.yaml says otherwise, as the run of
+//     the ideal world considered nothing;
 //  4. the stated default, defaultCalibrationUncertainty(), for every other rig (nbv's own without
 //     the key, EuRoC, Kalibr, ROS, ORB-SLAM, OpenCV).
 // The odometry drift's: ReplayShared::odometry (--odometry-sd), else SEQ/odometry.yaml (a
