@@ -213,8 +213,8 @@ TEST(WorldRun, ARealisticRecordingReplaysToTheRunsEstimates) {
     if (rd->next(&row))
       // The covariance too: the recording carries what the run considered (rig.yaml's
       // calibration_sd, odometry.yaml), and the replay considers exactly that.
-      for (const char* c : {"frame", "tag_id", "u_left", "u_right", "est_x", "est_y", "cov_xx",
-                            "cov_xy", "cov_yy"})
+      for (const char* c :
+           {"frame", "tag_id", "u_left", "u_right", "est_x", "est_y", "cov_xx", "cov_xy", "cov_yy"})
         at.push_back(std::find(row.fields.begin(), row.fields.end(), c) - row.fields.begin());
     while (rd->next(&row)) {
       std::vector<std::string> v;
