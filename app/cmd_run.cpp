@@ -10,6 +10,7 @@
 #include "nbv/io/rosbag_sequence.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/io/shared_errors_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
 #include "nbv/scene/scene_layout.hpp"
 #include "world_args.hpp"
@@ -146,11 +147,21 @@ int runRun(const RunArgs& a) {
     int frames = 0, skipped = 0;
     if (!rec || !writeSequenceBag(*rec, a.record, &frames, &skipped, &why))
       return fail("run", "--record " + why + " (the pairs are in " + record_dir + ")");
+    // The shared errors the run considered (a non-ideal world), where the CameraInfo has no
+    // place for them: RUN.calibration_sd.yaml and RUN.odometry.yaml (replay_shared.hpp); a
+    // previous recording's (--force) removed, so that an ideal run's bag declares itself exact.
+    for (const char* suffix : {kBagCalibrationSdSuffix, ".odometry.yaml"})
+      fs::remove(bagCompanion(a.record, suffix), bag_ec);
+    if (rec->rig().calibration_sd &&
+        !saveCalibrationSd(bagCompanion(a.record, kBagCalibrationSdSuffix),
+                           *rec->rig().calibration_sd, &why))
+      return fail("run", "--record " + why);
     rec.reset();
     // The truth and the noise model beside the bag (RUN.targets.csv, RUN.noise.yaml).
     for (const auto& [name, suffix] :
          {std::pair<std::string, std::string>{"targets.csv", ".targets.csv"},
-          {"noise.yaml", ".noise.yaml"}})
+          {"noise.yaml", ".noise.yaml"},
+          {"odometry.yaml", ".odometry.yaml"}})
       if (fs::exists(fs::path(record_dir) / name, bag_ec))
         fs::copy_file(fs::path(record_dir) / name, bagCompanion(a.record, suffix),
                       fs::copy_options::overwrite_existing, bag_ec);

@@ -110,6 +110,9 @@ TEST(RosBagReplay, RunRecordsABagWhosePosesReplay) {
   const std::string out = scratch / "out";
   EXPECT_TRUE(fs::is_regular_file(scratch / "rec.targets.csv"));
   EXPECT_TRUE(fs::is_regular_file(scratch / "rec.noise.yaml"));
+  // The ideal world considers no shared error: the bag declares itself exact.
+  EXPECT_FALSE(fs::exists(scratch / "rec.calibration_sd.yaml"));
+  EXPECT_FALSE(fs::exists(scratch / "rec.odometry.yaml"));
   // No option needed: the poses topic /nbv/rig_pose, the truth and the noise model beside the bag.
   c = runNbv({"replay", bag, "--out", out, "--step-mm", "2"}, scratch.path());
   ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
@@ -118,6 +121,7 @@ TEST(RosBagReplay, RunRecordsABagWhosePosesReplay) {
       s["detector_noise"]["source"].get<std::string>().find("rec.noise.yaml") != std::string::npos,
       true)
       << s["detector_noise"];
+  EXPECT_FALSE(s.contains("shared_errors")) << s["shared_errors"];
   const auto ls = readJson(live + "/summary.json");
   for (const auto& [id, t] : ls["targets"].items()) {
     ASSERT_TRUE(s["targets"].contains(id)) << id;
@@ -135,6 +139,32 @@ TEST(RosBagReplay, RunRecordsABagWhosePosesReplay) {
   ASSERT_EQ(b.rows.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i)
     for (const char* k : {"x", "y", "theta"}) EXPECT_NEAR(a.num(i, k), b.num(i, k), 1e-12) << k;
+}
+
+// A realistic run recorded as a bag: the shared errors it considered go beside the bag
+// (RUN.calibration_sd.yaml, RUN.odometry.yaml), and its replay gives the run's estimates and
+// covariances (the poses come back through the bag's PoseStamped, to about 1e-12).
+TEST(RosBagReplay, ARealisticBagRecordingReplaysToTheRunsCovariances) {
+  if (!rosbagSupported()) GTEST_SKIP() << "nbv built without ROS 1 bag support";
+  TempDir scratch;
+  const std::string bag = scratch / "rec.bag", live = scratch / "live", out = scratch / "out";
+  CommandResult c = runNbv(
+      {"run", "--steps", "12", "--world", "realistic", "--quiet", "--out", live, "--record", bag},
+      scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  EXPECT_TRUE(fs::is_regular_file(scratch / "rec.calibration_sd.yaml"));
+  EXPECT_TRUE(fs::is_regular_file(scratch / "rec.odometry.yaml"));
+  c = runNbv({"replay", bag, "--quiet", "--out", out}, scratch.path());
+  ASSERT_EQ(c.exit_code, 0) << c.command << "\n" << c.err;
+  EXPECT_EQ(readJson(out + "/summary.json")["shared_errors"]["calibration_sd"],
+            readJson(live + "/summary.json")["shared_errors"]["calibration_sd"]);
+  const Table a = readTable(live + "/observations.csv"), b = readTable(out + "/observations.csv");
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  ASSERT_GT(a.rows.size(), 20u);
+  for (std::size_t i = 0; i < a.rows.size(); ++i)
+    for (const char* k : {"est_x", "est_y", "cov_xx", "cov_xy", "cov_yy"})
+      EXPECT_NEAR(a.num(i, k), b.num(i, k), 1e-9 * std::abs(a.num(i, k)) + 1e-15)
+          << "row " << i << " " << k;
 }
 
 }  // namespace

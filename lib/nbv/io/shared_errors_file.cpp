@@ -228,6 +228,19 @@ std::optional<OdometryUncertainty> loadOdometrySd(const std::string& path, std::
   }
 }
 
+bool saveCalibrationSd(const std::string& path, const CalibrationUncertainty& calibration,
+                       std::string* why) {
+  try {
+    cv::FileStorage fs(
+        ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    writeCalibrationSd(fs, calibration);
+    return writeFileAtomic(path, fs.releaseAndGetString(), why);
+  } catch (const cv::Exception& e) {
+    if (why) *why = path + ": " + e.what();
+    return false;
+  }
+}
+
 bool saveOdometrySd(const std::string& path, const OdometryUncertainty& odometry,
                     std::string* why) {
   try {

@@ -32,6 +32,13 @@ bool parseCalibrationSdText(const std::string& text, CalibrationUncertainty* out
 bool parseOdometrySdText(const std::string& text, OdometryUncertainty* out, std::string* why,
                          bool* file_error);
 
+/// A bag recording's calibration deviations beside RUN.bag (its CameraInfo has no place for
+/// them): RUN.calibration_sd.yaml, a YAML file with the `calibration_sd` map.
+constexpr const char* kBagCalibrationSdSuffix = ".calibration_sd.yaml";
+/// Writes a YAML file holding only the `calibration_sd` map. False with *why naming the file.
+bool saveCalibrationSd(const std::string& path, const CalibrationUncertainty& calibration,
+                       std::string* why);
+
 /// Reads an odometry.yaml (its `odometry_sd` map, both keys required). std::nullopt with *why
 /// naming the file and the key.
 std::optional<OdometryUncertainty> loadOdometrySd(const std::string& path, std::string* why);

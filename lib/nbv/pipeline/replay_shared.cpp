@@ -38,12 +38,18 @@ bool resolveReplayShared(const ReplayShared& given, const std::string& sequence,
   const std::string rig_name =
       reader.rigInfo().files.empty() ? std::string("the rig") : reader.rigInfo().files.front();
   std::string calibration_source;
+  // A bag read with its CameraInfo: its recording's deviations are beside it.
+  const bool bag_own = reader.layout() == SequenceLayout::RosBag && rig_path.empty();
   if (given.calibration) {
     so->shared.calibration = *given.calibration;
     calibration_source = "--calibration-sd " + given.calibration_text;
   } else if (reader.rig().calibration_sd) {
     so->shared.calibration = *reader.rig().calibration_sd;
     calibration_source = rig_name + " (calibration_sd)";
+  } else if (bag_own && present(bagCompanion(sequence, kBagCalibrationSdSuffix))) {
+    const std::string file = bagCompanion(sequence, kBagCalibrationSdSuffix);
+    if (!parseCalibrationSdText(file, &so->shared.calibration, why, nullptr)) return false;
+    calibration_source = file;
   } else if (runRecordingRig(sequence, rig_path, reader)) {
     so->shared.calibration = CalibrationUncertainty{};
   } else {
@@ -51,11 +57,13 @@ bool resolveReplayShared(const ReplayShared& given, const std::string& sequence,
     calibration_source = "the default (" + rig_name + " states no calibration_sd)";
   }
   std::string odometry_source;
-  const fs::path own = fs::path(sequence) / kSequenceOdometryFile;
+  const fs::path own = reader.layout() == SequenceLayout::RosBag
+                           ? fs::path(bagCompanion(sequence, ".odometry.yaml"))
+                           : fs::path(sequence) / kSequenceOdometryFile;
   if (given.odometry) {
     so->shared.odometry = *given.odometry;
     odometry_source = "--odometry-sd " + given.odometry_text;
-  } else if (reader.layout() != SequenceLayout::RosBag && present(own)) {
+  } else if (present(own)) {
     const auto o = loadOdometrySd(own.string(), why);
     if (!o) return false;
     so->shared.odometry = *o;

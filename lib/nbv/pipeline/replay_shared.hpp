@@ -1,7 +1,8 @@
 // The shared errors `nbv replay` considers (lib/doc/fusions.md, "Where the uncertainty comes
 // from"; lib/CONVENTIONS.md, "Shared errors of a replay"). The calibration's, first found of:
 //  1. ReplayShared::calibration (replay's --calibration-sd);
-//  2. the rig file's calibration_sd (SEQ/rig.yaml, --rig, or a recording of a non-ideal run);
+//  2. the rig file's calibration_sd (SEQ/rig.yaml, --rig, or a recording of a non-ideal run;
+//     for a bag read with its CameraInfo, RUN.calibration_sd.yaml beside it);
 //  3. nothing, for the rig of a recording of nbv run (nbv's rig file in a folder beside the
 //     noise.yaml and targets.csv that nbv run --record always writes with it, as SEQ/rig.yaml or
 //     given with --rig; or a bag's CameraInfo beside RUN.noise.yaml and RUN.targets.csv): a
@@ -9,8 +10,9 @@
 //     the ideal world considered nothing;
 //  4. the stated default, defaultCalibrationUncertainty(), for every other rig (nbv's own without
 //     the key, EuRoC, Kalibr, ROS, ORB-SLAM, OpenCV).
-// The odometry drift's: ReplayShared::odometry (--odometry-sd), else SEQ/odometry.yaml (a
-// recording of a run whose world drifts), else none (the recorded poses taken as exact).
+// The odometry drift's: ReplayShared::odometry (--odometry-sd), else SEQ/odometry.yaml (a bag's
+// RUN.odometry.yaml; a recording of a run whose world drifts), else none (the recorded poses
+// taken as exact).
 #pragma once
 
 #include <optional>
