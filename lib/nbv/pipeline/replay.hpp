@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "nbv/pipeline/replay_shared.hpp"
 #include "nbv/pipeline/session.hpp"
 
 namespace nbv {
@@ -27,6 +28,8 @@ struct ReplayOptions {
   /// summary.json's. False with *why fails the replay like a failed write.
   std::function<bool(const SessionOptions& session, nlohmann::json* extra, std::string* why)>
       before_summary;
+  /// The shared errors given instead of the sequence's (replay_shared.hpp has the rules).
+  ReplayShared shared;
 };
 
 /// The warning of a sequence without poses (`sequence` named): every frame is taken from the
