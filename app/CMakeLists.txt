@@ -7,7 +7,7 @@ target_include_directories(nbv_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(nbv_cli PUBLIC nbv_pipeline nbv_study nbv_calib CLI11::CLI11 PRIVATE nbv_options)
 # --bundle (app/bundle_args.cpp) when the bundle adjustment is built (cmake/ceres.cmake).
 if(NBV_BUNDLE)
-  target_link_libraries(nbv_cli PUBLIC nbv_bundle)
+  target_link_libraries(nbv_cli PUBLIC nbv_bundle nbv_bundle_loop)
   target_compile_definitions(nbv_cli PRIVATE NBV_WITH_BUNDLE=1)
 else()
   target_compile_definitions(nbv_cli PRIVATE NBV_WITH_BUNDLE=0)

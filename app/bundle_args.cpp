@@ -4,10 +4,10 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
-#include "nbv/detect/tag_family.hpp"
 #include "option_checks.hpp"
 #if NBV_WITH_BUNDLE
 #include "nbv/bundle/bundle_adjustment.hpp"
+#include "nbv/bundle/bundle_loop.hpp"
 #include "nbv/bundle/bundle_report.hpp"
 #endif
 
@@ -92,34 +92,10 @@ void BundleRun::setFamily(const std::string& family, int border_bits) {
   impl_->border_bits = border_bits;
 }
 
-#if NBV_WITH_BUNDLE
-namespace {
-/// The half side of a tag's black square: the printed size (white ring included) times the
-/// black square's share of the bitmap's bits.
-double blackHalfSide(const std::string& family, int border_bits, double printed_m) {
-  auto fam = TagFamily::create(family, border_bits, nullptr);
-  if (!fam) return 0.0;
-  return 0.5 * printed_m * fam->widthAtBorder() / fam->totalWidth();
-}
-
-TagCornerPixels cornersOf(const TagDetection& d) {
-  TagCornerPixels c;
-  for (int k = 0; k < 4; ++k) c[k] = Vec2(d.corners[k].x, d.corners[k].y);
-  return c;
-}
-}  // namespace
-#endif
-
 void BundleRun::add(int frame, const Pose2* odometry, const Pose2* truth,
                     const FrameReport& report) {
 #if NBV_WITH_BUNDLE
-  BundleFrame f;
-  f.frame = frame;
-  if (odometry) f.odometry = *odometry;
-  if (truth) f.truth = *truth;
-  for (const TagMeasurement& m : report.result.measurements)
-    f.tags.push_back({m.id, cornersOf(m.left), cornersOf(m.right)});
-  impl_->frames.push_back(std::move(f));
+  impl_->frames.push_back(bundleFrameOf(frame, odometry, truth, report));
 #else
   (void)frame, (void)odometry, (void)truth, (void)report;
 #endif
@@ -130,24 +106,13 @@ bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::strin
   std::string local_why;
   if (!why) why = &local_why;
   Impl& m = *impl_;
-  BundleOptions o;
-  o.rig = m.rig;
-  if (m.calibration) o.calibration = *m.calibration;
-  o.corner_sigma_px = m.args.corner_px;
-  o.keyframe_px = m.args.keyframe_px;
-  o.threads = 2;
-  if (m.scene) {
-    // The scene's tags: their size, yaw and height (their centres at the optical centres').
-    for (const SceneTag& t : m.scene->tags) {
-      BundleTagPrior p;
-      p.half_side_m = blackHalfSide(m.scene->family, m.scene->border_bits, t.size_m);
-      p.yaw = t.yaw;
-      p.height_m = 0.0;
-      o.tags[t.id] = p;
-    }
-  } else if (m.args.tag_size_m > 0) {
-    o.default_tag.half_side_m = blackHalfSide(m.family, m.border_bits, m.args.tag_size_m);
-  }
+  BundleLoopSettings settings;
+  settings.corner_px = m.args.corner_px;
+  settings.keyframe_px = m.args.keyframe_px;
+  settings.threads = 2;
+  settings.calibration = m.calibration;
+  const BundleOptions o = bundleLoopOptions(m.rig, m.scene ? &*m.scene : nullptr, settings,
+                                            m.family, m.border_bits, m.args.tag_size_m);
   bool any_odometry = false;
   for (const BundleFrame& f : m.frames) any_odometry = any_odometry || f.odometry.has_value();
   const std::string tag = "nbv " + m.command + ": bundle adjustment: ";

@@ -34,7 +34,8 @@ struct StudyArgs {
 const std::vector<std::string> kRenderedStudyOutputs{
     "error_vs_frames.csv", "error_vs_distance.csv", "per_scene.csv",
     "summary.json",        "timing.json",           "fig_error_vs_*.png",
-    "raw/*.csv",           "raw/study.json",        "raw/world.json"};
+    "raw/*.csv",           "raw/study.json",        "raw/world.json",
+    "bundle.csv",          "bundle_per_scene.csv"};
 
 int mergeSlices(const StudyArgs& a, const std::string& out) {
   std::string why;
@@ -144,6 +145,17 @@ void printCurves(const std::vector<RenderedCurveSummary>& curves, int steps) {
     const ErrorStats& end = c.at_frames.back();
     std::fprintf(stderr, " %8.2f %8.2f %6.1f%%\n", 100 * c.mean_distance_m, end.mean_nees,
                  100 * end.frac_inside);
+  }
+  if (curves.empty() || curves.front().bundle_at_frames.empty()) return;
+  // study --bundle: the bundle-corrected figures at the frame checkpoints.
+  std::fprintf(stderr, "%-9s %-8s", "method", "fusion");
+  for (int f : fc) std::fprintf(stderr, " %21s", ("bundle @" + std::to_string(f) + "f").c_str());
+  std::fprintf(stderr, "   (mean error [mm], NEES, inside 95%%)\n");
+  for (const RenderedCurveSummary& c : curves) {
+    std::fprintf(stderr, "%-9s %-8s", toString(c.method), toString(c.fusion));
+    for (const ErrorStats& s : c.bundle_at_frames)
+      std::fprintf(stderr, " %7.4f %6.2f %5.1f%%", 1e3 * s.mean, s.mean_nees, 100 * s.frac_inside);
+    std::fprintf(stderr, "\n");
   }
 }
 
@@ -292,6 +304,18 @@ void addStudyCommand(CLI::App& app, int* exit_code) {
       ->capture_default_str()
       ->check(inIntRange(0, kMaxWorkerThreads));
   addWorldOption(sub, &args->world);
+  sub->add_flag("--bundle", s.bundle.enabled,
+                "Each run also runs the bundle adjustment (lib/doc/bundle.md) on its frames so far "
+                "at the frame checkpoints: bundle.csv, bundle_per_scene.csv and summary.json's "
+                "\"bundle\" (needs a build with Ceres)");
+  sub->add_option("--bundle-corner-px", s.bundle.corner_px,
+                  "--bundle: the detector's corner noise, px (each coordinate)")
+      ->capture_default_str()
+      ->check(inRange(1e-4, 100.0));
+  sub->add_option("--bundle-keyframe-px", s.bundle.keyframe_px,
+                  "--bundle: image motion of a tag's corners that makes a new keyframe, px")
+      ->capture_default_str()
+      ->check(inRange(0.0, 1000.0));
   sub->add_option("--out", se.out, "Output folder (default: a new folder under out/)")
       ->check(kNonEmptyPath);
   sub->add_flag("--force", se.force,

@@ -70,7 +70,8 @@ if(NBV_BUILD_IO)
   if(NBV_BUNDLE)
     # The joint estimator of tags, rig poses and rig correction (bundle adjustment with Ceres,
     # lib/doc/bundle.md) and its output files: an optional component (cmake/ceres.cmake).
-    nbv_module(nbv_bundle EXPORT bundle DIRS bundle PUBLIC nbv_core nbv_io PRIVATE Ceres::ceres)
+    nbv_module(nbv_bundle EXPORT bundle DIRS bundle EXCLUDE bundle/bundle_loop.cpp
+               PUBLIC nbv_core nbv_io PRIVATE Ceres::ceres)
   endif()
   # Annotated frames, top-down maps, plots and videos (OpenCV drawing, PNG and MP4 output).
   nbv_module(nbv_viz EXPORT viz DIRS viz PUBLIC nbv_core nbv_io opencv_core opencv_imgproc
@@ -90,8 +91,21 @@ if(NBV_BUILD_RENDER)
   # random layouts) and its reports; the detector-noise study (fits the noise model of
   # stereo/detector_noise.hpp, whose file is io/detector_noise_file.hpp). Nothing in the loop
   # (pipeline/) depends on it.
+  if(NBV_BUNDLE)
+    # The bundle adjustment of a closed loop (run, replay and study --bundle): the estimator's
+    # options from a scene, each frame's observations from the session's report.
+    nbv_module(nbv_bundle_loop EXPORT bundle_loop FILES bundle/bundle_loop.cpp
+               PUBLIC nbv_bundle nbv_pipeline PRIVATE nbv_detect)
+  endif()
   nbv_module(nbv_study EXPORT study DIRS study EXCLUDE study/point_study.cpp
              PUBLIC nbv_point_study nbv_pipeline nbv_viz nbv_io)
+  # study --bundle: each run of the rendered study ends with the bundle adjustment.
+  if(NBV_BUNDLE)
+    target_link_libraries(nbv_study PRIVATE nbv_bundle_loop)
+    target_compile_definitions(nbv_study PRIVATE NBV_WITH_BUNDLE=1)
+  else()
+    target_compile_definitions(nbv_study PRIVATE NBV_WITH_BUNDLE=0)
+  endif()
   # The version that made a slice is part of its merge key (slices of other builds are refused).
   target_compile_definitions(nbv_study PRIVATE NBV_VERSION="${PROJECT_VERSION}")
 endif()

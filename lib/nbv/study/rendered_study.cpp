@@ -12,6 +12,10 @@
 
 #include "nbv/io/world_file.hpp"
 #include "nbv/pipeline/closed_loop.hpp"
+#include "nbv/study/rendered_study_report.hpp"
+#if NBV_WITH_BUNDLE
+#include "nbv/bundle/bundle_loop.hpp"
+#endif
 
 namespace nbv {
 namespace fs = std::filesystem;
@@ -53,6 +57,42 @@ void recordFrame(const Scene& scene, const Pose2& pose, const Session& session, 
   run->nees.push_back(std::move(q));
 }
 
+#if NBV_WITH_BUNDLE
+/// study --bundle: the bundle adjustment on the frames so far, evaluated per tag (scene order).
+RenderedBundleCheckpoint bundleCheckpoint(const Scene& scene,
+                                          const std::vector<BundleFrame>& frames,
+                                          const BundleOptions& o) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  RenderedBundleCheckpoint c;
+  c.frame = static_cast<int>(frames.size());
+  c.error_m.assign(scene.tags.size(), nan);
+  c.nees.assign(scene.tags.size(), nan);
+  BundleResult r;
+  std::string why;
+  if (!bundleAdjust(frames, o, &r, {}, &why)) {
+    c.error = why.empty() ? "no estimate" : why;
+    return c;
+  }
+  for (std::size_t i = 0; i < scene.tags.size(); ++i)
+    for (const BundleTag& t : r.tags) {
+      if (t.id != scene.tags[i].id) continue;
+      const Vec2 d = t.position - scene.tags[i].position;
+      c.error_m[i] = d.norm();
+      c.nees[i] = nees(d, t.covariance);
+    }
+  c.keyframes = r.keyframes;
+  c.iterations = r.iterations;
+  c.rms_px = r.final_rms_px;
+  c.baseline_rel = r.rig.baseline_rel;
+  c.focal_rel = r.rig.focal_rel;
+  c.baseline_sd = std::sqrt(std::max(0.0, r.rig.covariance(0, 0)));
+  c.focal_sd = std::sqrt(std::max(0.0, r.rig.covariance(1, 1)));
+  c.scale_drift = r.scale_drift;
+  c.seconds = r.solve_s + r.covariance_s;
+  return c;
+}
+#endif
+
 struct LoopContext {
   const RenderedStudyOptions& opt;
   const std::atomic<bool>* stop;  ///< the study's own: raised on the caller's stop or a failure
@@ -83,6 +123,34 @@ bool runLoop(const LoopContext& ctx, const Scene& scene, int scene_index, Method
     recordFrame(scene, pose, session, out);
     if (ctx.on_frame) ctx.on_frame();
   };
+#if NBV_WITH_BUNDLE
+  // study --bundle: what run --bundle collects (the corners, the odometry, the true pose), the
+  // estimator run on the frames so far at each frame checkpoint.
+  std::vector<BundleFrame> frames;
+  BundleOptions bo;
+  std::vector<int> checkpoints;
+  if (ctx.opt.bundle.enabled) {
+    BundleLoopSettings bs;
+    bs.corner_px = ctx.opt.bundle.corner_px;
+    bs.keyframe_px = ctx.opt.bundle.keyframe_px;
+    bs.threads = ctx.parallel_eyes ? 2 : 1;  // loops side by side: one thread each
+    // The rig correction's prior: what the fusions consider (the closed loop's rule).
+    if (ro.session.shared.active())
+      bs.calibration = ro.session.shared.calibration;
+    else if (!ro.world.isIdeal())
+      bs.calibration = sharedErrorsOf(ro.world).calibration;
+    bo = bundleLoopOptions(scene.rig, &scene, bs);
+    checkpoints = renderedFrameCheckpoints(ro.steps);
+    frames.reserve(ro.steps);
+    ro.on_report = [&](int frame, const Pose2& pose, const Pose2* true_pose,
+                       const FrameReport& rep) {
+      frames.push_back(bundleFrameOf(frame, &pose, true_pose ? true_pose : &pose, rep));
+      if (std::find(checkpoints.begin(), checkpoints.end(), static_cast<int>(frames.size())) !=
+          checkpoints.end())
+        out->bundle.push_back(bundleCheckpoint(scene, frames, bo));
+    };
+  }
+#endif
   RunStats stats;
   const bool ok = runClosedLoop(ro, {}, ctx.stop, &stats, why);
   std::error_code ec;
@@ -100,6 +168,10 @@ bool runLoop(const LoopContext& ctx, const Scene& scene, int scene_index, Method
 }
 
 }  // namespace
+
+bool renderedStudyBundleSupported() {
+  return NBV_WITH_BUNDLE != 0;
+}
 
 SessionOptions RenderedStudyOptions::sessionFor(Fusion f) const {
   const auto it = sessions.find(f);
@@ -141,6 +213,10 @@ bool RenderedStudyOptions::isValid(std::string* why) const {
     msg << "no scratch folder given";
   else if (!world.isValid(&sub))
     msg << "world " << world.name << ": " << sub;
+  else if (bundle.enabled && !renderedStudyBundleSupported())
+    msg << "the bundle adjustment is not in this build (it needs Ceres)";
+  else if (bundle.enabled && !(bundle.corner_px > 0 && bundle.keyframe_px >= 0))
+    msg << "the bundle's corner noise must be > 0 and its keyframe motion >= 0";
   else {
     for (Fusion f : fusions) {
       SessionOptions s = sessionFor(f);
@@ -192,6 +268,8 @@ nlohmann::json RenderedStudyOptions::parameters() const {
   nlohmann::json p{{"nbv_version", NBV_VERSION}, {"world", "rendered"}, {"methods", methods_j},
                    {"fusions", fusions_j},       {"steps", steps},      {"sessions", per_fusion}};
   if (!world.isIdeal()) p["error_world"] = worldJson(world);
+  if (bundle.enabled)
+    p["bundle"] = {{"corner_px", bundle.corner_px}, {"keyframe_px", bundle.keyframe_px}};
   if (scene_list.empty()) {
     p["targets"] = layout.n_targets;
     p["tag_size_m"] = layout.tag_size_m;

@@ -27,6 +27,18 @@ constexpr const char* kRenderedSceneList = "the scene files";
 constexpr const char* kRenderedTargets = "the number of tags per scene";
 constexpr const char* kRenderedTagSize = "the tag size";
 
+/// True when this build has the bundle adjustment (Ceres found): RenderedStudyOptions::bundle.
+bool renderedStudyBundleSupported();
+
+/// `study --bundle`: each run runs the bundle adjustment (lib/doc/bundle.md; what `run --bundle`
+/// runs at the end) on its frames so far at each frame checkpoint of the report (frames 250, 500,
+/// 1000, 1500 it reaches and its last frame).
+struct RenderedBundleOptions {
+  bool enabled = false;
+  double corner_px = 0.05;   ///< the detector's corner noise, px (BundleOptions::corner_sigma_px)
+  double keyframe_px = 0.5;  ///< BundleOptions::keyframe_px
+};
+
 struct RenderedStudyOptions {
   /// Scene i is the random layout of seed i (what `nbv scene --random --seed i` draws with the
   /// same targets and tag size); a run covers scenes first_scene .. first_scene + scenes - 1.
@@ -55,6 +67,9 @@ struct RenderedStudyOptions {
   /// index); the ideal world (the default) is the study of before, file for file. Any other is
   /// recorded in parameters() as "error_world" and per scene in raw/world.json.
   World world;
+  /// Off (the default): the study of before, file for file. On: recorded in parameters() as
+  /// "bundle", the bundle's figures beside the fused ones (rendered_study_report.hpp).
+  RenderedBundleOptions bundle;
   bool isValid(std::string* why = nullptr) const;
   /// Everything that makes two runs parts of one study (not the scene range, threads or folders):
   /// what trials/study.json records and a merge compares.
@@ -67,6 +82,18 @@ std::optional<Scene> studyScene(const RenderedStudyOptions& options, int index, 
 /// One method driven by one fusion on one scene: per frame (observation) where it was observed
 /// from, the distance traveled to get there and each tag's error and NEES (NaN while the tag has
 /// no estimate, or NEES NaN when its covariance is not positive definite).
+/// The bundle adjustment of one run on its first `frame` frames: each tag's error and NEES (scene
+/// order; NaN: not estimated) and the rig correction's focal length and baseline with their sigmas.
+struct RenderedBundleCheckpoint {
+  int frame = 0;      ///< frames so far
+  std::string error;  ///< why there is no estimate (no tag seen in both eyes); empty: estimated
+  std::vector<double> error_m, nees;
+  int keyframes = 0, iterations = 0;
+  double rms_px = 0;  ///< reprojection RMS
+  double focal_rel = 0, focal_sd = 0, baseline_rel = 0, baseline_sd = 0, scale_drift = 0;
+  double seconds = 0;  ///< solve + covariance (timing.json only)
+};
+
 struct RenderedRun {
   Method method = Method::Supremum;
   Fusion fusion = Fusion::Kalman;
@@ -76,6 +103,7 @@ struct RenderedRun {
   std::vector<double> distance_m;
   std::vector<std::vector<double>> error_m, nees;  ///< [frame][tag, scene order]
   double seconds = 0;                              ///< wall time (timing.json only)
+  std::vector<RenderedBundleCheckpoint> bundle;    ///< study --bundle: per frame checkpoint
 };
 
 struct RenderedScene {

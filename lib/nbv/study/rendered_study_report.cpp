@@ -335,6 +335,109 @@ json summaryJson(const json& params, const Shape& sh, const std::vector<Curve>& 
           {"fusions", fusions}};
 }
 
+// -- study --bundle ---------------------------------------------------------------------------
+
+/// The bundle's statistics of one (fusion, method) curve at frame checkpoint f over the scenes
+/// (the runs that reached it); scenes without an estimate there count their tags as missing.
+ErrorStats bundleStatsAt(const std::vector<RenderedScene>& scenes, std::size_t c, int f) {
+  StatsBuilder b;
+  for (const RenderedScene& s : scenes)
+    for (const RenderedBundleCheckpoint& k : s.runs.at(c).bundle)
+      if (k.frame == f && k.error.empty()) b.add(k.error_m, k.nees);
+  return b.finish();
+}
+
+/// bundle.csv: per fusion, method and frame checkpoint the bundle-corrected statistics beside
+/// the fused ones, and the mean sigmas of the rig correction's focal length and baseline.
+bool writeBundleTable(const std::string& dir, const Shape& sh, const std::vector<Curve>& curves,
+                      const std::vector<RenderedScene>& scenes, std::string* why) {
+  auto w = csv::Writer::createAtomic((fs::path(dir) / "bundle.csv").string(), why);
+  if (!w) return false;
+  std::vector<std::string> head = header({"method", "fusion", "frame"}, true);
+  for (const char* h : {"fused_mean_error_m", "fused_mean_nees", "fused_frac_inside_95",
+                        "mean_focal_sd", "mean_baseline_sd"})
+    head.push_back(h);
+  w->row(head);
+  for (std::size_t c = 0; c < curves.size(); ++c)
+    for (int f : renderedFrameCheckpoints(sh.steps)) {
+      const ErrorStats b = bundleStatsAt(scenes, c, f);
+      const ErrorStats& fused = curves[c].frames.at(f - 1);
+      double focal = 0, baseline = 0;
+      int n = 0;
+      for (const RenderedScene& s : scenes)
+        for (const RenderedBundleCheckpoint& k : s.runs.at(c).bundle)
+          if (k.frame == f && k.error.empty()) focal += k.focal_sd, baseline += k.baseline_sd, ++n;
+      w->field(toString(curves[c].method));
+      w->field(toString(curves[c].fusion));
+      w->field(f);
+      w->field(b.scenes);
+      statsFields(b, w.get());
+      for (double v : {fused.mean, fused.mean_nees, fused.frac_inside, n ? focal / n : kNaN,
+                       n ? baseline / n : kNaN})
+        if (std::isfinite(v))
+          w->field(v);
+        else
+          w->empty();
+      w->endRow();
+    }
+  return w->commit(why);
+}
+
+/// bundle_per_scene.csv: every run's bundle adjustment at each frame checkpoint.
+bool writeBundlePerScene(const std::string& dir, const std::vector<RenderedScene>& scenes,
+                         std::string* why) {
+  auto w = csv::Writer::createAtomic((fs::path(dir) / "bundle_per_scene.csv").string(), why);
+  if (!w) return false;
+  w->row({"scene", "method", "fusion", "frame", "keyframes", "iterations", "rms_px", "mean_error_m",
+          "mean_nees", "frac_inside_95", "focal_rel", "focal_sd", "baseline_rel", "baseline_sd",
+          "scale_drift", "error"});
+  for (const RenderedScene& s : scenes)
+    for (const RenderedRun& r : s.runs)
+      for (const RenderedBundleCheckpoint& k : r.bundle) {
+        StatsBuilder b;
+        b.add(k.error_m, k.nees);
+        const ErrorStats st = b.finish();
+        w->field(s.scene);
+        w->field(toString(r.method));
+        w->field(toString(r.fusion));
+        w->field(k.frame);
+        w->field(k.keyframes);
+        w->field(k.iterations);
+        for (double v : {k.rms_px, st.mean, st.mean_nees, st.frac_inside, k.focal_rel, k.focal_sd,
+                         k.baseline_rel, k.baseline_sd, k.scale_drift})
+          if (std::isfinite(v) && k.error.empty())
+            w->field(v);
+          else
+            w->empty();
+        w->field(k.error);
+        w->endRow();
+      }
+  return w->commit(why);
+}
+
+/// summary.json's "bundle" of one (fusion, method): the statistics at the frame checkpoints and,
+/// for a gradient method, its mean error over the better baseline's (both bundle-corrected).
+json bundleSummary(const Shape& sh, const std::vector<RenderedScene>& scenes, std::size_t c) {
+  const std::size_t nm = sh.methods.size();
+  json frames = json::object(), ratio = json::object();
+  for (int f : renderedFrameCheckpoints(sh.steps)) {
+    const ErrorStats st = bundleStatsAt(scenes, c, f);
+    frames[std::to_string(f)] = statsJson(st);
+    if (objectiveOf(sh.methods[c % nm])) {
+      double b = kNaN;
+      for (std::size_t m = 0; m < nm; ++m)
+        if (sh.methods[m] == Method::Circle || sh.methods[m] == Method::Straight) {
+          const double v = bundleStatsAt(scenes, c - c % nm + m, f).mean;
+          if (std::isfinite(v) && !(v >= b)) b = v;
+        }
+      ratio[std::to_string(f)] = number(st.mean / b);
+    }
+  }
+  json e{{"at_frames", frames}};
+  if (objectiveOf(sh.methods[c % nm])) e["mean_error_over_best_baseline"] = {{"at_frames", ratio}};
+  return e;
+}
+
 // -- figures ----------------------------------------------------------------------------------
 
 /// One panel per fusion, stacked: per method the median (solid) in its quartile band and the
@@ -509,6 +612,9 @@ std::vector<RenderedCurveSummary> summarizeRenderedStudy(const json& params,
     s.mean_distance_m = c.mean_distance_m;
     for (int f : renderedFrameCheckpoints(sh.steps)) s.at_frames.push_back(c.frames.at(f - 1));
     for (double d : renderedDistanceCheckpoints()) s.at_distance.push_back(atDistance(c, d));
+    if (params.contains("bundle"))
+      for (int f : renderedFrameCheckpoints(sh.steps))
+        s.bundle_at_frames.push_back(bundleStatsAt(scenes, out.size(), f));
     out.push_back(std::move(s));
   }
   return out;
@@ -532,6 +638,7 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
                         std::string* why, bool stopped_early) {
   Shape sh;
   if (!shapeOf(params, &sh, why)) return false;
+  const bool bundle = params.contains("bundle");
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "raw", ec);
   if (ec) {
@@ -539,13 +646,18 @@ bool writeRenderedStudy(const std::string& dir, const json& params,
     return false;
   }
   const std::vector<Curve> curves = curvesOf(sh, scenes);
+  json summary = summaryJson(params, sh, curves, scenes.size(), stopped_early);
+  if (bundle)
+    for (std::size_t c = 0; c < curves.size(); ++c)
+      summary["fusions"][toString(curves[c].fusion)][toString(curves[c].method)]["bundle"] =
+          bundleSummary(sh, scenes, c);
   return writeRaw(dir, params, sh, scenes, why) && writeWorldDraws(dir, params, scenes, why) &&
          writeCurves(dir, curves, why) && writePerScene(dir, sh, scenes, why) &&
-         writeFileAtomic((fs::path(dir) / "summary.json").string(),
-                         summaryJson(params, sh, curves, scenes.size(), stopped_early)
-                                 .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
-                             "\n",
-                         why) &&
+         (!bundle || (writeBundleTable(dir, sh, curves, scenes, why) &&
+                      writeBundlePerScene(dir, scenes, why))) &&
+         writeFileAtomic(
+             (fs::path(dir) / "summary.json").string(),
+             summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n", why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_frames.png").string(), sh, curves,
                      scenes.size(), false, why) &&
          writeFigure((fs::path(dir) / "fig_error_vs_distance.png").string(), sh, curves,
@@ -720,6 +832,11 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
       return false;
     }
     if (!readJsonFile(meta, &p, why)) return false;
+    if (p.contains("bundle")) {
+      // The bundle's per-tag figures are not in raw/ yet: a merge would drop them.
+      if (why) *why = dir + ": a study run with --bundle: merging its slices is not supported yet";
+      return false;
+    }
     if (!p.is_object()) {
       if (why) *why = meta + ": not a JSON object; " + kNotARenderedStudyFolder;
       return false;

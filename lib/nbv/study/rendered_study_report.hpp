@@ -41,6 +41,12 @@ struct ErrorStats {
 ///   raw/study.json, raw/scenes.csv, raw/runs.csv, raw/frames.csv  what `mergeRenderedStudies`
 ///                          reads
 ///   timing.json            wall times (the only file that differs between equal runs)
+/// and with study --bundle (parameters "bundle"):
+///   bundle.csv             method,fusion,frame checkpoint: the bundle-corrected statistics
+///                          beside the fused ones, the mean sigmas of focal length and baseline
+///   bundle_per_scene.csv   every run's bundle adjustment at each frame checkpoint
+///   summary.json           per fusion and method also "bundle": the statistics at the frame
+///                          checkpoints and the gradient methods' ratio to the best baseline
 /// `parameters` is RenderedStudyOptions::parameters() with "first_scene" and "scenes" set;
 /// `scenes` are in scene order. On failure false, *why naming the file.
 bool writeRenderedStudy(const std::string& dir, const nlohmann::json& parameters,
@@ -53,6 +59,7 @@ struct RenderedCurveSummary {
   Method method = Method::Supremum;
   Fusion fusion = Fusion::Kalman;
   std::vector<ErrorStats> at_frames, at_distance;
+  std::vector<ErrorStats> bundle_at_frames;  ///< study --bundle: at the frame checkpoints
   double mean_distance_m = 0;
 };
 std::vector<RenderedCurveSummary> summarizeRenderedStudy(const nlohmann::json& parameters,
