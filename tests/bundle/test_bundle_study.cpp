@@ -1,7 +1,8 @@
 // study --bundle end to end through the built binary, on one realistic scene x 60 frames, a
 // gradient method and a baseline driven by the subpixel fusion: the bundle's tables and
-// summary.json's "bundle" are written, with the four tags of each run estimated, and every file
-// the study writes without --bundle is the same byte for byte with it (the bundle only adds).
+// summary.json's "bundle" are written, with the four tags of each run estimated, every file the
+// study writes without --bundle is the same byte for byte with it (the bundle only adds), and a
+// merge reads the bundle's figures back from raw/bundle.csv.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -91,10 +92,13 @@ TEST(BundleStudy, WritesTheBundleFiguresAndLeavesTheStudyAsItWas) {
     for (auto& [m, e] : methods.items()) e.erase("bundle");
   EXPECT_EQ(s1, s0);
 
-  // Slices run with --bundle do not merge yet: refused, not merged without their figures.
+  // The slice merged (alone) is what it was: the bundle's figures are read back from raw/.
   const auto m = runNbv({"study", "--merge", dir / "with", "--out", dir / "merged"}, dir.path());
-  EXPECT_NE(m.exit_code, 0);
-  EXPECT_NE(m.err.find("--bundle"), std::string::npos) << m.err;
+  ASSERT_EQ(m.exit_code, 0) << m.err;
+  for (const char* f : {"bundle.csv", "bundle_per_scene.csv", "summary.json", "raw/bundle.csv"})
+    EXPECT_TRUE(readText(dir / (std::string("with/") + f)) ==
+                readText(dir / (std::string("merged/") + f)))
+        << f;
 }
 
 }  // namespace

@@ -71,6 +71,10 @@ RenderedBundleCheckpoint bundleCheckpoint(const Scene& scene,
   std::string why;
   if (!bundleAdjust(frames, o, &r, {}, &why)) {
     c.error = why.empty() ? "no estimate" : why;
+    // A CSV field of bundle_per_scene.csv and raw/bundle.csv (written unquoted).
+    std::replace_if(
+        c.error.begin(), c.error.end(),
+        [](char ch) { return ch == ',' || ch == '\n' || ch == '\r'; }, ';');
     return c;
   }
   for (std::size_t i = 0; i < scene.tags.size(); ++i)
@@ -133,7 +137,8 @@ bool runLoop(const LoopContext& ctx, const Scene& scene, int scene_index, Method
     BundleLoopSettings bs;
     bs.corner_px = ctx.opt.bundle.corner_px;
     bs.keyframe_px = ctx.opt.bundle.keyframe_px;
-    bs.threads = ctx.parallel_eyes ? 2 : 1;  // loops side by side: one thread each
+    // One thread per solve: the study's loops already fill the cores.
+    bs.threads = 1;
     // The rig correction's prior: what the fusions consider (the closed loop's rule).
     if (ro.session.shared.active())
       bs.calibration = ro.session.shared.calibration;

@@ -30,6 +30,7 @@ struct Shape {
   std::vector<Method> methods;
   std::vector<Fusion> fusions;
   int steps = 0, targets = 0;
+  bool bundle = false;  ///< study --bundle: raw/bundle.csv, bundle.csv, ...
 };
 
 bool shapeOf(const json& p, Shape* s, std::string* why) {
@@ -40,6 +41,7 @@ bool shapeOf(const json& p, Shape* s, std::string* why) {
     for (const auto& f : p.at("fusions")) s->fusions.push_back(parseFusion(f).value());
     s->steps = p.at("steps");
     s->targets = p.at("targets");
+    s->bundle = p.contains("bundle");
     return true;
   } catch (const std::exception& e) {
     if (why) *why = std::string("bad study parameters: ") + e.what();
@@ -519,6 +521,40 @@ void optField(csv::Writer* w, double v) {
     w->empty();
 }
 
+/// The columns of raw/bundle.csv before each tag's error and NEES.
+const std::vector<std::string> kRawBundleHeader{
+    "scene",     "method",   "fusion",       "frame",       "keyframes",   "iterations", "rms_px",
+    "focal_rel", "focal_sd", "baseline_rel", "baseline_sd", "scale_drift", "error"};
+
+/// raw/bundle.csv (study --bundle): every run's bundle adjustment at each checkpoint, per tag.
+bool writeRawBundle(const fs::path& raw, const Shape& sh, const std::vector<RenderedScene>& scenes,
+                    std::string* why) {
+  auto w = csv::Writer::createAtomic((raw / "bundle.csv").string(), why);
+  if (!w) return false;
+  std::vector<std::string> h = kRawBundleHeader;
+  for (int t = 0; t < sh.targets; ++t) {
+    h.push_back("error_m_" + std::to_string(t));
+    h.push_back("nees_" + std::to_string(t));
+  }
+  w->row(h);
+  for (const RenderedScene& s : scenes)
+    for (const RenderedRun& r : s.runs)
+      for (const RenderedBundleCheckpoint& k : r.bundle) {
+        w->field(s.scene).field(toString(r.method)).field(toString(r.fusion)).field(k.frame);
+        w->field(k.keyframes).field(k.iterations);
+        for (double v :
+             {k.rms_px, k.focal_rel, k.focal_sd, k.baseline_rel, k.baseline_sd, k.scale_drift})
+          w->field(v);
+        w->field(k.error);
+        for (int t = 0; t < sh.targets; ++t) {
+          optField(w.get(), t < static_cast<int>(k.error_m.size()) ? k.error_m[t] : kNaN);
+          optField(w.get(), t < static_cast<int>(k.nees.size()) ? k.nees[t] : kNaN);
+        }
+        w->endRow();
+      }
+  return w->commit(why);
+}
+
 bool writeRaw(const std::string& dir, const json& params, const Shape& sh,
               const std::vector<RenderedScene>& scenes, std::string* why) {
   const fs::path raw = fs::path(dir) / "raw";
@@ -564,6 +600,7 @@ bool writeRaw(const std::string& dir, const json& params, const Shape& sh,
       }
     }
   }
+  if (sh.bundle && !writeRawBundle(raw, sh, scenes, why)) return false;
   return ws->commit(why) && wr->commit(why) && wf->commit(why) &&
          writeFileAtomic(
              (raw / "study.json").string(),
@@ -694,7 +731,10 @@ class SliceReader {
            rows(raw / "runs.csv", 5, &SliceReader::runRow) &&
            rows(raw / "frames.csv", 8 + 2 * static_cast<std::size_t>(sh_.targets),
                 &SliceReader::frameRow) &&
-           complete(raw / "frames.csv");
+           complete(raw / "frames.csv") &&
+           (!sh_.bundle || rows(raw / "bundle.csv",
+                                kRawBundleHeader.size() + 2 * static_cast<std::size_t>(sh_.targets),
+                                &SliceReader::bundleRow));
   }
   std::vector<RenderedScene>& scenes() { return scenes_; }
 
@@ -789,6 +829,25 @@ class SliceReader {
     run->nees.push_back(std::move(q));
     return true;
   }
+  bool bundleRow(const csv::Reader& r, const csv::Row& row) {
+    RenderedRun* run = runOf(r, row);
+    RenderedBundleCheckpoint k;
+    if (!run || !integer(r, row, 3, &k.frame) || !integer(r, row, 4, &k.keyframes) ||
+        !integer(r, row, 5, &k.iterations) || !num(r, row, 6, &k.rms_px) ||
+        !num(r, row, 7, &k.focal_rel) || !num(r, row, 8, &k.focal_sd) ||
+        !num(r, row, 9, &k.baseline_rel) || !num(r, row, 10, &k.baseline_sd) ||
+        !num(r, row, 11, &k.scale_drift))
+      return false;
+    k.error = row.fields[12];
+    const std::size_t c0 = kRawBundleHeader.size();
+    k.error_m.resize(sh_.targets);
+    k.nees.resize(sh_.targets);
+    for (int t = 0; t < sh_.targets; ++t)
+      if (!optNum(r, row, c0 + 2 * t, &k.error_m[t]) || !optNum(r, row, c0 + 1 + 2 * t, &k.nees[t]))
+        return false;
+    run->bundle.push_back(std::move(k));
+    return true;
+  }
   bool complete(const fs::path& path) {
     for (const RenderedScene& s : scenes_)
       for (const RenderedRun& run : s.runs)
@@ -832,11 +891,6 @@ bool mergeRenderedStudies(const std::vector<std::string>& dirs, const std::strin
       return false;
     }
     if (!readJsonFile(meta, &p, why)) return false;
-    if (p.contains("bundle")) {
-      // The bundle's per-tag figures are not in raw/ yet: a merge would drop them.
-      if (why) *why = dir + ": a study run with --bundle: merging its slices is not supported yet";
-      return false;
-    }
     if (!p.is_object()) {
       if (why) *why = meta + ": not a JSON object; " + kNotARenderedStudyFolder;
       return false;
