@@ -17,3 +17,8 @@ target_compile_definitions(nbv_cli PRIVATE NBV_DATA_RELDIR="${NBV_DATA_RELDIR}"
                                            NBV_VERSION="${PROJECT_VERSION}")
 add_executable(nbv main.cpp)
 target_link_libraries(nbv PRIVATE nbv_options nbv_cli)
+# The commands parse options and call the library: -O1 in Release. CLI11's templates make -O3
+# cost about a quarter more compile time in every command's file, for no run-time effect (the
+# work is in the library); the README's first command builds these files.
+target_compile_options(nbv_cli PRIVATE $<$<CONFIG:Release>:-O1>)
+target_compile_options(nbv PRIVATE $<$<CONFIG:Release>:-O1>)
