@@ -146,6 +146,51 @@ TEST_F(SliceFixture, MissingRowsOrACutLastRowAreRefusedNotMergedAsZeros) {
   EXPECT_TRUE(contains(r.err, "trial 3 has 3 of its 4 targets")) << r.err;
 }
 
+TEST_F(SliceFixture, ASnapshotOrCheckpointShortOfATargetIsRefusedNotReadPastItsEnd) {
+  // The fuzzer's finding: a snapshot listing fewer targets than the study has made Fig. 5 read
+  // past its end. Each file loses the first row of target 3 of one trial (snapshots are kept
+  // for trial 0 only, in slice s0); the merge names the file and writes nothing.
+  struct Case {
+    std::string slice, file, trial, where;
+    std::size_t target_column;
+  };
+  for (const Case& c : {Case{"s0", "snapshots.csv", "0", "k ", 4},
+                        Case{"s1", "estimates.csv", "3", "at ", 5}}) {
+    const std::string dir = copySlice(c.slice, c.slice + "_short_" + c.file);
+    std::string kept;
+    bool dropped = false;
+    std::istringstream in(readText(dir + "/" + c.file));
+    for (std::string line; std::getline(in, line);) {
+      std::vector<std::string> f;
+      std::stringstream ls(line);
+      for (std::string field; std::getline(ls, field, ',');) f.push_back(field);
+      if (!dropped && f.size() > c.target_column && f[0] == c.trial && f[c.target_column] == "3") {
+        dropped = true;
+        continue;
+      }
+      kept += line + "\n";
+    }
+    ASSERT_TRUE(dropped) << c.file;
+    writeText(dir + "/" + c.file, kept);
+    const std::vector<std::string> slices =
+        c.slice == "s0" ? std::vector<std::string>{dir, (*dir_) / "s1"}
+                        : std::vector<std::string>{(*dir_) / "s0", dir};
+    const auto r = merge(slices, (*dir_) / "m_short");
+    EXPECT_EQ(r.exit_code, 1) << c.file << ": " << r.err;
+    EXPECT_TRUE(contains(r.err, c.file + ": trial " + c.trial)) << r.err;
+    EXPECT_TRUE(contains(r.err, c.where)) << r.err;
+    EXPECT_TRUE(contains(r.err, "has 3 of its 4 targets")) << r.err;
+    EXPECT_FALSE(fs::exists((*dir_) / "m_short"));
+  }
+  // A target listed out of order.
+  const std::string s0 = copySlice("s0", "s0_order");
+  edit(s0 + "/snapshots.csv", "\n0,supremum,kalman,0,1,", "\n0,supremum,kalman,0,2,");
+  const auto r = merge({s0, (*dir_) / "s1"}, (*dir_) / "m_order");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_TRUE(contains(r.err, "snapshots.csv")) << r.err;
+  EXPECT_TRUE(contains(r.err, "target 2 where target 1 comes next")) << r.err;
+}
+
 TEST_F(SliceFixture, StudyJsonValuesAreValidatedAsOnTheCommandLine) {
   // Each refusal names the file and the value at fault (grid_m 0 was blamed on the step and the
   // iterations, which divided by it).

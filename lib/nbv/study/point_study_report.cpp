@@ -724,7 +724,7 @@ class SliceReader {
            rows(top / "trajectories.csv", 7, &SliceReader::trajectoryRow) &&
            rows(top / "snapshots.csv", 10, &SliceReader::snapshotRow) &&
            rows(top / "snapshot_sets.csv", 8, &SliceReader::snapshotSetRow) &&
-           rows(top / "estimates.csv", 15, &SliceReader::estimateRow);
+           rows(top / "estimates.csv", 15, &SliceReader::estimateRow) && whole(dir);
   }
 
   std::map<int, TrialResult>& trials() { return trials_; }
@@ -889,8 +889,8 @@ class SliceReader {
     if (snaps.empty() || snaps.back().first != k)
       snaps.emplace_back(k, std::vector<TargetEstimate>{});
     auto& est = snaps.back().second;
-    if (static_cast<int>(est.size()) <= i) est.resize(i + 1);
-    est[i] = e;
+    if (static_cast<int>(est.size()) != i) return outOfOrder(r, row, 4, i, est.size());
+    est.push_back(e);
     return true;
   }
 
@@ -934,16 +934,42 @@ class SliceReader {
     }
     CheckpointEstimates& c = cps.back();
     if (!targetInRange(r, row, 5, i)) return false;
-    const auto n = static_cast<std::size_t>(i) + 1;
-    if (c.targets.size() < n) {
-      c.targets.resize(n);
-      c.area_m2.resize(n, std::numeric_limits<double>::quiet_NaN());
-      c.contains_truth.resize(n, -1);
-    }
-    c.targets[i] = e;
-    c.area_m2[i] = area;
-    c.contains_truth[i] = contains;
+    if (static_cast<int>(c.targets.size()) != i) return outOfOrder(r, row, 5, i, c.targets.size());
+    c.targets.push_back(e);
+    c.area_m2.push_back(area);
+    c.contains_truth.push_back(contains);
     return true;
+  }
+
+  /// A snapshot (snapshots.csv) and a checkpoint (estimates.csv) list every target, 0..targets-1
+  /// in order; a set (snapshot_sets.csv) may leave a target out (an empty set has no vertex).
+  bool whole(const std::string& dir) {
+    const auto short_of = [&](const std::string& file, int t, const MethodTrial& m,
+                              const std::string& at, std::size_t n) {
+      return fail((fs::path(dir) / file).string() + ": trial " + std::to_string(t) + ", " +
+                  toString(m.method) + " with " + toString(m.fusion) + " at " + at + " has " +
+                  std::to_string(n) + " of its " + std::to_string(targets_) +
+                  " targets (a slice cut short or edited?)");
+    };
+    const auto n_targets = static_cast<std::size_t>(targets_);
+    for (auto& [t, trial] : trials_)
+      for (MethodTrial& m : trial.methods) {
+        for (const auto& [k, est] : m.snapshots)
+          if (est.size() != n_targets)
+            return short_of("snapshots.csv", t, m, "k " + std::to_string(k), est.size());
+        for (const CheckpointEstimates& c : m.checkpoints)
+          if (c.targets.size() != n_targets)
+            return short_of("estimates.csv", t, m, c.label, c.targets.size());
+        for (auto& set : m.snapshot_sets) set.resize(n_targets);
+      }
+    return true;
+  }
+
+  bool outOfOrder(const csv::Reader& r, const csv::Row& row, std::size_t c, int i,
+                  std::size_t expected) {
+    return fail(r.at(row, c).str() + ": target " + std::to_string(i) + " where target " +
+                std::to_string(expected) + " comes next (targets are listed 0.." +
+                std::to_string(targets_ - 1) + " in order)");
   }
 
   const std::vector<Method> methods_;
