@@ -154,8 +154,8 @@ TEST_F(SliceFixture, ASnapshotOrCheckpointShortOfATargetIsRefusedNotReadPastItsE
     std::string slice, file, trial, where;
     std::size_t target_column;
   };
-  for (const Case& c : {Case{"s0", "snapshots.csv", "0", "k ", 4},
-                        Case{"s1", "estimates.csv", "3", "at ", 5}}) {
+  for (const Case& c :
+       {Case{"s0", "snapshots.csv", "0", "k ", 4}, Case{"s1", "estimates.csv", "3", "at ", 5}}) {
     const std::string dir = copySlice(c.slice, c.slice + "_short_" + c.file);
     std::string kept;
     bool dropped = false;
@@ -172,9 +172,9 @@ TEST_F(SliceFixture, ASnapshotOrCheckpointShortOfATargetIsRefusedNotReadPastItsE
     }
     ASSERT_TRUE(dropped) << c.file;
     writeText(dir + "/" + c.file, kept);
-    const std::vector<std::string> slices =
-        c.slice == "s0" ? std::vector<std::string>{dir, (*dir_) / "s1"}
-                        : std::vector<std::string>{(*dir_) / "s0", dir};
+    const std::vector<std::string> slices = c.slice == "s0"
+                                                ? std::vector<std::string>{dir, (*dir_) / "s1"}
+                                                : std::vector<std::string>{(*dir_) / "s0", dir};
     const auto r = merge(slices, (*dir_) / "m_short");
     EXPECT_EQ(r.exit_code, 1) << c.file << ": " << r.err;
     EXPECT_TRUE(contains(r.err, c.file + ": trial " + c.trial)) << r.err;
