@@ -148,12 +148,9 @@ int runRun(const RunArgs& a) {
     // The corners of every associated tag, the odometry and, in a world, the true pose.
     bundle = std::make_shared<BundleRun>("run", a.bundle, a.session.quiet);
     bundle->setRig(s.rig);
-    // The prior of the rig correction: what the fusions consider (the rig file's calibration_sd
-    // or the world's deviations, as the closed loop decides), else the stated default.
-    if (s.shared.active())
-      bundle->setCalibrationUncertainty(s.shared.calibration);
-    else if (!opt.world.isIdeal())
-      bundle->setCalibrationUncertainty(sharedErrorsOf(opt.world).calibration);
+    // The prior of the rig correction: what the fusions consider, else the stated default.
+    if (const SharedErrors considered = loopSharedErrors(opt); considered.active())
+      bundle->setCalibrationUncertainty(considered.calibration);
     bundle->setScene(*scene);
     std::map<int, Vec2> truth;
     for (const SceneTag& t : scene->tags) truth[t.id] = t.position;

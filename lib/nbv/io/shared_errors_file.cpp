@@ -136,77 +136,73 @@ bool readOdometryMap(const YAML::Node& node, OdometryUncertainty* out, std::stri
   return true;
 }
 
+/// The text of --calibration-sd or --odometry-sd: none (or 0), `default` where there is one,
+/// KEY=VALUE,... (checked by `valid`) or a file read by `load` (*file_error then true).
+template <class T, class FieldsFn, class ValidFn, class LoadFn>
+bool parseSdText(const std::string& text, const std::optional<T>& by_default, T* out,
+                 std::string* why, bool* file_error, FieldsFn fields, ValidFn valid, LoadFn load) {
+  std::string local;
+  if (!why) why = &local;
+  bool fe_local = false;
+  if (!file_error) file_error = &fe_local;
+  *file_error = false;
+  if (text == "none" || text == "0") {
+    *out = T{};
+    return true;
+  }
+  if (by_default && text == "default") {
+    *out = *by_default;
+    return true;
+  }
+  if (text.empty()) {
+    *why = by_default ? "empty (give none, default, KEY=VALUE,... or a file)"
+                      : "empty (give none, KEY=VALUE,... or a file)";
+    return false;
+  }
+  if (text.find('=') != std::string::npos) {
+    T v;
+    if (!parseAssignments(text, fields(v), why) || !valid(v, why)) return false;
+    *out = v;
+    return true;
+  }
+  *file_error = true;
+  return load(text, out, why);
+}
+
 }  // namespace
 
 bool parseCalibrationSdText(const std::string& text, CalibrationUncertainty* out, std::string* why,
                             bool* file_error) {
-  std::string local;
-  if (!why) why = &local;
-  bool fe_local = false;
-  if (!file_error) file_error = &fe_local;
-  *file_error = false;
-  if (text == "none" || text == "0") {
-    *out = CalibrationUncertainty{};
-    return true;
-  }
-  if (text == "default") {
-    *out = defaultCalibrationUncertainty();
-    return true;
-  }
-  if (text.empty()) {
-    *why = "empty (give none, default, KEY=VALUE,... or a file)";
-    return false;
-  }
-  if (text.find('=') != std::string::npos) {
-    CalibrationUncertainty c;
-    if (!parseAssignments(text, calibrationFields(c), why)) return false;
-    if (!c.isValid("", why)) return false;
-    *out = c;
-    return true;
-  }
-  *file_error = true;
-  YamlFile y;
-  if (!readMapOf(text, "calibration_sd", &y, why)) return false;
-  try {
-    std::string bad;
-    if (!readCalibrationSd(yamlChild(y.root, "calibration_sd"), out, &bad)) {
-      *why = text + ": " + bad;
+  const auto load = [](const std::string& path, CalibrationUncertainty* c, std::string* w) {
+    YamlFile y;
+    if (!readMapOf(path, "calibration_sd", &y, w)) return false;
+    try {
+      std::string bad;
+      if (!readCalibrationSd(yamlChild(y.root, "calibration_sd"), c, &bad)) {
+        *w = path + ": " + bad;
+        return false;
+      }
+    } catch (const std::exception& e) {
+      *w = path + ": corrupt YAML: " + e.what();
       return false;
     }
-  } catch (const std::exception& e) {
-    *why = text + ": corrupt YAML: " + e.what();
-    return false;
-  }
-  return true;
+    return true;
+  };
+  return parseSdText<CalibrationUncertainty>(
+      text, defaultCalibrationUncertainty(), out, why, file_error, calibrationFields,
+      [](const CalibrationUncertainty& c, std::string* w) { return c.isValid("", w); }, load);
 }
 
 bool parseOdometrySdText(const std::string& text, OdometryUncertainty* out, std::string* why,
                          bool* file_error) {
-  std::string local;
-  if (!why) why = &local;
-  bool fe_local = false;
-  if (!file_error) file_error = &fe_local;
-  *file_error = false;
-  if (text == "none" || text == "0") {
-    *out = OdometryUncertainty{};
-    return true;
-  }
-  if (text.empty()) {
-    *why = "empty (give none, KEY=VALUE,... or a file)";
-    return false;
-  }
-  if (text.find('=') != std::string::npos) {
-    OdometryUncertainty o;
-    if (!parseAssignments(text, odometryFields(o), why)) return false;
-    if (!odometryValid(o, "", why)) return false;
-    *out = o;
-    return true;
-  }
-  *file_error = true;
-  const auto o = loadOdometrySd(text, why);
-  if (!o) return false;
-  *out = *o;
-  return true;
+  const auto load = [](const std::string& path, OdometryUncertainty* o, std::string* w) {
+    const auto read = loadOdometrySd(path, w);
+    if (read) *o = *read;
+    return read.has_value();
+  };
+  return parseSdText<OdometryUncertainty>(
+      text, std::nullopt, out, why, file_error, odometryFields,
+      [](const OdometryUncertainty& o, std::string* w) { return odometryValid(o, "", w); }, load);
 }
 
 std::optional<OdometryUncertainty> loadOdometrySd(const std::string& path, std::string* why) {

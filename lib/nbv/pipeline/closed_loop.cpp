@@ -122,6 +122,19 @@ bool windowRender(const RunOptions& opt) {
          !opt.session.frame_sink;
 }
 
+}  // namespace
+
+// In a rendered world the world draws the true rig and odometry, so the fusions consider the
+// world's stated deviations; the ideal world has none and its session is today's, bit for bit.
+SharedErrors loopSharedErrors(const RunOptions& opt, std::string* source) {
+  if (source) *source = opt.session.shared_source;
+  if (opt.session.shared.active() || opt.world.isIdeal()) return opt.session.shared;
+  if (source) *source = "world " + opt.world.name;
+  return sharedErrorsOf(opt.world);
+}
+
+namespace {
+
 /// The session's options for a scene: its rig, and its tags as the truth and the known ids.
 SessionOptions sceneSessionOptions(const RunOptions& opt) {
   SessionOptions so = opt.session;
@@ -133,13 +146,7 @@ SessionOptions sceneSessionOptions(const RunOptions& opt) {
     ids.push_back(t.id);
   }
   so.known_ids = ids;
-  // The rule of lib/doc/fusions.md ("Shared errors: where the uncertainty comes from"): in a
-  // rendered world the world draws the true rig and odometry, so the fusions consider the world's
-  // stated deviations; the ideal world has none and its session is today's, bit for bit.
-  if (!so.shared.active() && !opt.world.isIdeal()) {
-    so.shared = sharedErrorsOf(opt.world);
-    so.shared_source = "world " + opt.world.name;
-  }
+  so.shared = loopSharedErrors(opt, &so.shared_source);
   return so;
 }
 

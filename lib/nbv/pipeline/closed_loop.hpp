@@ -84,6 +84,12 @@ bool checkStepInScene(const Scene& scene, double step_m, std::string* why);
 /// decimation, at most kMaxFramePixels px). False with *why = "the rig's image WxH px is ...".
 bool checkFrameSize(const StereoRig& rig, const DetectorOptions& detector, std::string* why);
 
+/// The shared errors the loop's fusions consider (lib/doc/fusions.md, "Shared errors: where the
+/// uncertainty comes from"): the session's when it states them (a rig file's calibration_sd),
+/// else the world's stated deviations; none in the ideal world. With *source, where they came
+/// from. The bundle adjustment's prior is the same.
+SharedErrors loopSharedErrors(const RunOptions& options, std::string* source = nullptr);
+
 /// Runs the loop, writing the session's outputs (and the recording) as it goes; summary.json at
 /// the end, also when stopped early through *stop. False with *why when rendering or writing fails
 /// (what was computed up to then is written).

@@ -139,11 +139,9 @@ bool runLoop(const LoopContext& ctx, const Scene& scene, int scene_index, Method
     bs.keyframe_px = ctx.opt.bundle.keyframe_px;
     // One thread per solve: the study's loops already fill the cores.
     bs.threads = 1;
-    // The rig correction's prior: what the fusions consider (the closed loop's rule).
-    if (ro.session.shared.active())
-      bs.calibration = ro.session.shared.calibration;
-    else if (!ro.world.isIdeal())
-      bs.calibration = sharedErrorsOf(ro.world).calibration;
+    // The rig correction's prior: what the fusions consider.
+    if (const SharedErrors considered = loopSharedErrors(ro); considered.active())
+      bs.calibration = considered.calibration;
     bo = bundleLoopOptions(scene.rig, &scene, bs);
     checkpoints = renderedFrameCheckpoints(ro.steps);
     frames.reserve(ro.steps);
