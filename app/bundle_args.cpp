@@ -28,7 +28,8 @@ void BundleArgs::add(CLI::App* sub, bool replay) {
       ->capture_default_str()
       ->check(inRange(1e-4, 100.0));
   sub->add_option("--bundle-keyframe-px", keyframe_px,
-                  "--bundle: image motion of a tag's corners that makes a new keyframe, px")
+                  "--bundle: how far (a tag's corner motion) a view must be from every keyframe's "
+                  "to be a new keyframe, px")
       ->capture_default_str()
       ->check(inRange(0.0, 1000.0));
   if (replay)

@@ -22,8 +22,8 @@ bool bundleSupported();
 
 struct BundleArgs {
   bool enabled = false;
-  double corner_px = 0.05;
-  double keyframe_px = 0.5;
+  double corner_px = kBundleCornerPx;
+  double keyframe_px = kBundleKeyframePx;
   double tag_size_m = 0;  ///< replay: the tags' printed size (0: estimated, one for all)
   /// Adds --bundle, --bundle-corner-px, --bundle-keyframe-px (and for replay --tag-size-m).
   void add(CLI::App* sub, bool replay);

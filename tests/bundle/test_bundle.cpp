@@ -213,6 +213,37 @@ TEST(BundleAdjustment, RecoversAKnownBaselineError) {
   EXPECT_GT(worst, 3e-3);
 }
 
+TEST(BundleAdjustment, AViewSeenBeforeMakesNoKeyframe) {
+  // Keyframes count as independent evidence, so a view near one kept before adds none: a path
+  // that goes back and forth over the same 200 poses (the next-best-view's dithering) keeps the
+  // keyframes of its first pass, where a rule on the motion since the last keyframe would add
+  // every return.
+  const StereoRig rig;
+  const auto pass = synthPath(200);
+  std::vector<Pose2> path;
+  for (int round = 0; round < 3; ++round)
+    for (int k = 0; k < 200; ++k) path.push_back(pass[round % 2 == 0 ? k : 199 - k]);
+  BundleOptions o = synthOptions(rig);
+  o.keyframe_px = 2.0;
+  BundleResult once, thrice;
+  std::string why;
+  ASSERT_TRUE(
+      bundleAdjust(synthFrames(rig, RigCorrection{}, pass, 0.0, true, 3), o, &once, nullptr, &why))
+      << why;
+  ASSERT_TRUE(bundleAdjust(synthFrames(rig, RigCorrection{}, path, 0.0, true, 3), o, &thrice,
+                           nullptr, &why))
+      << why;
+  EXPECT_GT(once.keyframes, 5);  // the pass moves the tags far more than 2 px
+  EXPECT_LT(once.keyframes, static_cast<int>(pass.size()));
+  EXPECT_EQ(thrice.keyframes, once.keyframes);
+  o.keyframe_px = 0.0;
+  BundleResult all;
+  ASSERT_TRUE(
+      bundleAdjust(synthFrames(rig, RigCorrection{}, path, 0.0, true, 3), o, &all, nullptr, &why))
+      << why;
+  EXPECT_EQ(all.keyframes, static_cast<int>(path.size()));  // keyframe_px 0: every frame
+}
+
 TEST(BundleAdjustment, RecoversTheTrajectoryWithoutOdometry) {
   const StereoRig rig;
   RigCorrection truth;

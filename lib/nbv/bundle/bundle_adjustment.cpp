@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -298,16 +299,36 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
   const Camera cam = cameraOf(rig);
   if (progress) progress({"initialize", 0, 0});
 
-  // Keyframes: ordered corners, the first frame that sees a tag, then image motion.
+  // Keyframes: ordered corners; the first frame that sees a tag, then every frame whose view is
+  // new: a tag never seen before, or at least keyframe_px from the view of every keyframe kept
+  // so far (the largest motion of a tag both see, left-eye corner mean). A path that comes back
+  // near a view it had (the next-best-view's dithering) adds no keyframe: the detector's error
+  // depends on where a tag falls on the pixel grid, so a repeated view repeats its error.
   struct Key {
     const BundleFrame* frame;
-    std::vector<BundleTagObservation> tags;  // corners ordered
+    std::vector<BundleTagObservation> tags;     // corners ordered
+    std::vector<std::pair<int, Vec2>> centres;  // (id, left-eye corner mean), by id
   };
   std::vector<Key> keys;
-  std::map<int, Vec2> last_key_centre;  // per tag: left-eye corner mean at the last keyframe
+  std::set<int> seen_tags;
+  // The largest motion of a tag seen by both views (infinite when they share none).
+  const auto motion = [](const std::vector<std::pair<int, Vec2>>& a,
+                         const std::vector<std::pair<int, Vec2>>& b) {
+    double d = -1.0;
+    for (std::size_t i = 0, j = 0; i < a.size() && j < b.size();) {
+      if (a[i].first < b[j].first) {
+        ++i;
+      } else if (b[j].first < a[i].first) {
+        ++j;
+      } else {
+        d = std::max(d, (a[i++].second - b[j++].second).norm());
+      }
+    }
+    return d < 0.0 ? std::numeric_limits<double>::infinity() : d;
+  };
   for (const BundleFrame& f : frames) {
     if (f.tags.empty()) continue;
-    Key k{&f, {}};
+    Key k{&f, {}, {}};
     bool key = keys.empty();
     for (const BundleTagObservation& o : f.tags) {
       BundleTagObservation ord{o.id, orderCorners(o.left), orderCorners(o.right)};
@@ -315,14 +336,23 @@ bool bundleAdjust(const std::vector<BundleFrame>& frames, const BundleOptions& o
       for (int j = 0; j < 4; ++j)
         finite = finite && ord.left[j].allFinite() && ord.right[j].allFinite();
       if (!finite) continue;
-      const Vec2 m = 0.25 * (ord.left[0] + ord.left[1] + ord.left[2] + ord.left[3]);
-      const auto it = last_key_centre.find(o.id);
-      if (it == last_key_centre.end() || (m - it->second).norm() >= opt.keyframe_px) key = true;
+      k.centres.emplace_back(o.id, 0.25 * (ord.left[0] + ord.left[1] + ord.left[2] + ord.left[3]));
+      if (!seen_tags.count(o.id)) key = true;
       k.tags.push_back(ord);
     }
-    if (!key || k.tags.empty()) continue;
-    for (const BundleTagObservation& o : k.tags)
-      last_key_centre[o.id] = 0.25 * (o.left[0] + o.left[1] + o.left[2] + o.left[3]);
+    if (k.tags.empty()) continue;
+    std::sort(k.centres.begin(), k.centres.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (!key) {
+      key = true;
+      for (const Key& kept : keys)
+        if (motion(k.centres, kept.centres) < opt.keyframe_px) {
+          key = false;
+          break;
+        }
+    }
+    if (!key) continue;
+    for (const BundleTagObservation& o : k.tags) seen_tags.insert(o.id);
     keys.push_back(std::move(k));
   }
   if (keys.empty()) {

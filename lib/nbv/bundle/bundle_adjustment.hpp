@@ -32,10 +32,10 @@
 //   (R(theta_i)^T (r_j - r_i) - (1 + s) p_o) / max(t_rel d, floor_m),
 //   wrap(theta_j - theta_i - dth_o - d hd) / max(sqrt((h d)^2 + (turn_rel dth_o)^2), floor_rad);
 // priors c_i / sd_i (the calibration's uncertainty), s / sd_s and hd / sd_hd.
-// Keyframes: the first frame, then every frame where some tag's corners moved at least
-// keyframe_px (mean over its corners, left eye) from the last keyframe, or a new tag appears
-// (frames a fraction of a pixel apart carry the same detector error and would be counted as
-// independent evidence).
+// Keyframes: the first frame, then every frame that sees a tag no keyframe saw or whose view is
+// at least keyframe_px from every keyframe's (the largest motion of a tag both see, mean over
+// its corners, left eye): frames a fraction of a pixel apart, or back at a view seen before,
+// carry the same detector error and would be counted as independent evidence.
 #pragma once
 
 #include <array>
@@ -108,8 +108,11 @@ struct BundleOptions {
   /// is taken as found e px outside the square along both image axes (blur and thresholding
   /// shift the square's edges; a 0.01 px bias on an 80 px tag is a 0.025% error of scale).
   double edge_bias_sd_px = 0.1;
-  double keyframe_px = 0.5;  ///< image motion that makes a keyframe, px
-  double huber = 3.0;        ///< Huber loss threshold, in sigmas (0: plain least squares)
+  /// How far a view must be from every keyframe's to be a new keyframe, px: 2 (at 0.5 px the
+  /// keyframes of a next-best-view path share their detector errors and the covariance comes out
+  /// too small, lib/doc/bundle.md).
+  double keyframe_px = 2.0;
+  double huber = 3.0;  ///< Huber loss threshold, in sigmas (0: plain least squares)
   int max_iterations = 100;
   int threads = 1;
   /// The covariances scaled by the reprojection residuals' variance factor when it is above 1

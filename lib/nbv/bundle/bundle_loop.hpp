@@ -19,8 +19,8 @@ double tagBlackHalfSide(const std::string& family, int border_bits, double print
 
 /// What a loop's bundle adjustment is told beyond the rig and the tags.
 struct BundleLoopSettings {
-  double corner_px = 0.05;                            ///< BundleOptions::corner_sigma_px
-  double keyframe_px = 0.5;                           ///< BundleOptions::keyframe_px
+  double corner_px = kBundleCornerPx;                 ///< BundleOptions::corner_sigma_px
+  double keyframe_px = kBundleKeyframePx;             ///< BundleOptions::keyframe_px
   int threads = 1;                                    ///< Ceres' threads
   std::optional<CalibrationUncertainty> calibration;  ///< not set: the stated default
 };

@@ -21,6 +21,12 @@
 
 namespace nbv {
 
+/// The bundle adjustment's defaults where the loop runs it (run, replay and study --bundle;
+/// lib/doc/bundle.md): the detector's corner noise, px, and the keyframe spacing, px (chosen on
+/// the default scene and scenes 12 to 20, measured on scenes 21 to 30).
+constexpr double kBundleCornerPx = 0.05;
+constexpr double kBundleKeyframePx = 2.0;
+
 /// Default cell margin for detected columns, px (see lib/doc/fusions.md, "Fusions").
 constexpr double kDetectedCellMarginPx = 0.35;
 

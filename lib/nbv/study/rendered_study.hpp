@@ -35,8 +35,8 @@ bool renderedStudyBundleSupported();
 /// 1000, 1500 it reaches and its last frame).
 struct RenderedBundleOptions {
   bool enabled = false;
-  double corner_px = 0.05;   ///< the detector's corner noise, px (BundleOptions::corner_sigma_px)
-  double keyframe_px = 0.5;  ///< BundleOptions::keyframe_px
+  double corner_px = kBundleCornerPx;      ///< BundleOptions::corner_sigma_px
+  double keyframe_px = kBundleKeyframePx;  ///< BundleOptions::keyframe_px
 };
 
 struct RenderedStudyOptions {
