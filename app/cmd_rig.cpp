@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "nbv/io/foreign_rig.hpp"
+#include "nbv/io/kalibr_results.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/yaml_reader.hpp"
 #include "stream_input.hpp"
@@ -15,7 +16,7 @@ namespace nbv::app {
 namespace {
 
 struct RigCmdArgs {
-  std::string file, file2, out, size, cams;
+  std::string file, file2, out, size, cams, kalibr_results;
   double baseline_units = 0.0, square = 0.0, fov = 0.0;
 };
 
@@ -87,7 +88,14 @@ int runRig(const RigCmdArgs& a) {
   for (auto& f : info.files) f = named(f);
   for (auto& n : info.notes) n = named(n);
   for (auto& w : info.warnings) w = named(w);
-  const StereoRig& r = rf->rig;
+  RigFile rig = *rf;
+  std::string kalibr_warning;
+  if (!a.kalibr_results.empty()) {
+    const auto sd = loadKalibrResults(a.kalibr_results, rig.rig, o.cams, &why, &kalibr_warning);
+    if (!sd) return fail("rig", "--kalibr-results: " + why);
+    rig.calibration_sd = *sd;
+  }
+  const StereoRig& r = rig.rig;
   if (!a.size.empty() && !*size_used)
     std::fprintf(stderr,
                  "nbv rig: warning: --size %s not used: the file gives its own image size "
@@ -104,10 +112,21 @@ int runRig(const RigCmdArgs& a) {
   std::printf("baseline: %.6f m\n", r.baseline_m);
   std::printf("rotation between the cameras: %.4f deg\n", info.rotation_deg);
   for (const auto& n : info.notes) std::printf("%s\n", n.c_str());
+  if (rig.calibration_sd) {
+    const CalibrationUncertainty& u = *rig.calibration_sd;
+    std::printf(
+        "calibration_sd%s: baseline %.4f %%, focal length %.4f %%, principal point %.3f px, "
+        "vertical misalignment %.3f px, horizontal misalignment %.3f px, residual distortion "
+        "%.3f px\n",
+        a.kalibr_results.empty() ? "" : (" (" + a.kalibr_results + ")").c_str(),
+        100 * u.baseline_rel, 100 * u.focal_rel, u.principal_point_px, u.vertical_misalignment_px,
+        u.horizontal_misalignment_px, u.residual_distortion_px);
+  }
+  if (!kalibr_warning.empty()) info.warnings.push_back(kalibr_warning);
   for (const auto& w : info.warnings)
     std::fprintf(stderr, "nbv rig: warning: %s\n", nameOptions(w, kRigOptionNames).c_str());
   if (!a.out.empty()) {
-    if (!saveRigFile(a.out, *rf, &why)) return fail("rig", why);
+    if (!saveRigFile(a.out, rig, &why)) return fail("rig", why);
     std::printf("wrote %s\n", a.out.c_str());
   }
   return 0;
@@ -124,6 +143,10 @@ void addRigCommand(CLI::App& app, int* exit_code) {
       ->required();
   sub->add_option("FILE2", a->file2, "Second file of a pair (cam1/sensor.yaml, right.yaml, ...)");
   sub->add_option("--out", a->out, "Write nbv's rig file here")->check(kNonEmptyPath);
+  sub->add_option("--kalibr-results", a->kalibr_results,
+                  "Kalibr's <bagtag>-results-cam.txt: its standard deviations become the rig "
+                  "file's calibration_sd")
+      ->check(kNonEmptyPath);
   sub->add_option("--baseline-units", a->baseline_units,
                   "Metres per unit of the file's translation (e.g. 0.001 for millimetres)")
       ->check(inRange(0.0, 1000.0, true));

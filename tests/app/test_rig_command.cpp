@@ -117,5 +117,54 @@ TEST(RigCommand, RefusalsNameTheProblem) {
   EXPECT_NE(r.err.find("unknown distortion model 'fov'"), std::string::npos) << r.err;
 }
 
+TEST(RigCommand, KalibrResultsBecomeTheRigFilesCalibrationSd) {
+  // A Kalibr camchain with its results-cam.txt (the deviations Kalibr prints beside it): the
+  // written rig file carries them as calibration_sd; a malformed one is refused naming it.
+  TempDir tmp;
+  const std::string d = tmp.path().string();
+  test::write(d + "/camchain.yaml", test::kalibrCamchain());
+  const std::string results = R"(Calibration results
+====================
+Camera-system parameters:
+cam0 (/cam0/image_raw):
+    distortion: [-0.28 0.07 0.0002 0.00002] +- [0.002 0.003 0.0001 0.0001]
+    projection: [458.6 457.3 367.2 248.4] +- [0.4586 0.3 0.31 0.42]
+cam1 (/cam1/image_raw):
+    distortion: [-0.28 0.07 -0.0001 -0.00003] +- [0.001 0.003 0.0001 0.0001]
+    projection: [457.6 456.1 379.9 255.2] +- [0.1 0.1 0.25 0.5]
+baseline T_1_0:
+    q: [-0.007 0.0018 -0.0004 0.99997] +- [0.0002 0.0004 0.00005]
+    t: [-0.110 0.0004 -0.0008] +- [0.00011 0.0002 0.0003]
+)";
+  test::write(d + "/results-cam.txt", results);
+  const std::string out = tmp / "rig.yaml";
+  CommandResult r = runNbv(
+      "rig " + d + "/camchain.yaml --kalibr-results " + d + "/results-cam.txt --out " + out, tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("calibration_sd (" + d + "/results-cam.txt): baseline 0.1"),
+            std::string::npos)
+      << r.out;
+  EXPECT_EQ(r.err.find("another calibration"), std::string::npos) << r.err;
+  std::string why;
+  const auto rf = loadRigFile(out, &why);
+  ASSERT_TRUE(rf) << why;
+  ASSERT_TRUE(rf->calibration_sd.has_value());
+  EXPECT_NEAR(rf->calibration_sd->focal_rel, 0.001, 1e-9);  // cam0's fx: 0.4586 of 458.6
+  EXPECT_DOUBLE_EQ(rf->calibration_sd->principal_point_px, 0.5);
+  EXPECT_NEAR(rf->calibration_sd->vertical_misalignment_px, 0.0002 * rf->rig.focal_px, 1e-9);
+  EXPECT_NEAR(rf->calibration_sd->baseline_rel, 0.00011 / 0.110, 2e-5);
+  // Without --kalibr-results the camchain alone has no deviations.
+  r = runNbv("rig " + d + "/camchain.yaml --out " + out + "2", tmp);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.find("calibration_sd"), std::string::npos) << r.out;
+  // A malformed results file: exit 1, the file and the block named, no rig written.
+  test::write(d + "/bad.txt", results.substr(0, results.find("baseline T_1_0")));
+  r = runNbv("rig " + d + "/camchain.yaml --kalibr-results " + d + "/bad.txt --out " + out + "3",
+             tmp);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(d + "/bad.txt: no 'baseline T_1_0:' block"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out + "3"));
+}
+
 }  // namespace
 }  // namespace nbv::testing

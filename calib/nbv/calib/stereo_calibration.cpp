@@ -410,18 +410,19 @@ bool rectifiedModel(const Calibration& c, cv::Size size, double alpha, StereoMod
 // of R_i R^T about x (pitch: vertical misalignment) and y (yaw: horizontal), as px at f.
 CalibrationUncertainty fitUncertainty(const std::vector<PairPoints>& pairs, const Calibration& c,
                                       const StereoRig& rect) {
-  CalibrationUncertainty u;
+  CalibrationFitDeviations d;
   auto sd = [&](int k, int i) {
     const cv::Mat& m = c.sd_intrinsics[k];
     return m.total() > static_cast<size_t>(i) ? m.at<double>(i) : 0.0;
   };
-  for (int k = 0; k < 2; ++k) {
-    const double fx = c.K[k].at<double>(0, 0), fy = c.K[k].at<double>(1, 1);
-    u.focal_rel = std::max({u.focal_rel, sd(k, 0) / fx, sd(k, 1) / fy});
-    u.principal_point_px = std::max({u.principal_point_px, sd(k, 2), sd(k, 3)});
-    u.residual_distortion_px =
-        std::max(u.residual_distortion_px, sd(k, 4) * cornerShiftPerK1(rect));
-  }
+  for (int k = 0; k < 2; ++k)
+    d.eyes[k] = {c.K[k].at<double>(0, 0),
+                 c.K[k].at<double>(1, 1),
+                 sd(k, 0),
+                 sd(k, 1),
+                 sd(k, 2),
+                 sd(k, 3),
+                 sd(k, 4)};
   std::vector<double> base, pitch, yaw;
   cv::Mat R;
   c.R.convertTo(R, CV_64F);
@@ -448,16 +449,11 @@ CalibrationUncertainty fitUncertainty(const std::vector<PairPoints>& pairs, cons
     for (double x : v) ss += (x - mean) * (x - mean);
     return std::sqrt(ss / static_cast<double>(v.size() - 1)) / std::sqrt(v.size());
   };
-  const double t = cv::norm(c.T);
-  u.baseline_rel = t > 0 ? standardError(base) / t : 0.0;
-  u.vertical_misalignment_px = standardError(pitch) * rect.focal_px;
-  u.horizontal_misalignment_px = standardError(yaw) * rect.focal_px;
-  // Within what a rig file accepts (a fit that poor is reported, not refused by its reader).
-  for (double* rel : {&u.baseline_rel, &u.focal_rel}) *rel = std::min(*rel, 0.1);
-  for (double* px : {&u.principal_point_px, &u.vertical_misalignment_px,
-                     &u.horizontal_misalignment_px, &u.residual_distortion_px})
-    *px = std::min(*px, 50.0);
-  return u;
+  d.baseline_m = cv::norm(c.T);
+  d.sd_baseline_m = standardError(base);
+  d.sd_pitch_rad = standardError(pitch);
+  d.sd_yaw_rad = standardError(yaw);
+  return calibrationUncertaintyOf(d, rect);
 }
 
 }  // namespace

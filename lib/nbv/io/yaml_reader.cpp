@@ -282,9 +282,9 @@ std::optional<YamlFile> parseYaml(const std::string& text, const std::string& na
   }
 }
 
-std::optional<YamlFile> readYamlFile(const std::string& path, std::string* why,
-                                     const std::string& kind) {
-  auto fail = [&](const std::string& what) -> std::optional<YamlFile> {
+std::optional<std::string> readBoundedText(const std::string& path, std::size_t max_bytes,
+                                           const std::string& kind, std::string* why) {
+  auto fail = [&](const std::string& what) -> std::optional<std::string> {
     if (why) *why = path + ": " + what;
     return std::nullopt;
   };
@@ -294,12 +294,19 @@ std::optional<YamlFile> readYamlFile(const std::string& path, std::string* why,
   char buf[65536];
   while (in.read(buf, sizeof buf) || in.gcount() > 0) {
     text.append(buf, static_cast<std::size_t>(in.gcount()));
-    if (text.size() > kMaxYamlBytes)
-      return fail("too large for a " + kind + " (larger than " +
-                  std::to_string(kMaxYamlBytes >> 20) + " MiB)");
+    if (text.size() > max_bytes)
+      return fail("too large for a " + kind + " (larger than " + std::to_string(max_bytes >> 20) +
+                  " MiB)");
   }
   if (in.bad()) return fail("read error (a folder?)");
-  return parseYaml(text, path, why, kind);
+  return text;
+}
+
+std::optional<YamlFile> readYamlFile(const std::string& path, std::string* why,
+                                     const std::string& kind) {
+  const auto text = readBoundedText(path, kMaxYamlBytes, kind, why);
+  if (!text) return std::nullopt;
+  return parseYaml(*text, path, why, kind);
 }
 
 YAML::Node yamlChild(const YAML::Node& map, const std::string& key) {

@@ -50,6 +50,11 @@ std::string normalizeOpenCvYaml(std::string text);
 std::optional<YamlFile> parseYaml(const std::string& text, const std::string& name,
                                   std::string* why, const std::string& kind = "YAML file");
 
+/// The bytes of the file `path`, at most max_bytes; std::nullopt with *why = "<path>: cannot
+/// open" (or too large for a `kind`, or a read error) otherwise.
+std::optional<std::string> readBoundedText(const std::string& path, std::size_t max_bytes,
+                                           const std::string& kind, std::string* why);
+
 /// Reads the file `path` (at most kMaxYamlBytes) and parses it with parseYaml.
 std::optional<YamlFile> readYamlFile(const std::string& path, std::string* why,
                                      const std::string& kind = "YAML file");

@@ -74,6 +74,25 @@ double cornerShiftPerK1(const StereoRig& rig) {
   return rig.focal_px * r * r * r;
 }
 
+CalibrationUncertainty calibrationUncertaintyOf(const CalibrationFitDeviations& d,
+                                                const StereoRig& rect) {
+  CalibrationUncertainty u;
+  const auto rel = [](double sd, double v) { return v > 0 ? sd / v : 0.0; };
+  for (const auto& e : d.eyes) {
+    u.focal_rel = std::max({u.focal_rel, rel(e.sd_fx, e.fx), rel(e.sd_fy, e.fy)});
+    u.principal_point_px = std::max({u.principal_point_px, e.sd_cx, e.sd_cy});
+    u.residual_distortion_px = std::max(u.residual_distortion_px, e.sd_k1 * cornerShiftPerK1(rect));
+  }
+  u.baseline_rel = rel(d.sd_baseline_m, d.baseline_m);
+  u.vertical_misalignment_px = d.sd_pitch_rad * rect.focal_px;
+  u.horizontal_misalignment_px = d.sd_yaw_rad * rect.focal_px;
+  for (double* r : {&u.baseline_rel, &u.focal_rel}) *r = std::min(*r, 0.1);
+  for (double* px : {&u.principal_point_px, &u.vertical_misalignment_px,
+                     &u.horizontal_misalignment_px, &u.residual_distortion_px})
+    *px = std::min(*px, 50.0);
+  return u;
+}
+
 SharedJacobian columnSensitivity(const StereoRig& rig, const Mat2& R, const Vec2& p, double u_left,
                                  double u_right, double v, const PoseSensitivity* G) {
   const double f = rig.focal_px, hb = 0.5 * rig.baseline_m;

@@ -54,6 +54,26 @@ struct CalibrationUncertainty {
   bool isValid(const std::string& prefix, std::string* why) const;
 };
 
+/// A calibration's fit deviations as calibration tools report them (OpenCV's calibrateCamera
+/// and the spread of its per-pair poses in nbv calibrate; Kalibr's results-cam.txt): per eye the
+/// focal lengths with their deviations, the principal point's and the first radial distortion
+/// coefficient's; the baseline's length and its deviation; the deviations of the rotation
+/// between the eyes about x (pitch) and y (yaw).
+struct CalibrationFitDeviations {
+  struct Eye {
+    double fx = 0, fy = 0, sd_fx = 0, sd_fy = 0, sd_cx = 0, sd_cy = 0, sd_k1 = 0;
+  };
+  Eye eyes[2];
+  double baseline_m = 0, sd_baseline_m = 0, sd_pitch_rad = 0, sd_yaw_rad = 0;
+};
+
+/// The deviations in the rectified rig's terms: conservatively the larger relative focal and
+/// principal-point deviation of the two eyes (not averaged down); the distortion's as its shift
+/// at the image corner (sd_k1 cornerShiftPerK1); the rotation's as px at the rectified focal
+/// length; each clamped to what a rig file accepts (a fit that poor is reported, not refused).
+CalibrationUncertainty calibrationUncertaintyOf(const CalibrationFitDeviations& d,
+                                                const StereoRig& rectified);
+
 /// The stated default for a rig whose file carries no uncertainty (lib/doc/fusions.md): the
 /// realistic world's calibration levels, the floor for a real calibration.
 CalibrationUncertainty defaultCalibrationUncertainty();
