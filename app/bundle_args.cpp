@@ -38,9 +38,26 @@ void BundleArgs::add(CLI::App* sub, bool replay) {
                     "(default: estimated, one size for every tag, the scale then from the "
                     "baseline alone)")
         ->check(inRange(1e-3, 100.0));
+  if (replay)
+    sub->add_option("--start-pose", start_pose,
+                    "--bundle, a sequence without poses: the pose x,y,theta (m, m, rad) of the "
+                    "first frame that sees a tag, in targets.csv's frame (default: the origin; "
+                    "the evaluation then aligns the estimates to the truth)")
+        ->check(CLI::Validator(
+            [](std::string& v) {
+              Pose2 p;
+              std::string why;
+              return parsePoseOption("--start-pose", v, &p, &why) ? std::string() : why;
+            },
+            "X,Y,THETA"));
 }
 
 int BundleArgs::check(const std::string& command) const {
+  if (!enabled && !start_pose.empty()) {
+    std::cerr << "nbv " << command << ": error: --start-pose is the bundle adjustment's: give "
+              << "--bundle too\n";
+    return 2;
+  }
   if (!enabled || bundleSupported()) return 0;
   std::cerr << "nbv " << command
             << ": error: --bundle: this nbv was built without the bundle adjustment: install "
@@ -112,11 +129,19 @@ bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::strin
   settings.keyframe_px = m.args.keyframe_px;
   settings.threads = 2;
   settings.calibration = m.calibration;
-  const BundleOptions o = bundleLoopOptions(m.rig, m.scene ? &*m.scene : nullptr, settings,
-                                            m.family, m.border_bits, m.args.tag_size_m);
+  BundleOptions o = bundleLoopOptions(m.rig, m.scene ? &*m.scene : nullptr, settings, m.family,
+                                      m.border_bits, m.args.tag_size_m);
   bool any_odometry = false;
   for (const BundleFrame& f : m.frames) any_odometry = any_odometry || f.odometry.has_value();
   const std::string tag = "nbv " + m.command + ": bundle adjustment: ";
+  const bool start_given = !m.args.start_pose.empty();
+  if (start_given) {
+    std::string bad;
+    parsePoseOption("--start-pose", m.args.start_pose, &o.start, &bad);  // checked when parsed
+    if (any_odometry)
+      std::fprintf(stderr, "%swarning: --start-pose not used: the sequence has poses\n",
+                   tag.c_str());
+  }
   BundleResult r;
   int last_iter = -1;
   const bool ok = bundleAdjust(
@@ -138,7 +163,9 @@ bool BundleRun::finish(const std::string& dir, nlohmann::json* extra, std::strin
     (*extra)["bundle"] = {{"error", *why}};
     return true;
   }
-  const bool align = !any_odometry;
+  // Without poses the estimates are in the first keyframe's frame: placed by --start-pose, else
+  // at the origin, and then moved onto the truth before they are compared with it.
+  const bool align = !any_odometry && !start_given;
   std::optional<BundleEvaluation> ev;
   if (!m.truth.empty()) ev = evaluateBundle(r, m.truth, align);
   const nlohmann::json j = bundleJson(r, o, m.truth, ev);

@@ -25,6 +25,9 @@ struct BundleArgs {
   double corner_px = kBundleCornerPx;
   double keyframe_px = kBundleKeyframePx;
   double tag_size_m = 0;  ///< replay: the tags' printed size (0: estimated, one for all)
+  /// replay: the first keyframe's pose "x,y,theta" for a sequence without poses (the gauge;
+  /// empty: the origin, and the evaluation against targets.csv first aligns the estimates).
+  std::string start_pose;
   /// Adds --bundle, --bundle-corner-px, --bundle-keyframe-px (and for replay --tag-size-m).
   void add(CLI::App* sub, bool replay);
   /// 0, or prints why --bundle cannot run (a build without Ceres) and returns 2.

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "option_checks.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/render/camera_renderer.hpp"
@@ -22,34 +23,6 @@ struct RenderArgs {
   TagArgs tags;
 };
 
-bool parsePose(const std::string& text, Pose2* pose, std::string* why) {
-  std::stringstream ss(text);
-  double v[3];
-  char comma = 0;
-  if (!(ss >> v[0] >> comma) || comma != ',' || !(ss >> v[1] >> comma) || comma != ',' ||
-      !(ss >> v[2]) || !(ss >> std::ws).eof()) {
-    *why = "--pose must be x,y,theta (metres, metres, radians), got '" + text + "'";
-    return false;
-  }
-  for (double x : v)
-    if (!std::isfinite(x)) {
-      *why = "--pose values must be finite, got '" + text + "'";
-      return false;
-    }
-  // The bounds of poses.csv: a pose 1e300 m away renders the background only.
-  if (std::abs(v[0]) > kMaxCoordinateM || std::abs(v[1]) > kMaxCoordinateM ||
-      std::abs(v[2]) > kMaxHeadingRad) {
-    std::ostringstream msg;
-    msg << "--pose: |x| and |y| must be at most " << kMaxCoordinateM << " m and |theta| at most "
-        << kMaxHeadingRad << " rad (the bounds of poses.csv), got '" << text << "'";
-    *why = msg.str();
-    return false;
-  }
-  pose->r = Vec2(v[0], v[1]);
-  pose->theta = wrapAngle(v[2]);
-  return true;
-}
-
 int runRender(const RenderArgs& a) {
   std::string why;
   auto scene = loadScene(a.scene, &why);
@@ -59,7 +32,7 @@ int runRender(const RenderArgs& a) {
   }
   if (!a.tags.resolve(&scene->family, &scene->border_bits, &why)) return fail("render", why, 2);
   Pose2 pose = scene->start;
-  if (!a.pose.empty() && !parsePose(a.pose, &pose, &why)) {
+  if (!a.pose.empty() && !parsePoseOption("--pose", a.pose, &pose, &why)) {
     std::cerr << "nbv render: " << why << "\n";
     return 2;
   }

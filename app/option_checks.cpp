@@ -8,6 +8,8 @@
 #include <sstream>
 #include <string>
 
+#include "nbv/io/sequence.hpp"
+
 namespace nbv::app {
 namespace fs = std::filesystem;
 
@@ -75,6 +77,35 @@ CLI::Validator inIntRange(long long lo, unsigned long long hi) {
         return ok ? std::string() : "must be an integer in " + text + ", got " + value;
       },
       "in " + text);
+}
+
+bool parsePoseOption(const std::string& option, const std::string& text, Pose2* pose,
+                     std::string* why) {
+  std::stringstream ss(text);
+  double v[3];
+  char comma = 0;
+  if (!(ss >> v[0] >> comma) || comma != ',' || !(ss >> v[1] >> comma) || comma != ',' ||
+      !(ss >> v[2]) || !(ss >> std::ws).eof()) {
+    *why = option + " must be x,y,theta (metres, metres, radians), got '" + text + "'";
+    return false;
+  }
+  for (double x : v)
+    if (!std::isfinite(x)) {
+      *why = option + " values must be finite, got '" + text + "'";
+      return false;
+    }
+  // The bounds of poses.csv: a pose 1e300 m away renders the background only.
+  if (std::abs(v[0]) > kMaxCoordinateM || std::abs(v[1]) > kMaxCoordinateM ||
+      std::abs(v[2]) > kMaxHeadingRad) {
+    std::ostringstream msg;
+    msg << option << ": |x| and |y| must be at most " << kMaxCoordinateM << " m and |theta| at most "
+        << kMaxHeadingRad << " rad (the bounds of poses.csv), got '" << text << "'";
+    *why = msg.str();
+    return false;
+  }
+  pose->r = Vec2(v[0], v[1]);
+  pose->theta = wrapAngle(v[2]);
+  return true;
 }
 
 }  // namespace nbv::app

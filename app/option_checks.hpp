@@ -2,6 +2,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+
+#include "nbv/geometry/pose2.hpp"
 
 namespace nbv::app {
 
@@ -16,6 +19,10 @@ CLI::Validator inRange(double lo, double hi, bool lo_open = false);
 /// shows "in [lo, hi]". Every numeric option has one of these two ranges
 /// (tests/app/test_option_ranges.cpp checks it).
 CLI::Validator inIntRange(long long lo, unsigned long long hi);
+/// A pose option's text "x,y,theta" (metres, metres, radians; heading CCW from east) within the
+/// bounds of poses.csv; false with *why naming `option` and the text.
+bool parsePoseOption(const std::string& option, const std::string& text, Pose2* pose,
+                     std::string* why);
 /// The largest std::uint64_t: the range of a seed.
 constexpr unsigned long long kMaxSeed = ~0ULL;
 /// Upper bounds of counts that have no physical limit but must stay sane: trials, scenes, frames.

@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <vector>
 
 #include "nbv/io/sequence.hpp"
 #include "nbv_test/data.hpp"
@@ -162,6 +164,42 @@ TEST(BundleRun, ReplayWithoutPosesWarnsAndEstimatesTheTrajectory) {
   }
   EXPECT_GT(n, 10);  // keyframes along 16 cm of travel
   EXPECT_LT(worst, 5e-3);
+
+  // --start-pose: the first keyframe placed at the rig's true start (the run's world trajectory,
+  // frame 0), so the estimates are in targets.csv's frame and compared without an alignment,
+  // which the NEES then means what it says.
+  std::ifstream world(dir / "live/world_trajectory.csv");
+  std::getline(world, line);
+  std::getline(world, line);
+  std::vector<double> v;
+  {
+    std::istringstream row(line);
+    for (std::string f; std::getline(row, f, ',');) v.push_back(std::stod(f));
+  }
+  ASSERT_EQ(v.size(), 7u) << line;
+  std::ostringstream start;
+  start.precision(17);
+  start << v[4] << "," << v[5] << "," << v[6];
+  const auto g = runNbv({"replay", dir / "nop", "--bundle", "--tag-size-m", "0.2",
+                         "--start-pose=" + start.str(), "--out", dir / "gauge"},
+                        dir.path());
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  const auto gs = readJson(dir / "gauge/summary.json");
+  const auto& ge = gs["bundle"]["evaluation"];
+  EXPECT_FALSE(ge["aligned_to_truth"].get<bool>());
+  EXPECT_LT(ge["mean_error_m"].get<double>(), 3e-3);
+  EXPECT_LT(ge["mean_nees"].get<double>(), 13.8);  // chi2(2) 99.9 %: not aligned, not optimistic
+  // A malformed pose and --start-pose without --bundle are usage errors naming the option.
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"--bundle", "--start-pose", "1,2"},
+        std::vector<std::string>{"--start-pose=-1.5,0,0"}}) {
+    std::vector<std::string> cmd{"replay", dir / "nop", "--out", dir / "bad"};
+    cmd.insert(cmd.end(), args.begin(), args.end());
+    const auto bad = runNbv(cmd, dir.path());
+    EXPECT_EQ(bad.exit_code, 2) << bad.err;
+    EXPECT_NE(bad.err.find("--start-pose"), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+  }
 }
 
 }  // namespace
