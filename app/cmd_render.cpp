@@ -6,11 +6,11 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "option_checks.hpp"
 #include "nbv/io/scene_file.hpp"
 #include "nbv/io/sequence.hpp"
 #include "nbv/render/camera_renderer.hpp"
 #include "nbv/viz/png.hpp"
+#include "option_checks.hpp"
 
 namespace nbv::app {
 namespace {

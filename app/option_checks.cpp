@@ -98,8 +98,9 @@ bool parsePoseOption(const std::string& option, const std::string& text, Pose2* 
   if (std::abs(v[0]) > kMaxCoordinateM || std::abs(v[1]) > kMaxCoordinateM ||
       std::abs(v[2]) > kMaxHeadingRad) {
     std::ostringstream msg;
-    msg << option << ": |x| and |y| must be at most " << kMaxCoordinateM << " m and |theta| at most "
-        << kMaxHeadingRad << " rad (the bounds of poses.csv), got '" << text << "'";
+    msg << option << ": |x| and |y| must be at most " << kMaxCoordinateM
+        << " m and |theta| at most " << kMaxHeadingRad << " rad (the bounds of poses.csv), got '"
+        << text << "'";
     *why = msg.str();
     return false;
   }
