@@ -13,6 +13,7 @@
 #include "nbv/io/detector_noise_file.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/io/shared_errors_file.hpp"
 #include "nbv/pipeline/pair_detection.hpp"
 #include "nbv/pipeline/session_frame.hpp"
 #include "nbv/viz/frame.hpp"
@@ -24,7 +25,7 @@ namespace {
 
 struct DetectArgs {
   std::vector<std::string> images;
-  std::string rig, annotate, noise;
+  std::string rig, annotate, noise, calibration_sd;
   bool json = false, mono = false, no_refine_edges = false, no_fit_edges = false;
   double sigma_px = 0.25;
   DetectorOptions detector;
@@ -81,7 +82,8 @@ nlohmann::json detectionJson(const TagDetection& d) {
           {"margin", d.decision_margin}};
 }
 
-void printJson(const PairDetection& p, const DetectorOptions& d) {
+void printJson(const PairDetection& p, const DetectorOptions& d, const SharedErrors& shared,
+               const std::string& source) {
   nlohmann::json tags = nlohmann::json::array();
   for (const PairTag& t : p.tags) {
     const TagMeasurement& m = t.measurement;
@@ -102,7 +104,7 @@ void printJson(const PairDetection& p, const DetectorOptions& d) {
   nlohmann::json rejected = nlohmann::json::array();
   for (const Rejection& r : p.result.rejections)
     rejected.push_back({{"id", r.id}, {"reason", toString(r.reason)}, {"detail", r.detail}});
-  const nlohmann::json out{
+  nlohmann::json out{
       {"family", d.family},
       {"border_bits", d.border_bits},
       {"frame", "rig: x right, z forward, metres; origin midway between the optical centres"},
@@ -117,6 +119,7 @@ void printJson(const PairDetection& p, const DetectorOptions& d) {
       {"detections", {{"left", p.detections_left.size()}, {"right", p.detections_right.size()}}},
       {"tags", tags},
       {"rejected", rejected}};
+  if (shared.active()) out["shared_errors"] = sharedErrorsJson(shared, source);
   std::cout << out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
 }
 
@@ -201,6 +204,23 @@ int runDetect(const DetectArgs& a) {
   o.detector = d;
   o.noise = PixelNoise{a.sigma_px, a.sigma_px};
   o.detector_noise = builtInNoise(false, d.fit_edges);
+  // The calibration's uncertainty the fusions consider (lib/doc/fusions.md, "Where the
+  // uncertainty comes from"): --calibration-sd, else the rig file's calibration_sd, else the
+  // stated default; `none` turns it off (the covariances of before).
+  std::string source;
+  if (!a.calibration_sd.empty()) {
+    bool file_error = false;
+    if (!parseCalibrationSdText(a.calibration_sd, &o.shared.calibration, &why, &file_error))
+      return fail("detect", "--calibration-sd " + a.calibration_sd + ": " + why,
+                  file_error ? 1 : 2);
+    source = "--calibration-sd " + a.calibration_sd;
+  } else if (rig->calibration_sd) {
+    o.shared.calibration = *rig->calibration_sd;
+    source = a.rig + " (calibration_sd)";
+  } else {
+    o.shared.calibration = defaultCalibrationUncertainty();
+    source = "the stated default";
+  }
   if (!a.noise.empty()) {
     const auto model = loadDetectorNoise(a.noise, &why);
     if (!model) return fail("detect", "--noise " + why);
@@ -219,7 +239,7 @@ int runDetect(const DetectArgs& a) {
   if (!a.annotate.empty() && !writeAnnotated(a.annotate, *p, &why))
     return fail("detect", "--annotate " + why);
   if (a.json)
-    printJson(*p, d);
+    printJson(*p, d, o.shared, source);
   else
     printCsv(*p);
   if (p->tags.empty()) {
@@ -277,6 +297,11 @@ void addDetectCommand(CLI::App& app, int* exit_code) {
   sub->add_option("--noise", a->noise,
                   "Detector noise file of the subpixel fusion (nbv detector-noise; default: the "
                   "built-in constants)");
+  sub->add_option("--calibration-sd", a->calibration_sd,
+                  "The calibration's standard deviations the fusions consider: none (or 0), "
+                  "default, KEY=VALUE,... (calibration_sd keys, others 0) or a YAML file with a "
+                  "calibration_sd map (default: the rig file's calibration_sd, else the stated "
+                  "default)");
   sub->add_option("--sigma-px", a->sigma_px, "Pixel noise sigma of Q (kalman) [px]")
       ->capture_default_str()
       ->check(inRange(0.0, kMaxNoisePx, true));

@@ -12,6 +12,7 @@
 #include "app/cli_fixture.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/io/scene_file.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 #include "nbv_test/data.hpp"
 
 using nbv::testing::CommandResult;
@@ -101,6 +102,45 @@ TEST(DetectCommand, JsonAnnotateAndMono) {
   const auto rows = testing::csvRowsOf(r.out);
   ASSERT_EQ(rows.size(), 2 * p.scene.tags.size() + 1) << r.out;
   EXPECT_EQ(rows[0].size(), 14u);
+}
+
+TEST(DetectCommand, TheCalibrationsUncertaintyIsConsideredAsInReplay) {
+  // A rig file without calibration_sd gets the stated default (the covariances widen by the
+  // calibration's shared part); the rig file's own deviations replace it; --calibration-sd none
+  // gives the pixel-noise covariance alone; a bad value is a usage error naming the option.
+  Pair p(1);
+  auto subpixelTrace = [&](const std::string& extra, const std::string& rig, std::string* source) {
+    const CommandResult r = runNbv(
+        "detect '" + p.left + "' '" + p.right + "' --rig '" + rig + "' --json" + extra, p.dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    *source = j.contains("shared_errors") ? j["shared_errors"]["source"].get<std::string>() : "";
+    double sum = 0;
+    for (const auto& t : j["tags"]) sum += t["fusions"]["subpixel"]["sqrt_trace_m"].get<double>();
+    return sum;
+  };
+  std::string source;
+  const double none = subpixelTrace(" --calibration-sd none", p.rig, &source);
+  EXPECT_EQ(source, "");
+  const double stated = subpixelTrace("", p.rig, &source);
+  EXPECT_EQ(source, "the stated default");
+  EXPECT_GT(stated, 1.2 * none);
+  // The rig file's own deviations, five times the default's baseline and focal ones.
+  std::string why;
+  RigFile rf = *loadRigFile(p.rig, &why);
+  CalibrationUncertainty c = defaultCalibrationUncertainty();
+  c.baseline_rel = c.focal_rel = 0.005;
+  rf.calibration_sd = c;
+  const std::string rig_sd = p.dir / "rig_sd.yaml";
+  ASSERT_TRUE(saveRigFile(rig_sd, rf, &why)) << why;
+  const double own = subpixelTrace("", rig_sd, &source);
+  EXPECT_NE(source.find("rig_sd.yaml (calibration_sd)"), std::string::npos) << source;
+  EXPECT_GT(own, 1.5 * stated);
+  // --calibration-sd wins over the rig file.
+  EXPECT_NEAR(subpixelTrace(" --calibration-sd default", rig_sd, &source), stated, 1e-12);
+  const CommandResult bad = runNbv(p.args() + " --calibration-sd focal=2", p.dir);
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("--calibration-sd focal=2"), std::string::npos) << bad.err;
 }
 
 TEST(DetectCommand, NoTagExits3NamingTheFamilyAndBorderTried) {

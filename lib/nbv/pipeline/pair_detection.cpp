@@ -89,12 +89,22 @@ std::optional<PairDetection> detectStereoPair(const cv::Mat& left, const cv::Mat
                          o.known_ids ? &*o.known_ids : nullptr, o.detector.min_decision_margin,
                          o.detector.min_border_px);
   std::vector<std::unique_ptr<FusionMap>> fusions;
-  for (Fusion f : {Fusion::Kalman, Fusion::Cells, Fusion::Subpixel})
+  const bool shared = o.shared.active();
+  for (Fusion f : {Fusion::Kalman, Fusion::Cells, Fusion::Subpixel}) {
     fusions.push_back(makeFusion(f, out.rig, cells, o.detector_noise));
+    if (shared) fusions.back()->setSharedErrors(o.shared, out.rig);
+  }
   for (const TagMeasurement& m : out.result.measurements) {
     PairTag t;
     t.measurement = m;
-    const Observation obs{pose, m.m, 0};
+    Observation obs{pose, m.m, 0};
+    if (shared) {
+      // The calibration's column sensitivity of this observation, as a session's (one frame, the
+      // rig frame: no odometry).
+      obs.shared = true;
+      obs.H_shared = columnSensitivity(out.rig, pose.R_CtoG(), m.m.p_cam, m.m.u_left, m.m.u_right,
+                                       0.5 * (m.left.centre.y + m.right.centre.y), nullptr);
+    }
     for (const auto& f : fusions) {
       const TargetEstimate& e = f->update(m.id, obs);
       if (e.updates > 0) t.fused[f->kind()] = e;

@@ -16,6 +16,7 @@
 #include "nbv/filter/fusion.hpp"
 #include "nbv/io/rig_file.hpp"
 #include "nbv/stereo/detector_noise.hpp"
+#include "nbv/stereo/shared_errors.hpp"
 
 namespace nbv {
 
@@ -25,6 +26,9 @@ struct PairDetectionOptions {
   double cell_margin_px = 0.35;               ///< the cells' margin (a session's default)
   DetectorNoise detector_noise;               ///< the subpixel fusion's model
   std::optional<std::vector<int>> known_ids;  ///< only these ids (unknown_id otherwise)
+  /// The calibration's uncertainty every fusion considers (lib/doc/fusions.md, "Shared errors";
+  /// nbv detect: the rig file's calibration_sd, else the stated default). Inactive: none.
+  SharedErrors shared;
 };
 
 /// One tag seen in both eyes: the measurement and each fusion's estimate after it.

@@ -361,10 +361,11 @@ json detectorNoiseJson(const SessionOptions& o) {
           {"clock_half_size_m", dn.clock_half_size_m}};
 }
 
-/// summary.json's "shared_errors": what the fusions considered and where it came from.
-json sharedErrorsJson(const SessionOptions& o) {
-  const CalibrationUncertainty& c = o.shared.calibration;
-  return {{"source", o.shared_source},
+}  // namespace
+
+json sharedErrorsJson(const SharedErrors& shared, const std::string& source) {
+  const CalibrationUncertainty& c = shared.calibration;
+  return {{"source", source},
           {"calibration_sd",
            {{"baseline_rel", c.baseline_rel},
             {"focal_rel", c.focal_rel},
@@ -373,10 +374,12 @@ json sharedErrorsJson(const SessionOptions& o) {
             {"horizontal_misalignment_px", c.horizontal_misalignment_px},
             {"residual_distortion_px", c.residual_distortion_px}}},
           {"odometry_sd",
-           {{"scale_drift", o.shared.odometry.scale_drift},
-            {"heading_drift_deg_per_m", o.shared.odometry.heading_drift_deg_per_m}}},
-          {"cell_sigma", o.shared.cell_sigma}};
+           {{"scale_drift", shared.odometry.scale_drift},
+            {"heading_drift_deg_per_m", shared.odometry.heading_drift_deg_per_m}}},
+          {"cell_sigma", shared.cell_sigma}};
 }
+
+namespace {
 
 /// Per target, the fusion in use: estimate, covariance, trace, updates and (with truth) the
 /// error.
@@ -493,7 +496,7 @@ bool Session::finish(const nlohmann::json& extra, std::string* why) {
     fusion_means[name] =
         tally.means(fm->kind(), fm->rejected(), opt_.cells.margin_px, opt_.shared.active());
   }
-  if (opt_.shared.active()) s["shared_errors"] = sharedErrorsJson(opt_);
+  if (opt_.shared.active()) s["shared_errors"] = sharedErrorsJson(opt_.shared, opt_.shared_source);
   s["fusion_means"] = fusion_means;
   s["targets"] = targets;
   json rej = json::object();

@@ -27,6 +27,10 @@ namespace nbv {
 constexpr double kBundleCornerPx = 0.05;
 constexpr double kBundleKeyframePx = 2.0;
 
+/// summary.json's "shared_errors" (and nbv detect --json's): what the fusions considered and
+/// where it came from.
+nlohmann::json sharedErrorsJson(const SharedErrors& shared, const std::string& source);
+
 /// Default cell margin for detected columns, px (see lib/doc/fusions.md, "Fusions").
 constexpr double kDetectedCellMarginPx = 0.35;
 
