@@ -75,12 +75,14 @@ def test_measure_columns_is_the_global_measurement():
 def test_measurement_equals_nbv_detect(tmp_path, default_scene):
     """`nbv detect --json` on a rendered pair: nbv.detectStereoPair finds the same tags with the
     same columns, and each fusion's rig-frame estimate after the one observation is the same to
-    the bit; the kalman one is measureColumns' x_G and U_G from the rig frame's pose."""
+    the bit; the kalman one is measureColumns' x_G and U_G from the rig frame's pose. The
+    library's default considers no calibration uncertainty, nbv detect's the stated one: the
+    command is asked for none, to compare the same computation."""
     run_nbv("render", "--scene", default_scene, "--out", tmp_path / "pair")
     scene = nbv.loadScene(default_scene)
     nbv.saveRigFile(tmp_path / "rig.yaml", nbv.RigFile(scene.rig))
     out = run_json("detect", tmp_path / "pair" / "left.png", tmp_path / "pair" / "right.png",
-                   "--rig", tmp_path / "rig.yaml", "--json")
+                   "--rig", tmp_path / "rig.yaml", "--json", "--calibration-sd", "none")
     left = nbv.readDetectionImage(tmp_path / "pair" / "left.png")
     right = nbv.readDetectionImage(tmp_path / "pair" / "right.png")
     rig = nbv.loadRigFile(tmp_path / "rig.yaml")
