@@ -7,6 +7,7 @@
 #include "nbv/io/image_file.hpp"
 #include "nbv/io/rectify.hpp"
 #include "nbv/io/sequence.hpp"
+#include "nbv/pipeline/session.hpp"
 
 namespace nbv {
 
@@ -97,14 +98,8 @@ std::optional<PairDetection> detectStereoPair(const cv::Mat& left, const cv::Mat
   for (const TagMeasurement& m : out.result.measurements) {
     PairTag t;
     t.measurement = m;
-    Observation obs{pose, m.m, 0};
-    if (shared) {
-      // The calibration's column sensitivity of this observation, as a session's (one frame, the
-      // rig frame: no odometry).
-      obs.shared = true;
-      obs.H_shared = columnSensitivity(out.rig, pose.R_CtoG(), m.m.p_cam, m.m.u_left, m.m.u_right,
-                                       0.5 * (m.left.centre.y + m.right.centre.y), nullptr);
-    }
+    // As a session observes it: one frame, in the rig frame (no odometry).
+    const Observation obs = observationOf(out.rig, pose, pose.R_CtoG(), m, 0, shared, nullptr);
     for (const auto& f : fusions) {
       const TargetEstimate& e = f->update(m.id, obs);
       if (e.updates > 0) t.fused[f->kind()] = e;

@@ -230,14 +230,8 @@ std::vector<TargetEstimate> Session::fuse(int frame, const Pose2& pose,
   if (odometry)
     for (auto& fm : fusions_) fm->setPoseSensitivity(pose, pose_sensitivity_);
   for (const TagMeasurement& m : rep->result.measurements) {
-    Observation obs{pose, m.m, frame};
-    if (shared) {
-      // The shared errors' column sensitivity of this observation (stereo/shared_errors.hpp).
-      const double row = 0.5 * (m.left.centre.y + m.right.centre.y);
-      obs.shared = true;
-      obs.H_shared = columnSensitivity(opt_.rig, R, m.m.p_cam, m.m.u_left, m.m.u_right, row,
-                                       odometry ? &pose_sensitivity_ : nullptr);
-    }
+    const Observation obs =
+        observationOf(opt_.rig, pose, R, m, frame, shared, odometry ? &pose_sensitivity_ : nullptr);
     for (std::size_t f = 0; f < fusions_.size(); ++f)
       if (f != active_) fusions_[f]->update(m.id, obs);
     fused.push_back(fusions_[active_]->update(m.id, obs));
@@ -362,6 +356,18 @@ json detectorNoiseJson(const SessionOptions& o) {
 }
 
 }  // namespace
+
+Observation observationOf(const StereoRig& rig, const Pose2& pose, const Mat2& R,
+                          const TagMeasurement& m, int frame, bool shared,
+                          const PoseSensitivity* G) {
+  Observation obs{pose, m.m, frame};
+  if (shared) {
+    obs.shared = true;
+    obs.H_shared = columnSensitivity(rig, R, m.m.p_cam, m.m.u_left, m.m.u_right,
+                                     0.5 * (m.left.centre.y + m.right.centre.y), G);
+  }
+  return obs;
+}
 
 json sharedErrorsJson(const SharedErrors& shared, const std::string& source) {
   const CalibrationUncertainty& c = shared.calibration;

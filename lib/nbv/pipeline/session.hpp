@@ -31,6 +31,13 @@ constexpr double kBundleKeyframePx = 2.0;
 /// where it came from.
 nlohmann::json sharedErrorsJson(const SharedErrors& shared, const std::string& source);
 
+/// The fusions' observation of measurement m from `pose` (R_CtoG its rotation) in `frame`; with
+/// `shared`, the shared errors' column sensitivity (stereo/shared_errors.hpp) at the mean of the
+/// two eyes' rows, with the odometry's pose sensitivity G when given.
+Observation observationOf(const StereoRig& rig, const Pose2& pose, const Mat2& R_CtoG,
+                          const TagMeasurement& m, int frame, bool shared,
+                          const PoseSensitivity* G);
+
 /// Default cell margin for detected columns, px (see lib/doc/fusions.md, "Fusions").
 constexpr double kDetectedCellMarginPx = 0.35;
 
